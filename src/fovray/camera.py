@@ -1,0 +1,157 @@
+"""Cameras: a pinhole eye, the stereo rig around a head pose, and headset presets.
+
+Convention (same as the shared scenes): right = normalize(cross(forward, up)); image x grows to the
+right, y down; vfov is the full vertical field of view; pixels are square in tangent space, so the
+horizontal field of view follows from the aspect.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import FovrayError
+from .scene import CameraSpec
+
+DEFAULT_IPD = 0.063  # metres
+
+
+@dataclass(frozen=True)
+class Preset:
+    name: str
+    width: int  # per eye
+    height: int
+    vfov_deg: float
+    refresh_hz: float
+
+    @property
+    def budget_ms(self) -> float:
+        return 1000.0 / self.refresh_hz
+
+
+# Per-eye resolution and vertical field of view (DESIGN.md "Targets"). With square pixels the
+# horizontal field follows from the aspect (Quest 3: 96 V -> 92 H; the maker's ~110 H figure counts
+# the lens's periphery, which the panel's eye buffer does not sample uniformly).
+PRESETS: dict[str, Preset] = {
+    "quest3": Preset("quest3", 2064, 2208, 96.0, 90.0),
+    "quest2": Preset("quest2", 1832, 1920, 98.0, 90.0),
+    "index": Preset("index", 1440, 1600, 104.0, 90.0),
+}
+
+MAX_PIXELS_PER_EYE = 8192 * 8192
+
+
+def get_preset(name: str) -> Preset:
+    if name not in PRESETS:
+        raise FovrayError(f"preset {name!r} is unknown: allowed {', '.join(PRESETS)}")
+    return PRESETS[name]
+
+
+def check_resolution(width, height) -> None:
+    for label, v in (("width", width), ("height", height)):
+        if not isinstance(v, (int, np.integer)) or v < 8 or v > 16384:
+            raise FovrayError(f"{label} {v!r} is not a usable resolution: allowed integers 8..16384 per eye")
+    if width * height > MAX_PIXELS_PER_EYE:
+        raise FovrayError(f"resolution {width}x{height} per eye is too large: at most {MAX_PIXELS_PER_EYE} pixels")
+
+
+def _unit(v, label: str) -> np.ndarray:
+    v = np.asarray(v, dtype=np.float64)
+    n = float(np.linalg.norm(v))
+    if not np.all(np.isfinite(v)) or n < 1e-12:
+        raise FovrayError(f"{label} {v.tolist()} is not a usable direction: allowed a finite non-zero 3-vector")
+    return v / n
+
+
+@dataclass
+class Eye:
+    """One pinhole eye: where it is, its orthonormal frame, its field of view and image size."""
+
+    name: str
+    position: np.ndarray
+    forward: np.ndarray
+    up: np.ndarray
+    right: np.ndarray
+    vfov_deg: float
+    width: int
+    height: int
+
+    @property
+    def tan_half_v(self) -> float:
+        return math.tan(math.radians(self.vfov_deg) / 2.0)
+
+    @property
+    def hfov_deg(self) -> float:
+        return math.degrees(2.0 * math.atan(self.tan_half_v * self.width / self.height))
+
+    @property
+    def focal_px(self) -> float:
+        """Focal length in pixels: a point at depth z and lateral offset b moves f * b / z pixels."""
+        return 0.5 * self.height / self.tan_half_v
+
+    def ray_direction(self, x, y) -> np.ndarray:
+        """Unit world directions through continuous display coordinates (numpy twin of the kernel)."""
+        f = self.focal_px
+        a = (np.asarray(x, dtype=np.float64) - 0.5 * self.width) / f
+        b = -(np.asarray(y, dtype=np.float64) - 0.5 * self.height) / f
+        d = self.forward + a[..., None] * self.right + b[..., None] * self.up
+        return d / np.linalg.norm(d, axis=-1, keepdims=True)
+
+    def project(self, point) -> tuple[float, float, float]:
+        """World point -> (x, y) display coordinates and depth along forward."""
+        p = np.asarray(point, dtype=np.float64) - self.position
+        z = float(p @ self.forward)
+        if z <= 1e-9:
+            return float("nan"), float("nan"), z
+        f = self.focal_px
+        return 0.5 * self.width + f * float(p @ self.right) / z, 0.5 * self.height - f * float(p @ self.up) / z, z
+
+    def to_json(self) -> dict:
+        return {
+            "name": self.name,
+            "position": self.position.tolist(),
+            "forward": self.forward.tolist(),
+            "up": self.up.tolist(),
+            "right": self.right.tolist(),
+            "vfov_deg": self.vfov_deg,
+            "hfov_deg": self.hfov_deg,
+            "width": self.width,
+            "height": self.height,
+        }
+
+
+@dataclass
+class HeadPose:
+    position: np.ndarray
+    target: np.ndarray
+    up: np.ndarray
+
+    @classmethod
+    def from_spec(cls, spec: CameraSpec) -> "HeadPose":
+        return cls(np.asarray(spec.position, float), np.asarray(spec.target, float), np.asarray(spec.up, float))
+
+    def frame(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(forward, up, right), orthonormal."""
+        forward = _unit(self.target - self.position, "view direction (target - position)")
+        up0 = _unit(self.up, "up")
+        right = np.cross(forward, up0)
+        if np.linalg.norm(right) < 1e-9:
+            raise FovrayError(f"up {self.up.tolist()} is parallel to the view direction: allowed any other up")
+        right /= np.linalg.norm(right)
+        return forward, np.cross(right, forward), right
+
+
+def stereo_eyes(head: HeadPose, ipd: float, vfov_deg: float, width: int, height: int) -> list[Eye]:
+    """Two parallel-axis eyes, -IPD/2 (left) and +IPD/2 (right) along the head's right axis."""
+    if not (math.isfinite(ipd) and 0.0 <= ipd <= 0.5):
+        raise FovrayError(f"ipd {ipd!r} m is out of range: allowed 0 <= ipd <= 0.5 metres")
+    if not (math.isfinite(vfov_deg) and 1.0 <= vfov_deg <= 170.0):
+        raise FovrayError(f"vertical field of view {vfov_deg!r} deg is out of range: allowed 1..170 degrees")
+    check_resolution(width, height)
+    forward, up, right = head.frame()
+    return [
+        Eye(name, head.position + sign * 0.5 * ipd * right, forward, up, right, vfov_deg, width, height)
+        for name, sign in (("left", -1.0), ("right", 1.0))
+    ]

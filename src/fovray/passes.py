@@ -1,0 +1,412 @@
+"""The frame's passes as Warp kernels. Each reads and writes named buffers and does one thing:
+
+  RayTraceGBufferPass   eyes, BVH, materials     -> position, normal, albedo, depth, material
+  LambertianShadowPass  G-buffer, lights, BVH    -> linear colour
+  PeripheryBlur         colour, material         -> colour (log-polar only; sigma grows with u)
+  InversePolarPass      colour (+ lens)          -> display RGBA8 (sRGB), both eyes side by side
+  ResampleAovPass       G-buffer                 -> display-layout AOVs (on request only)
+
+Buffers hold both eyes side by side: shape (rows, 2 * cols), eye = column // cols. With foveation
+off, rows x cols is the display (H x W); with it on, the log-polar buffer (h x w, row = v, column = u).
+Every launch covers both eyes; the thread index picks the eye.
+"""
+
+from __future__ import annotations
+
+import warp as wp
+
+from .foveation import wp_buffer_to_display, wp_display_to_buffer, wp_lens_source
+
+# Forward rendering only: no adjoint kernels (halves compile time on the CPU).
+wp.set_module_options({"enable_backward": False})
+
+MODE_CARTESIAN = wp.constant(0)
+MODE_LOGPOLAR = wp.constant(1)
+
+MAT_MISS = wp.constant(-1)  # ray left the scene
+MAT_SKIPPED = wp.constant(-2)  # log-polar texel whose display point lies off the display: no ray traced
+
+OPAQUE = wp.constant(wp.uint32(0xFF000000))  # alpha byte of RGBA8
+
+LIGHT_POINT = wp.constant(0)
+LIGHT_DIRECTIONAL = wp.constant(1)
+
+
+@wp.struct
+class EyeParams:
+    """Everything a kernel needs to know about one eye for this frame."""
+
+    origin: wp.vec3
+    forward: wp.vec3
+    right: wp.vec3
+    up: wp.vec3
+    inv_focal: float  # 1 / focal length in pixels
+    width: float  # display, per eye
+    height: float
+    gaze: wp.vec2  # display pixels
+    L: float  # ln(max gaze-to-corner distance)
+    alpha: float
+    inv_alpha: float
+    bw: float  # log-polar buffer, per eye
+    bh: float
+    s_fovea: float  # u / w at the fovea's edge: the periphery blur starts there
+    k1: float  # lens (k1 = k2 = 0: no lens)
+    k2: float
+    lens_norm: float  # pixels at normalised radius 1
+
+
+@wp.struct
+class Light:
+    kind: int
+    position: wp.vec3
+    to_light: wp.vec3  # directional: unit vector towards the light
+    intensity: wp.vec3
+
+
+@wp.struct
+class Geometry:
+    """The scene on the device: the BVH plus what shading needs at a hit."""
+
+    mesh: wp.uint64
+    indices: wp.array(dtype=wp.int32)
+    normals: wp.array(dtype=wp.vec3)  # per vertex; used only if has_normals
+    uvs: wp.array(dtype=wp.vec2)  # per vertex; used only if has_uvs
+    tri_material: wp.array(dtype=wp.int32)
+    base_color: wp.array(dtype=wp.vec4)  # per material
+    tex_id: wp.array(dtype=wp.int32)  # per material, -1 none
+    tex_info: wp.array(dtype=wp.vec3i)  # per texture: offset into texels, width, height
+    texels: wp.array(dtype=wp.vec4)  # all textures, linear RGBA, row-major, top row first
+    has_normals: int
+    has_uvs: int
+
+
+# ---------------------------------------------------------------------------------------------
+# Ray generation: a buffer texel -> a display point -> the eye's ray
+# ---------------------------------------------------------------------------------------------
+
+
+@wp.func
+def raygen_cartesian(col: int, row: int, e: EyeParams):
+    return wp.vec2(float(col) + 0.5, float(row) + 0.5)
+
+
+@wp.func
+def raygen_logpolar(col: int, row: int, e: EyeParams):
+    return wp_buffer_to_display(float(col) + 0.5, float(row) + 0.5, e.bw, e.bh, e.L, e.inv_alpha, e.gaze)
+
+
+@wp.func
+def logpolar_texel_needed(col: int, p: wp.vec2, e: EyeParams):
+    """A texel is traced if its display point, grown by two texel spacings, touches the display:
+    the inverse pass's bilinear taps at the display's edge must all be traced."""
+    s = wp.max((float(col) + 0.5) / e.bw, 1.0e-6)
+    r = wp.exp(e.L * wp.pow(s, e.inv_alpha))
+    radial = r * e.L * e.inv_alpha * wp.pow(s, e.inv_alpha - 1.0) / e.bw
+    margin = 2.0 * wp.max(radial, r * 6.283185307179586 / e.bh) + 1.0
+    return p[0] > -margin and p[0] < e.width + margin and p[1] > -margin and p[1] < e.height + margin
+
+
+@wp.func
+def eye_ray(e: EyeParams, p: wp.vec2):
+    a = (p[0] - 0.5 * e.width) * e.inv_focal
+    b = -(p[1] - 0.5 * e.height) * e.inv_focal
+    return wp.normalize(e.forward + a * e.right + b * e.up)
+
+
+@wp.func
+def sample_texture(g: Geometry, tex: int, uv: wp.vec2):
+    """Bilinear, repeating; uv in glTF convention (v down, row 0 = top of the image)."""
+    info = g.tex_info[tex]
+    tw = info[1]
+    th = info[2]
+    x = (uv[0] - wp.floor(uv[0])) * float(tw) - 0.5
+    y = (uv[1] - wp.floor(uv[1])) * float(th) - 0.5
+    x0 = int(wp.floor(x))
+    y0 = int(wp.floor(y))
+    fx = x - float(x0)
+    fy = y - float(y0)
+    x0 = (x0 % tw + tw) % tw
+    y0 = (y0 % th + th) % th
+    x1 = (x0 + 1) % tw
+    y1 = (y0 + 1) % th
+    o = info[0]
+    c00 = g.texels[o + y0 * tw + x0]
+    c10 = g.texels[o + y0 * tw + x1]
+    c01 = g.texels[o + y1 * tw + x0]
+    c11 = g.texels[o + y1 * tw + x1]
+    return (c00 * (1.0 - fx) + c10 * fx) * (1.0 - fy) + (c01 * (1.0 - fx) + c11 * fx) * fy
+
+
+@wp.kernel
+def trace_gbuffer(
+    g: Geometry,
+    eyes: wp.array(dtype=EyeParams),
+    mode: int,
+    cols: int,
+    max_t: float,
+    position: wp.array2d(dtype=wp.vec3),
+    normal: wp.array2d(dtype=wp.vec3),
+    albedo: wp.array2d(dtype=wp.vec3),
+    depth: wp.array2d(dtype=float),
+    material: wp.array2d(dtype=wp.int32),
+    primary_rays: wp.array(dtype=wp.int32),
+):
+    """RayTraceGBufferPass: one closest-hit ray per texel, both eyes in one launch."""
+    row, c = wp.tid()
+    eye = c / cols
+    col = c - eye * cols
+    e = eyes[eye]
+    p = wp.vec2()
+    if mode == MODE_CARTESIAN:
+        p = raygen_cartesian(col, row, e)
+    else:
+        p = raygen_logpolar(col, row, e)
+        if not logpolar_texel_needed(col, p, e):
+            material[row, c] = MAT_SKIPPED
+            depth[row, c] = wp.inf
+            return
+    d = eye_ray(e, p)
+    wp.atomic_add(primary_rays, row, 1)
+    hit = wp.mesh_query_ray(g.mesh, e.origin, d, max_t)
+    if not hit.result:
+        material[row, c] = MAT_MISS
+        depth[row, c] = wp.inf
+        position[row, c] = wp.vec3(wp.nan)
+        normal[row, c] = wp.vec3(0.0)
+        albedo[row, c] = wp.vec3(0.0)
+        return
+    f = hit.face
+    i0 = g.indices[3 * f]
+    i1 = g.indices[3 * f + 1]
+    i2 = g.indices[3 * f + 2]
+    b0 = 1.0 - hit.u - hit.v  # Warp's barycentrics: u weights vertex 0, v vertex 1
+    n = hit.normal
+    if g.has_normals != 0:
+        ns = hit.u * g.normals[i0] + hit.v * g.normals[i1] + b0 * g.normals[i2]
+        if wp.length(ns) > 1.0e-8:
+            n = wp.normalize(ns)
+    if wp.dot(n, d) > 0.0:  # face the ray: scenes are double-sided
+        n = -n
+    m = g.tri_material[f]
+    c4 = g.base_color[m]
+    tex = g.tex_id[m]
+    if tex >= 0 and g.has_uvs != 0:
+        uv = hit.u * g.uvs[i0] + hit.v * g.uvs[i1] + b0 * g.uvs[i2]
+        c4 = wp.cw_mul(c4, sample_texture(g, tex, uv))
+    position[row, c] = e.origin + hit.t * d
+    normal[row, c] = n
+    albedo[row, c] = wp.vec3(c4[0], c4[1], c4[2])
+    depth[row, c] = hit.t
+    material[row, c] = m
+
+
+@wp.kernel
+def shade_lambert(
+    mesh: wp.uint64,
+    lights: wp.array(dtype=Light),
+    num_lights: int,
+    ambient: float,
+    background: wp.vec3,
+    eps: float,
+    max_t: float,
+    position: wp.array2d(dtype=wp.vec3),
+    normal: wp.array2d(dtype=wp.vec3),
+    albedo: wp.array2d(dtype=wp.vec3),
+    material: wp.array2d(dtype=wp.int32),
+    color: wp.array2d(dtype=wp.vec3),
+    shadow_rays: wp.array(dtype=wp.int32),
+):
+    """LambertianShadowPass: albedo * (ambient + sum over lights of visibility * I * n.l [/ d^2])."""
+    row, c = wp.tid()
+    if material[row, c] < 0:
+        color[row, c] = background
+        return
+    p = position[row, c]
+    n = normal[row, c]
+    a = albedo[row, c]
+    origin = p + eps * n  # offset against self-intersection, along the ray-facing normal
+    radiance = ambient * a
+    for k in range(num_lights):
+        lt = lights[k]
+        to = lt.to_light
+        dist = max_t
+        falloff = float(1.0)
+        if lt.kind == LIGHT_POINT:
+            v = lt.position - origin
+            dist = wp.length(v)
+            to = v / dist
+            falloff = 1.0 / (dist * dist)
+        ndl = wp.dot(n, to)
+        if ndl > 0.0:
+            wp.atomic_add(shadow_rays, row, 1)
+            if not wp.mesh_query_ray_anyhit(mesh, origin, to, dist - eps):
+                radiance += (ndl * falloff) * wp.cw_mul(a, lt.intensity)
+    color[row, c] = radiance
+
+
+@wp.func
+def blur_sigma(col: int, e: EyeParams, strength: float):
+    s = (float(col) + 0.5) / e.bw
+    return strength * wp.clamp((s - e.s_fovea) / wp.max(1.0 - e.s_fovea, 1.0e-6), 0.0, 1.0)
+
+
+@wp.kernel
+def blur_logpolar(
+    eyes: wp.array(dtype=EyeParams),
+    cols: int,
+    strength: float,
+    along_v: int,
+    material: wp.array2d(dtype=wp.int32),
+    src: wp.array2d(dtype=wp.vec3),
+    dst: wp.array2d(dtype=wp.vec3),
+):
+    """PeripheryBlur, one separable direction: along u (clamped) or v (wrapping in angle).
+    Untraced texels carry no weight, so the display's edge does not bleed background."""
+    row, c = wp.tid()
+    eye = c / cols
+    col = c - eye * cols
+    e = eyes[eye]
+    sigma = blur_sigma(col, e, strength)
+    if sigma < 0.25 or material[row, c] == MAT_SKIPPED:
+        dst[row, c] = src[row, c]
+        return
+    radius = wp.min(int(wp.ceil(3.0 * sigma)), 12)
+    rows = int(e.bh)
+    acc = wp.vec3(0.0)
+    wsum = float(0.0)
+    for k in range(-radius, radius + 1):
+        rr = row
+        cc = col
+        if along_v != 0:
+            rr = ((row + k) % rows + rows) % rows
+        else:
+            cc = wp.clamp(col + k, 0, cols - 1)
+        ci = eye * cols + cc
+        if material[rr, ci] != MAT_SKIPPED:
+            wk = wp.exp(-0.5 * float(k * k) / (sigma * sigma))
+            acc += wk * src[rr, ci]
+            wsum += wk
+    dst[row, c] = acc / wsum
+
+
+@wp.func
+def srgb_encode(x: float):
+    x = wp.clamp(x, 0.0, 1.0)
+    if x <= 0.0031308:
+        return 12.92 * x
+    return 1.055 * wp.pow(x, 1.0 / 2.4) - 0.055
+
+
+@wp.func
+def pack_rgba8(c: wp.vec3):
+    r = wp.uint32(srgb_encode(c[0]) * 255.0 + 0.5)
+    g = wp.uint32(srgb_encode(c[1]) * 255.0 + 0.5)
+    b = wp.uint32(srgb_encode(c[2]) * 255.0 + 0.5)
+    return r | (g << wp.uint32(8)) | (b << wp.uint32(16)) | OPAQUE
+
+
+@wp.func
+def display_source(x: float, y: float, e: EyeParams):
+    """Panel pixel -> the point of the undistorted eye image it shows (identity without a lens)."""
+    if e.k1 == 0.0 and e.k2 == 0.0:
+        return wp.vec2(x, y)
+    return wp_lens_source(x, y, 0.5 * e.width, 0.5 * e.height, e.lens_norm, e.k1, e.k2)
+
+
+@wp.func
+def sample_bilinear(src: wp.array2d(dtype=wp.vec3), eye: int, cols: int, rows: int, tx: float, ty: float, wrap_rows: int):
+    """Bilinear tap at texel coordinates (tx, ty) of one eye (texel centres at integers).
+    Columns clamp; rows clamp or wrap (the log-polar angle), so theta = 0 blends first and last rows."""
+    tx = wp.clamp(tx, 0.0, float(cols - 1))
+    if wrap_rows == 0:
+        ty = wp.clamp(ty, 0.0, float(rows - 1))
+    x0 = int(wp.floor(tx))
+    y0 = int(wp.floor(ty))
+    fx = tx - float(x0)
+    fy = ty - float(y0)
+    x1 = wp.min(x0 + 1, cols - 1)
+    y1 = y0 + 1
+    if wrap_rows != 0:
+        y0 = (y0 % rows + rows) % rows
+        y1 = (y1 % rows + rows) % rows
+    else:
+        y1 = wp.min(y1, rows - 1)
+    o = eye * cols
+    top = src[y0, o + x0] * (1.0 - fx) + src[y0, o + x1] * fx
+    bot = src[y1, o + x0] * (1.0 - fx) + src[y1, o + x1] * fx
+    return top * (1.0 - fy) + bot * fy
+
+
+@wp.kernel
+def resolve_display(
+    eyes: wp.array(dtype=EyeParams),
+    mode: int,
+    cols: int,
+    rows: int,
+    width: int,
+    color: wp.array2d(dtype=wp.vec3),
+    out: wp.array2d(dtype=wp.uint32),
+):
+    """InversePolarPass: per display pixel, lens warp then a bilinear lookup in the shaded buffer,
+    sRGB-encoded to RGBA8. With foveation off it is an identity copy (bilinear only under a lens)."""
+    row, c = wp.tid()
+    eye = c / width
+    e = eyes[eye]
+    q = display_source(float(c - eye * width) + 0.5, float(row) + 0.5, e)
+    if q[0] < 0.0 or q[0] > e.width or q[1] < 0.0 or q[1] > e.height:
+        out[row, c] = OPAQUE  # outside the rendered field: black
+        return
+    rgb = wp.vec3()
+    if mode == MODE_CARTESIAN:
+        rgb = sample_bilinear(color, eye, cols, rows, q[0] - 0.5, q[1] - 0.5, 0)
+    else:
+        t = wp_display_to_buffer(q[0], q[1], e.bw, e.bh, e.L, e.alpha, e.gaze)
+        rgb = sample_bilinear(color, eye, cols, rows, t[0] - 0.5, t[1] - 0.5, 1)
+    out[row, c] = pack_rgba8(rgb)
+
+
+@wp.func
+def nearest_texel(mode: int, e: EyeParams, x: float, y: float, cols: int, rows: int):
+    t = wp.vec2(x, y)
+    if mode == MODE_LOGPOLAR:
+        t = wp_display_to_buffer(x, y, e.bw, e.bh, e.L, e.alpha, e.gaze)
+    i = wp.clamp(int(wp.floor(t[0])), 0, cols - 1)
+    j = int(wp.floor(t[1]))
+    if mode == MODE_LOGPOLAR:
+        j = (j % rows + rows) % rows
+    else:
+        j = wp.clamp(j, 0, rows - 1)
+    return wp.vec2i(i, j)
+
+
+@wp.kernel
+def resample_aovs(
+    eyes: wp.array(dtype=EyeParams),
+    mode: int,
+    cols: int,
+    rows: int,
+    width: int,
+    position: wp.array2d(dtype=wp.vec3),
+    normal: wp.array2d(dtype=wp.vec3),
+    albedo: wp.array2d(dtype=wp.vec3),
+    depth: wp.array2d(dtype=float),
+    material: wp.array2d(dtype=wp.int32),
+    out_position: wp.array2d(dtype=wp.vec3),
+    out_normal: wp.array2d(dtype=wp.vec3),
+    out_albedo: wp.array2d(dtype=wp.vec3),
+    out_depth: wp.array2d(dtype=float),
+    out_material: wp.array2d(dtype=wp.int32),
+):
+    """ResampleAovPass: G-buffer -> display layout, nearest texel (blending depths or normals
+    across an edge would invent geometry). Not part of the frame's hot path."""
+    row, c = wp.tid()
+    eye = c / width
+    e = eyes[eye]
+    t = nearest_texel(mode, e, float(c - eye * width) + 0.5, float(row) + 0.5, cols, rows)
+    s = eye * cols + t[0]
+    j = t[1]
+    out_position[row, c] = position[j, s]
+    out_normal[row, c] = normal[j, s]
+    out_albedo[row, c] = albedo[j, s]
+    out_depth[row, c] = depth[j, s]
+    out_material[row, c] = material[j, s]

@@ -1,0 +1,588 @@
+"""The frame: wires the passes together, owns every device buffer, and renders stereo frames.
+
+    renderer = Renderer(load_scene("room.glb"), preset="quest3", foveation=Foveation(ratio=0.25))
+    frame = renderer.render(gaze=(0.5, 0.4))
+    frame.image            # (H, 2W, 3) uint8 sRGB, left eye on the left
+    frame.aov("depth")     # (H, 2W, 1) float32, display layout
+
+Buffers are allocated once per configuration; a frame is a handful of launches (captured into a
+CUDA graph on the GPU) plus one small host-to-device copy of the two eyes' parameters.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import sys
+import tempfile
+import time
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+import warp as wp
+
+from . import __version__
+from .camera import DEFAULT_IPD, Eye, HeadPose, get_preset, stereo_eyes
+from .errors import FovrayError
+from .foveation import (
+    buffer_size,
+    check_alpha,
+    check_gaze,
+    check_ratio,
+    fit_alpha_to_acuity,
+    lens_coefficients,
+    log_max_radius,
+)
+from .passes import (
+    LIGHT_DIRECTIONAL,
+    LIGHT_POINT,
+    MODE_CARTESIAN,
+    MODE_LOGPOLAR,
+    EyeParams,
+    Geometry,
+    Light,
+    blur_logpolar,
+    resample_aovs,
+    resolve_display,
+    shade_lambert,
+    trace_gbuffer,
+)
+from .scene import Scene
+
+wp.config.quiet = True
+
+FOVEA_DEG = 5.0  # the periphery blur starts outside this visual angle from the gaze
+BVH_CHOICES = ("auto", "sah", "median", "lbvh", "cubql")
+AOV_NAMES = ("depth", "normal", "albedo", "position", "material", "color")
+PASS_NAMES = ("gbuffer", "shade", "blur", "inverse")
+
+
+# ---------------------------------------------------------------------------------------------
+# Settings
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass
+class Foveation:
+    """Log-polar foveation settings (DESIGN.md). enabled=False renders the full-resolution reference.
+
+    Defaults are for a headset user: a quarter of the display's rays, alpha chosen from the MAR
+    acuity model (it keeps the sample spacing under MAR/2 at this ratio on Quest-class headsets),
+    a gentle periphery blur against aliasing, and no lens warp (headset runtimes apply their own).
+    """
+
+    enabled: bool = True
+    ratio: float = 0.25
+    alpha: float | str = "mar"
+    blur: float = 1.0  # Gaussian sigma in texels at the buffer's outer edge; 0 = off
+    lens: str | tuple[float, float] = "none"
+    buffer: tuple[int, int] | None = None  # explicit (w, h) per eye; overrides ratio
+
+    def validate(self) -> None:
+        if self.buffer is not None:
+            w, h = self.buffer
+            if not (isinstance(w, int) and isinstance(h, int) and 2 <= w <= 16384 and 2 <= h <= 16384):
+                raise FovrayError(f"log-polar buffer {self.buffer!r} is not usable: allowed integers 2..16384")
+        else:
+            check_ratio(self.ratio)
+        if self.alpha != "mar":
+            check_alpha(self.alpha)
+        if not (isinstance(self.blur, (int, float)) and math.isfinite(self.blur) and 0.0 <= self.blur <= 8.0):
+            raise FovrayError(f"blur {self.blur!r} is out of range: allowed 0 (off) to 8 texels")
+        lens_coefficients(self.lens)
+
+
+def select_device(name: str = "auto", notice=sys.stderr) -> str:
+    """'auto' | 'cpu' | 'cuda' | 'cuda:N'. Without a GPU, CUDA requests fall back to the CPU, with a notice."""
+    if not isinstance(name, str) or not re.fullmatch(r"auto|cpu|cuda(:\d+)?", name):
+        raise FovrayError(f"device {name!r} is unknown: allowed auto, cpu, cuda, cuda:N")
+    wp.init()
+    if name == "cpu":
+        return "cpu"
+    count = wp.get_cuda_device_count()
+    if count == 0:
+        if notice is not None:
+            print("fovray: no CUDA GPU found; rendering on the CPU (slow: keep resolutions small)", file=notice)
+        return "cpu"
+    if name in ("auto", "cuda"):
+        return "cuda:0"
+    index = int(name.split(":")[1])
+    if index >= count:
+        raise FovrayError(f"device {name!r} does not exist: allowed cuda:0..cuda:{count - 1}, cpu or auto")
+    return name
+
+
+# ---------------------------------------------------------------------------------------------
+# Frame: the outputs of one render
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass
+class Frame:
+    renderer: "Renderer"
+    index: int
+    eyes: list[Eye]
+    gaze_px: list[tuple[float, float]]
+    L: list[float]
+    timings_ms: dict[str, float] = field(default_factory=dict)
+    _cache: dict = field(default_factory=dict, repr=False)
+
+    def _live(self):
+        if self.index != self.renderer.frame_index:
+            raise FovrayError(
+                f"frame {self.index} was overwritten by frame {self.renderer.frame_index}: "
+                "read a frame's outputs before rendering the next one"
+            )
+        return self.renderer
+
+    @property
+    def display(self) -> wp.array:
+        """(H, 2W) uint32 RGBA8 on the device, no host copy (for interop)."""
+        return self._live().buffers["display"]
+
+    @property
+    def image(self) -> np.ndarray:
+        """(H, 2W, 3) uint8 sRGB, left eye on the left."""
+        if "image" not in self._cache:
+            rgba = self._live().buffers["display"].numpy().view(np.uint8).reshape(*self.display.shape, 4)
+            self._cache["image"] = np.ascontiguousarray(rgba[..., :3])
+        return self._cache["image"]
+
+    @property
+    def rays(self) -> dict[str, int]:
+        """Rays actually traced this frame (texels off the display are not traced)."""
+        if "rays" not in self._cache:
+            b = self._live().buffers
+            self._cache["rays"] = {
+                "primary": int(b["primary_rays"].numpy().sum()),
+                "shadow": int(b["shadow_rays"].numpy().sum()),
+            }
+        return self._cache["rays"]
+
+    def lp_aov(self, name: str) -> np.ndarray:
+        """Buffer-layout AOV (h, 2w, C): the log-polar (or Cartesian) G-buffer as traced."""
+        r = self._live()
+        src = {"depth": "depth", "normal": "normal", "albedo": "albedo", "position": "position",
+               "material": "material", "color": "color"}
+        if name not in src:
+            raise FovrayError(f"AOV {name!r} is unknown: allowed {', '.join(AOV_NAMES)}")
+        a = r.buffers[src[name]].numpy()
+        return _channels(a)
+
+    def aov(self, name: str) -> np.ndarray:
+        """Display-layout AOV (H, 2W, C) float32 (material int32): depth = distance along the ray
+        (inf for misses), position = world hit (NaN for misses). Nearest texel under foveation."""
+        if name not in AOV_NAMES:
+            raise FovrayError(f"AOV {name!r} is unknown: allowed {', '.join(AOV_NAMES)}")
+        if name == "color":
+            return srgb_to_linear(self.image)
+        if "aovs" not in self._cache:
+            self._cache["aovs"] = self._live()._resample_aovs()
+        return self._cache["aovs"][name]
+
+    def sidecar(self) -> dict:
+        r = self._live()
+        d = {
+            "fovray": __version__,
+            "eyes": [e.to_json() for e in self.eyes],
+            "ipd": r.ipd,
+            "preset": r.preset,
+            "scene": r.scene_summary,
+            "lights": [lt.to_json() for lt in r.scene.lights],
+            "device": r.device,
+            "bvh": r.bvh,
+            "rays": self.rays,
+            "timings_ms": self.timings_ms,
+            "display": [2 * r.width, r.height],
+            "foveation": r.foveation_json(self),
+        }
+        return d
+
+    def save(self, path: str | os.PathLike, aovs: tuple[str, ...] = (), protect: tuple = ()) -> list[Path]:
+        """Write PNG + JSON sidecar (+ AOV .npy files), each whole or not at all. Returns the paths."""
+        from PIL import Image
+
+        path = Path(path)
+        if path.suffix.lower() != ".png":
+            raise FovrayError(f"output {str(path)!r} must end in .png")
+        for name in aovs:
+            if name not in AOV_NAMES:
+                raise FovrayError(f"AOV {name!r} is unknown: allowed {', '.join(AOV_NAMES)}")
+        stem = path.with_suffix("")
+        outputs = {path: ("png", self.image), path.with_suffix(".json"): ("json", self.sidecar())}
+        foveated = self.renderer.foveation.enabled
+        for name in aovs:
+            outputs[Path(f"{stem}.{name}.npy")] = ("npy", self.aov(name))
+            if foveated:
+                outputs[Path(f"{stem}.lp.{name}.npy")] = ("npy", self.lp_aov(name))
+        protected = {Path(p).resolve() for p in protect if p}
+        for p in outputs:
+            if p.resolve() in protected:
+                raise FovrayError(f"output {str(p)!r} would overwrite an input file: choose another --out")
+        if not path.parent.exists():
+            raise FovrayError(f"output folder {str(path.parent)!r} does not exist")
+        for p, (kind, data) in outputs.items():
+            _write_atomic(p, kind, data, Image)
+        return list(outputs)
+
+
+def _write_atomic(path: Path, kind: str, data, Image) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            if kind == "png":
+                Image.fromarray(data).save(f, format="PNG")
+            elif kind == "json":
+                f.write(json.dumps(data, indent=1, default=_json_default).encode())
+            else:
+                np.save(f, data)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _json_default(o):
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(type(o))
+
+
+def _channels(a: np.ndarray) -> np.ndarray:
+    a = np.asarray(a)
+    return a[..., None] if a.ndim == 2 else a
+
+
+def srgb_to_linear(img: np.ndarray) -> np.ndarray:
+    c = img.astype(np.float32) / 255.0
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4).astype(np.float32)
+
+
+# ---------------------------------------------------------------------------------------------
+# Renderer
+# ---------------------------------------------------------------------------------------------
+
+
+class Renderer:
+    """Owns the device scene and buffers; renders stereo frames for a head pose and gaze."""
+
+    def __init__(
+        self,
+        scene: Scene,
+        *,
+        width: int | None = None,
+        height: int | None = None,
+        preset: str | None = None,
+        vfov_deg: float | None = None,
+        ipd: float = DEFAULT_IPD,
+        device: str = "auto",
+        bvh: str = "auto",
+        foveation: Foveation | None = None,
+        ambient: float = 0.05,
+        background: tuple[float, float, float] = (0.02, 0.02, 0.025),
+        use_graph: bool = True,
+        notice=sys.stderr,
+    ):
+        self.scene = scene
+        self.notice = notice
+        self.preset = preset
+        if preset is not None:
+            p = get_preset(preset)
+            width, height, vfov_deg = width or p.width, height or p.height, vfov_deg or p.vfov_deg
+        cam = scene.camera
+        if width is None and height is None:
+            width = 640
+        aspect = (cam.aspect if cam and cam.aspect else 4.0 / 3.0)
+        if width is None:
+            width = max(8, round(height * aspect))
+        if height is None:
+            height = max(8, round(width / aspect))
+        self.width, self.height = int(width), int(height)
+        self.vfov_deg = float(vfov_deg if vfov_deg is not None else (cam.vfov_deg if cam else 45.0))
+        self.ipd = float(ipd)
+        self.head = HeadPose.from_spec(cam) if cam else None
+        self.ambient = float(ambient)
+        self.background = wp.vec3(*background)
+        self.foveation = foveation or Foveation()
+        self.foveation.validate()
+        # validates resolution, fov and ipd before any device work
+        stereo_eyes(self.head or HeadPose(np.zeros(3), np.array([0, 0, -1.0]), np.array([0, 1.0, 0])),
+                    self.ipd, self.vfov_deg, self.width, self.height)
+        if bvh not in BVH_CHOICES:
+            raise FovrayError(f"bvh {bvh!r} is unknown: allowed {', '.join(BVH_CHOICES)}")
+        self.device = select_device(device, notice)
+        self.is_cuda = self.device.startswith("cuda")
+        self.use_graph = use_graph and self.is_cuda
+        self.frame_index = 0
+        self.buffers: dict[str, wp.array] = {}
+        self._graph = None
+        self._upload_scene(bvh)
+        self._configure()
+
+    # -- set-up --------------------------------------------------------------------------------
+
+    def _upload_scene(self, bvh: str) -> None:
+        s = self.scene
+        lo, hi = s.bounds
+        diag = float(np.linalg.norm(hi - lo)) or 1.0
+        self.scene_summary = {"path": s.path, "name": s.name, "triangles": s.triangle_count,
+                              "bounds": [lo.tolist(), hi.tolist()]}
+        self.eps = 1e-4 * diag
+        with wp.ScopedDevice(self.device):
+            points = wp.array(s.vertices.astype(np.float32), dtype=wp.vec3)
+            indices = wp.array(s.indices.astype(np.int32).ravel(), dtype=wp.int32)
+            # cuBQL traverses ~1.15-1.4x faster than SAH on an H100 (measured with 1M triangles)
+            choice = bvh if bvh != "auto" else ("cubql" if self.is_cuda else "sah")
+            t0 = time.perf_counter()
+            try:
+                self.mesh = wp.Mesh(points=points, indices=indices, bvh_constructor=choice)
+            except RuntimeError as exc:
+                if bvh != "auto":
+                    raise FovrayError(f"bvh {bvh!r} failed on {self.device}: {exc}") from None
+                choice = "sah"
+                self.mesh = wp.Mesh(points=points, indices=indices, bvh_constructor=choice)
+            self.bvh = {"builder": choice, "build_ms": round((time.perf_counter() - t0) * 1e3, 3)}
+            g = Geometry()
+            g.mesh = self.mesh.id
+            g.indices = indices
+            nv = len(s.vertices)
+            g.has_normals = int(s.normals is not None)
+            g.normals = wp.array(s.normals if s.normals is not None else np.zeros((1, 3)), dtype=wp.vec3)
+            g.has_uvs = int(s.uvs is not None)
+            g.uvs = wp.array(s.uvs if s.uvs is not None else np.zeros((1, 2)), dtype=wp.vec2)
+            g.tri_material = wp.array(s.tri_material.astype(np.int32), dtype=wp.int32)
+            g.base_color = wp.array(np.array([m.base_color for m in s.materials], np.float32), dtype=wp.vec4)
+            g.tex_id = wp.array(np.array([m.texture for m in s.materials], np.int32), dtype=wp.int32)
+            info, texels, offset = [], [], 0
+            for t in s.textures:
+                info.append((offset, t.shape[1], t.shape[0]))
+                texels.append(t.reshape(-1, 4))
+                offset += t.shape[0] * t.shape[1]
+            g.tex_info = wp.array(np.array(info or [(0, 1, 1)], np.int32), dtype=wp.vec3i)
+            g.texels = wp.array(np.concatenate(texels) if texels else np.ones((1, 4)), dtype=wp.vec4)
+            self.geometry = g
+            self._keep = (points, indices, nv)  # the mesh references these arrays
+            lights = []
+            for lt in s.lights:
+                L = Light()
+                L.intensity = wp.vec3(*lt.intensity)
+                if lt.kind == "point":
+                    L.kind, L.position = LIGHT_POINT, wp.vec3(*lt.position)
+                else:
+                    d = -np.asarray(lt.direction, float)
+                    L.kind, L.to_light = LIGHT_DIRECTIONAL, wp.vec3(*(d / np.linalg.norm(d)))
+                lights.append(L)
+            self.num_lights = len(lights)
+            self.lights = wp.array(lights or [Light()], dtype=Light)
+            self.params_host = wp.zeros(2, dtype=EyeParams, device="cpu", pinned=self.is_cuda)
+            self.params = wp.zeros(2, dtype=EyeParams)
+        centre = 0.5 * (lo + hi)
+        reach = diag + (float(np.linalg.norm(self.head.position - centre)) if self.head else diag)
+        self.max_t = 2.0 * reach
+
+    def set_foveation(self, foveation: Foveation) -> None:
+        """Change foveation settings; buffers are reallocated only when their size changes."""
+        foveation.validate()
+        self.foveation = foveation
+        self._configure()
+
+    def _configure(self) -> None:
+        f = self.foveation
+        self.mode = MODE_LOGPOLAR if f.enabled else MODE_CARTESIAN
+        if f.enabled:
+            self.cols, self.rows = f.buffer or buffer_size(self.width, self.height, f.ratio)
+        else:
+            self.cols, self.rows = self.width, self.height
+        self.k1, self.k2 = lens_coefficients(f.lens)
+        self.mar_fit = None
+        if f.enabled and f.alpha == "mar":
+            ratio = self.cols * self.rows / (self.width * self.height)
+            self.mar_fit = fit_alpha_to_acuity(self.width, self.height, self.vfov_deg, ratio,
+                                               (0.5 * self.width, 0.5 * self.height))
+            self.alpha = self.mar_fit.alpha
+        else:
+            self.alpha = float(f.alpha) if f.enabled else 1.0
+        self._allocate()
+        self._graph = None
+
+    def _allocate(self) -> None:
+        shape = (self.rows, 2 * self.cols)
+        want = {
+            "position": (shape, wp.vec3), "normal": (shape, wp.vec3), "albedo": (shape, wp.vec3),
+            "depth": (shape, float), "material": (shape, wp.int32), "color": (shape, wp.vec3),
+            "color_tmp": (shape, wp.vec3), "primary_rays": ((self.rows,), wp.int32),
+            "shadow_rays": ((self.rows,), wp.int32), "display": ((self.height, 2 * self.width), wp.uint32),
+        }
+        for name, (shp, dtype) in want.items():
+            old = self.buffers.get(name)
+            if old is None or old.shape != shp:
+                self.buffers[name] = wp.zeros(shp, dtype=dtype, device=self.device)
+
+    # -- per frame -----------------------------------------------------------------------------
+
+    def eyes_for(self, head: HeadPose | None = None) -> list[Eye]:
+        head = head or self.head
+        if head is None:
+            raise FovrayError("no head pose: the scene has no camera; pass head=HeadPose(...)")
+        return stereo_eyes(head, self.ipd, self.vfov_deg, self.width, self.height)
+
+    def gaze_pixels(self, eyes: list[Eye], gaze=None, fixate=None) -> list[tuple[float, float]]:
+        """Per-eye gaze in display pixels from: None (centre), (x, y) normalised for both eyes,
+        ((xl, yl), (xr, yr)) normalised per eye, or `fixate`, a world point both eyes look at."""
+        W, H = self.width, self.height
+        if fixate is not None:
+            if gaze is not None:
+                raise FovrayError("give either a gaze or a fixation point, not both")
+            out = []
+            for e in eyes:
+                x, y, z = e.project(fixate)
+                if not z > 0:
+                    raise FovrayError(f"fixation point {list(map(float, fixate))} is behind the {e.name} eye")
+                check_gaze((x, y), W, H, f"fixation point {list(map(float, fixate))} seen by the {e.name} eye at")
+                out.append((x, y))
+            return out
+        if gaze is None:
+            return [(0.5 * W, 0.5 * H)] * 2
+        g = np.asarray(gaze, dtype=np.float64)
+        if g.shape == (2,):
+            g = np.stack([g, g])
+        if g.shape != (2, 2):
+            raise FovrayError(f"gaze {gaze!r} is not usable: allowed (x, y) or ((xl, yl), (xr, yr)), normalised 0..1")
+        out = []
+        for e, (gx, gy) in zip(eyes, g):
+            if not (np.isfinite(gx) and np.isfinite(gy) and 0.0 <= gx <= 1.0 and 0.0 <= gy <= 1.0):
+                raise FovrayError(f"{e.name} gaze ({gx:g}, {gy:g}) is off the display: allowed 0 <= x, y <= 1 (normalised)")
+            out.append((gx * W, gy * H))
+        return out
+
+    def _fill_params(self, eyes: list[Eye], gaze_px, Ls) -> None:
+        if self.is_cuda:
+            wp.synchronize_device(self.device)  # the last frame's copy has read the host buffer
+        host = self.params_host.numpy()
+        s_fovea = []
+        for i, (e, g, L) in enumerate(zip(eyes, gaze_px, Ls)):
+            h = host[i]
+            h["origin"], h["forward"], h["right"], h["up"] = e.position, e.forward, e.right, e.up
+            h["inv_focal"] = 1.0 / e.focal_px
+            h["width"], h["height"] = self.width, self.height
+            h["gaze"], h["L"] = g, L
+            h["alpha"], h["inv_alpha"] = self.alpha, 1.0 / self.alpha
+            h["bw"], h["bh"] = self.cols, self.rows
+            r_f = e.focal_px * math.tan(math.radians(FOVEA_DEG))
+            h["s_fovea"] = min(1.0, max(0.0, math.log(max(r_f, 1.0)) / L) ** self.alpha)
+            h["k1"], h["k2"], h["lens_norm"] = self.k1, self.k2, 0.5 * self.width
+            s_fovea.append(float(h["s_fovea"]))
+        wp.copy(self.params, self.params_host)
+
+    def _passes(self, mark=None) -> None:
+        """The frame's launches, in order; `mark(name)` is called after each pass (for timing)."""
+        b, g, dim = self.buffers, self.geometry, (self.rows, 2 * self.cols)
+        dev = self.device
+        b["primary_rays"].zero_()
+        b["shadow_rays"].zero_()
+        wp.launch(trace_gbuffer, dim=dim, device=dev,
+                  inputs=[g, self.params, self.mode, self.cols, self.max_t],
+                  outputs=[b["position"], b["normal"], b["albedo"], b["depth"], b["material"], b["primary_rays"]])
+        mark and mark("gbuffer")
+        wp.launch(shade_lambert, dim=dim, device=dev,
+                  inputs=[self.mesh.id, self.lights, self.num_lights, self.ambient, self.background, self.eps,
+                          self.max_t, b["position"], b["normal"], b["albedo"], b["material"]],
+                  outputs=[b["color"], b["shadow_rays"]])
+        mark and mark("shade")
+        if self.mode == MODE_LOGPOLAR and self.foveation.blur > 0:
+            for along_v, src, dst in ((0, "color", "color_tmp"), (1, "color_tmp", "color")):
+                wp.launch(blur_logpolar, dim=dim, device=dev,
+                          inputs=[self.params, self.cols, float(self.foveation.blur), along_v, b["material"], b[src]],
+                          outputs=[b[dst]])
+            mark and mark("blur")
+        wp.launch(resolve_display, dim=(self.height, 2 * self.width), device=dev,
+                  inputs=[self.params, self.mode, self.cols, self.rows, self.width, b["color"]],
+                  outputs=[b["display"]])
+        mark and mark("inverse")
+
+    def render(self, head: HeadPose | None = None, gaze=None, fixate=None, profile: bool = False) -> Frame:
+        """Render one stereo frame. `profile=True` times each pass (synchronising between passes)."""
+        eyes = self.eyes_for(head)
+        gaze_px = self.gaze_pixels(eyes, gaze, fixate)
+        Ls = [log_max_radius(self.width, self.height, g) for g in gaze_px]
+        self._fill_params(eyes, gaze_px, Ls)
+        timings: dict[str, float] = {}
+        if profile:
+            self._profiled(timings)
+        elif self.use_graph:
+            if self._graph is None:
+                self._passes()  # loads the modules before capture
+                with wp.ScopedCapture(device=self.device) as cap:
+                    self._passes()
+                self._graph = cap.graph
+            wp.capture_launch(self._graph)
+        else:
+            self._passes()
+        self.frame_index += 1
+        return Frame(self, self.frame_index, eyes, gaze_px, Ls, timings)
+
+    def _profiled(self, timings: dict) -> None:
+        if self.is_cuda:
+            events = [wp.Event(self.device, enable_timing=True)]
+            names = []
+            wp.record_event(events[0])
+
+            def mark(name):
+                ev = wp.Event(self.device, enable_timing=True)
+                wp.record_event(ev)
+                events.append(ev)
+                names.append(name)
+
+            self._passes(mark)
+            wp.synchronize_event(events[-1])
+            for n, a, b in zip(names, events, events[1:]):
+                timings[n] = wp.get_event_elapsed_time(a, b)
+        else:
+            t = [time.perf_counter()]
+
+            def mark(name):
+                wp.synchronize_device(self.device)
+                now = time.perf_counter()
+                timings[name] = (now - t[0]) * 1e3
+                t[0] = now
+
+            self._passes(mark)
+        timings["frame"] = sum(timings.values())
+
+    def _resample_aovs(self) -> dict[str, np.ndarray]:
+        b, shape = self.buffers, (self.height, 2 * self.width)
+        outs = {n: wp.zeros(shape, dtype=b[n].dtype, device=self.device)
+                for n in ("position", "normal", "albedo", "depth", "material")}
+        wp.launch(resample_aovs, dim=shape, device=self.device,
+                  inputs=[self.params, self.mode, self.cols, self.rows, self.width, b["position"], b["normal"],
+                          b["albedo"], b["depth"], b["material"]],
+                  outputs=[outs[n] for n in ("position", "normal", "albedo", "depth", "material")])
+        res = {n: _channels(a.numpy()) for n, a in outs.items()}
+        miss = res["material"][..., 0] < 0
+        res["position"][miss] = np.nan
+        res["depth"][miss] = np.inf
+        return res
+
+    def foveation_json(self, frame: Frame) -> dict:
+        f = self.foveation
+        d = {
+            "enabled": f.enabled,
+            "ratio": (self.cols * self.rows) / (self.width * self.height) if f.enabled else 1.0,
+            "requested_ratio": f.ratio if f.enabled and f.buffer is None else None,
+            "alpha": self.alpha if f.enabled else None,
+            "alpha_source": ("mar" if f.alpha == "mar" else "given") if f.enabled else None,
+            "buffer": [self.cols, self.rows],
+            "L": frame.L,
+            "gaze_px": [list(g) for g in frame.gaze_px],
+            "lens": {"name": f.lens if isinstance(f.lens, str) else "custom", "k1": self.k1, "k2": self.k2},
+            "blur": f.blur if f.enabled else 0.0,
+        }
+        if self.mar_fit is not None:
+            d["mar"] = {"min_ratio": self.mar_fit.min_ratio, "violation": self.mar_fit.violation}
+        return d
