@@ -52,8 +52,6 @@ from .passes import (
 )
 from .scene import Scene
 
-wp.config.quiet = True
-
 FOVEA_DEG = 5.0  # the periphery blur starts outside this visual angle from the gaze
 BVH_CHOICES = ("auto", "sah", "median", "lbvh", "cubql")
 AOV_NAMES = ("depth", "normal", "albedo", "position", "material", "color")
@@ -95,11 +93,24 @@ class Foveation:
         lens_coefficients(self.lens)
 
 
+def _init_warp_quietly() -> None:
+    """wp.init() prints a banner and, without a driver, a native warning: we say it in one line."""
+    sys.stderr.flush()
+    saved, null = os.dup(2), os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(null, 2)
+        wp.init()
+    finally:
+        os.dup2(saved, 2)
+        os.close(null)
+        os.close(saved)
+
+
 def select_device(name: str = "auto", notice=sys.stderr) -> str:
     """'auto' | 'cpu' | 'cuda' | 'cuda:N'. Without a GPU, CUDA requests fall back to the CPU, with a notice."""
     if not isinstance(name, str) or not re.fullmatch(r"auto|cpu|cuda(:\d+)?", name):
         raise FovrayError(f"device {name!r} is unknown: allowed auto, cpu, cuda, cuda:N")
-    wp.init()
+    _init_warp_quietly()
     if name == "cpu":
         return "cpu"
     count = wp.get_cuda_device_count()
