@@ -1,0 +1,95 @@
+"""Steady-state timing: full resolution and foveated settings in one run, on one renderer.
+
+Per pass: the median over N profiled frames (CUDA events between passes). Per frame: N frames
+replayed back to back (CUDA graph on the GPU) between two events, divided by N; that is the
+number a headset's frame budget is compared with.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from dataclasses import replace
+
+import warp as wp
+
+from .pipeline import PASS_NAMES, Foveation, Renderer
+
+
+def _frame_ms(renderer: Renderer, frames: int, gaze) -> float:
+    if renderer.is_cuda:
+        start, end = wp.Event(renderer.device, enable_timing=True), wp.Event(renderer.device, enable_timing=True)
+        wp.record_event(start)
+        for _ in range(frames):
+            renderer.render(gaze=gaze)
+        wp.record_event(end)
+        wp.synchronize_event(end)
+        return wp.get_event_elapsed_time(start, end) / frames
+    t = time.perf_counter()
+    for _ in range(frames):
+        renderer.render(gaze=gaze)
+    wp.synchronize_device(renderer.device)
+    return (time.perf_counter() - t) * 1e3 / frames
+
+
+def bench_settings(renderer: Renderer, settings: list[tuple[str, Foveation]], frames: int = 20,
+                   warmup: int = 3, gaze=None) -> list[dict]:
+    """Time each (label, Foveation); the first with enabled=False is the full-resolution baseline."""
+    rows = []
+    for label, fov in settings:
+        renderer.set_foveation(fov)
+        for _ in range(warmup):
+            renderer.render(gaze=gaze)
+        profiled = [renderer.render(gaze=gaze, profile=True) for _ in range(max(1, frames // 2))]
+        passes = {p: statistics.median(f.timings_ms[p] for f in profiled) for p in PASS_NAMES
+                  if p in profiled[0].timings_ms}
+        frame = renderer.render(gaze=gaze)
+        rays = frame.rays
+        fovj = renderer.foveation_json(frame)
+        ms = _frame_ms(renderer, frames, gaze)
+        rows.append({
+            "label": label,
+            "foveated": fov.enabled,
+            "ratio": fovj["ratio"],
+            "alpha": fovj["alpha"],
+            "buffer": fovj["buffer"],
+            "blur": fovj["blur"],
+            "passes_ms": passes,
+            "frame_ms": ms,
+            "fps": 1e3 / ms,
+            "rays": rays,
+            "mrays_per_s": (rays["primary"] + rays["shadow"]) / ms / 1e3,
+        })
+    base = next((r for r in rows if not r["foveated"]), None)
+    for r in rows:
+        if base is not None:
+            r["speedup"] = base["frame_ms"] / r["frame_ms"]
+            r["ideal"] = 1.0 / r["ratio"]
+            r["share_of_ideal"] = r["speedup"] / r["ideal"]
+            r["ray_fraction"] = r["rays"]["primary"] / max(1, base["rays"]["primary"])
+    return rows
+
+
+def default_settings(fov: Foveation, ratios: list[float] | None) -> list[tuple[str, Foveation]]:
+    settings = [("full", replace(fov, enabled=False))]
+    for ratio in ratios or [fov.ratio]:
+        settings.append((f"ratio {ratio:g}", replace(fov, enabled=True, ratio=ratio, buffer=None)))
+    return settings
+
+
+def format_table(rows: list[dict], header: dict) -> str:
+    lines = [
+        f"scene {header['scene']} | {header['triangles']} triangles | {header['display']} "
+        f"| device {header['device']} | bvh {header['bvh']} | {header['frames']} frames",
+        f"{'setting':<12} {'buffer':>11} {'alpha':>5} " + " ".join(f"{p:>8}" for p in PASS_NAMES)
+        + f" {'frame ms':>9} {'fps':>7} {'Mrays/s':>8} {'speedup':>8} {'ideal':>6} {'share':>6}",
+    ]
+    for r in rows:
+        alpha = "-" if r["alpha"] is None else f"{r['alpha']:.2f}"
+        cells = " ".join(f"{r['passes_ms'][p]:8.3f}" if p in r["passes_ms"] else f"{'-':>8}" for p in PASS_NAMES)
+        lines.append(
+            f"{r['label']:<12} {r['buffer'][0]:>5}x{r['buffer'][1]:<5} {alpha:>5} {cells} {r['frame_ms']:9.3f} "
+            f"{r['fps']:7.1f} {r['mrays_per_s']:8.1f} {r.get('speedup', 1):7.2f}x {r.get('ideal', 1):6.2f} "
+            f"{r.get('share_of_ideal', 1):6.2f}"
+        )
+    return "\n".join(lines)
