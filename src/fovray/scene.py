@@ -369,8 +369,11 @@ def _normalize_rows(n: np.ndarray, fallback=(0.0, 1.0, 0.0)) -> np.ndarray:
 
 def _apply_transform(M: np.ndarray, pos, idx, nrm):
     """World-space positions/normals; flips the winding when M mirrors (det < 0)."""
+    if np.array_equal(M, np.eye(4)):
+        return pos.astype(np.float64), idx, (None if nrm is None else _normalize_rows(nrm))
     A = M[:3, :3]
-    pos = pos.astype(np.float64) @ A.T + M[:3, 3]
+    with np.errstate(invalid="ignore", over="ignore"):  # NaN/inf input is reported by _check_geometry
+        pos = pos.astype(np.float64) @ A.T + M[:3, 3]
     if nrm is not None:
         try:
             N = np.linalg.inv(A).T  # normals transform with the inverse transpose
@@ -749,15 +752,15 @@ def _load_trimesh_file(p: Path, ext: str, decode_srgb: bool) -> Scene:
         items = []
         for node in loaded.graph.nodes_geometry:
             T, gname = loaded.graph[node]
-            items.append((loaded.geometry[gname], np.asarray(T, np.float64)))
+            items.append((loaded.geometry[gname], np.asarray(T, np.float64), str(gname)))
     else:
-        items = [(loaded, np.eye(4))]
+        items = [(loaded, np.eye(4), p.stem)]
     b = _Builder()
     materials: list[Material] = []
     textures: list[np.ndarray] = []
     tex_cache: dict[int, int] = {}
     grey = None
-    for geom, T in items:
+    for geom, T, gname in items:
         if not isinstance(geom, trimesh.Trimesh) or len(geom.faces) == 0:
             continue
         pos = np.asarray(geom.vertices, np.float64)
@@ -778,7 +781,12 @@ def _load_trimesh_file(p: Path, ext: str, decode_srgb: bool) -> Scene:
                 tex = tex_cache[key]
                 # OBJ map_Kd replaces Kd (as Blender and Mitsuba read it): keep only the alpha.
                 color = (1.0, 1.0, 1.0, color[3])
-            materials.append(Material(getattr(mat, "name", None) or f"material_{len(materials)}", color, tex))
+            # trimesh names OBJ materials generically ("material_0") and names each per-material
+            # geometry after its usemtl name, so prefer that.
+            mname = getattr(mat, "name", None)
+            if not mname or re.fullmatch(r"material_\d+", mname):
+                mname = gname
+            materials.append(Material(mname, color, tex))
             mat_id = len(materials) - 1
             if vis.uv is not None and len(vis.uv) == len(pos):
                 uvt = np.asarray(vis.uv, np.float32)
@@ -988,8 +996,8 @@ def default_scene() -> Scene:
 
     scene = b.build("default", materials, [])
     scene.lights = [
-        Light("point", (6.4, 6.2, 5.8), position=(0.2, 2.3, 0.0)),  # ceiling lamp, warm
-        Light("directional", (1.2, 1.24, 1.35), direction=_t3(_normalize_rows(np.array([[0.35, -0.5, -1.0]]))[0])),
+        Light("point", (5.9, 5.7, 5.35), position=(0.2, 2.3, 0.0)),  # ceiling lamp, warm
+        Light("directional", (1.1, 1.14, 1.24), direction=_t3(_normalize_rows(np.array([[0.35, -0.5, -1.0]]))[0])),
     ]
     scene.camera = CameraSpec(
         position=(0.3, 1.4, 0.6),
