@@ -7,6 +7,7 @@ number a headset's frame budget is compared with.
 
 from __future__ import annotations
 
+import math
 import statistics
 import time
 from dataclasses import replace
@@ -46,7 +47,12 @@ def bench_settings(renderer: Renderer, settings: list[tuple[str, Foveation]], fr
         frame = renderer.render(gaze=gaze)
         rays = frame.rays
         fovj = renderer.foveation_json(frame)
+        counting = renderer.count_rays
+        renderer.set_count_rays(False)  # production frames: no counters
+        for _ in range(warmup):
+            renderer.render(gaze=gaze)
         ms = _frame_ms(renderer, frames, gaze)
+        renderer.set_count_rays(counting)
         rows.append({
             "label": label,
             "foveated": fov.enabled,
@@ -68,6 +74,26 @@ def bench_settings(renderer: Renderer, settings: list[tuple[str, Foveation]], fr
             r["share_of_ideal"] = r["speedup"] / r["ideal"]
             r["ray_fraction"] = r["rays"]["primary"] / max(1, base["rays"]["primary"])
     return rows
+
+
+def uniform_equivalent(renderer: Renderer, rows: list[dict], frames: int, warmup: int) -> None:
+    """Diagnostic: for each foveated row, time a full-resolution (Cartesian) frame with the same
+    number of primary rays, spread uniformly. Its time over the foveated frame's separates the
+    cost of *where* log-polar rays go (incoherence, fovea oversampling) from how many there are."""
+    for r in rows:
+        if not r["foveated"]:
+            continue
+        s = math.sqrt(r["ray_fraction"])
+        w, h = max(8, round(renderer.width * s)), max(8, round(renderer.height * s))
+        other = Renderer(renderer.scene, width=w, height=h, vfov_deg=renderer.vfov_deg, ipd=renderer.ipd,
+                         device=renderer.device, bvh=renderer.bvh["builder"], notice=None,
+                         foveation=Foveation(enabled=False), count_rays=False)
+        other.head = renderer.head
+        for _ in range(warmup):
+            other.render()
+        frame = other.render(profile=True)
+        r["uniform_equivalent"] = {"size": [w, h], "frame_ms": _frame_ms(other, frames, None),
+                                   "passes_ms": frame.timings_ms}
 
 
 def default_settings(fov: Foveation, ratios: list[float] | None) -> list[tuple[str, Foveation]]:
@@ -92,4 +118,9 @@ def format_table(rows: list[dict], header: dict) -> str:
             f"{r['fps']:7.1f} {r['mrays_per_s']:8.1f} {r.get('speedup', 1):7.2f}x {r.get('ideal', 1):6.2f} "
             f"{r.get('share_of_ideal', 1):6.2f}"
         )
+        if "uniform_equivalent" in r:
+            u = r["uniform_equivalent"]
+            lines.append(f"{'  uniform':<12} {u['size'][0]:>5}x{u['size'][1]:<5} {'':>5} "
+                         + " ".join(f"{u['passes_ms'][p]:8.3f}" if p in u["passes_ms"] else f"{'-':>8}" for p in PASS_NAMES)
+                         + f" {u['frame_ms']:9.3f}   (same primary rays, spread uniformly)")
     return "\n".join(lines)

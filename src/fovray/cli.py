@@ -139,7 +139,7 @@ def cmd_render(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    from .bench import bench_settings, default_settings, format_table
+    from .bench import bench_settings, default_settings, format_table, uniform_equivalent
 
     if args.frames < 1 or args.frames > 10000:
         raise FovrayError(f"frames {args.frames} is out of range: allowed 1..10000")
@@ -150,12 +150,65 @@ def cmd_bench(args) -> int:
         eyes = r.eyes_for()
         gaze = [(x / r.width, y / r.height) for x, y in r.gaze_pixels(eyes, fixate=fixate)]
     rows = bench_settings(r, default_settings(r.foveation, ratios), frames=args.frames, warmup=args.warmup, gaze=gaze)
+    if args.diagnose:
+        uniform_equivalent(r, rows, args.frames, args.warmup)
     header = {"scene": scene.name, "triangles": scene.triangle_count, "display": f"2x{r.width}x{r.height}",
               "device": r.device, "bvh": r.bvh["builder"], "frames": args.frames}
+    peers = None
+    if args.peers:
+        from .peers import run_peers
+
+        peers = run_peers(r, frames=args.frames, warmup=args.warmup, gaze=gaze)
     if args.json:
-        print(json.dumps({"header": header, "bvh": r.bvh, "rows": rows}, indent=1))
+        doc = {"header": header, "bvh": r.bvh, "rows": rows}
+        if peers is not None:
+            doc["peers"] = peers
+        print(json.dumps(doc, indent=1))
     else:
         print(format_table(rows, header))
+        if peers is not None:
+            from .peers import format_peers
+
+            print()
+            print(format_peers(peers, next((row for row in rows if not row["foveated"]), None)))
+    return 0
+
+
+# ---- fovray sweep: quality and speed over a grid of settings (sweep.py) -----------------------
+
+
+def _add_sweep_parser(sub) -> None:
+    from .sweep import DEFAULT_BINS, DEFAULT_FOVEA_DEG
+
+    s = sub.add_parser("sweep", help="ratio x alpha grid: time and quality against full resolution (CSV, JSON, plots)")
+    _add_frame_args(s)
+    s.add_argument("--ratios", default="0.5,0.25,0.1", help="comma-separated ratios (default 0.5,0.25,0.1)")
+    s.add_argument("--alphas", default="1,2,4", help="comma-separated alphas >= 1 or 'mar' (default 1,2,4)")
+    s.add_argument("--blur-off-too", action="store_true", help="also measure every setting with the blur off (0)")
+    s.add_argument("--out", default="sweep", help="output folder (default ./sweep): sweep.csv, sweep.json, plots")
+    s.add_argument("--frames", type=int, default=10, help="timed frames per setting (default 10)")
+    s.add_argument("--warmup", type=int, default=2, help="warm-up frames per setting (default 2)")
+    s.add_argument("--fovea-deg", type=float, default=DEFAULT_FOVEA_DEG,
+                   help=f"fovea radius in degrees for the fovea PSNR/SSIM (default {DEFAULT_FOVEA_DEG:g})")
+    s.add_argument("--bins", type=int, default=DEFAULT_BINS, help=f"eccentricity bins (default {DEFAULT_BINS})")
+    s.add_argument("--no-progress", action="store_true", help="no progress bar")
+    s.set_defaults(func=cmd_sweep)
+
+
+def cmd_sweep(args) -> int:
+    from . import sweep
+
+    ratios, alphas = sweep.parse_ratios(args.ratios), sweep.parse_alphas(args.alphas)
+    scene, r = _renderer(args)
+    sweep.check_out_dir(args.out, protect=_inputs(scene))  # before any rendering
+    gaze, fixate = _gaze(args, scene)
+    settings = sweep.sweep_settings(ratios, alphas, blur=args.blur, blur_off_too=args.blur_off_too)
+    result = sweep.run_sweep(r, settings, gaze=gaze, fixate=fixate, frames=args.frames, warmup=args.warmup,
+                             fovea_deg=args.fovea_deg, bins=args.bins, progress=not args.no_progress,
+                             scene_name=scene.name)
+    written = sweep.write_sweep(result, args.out, protect=_inputs(scene))
+    print(sweep.format_table(result))
+    print(f"fovray: wrote {', '.join(str(p) for p in written)}")
     return 0
 
 
@@ -173,7 +226,12 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--warmup", type=int, default=5, help="warm-up frames per setting (default 5)")
     b.add_argument("--ratios", help="comma-separated foveated ratios to time (default: --ratio)")
     b.add_argument("--json", action="store_true", help="machine-readable output")
+    b.add_argument("--diagnose", action="store_true",
+                   help="also time uniform full-resolution frames with each foveated setting's ray count")
+    b.add_argument("--peers", action="store_true",
+                   help="also trace the full-resolution rays with Embree (embreex) and Mitsuba 3, if installed")
     b.set_defaults(func=cmd_bench)
+    _add_sweep_parser(sub)
     return parser
 
 

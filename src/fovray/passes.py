@@ -144,6 +144,7 @@ def trace_gbuffer(
     mode: int,
     cols: int,
     max_t: float,
+    count: int,
     position: wp.array2d(dtype=wp.vec3),
     normal: wp.array2d(dtype=wp.vec3),
     albedo: wp.array2d(dtype=wp.vec3),
@@ -166,7 +167,8 @@ def trace_gbuffer(
             depth[row, c] = wp.inf
             return
     d = eye_ray(e, p)
-    wp.atomic_add(primary_rays, row, 1)
+    if count != 0:
+        wp.atomic_add(primary_rays, row, 1)
     hit = wp.mesh_query_ray(g.mesh, e.origin, d, max_t)
     if not hit.result:
         material[row, c] = MAT_MISS
@@ -209,6 +211,7 @@ def shade_lambert(
     background: wp.vec3,
     eps: float,
     max_t: float,
+    count: int,
     position: wp.array2d(dtype=wp.vec3),
     normal: wp.array2d(dtype=wp.vec3),
     albedo: wp.array2d(dtype=wp.vec3),
@@ -238,7 +241,8 @@ def shade_lambert(
             falloff = 1.0 / (dist * dist)
         ndl = wp.dot(n, to)
         if ndl > 0.0:
-            wp.atomic_add(shadow_rays, row, 1)
+            if count != 0:
+                wp.atomic_add(shadow_rays, row, 1)
             if not wp.mesh_query_ray_anyhit(mesh, origin, to, dist - eps):
                 radiance += (ndl * falloff) * wp.cw_mul(a, lt.intensity)
     color[row, c] = radiance

@@ -166,6 +166,8 @@ class Frame:
     def rays(self) -> dict[str, int]:
         """Rays actually traced this frame (texels off the display are not traced)."""
         if "rays" not in self._cache:
+            if not self._live().count_rays:
+                return {"primary": None, "shadow": None}
             b = self._live().buffers
             self._cache["rays"] = {
                 "primary": int(b["primary_rays"].numpy().sum()),
@@ -298,6 +300,7 @@ class Renderer:
         ambient: float = 0.05,
         background: tuple[float, float, float] = (0.02, 0.02, 0.025),
         use_graph: bool = True,
+        count_rays: bool = True,
         notice=sys.stderr,
     ):
         self.scene = scene
@@ -330,6 +333,7 @@ class Renderer:
         self.device = select_device(device, notice)
         self.is_cuda = self.device.startswith("cuda")
         self.use_graph = use_graph and self.is_cuda
+        self.count_rays = count_rays  # per-row atomic counters; bench times frames with them off too
         self.frame_index = 0
         self.buffers: dict[str, wp.array] = {}
         self._graph = None
@@ -391,11 +395,19 @@ class Renderer:
                 lights.append(L)
             self.num_lights = len(lights)
             self.lights = wp.array(lights or [Light()], dtype=Light)
-            self.params_host = wp.zeros(2, dtype=EyeParams, device="cpu", pinned=self.is_cuda)
+            # Two pinned host slots, used in turn: writing one never waits on the GPU for the
+            # frame in flight, only (cheaply) on the copy issued two frames ago.
+            self._param_slots = [(wp.zeros(2, dtype=EyeParams, device="cpu", pinned=self.is_cuda),
+                                  wp.Event(self.device) if self.is_cuda else None) for _ in range(2)]
             self.params = wp.zeros(2, dtype=EyeParams)
         centre = 0.5 * (lo + hi)
         reach = diag + (float(np.linalg.norm(self.head.position - centre)) if self.head else diag)
         self.max_t = 2.0 * reach
+
+    def set_count_rays(self, on: bool) -> None:
+        if bool(on) != self.count_rays:
+            self.count_rays = bool(on)
+            self._graph = None
 
     def set_foveation(self, foveation: Foveation) -> None:
         """Change foveation settings; buffers are reallocated only when their size changes."""
@@ -473,10 +485,10 @@ class Renderer:
         return out
 
     def _fill_params(self, eyes: list[Eye], gaze_px, Ls) -> None:
-        if self.is_cuda:
-            wp.synchronize_device(self.device)  # the last frame's copy has read the host buffer
-        host = self.params_host.numpy()
-        s_fovea = []
+        slot, copied = self._param_slots[self.frame_index % 2]
+        if copied is not None:
+            wp.synchronize_event(copied)  # the copy that last read this slot is done
+        host = slot.numpy()
         for i, (e, g, L) in enumerate(zip(eyes, gaze_px, Ls)):
             h = host[i]
             h["origin"], h["forward"], h["right"], h["up"] = e.position, e.forward, e.right, e.up
@@ -488,8 +500,9 @@ class Renderer:
             r_f = e.focal_px * math.tan(math.radians(FOVEA_DEG))
             h["s_fovea"] = min(1.0, max(0.0, math.log(max(r_f, 1.0)) / L) ** self.alpha)
             h["k1"], h["k2"], h["lens_norm"] = self.k1, self.k2, 0.5 * self.width
-            s_fovea.append(float(h["s_fovea"]))
-        wp.copy(self.params, self.params_host)
+        wp.copy(self.params, slot)
+        if copied is not None:
+            wp.record_event(copied)
 
     def _passes(self, mark=None) -> None:
         """The frame's launches, in order; `mark(name)` is called after each pass (for timing)."""
@@ -498,12 +511,12 @@ class Renderer:
         b["primary_rays"].zero_()
         b["shadow_rays"].zero_()
         wp.launch(trace_gbuffer, dim=dim, device=dev,
-                  inputs=[g, self.params, self.mode, self.cols, self.max_t],
+                  inputs=[g, self.params, self.mode, self.cols, self.max_t, int(self.count_rays)],
                   outputs=[b["position"], b["normal"], b["albedo"], b["depth"], b["material"], b["primary_rays"]])
         mark and mark("gbuffer")
         wp.launch(shade_lambert, dim=dim, device=dev,
                   inputs=[self.mesh.id, self.lights, self.num_lights, self.ambient, self.background, self.eps,
-                          self.max_t, b["position"], b["normal"], b["albedo"], b["material"]],
+                          self.max_t, int(self.count_rays), b["position"], b["normal"], b["albedo"], b["material"]],
                   outputs=[b["color"], b["shadow_rays"]])
         mark and mark("shade")
         if self.mode == MODE_LOGPOLAR and self.foveation.blur > 0:
