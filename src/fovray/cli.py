@@ -31,6 +31,7 @@ def _add_frame_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--ipd", type=float, default=0.063, help="interpupillary distance in metres (default 0.063)")
     p.add_argument("--device", default="auto", help="auto, cpu, cuda or cuda:N (default auto)")
     p.add_argument("--bvh", default="auto", help="BVH builder: auto, sah, median, lbvh, cubql")
+    p.add_argument("--tile", default="8x4", help="thread tile WxH for tracing and shading, or 'none' for row order")
     p.add_argument("--camera", help="head pose 'x,y,z:x,y,z' (position:target); default the scene's camera")
     p.add_argument("--up", help="head up vector 'x,y,z' (with --camera)")
     f = p.add_argument_group("foveation")
@@ -88,6 +89,16 @@ def _gaze(args, scene):
     return None, None
 
 
+def _tile(text: str) -> tuple[int, int]:
+    if text == "none":
+        return (0, 0)
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise FovrayError(f"tile {text!r} is not usable: allowed 'WxH' (e.g. 8x4) or 'none'") from None
+    return (w, h)
+
+
 def _renderer(args):
     import numpy as np
 
@@ -97,7 +108,7 @@ def _renderer(args):
 
     scene = load_scene(args.scene)
     r = Renderer(scene, width=args.width, height=args.height, preset=args.preset, vfov_deg=args.vfov,
-                 ipd=args.ipd, device=args.device, bvh=args.bvh, foveation=_foveation(args))
+                 ipd=args.ipd, device=args.device, bvh=args.bvh, foveation=_foveation(args), tile=_tile(args.tile))
     if args.camera:
         try:
             pos, tgt = args.camera.split(":")
@@ -170,7 +181,7 @@ def cmd_bench(args) -> int:
             from .peers import format_peers
 
             print()
-            print(format_peers(peers, next((row for row in rows if not row["foveated"]), None)))
+            print(format_peers(peers, next((row for row in rows if not row["foveated"]), None), r.device))
     return 0
 
 
@@ -178,8 +189,6 @@ def cmd_bench(args) -> int:
 
 
 def _add_sweep_parser(sub) -> None:
-    from .sweep import DEFAULT_BINS, DEFAULT_FOVEA_DEG
-
     s = sub.add_parser("sweep", help="ratio x alpha grid: time and quality against full resolution (CSV, JSON, plots)")
     _add_frame_args(s)
     s.add_argument("--ratios", default="0.5,0.25,0.1", help="comma-separated ratios (default 0.5,0.25,0.1)")
@@ -188,9 +197,8 @@ def _add_sweep_parser(sub) -> None:
     s.add_argument("--out", default="sweep", help="output folder (default ./sweep): sweep.csv, sweep.json, plots")
     s.add_argument("--frames", type=int, default=10, help="timed frames per setting (default 10)")
     s.add_argument("--warmup", type=int, default=2, help="warm-up frames per setting (default 2)")
-    s.add_argument("--fovea-deg", type=float, default=DEFAULT_FOVEA_DEG,
-                   help=f"fovea radius in degrees for the fovea PSNR/SSIM (default {DEFAULT_FOVEA_DEG:g})")
-    s.add_argument("--bins", type=int, default=DEFAULT_BINS, help=f"eccentricity bins (default {DEFAULT_BINS})")
+    s.add_argument("--fovea-deg", type=float, default=5.0, help="fovea radius in degrees for the fovea PSNR/SSIM (default 5)")
+    s.add_argument("--bins", type=int, default=20, help="eccentricity bins for error vs eccentricity (default 20)")
     s.add_argument("--no-progress", action="store_true", help="no progress bar")
     s.set_defaults(func=cmd_sweep)
 

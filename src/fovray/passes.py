@@ -137,12 +137,29 @@ def sample_texture(g: Geometry, tex: int, uv: wp.vec2):
     return (c00 * (1.0 - fx) + c10 * fx) * (1.0 - fy) + (c01 * (1.0 - fx) + c11 * fx) * fy
 
 
+@wp.func
+def texel_of(tid: int, rows: int, cols2: int, tile_w: int, tile_h: int):
+    """Thread -> (row, column). Threads of a warp take a tile_w x tile_h block of texels rather
+    than a 32-texel line: in the log-polar periphery a line spans hundreds of display pixels and
+    its rays diverge through the BVH. tile_w = 0: plain row-major order."""
+    if tile_w == 0:
+        return wp.vec2i(tid / cols2, tid - (tid / cols2) * cols2)
+    n = tile_w * tile_h
+    tile = tid / n
+    inner = tid - tile * n
+    tiles_x = (cols2 + tile_w - 1) / tile_w
+    ty = tile / tiles_x
+    return wp.vec2i(ty * tile_h + inner / tile_w, (tile - ty * tiles_x) * tile_w + inner - (inner / tile_w) * tile_w)
+
+
 @wp.kernel
 def trace_gbuffer(
     g: Geometry,
     eyes: wp.array(dtype=EyeParams),
     mode: int,
     cols: int,
+    tile_w: int,
+    tile_h: int,
     max_t: float,
     count: int,
     position: wp.array2d(dtype=wp.vec3),
@@ -153,7 +170,11 @@ def trace_gbuffer(
     primary_rays: wp.array(dtype=wp.int32),
 ):
     """RayTraceGBufferPass: one closest-hit ray per texel, both eyes in one launch."""
-    row, c = wp.tid()
+    t = texel_of(wp.tid(), material.shape[0], material.shape[1], tile_w, tile_h)
+    row = t[0]
+    c = t[1]
+    if row >= material.shape[0] or c >= material.shape[1]:
+        return
     eye = c / cols
     col = c - eye * cols
     e = eyes[eye]
@@ -212,6 +233,8 @@ def shade_lambert(
     eps: float,
     max_t: float,
     count: int,
+    tile_w: int,
+    tile_h: int,
     position: wp.array2d(dtype=wp.vec3),
     normal: wp.array2d(dtype=wp.vec3),
     albedo: wp.array2d(dtype=wp.vec3),
@@ -220,7 +243,11 @@ def shade_lambert(
     shadow_rays: wp.array(dtype=wp.int32),
 ):
     """LambertianShadowPass: albedo * (ambient + sum over lights of visibility * I * n.l [/ d^2])."""
-    row, c = wp.tid()
+    t = texel_of(wp.tid(), material.shape[0], material.shape[1], tile_w, tile_h)
+    row = t[0]
+    c = t[1]
+    if row >= material.shape[0] or c >= material.shape[1]:
+        return
     if material[row, c] < 0:
         color[row, c] = background
         return

@@ -267,6 +267,14 @@ def _json_default(o):
     raise TypeError(type(o))
 
 
+def _launch_size(dim: tuple[int, int], tile: tuple[int, int]) -> int:
+    """Threads for a (rows, cols) buffer walked in tiles (whole tiles, the excess returns early)."""
+    tw, th = tile
+    if tw == 0:
+        return dim[0] * dim[1]
+    return -(-dim[0] // th) * th * (-(-dim[1] // tw) * tw)
+
+
 def _channels(a: np.ndarray) -> np.ndarray:
     a = np.asarray(a)
     return a[..., None] if a.ndim == 2 else a
@@ -301,6 +309,7 @@ class Renderer:
         background: tuple[float, float, float] = (0.02, 0.02, 0.025),
         use_graph: bool = True,
         count_rays: bool = True,
+        tile: tuple[int, int] = (8, 4),
         notice=sys.stderr,
     ):
         self.scene = scene
@@ -333,6 +342,9 @@ class Renderer:
         self.device = select_device(device, notice)
         self.is_cuda = self.device.startswith("cuda")
         self.use_graph = use_graph and self.is_cuda
+        if not (len(tile) == 2 and all(isinstance(t, int) and 0 <= t <= 64 for t in tile) and (tile[0] == 0) == (tile[1] == 0)):
+            raise FovrayError(f"tile {tile!r} is not usable: allowed (w, h) with 1..64 each, or (0, 0) for row order")
+        self.tile = tuple(tile)
         self.count_rays = count_rays  # per-row atomic counters; bench times frames with them off too
         self.frame_index = 0
         self.buffers: dict[str, wp.array] = {}
@@ -510,13 +522,15 @@ class Renderer:
         dev = self.device
         b["primary_rays"].zero_()
         b["shadow_rays"].zero_()
-        wp.launch(trace_gbuffer, dim=dim, device=dev,
-                  inputs=[g, self.params, self.mode, self.cols, self.max_t, int(self.count_rays)],
+        tw, th = self.tile
+        n = _launch_size(dim, self.tile)
+        wp.launch(trace_gbuffer, dim=n, device=dev,
+                  inputs=[g, self.params, self.mode, self.cols, tw, th, self.max_t, int(self.count_rays)],
                   outputs=[b["position"], b["normal"], b["albedo"], b["depth"], b["material"], b["primary_rays"]])
         mark and mark("gbuffer")
-        wp.launch(shade_lambert, dim=dim, device=dev,
+        wp.launch(shade_lambert, dim=n, device=dev,
                   inputs=[self.mesh.id, self.lights, self.num_lights, self.ambient, self.background, self.eps,
-                          self.max_t, int(self.count_rays), b["position"], b["normal"], b["albedo"], b["material"]],
+                          self.max_t, int(self.count_rays), tw, th, b["position"], b["normal"], b["albedo"], b["material"]],
                   outputs=[b["color"], b["shadow_rays"]])
         mark and mark("shade")
         if self.mode == MODE_LOGPOLAR and self.foveation.blur > 0:
