@@ -175,15 +175,15 @@ class Frame:
             }
         return self._cache["rays"]
 
+    def buffer(self, name: str) -> wp.array:
+        """A buffer-layout G-buffer or colour array on the device, without a host copy."""
+        if name not in AOV_NAMES:
+            raise FovrayError(f"buffer {name!r} is unknown: allowed {', '.join(AOV_NAMES)}")
+        return self._live().buffers[name]
+
     def lp_aov(self, name: str) -> np.ndarray:
         """Buffer-layout AOV (h, 2w, C): the log-polar (or Cartesian) G-buffer as traced."""
-        r = self._live()
-        src = {"depth": "depth", "normal": "normal", "albedo": "albedo", "position": "position",
-               "material": "material", "color": "color"}
-        if name not in src:
-            raise FovrayError(f"AOV {name!r} is unknown: allowed {', '.join(AOV_NAMES)}")
-        a = r.buffers[src[name]].numpy()
-        return _channels(a)
+        return _channels(self.buffer(name).numpy())
 
     def aov(self, name: str) -> np.ndarray:
         """Display-layout AOV (H, 2W, C) float32 (material int32): depth = distance along the ray
