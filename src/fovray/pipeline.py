@@ -245,6 +245,7 @@ class Frame:
 def _write_atomic(path: Path, kind: str, data, Image) -> None:
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
+        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes a private 0600 file: give the output the usual mode
         with os.fdopen(fd, "wb") as f:
             if kind == "png":
                 Image.fromarray(data).save(f, format="PNG")
@@ -257,6 +258,10 @@ def _write_atomic(path: Path, kind: str, data, Image) -> None:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+_UMASK = os.umask(0o022)  # read the process umask (only settable, so set it back at once)
+os.umask(_UMASK)
 
 
 def _json_default(o):
