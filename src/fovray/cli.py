@@ -132,9 +132,12 @@ def _inputs(scene) -> tuple:
 
 
 def cmd_render(args) -> int:
+    from .pipeline import check_outputs
+
     scene, r = _renderer(args)
     gaze, fixate = _gaze(args, scene)
     aovs = tuple(a for a in (args.aov or "").split(",") if a)
+    check_outputs(args.out, aovs, r.foveation.enabled, _inputs(scene))  # bad --out / --aov: fail before rendering
     r.render(gaze=gaze, fixate=fixate)  # compiles and warms up; the next frame is the timed one
     frame = r.render(gaze=gaze, fixate=fixate, profile=True)
     if r.mar_fit is not None:

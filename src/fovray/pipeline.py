@@ -218,28 +218,43 @@ class Frame:
         """Write PNG + JSON sidecar (+ AOV .npy files), each whole or not at all. Returns the paths."""
         from PIL import Image
 
-        path = Path(path)
-        if path.suffix.lower() != ".png":
-            raise FovrayError(f"output {str(path)!r} must end in .png")
-        for name in aovs:
-            if name not in AOV_NAMES:
-                raise FovrayError(f"AOV {name!r} is unknown: allowed {', '.join(AOV_NAMES)}")
-        stem = path.with_suffix("")
-        outputs = {path: ("png", self.image), path.with_suffix(".json"): ("json", self.sidecar())}
+        aovs = tuple(dict.fromkeys(aovs))
         foveated = self.renderer.foveation.enabled
+        paths = check_outputs(path, aovs, foveated, protect)
+        data = [("png", self.image), ("json", self.sidecar())]
         for name in aovs:
-            outputs[Path(f"{stem}.{name}.npy")] = ("npy", self.aov(name))
+            data.append(("npy", self.aov(name)))
             if foveated:
-                outputs[Path(f"{stem}.lp.{name}.npy")] = ("npy", self.lp_aov(name))
-        protected = {Path(p).resolve() for p in protect if p}
-        for p in outputs:
-            if p.resolve() in protected:
-                raise FovrayError(f"output {str(p)!r} would overwrite an input file: choose another --out")
-        if not path.parent.exists():
-            raise FovrayError(f"output folder {str(path.parent)!r} does not exist")
-        for p, (kind, data) in outputs.items():
-            _write_atomic(p, kind, data, Image)
-        return list(outputs)
+                data.append(("npy", self.lp_aov(name)))
+        for p, (kind, d) in zip(paths, data):
+            _write_atomic(p, kind, d, Image)
+        return paths
+
+
+def check_outputs(path: str | os.PathLike, aovs: tuple[str, ...] = (), foveated: bool = True,
+                  protect: tuple = ()) -> list[Path]:
+    """The files Frame.save(path, aovs) writes, in order, after checking them (call it before
+    rendering to fail fast): FovrayError for a bad name or AOV, a missing folder, or an input file
+    (`protect`) that would be overwritten."""
+    path = Path(path)
+    if path.suffix.lower() != ".png":
+        raise FovrayError(f"output {str(path)!r} must end in .png")
+    for name in aovs:
+        if name not in AOV_NAMES:
+            raise FovrayError(f"AOV {name!r} is unknown: allowed {', '.join(AOV_NAMES)}")
+    stem = path.with_suffix("")
+    paths = [path, path.with_suffix(".json")]
+    for name in dict.fromkeys(aovs):
+        paths.append(Path(f"{stem}.{name}.npy"))
+        if foveated:
+            paths.append(Path(f"{stem}.lp.{name}.npy"))
+    protected = {Path(p).resolve() for p in protect if p}
+    for p in paths:
+        if p.resolve() in protected:
+            raise FovrayError(f"output {str(p)!r} would overwrite an input file: choose another --out")
+    if not path.parent.exists():
+        raise FovrayError(f"output folder {str(path.parent)!r} does not exist")
+    return paths
 
 
 def _write_atomic(path: Path, kind: str, data, Image) -> None:
