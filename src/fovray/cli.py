@@ -157,7 +157,7 @@ def cmd_bench(args) -> int:
 
     if args.frames < 1 or args.frames > 10000:
         raise FovrayError(f"frames {args.frames} is out of range: allowed 1..10000")
-    ratios = [float(x) for x in args.ratios.split(",")] if args.ratios else None
+    ratios = list(_floats(args.ratios, args.ratios.count(",") + 1, "ratios")) if args.ratios else None
     scene, r = _renderer(args)
     gaze, fixate = _gaze(args, scene)
     if fixate is not None:
