@@ -41,7 +41,7 @@ METRICS = ("psnr", "ssim", "flip", "jod")
 
 _FLIP_MISSING = "metric 'flip' needs the optional package flip-evaluator: pip install 'fovray[metrics]'"
 _JOD_MISSING = (
-    "metric 'jod' needs the optional package pyfvvdp (on PyTorch): pip install torch==2.13.0 pyfvvdp==1.2.2"
+    "metric 'jod' needs the optional package pyfvvdp (on PyTorch): pip install 'fovray[jod]'"
 )
 
 
