@@ -11,12 +11,10 @@ CUDA graph on the GPU) plus one small host-to-device copy of the two eyes' param
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import re
 import sys
-import tempfile
 import time
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
@@ -50,6 +48,7 @@ from .passes import (
     shade_lambert,
     trace_gbuffer,
 )
+from .outputs import json_bytes, npy_bytes, png_bytes, write_atomic
 from .scene import Scene
 
 FOVEA_DEG = 5.0  # the periphery blur starts outside this visual angle from the gaze
@@ -216,18 +215,16 @@ class Frame:
 
     def save(self, path: str | os.PathLike, aovs: tuple[str, ...] = (), protect: tuple = ()) -> list[Path]:
         """Write PNG + JSON sidecar (+ AOV .npy files), each whole or not at all. Returns the paths."""
-        from PIL import Image
-
         aovs = tuple(dict.fromkeys(aovs))
         foveated = self.renderer.foveation.enabled
         paths = check_outputs(path, aovs, foveated, protect)
-        data = [("png", self.image), ("json", self.sidecar())]
+        data = [png_bytes(self.image), json_bytes(self.sidecar())]
         for name in aovs:
-            data.append(("npy", self.aov(name)))
+            data.append(npy_bytes(self.aov(name)))
             if foveated:
-                data.append(("npy", self.lp_aov(name)))
-        for p, (kind, d) in zip(paths, data):
-            _write_atomic(p, kind, d, Image)
+                data.append(npy_bytes(self.lp_aov(name)))
+        for p, d in zip(paths, data):
+            write_atomic(p, d)
         return paths
 
 
@@ -255,36 +252,6 @@ def check_outputs(path: str | os.PathLike, aovs: tuple[str, ...] = (), foveated:
     if not path.parent.exists():
         raise FovrayError(f"output folder {str(path.parent)!r} does not exist")
     return paths
-
-
-def _write_atomic(path: Path, kind: str, data, Image) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes a private 0600 file: give the output the usual mode
-        with os.fdopen(fd, "wb") as f:
-            if kind == "png":
-                Image.fromarray(data).save(f, format="PNG")
-            elif kind == "json":
-                f.write(json.dumps(data, indent=1, default=_json_default).encode())
-            else:
-                np.save(f, data)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
-_UMASK = os.umask(0o022)  # read the process umask (only settable, so set it back at once)
-os.umask(_UMASK)
-
-
-def _json_default(o):
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    raise TypeError(type(o))
 
 
 def _launch_size(dim: tuple[int, int], tile: tuple[int, int]) -> int:

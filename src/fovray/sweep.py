@@ -25,7 +25,6 @@ import json
 import math
 import os
 import sys
-import tempfile
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -35,6 +34,7 @@ from . import __version__
 from . import metrics as M
 from .errors import FovrayError
 from .foveation import check_alpha, check_ratio
+from .outputs import write_atomic
 
 DEFAULT_FOVEA_DEG = 5.0
 DEFAULT_BINS = 20
@@ -409,14 +409,14 @@ def write_sweep(result: dict, out_dir, protect=()) -> list[Path]:
     w.writeheader()
     for r in rows:
         w.writerow({k: ("" if r.get(k) is None else r[k]) for k in CSV_COLUMNS})
-    _write_atomic(d / "sweep.csv", buf.getvalue().encode())
+    write_atomic(d / "sweep.csv", buf.getvalue().encode())
     written.append(d / "sweep.csv")
     doc = {"header": result["header"], "settings": rows}
-    _write_atomic(d / "sweep.json", json.dumps(_finite(doc), indent=1, allow_nan=False).encode())
+    write_atomic(d / "sweep.json", json.dumps(_finite(doc), indent=1, allow_nan=False).encode())
     written.append(d / "sweep.json")
     if result.get("plots_available", True):
         for name, png in plot_pngs(result):
-            _write_atomic(d / name, png)
+            write_atomic(d / name, png)
             written.append(d / name)
     return written
 
@@ -556,18 +556,6 @@ def _finite(o):
     if isinstance(o, float) and not math.isfinite(o):
         return None
     return o
-
-
-def _write_atomic(path: Path, data: bytes) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def format_table(result: dict) -> str:
