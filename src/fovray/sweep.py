@@ -23,7 +23,6 @@ import importlib
 import io
 import json
 import math
-import os
 import sys
 from dataclasses import dataclass, replace
 from pathlib import Path
