@@ -13,6 +13,9 @@ from fovray.bench import format_table
 d = json.load(open(sys.argv[1])); print(format_table(d["rows"], d["header"]))
 PY
 }
-run hmd_alpha1   --ratios 0.5,0.25,0.1 --alpha 1 --blur 0 --frames ${FRAMES:-50}
-run hmd_mar      --ratios 0.5,0.25,0.1 --alpha mar --blur 1 --frames ${FRAMES:-50}
-run scenefov_a1  --vfov 29.395 --ratios 0.5,0.25,0.1 --alpha 1 --blur 0 --frames ${FRAMES:-50}
+F=${FRAMES:-50}
+run hmd_a1        --ratios 0.5,0.25,0.1 --alpha 1 --blur 0 --frames $F --diagnose
+run hmd_a1_rows   --ratios 0.5,0.25,0.1 --alpha 1 --blur 0 --frames $F --tile none
+run hmd_mar       --ratios 0.5,0.25,0.1 --alpha mar --blur 1 --frames $F
+run scenefov_a1   --vfov 29.395 --ratios 0.5,0.25,0.1 --alpha 1 --blur 0 --frames $F
+for b in sah lbvh; do run bvh_$b --ratios 0.25 --alpha 1 --blur 0 --frames $F --bvh $b; done
