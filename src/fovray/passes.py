@@ -80,6 +80,17 @@ class Geometry:
     has_uvs: int
 
 
+@wp.struct
+class GBuffer:
+    """What RayTraceGBufferPass writes per texel, for deferred shading."""
+
+    position: wp.array2d(dtype=wp.vec3)  # world hit point (NaN for misses)
+    normal: wp.array2d(dtype=wp.vec3)  # shading normal, facing the ray
+    albedo: wp.array2d(dtype=wp.vec3)  # base colour x texture, linear
+    depth: wp.array2d(dtype=float)  # distance along the ray (inf for misses)
+    material: wp.array2d(dtype=wp.int32)  # material id, MAT_MISS or MAT_SKIPPED
+
+
 # ---------------------------------------------------------------------------------------------
 # Ray generation: a buffer texel -> a display point -> the eye's ray
 # ---------------------------------------------------------------------------------------------
@@ -162,18 +173,14 @@ def trace_gbuffer(
     tile_h: int,
     max_t: float,
     count: int,
-    position: wp.array2d(dtype=wp.vec3),
-    normal: wp.array2d(dtype=wp.vec3),
-    albedo: wp.array2d(dtype=wp.vec3),
-    depth: wp.array2d(dtype=float),
-    material: wp.array2d(dtype=wp.int32),
+    gb: GBuffer,
     primary_rays: wp.array(dtype=wp.int32),
 ):
     """RayTraceGBufferPass: one closest-hit ray per texel, both eyes in one launch."""
-    t = texel_of(wp.tid(), material.shape[0], material.shape[1], tile_w, tile_h)
+    t = texel_of(wp.tid(), gb.material.shape[0], gb.material.shape[1], tile_w, tile_h)
     row = t[0]
     c = t[1]
-    if row >= material.shape[0] or c >= material.shape[1]:
+    if row >= gb.material.shape[0] or c >= gb.material.shape[1]:
         return
     eye = c / cols
     col = c - eye * cols
@@ -184,19 +191,20 @@ def trace_gbuffer(
     else:
         p = raygen_logpolar(col, row, e)
         if not logpolar_texel_needed(col, p, e):
-            material[row, c] = MAT_SKIPPED
-            depth[row, c] = wp.inf
+            gb.material[row, c] = MAT_SKIPPED
+            gb.depth[row, c] = wp.inf
+            gb.position[row, c] = wp.vec3(wp.nan)
             return
     d = eye_ray(e, p)
     if count != 0:
         wp.atomic_add(primary_rays, row, 1)
     hit = wp.mesh_query_ray(g.mesh, e.origin, d, max_t)
     if not hit.result:
-        material[row, c] = MAT_MISS
-        depth[row, c] = wp.inf
-        position[row, c] = wp.vec3(wp.nan)
-        normal[row, c] = wp.vec3(0.0)
-        albedo[row, c] = wp.vec3(0.0)
+        gb.material[row, c] = MAT_MISS
+        gb.depth[row, c] = wp.inf
+        gb.position[row, c] = wp.vec3(wp.nan)
+        gb.normal[row, c] = wp.vec3(0.0)
+        gb.albedo[row, c] = wp.vec3(0.0)
         return
     f = hit.face
     i0 = g.indices[3 * f]
@@ -216,11 +224,11 @@ def trace_gbuffer(
     if tex >= 0 and g.has_uvs != 0:
         uv = hit.u * g.uvs[i0] + hit.v * g.uvs[i1] + b0 * g.uvs[i2]
         c4 = wp.cw_mul(c4, sample_texture(g, tex, uv))
-    position[row, c] = e.origin + hit.t * d
-    normal[row, c] = n
-    albedo[row, c] = wp.vec3(c4[0], c4[1], c4[2])
-    depth[row, c] = hit.t
-    material[row, c] = m
+    gb.position[row, c] = e.origin + hit.t * d
+    gb.normal[row, c] = n
+    gb.albedo[row, c] = wp.vec3(c4[0], c4[1], c4[2])
+    gb.depth[row, c] = hit.t
+    gb.material[row, c] = m
 
 
 @wp.kernel
@@ -235,25 +243,22 @@ def shade_lambert(
     count: int,
     tile_w: int,
     tile_h: int,
-    position: wp.array2d(dtype=wp.vec3),
-    normal: wp.array2d(dtype=wp.vec3),
-    albedo: wp.array2d(dtype=wp.vec3),
-    material: wp.array2d(dtype=wp.int32),
+    gb: GBuffer,
     color: wp.array2d(dtype=wp.vec3),
     shadow_rays: wp.array(dtype=wp.int32),
 ):
     """LambertianShadowPass: albedo * (ambient + sum over lights of visibility * I * n.l [/ d^2])."""
-    t = texel_of(wp.tid(), material.shape[0], material.shape[1], tile_w, tile_h)
+    t = texel_of(wp.tid(), gb.material.shape[0], gb.material.shape[1], tile_w, tile_h)
     row = t[0]
     c = t[1]
-    if row >= material.shape[0] or c >= material.shape[1]:
+    if row >= gb.material.shape[0] or c >= gb.material.shape[1]:
         return
-    if material[row, c] < 0:
+    if gb.material[row, c] < 0:
         color[row, c] = background
         return
-    p = position[row, c]
-    n = normal[row, c]
-    a = albedo[row, c]
+    p = gb.position[row, c]
+    n = gb.normal[row, c]
+    a = gb.albedo[row, c]
     origin = p + eps * n  # offset against self-intersection, along the ray-facing normal
     radiance = ambient * a
     for k in range(num_lights):
@@ -417,16 +422,8 @@ def resample_aovs(
     cols: int,
     rows: int,
     width: int,
-    position: wp.array2d(dtype=wp.vec3),
-    normal: wp.array2d(dtype=wp.vec3),
-    albedo: wp.array2d(dtype=wp.vec3),
-    depth: wp.array2d(dtype=float),
-    material: wp.array2d(dtype=wp.int32),
-    out_position: wp.array2d(dtype=wp.vec3),
-    out_normal: wp.array2d(dtype=wp.vec3),
-    out_albedo: wp.array2d(dtype=wp.vec3),
-    out_depth: wp.array2d(dtype=float),
-    out_material: wp.array2d(dtype=wp.int32),
+    src: GBuffer,
+    dst: GBuffer,
 ):
     """ResampleAovPass: G-buffer -> display layout, nearest texel (blending depths or normals
     across an edge would invent geometry). Not part of the frame's hot path."""
@@ -436,8 +433,8 @@ def resample_aovs(
     t = nearest_texel(mode, e, float(c - eye * width) + 0.5, float(row) + 0.5, cols, rows)
     s = eye * cols + t[0]
     j = t[1]
-    out_position[row, c] = position[j, s]
-    out_normal[row, c] = normal[j, s]
-    out_albedo[row, c] = albedo[j, s]
-    out_depth[row, c] = depth[j, s]
-    out_material[row, c] = material[j, s]
+    dst.position[row, c] = src.position[j, s]
+    dst.normal[row, c] = src.normal[j, s]
+    dst.albedo[row, c] = src.albedo[j, s]
+    dst.depth[row, c] = src.depth[j, s]
+    dst.material[row, c] = src.material[j, s]

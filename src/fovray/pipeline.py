@@ -40,6 +40,7 @@ from .passes import (
     MODE_CARTESIAN,
     MODE_LOGPOLAR,
     EyeParams,
+    GBuffer,
     Geometry,
     Light,
     blur_logpolar,
@@ -254,6 +255,16 @@ def check_outputs(path: str | os.PathLike, aovs: tuple[str, ...] = (), foveated:
     return paths
 
 
+GBUFFER_NAMES = ("position", "normal", "albedo", "depth", "material")
+
+
+def _gbuffer(arrays: dict[str, wp.array]) -> GBuffer:
+    gb = GBuffer()
+    for name in GBUFFER_NAMES:
+        setattr(gb, name, arrays[name])
+    return gb
+
+
 def _launch_size(dim: tuple[int, int], tile: tuple[int, int]) -> int:
     """Threads for a (rows, cols) buffer walked in tiles (whole tiles, the excess returns early)."""
     tw, th = tile
@@ -445,6 +456,7 @@ class Renderer:
             old = self.buffers.get(name)
             if old is None or old.shape != shp:
                 self.buffers[name] = wp.zeros(shp, dtype=dtype, device=self.device)
+        self.gbuffer = _gbuffer(self.buffers)
 
     # -- per frame -----------------------------------------------------------------------------
 
@@ -513,11 +525,11 @@ class Renderer:
         n = _launch_size(dim, self.tile)
         wp.launch(trace_gbuffer, dim=n, device=dev,
                   inputs=[g, self.params, self.mode, self.cols, tw, th, self.max_t, int(self.count_rays)],
-                  outputs=[b["position"], b["normal"], b["albedo"], b["depth"], b["material"], b["primary_rays"]])
+                  outputs=[self.gbuffer, b["primary_rays"]])
         mark and mark("gbuffer")
         wp.launch(shade_lambert, dim=n, device=dev,
                   inputs=[self.mesh.id, self.lights, self.num_lights, self.ambient, self.background, self.eps,
-                          self.max_t, int(self.count_rays), tw, th, b["position"], b["normal"], b["albedo"], b["material"]],
+                          self.max_t, int(self.count_rays), tw, th, self.gbuffer],
                   outputs=[b["color"], b["shadow_rays"]])
         mark and mark("shade")
         if self.mode == MODE_LOGPOLAR and self.foveation.blur > 0:
@@ -581,13 +593,11 @@ class Renderer:
         timings["frame"] = sum(timings.values())
 
     def _resample_aovs(self) -> dict[str, np.ndarray]:
-        b, shape = self.buffers, (self.height, 2 * self.width)
-        outs = {n: wp.zeros(shape, dtype=b[n].dtype, device=self.device)
-                for n in ("position", "normal", "albedo", "depth", "material")}
+        shape = (self.height, 2 * self.width)
+        outs = {n: wp.zeros(shape, dtype=self.buffers[n].dtype, device=self.device) for n in GBUFFER_NAMES}
         wp.launch(resample_aovs, dim=shape, device=self.device,
-                  inputs=[self.params, self.mode, self.cols, self.rows, self.width, b["position"], b["normal"],
-                          b["albedo"], b["depth"], b["material"]],
-                  outputs=[outs[n] for n in ("position", "normal", "albedo", "depth", "material")])
+                  inputs=[self.params, self.mode, self.cols, self.rows, self.width, self.gbuffer],
+                  outputs=[_gbuffer(outs)])
         res = {n: _channels(a.numpy()) for n, a in outs.items()}
         miss = res["material"][..., 0] < 0
         res["position"][miss] = np.nan
