@@ -1,0 +1,713 @@
+"""`fovray view`: the interactive viewer's logic, with no window and no GPU in it.
+
+Three layers, so that everything but the last can be tested headless:
+
+  ViewerState   (this module)      knobs, gaze modes and filter, fly camera, key -> method table
+  ViewerCore    (viewer_core.py)   Renderer + state: one frame per step, the present kernel
+                                   (final / log-polar colour / depth / normals / eccentricity -> RGBA8)
+  ViewerWindow  (viewer_window.py) pyglet: texture upload (CUDA-GL interop on the GPU), HUD, events
+
+Keys are named as pyglet names them (`pyglet.window.key.symbol_string`): 'W', 'BRACKETLEFT', '_1'.
+Gaze is normalised per eye (0..1, x right, y down), as `Renderer.render(gaze=...)` takes it.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+import sys
+from collections import deque
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .camera import HeadPose
+from .errors import FovrayError
+
+VIEWS = ("final", "logpolar", "depth", "normal", "eccentricity")
+LENSES = ("none", "cardboard-v1", "dk1")
+GAZE_MODES = ("mouse", "fixed", "fixate", "trace")
+LAYOUTS = ("stereo", "left", "right")
+
+RATIO_STEP, RATIO_MIN, RATIO_MAX = 1.25, 0.01, 1.0
+ALPHA_STEP, ALPHA_MIN, ALPHA_MAX = 0.25, 1.0, 16.0
+IPD_STEP, IPD_MIN, IPD_MAX = 0.002, 0.0, 0.5
+BLUR_STEP, BLUR_MIN, BLUR_MAX = 0.5, 0.0, 8.0
+SMOOTHING_STEPS_MS = (0, 10, 20, 50, 100, 200, 500)
+LATENCY_STEPS_MS = (0, 5, 10, 20, 35, 50, 75, 100, 150, 200, 300, 500)
+TURN_DEG_PER_PX = 0.2  # mouse drag
+PITCH_LIMIT_DEG = 89.0
+FAST = 4.0  # Shift while flying
+
+MOVE_KEYS = {  # key -> (forward, right, up)
+    "W": (1, 0, 0), "S": (-1, 0, 0), "D": (0, 1, 0), "A": (0, -1, 0), "E": (0, 0, 1), "Q": (0, 0, -1),
+}
+
+
+@dataclass(frozen=True)
+class Binding:
+    key: str  # pyglet symbol name
+    method: str  # ViewerState method, called with args
+    args: tuple = ()
+    help: str = ""
+    shift: bool | None = None  # None: either; True/False: must (not) be held
+    ctrl: bool = False
+
+
+# One table: key handling, the help overlay and `fovray view --help` all read it.
+BINDINGS: tuple[Binding, ...] = (
+    Binding("BRACKETLEFT", "step_ratio", (-1,), "ratio down (fewer rays)"),
+    Binding("BRACKETRIGHT", "step_ratio", (1,), "ratio up"),
+    Binding("SEMICOLON", "step_alpha", (-1,), "alpha down"),
+    Binding("APOSTROPHE", "step_alpha", (1,), "alpha up"),
+    Binding("M", "set_alpha_mar", (), "alpha = 'mar' (fit to the acuity model)"),
+    Binding("COMMA", "step_ipd", (-1,), "IPD down 2 mm"),
+    Binding("PERIOD", "step_ipd", (1,), "IPD up 2 mm"),
+    Binding("MINUS", "step_blur", (-1,), "periphery blur down"),
+    Binding("EQUAL", "step_blur", (1,), "periphery blur up"),
+    Binding("L", "cycle_lens", (), "lens preset: none / cardboard-v1 / dk1"),
+    Binding("SPACE", "toggle_foveation", (), "foveation on/off (A/B against full resolution)"),
+    Binding("TAB", "cycle_layout", (), "stereo / left eye / right eye"),
+    Binding("_1", "set_view", ("final",), "show the final frame"),
+    Binding("_2", "set_view", ("logpolar",), "show the log-polar colour buffer"),
+    Binding("_3", "set_view", ("depth",), "show depth"),
+    Binding("_4", "set_view", ("normal",), "show normals"),
+    Binding("_5", "set_view", ("eccentricity",), "eccentricity overlay (fovea, 10 deg rings)"),
+    Binding("B", "cycle_view", (), "next buffer view"),
+    Binding("G", "cycle_gaze_mode", (), "gaze: mouse / fixed (centre) / fixate / trace"),
+    Binding("F", "request_pick", (), "fixate the world point under the mouse", shift=False),
+    Binding("F", "next_gaze_target", (), "fixate the scene's next gaze target", shift=True),
+    Binding("Z", "step_smoothing", (-1,), "gaze smoothing down"),
+    Binding("X", "step_smoothing", (1,), "gaze smoothing up"),
+    Binding("C", "step_latency", (-1,), "gaze latency down"),
+    Binding("V", "step_latency", (1,), "gaze latency up"),
+    Binding("R", "reset_camera", (), "reset the head to the scene's camera"),
+    Binding("S", "request_screenshot", (), "screenshot: PNG + JSON sidecar", ctrl=True),
+    Binding("P", "request_screenshot", (), "screenshot: PNG + JSON sidecar"),
+    Binding("H", "toggle_help", (), "this help"),
+    Binding("I", "toggle_hud", (), "HUD on/off"),
+    Binding("ESCAPE", "request_quit", (), "quit"),
+)
+
+KEY_LABELS = {
+    "BRACKETLEFT": "[", "BRACKETRIGHT": "]", "SEMICOLON": ";", "APOSTROPHE": "'", "COMMA": ",",
+    "PERIOD": ".", "MINUS": "-", "EQUAL": "=", "SPACE": "Space", "TAB": "Tab", "ESCAPE": "Esc",
+}
+
+
+def _label(b: Binding) -> str:
+    name = KEY_LABELS.get(b.key, b.key.lstrip("_"))
+    return ("Ctrl+" if b.ctrl else "") + ("Shift+" if b.shift else "") + name
+
+
+def keys_help() -> str:
+    """The key table as text (help overlay and `fovray view --help`)."""
+    lines = ["W A S D / Q E   fly forward, left, back, right / down, up (Shift: faster)",
+             "mouse drag      turn the head (yaw / pitch)",
+             "mouse           gaze (in gaze mode 'mouse'); x within each eye's half"]
+    merged: dict[tuple, list[str]] = {}
+    for b in BINDINGS:
+        merged.setdefault((b.method, b.args, b.help), []).append(_label(b))
+    for (_, _, text), labels in merged.items():
+        lines.append(f"{' / '.join(labels):<15} {text}")
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------------------------
+# Gaze: filter (latency + smoothing) and recorded traces
+# ---------------------------------------------------------------------------------------------
+
+
+class GazeFilter:
+    """An eye tracker stand-in: what the renderer sees `latency_ms` after the eye moved, then
+    exponentially smoothed with time constant `smoothing_ms` (0 = off).
+
+    Latency: a queue of timestamped raw samples; the delayed value at time t is the newest sample
+    taken at or before t - latency (the oldest one until the first is that old).
+    Smoothing: s += (1 - exp(-dt / tau)) * (delayed - s), exact for any frame time dt.
+    """
+
+    def __init__(self, smoothing_ms: float = 0.0, latency_ms: float = 0.0):
+        self.smoothing_ms = float(smoothing_ms)
+        self.latency_ms = float(latency_ms)
+        self.reset()
+
+    def reset(self) -> None:
+        self.samples: deque[tuple[float, np.ndarray]] = deque()
+        self.value: np.ndarray | None = None
+        self.t: float | None = None
+
+    def delayed(self, t: float) -> np.ndarray:
+        due = t - self.latency_ms * 1e-3
+        while len(self.samples) >= 2 and self.samples[1][0] <= due:
+            self.samples.popleft()
+        return self.samples[0][1]
+
+    def update(self, t: float, raw) -> np.ndarray:
+        """Push the raw sample taken at time t (seconds) and return the gaze to render with now."""
+        raw = np.array(raw, dtype=np.float64).reshape(2, 2)
+        if self.samples and t < self.samples[-1][0]:
+            self.reset()  # the clock went back (trace loop, tests): start afresh
+        self.samples.append((float(t), raw))
+        target = self.delayed(t)
+        tau = self.smoothing_ms * 1e-3
+        if self.value is None or tau <= 0.0:
+            self.value = target.copy()
+        else:
+            k = 1.0 - math.exp(-max(t - self.t, 0.0) / tau)
+            self.value = self.value + k * (target - self.value)
+        self.t = float(t)
+        return self.value.copy()
+
+
+class GazeTrace:
+    """A recorded gaze trace: CSV rows `time, xl, yl, xr, yr` (seconds; gaze normalised 0..1 per
+    eye, y down). A header row and '#' comments are allowed. Replay interpolates linearly and loops."""
+
+    def __init__(self, times, gaze, path: str | None = None):
+        self.times = np.asarray(times, dtype=np.float64)
+        self.gaze = np.asarray(gaze, dtype=np.float64).reshape(-1, 2, 2)
+        self.path = path
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> "GazeTrace":
+        p = Path(path)
+        if not p.is_file():
+            raise FovrayError(f"gaze trace {str(p)!r} does not exist")
+        times, gaze = [], []
+        with open(p, newline="") as f:
+            for n, row in enumerate(csv.reader(f), 1):
+                cells = [c.strip() for c in row]
+                if not cells or not cells[0] or cells[0].startswith("#"):
+                    continue
+                try:
+                    vals = [float(c) for c in cells]
+                except ValueError:
+                    if not times:
+                        continue  # header
+                    raise FovrayError(f"gaze trace {str(p)!r} line {n}: {row!r} is not 5 numbers "
+                                      "(time, xl, yl, xr, yr)") from None
+                if len(vals) != 5 or not all(math.isfinite(v) for v in vals):
+                    raise FovrayError(f"gaze trace {str(p)!r} line {n}: {row!r} is not 5 finite numbers "
+                                      "(time, xl, yl, xr, yr)")
+                if not all(0.0 <= v <= 1.0 for v in vals[1:]):
+                    raise FovrayError(f"gaze trace {str(p)!r} line {n}: gaze {vals[1:]} is off the display: "
+                                      "allowed 0..1 (normalised per eye)")
+                if times and vals[0] <= times[-1]:
+                    raise FovrayError(f"gaze trace {str(p)!r} line {n}: time {vals[0]:g} s does not increase "
+                                      f"(previous {times[-1]:g} s)")
+                times.append(vals[0])
+                gaze.append(vals[1:])
+        if not times:
+            raise FovrayError(f"gaze trace {str(p)!r} has no samples: expected rows 'time, xl, yl, xr, yr'")
+        return cls(times, gaze, str(p))
+
+    @property
+    def duration(self) -> float:
+        return float(self.times[-1] - self.times[0])
+
+    def at(self, t: float) -> np.ndarray:
+        """(2, 2) gaze at t seconds after the trace's first sample, looping at its end."""
+        if self.duration <= 0.0:
+            return self.gaze[0].copy()
+        tt = self.times[0] + (t % self.duration)
+        flat = self.gaze.reshape(-1, 4)
+        return np.array([np.interp(tt, self.times, flat[:, k]) for k in range(4)]).reshape(2, 2)
+
+
+def write_gaze_trace(path: str | os.PathLike, rows) -> None:
+    """rows of (t, (2, 2) gaze) -> a CSV that `GazeTrace.load` reads back."""
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["time", "xl", "yl", "xr", "yr"])
+        for t, g in rows:
+            g = np.asarray(g).ravel()
+            w.writerow([f"{t:.6f}"] + [f"{v:.6f}" for v in g])
+
+
+# ---------------------------------------------------------------------------------------------
+# Fly camera
+# ---------------------------------------------------------------------------------------------
+
+
+def copy_head(head: HeadPose) -> HeadPose:
+    return HeadPose(np.array(head.position, float), np.array(head.target, float), np.array(head.up, float))
+
+
+def fly(head: HeadPose, forward: float, right: float, up: float) -> HeadPose:
+    """Move the head (and its target) along its own forward and right axes and the world up."""
+    f, _, r = head.frame()
+    u = head.up / np.linalg.norm(head.up)
+    d = forward * f + right * r + up * u
+    return HeadPose(head.position + d, head.target + d, np.array(head.up, float))
+
+
+def turn(head: HeadPose, yaw_deg: float, pitch_deg: float) -> HeadPose:
+    """Yaw about the world up (positive: to the left), pitch about the head's right axis (positive:
+    up), keeping the distance to the target; pitch stops 1 degree short of straight up or down."""
+    f, _, r = head.frame()
+    u = head.up / np.linalg.norm(head.up)
+    dist = float(np.linalg.norm(head.target - head.position))
+    elev = math.asin(max(-1.0, min(1.0, float(f @ u))))
+    horiz = f - (f @ u) * u
+    if np.linalg.norm(horiz) < 1e-9:
+        horiz = np.cross(u, r)
+    horiz /= np.linalg.norm(horiz)
+    a = math.radians(yaw_deg)  # Rodrigues about u (horiz is perpendicular to u)
+    horiz = math.cos(a) * horiz + math.sin(a) * np.cross(u, horiz)
+    lim = math.radians(PITCH_LIMIT_DEG)
+    elev = max(-lim, min(lim, elev + math.radians(pitch_deg)))
+    f = math.cos(elev) * horiz + math.sin(elev) * u
+    return HeadPose(np.array(head.position, float), head.position + dist * f, np.array(head.up, float))
+
+
+def head_angles(head: HeadPose) -> tuple[float, float]:
+    """(yaw, pitch) in degrees of the view direction: yaw about the world up from -z... for the HUD."""
+    f, _, _ = head.frame()
+    u = head.up / np.linalg.norm(head.up)
+    return math.degrees(math.atan2(-f[0], -f[2])), math.degrees(math.asin(max(-1.0, min(1.0, float(f @ u)))))
+
+
+def fit_rect(win_w: int, win_h: int, img_w: int, img_h: int) -> tuple[int, int, int, int]:
+    """(x, y, w, h) of the largest image rectangle with the image's aspect, centred in the window
+    (window coordinates, y up). An integer scale when the window allows it, so pixels stay sharp."""
+    s = min(win_w / img_w, win_h / img_h)
+    if s >= 1.0:
+        s = math.floor(s)
+    w, h = max(1, round(img_w * s)), max(1, round(img_h * s))
+    return (win_w - w) // 2, (win_h - h) // 2, w, h
+
+
+# ---------------------------------------------------------------------------------------------
+# The state
+# ---------------------------------------------------------------------------------------------
+
+
+class ViewerState:
+    """Everything the viewer can change, and the key table's methods. No window, no renderer.
+
+    `width`/`height` are the per-eye display size; `head` the starting head pose (R returns to it);
+    `scale` the scene's size in metres-ish (sets the fly speed: a fifth of it per second).
+    """
+
+    def __init__(self, width: int, height: int, head: HeadPose, *, scale: float = 5.0,
+                 enabled: bool = True, ratio: float = 0.25, alpha: float | str = "mar", blur: float = 1.0,
+                 lens: str | tuple = "none", buffer: tuple[int, int] | None = None, ipd: float = 0.063,
+                 gaze_mode: str = "mouse", gaze=None, fixate=None, gaze_targets=(), trace: GazeTrace | None = None,
+                 smoothing_ms: float = 0.0, latency_ms: float = 0.0, view: str = "final", layout: str = "stereo",
+                 profile_every: int = 30, vfov_deg: float = 45.0):
+        self.width, self.height = int(width), int(height)
+        self.home = copy_head(head)
+        self.head = copy_head(head)
+        self.speed = 0.2 * float(scale)  # per second
+        self.vfov_deg = float(vfov_deg)
+        # foveation knobs (the applied Foveation is rebuilt when `fov_version` changes)
+        self.enabled, self.ratio, self.alpha, self.blur = bool(enabled), float(ratio), alpha, float(blur)
+        self.lens, self.buffer = lens, buffer
+        self.fitted_alpha: float | None = None  # the renderer's alpha for 'mar' (set by the core)
+        self.fov_version = 0
+        self.ipd = float(ipd)
+        # gaze
+        if gaze_mode not in GAZE_MODES:
+            raise FovrayError(f"gaze mode {gaze_mode!r} is unknown: allowed {', '.join(GAZE_MODES)}")
+        if gaze_mode == "trace" and trace is None:
+            raise FovrayError("gaze mode 'trace' needs a trace: pass --gaze-trace FILE")
+        self.gaze_mode = gaze_mode
+        g = np.full((2, 2), 0.5) if gaze is None else np.array(gaze, float)
+        self.fixed_gaze = np.stack([g, g]) if g.shape == (2,) else g.reshape(2, 2)
+        self.mouse_gaze = self.fixed_gaze.copy()
+        self.fixate_point = None if fixate is None else np.asarray(fixate, float)
+        if gaze_mode == "fixate" and self.fixate_point is None:
+            raise FovrayError("gaze mode 'fixate' needs a point: pass --fixate x,y,z or a gaze target name")
+        self.gaze_targets = list(gaze_targets)  # [(name, position)]
+        self.target_index = -1
+        self.trace, self.trace_t0 = trace, None
+        self.filter = GazeFilter(smoothing_ms, latency_ms)
+        self.raw = self.fixed_gaze.copy()  # last raw and filtered gaze, for the HUD markers
+        self.gaze = self.fixed_gaze.copy()
+        self.recording: list | None = None
+        # display
+        self.view, self.layout = view, layout
+        if view not in VIEWS:
+            raise FovrayError(f"view {view!r} is unknown: allowed {', '.join(VIEWS)}")
+        if layout not in LAYOUTS:
+            raise FovrayError(f"eye layout {layout!r} is unknown: allowed {', '.join(LAYOUTS)}")
+        self.show_help, self.show_hud = False, True
+        self.profile_every = int(profile_every)
+        # input
+        self.held: set[str] = set()
+        self.fast = False
+        self.window_size = (2 * self.width, self.height)
+        self.mouse_px: tuple[int, float, float] | None = None  # (eye, x, y) display pixels under the mouse
+        self.t: float | None = None
+        # requests the core acts on after the next frame
+        self.pick_pending = self.screenshot_pending = self.quit = False
+        self.message, self.message_t = "", 0.0
+
+    # -- keys ----------------------------------------------------------------------------------
+
+    def press(self, key: str, shift: bool = False, ctrl: bool = False) -> str | None:
+        """A key went down. Returns the method it ran (None: not bound)."""
+        if key in ("LSHIFT", "RSHIFT"):
+            self.fast = True
+            return None
+        if key in MOVE_KEYS and not ctrl:
+            self.held.add(key)
+            return "move"
+        for b in BINDINGS:
+            if b.key == key and b.ctrl == ctrl and (b.shift is None or b.shift == shift):
+                getattr(self, b.method)(*b.args)
+                return b.method
+        return None
+
+    def release(self, key: str) -> None:
+        if key in ("LSHIFT", "RSHIFT"):
+            self.fast = False
+        self.held.discard(key)
+
+    def say(self, text: str) -> None:
+        self.message, self.message_t = text, (self.t or 0.0)
+
+    # -- foveation knobs -----------------------------------------------------------------------
+
+    def _changed(self) -> None:
+        self.fov_version += 1
+
+    def step_ratio(self, direction: int) -> None:
+        self.buffer = None  # an explicit --buffer gives way to the ratio knob
+        r = self.ratio * (RATIO_STEP if direction > 0 else 1.0 / RATIO_STEP)
+        self.ratio = round(min(RATIO_MAX, max(RATIO_MIN, r)), 6)
+        self._changed()
+
+    def step_alpha(self, direction: int) -> None:
+        a = self.alpha if self.alpha != "mar" else (self.fitted_alpha or 1.0)
+        a = round(float(a) / ALPHA_STEP) * ALPHA_STEP + direction * ALPHA_STEP
+        self.alpha = min(ALPHA_MAX, max(ALPHA_MIN, a))
+        self._changed()
+
+    def set_alpha_mar(self) -> None:
+        self.alpha = "mar"
+        self._changed()
+
+    def step_blur(self, direction: int) -> None:
+        self.blur = min(BLUR_MAX, max(BLUR_MIN, round(self.blur + direction * BLUR_STEP, 6)))
+        self._changed()
+
+    def cycle_lens(self) -> None:
+        i = LENSES.index(self.lens) if self.lens in LENSES else -1
+        self.lens = LENSES[(i + 1) % len(LENSES)]
+        self._changed()
+
+    def toggle_foveation(self) -> None:
+        self.enabled = not self.enabled
+        self._changed()
+
+    def step_ipd(self, direction: int) -> None:
+        self.ipd = min(IPD_MAX, max(IPD_MIN, round(self.ipd + direction * IPD_STEP, 6)))
+
+    def foveation(self):
+        from .pipeline import Foveation
+
+        return Foveation(enabled=self.enabled, ratio=self.ratio, alpha=self.alpha, blur=self.blur,
+                         lens=self.lens, buffer=self.buffer)
+
+    # -- display -------------------------------------------------------------------------------
+
+    def set_view(self, view: str) -> None:
+        if view not in VIEWS:
+            raise FovrayError(f"view {view!r} is unknown: allowed {', '.join(VIEWS)}")
+        self.view = view
+
+    def cycle_view(self) -> None:
+        self.view = VIEWS[(VIEWS.index(self.view) + 1) % len(VIEWS)]
+
+    def cycle_layout(self) -> None:
+        self.layout = LAYOUTS[(LAYOUTS.index(self.layout) + 1) % len(LAYOUTS)]
+        self._remap_mouse()
+
+    def toggle_help(self) -> None:
+        self.show_help = not self.show_help
+
+    def toggle_hud(self) -> None:
+        self.show_hud = not self.show_hud
+
+    def request_screenshot(self) -> None:
+        self.screenshot_pending = True
+
+    def request_quit(self) -> None:
+        self.quit = True
+
+    # -- gaze ----------------------------------------------------------------------------------
+
+    def cycle_gaze_mode(self) -> None:
+        modes = [m for m in GAZE_MODES if (m != "fixate" or self.fixate_point is not None)
+                 and (m != "trace" or self.trace is not None)]
+        i = modes.index(self.gaze_mode) if self.gaze_mode in modes else -1
+        self.set_gaze_mode(modes[(i + 1) % len(modes)])
+
+    def set_gaze_mode(self, mode: str) -> None:
+        if mode == "fixed" and self.gaze_mode != "fixed":
+            self.fixed_gaze = np.full((2, 2), 0.5)  # G pins the gaze to the centre
+        self.gaze_mode = mode
+        self.trace_t0 = None
+        self.say(f"gaze: {mode}")
+
+    def request_pick(self) -> None:
+        """F: the core looks up the world point under the mouse after this frame (needs its buffers)."""
+        if self.mouse_px is None:
+            self.fixate_first_target("the mouse is not over the image")
+            return
+        self.pick_pending = True
+
+    def picked(self, point) -> None:
+        """The core's answer to request_pick: a world point, or None (background under the mouse)."""
+        self.pick_pending = False
+        if point is None:
+            self.fixate_first_target("nothing under the mouse")
+            return
+        self.fixate_point = np.asarray(point, float)
+        self.gaze_mode = "fixate"
+        self.say("fixate " + ", ".join(f"{v:.2f}" for v in self.fixate_point))
+
+    def fixate_first_target(self, why: str) -> None:
+        if not self.gaze_targets:
+            self.say(f"{why} and the scene has no gaze targets")
+            return
+        self.target_index = -1
+        self.next_gaze_target(why + ": ")
+
+    def next_gaze_target(self, prefix: str = "") -> None:
+        if not self.gaze_targets:
+            self.say("the scene has no gaze targets")
+            return
+        self.target_index = (self.target_index + 1) % len(self.gaze_targets)
+        name, pos = self.gaze_targets[self.target_index]
+        self.fixate_point = np.asarray(pos, float)
+        self.gaze_mode = "fixate"
+        self.say(f"{prefix}fixate gaze target {name!r}")
+
+    def step_smoothing(self, direction: int) -> None:
+        self.filter.smoothing_ms = _step_list(SMOOTHING_STEPS_MS, self.filter.smoothing_ms, direction)
+
+    def step_latency(self, direction: int) -> None:
+        self.filter.latency_ms = _step_list(LATENCY_STEPS_MS, self.filter.latency_ms, direction)
+
+    def raw_gaze(self, now: float, eyes=None) -> np.ndarray:
+        """(2, 2) normalised gaze the 'eye tracker' measures now, before latency and smoothing."""
+        if self.gaze_mode == "mouse":
+            return self.mouse_gaze.copy()
+        if self.gaze_mode == "fixed":
+            return self.fixed_gaze.copy()
+        if self.gaze_mode == "trace":
+            if self.trace_t0 is None:
+                self.trace_t0 = now
+            return self.trace.at(now - self.trace_t0)
+        out = np.full((2, 2), 0.5)
+        for i, e in enumerate(eyes or ()):
+            x, y, z = e.project(self.fixate_point)
+            if z > 0 and math.isfinite(x) and math.isfinite(y):  # behind the eye: look ahead
+                out[i] = (min(1.0, max(0.0, x / e.width)), min(1.0, max(0.0, y / e.height)))
+        return out
+
+    def gaze_at(self, now: float, eyes=None) -> np.ndarray:
+        """The gaze to render with at time `now` (seconds): raw, then latency, then smoothing."""
+        self.raw = self.raw_gaze(now, eyes)
+        if self.recording is not None:
+            self.recording.append((now, self.raw.copy()))
+        self.gaze = np.clip(self.filter.update(now, self.raw), 0.0, 1.0)
+        return self.gaze
+
+    # -- mouse and camera ----------------------------------------------------------------------
+
+    def image_size(self) -> tuple[int, int]:
+        return (2 * self.width if self.layout == "stereo" else self.width), self.height
+
+    def image_rect(self) -> tuple[int, int, int, int]:
+        return fit_rect(*self.window_size, *self.image_size())
+
+    def resize(self, win_w: int, win_h: int) -> None:
+        self.window_size = (int(win_w), int(win_h))
+
+    def window_to_display(self, mx: float, my: float):
+        """Window point (y up) -> (eye, x, y) in that eye's display pixels (y down), or None if
+        the point is off the image."""
+        x0, y0, w, h = self.image_rect()
+        iw, ih = self.image_size()
+        u, v = (mx - x0) * iw / w, (y0 + h - my) * ih / h
+        if not (0 <= u < iw and 0 <= v < ih):
+            return None
+        if self.layout == "stereo":
+            eye = int(u // self.width)
+            return eye, u - eye * self.width, v
+        return (0 if self.layout == "left" else 1), u, v
+
+    def mouse(self, mx: float, my: float) -> None:
+        """Mouse moved to window point (mx, my): the gaze follows (both eyes, same normalised point)."""
+        self._mouse_xy = (mx, my)
+        self._remap_mouse()
+
+    def _remap_mouse(self) -> None:
+        xy = getattr(self, "_mouse_xy", None)
+        if xy is None:
+            return
+        x0, y0, w, h = self.image_rect()
+        iw, _ = self.image_size()
+        self.mouse_px = self.window_to_display(*xy)
+        # off the image the gaze clamps to its edge, so it never jumps
+        u = min(max((xy[0] - x0) * iw / w, 0.0), iw - 1e-6)
+        gx = (u % self.width) / self.width
+        gy = min(max((y0 + h - xy[1]) / h, 0.0), 1.0)
+        self.mouse_gaze = np.array([[gx, gy], [gx, gy]])
+
+    def drag(self, dx: float, dy: float) -> None:
+        """Mouse dragged by (dx, dy) window pixels (y up): look that way."""
+        self.head = turn(self.head, -dx * TURN_DEG_PER_PX, dy * TURN_DEG_PER_PX)
+
+    def reset_camera(self) -> None:
+        self.head = copy_head(self.home)
+        self.filter.reset()
+        self.say("camera reset")
+
+    def update(self, now: float) -> None:
+        """Advance the clock to `now` (seconds): fly for the time the movement keys were held."""
+        dt = 0.0 if self.t is None else max(0.0, now - self.t)
+        self.t = now
+        if self.held and dt > 0:
+            v = np.zeros(3)
+            for k in self.held:
+                v += MOVE_KEYS.get(k, (0, 0, 0))
+            n = float(np.linalg.norm(v))
+            if n > 0:
+                v *= self.speed * (FAST if self.fast else 1.0) * dt / n
+                self.head = fly(self.head, *v)
+
+    def knobs_text(self, r=None) -> str:
+        """The knobs, for the HUD; `r` (Renderer) adds what it derived (buffer size, fitted alpha)."""
+        if self.enabled:
+            alpha = f"{self.alpha:g}" if self.alpha != "mar" else (
+                f"mar={self.fitted_alpha:.2f}" if self.fitted_alpha else "mar")
+            buf = f" buf {r.cols}x{r.rows}" if r is not None else ""
+            lens = self.lens if isinstance(self.lens, str) else "custom"
+            fov = f"foveated ratio {self.ratio:.3g}{buf} alpha {alpha} blur {self.blur:g} lens {lens}"
+        else:
+            fov = "FULL resolution (foveation off)"
+        return (f"{fov} | ipd {self.ipd * 1e3:.0f} mm\n"
+                f"gaze {self.gaze_mode} (L {self.gaze[0, 0]:.2f},{self.gaze[0, 1]:.2f} R {self.gaze[1, 0]:.2f},"
+                f"{self.gaze[1, 1]:.2f}) smoothing {self.filter.smoothing_ms:g} ms latency "
+                f"{self.filter.latency_ms:g} ms | view {self.view} {self.layout}")
+
+
+def _step_list(steps, value: float, direction: int) -> float:
+    if direction > 0:
+        bigger = [s for s in steps if s > value + 1e-9]
+        return float(bigger[0] if bigger else steps[-1])
+    smaller = [s for s in steps if s < value - 1e-9]
+    return float(smaller[-1] if smaller else steps[0])
+
+
+# ---------------------------------------------------------------------------------------------
+# Entry point (`fovray view`)
+# ---------------------------------------------------------------------------------------------
+
+NO_DISPLAY = ("no display: `fovray view` opens a window but {why}; on a headless machine render to "
+              "files with `fovray render` (or run under Xvfb)")
+
+
+def check_display() -> None:
+    """Fail early, in one line, where no window can open (before any scene or GPU work)."""
+    if sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
+        raise FovrayError(NO_DISPLAY.format(why="DISPLAY is not set"))
+
+
+def import_window():
+    """The pyglet window module, or a one-line FovrayError (pyglet missing, display unreachable)."""
+    try:
+        import pyglet  # noqa: F401
+    except ImportError:
+        raise FovrayError("the viewer needs pyglet: pip install 'fovray[viewer]' (pyglet 2.x)") from None
+    try:
+        from . import viewer_window
+    except Exception as exc:  # pyglet opens the display (its shadow window) on import
+        if type(exc).__name__ == "NoSuchDisplayException":
+            raise FovrayError(NO_DISPLAY.format(
+                why=f"cannot connect to DISPLAY={os.environ.get('DISPLAY')!r}")) from None
+        raise FovrayError(f"the viewer cannot start OpenGL: {type(exc).__name__}: {exc}".splitlines()[0]) from None
+    return viewer_window
+
+
+def state_from_args(args, scene, renderer) -> ViewerState:
+    """A ViewerState from `fovray view` arguments (the frame arguments as for `fovray render`)."""
+    from .cli import _gaze
+
+    gaze, fixate = _gaze(args, scene)
+    trace = GazeTrace.load(args.gaze_trace) if args.gaze_trace else None
+    mode = args.gaze_mode or ("trace" if trace else "fixate" if fixate is not None
+                              else "fixed" if gaze is not None else "mouse")
+    lo, hi = scene.bounds
+    f = renderer.foveation
+    for label, v in (("gaze smoothing", args.gaze_smoothing), ("gaze latency", args.gaze_latency)):
+        if not (math.isfinite(v) and 0.0 <= v <= 10000.0):
+            raise FovrayError(f"{label} {v:g} ms is out of range: allowed 0..10000 ms")
+    if not 0 <= args.profile_every <= 100000:
+        raise FovrayError(f"profile-every {args.profile_every} is out of range: allowed 0 (never)..100000 frames")
+    st = ViewerState(renderer.width, renderer.height, renderer.head,
+                     scale=float(np.linalg.norm(hi - lo)) or 1.0, enabled=f.enabled, ratio=f.ratio,
+                     alpha=f.alpha, blur=f.blur, lens=f.lens, buffer=f.buffer, ipd=renderer.ipd,
+                     gaze_mode=mode, gaze=gaze, fixate=fixate, trace=trace,
+                     gaze_targets=[(t.name, t.position) for t in scene.gaze_targets],
+                     smoothing_ms=args.gaze_smoothing, latency_ms=args.gaze_latency, view=args.view,
+                     layout=args.eye, profile_every=args.profile_every, vfov_deg=renderer.vfov_deg)
+    if args.record_gaze:
+        parent = Path(args.record_gaze).resolve().parent
+        if not parent.is_dir():
+            raise FovrayError(f"record-gaze folder {str(parent)!r} does not exist")
+        st.recording = []
+    return st
+
+
+CPU_DEFAULT_WIDTH = 160  # per eye, when no size is given and there is no GPU
+
+
+def run_viewer(args) -> int:
+    check_display()
+    window_mod = import_window()
+    from .cli import _renderer
+    from .pipeline import select_device
+    from .viewer_core import ViewerCore
+
+    if args.scale is not None and not (math.isfinite(args.scale) and 0.05 <= args.scale <= 64):
+        raise FovrayError(f"scale {args.scale:g} is out of range: allowed 0.05..64 window pixels per frame pixel")
+    if not (math.isfinite(args.max_fps) and 1 <= args.max_fps <= 1000):
+        raise FovrayError(f"max-fps {args.max_fps:g} is out of range: allowed 1..1000")
+    if args.frames < 0:
+        raise FovrayError(f"frames {args.frames} is out of range: allowed 0 (until closed) or more")
+    if args.width is None and args.height is None and args.preset is None:
+        if select_device(args.device, notice=None) == "cpu":
+            args.width = CPU_DEFAULT_WIDTH
+    scene, renderer = _renderer(args)
+    if renderer.head is None:
+        raise FovrayError("the scene has no camera: pass --camera x,y,z:x,y,z")
+    state = state_from_args(args, scene, renderer)
+    shots = Path(args.shots)
+    if not shots.is_dir():
+        raise FovrayError(f"screenshot folder {str(shots)!r} does not exist")
+    core = ViewerCore(renderer, state, shots_dir=shots, protect=_protect(scene))
+    win = window_mod.ViewerWindow(core, scale=args.scale, vsync=args.vsync, interop=not args.no_interop)
+    try:
+        win.run(max_fps=args.max_fps, frames=args.frames)
+    finally:
+        if state.recording is not None:
+            t0 = state.recording[0][0] if state.recording else 0.0
+            write_gaze_trace(args.record_gaze, [(t - t0, g) for t, g in state.recording])
+    ms = win.timing_summary()
+    print(f"{core.summary()}; per frame: step {ms['step']:.2f} ms, upload {ms['upload']:.2f} ms, "
+          f"draw {ms['draw']:.2f} ms")
+    return 0
+
+
+def _protect(scene) -> tuple:
+    from .cli import _inputs
+
+    return _inputs(scene)
