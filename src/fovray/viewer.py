@@ -112,6 +112,7 @@ def keys_help() -> str:
         merged.setdefault((b.method, b.args, b.help), []).append(_label(b))
     for (_, _, text), labels in merged.items():
         lines.append(f"{' / '.join(labels):<15} {text}")
+    lines.append("HUD dots        white: gaze measured now; red: gaze rendered (after latency, smoothing)")
     return "\n".join(lines)
 
 
