@@ -1,0 +1,60 @@
+"""The GPU benchmark batch behind BENCHMARKS.md: every setting in one process on one machine,
+full resolution beside foveated in each run (absolute times vary between machines).
+
+    python benchmarks/gpu_batch.py SCENES_DIR OUT.json      # SCENES_DIR: a copy of ../shared/scenes
+
+Quest 3 per eye (2064 x 2208). Results are written after each run, so a cut-off batch keeps
+what it measured.
+"""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+from fovray.bench import bench_settings, default_settings, format_table, uniform_equivalent
+from fovray.pipeline import Foveation, Renderer
+from fovray.scene import load_scene
+
+scenes_dir, out = Path(sys.argv[1]), Path(sys.argv[2])
+frames = int(os.environ.get("FRAMES", "40"))
+try:
+    gpu = subprocess.run(["nvidia-smi", "--query-gpu=name,driver_version", "--format=csv,noheader"],
+                         capture_output=True, text=True).stdout.strip()
+except FileNotFoundError:
+    gpu = "none"
+results = {"gpu": gpu, "frames": frames, "runs": []}
+RATIOS = [0.5, 0.25, 0.1]
+
+
+def run(name, scene, fov, ratios, diagnose=False, fixate=None, **kw):
+    r = Renderer(scene, preset="quest3", foveation=fov, **kw)
+    gaze = None
+    if fixate is not None:
+        gaze = [(x / r.width, y / r.height) for x, y in r.gaze_pixels(r.eyes_for(), fixate=fixate)]
+    rows = bench_settings(r, default_settings(fov, ratios), frames=frames, warmup=5, gaze=gaze)
+    if diagnose:
+        uniform_equivalent(r, rows, frames, 5)
+    header = {"name": name, "scene": scene.name, "triangles": scene.triangle_count,
+              "display": f"2x{r.width}x{r.height}", "vfov_deg": r.vfov_deg, "device": r.device,
+              "bvh": r.bvh["builder"], "bvh_build_ms": r.bvh["build_ms"], "tile": list(r.tile),
+              "frames": frames, "gaze": gaze}
+    print(f"== {name}\n{format_table(rows, header)}\n", flush=True)
+    results["runs"].append({"header": header, "rows": rows})
+    out.write_text(json.dumps(results, indent=1))
+
+
+room = load_scene(scenes_dir / "modern_living_room_wig42")
+vase = room.gaze_target("red_vase_top").position
+a1 = Foveation(alpha=1.0, blur=0.0)
+run("room_alpha1", room, a1, RATIOS, diagnose=True)
+run("room_alpha1_row_order", room, a1, RATIOS, tile=(0, 0))
+run("room_mar_blur1", room, Foveation(alpha="mar", blur=1.0), RATIOS)
+run("room_mar_blur1_gaze_vase", room, Foveation(alpha="mar", blur=1.0), RATIOS, fixate=vase)
+run("room_alpha1_scene_fov", room, a1, RATIOS, vfov_deg=room.camera.vfov_deg)
+for bvh in ("sah", "lbvh"):
+    run(f"room_bvh_{bvh}", room, a1, [0.25], bvh=bvh)
+for d in sorted(scenes_dir.iterdir()):
+    if d.name != "modern_living_room_wig42" and (d / "scene.json").exists():
+        run(f"scene_{d.name}", load_scene(d), Foveation(alpha="mar", blur=1.0), [0.25])
