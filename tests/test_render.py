@@ -25,6 +25,7 @@ from analytic_scenes import (
     signed_distance_inside,
     srgb_encode,
 )
+from fovray.pipeline import Foveation
 from fovray.scene import CameraSpec, Light, Material
 
 W = H = 64
@@ -318,3 +319,23 @@ def test_texture_is_bilinear_at_every_pixel(textured_frame):
         assert np.all(mk[inside] == 0)
         want = bilinear_repeat(TEX2, u, v)[..., :3] * factor
         np.testing.assert_allclose(eye_half(albedo, k, 96)[inside], want[inside], atol=2e-3)
+
+
+def test_aovs_follow_the_lens_warp_of_the_image():
+    """With a barrel lens the display-layout AOVs line up with the image: black pixels are misses,
+    and every other pixel's depth is the plane depth of the undistorted point it shows."""
+    from fovray.foveation import LENS_PRESETS, lens_source
+
+    r = renderer(tilted_plane_scene(), W, H, foveation=Foveation(enabled=False, lens="cardboard-v1"))
+    f = r.render()
+    depth, material = f.aov("depth")[..., 0], f.aov("material")[..., 0]
+    black = (f.image == 0).all(axis=-1)
+    assert black.any() and ((material < 0) == black).all()
+    eye = f.eyes[0]
+    k1, k2 = LENS_PRESETS["cardboard-v1"]
+    y, x = np.mgrid[0:H, 0:W] + 0.5
+    xs, ys = lens_source(x, y, W / 2, H / 2, W / 2, k1, k2)
+    d = eye.ray_direction(np.floor(xs) + 0.5, np.floor(ys) + 0.5)  # the nearest rendered pixel's ray
+    t = ((PLANE_POINT - eye.position) @ PLANE_NORMAL) / (d @ PLANE_NORMAL)
+    inside = ~black[:, :W]
+    np.testing.assert_allclose(depth[:, :W][inside], t[inside], rtol=1e-4)

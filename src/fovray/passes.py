@@ -430,7 +430,11 @@ def resample_aovs(
     row, c = wp.tid()
     eye = c / width
     e = eyes[eye]
-    t = nearest_texel(mode, e, float(c - eye * width) + 0.5, float(row) + 0.5, cols, rows)
+    q = display_source(float(c - eye * width) + 0.5, float(row) + 0.5, e)  # line up with the image
+    if q[0] < 0.0 or q[0] > e.width or q[1] < 0.0 or q[1] > e.height:
+        dst.material[row, c] = MAT_MISS  # outside the lens's field: black in the image, a miss here
+        return
+    t = nearest_texel(mode, e, q[0], q[1], cols, rows)
     s = eye * cols + t[0]
     j = t[1]
     dst.position[row, c] = src.position[j, s]
