@@ -282,6 +282,66 @@ def test_gltf_mixed_normals_unwelds_faceted_primitives(tmp_path):
     assert s.materials[s.tri_material[-1]].name == "default"  # primitive without material
 
 
+
+def test_gltf_mesh_under_camera_node_and_exact_base_color(tmp_path):
+    # trimesh's own scene graph drops the first camera node and with it this child: we walk the JSON
+    nodes = [{"name": "cam", "camera": 0, "translation": [0, 0, 10], "children": [1]},
+             {"name": "tri", "mesh": 0, "translation": [1, 0, 0]}]
+    extra = {"cameras": [{"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.01}}]}
+    p = _write_gltf(tmp_path / "camchild.gltf", [[0, 0, 0], [1, 0, 0], [0, 1, 0]], [0, 1, 2], nodes=nodes, extra=extra)
+    j = json.loads(p.read_text())
+    j["materials"][0]["pbrMetallicRoughness"]["baseColorFactor"] = [0.003, 0.123456, 0.5, 0.75]
+    p.write_text(json.dumps(j))
+    s = load_scene(p)
+    np.testing.assert_allclose(s.bounds[0], [1, 0, 10])
+    np.testing.assert_allclose(s.bounds[1], [2, 1, 10])
+    assert s.camera.position == (0, 0, 10) and s.camera.aspect is None
+    assert s.materials[0].base_color == (0.003, 0.123456, 0.5, 0.75)  # not quantised to 8 bits
+
+
+def _set(path, value):
+    def edit(j):
+        *head, last = path
+        d = j
+        for k in head:
+            d = d[k]
+        d[last] = value
+    return edit
+
+
+@pytest.mark.parametrize("edit,needles", [
+    (_set(["extensionsRequired"], ["KHR_draco_mesh_compression"]), ["KHR_draco_mesh_compression", "not supported"]),
+    (_set(["extensionsRequired"], ["EXT_meshopt_compression"]), ["EXT_meshopt_compression", "not supported"]),
+    (_set(["extensionsRequired"], ["KHR_texture_basisu"]), ["KHR_texture_basisu", "not supported"]),
+    (_set(["accessors", 1, "sparse"], {"count": 1, "indices": {"bufferView": 0, "componentType": 5125},
+                                       "values": {"bufferView": 1}}), ["sparse", "POSITION", "not supported"]),
+    (_set(["meshes", 0, "primitives", 0, "mode"], 6), ["TRIANGLE_FAN", "not supported"]),
+    (_set(["materials", 0, "pbrMetallicRoughness", "baseColorTexture"], {"index": 0, "texCoord": 1}), ["TEXCOORD_1", "TEXCOORD_0"]),
+    (_set(["asset", "version"], "1.0"), ["version 1.0", "2.0"]),
+])
+def test_gltf_unsupported_features(tmp_path, edit, needles):
+    p = _write_gltf(tmp_path / "u.gltf", [[0, 0, 0], [1, 0, 0], [0, 1, 0]], [0, 1, 2])
+    j = json.loads(p.read_text())
+    edit(j)
+    p.write_text(json.dumps(j))
+    _raises_one_line(p, "u.gltf", *needles)
+
+
+def test_gltf_quantized_uvs_and_broken_image(tmp_path, capsys):
+    p = _write_gltf(tmp_path / "q.gltf", [[0, 0, 0], [1, 0, 0], [0, 1, 0]], [0, 1, 2])
+    j = json.loads(p.read_text())
+    j["accessors"].append({"bufferView": 0, "componentType": 5123, "normalized": True, "count": 3, "type": "VEC2"})
+    j["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"] = len(j["accessors"]) - 1
+    p.write_text(json.dumps(j))
+    _raises_one_line(p, "q.gltf", "TEXCOORD_0", "normalized", "not supported")
+    j["meshes"][0]["primitives"][0]["attributes"].pop("TEXCOORD_0")
+    j["images"] = [{"uri": "data:image/png;base64," + base64.b64encode(b"not a png").decode()}]
+    j["textures"] = [{"source": 0}]
+    j["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"] = {"index": 0}
+    p.write_text(json.dumps(j))
+    _raises_one_line(p, "q.gltf", "cannot decode", "material 0")
+    assert "Traceback" not in capsys.readouterr().err  # trimesh's own log of the bad image is muted
+
 def test_bare_mesh_gets_framing_camera_and_default_lights(tmp_path):
     pos = [[-1, -1, 0], [1, -1, 0], [0, 1, 0]]
     s = load_scene(_write_gltf(tmp_path / "bare.gltf", pos, [0, 1, 2]))

@@ -19,9 +19,8 @@ one line that names the bad value and what is allowed.
 
 from __future__ import annotations
 
-import base64
-import io
 import json
+import logging
 import math
 import os
 import re
@@ -292,7 +291,7 @@ def _load_mesh_file(p: Path, decode_srgb: bool) -> Scene:
     ext = p.suffix.lower()
     try:
         if ext in (".glb", ".gltf"):
-            scene = _GltfReader(p, decode_srgb).read()
+            scene = _load_gltf(p, decode_srgb)
         else:
             scene = _load_trimesh_file(p, ext, decode_srgb)
     except FovrayError:
@@ -312,6 +311,9 @@ class _Builder:
     def add(self, pos, idx, nrm, uv, mat):
         if idx.shape[0] == 0:
             return
+        bad = idx[(idx < 0) | (idx >= pos.shape[0])]  # checked per part: offsets would hide it
+        if bad.size:
+            raise ValueError(f"vertex index {int(bad[0])} out of range for {pos.shape[0]} vertices")
         self.parts.append((pos, idx, nrm, uv, mat))
 
     def build(self, name, materials, textures) -> Scene:
@@ -401,8 +403,6 @@ def _decode_image(img, decode_srgb: bool) -> np.ndarray:
     """PIL image -> (h, w, 4) float32 RGBA; RGB sRGB-decoded to linear, alpha kept linear."""
     from PIL import Image
 
-    if not isinstance(img, Image.Image):
-        img = Image.open(io.BytesIO(img))
     img.load()
     if img.mode in ("I;16", "I;16B", "I;16L", "I"):  # 16-bit grey: reduce to 8 bit
         a = np.asarray(img, dtype=np.float64)
@@ -418,289 +418,204 @@ def _decode_image(img, decode_srgb: bool) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------------------------
-# glTF 2.0 (.glb / .gltf), read directly: the JSON tells exactly which attributes, cameras and
-# lights the file has, and the UVs come out in the glTF convention with no flip.
+# glTF 2.0 (.glb / .gltf). trimesh 4.5.3 decodes the primitives: buffers (GLB chunk, data URIs,
+# files), accessors, strides, strips, images. Its loader gives one geometry per point/line/
+# triangle/strip primitive, in file order (trimesh/exchange/gltf.py `_read_buffers`), so each one
+# is paired with its primitive in the file's JSON, read here. The JSON supplies what trimesh does
+# not: cameras, KHR_lights_punctual, node world transforms, which primitives declared NORMAL,
+# exact base colour factors. It also rejects what trimesh would get silently wrong.
 
-_GL_DTYPES = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32, 5126: np.float32}
-_GL_NCOMP = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
 _UNSUPPORTED_REQUIRED = ("KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_texture_basisu")
 
 
-class _GltfReader:
-    def __init__(self, path: Path, decode_srgb: bool):
-        self.path = path
-        self.decode_srgb = decode_srgb
-        self.bin = None
-        raw = path.read_bytes()
-        if path.suffix.lower() == ".glb" or raw[:4] == b"glTF":
-            self.j = self._parse_glb(raw)
-        else:
-            self.j = json.loads(raw.decode("utf-8"))
-        if not isinstance(self.j, dict):
-            raise ValueError("glTF JSON is not an object")
-        self._buffers = {}
-        self._tex_cache = {}
-        self.textures: list[np.ndarray] = []
-
-    def _parse_glb(self, raw: bytes) -> dict:
-        if len(raw) < 20:
-            raise ValueError(f"file is {len(raw)} bytes, too short for a GLB header")
-        magic, version, length = struct.unpack_from("<4sII", raw, 0)
+def _gltf_json(p: Path) -> tuple[dict, bool]:
+    """(the glTF JSON, whether the file is binary): the GLB header + JSON chunk, or the .gltf text."""
+    with open(p, "rb") as f:
+        head = f.read(20)
+        if head[:4] != b"glTF" and p.suffix.lower() != ".glb":
+            return json.loads((head + f.read()).decode("utf-8")), False
+        if len(head) < 20:
+            raise ValueError(f"file is {len(head)} bytes, too short for a GLB header")
+        magic, version, length, jlen, jtype = struct.unpack("<4sIII4s", head)
         if magic != b"glTF":
             raise ValueError(f"bad GLB magic {magic!r} (expected b'glTF')")
         if version != 2:
             raise ValueError(f"GLB version {version}: only glTF 2.0 is supported")
-        if length > len(raw):
-            raise ValueError(f"GLB header says {length} bytes, file has {len(raw)} (truncated)")
-        off, j = 12, None
-        while off + 8 <= length:
-            clen, ctype = struct.unpack_from("<I4s", raw, off)
-            data = raw[off + 8 : off + 8 + clen]
-            if len(data) != clen:
-                raise ValueError(f"GLB chunk {ctype!r} truncated")
-            if ctype == b"JSON" and j is None:
-                j = json.loads(data.decode("utf-8"))
-            elif ctype == b"BIN\x00" and self.bin is None:
-                self.bin = data
-            off += 8 + clen  # chunk data is already padded to 4 bytes
-        if j is None:
-            raise ValueError("GLB has no JSON chunk")
-        return j
+        if jtype != b"JSON":
+            raise ValueError(f"GLB first chunk is {jtype!r}, expected b'JSON'")
+        data = f.read(jlen)
+    size = p.stat().st_size
+    if len(data) != jlen or length > size:
+        raise ValueError(f"GLB header says {length} bytes, file has {size} (truncated)")
+    return json.loads(data.decode("utf-8")), True
 
-    # -- buffers and accessors
 
-    def _buffer(self, i: int) -> bytes:
-        if i in self._buffers:
-            return self._buffers[i]
-        b = self.j["buffers"][i]
-        uri = b.get("uri")
-        if uri is None:
-            if self.bin is None:
-                raise ValueError(f"buffer {i} has no uri and the file has no BIN chunk")
-            data = self.bin
+def _gltf_world_nodes(j: dict):
+    """(node dict, world matrix) for every node of the active scene, parents first, in file order.
+
+    Walked here, not through trimesh's graph. trimesh 4.5.3 leaves the first camera node out of
+    its graph, which cuts off anything parented under it.
+    """
+    from trimesh import transformations as tf
+
+    nodes = j.get("nodes", [])
+    if j.get("scenes"):
+        roots = j["scenes"][j.get("scene", 0)].get("nodes", [])
+    else:
+        children = {c for n in nodes for c in n.get("children", [])}
+        roots = [i for i in range(len(nodes)) if i not in children]
+    seen, stack = set(), [(r, np.eye(4)) for r in reversed(roots)]
+    while stack:
+        i, parent = stack.pop()
+        if i in seen:
+            raise ValueError(f"node {i} appears twice in the scene graph (cycle or shared child)")
+        seen.add(i)
+        n = nodes[i]
+        if "matrix" in n:
+            local = np.array(n["matrix"], np.float64).reshape(4, 4).T  # column-major in the file
+        else:  # T @ R @ S; glTF quaternions are xyzw, trimesh's wxyz
+            local = tf.translation_matrix(n.get("translation", [0.0, 0.0, 0.0]))
+            local = local @ tf.quaternion_matrix(np.roll(n.get("rotation", [0.0, 0.0, 0.0, 1.0]), 1))
+            local = local @ np.diag([*n.get("scale", [1.0, 1.0, 1.0]), 1.0])
+        M = parent @ local
+        yield n, M
+        stack.extend((c, M) for c in reversed(n.get("children", [])))
+
+
+def _check_gltf_primitive(j: dict, mi: int, prim: dict) -> str | None:
+    """Why trimesh cannot read this triangle primitive correctly, or None."""
+    acc = j.get("accessors", [])
+    for key in ("indices", "POSITION", "NORMAL", "TEXCOORD_0"):
+        ai = prim.get("indices") if key == "indices" else prim.get("attributes", {}).get(key)
+        if ai is None:
+            continue
+        if "sparse" in acc[ai]:  # trimesh ignores the sparse values
+            return f"mesh {mi} {key} is a sparse accessor, which is not supported"
+        if acc[ai].get("normalized") and key != "NORMAL":  # trimesh keeps the raw integers
+            return f"mesh {mi} {key} is a normalized integer (quantized) accessor, which is not supported"
+    return None
+
+
+def _load_gltf(p: Path, decode_srgb: bool) -> Scene:
+    import trimesh
+
+    j, binary = _gltf_json(p)
+    if not isinstance(j, dict):
+        raise ValueError("glTF JSON is not an object")
+    ver = str(j.get("asset", {}).get("version", "2.0"))
+    if not ver.startswith("2"):
+        raise FovrayError(f"glTF file {p} is version {ver}: only glTF 2.0 is supported")
+    bad = [e for e in j.get("extensionsRequired", []) if e in _UNSUPPORTED_REQUIRED]
+    if bad:
+        raise FovrayError(f"glTF file {p} requires extension {bad[0]}: compressed meshes/textures are not supported")
+    mats_json = j.get("materials", [])
+    for k, m in enumerate(mats_json):
+        tc = m.get("pbrMetallicRoughness", {}).get("baseColorTexture", {}).get("texCoord", 0)
+        if tc != 0:
+            raise FovrayError(f"glTF file {p}: material {k} takes its baseColorTexture from TEXCOORD_{tc}: only TEXCOORD_0 is supported")
+    flat = []  # (mesh index, primitive), in trimesh's geometry order
+    for mi, m in enumerate(j.get("meshes", [])):
+        for prim in m.get("primitives", []):
+            mode = prim.get("mode", 4)
+            if mode == 6:
+                raise FovrayError(f"glTF file {p}: mesh {mi} uses TRIANGLE_FAN (mode 6), which is not supported")
+            if mode in (4, 5) and (why := _check_gltf_primitive(j, mi, prim)):
+                raise FovrayError(f"glTF file {p}: {why}")
+            if mode in (0, 1, 4, 5):
+                flat.append((mi, prim))
+
+    log = logging.getLogger("trimesh")  # it logs a traceback per image it drops (reported below)
+    level = log.level
+    log.setLevel(logging.CRITICAL)
+    try:
+        loaded = trimesh.load(str(p), file_type="glb" if binary else "gltf", force="scene")
+    finally:
+        log.setLevel(level)
+    geoms = list(loaded.geometry.values())
+    acc = j.get("accessors", [])
+    if len(geoms) != len(flat) or any(
+        isinstance(g, trimesh.Trimesh) and len(g.vertices) != acc[pr["attributes"]["POSITION"]]["count"]
+        for g, (_, pr) in zip(geoms, flat)
+    ):
+        raise FovrayError(f"glTF file {p}: trimesh {trimesh.__version__} gave geometries that do not match the file's primitives")
+    by_mesh: dict[int, list] = {}
+    for g, (mi, prim) in zip(geoms, flat):
+        if isinstance(g, trimesh.Trimesh):  # points and lines carry no surface
+            by_mesh.setdefault(mi, []).append((prim, g))
+
+    materials = [
+        Material(
+            m.get("name", f"material_{k}"),
+            # from the JSON: trimesh's PBRMaterial.baseColorFactor is quantised to 8 bits
+            tuple(float(x) for x in m.get("pbrMetallicRoughness", {}).get("baseColorFactor", [1.0, 1.0, 1.0, 1.0])),
+        )
+        for k, m in enumerate(mats_json)
+    ]
+    textures: list[np.ndarray] = []
+    tex_of_image: dict[int, int] = {}
+    textured = set()  # materials whose texture was looked up
+    default_mat = None
+    b = _Builder()
+    camera, lights = None, []
+    light_defs = j.get("extensions", {}).get("KHR_lights_punctual", {}).get("lights", [])
+    for node, M in _gltf_world_nodes(j):
+        for prim, g in by_mesh.get(node.get("mesh"), []):
+            mat = prim.get("material")
+            if mat is None:
+                if default_mat is None:
+                    materials.append(Material("default", DEFAULT_GREY, -1))
+                    default_mat = len(materials) - 1
+                mat = default_mat
+            elif mat not in textured:
+                textured.add(mat)
+                materials[mat].texture = _gltf_texture(j, p, mat, g, textures, tex_of_image, decode_srgb)
+            # Normals only where the primitive declares NORMAL. trimesh keeps file normals in its
+            # cache, and lazily computed ones land in the same cache (any `vertex_normals` read
+            # fills it). So "in mesh._cache" only means "not read yet"; the JSON is ground truth.
+            nrm = np.asarray(g.vertex_normals, np.float64) if "NORMAL" in prim["attributes"] else None
+            uv = getattr(g.visual, "uv", None)
+            if uv is not None:
+                uv = np.asarray(uv, np.float32)
+                uv = np.stack([uv[:, 0], 1.0 - uv[:, 1]], axis=1)  # trimesh flips v: back to glTF
+            pos, idx, nrm = _apply_transform(M, np.asarray(g.vertices, np.float64), np.asarray(g.faces, np.int64), nrm)
+            b.add(pos, idx, nrm, uv, mat)
+        if "camera" in node and camera is None and j["cameras"][node["camera"]].get("type") == "perspective":
+            camera = (j["cameras"][node["camera"]]["perspective"], M)
+        li = node.get("extensions", {}).get("KHR_lights_punctual", {}).get("light")
+        if li is not None and (light := _punctual_light(light_defs[li], M)) is not None:
+            lights.append(light)
+
+    scene = b.build(p.stem, materials, textures)
+    scene.lights = lights
+    if camera is not None:  # the first perspective camera; glTF cameras look down -Z, +Y up
+        persp, M = camera
+        cam_pos, fwd, up = M[:3, 3], _normalize_rows(-M[:3, 2][None])[0], _normalize_rows(M[:3, 1][None])[0]
+        if scene.triangle_count:
+            lo, hi = scene.bounds
+            dist = float(np.dot((lo + hi) / 2.0 - cam_pos, fwd))
+            dist = max(dist, 1e-3 * float(np.linalg.norm(hi - lo)), 1e-3)
         else:
-            data = self._read_uri(uri)
-        self._buffers[i] = data
-        return data
+            dist = 1.0
+        aspect = float(persp["aspectRatio"]) if persp.get("aspectRatio") else None
+        scene.camera = CameraSpec(_t3(cam_pos), _t3(cam_pos + dist * fwd), _t3(up), math.degrees(float(persp["yfov"])), aspect)
+    return scene
 
-    def _read_uri(self, uri: str) -> bytes:
-        if uri.startswith("data:"):
-            header, _, payload = uri.partition(",")
-            if ";base64" not in header:
-                raise ValueError("data URI without base64 encoding")
-            return base64.b64decode(payload)
-        from urllib.parse import unquote
 
-        f = self.path.parent / unquote(uri)
-        if not f.is_file():
-            raise FovrayError(f"file {f} referenced by glTF {self.path} not found")
-        return f.read_bytes()
-
-    def _buffer_view(self, i: int) -> tuple[bytes, int, int, int | None]:
-        bv = self.j["bufferViews"][i]
-        return self._buffer(bv["buffer"]), bv.get("byteOffset", 0), bv["byteLength"], bv.get("byteStride")
-
-    def accessor(self, i: int) -> np.ndarray:
-        a = self.j["accessors"][i]
-        dt = np.dtype(_GL_DTYPES[a["componentType"]]).newbyteorder("<")
-        n = _GL_NCOMP[a["type"]]
-        count = a["count"]
-        if "bufferView" in a:
-            buf, bv_off, bv_len, stride = self._buffer_view(a["bufferView"])
-            off = bv_off + a.get("byteOffset", 0)
-            item = dt.itemsize * n
-            stride = stride or item
-            need = off + (count - 1) * stride + item if count else off
-            if need > bv_off + bv_len or need > len(buf):
-                raise ValueError(f"accessor {i} reads past the end of its buffer view")
-            arr = np.ndarray((count, n), dtype=dt, buffer=buf, offset=off, strides=(stride, dt.itemsize)).copy()
-        else:
-            arr = np.zeros((count, n), dt)
-        sp = a.get("sparse")
-        if sp:
-            ii = sp["indices"]
-            buf, bv_off, _, _ = self._buffer_view(ii["bufferView"])
-            idt = np.dtype(_GL_DTYPES[ii["componentType"]]).newbyteorder("<")
-            where = np.frombuffer(buf, idt, sp["count"], bv_off + ii.get("byteOffset", 0)).astype(np.int64)
-            vv = sp["values"]
-            buf, bv_off, _, _ = self._buffer_view(vv["bufferView"])
-            vals = np.frombuffer(buf, dt, sp["count"] * n, bv_off + vv.get("byteOffset", 0)).reshape(-1, n)
-            arr[where] = vals
-        if a.get("normalized") and dt.kind in "iu":
-            info = np.iinfo(dt)
-            arr = np.maximum(arr.astype(np.float64) / info.max, -1.0)
-        return arr
-
-    # -- scene graph
-
-    @staticmethod
-    def _local_matrix(node: dict) -> np.ndarray:
-        if "matrix" in node:
-            return np.array(node["matrix"], np.float64).reshape(4, 4).T  # column-major in the file
-        T = np.eye(4)
-        if "translation" in node:
-            T[:3, 3] = node["translation"]
-        R = np.eye(4)
-        if "rotation" in node:
-            x, y, z, w = node["rotation"]
-            R[:3, :3] = _quat_to_matrix(x, y, z, w)
-        S = np.diag(list(node.get("scale", [1.0, 1.0, 1.0])) + [1.0])
-        return T @ R @ S
-
-    def _world_nodes(self):
-        """(node index, world matrix) for every node reachable from the active scene."""
-        nodes = self.j.get("nodes", [])
-        scenes = self.j.get("scenes")
-        if scenes:
-            roots = scenes[self.j.get("scene", 0)].get("nodes", [])
-        else:
-            children = {c for n in nodes for c in n.get("children", [])}
-            roots = [i for i in range(len(nodes)) if i not in children]
-        out, seen = [], set()
-        stack = [(r, np.eye(4)) for r in reversed(roots)]
-        while stack:
-            i, parent = stack.pop()
-            if i in seen:
-                raise ValueError(f"node {i} appears twice in the scene graph (cycle or shared child)")
-            seen.add(i)
-            M = parent @ self._local_matrix(nodes[i])
-            out.append((i, M))
-            for c in reversed(nodes[i].get("children", [])):
-                stack.append((c, M))
-        return out
-
-    # -- materials and textures
-
-    def _texture(self, tex_index: int) -> int:
-        if tex_index in self._tex_cache:
-            return self._tex_cache[tex_index]
-        t = self.j["textures"][tex_index]
-        src = t.get("source")
-        if src is None:  # e.g. EXT_texture_webp keeps its source in the extension
-            for ext in t.get("extensions", {}).values():
-                if isinstance(ext, dict) and "source" in ext:
-                    src = ext["source"]
-                    break
-        if src is None:
-            self._tex_cache[tex_index] = -1
-            return -1
-        im = self.j["images"][src]
-        if "bufferView" in im:
-            buf, off, ln, _ = self._buffer_view(im["bufferView"])
-            data = bytes(buf[off : off + ln])
-        else:
-            data = self._read_uri(im["uri"])
+def _gltf_texture(j, p, mat: int, g, textures, tex_of_image, decode_srgb) -> int:
+    """Index into `textures` of material `mat`'s baseColorTexture (decoded once per image), or -1."""
+    if "baseColorTexture" not in j["materials"][mat].get("pbrMetallicRoughness", {}):
+        return -1
+    img = getattr(getattr(g.visual, "material", None), "baseColorTexture", None)
+    what = f"cannot decode the baseColorTexture image of material {mat} in {p}"
+    if img is None:  # trimesh drops images that PIL cannot open
+        raise FovrayError(f"{what}: not an image file PIL can open")
+    if id(img) not in tex_of_image:
         try:
-            arr = _decode_image(data, self.decode_srgb)
+            textures.append(_decode_image(img, decode_srgb))
         except Exception as e:
-            raise FovrayError(f"cannot decode image {src} of {self.path}: {_one_line(e)}") from None
-        self.textures.append(arr)
-        self._tex_cache[tex_index] = len(self.textures) - 1
-        return self._tex_cache[tex_index]
-
-    def _materials(self):
-        mats, texcoord = [], []
-        for k, m in enumerate(self.j.get("materials", [])):
-            pbr = m.get("pbrMetallicRoughness", {})
-            bc = tuple(float(x) for x in pbr.get("baseColorFactor", [1.0, 1.0, 1.0, 1.0]))
-            tex, tc = -1, 0
-            if "baseColorTexture" in pbr:
-                tex = self._texture(pbr["baseColorTexture"]["index"])
-                tc = pbr["baseColorTexture"].get("texCoord", 0)
-                # KHR_texture_transform, alphaMode MASK/BLEND and the other PBR terms are ignored:
-                # the renderer is opaque Lambert (base colour only).
-            mats.append(Material(m.get("name", f"material_{k}"), bc, tex))
-            texcoord.append(tc)
-        return mats, texcoord
-
-    # -- the whole file
-
-    def read(self) -> Scene:
-        j = self.j
-        ver = str(j.get("asset", {}).get("version", "2.0"))
-        if not ver.startswith("2"):
-            raise FovrayError(f"glTF file {self.path} is version {ver}: only glTF 2.0 is supported")
-        bad = [e for e in j.get("extensionsRequired", []) if e in _UNSUPPORTED_REQUIRED]
-        if bad:
-            raise FovrayError(f"glTF file {self.path} requires extension {bad[0]}: compressed meshes/textures are not supported")
-        materials, texcoord = self._materials()
-        default_mat = None
-        b = _Builder()
-        nodes = j.get("nodes", [])
-        camera, lights = None, []
-        light_defs = j.get("extensions", {}).get("KHR_lights_punctual", {}).get("lights", [])
-        for ni, M in self._world_nodes():
-            node = nodes[ni]
-            if "mesh" in node:
-                for prim in j["meshes"][node["mesh"]].get("primitives", []):
-                    mat = prim.get("material")
-                    if mat is None:
-                        if default_mat is None:
-                            materials.append(Material("default", DEFAULT_GREY, -1))
-                            texcoord.append(0)
-                            default_mat = len(materials) - 1
-                        mat = default_mat
-                    self._add_primitive(b, prim, M, mat, texcoord[mat])
-            if "camera" in node and camera is None:
-                camera = self._camera(j["cameras"][node["camera"]], M)
-            li = node.get("extensions", {}).get("KHR_lights_punctual", {}).get("light")
-            if li is not None:
-                light = _punctual_light(light_defs[li], M)
-                if light is not None:
-                    lights.append(light)
-        scene = b.build(self.path.stem, materials, self.textures)
-        scene.lights = lights
-        if camera is not None:
-            cam_pos, fwd, up, yfov, aspect = camera
-            if scene.triangle_count:
-                lo, hi = scene.bounds
-                dist = float(np.dot((lo + hi) / 2.0 - cam_pos, fwd))
-                dist = max(dist, 1e-3 * float(np.linalg.norm(hi - lo)), 1e-3)
-            else:
-                dist = 1.0
-            scene.camera = CameraSpec(_t3(cam_pos), _t3(cam_pos + dist * fwd), _t3(up), yfov, aspect)
-        return scene
-
-    def _add_primitive(self, b: _Builder, prim: dict, M: np.ndarray, mat: int, texcoord: int):
-        mode = prim.get("mode", 4)
-        if mode not in (4, 5, 6):  # points and lines carry no surface
-            return
-        attrs = prim.get("attributes", {})
-        if "POSITION" not in attrs:
-            return
-        pos = self.accessor(attrs["POSITION"]).astype(np.float64)
-        nv = pos.shape[0]
-        idx = self.accessor(prim["indices"]).reshape(-1).astype(np.int64) if "indices" in prim else np.arange(nv)
-        if mode == 4:
-            if idx.size % 3:
-                raise ValueError(f"triangle primitive with {idx.size} indices, not a multiple of 3")
-            tri = idx.reshape(-1, 3)
-        elif mode == 5:  # strip: p_i = (v_i, v_{i+1+i%2}, v_{i+2-i%2})
-            k = np.arange(max(idx.size - 2, 0))
-            tri = np.stack([idx[k], idx[k + 1 + k % 2], idx[k + 2 - k % 2]], axis=1)
-        else:  # fan: (v_{i+1}, v_{i+2}, v_0)
-            k = np.arange(max(idx.size - 2, 0))
-            tri = np.stack([idx[k + 1], idx[k + 2], np.full(k.size, idx[0] if idx.size else 0)], axis=1)
-        if tri.size and (tri.min() < 0 or tri.max() >= nv):
-            raise ValueError(f"vertex index {int(tri.max())} out of range for {nv} vertices")
-        nrm = self.accessor(attrs["NORMAL"]).astype(np.float64) if "NORMAL" in attrs else None
-        uv_key = f"TEXCOORD_{texcoord}"
-        uv = self.accessor(attrs[uv_key]).astype(np.float32) if uv_key in attrs else None
-        pos, tri, nrm = _apply_transform(M, pos, tri, nrm)
-        b.add(pos, tri, nrm, uv, mat)
-
-    @staticmethod
-    def _camera(cam: dict, M: np.ndarray):
-        # glTF cameras look down their local -Z with +Y up.
-        if cam.get("type") != "perspective":
-            return None
-        p = cam["perspective"]
-        pos = M[:3, 3].copy()
-        fwd = _normalize_rows((-M[:3, 2])[None])[0]
-        up = _normalize_rows(M[:3, 1][None])[0]
-        yfov = math.degrees(float(p["yfov"]))
-        aspect = p.get("aspectRatio")
-        return pos, fwd, up, yfov, (float(aspect) if aspect else None)
+            raise FovrayError(f"{what}: {_one_line(e)}") from None
+        tex_of_image[id(img)] = len(textures) - 1
+    return tex_of_image[id(img)]
 
 
 def _punctual_light(d: dict, M: np.ndarray) -> Light | None:
@@ -713,19 +628,6 @@ def _punctual_light(d: dict, M: np.ndarray) -> Light | None:
     if kind in ("point", "spot"):  # a spot is approximated by a point light (no cone)
         return Light("point", _t3(rgb), position=_t3(M[:3, 3]))
     return None
-
-
-def _quat_to_matrix(x, y, z, w) -> np.ndarray:
-    q = np.array([x, y, z, w], np.float64)
-    n = np.linalg.norm(q)
-    x, y, z, w = q / n if n > 0 else (0.0, 0.0, 0.0, 1.0)
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )
 
 
 # --------------------------------------------------------------------------------------------
