@@ -157,7 +157,9 @@ def cmd_bench(args) -> int:
 
     if args.frames < 1 or args.frames > 10000:
         raise FovrayError(f"frames {args.frames} is out of range: allowed 1..10000")
-    ratios = list(_floats(args.ratios, args.ratios.count(",") + 1, "ratios")) if args.ratios else None
+    from .sweep import parse_ratios
+
+    ratios = parse_ratios(args.ratios) if args.ratios else None
     scene, r = _renderer(args)
     gaze, fixate = _gaze(args, scene)
     if fixate is not None:
