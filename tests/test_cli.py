@@ -262,7 +262,7 @@ def test_output_that_would_overwrite_an_input_file(tmp_path, capsys, out_name, v
     capsys.readouterr()
 
 
-@pytest.mark.parametrize("args,token", [(["--ratios", "0.5,x"], "0.5,x"), (["--ratios", "1.5"], "1.5"),
+@pytest.mark.parametrize("args,token", [(["--ratios", "0.5,x"], "'x' in --ratios"), (["--ratios", "1.5"], "1.5"),
                                         (["--frames", "0"], "frames 0")])
 def test_bad_bench_input(capsys, args, token):
     code, err, _ = _run_bad(capsys, ["bench", "--width", "16", "--device", "cpu", "--frames", "1", "--warmup", "0"] + args)
