@@ -239,6 +239,10 @@ def sampling_violation(width, height, vfov_deg, ratio, alpha, gaze, slope=MAR_SL
 def fit_alpha_to_acuity(width, height, vfov_deg, ratio, gaze, slope=MAR_SLOPE) -> AcuityFit:
     """Pick alpha from the MAR model: the alpha whose worst-case violation is smallest.
 
+    On headsets the worst case is the periphery's angular spacing (set by h, not alpha), so a
+    plateau of alphas ties (Quest 3: 1.5 to 2.5); the smallest keeps the fovea densest, which
+    matters most where the model cannot be met (small or desktop-sized images).
+
     Spacing scales as 1 / sqrt(ratio), so an alpha meeting the model at ratio 1 with worst
     violation V meets it down to ratio V^2: that is the smallest ratio reported.
     """
