@@ -28,7 +28,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from fovray.errors import FovrayError
+from .color import linear_to_srgb
+from .errors import FovrayError
 
 # Wang, Bovik, Sheikh & Simoncelli 2004: 11x11 Gaussian window, sigma 1.5, K1 0.01, K2 0.03, L 1.
 SSIM_SIGMA = 1.5
@@ -119,12 +120,6 @@ def _fov_pair(fov, name: str = "fov") -> tuple[float, float]:
 
 
 # ---------------------------------------------------------------- colour
-
-
-def linear_to_srgb(x: np.ndarray) -> np.ndarray:
-    """The sRGB transfer function (IEC 61966-2-1): linear [0, 1] -> display-encoded [0, 1]."""
-    x = np.clip(np.asarray(x, dtype=np.float64), 0.0, 1.0)
-    return np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(np.maximum(x, 0.0031308), 1 / 2.4) - 0.055)
 
 
 def _luma(srgb: np.ndarray) -> np.ndarray:

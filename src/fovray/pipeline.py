@@ -24,6 +24,7 @@ import warp as wp
 
 from . import __version__
 from .camera import DEFAULT_IPD, Eye, HeadPose, get_preset, stereo_eyes
+from .color import srgb_to_linear
 from .errors import FovrayError
 from .foveation import (
     buffer_size,
@@ -191,7 +192,7 @@ class Frame:
         if name not in AOV_NAMES:
             raise FovrayError(f"AOV {name!r} is unknown: allowed {', '.join(AOV_NAMES)}")
         if name == "color":
-            return srgb_to_linear(self.image)
+            return srgb_to_linear(self.image).astype(np.float32)
         if "aovs" not in self._cache:
             self._cache["aovs"] = self._live()._resample_aovs()
         return self._cache["aovs"][name]
@@ -276,11 +277,6 @@ def _launch_size(dim: tuple[int, int], tile: tuple[int, int]) -> int:
 def _channels(a: np.ndarray) -> np.ndarray:
     a = np.asarray(a)
     return a[..., None] if a.ndim == 2 else a
-
-
-def srgb_to_linear(img: np.ndarray) -> np.ndarray:
-    c = img.astype(np.float32) / 255.0
-    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4).astype(np.float32)
 
 
 # ---------------------------------------------------------------------------------------------

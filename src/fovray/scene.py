@@ -30,7 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
-from fovray.errors import FovrayError
+from .color import srgb_to_linear
+from .errors import FovrayError
 
 
 @dataclass
@@ -388,15 +389,7 @@ def _apply_transform(M: np.ndarray, pos, idx, nrm):
 
 
 # sRGB -> linear lookup for 8-bit channels (glTF baseColorTexture is sRGB-encoded).
-_C = np.arange(256, dtype=np.float64) / 255.0
-_SRGB_TO_LINEAR = np.where(_C <= 0.04045, _C / 12.92, ((_C + 0.055) / 1.055) ** 2.4).astype(np.float32)
-del _C
-
-
-def srgb_to_linear(c):
-    """sRGB-encoded values in [0, 1] -> linear (IEC 61966-2-1 piecewise curve)."""
-    c = np.asarray(c, np.float64)
-    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+_SRGB_TO_LINEAR = srgb_to_linear(np.arange(256, dtype=np.uint8)).astype(np.float32)
 
 
 def _decode_image(img, decode_srgb: bool) -> np.ndarray:

@@ -188,7 +188,7 @@ class _Progress:
 
 def _eye_images(frame, width: int) -> list[np.ndarray]:
     """Frame.image (H, 2W, 3) sRGB uint8 -> [left, right] linear float (H, W, 3)."""
-    from .pipeline import srgb_to_linear
+    from .color import srgb_to_linear
 
     lin = srgb_to_linear(frame.image)
     return [np.ascontiguousarray(lin[:, :width]), np.ascontiguousarray(lin[:, width:])]

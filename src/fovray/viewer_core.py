@@ -14,7 +14,6 @@ round trip, see viewer_window.py). Views other than 'final' read the frame's G-b
 
 from __future__ import annotations
 
-import math
 import time
 from pathlib import Path
 
