@@ -50,8 +50,12 @@ vase = room.gaze_target("red_vase_top").position
 a1 = Foveation(alpha=1.0, blur=0.0)
 run("room_alpha1", room, a1, RATIOS, diagnose=True)
 run("room_alpha1_row_order", room, a1, RATIOS, tile=(0, 0))
+run("room_alpha1_tile4x8", room, a1, RATIOS, tile=(4, 8))
+run("room_alpha1_tile16x16", room, a1, RATIOS, tile=(16, 16))
+run("room_alpha4", room, Foveation(alpha=4.0, blur=0.0), RATIOS)
+run("room_mar_blur1", room, Foveation(alpha="mar", blur=1.0), RATIOS)
 run("room_mar_blur1_gaze_vase", room, Foveation(alpha="mar", blur=1.0), RATIOS, fixate=vase)
-run("room_alpha1_scene_fov", room, a1, RATIOS, vfov_deg=room.camera.vfov_deg)
+run("room_alpha1_scene_fov", room, a1, RATIOS, vfov_deg=room.camera.vfov_deg, diagnose=True)
 for bvh in ("sah", "lbvh"):
     run(f"room_bvh_{bvh}", room, a1, [0.1], bvh=bvh)
 for d in sorted(scenes_dir.iterdir()):

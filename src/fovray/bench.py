@@ -39,18 +39,19 @@ def bench_settings(renderer: Renderer, settings: list[tuple[str, Foveation]], fr
     rows = []
     for label, fov in settings:
         renderer.set_foveation(fov)
+        counting = renderer.count_rays
+        renderer.set_count_rays(True)  # one frame with the counters, for the rays actually traced
+        frame = renderer.render(gaze=gaze)
+        rays = frame.rays
+        fovj = renderer.foveation_json(frame)
+        # Timed frames run as in production, without the counters: their atomics cost up to 2x
+        # the pass they sit in on an H100.
+        renderer.set_count_rays(False)
         for _ in range(warmup):
             renderer.render(gaze=gaze)
         profiled = [renderer.render(gaze=gaze, profile=True) for _ in range(max(1, frames // 2))]
         passes = {p: statistics.median(f.timings_ms[p] for f in profiled) for p in PASS_NAMES
                   if p in profiled[0].timings_ms}
-        frame = renderer.render(gaze=gaze)
-        rays = frame.rays
-        fovj = renderer.foveation_json(frame)
-        counting = renderer.count_rays
-        renderer.set_count_rays(False)  # production frames: no counters
-        for _ in range(warmup):
-            renderer.render(gaze=gaze)
         ms = _frame_ms(renderer, frames, gaze)
         renderer.set_count_rays(counting)
         rows.append({

@@ -17,8 +17,9 @@ import warp as wp
 
 from .foveation import wp_buffer_to_display, wp_display_to_buffer, wp_lens_source
 
-# Forward rendering only: no adjoint kernels (halves compile time on the CPU).
-wp.set_module_options({"enable_backward": False})
+# Forward rendering only: no adjoint kernels (halves compile time on the CPU). Fast math on CUDA:
+# the map's log/pow/atan2 and the sRGB curve run per texel and per display pixel.
+wp.set_module_options({"enable_backward": False, "fast_math": True})
 
 MODE_CARTESIAN = wp.constant(0)
 MODE_LOGPOLAR = wp.constant(1)
