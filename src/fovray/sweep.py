@@ -86,43 +86,35 @@ def _split(text: str, flag: str) -> list[str]:
     return items
 
 
-def parse_ratios(text: str) -> list[float]:
-    """'0.5,0.25,0.1' -> [0.5, 0.25, 0.1]; each 0 < ratio <= 1, no duplicates."""
-    out = []
-    for t in _split(text, "--ratios"):
-        try:
-            v = float(t)
-        except ValueError:
-            raise FovrayError(f"ratio {t!r} in --ratios is not a number: allowed 0 < ratio <= 1") from None
-        try:
-            check_ratio(v)
-        except FovrayError:
-            raise FovrayError(f"ratio {t!r} in --ratios is out of range: allowed 0 < ratio <= 1") from None
-        if v in out:
-            raise FovrayError(f"ratio {t!r} appears twice in --ratios: give each value once")
-        out.append(v)
-    return out
-
-
-def parse_alphas(text: str) -> list[float | str]:
-    """'1,2,4' (or with 'mar') -> [1.0, 2.0, 4.0]; each 1 <= alpha <= 16 or 'mar', no duplicates."""
-    out: list[float | str] = []
-    for t in _split(text, "--alphas"):
-        if t.lower() == "mar":
-            v: float | str = "mar"
+def _parse_values(text: str, flag: str, name: str, allowed: str, check, words=()) -> list:
+    """Comma-separated numbers (or one of `words`), each passing `check`, no duplicates."""
+    out: list = []
+    for t in _split(text, flag):
+        if t.lower() in words:
+            v = t.lower()
         else:
             try:
                 v = float(t)
             except ValueError:
-                raise FovrayError(f"alpha {t!r} in --alphas is not a number: allowed 1 <= alpha <= 16 or 'mar'") from None
+                raise FovrayError(f"{name} {t!r} in {flag} is not a number: allowed {allowed}") from None
             try:
-                check_alpha(v)
+                check(v)
             except FovrayError:
-                raise FovrayError(f"alpha {t!r} in --alphas is out of range: allowed 1 <= alpha <= 16 or 'mar'") from None
+                raise FovrayError(f"{name} {t!r} in {flag} is out of range: allowed {allowed}") from None
         if v in out:
-            raise FovrayError(f"alpha {t!r} appears twice in --alphas: give each value once")
+            raise FovrayError(f"{name} {t!r} appears twice in {flag}: give each value once")
         out.append(v)
     return out
+
+
+def parse_ratios(text: str) -> list[float]:
+    """'0.5,0.25,0.1' -> [0.5, 0.25, 0.1]; each 0 < ratio <= 1, no duplicates."""
+    return _parse_values(text, "--ratios", "ratio", "0 < ratio <= 1", check_ratio)
+
+
+def parse_alphas(text: str) -> list[float | str]:
+    """'1,2,4' (or with 'mar') -> [1.0, 2.0, 4.0]; each 1 <= alpha <= 16 or 'mar', no duplicates."""
+    return _parse_values(text, "--alphas", "alpha", "1 <= alpha <= 16 or 'mar'", check_alpha, words=("mar",))
 
 
 def sweep_settings(ratios, alphas, blur: float = 1.0, blur_off_too: bool = False) -> list[SweepSetting]:
