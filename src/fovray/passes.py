@@ -153,15 +153,19 @@ def sample_texture(g: Geometry, tex: int, uv: wp.vec2):
 def texel_of(tid: int, rows: int, cols2: int, tile_w: int, tile_h: int):
     """Thread -> (row, column). Threads of a warp take a tile_w x tile_h block of texels rather
     than a 32-texel line: in the log-polar periphery a line spans hundreds of display pixels and
-    its rays diverge through the BVH. tile_w = 0: plain row-major order."""
-    if tile_w == 0:
-        return wp.vec2i(tid / cols2, tid - (tid / cols2) * cols2)
-    n = tile_w * tile_h
-    tile = tid / n
-    inner = tid - tile * n
-    tiles_x = (cols2 + tile_w - 1) / tile_w
-    ty = tile / tiles_x
-    return wp.vec2i(ty * tile_h + inner / tile_w, (tile - ty * tiles_x) * tile_w + inner - (inner / tile_w) * tile_w)
+    its rays diverge through the BVH. tile_w = 0: plain row-major order. (-1, -1): no texel (the
+    launch covers whole tiles)."""
+    t = wp.vec2i(tid / cols2, tid - (tid / cols2) * cols2)
+    if tile_w != 0:
+        n = tile_w * tile_h
+        tile = tid / n
+        inner = tid - tile * n
+        tiles_x = (cols2 + tile_w - 1) / tile_w
+        ty = tile / tiles_x
+        t = wp.vec2i(ty * tile_h + inner / tile_w, (tile - ty * tiles_x) * tile_w + inner - (inner / tile_w) * tile_w)
+    if t[0] >= rows or t[1] >= cols2:
+        return wp.vec2i(-1, -1)
+    return t
 
 
 @wp.kernel
@@ -179,10 +183,10 @@ def trace_gbuffer(
 ):
     """RayTraceGBufferPass: one closest-hit ray per texel, both eyes in one launch."""
     t = texel_of(wp.tid(), gb.material.shape[0], gb.material.shape[1], tile_w, tile_h)
+    if t[0] < 0:
+        return
     row = t[0]
     c = t[1]
-    if row >= gb.material.shape[0] or c >= gb.material.shape[1]:
-        return
     eye = c / cols
     col = c - eye * cols
     e = eyes[eye]
@@ -250,10 +254,10 @@ def shade_lambert(
 ):
     """LambertianShadowPass: albedo * (ambient + sum over lights of visibility * I * n.l [/ d^2])."""
     t = texel_of(wp.tid(), gb.material.shape[0], gb.material.shape[1], tile_w, tile_h)
+    if t[0] < 0:
+        return
     row = t[0]
     c = t[1]
-    if row >= gb.material.shape[0] or c >= gb.material.shape[1]:
-        return
     if gb.material[row, c] < 0:
         color[row, c] = background
         return
@@ -416,6 +420,17 @@ def nearest_texel(mode: int, e: EyeParams, x: float, y: float, cols: int, rows: 
     return wp.vec2i(i, j)
 
 
+@wp.func
+def display_texel(mode: int, e: EyeParams, eye: int, x: float, y: float, cols: int, rows: int):
+    """(row, column) of the buffer texel nearest to what panel point (x, y) of `eye` shows (after
+    the lens), or (-1, -1) outside the lens's field (black in the image)."""
+    q = display_source(x, y, e)
+    if q[0] < 0.0 or q[0] > e.width or q[1] < 0.0 or q[1] > e.height:
+        return wp.vec2i(-1, -1)
+    t = nearest_texel(mode, e, q[0], q[1], cols, rows)
+    return wp.vec2i(t[1], eye * cols + t[0])
+
+
 @wp.kernel
 def resample_aovs(
     eyes: wp.array(dtype=EyeParams),
@@ -431,13 +446,12 @@ def resample_aovs(
     row, c = wp.tid()
     eye = c / width
     e = eyes[eye]
-    q = display_source(float(c - eye * width) + 0.5, float(row) + 0.5, e)  # line up with the image
-    if q[0] < 0.0 or q[0] > e.width or q[1] < 0.0 or q[1] > e.height:
+    t = display_texel(mode, e, eye, float(c - eye * width) + 0.5, float(row) + 0.5, cols, rows)
+    if t[0] < 0:
         dst.material[row, c] = MAT_MISS  # outside the lens's field: black in the image, a miss here
         return
-    t = nearest_texel(mode, e, q[0], q[1], cols, rows)
-    s = eye * cols + t[0]
-    j = t[1]
+    j = t[0]
+    s = t[1]
     dst.position[row, c] = src.position[j, s]
     dst.normal[row, c] = src.normal[j, s]
     dst.albedo[row, c] = src.albedo[j, s]

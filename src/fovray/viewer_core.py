@@ -21,7 +21,7 @@ import numpy as np
 import warp as wp
 
 from .errors import FovrayError
-from .passes import EyeParams, OPAQUE, display_source, nearest_texel, pack_rgba8
+from .passes import OPAQUE, EyeParams, display_source, display_texel, pack_rgba8
 from .pipeline import FOVEA_DEG
 from .viewer import VIEWS
 
@@ -100,19 +100,18 @@ def present(
             rgb = wp.vec3(1.0, 0.85, 0.1)
         out[dst, c] = pack_encoded(rgb)
         return
-    if q[0] < 0.0 or q[0] > e.width or q[1] < 0.0 or q[1] > e.height:
+    t = display_texel(mode, e, eye, x, y, cols, rows)
+    if t[0] < 0:
         out[dst, c] = OPAQUE
         return
-    t = nearest_texel(mode, e, q[0], q[1], cols, rows)
-    s = eye * cols + t[0]
-    if material[t[1], s] < 0:
+    if material[t[0], t[1]] < 0:
         out[dst, c] = pack_encoded(wp.vec3(0.05, 0.05, 0.2))
         return
     if view == VIEW_DEPTH:
-        g = depth_ref / (depth_ref + wp.max(depth[t[1], s], 0.0))
+        g = depth_ref / (depth_ref + wp.max(depth[t[0], t[1]], 0.0))
         out[dst, c] = pack_encoded(wp.vec3(g, g, g))
     else:
-        out[dst, c] = pack_encoded(normal[t[1], s] * 0.5 + wp.vec3(0.5, 0.5, 0.5))
+        out[dst, c] = pack_encoded(normal[t[0], t[1]] * 0.5 + wp.vec3(0.5, 0.5, 0.5))
 
 
 @wp.kernel
@@ -129,15 +128,10 @@ def pick_point(
     out: wp.array(dtype=wp.vec4),
 ):
     """The world point seen at display point (x, y) of one eye (w = 1), or w = -1 for none."""
-    e = eyes[eye]
-    q = display_source(x, y, e)
+    t = display_texel(mode, eyes[eye], eye, x, y, cols, rows)
     out[0] = wp.vec4(0.0, 0.0, 0.0, -1.0)
-    if q[0] < 0.0 or q[0] > e.width or q[1] < 0.0 or q[1] > e.height:
-        return
-    t = nearest_texel(mode, e, q[0], q[1], cols, rows)
-    s = eye * cols + t[0]
-    if material[t[1], s] >= 0:
-        p = position[t[1], s]
+    if t[0] >= 0 and material[t[0], t[1]] >= 0:
+        p = position[t[0], t[1]]
         out[0] = wp.vec4(p[0], p[1], p[2], 1.0)
 
 
