@@ -30,16 +30,13 @@ RATIOS = [0.5, 0.25, 0.1]
 
 def run(name, scene, fov, ratios, diagnose=False, fixate=None, **kw):
     r = Renderer(scene, preset="quest3", foveation=fov, **kw)
-    gaze = None
-    if fixate is not None:
-        gaze = [(x / r.width, y / r.height) for x, y in r.gaze_pixels(r.eyes_for(), fixate=fixate)]
-    rows = bench_settings(r, default_settings(fov, ratios), frames=frames, warmup=5, gaze=gaze)
+    rows = bench_settings(r, default_settings(fov, ratios), frames=frames, warmup=5, fixate=fixate)
     if diagnose:
         uniform_equivalent(r, rows, frames, 5)
     header = {"name": name, "scene": scene.name, "triangles": scene.triangle_count,
               "display": f"2x{r.width}x{r.height}", "vfov_deg": r.vfov_deg, "device": r.device,
               "bvh": r.bvh["builder"], "bvh_build_ms": r.bvh["build_ms"], "tile": list(r.tile),
-              "frames": frames, "gaze": gaze}
+              "frames": frames, "fixate": None if fixate is None else list(map(float, fixate))}
     print(f"== {name}\n{format_table(rows, header)}\n", flush=True)
     results["runs"].append({"header": header, "rows": rows})
     out.write_text(json.dumps(results, indent=1))

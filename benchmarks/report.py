@@ -33,7 +33,7 @@ def main(path: str) -> None:
     for run in d["runs"]:
         h = run["header"]
         print(f"### {h['name']}: {h['scene']}, {h['display']}, vfov {h['vfov_deg']:g} deg, bvh {h['bvh']}, "
-              f"tile {h['tile'][0]}x{h['tile'][1]}{', gaze ' + str([[round(v, 3) for v in g] for g in h['gaze']]) if h['gaze'] else ''}\n")
+              f"tile {h['tile'][0]}x{h['tile'][1]}{', fixate ' + str(h['fixate']) if h.get('fixate') else ''}\n")
         print(table(run, uniform=any("uniform_equivalent" in r for r in run["rows"])) + "\n")
 
 

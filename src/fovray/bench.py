@@ -17,42 +17,43 @@ import warp as wp
 from .pipeline import PASS_NAMES, Foveation, Renderer
 
 
-def _frame_ms(renderer: Renderer, frames: int, gaze) -> float:
+def _frame_ms(renderer: Renderer, frames: int, gaze, fixate=None) -> float:
     if renderer.is_cuda:
         start, end = wp.Event(renderer.device, enable_timing=True), wp.Event(renderer.device, enable_timing=True)
         wp.record_event(start)
         for _ in range(frames):
-            renderer.render(gaze=gaze)
+            renderer.render(gaze=gaze, fixate=fixate)
         wp.record_event(end)
         wp.synchronize_event(end)
         return wp.get_event_elapsed_time(start, end) / frames
     t = time.perf_counter()
     for _ in range(frames):
-        renderer.render(gaze=gaze)
+        renderer.render(gaze=gaze, fixate=fixate)
     wp.synchronize_device(renderer.device)
     return (time.perf_counter() - t) * 1e3 / frames
 
 
 def bench_settings(renderer: Renderer, settings: list[tuple[str, Foveation]], frames: int = 20,
-                   warmup: int = 3, gaze=None) -> list[dict]:
-    """Time each (label, Foveation); the first with enabled=False is the full-resolution baseline."""
+                   warmup: int = 3, gaze=None, fixate=None) -> list[dict]:
+    """Time each (label, Foveation); the first with enabled=False is the full-resolution baseline.
+    `gaze` / `fixate` are as for Renderer.render."""
     rows = []
     for label, fov in settings:
         renderer.set_foveation(fov)
         counting = renderer.count_rays
         renderer.set_count_rays(True)  # one frame with the counters, for the rays actually traced
-        frame = renderer.render(gaze=gaze)
+        frame = renderer.render(gaze=gaze, fixate=fixate)
         rays = frame.rays
         fovj = renderer.foveation_json(frame)
         # Timed frames run as in production, without the counters: their atomics cost up to 2x
         # the pass they sit in on an H100.
         renderer.set_count_rays(False)
         for _ in range(warmup):
-            renderer.render(gaze=gaze)
-        profiled = [renderer.render(gaze=gaze, profile=True) for _ in range(max(1, frames // 2))]
+            renderer.render(gaze=gaze, fixate=fixate)
+        profiled = [renderer.render(gaze=gaze, fixate=fixate, profile=True) for _ in range(max(1, frames // 2))]
         passes = {p: statistics.median(f.timings_ms[p] for f in profiled) for p in PASS_NAMES
                   if p in profiled[0].timings_ms}
-        ms = _frame_ms(renderer, frames, gaze)
+        ms = _frame_ms(renderer, frames, gaze, fixate)
         renderer.set_count_rays(counting)
         rows.append({
             "label": label,

@@ -162,10 +162,8 @@ def cmd_bench(args) -> int:
     ratios = parse_ratios(args.ratios) if args.ratios else None
     scene, r = _renderer(args)
     gaze, fixate = _gaze(args, scene)
-    if fixate is not None:
-        eyes = r.eyes_for()
-        gaze = [(x / r.width, y / r.height) for x, y in r.gaze_pixels(eyes, fixate=fixate)]
-    rows = bench_settings(r, default_settings(r.foveation, ratios), frames=args.frames, warmup=args.warmup, gaze=gaze)
+    rows = bench_settings(r, default_settings(r.foveation, ratios), frames=args.frames, warmup=args.warmup,
+                          gaze=gaze, fixate=fixate)
     if args.diagnose:
         uniform_equivalent(r, rows, args.frames, args.warmup)
     header = {"scene": scene.name, "triangles": scene.triangle_count, "display": f"2x{r.width}x{r.height}",

@@ -277,7 +277,7 @@ def run_sweep(renderer, settings: list[SweepSetting], *, gaze=None, fixate=None,
 
     have = available_optional(notice, progress)
     metrics = ("psnr", "ssim") + (("flip",) if have["flip"] else ()) + (("jod",) if have["jod"] else ())
-    # bench_settings takes a normalised gaze: a fixation point becomes the gaze it projects to
+    # one normalised gaze for every setting and for the header: a fixation point becomes the gaze it projects to
     eyes = renderer.eyes_for()
     gaze_px = renderer.gaze_pixels(eyes, gaze, fixate)
     gaze_n = [(x / renderer.width, y / renderer.height) for x, y in gaze_px]
