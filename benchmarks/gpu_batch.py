@@ -29,6 +29,9 @@ RATIOS = [0.5, 0.25, 0.1]
 
 
 def run(name, scene, fov, ratios, diagnose=False, fixate=None, **kw):
+    size = os.environ.get("SIZE")  # e.g. SIZE=64x64 FRAMES=2: a quick CPU rehearsal of the batch
+    if size:
+        kw.update(width=int(size.split("x")[0]), height=int(size.split("x")[1]))
     r = Renderer(scene, preset="quest3", foveation=fov, **kw)
     rows = bench_settings(r, default_settings(fov, ratios), frames=frames, warmup=5, fixate=fixate)
     if diagnose:
@@ -44,17 +47,28 @@ def run(name, scene, fov, ratios, diagnose=False, fixate=None, **kw):
 
 room = load_scene(scenes_dir / "modern_living_room_wig42")
 vase = room.gaze_target("red_vase_top").position
-a1 = Foveation(alpha=1.0, blur=0.0)
+scene_fov = room.camera.vfov_deg
+a1, a1_plain = Foveation(alpha=1.0, blur=0.0), Foveation(alpha=1.0, blur=0.0, inset=False)
+mar, mar_plain = Foveation(alpha="mar", blur=1.0), Foveation(alpha="mar", blur=1.0, inset=False)
+# the setting (scene camera's field of view, alpha 1, no blur), with and without the inset
+run("room_alpha1_scene_fov", room, a1, RATIOS, vfov_deg=scene_fov, diagnose=True)
+run("room_alpha1_scene_fov_no_inset", room, a1_plain, RATIOS, vfov_deg=scene_fov, diagnose=True)
+run("room_mar_scene_fov", room, mar, RATIOS, vfov_deg=scene_fov)
+run("room_alpha4_scene_fov", room, Foveation(alpha=4.0, blur=0.0), RATIOS, vfov_deg=scene_fov)
+# the headset's field of view (Quest 3 preset)
 run("room_alpha1", room, a1, RATIOS, diagnose=True)
+run("room_alpha1_no_inset", room, a1_plain, RATIOS)
+run("room_mar_blur1", room, mar, RATIOS)
+run("room_mar_blur1_no_inset", room, mar_plain, RATIOS)
+run("room_mar_blur1_gaze_vase", room, mar, RATIOS, fixate=vase)
+run("room_alpha4", room, Foveation(alpha=4.0, blur=0.0), RATIOS)
 run("room_alpha1_row_order", room, a1, RATIOS, tile=(0, 0))
 run("room_alpha1_tile4x8", room, a1, RATIOS, tile=(4, 8))
 run("room_alpha1_tile16x16", room, a1, RATIOS, tile=(16, 16))
-run("room_alpha4", room, Foveation(alpha=4.0, blur=0.0), RATIOS)
-run("room_mar_blur1", room, Foveation(alpha="mar", blur=1.0), RATIOS)
-run("room_mar_blur1_gaze_vase", room, Foveation(alpha="mar", blur=1.0), RATIOS, fixate=vase)
-run("room_alpha1_scene_fov", room, a1, RATIOS, vfov_deg=room.camera.vfov_deg, diagnose=True)
 for bvh in ("sah", "lbvh"):
     run(f"room_bvh_{bvh}", room, a1, [0.1], bvh=bvh)
 for d in sorted(scenes_dir.iterdir()):
     if d.name != "modern_living_room_wig42" and (d / "scene.json").exists():
-        run(f"scene_{d.name}", load_scene(d), Foveation(alpha="mar", blur=1.0), [0.25])
+        s = load_scene(d)
+        run(f"scene_{d.name}", s, mar, [0.25])
+        run(f"scene_{d.name}_no_inset", s, mar_plain, [0.25])

@@ -295,10 +295,11 @@ def test_bench_json_full_and_one_ratio(capsys):
     assert full["rays"]["primary"] == 2 * 48 * 48
     w, h = buffer_size(48, 48, 0.5)
     assert fov["buffer"] == [w, h] and fov["ratio"] == pytest.approx(w * h / 48**2)
-    # every texel is traced except a few whose display point lies off the display
+    # at most every texel is traced: not those off the display nor those under the foveal inset
     assert fov["rays"]["primary"] <= 2 * w * h
     frac = fov["rays"]["primary"] / full["rays"]["primary"]
-    assert 0.4 <= frac <= fov["ratio"] + 1e-9, frac
+    assert 0.1 <= frac <= fov["ratio"] + 1e-9, frac
+    assert fov["inset_px"][0] > 0
     assert fov["ray_fraction"] == pytest.approx(frac)
     for r in doc["rows"]:
         assert r["frame_ms"] > 0 and math.isfinite(r["fps"])

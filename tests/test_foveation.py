@@ -237,7 +237,7 @@ def tilted_plane_scene():
 
 @pytest.mark.parametrize("gaze,alpha", [(None, 1.0), ((0.3, 0.65), 2.5)])
 def test_logpolar_gbuffer_positions_are_hits_of_the_mapped_rays(gaze, alpha):
-    r = renderer(tilted_plane_scene(), W, H, foveation=Foveation(ratio=0.25, alpha=alpha))
+    r = renderer(tilted_plane_scene(), W, H, foveation=Foveation(ratio=0.25, alpha=alpha, inset=False))
     f = r.render(gaze=gaze)
     w, h = r.cols, r.rows
     pos, mat = f.lp_aov("position"), f.lp_aov("material")[..., 0]
@@ -258,9 +258,61 @@ def test_logpolar_gbuffer_positions_are_hits_of_the_mapped_rays(gaze, alpha):
     assert f.rays["primary"] == int(np.sum(mat != -2))
 
 
+def inset_pixels_traced(f, k, W=W, H=H):
+    """Display pixels the inset of eye k traces: centres on the display within radius + margin."""
+    x, y = pixel_centres(W, H)
+    r_in = f.inset[k][0]
+    return (np.hypot(x - f.gaze_px[k][0], y - f.gaze_px[k][1]) < r_in + F.INSET_MARGIN) if r_in > 0 else np.zeros_like(x, bool)
+
+
+@pytest.mark.parametrize("gaze,alpha", [(None, 1.0), ((0.3, 0.65), 1.5)])
+def test_inset_replaces_the_texels_denser_than_the_display(gaze, alpha):
+    """With the inset, texels from column inset_c0 on are traced as before; those before it hold the
+    hit of the ray through the centre of the display pixel their point falls in; rays = traced
+    texels + inset pixels, fewer than without the inset."""
+    r = renderer(tilted_plane_scene(), W, H, foveation=Foveation(ratio=0.25, alpha=alpha))
+    f = r.render(gaze=gaze)
+    w, h = r.cols, r.rows
+    pos, mat = f.lp_aov("position"), f.lp_aov("material")[..., 0]
+    v, u = np.mgrid[0:h, 0:w] + 0.5
+    traced_texels = 0
+    for k, eye in enumerate(f.eyes):
+        r_in, c0 = f.inset[k]
+        L = f.L[k]
+        # the inset radius is where texels stop being at most one pixel apart both ways
+        radial, angular = F.texel_spacing(np.arange(w) + 0.5, w, h, L, alpha)
+        radii = np.exp(L * ((np.arange(w) + 0.5) / w) ** (1 / alpha))
+        assert r_in > F.INSET_MIN_RADIUS and c0 > 0
+        last = np.nonzero(radii <= r_in + 1e-9)[0][-1]
+        assert max(radial[last], angular[last]) <= 1.0 < max(radial[last + 1], angular[last + 1])
+        x, y = F.buffer_to_display(u, v, w, h, L, alpha, f.gaze_px[k])
+        m = eye_half(mat, k, w)
+        on = (x >= 0) & (x <= W) & (y >= 0) & (y <= H)
+        outer, inner = on & (u >= c0), on & (u < c0)
+        assert np.all(m[outer] != -2) and np.all(m[inner] != -2) and inner.sum() > 0.05 * w * h
+        traced_texels += int(np.sum(m[u >= c0] != -2))
+        d = eye.ray_direction(x, y)  # traced texels: the mapped rays
+        t = ray_plane(eye.position, d, PLANE_POINT, PLANE_NORMAL)
+        np.testing.assert_allclose(eye_half(pos, k, w)[outer], (eye.position + t[..., None] * d)[outer], atol=2e-4)
+        d = eye.ray_direction(np.floor(x) + 0.5, np.floor(y) + 0.5)  # filled texels: their pixel's ray
+        t = ray_plane(eye.position, d, PLANE_POINT, PLANE_NORMAL)
+        np.testing.assert_allclose(eye_half(pos, k, w)[inner], (eye.position + t[..., None] * d)[inner], atol=2e-4)
+    inset_rays = sum(int(inset_pixels_traced(f, k).sum()) for k in (0, 1))
+    assert f.rays["primary"] == traced_texels + inset_rays
+    side = f.sidecar()["foveation"]["inset"]
+    assert side["enabled"] and side["radius_px"] == [f.inset[0][0], f.inset[1][0]]
+    r.set_foveation(Foveation(ratio=0.25, alpha=alpha, inset=False))
+    without = r.render(gaze=gaze).rays["primary"]
+    print(f"alpha {alpha}: rays {f.rays['primary']} with the inset, {without} without")
+    assert f.rays["primary"] < (0.8 if alpha == 1.0 else 0.95) * without  # 96 px: more at headset sizes
+    # where the inset would not save rays (alpha 4 here: the buffer's centre is sparse), there is none
+    r.set_foveation(Foveation(ratio=0.25, alpha=4.0))
+    assert r.render(gaze=gaze).inset == [(0.0, 0)] * 2
+
+
 @pytest.mark.parametrize("ratio", [0.25, 0.3, 0.5])
 def test_primary_rays_equal_the_buffer_size(ratio):
-    r = renderer(lit_plane_scene(), W, H, foveation=Foveation(ratio=ratio, alpha=2.0))
+    r = renderer(lit_plane_scene(), W, H, foveation=Foveation(ratio=ratio, alpha=2.0, inset=False))
     f = r.render()
     w, h = r.cols, r.rows
     assert abs(w - W * math.sqrt(ratio)) <= 0.5 and abs(h - H * math.sqrt(ratio)) <= 0.5
@@ -310,10 +362,10 @@ def rmse(a, b, mask):
     return float(np.sqrt(np.mean((a[mask].astype(float) - b[mask].astype(float)) ** 2)))
 
 
-@pytest.mark.parametrize("alpha", [1.0, 2.0])
-def test_fovea_matches_the_reference_and_the_periphery_does_not(checker, alpha):
+@pytest.mark.parametrize("alpha,inset", [(1.0, False), (2.0, False), (1.0, True)])
+def test_fovea_matches_the_reference_and_the_periphery_does_not(checker, alpha, inset):
     r, full = checker
-    r.set_foveation(Foveation(ratio=0.25, alpha=alpha))
+    r.set_foveation(Foveation(ratio=0.25, alpha=alpha, inset=inset))
     f = r.render()
     g = f.gaze_px[0]
     x, y = pixel_centres(W, H)
@@ -337,7 +389,7 @@ def test_fovea_matches_the_reference_and_the_periphery_does_not(checker, alpha):
 def test_inverse_pass_is_a_wrapping_bilinear_lookup_of_the_logpolar_buffer(checker):
     """Reference inverse pass in numpy, from the traced (and blurred) log-polar colour buffer."""
     r, full = checker
-    r.set_foveation(Foveation(ratio=0.25, alpha=2.0, blur=1.0))
+    r.set_foveation(Foveation(ratio=0.25, alpha=2.0, blur=1.0, inset=False))
     f = r.render(gaze=(0.4, 0.55))
     w, h = r.cols, r.rows
     col = f.lp_aov("color").astype(np.float64)
@@ -355,6 +407,25 @@ def test_inverse_pass_is_a_wrapping_bilinear_lookup_of_the_logpolar_buffer(check
         diff = np.abs(eye_half(f.image, k).astype(int) - want8)
         print(f"eye {k}: {np.mean(diff <= 1):.5f} of pixels within 1 level, max {diff.max()}")
         assert diff.max() <= 1, (np.mean(diff <= 1), diff.max())  # float32 vs float64 rounding only
+
+
+@pytest.mark.parametrize("gaze", [None, (0.3, 0.6), ((0.3, 0.5), (0.62, 0.41))])
+def test_inside_the_inset_the_image_is_the_full_resolution_render(checker, gaze):
+    """The inverse pass reads the inset, not the buffer, within its radius: the reference's pixels
+    exactly. Just outside, the log-polar buffer takes over without a step."""
+    r, full = checker
+    r.set_foveation(Foveation(ratio=0.25, alpha=1.0, blur=1.0))
+    f = r.render(gaze=gaze)
+    x, y = pixel_centres(W, H)
+    for k in (0, 1):
+        r_in = f.inset[k][0]
+        rad = np.hypot(x - f.gaze_px[k][0], y - f.gaze_px[k][1])
+        a, b = eye_half(f.image, k), eye_half(full, k)
+        inside, ring = rad < r_in, (rad >= r_in) & (rad < r_in + 3)
+        assert inside.sum() > 100
+        assert np.array_equal(a[inside], b[inside])
+        print(f"eye {k}: inset radius {r_in:.1f} px; PSNR in the 3 px ring outside it {psnr(a, b, ring):.1f} dB")
+        assert psnr(a, b, ring) > 30.0  # texels there are still ~1 px apart
 
 
 def test_no_seam_along_the_angular_wrap(checker):

@@ -2,7 +2,8 @@
 
 Per pass: the median over N profiled frames (CUDA events between passes). Per frame: N frames
 replayed back to back (CUDA graph on the GPU) between two events, divided by N; that is the
-number a headset's frame budget is compared with.
+number a headset's frame budget is compared with. `rays` is the primary rays traced over the full
+frame's: below the ratio where texels fall off the display or under the foveal inset.
 """
 
 from __future__ import annotations
@@ -62,6 +63,7 @@ def bench_settings(renderer: Renderer, settings: list[tuple[str, Foveation]], fr
             "alpha": fovj["alpha"],
             "buffer": fovj["buffer"],
             "blur": fovj["blur"],
+            "inset_px": fovj["inset"]["radius_px"] if fov.enabled else None,
             "passes_ms": passes,
             "frame_ms": ms,
             "fps": 1e3 / ms,
@@ -110,14 +112,14 @@ def format_table(rows: list[dict], header: dict) -> str:
         f"scene {header['scene']} | {header['triangles']} triangles | {header['display']} "
         f"| device {header['device']} | bvh {header['bvh']} | {header['frames']} frames",
         f"{'setting':<12} {'buffer':>11} {'alpha':>5} " + " ".join(f"{p:>8}" for p in PASS_NAMES)
-        + f" {'frame ms':>9} {'fps':>7} {'Mrays/s':>8} {'speedup':>8} {'ideal':>6} {'share':>6}",
+        + f" {'frame ms':>9} {'fps':>7} {'Mrays/s':>8} {'rays':>6} {'speedup':>8} {'ideal':>6} {'share':>6}",
     ]
     for r in rows:
         alpha = "-" if r["alpha"] is None else f"{r['alpha']:.2f}"
         cells = " ".join(f"{r['passes_ms'][p]:8.3f}" if p in r["passes_ms"] else f"{'-':>8}" for p in PASS_NAMES)
         lines.append(
             f"{r['label']:<12} {r['buffer'][0]:>5}x{r['buffer'][1]:<5} {alpha:>5} {cells} {r['frame_ms']:9.3f} "
-            f"{r['fps']:7.1f} {r['mrays_per_s']:8.1f} {r.get('speedup', 1):7.2f}x {r.get('ideal', 1):6.2f} "
+            f"{r['fps']:7.1f} {r['mrays_per_s']:8.1f} {r.get('ray_fraction', 1):6.3f} {r.get('speedup', 1):7.2f}x {r.get('ideal', 1):6.2f} "
             f"{r.get('share_of_ideal', 1):6.2f}"
         )
         if "uniform_equivalent" in r:

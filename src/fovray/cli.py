@@ -40,6 +40,8 @@ def _add_frame_args(p: argparse.ArgumentParser) -> None:
     f.add_argument("--buffer", help="explicit log-polar buffer 'WxH' per eye (overrides --ratio)")
     f.add_argument("--alpha", default="mar", help="KFR kernel alpha >= 1, or 'mar' to fit it to acuity (default mar)")
     f.add_argument("--blur", type=float, default=1.0, help="periphery blur sigma in texels at the edge, 0 = off (default 1)")
+    f.add_argument("--no-inset", action="store_true",
+                   help="trace every log-polar texel, also where they are denser than the display's pixels")
     f.add_argument("--lens", default="none", help="barrel pre-distortion: none, cardboard-v1, dk1 or 'k1,k2'")
     f.add_argument("--gaze", help="gaze 'x,y' normalised 0..1 within each eye (both eyes)")
     f.add_argument("--gaze-left", help="left eye's gaze 'x,y' normalised")
@@ -66,7 +68,8 @@ def _foveation(args):
         except ValueError:
             raise FovrayError(f"buffer {args.buffer!r} is not usable: allowed 'WxH', e.g. 1024x1100") from None
         buffer = (w, h)
-    return Foveation(enabled=not args.full, ratio=args.ratio, alpha=alpha, blur=args.blur, lens=lens, buffer=buffer)
+    return Foveation(enabled=not args.full, ratio=args.ratio, alpha=alpha, blur=args.blur, lens=lens, buffer=buffer,
+                     inset=not args.no_inset)
 
 
 def _gaze(args, scene):

@@ -94,6 +94,60 @@ def display_to_buffer(x, y, w: int, h: int, L: float, alpha: float, gaze):
     return u, h * theta / TWO_PI
 
 
+def texel_spacing(u, w: int, h: int, L: float, alpha: float):
+    """Display-pixel distance from a texel at column u to its next radial and angular neighbours:
+    the derivatives of buffer_to_display, dr/du and r dtheta/dv."""
+    s = np.maximum(np.asarray(u, dtype=np.float64) / w, 1e-12)
+    r = np.exp(L * s ** (1.0 / alpha))
+    return r * L / (alpha * w) * s ** (1.0 / alpha - 1.0), r * TWO_PI / h
+
+
+# ---------------------------------------------------------------------------------------------
+# The foveal inset: one ray per display pixel where the buffer is denser than the display
+# ---------------------------------------------------------------------------------------------
+
+INSET_MIN_RADIUS = 2.0  # px; a smaller inset saves nothing
+INSET_MARGIN = 2.0  # px traced beyond the radius: the inset's bilinear taps at its edge
+
+
+def inset_radius(w: int, h: int, L: float, alpha: float) -> float:
+    """Radius (display px about the gaze) inside which the log-polar buffer samples at least once
+    per pixel both ways: the outermost texel column whose spacing is <= 1 px. Inside it texels
+    outnumber pixels (at alpha 1 and ratio 0.1 on a Quest 3, 61 % of the buffer lies there), so
+    a Cartesian inset of one ray per pixel replaces them. 0 when no column is that dense."""
+    u = np.arange(w) + 0.5
+    radial, angular = texel_spacing(u, w, h, L, alpha)
+    dense = np.nonzero(np.maximum(radial, angular) <= 1.0)[0]
+    if dense.size == 0:
+        return 0.0
+    r = float(np.exp(L * (u[dense[-1]] / w) ** (1.0 / alpha)))
+    return r if r >= INSET_MIN_RADIUS else 0.0
+
+
+def inset_first_column(radius: float, w: int, L: float, alpha: float) -> int:
+    """First buffer column still traced with an inset of `radius`: display points beyond the
+    radius sample columns >= u(radius) - 1 bilinearly; two more columns of slack."""
+    if radius <= 0.0:
+        return 0
+    u = w * (max(math.log(radius), 0.0) / L) ** alpha
+    return max(0, int(math.floor(u)) - 2)
+
+
+def inset_capacity(width: int, height: int, w: int, h: int, alpha: float) -> tuple[float, int]:
+    """Largest inset radius and first column over every gaze on the display (L runs from the
+    centre's ln(half diagonal) to a corner's ln(diagonal)): sizes the inset buffers once."""
+    Ls = np.linspace(log_max_radius(width, height, (0.5 * width, 0.5 * height)), log_max_radius(width, height, (0, 0)), 17)
+    r = max(inset_radius(w, h, L, alpha) for L in Ls)
+    r = r + 1.0 if r > 0 else 0.0  # + 1 px: for L between the samples
+    return r, max(inset_first_column(r, w, L, alpha) for L in Ls)
+
+
+def inset_side(radius: float) -> int:
+    """Side (px) of the square inset buffer about floor(gaze) that holds every pixel centre within
+    radius + INSET_MARGIN."""
+    return 2 * math.ceil(radius + INSET_MARGIN + 2.0) if radius > 0 else 0
+
+
 def lens_source(x, y, cx: float, cy: float, norm: float, k1: float, k2: float):
     """Barrel pre-distortion: panel pixel -> the rendered-image pixel it shows.
 
@@ -144,6 +198,13 @@ def wp_display_to_buffer(x: float, y: float, w: float, h: float, L: float, alpha
     if theta < 0.0:
         theta = theta + 6.283185307179586
     return wp.vec2(u, h * theta / 6.283185307179586)
+
+
+@wp.func
+def wp_texel_spacing(u: float, w: float, h: float, L: float, inv_alpha: float):
+    s = wp.max(u / w, 1.0e-12)
+    r = wp.exp(L * wp.pow(s, inv_alpha))
+    return wp.vec2(r * L * inv_alpha * wp.pow(s, inv_alpha - 1.0) / w, r * 6.283185307179586 / h)
 
 
 @wp.func

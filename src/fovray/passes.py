@@ -2,6 +2,7 @@
 
   RayTraceGBufferPass   eyes, BVH, materials     -> position, normal, albedo, depth, material
   LambertianShadowPass  G-buffer, lights, BVH    -> linear colour
+  InsetFill             inset G-buffer, colour   -> the buffer's texels under the inset (log-polar)
   PeripheryBlur         colour, material         -> colour (log-polar only; sigma grows with u)
   InversePolarPass      colour (+ lens)          -> display RGBA8 (sRGB), both eyes side by side
   ResampleAovPass       G-buffer                 -> display-layout AOVs (on request only)
@@ -9,13 +10,19 @@
 Buffers hold both eyes side by side: shape (rows, 2 * cols), eye = column // cols. With foveation
 off, rows x cols is the display (H x W); with it on, the log-polar buffer (h x w, row = v, column = u).
 Every launch covers both eyes; the thread index picks the eye.
+
+The foveal inset (log-polar only, optional): near the gaze the log-polar buffer has more texels
+than the display has pixels, so those texels are not traced. A small Cartesian buffer (S x S per
+eye, about floor(gaze)) takes one ray per display pixel within the inset radius instead, in the
+same launches as the buffer (threads past the buffer's take the inset); InsetFill then copies
+the inset into the buffer's skipped texels, and the inverse pass reads the inset directly there.
 """
 
 from __future__ import annotations
 
 import warp as wp
 
-from .foveation import wp_buffer_to_display, wp_display_to_buffer, wp_lens_source
+from .foveation import INSET_MARGIN, wp_buffer_to_display, wp_display_to_buffer, wp_lens_source, wp_texel_spacing
 
 # Forward rendering only: no adjoint kernels (halves compile time on the CPU). Fast math on CUDA:
 # the map's log/pow/atan2 and the sRGB curve run per texel and per display pixel.
@@ -26,6 +33,7 @@ MODE_LOGPOLAR = wp.constant(1)
 
 MAT_MISS = wp.constant(-1)  # ray left the scene
 MAT_SKIPPED = wp.constant(-2)  # log-polar texel whose display point lies off the display: no ray traced
+MAT_INSET = wp.constant(-3)  # log-polar texel under the foveal inset: filled from it after shading
 
 OPAQUE = wp.constant(wp.uint32(0xFF000000))  # alpha byte of RGBA8
 
@@ -54,6 +62,10 @@ class EyeParams:
     k1: float  # lens (k1 = k2 = 0: no lens)
     k2: float
     lens_norm: float  # pixels at normalised radius 1
+    inset_r: float  # foveal inset radius in display pixels (0: no inset this frame)
+    inset_x0: int  # display pixel of the inset's texel (0, 0)
+    inset_y0: int
+    inset_c0: int  # first buffer column traced; the columns before it are filled from the inset
 
 
 @wp.struct
@@ -111,10 +123,8 @@ def raygen_logpolar(col: int, row: int, e: EyeParams):
 def logpolar_texel_needed(col: int, p: wp.vec2, e: EyeParams):
     """A texel is traced if its display point, grown by two texel spacings, touches the display:
     the inverse pass's bilinear taps at the display's edge must all be traced."""
-    s = wp.max((float(col) + 0.5) / e.bw, 1.0e-6)
-    r = wp.exp(e.L * wp.pow(s, e.inv_alpha))
-    radial = r * e.L * e.inv_alpha * wp.pow(s, e.inv_alpha - 1.0) / e.bw
-    margin = 2.0 * wp.max(radial, r * 6.283185307179586 / e.bh) + 1.0
+    spacing = wp_texel_spacing(float(col) + 0.5, e.bw, e.bh, e.L, e.inv_alpha)
+    margin = 2.0 * wp.max(spacing[0], spacing[1]) + 1.0
     return p[0] > -margin and p[0] < e.width + margin and p[1] > -margin and p[1] < e.height + margin
 
 
@@ -168,46 +178,56 @@ def texel_of(tid: int, rows: int, cols2: int, tile_w: int, tile_h: int):
     return t
 
 
-@wp.kernel
-def trace_gbuffer(
-    g: Geometry,
-    eyes: wp.array(dtype=EyeParams),
-    mode: int,
-    cols: int,
-    tile_w: int,
-    tile_h: int,
-    max_t: float,
-    count: int,
-    gb: GBuffer,
-    primary_rays: wp.array(dtype=wp.int32),
-):
-    """RayTraceGBufferPass: one closest-hit ray per texel, both eyes in one launch."""
-    t = texel_of(wp.tid(), gb.material.shape[0], gb.material.shape[1], tile_w, tile_h)
-    if t[0] < 0:
-        return
-    row = t[0]
-    c = t[1]
-    eye = c / cols
-    col = c - eye * cols
-    e = eyes[eye]
-    p = wp.vec2()
-    if mode == MODE_CARTESIAN:
-        p = raygen_cartesian(col, row, e)
-    else:
-        p = raygen_logpolar(col, row, e)
-        if not logpolar_texel_needed(col, p, e):
-            gb.material[row, c] = MAT_SKIPPED
-            gb.depth[row, c] = wp.inf
-            gb.position[row, c] = wp.vec3(wp.nan)
-            return
+@wp.func
+def inset_point(e: EyeParams, row: int, col: int):
+    """Inset texel (row, col) of one eye -> the centre of the display pixel it holds."""
+    return wp.vec2(float(e.inset_x0 + col) + 0.5, float(e.inset_y0 + row) + 0.5)
+
+
+@wp.func
+def inset_texel_needed(e: EyeParams, p: wp.vec2):
+    """Traced if on the display and within the inset radius (+ the margin its bilinear taps need)."""
+    d = p - e.gaze
+    rr = e.inset_r + INSET_MARGIN
+    return e.inset_r > 0.0 and wp.dot(d, d) < rr * rr and p[0] > 0.0 and p[0] < e.width and p[1] > 0.0 and p[1] < e.height
+
+
+@wp.func
+def in_inset(e: EyeParams, q: wp.vec2):
+    d = q - e.gaze
+    return e.inset_r > 0.0 and wp.dot(d, d) < e.inset_r * e.inset_r
+
+
+@wp.func
+def inset_pixel_of(e: EyeParams, eye: int, q: wp.vec2, side: int):
+    """(row, column) of the inset texel holding the display pixel that contains point q."""
+    i = wp.clamp(int(wp.floor(q[1])) - e.inset_y0, 0, side - 1)
+    return wp.vec2i(i, eye * side + wp.clamp(int(wp.floor(q[0])) - e.inset_x0, 0, side - 1))
+
+
+@wp.func
+def copy_texel(src: GBuffer, i: int, j: int, dst: GBuffer, row: int, c: int):
+    dst.position[row, c] = src.position[i, j]
+    dst.normal[row, c] = src.normal[i, j]
+    dst.albedo[row, c] = src.albedo[i, j]
+    dst.depth[row, c] = src.depth[i, j]
+    dst.material[row, c] = src.material[i, j]
+
+
+@wp.func
+def mark_untraced(gb: GBuffer, row: int, c: int, material: int):
+    gb.material[row, c] = material
+    gb.depth[row, c] = wp.inf
+    gb.position[row, c] = wp.vec3(wp.nan)
+
+
+@wp.func
+def trace_texel(g: Geometry, e: EyeParams, p: wp.vec2, max_t: float, gb: GBuffer, row: int, c: int):
+    """The closest hit of the eye's ray through display point p, into G-buffer texel (row, c)."""
     d = eye_ray(e, p)
-    if count != 0:
-        wp.atomic_add(primary_rays, row, 1)
     hit = wp.mesh_query_ray(g.mesh, e.origin, d, max_t)
     if not hit.result:
-        gb.material[row, c] = MAT_MISS
-        gb.depth[row, c] = wp.inf
-        gb.position[row, c] = wp.vec3(wp.nan)
+        mark_untraced(gb, row, c, MAT_MISS)
         gb.normal[row, c] = wp.vec3(0.0)
         gb.albedo[row, c] = wp.vec3(0.0)
         return
@@ -237,27 +257,69 @@ def trace_gbuffer(
 
 
 @wp.kernel
-def shade_lambert(
-    mesh: wp.uint64,
-    lights: wp.array(dtype=Light),
-    num_lights: int,
-    ambient: float,
-    background: wp.vec3,
-    eps: float,
-    max_t: float,
-    count: int,
+def trace_gbuffer(
+    g: Geometry,
+    eyes: wp.array(dtype=EyeParams),
+    mode: int,
+    cols: int,
     tile_w: int,
     tile_h: int,
+    max_t: float,
+    count: int,
+    n_buffer: int,
     gb: GBuffer,
-    color: wp.array2d(dtype=wp.vec3),
-    shadow_rays: wp.array(dtype=wp.int32),
+    inset: GBuffer,
+    primary_rays: wp.array(dtype=wp.int32),
 ):
-    """LambertianShadowPass: albedo * (ambient + sum over lights of visibility * I * n.l [/ d^2])."""
-    t = texel_of(wp.tid(), gb.material.shape[0], gb.material.shape[1], tile_w, tile_h)
+    """RayTraceGBufferPass: one closest-hit ray per texel, both eyes and the inset in one launch.
+    Threads [0, n_buffer) take the buffer, the rest the inset (rows counted after the buffer's)."""
+    tid = wp.tid()
+    rows = gb.material.shape[0]
+    if tid >= n_buffer:
+        t = texel_of(tid - n_buffer, inset.material.shape[0], inset.material.shape[1], tile_w, tile_h)
+        if t[0] < 0:
+            return
+        side = inset.material.shape[0]
+        eye = t[1] / side
+        e = eyes[eye]
+        p = inset_point(e, t[0], t[1] - eye * side)
+        if not inset_texel_needed(e, p):
+            mark_untraced(inset, t[0], t[1], MAT_SKIPPED)
+            return
+        if count != 0:
+            wp.atomic_add(primary_rays, rows + t[0], 1)
+        trace_texel(g, e, p, max_t, inset, t[0], t[1])
+        return
+    t = texel_of(tid, rows, gb.material.shape[1], tile_w, tile_h)
     if t[0] < 0:
         return
     row = t[0]
     c = t[1]
+    eye = c / cols
+    col = c - eye * cols
+    e = eyes[eye]
+    p = wp.vec2()
+    if mode == MODE_CARTESIAN:
+        p = raygen_cartesian(col, row, e)
+    else:
+        if col < e.inset_c0:
+            mark_untraced(gb, row, c, MAT_INSET)
+            return
+        p = raygen_logpolar(col, row, e)
+        if not logpolar_texel_needed(col, p, e):
+            mark_untraced(gb, row, c, MAT_SKIPPED)
+            return
+    if count != 0:
+        wp.atomic_add(primary_rays, row, 1)
+    trace_texel(g, e, p, max_t, gb, row, c)
+
+
+@wp.func
+def shade_texel(mesh: wp.uint64, lights: wp.array(dtype=Light), num_lights: int, ambient: float,
+                background: wp.vec3, eps: float, max_t: float, count: int, counter: int,
+                gb: GBuffer, color: wp.array2d(dtype=wp.vec3), shadow_rays: wp.array(dtype=wp.int32),
+                row: int, c: int):
+    """albedo * (ambient + sum over lights of visibility * I * n.l [/ d^2]) for texel (row, c)."""
     if gb.material[row, c] < 0:
         color[row, c] = background
         return
@@ -279,10 +341,73 @@ def shade_lambert(
         ndl = wp.dot(n, to)
         if ndl > 0.0:
             if count != 0:
-                wp.atomic_add(shadow_rays, row, 1)
+                wp.atomic_add(shadow_rays, counter, 1)
             if not wp.mesh_query_ray_anyhit(mesh, origin, to, dist - eps):
                 radiance += (ndl * falloff) * wp.cw_mul(a, lt.intensity)
     color[row, c] = radiance
+
+
+@wp.kernel
+def shade_lambert(
+    mesh: wp.uint64,
+    lights: wp.array(dtype=Light),
+    num_lights: int,
+    ambient: float,
+    background: wp.vec3,
+    eps: float,
+    max_t: float,
+    count: int,
+    tile_w: int,
+    tile_h: int,
+    n_buffer: int,
+    gb: GBuffer,
+    inset: GBuffer,
+    color: wp.array2d(dtype=wp.vec3),
+    inset_color: wp.array2d(dtype=wp.vec3),
+    shadow_rays: wp.array(dtype=wp.int32),
+):
+    """LambertianShadowPass: one shadow ray per light per texel; the buffer and the inset in one launch."""
+    tid = wp.tid()
+    rows = gb.material.shape[0]
+    if tid >= n_buffer:
+        t = texel_of(tid - n_buffer, inset.material.shape[0], inset.material.shape[1], tile_w, tile_h)
+        if t[0] >= 0:
+            shade_texel(mesh, lights, num_lights, ambient, background, eps, max_t, count, rows + t[0],
+                        inset, inset_color, shadow_rays, t[0], t[1])
+        return
+    t = texel_of(tid, rows, gb.material.shape[1], tile_w, tile_h)
+    if t[0] >= 0:
+        shade_texel(mesh, lights, num_lights, ambient, background, eps, max_t, count, t[0],
+                    gb, color, shadow_rays, t[0], t[1])
+
+
+@wp.kernel
+def fill_from_inset(
+    eyes: wp.array(dtype=EyeParams),
+    cols: int,
+    fill_cols: int,
+    inset: GBuffer,
+    inset_color: wp.array2d(dtype=wp.vec3),
+    gb: GBuffer,
+    color: wp.array2d(dtype=wp.vec3),
+):
+    """InsetFill: each buffer texel under the inset (column < inset_c0) takes the G-buffer and colour
+    of the inset pixel its display point falls in, so the log-polar buffer is whole for the blur
+    and for anyone reading it. Launched over (rows, 2 * fill_cols), fill_cols >= every inset_c0."""
+    row, k = wp.tid()
+    eye = k / fill_cols
+    col = k - eye * fill_cols
+    e = eyes[eye]
+    if col >= e.inset_c0:
+        return
+    c = eye * cols + col
+    p = raygen_logpolar(col, row, e)
+    if not logpolar_texel_needed(col, p, e):
+        mark_untraced(gb, row, c, MAT_SKIPPED)
+        return
+    t = inset_pixel_of(e, eye, p, inset.material.shape[0])
+    copy_texel(inset, t[0], t[1], gb, row, c)
+    color[row, c] = inset_color[t[0], t[1]]
 
 
 @wp.func
@@ -386,10 +511,12 @@ def resolve_display(
     rows: int,
     width: int,
     color: wp.array2d(dtype=wp.vec3),
+    inset_color: wp.array2d(dtype=wp.vec3),
     out: wp.array2d(dtype=wp.uint32),
 ):
-    """InversePolarPass: per display pixel, lens warp then a bilinear lookup in the shaded buffer,
-    sRGB-encoded to RGBA8. With foveation off it is an identity copy (bilinear only under a lens)."""
+    """InversePolarPass: per display pixel, lens warp then a bilinear lookup in the shaded buffer
+    (or, inside the inset radius, in the inset), sRGB-encoded to RGBA8. With foveation off it is
+    an identity copy (bilinear only under a lens)."""
     row, c = wp.tid()
     eye = c / width
     e = eyes[eye]
@@ -400,6 +527,9 @@ def resolve_display(
     rgb = wp.vec3()
     if mode == MODE_CARTESIAN:
         rgb = sample_bilinear(color, eye, cols, rows, q[0] - 0.5, q[1] - 0.5, 0)
+    elif in_inset(e, q):
+        side = inset_color.shape[0]
+        rgb = sample_bilinear(inset_color, eye, side, side, q[0] - 0.5 - float(e.inset_x0), q[1] - 0.5 - float(e.inset_y0), 0)
     else:
         t = wp_display_to_buffer(q[0], q[1], e.bw, e.bh, e.L, e.alpha, e.gaze)
         rgb = sample_bilinear(color, eye, cols, rows, t[0] - 0.5, t[1] - 0.5, 1)
@@ -439,21 +569,24 @@ def resample_aovs(
     rows: int,
     width: int,
     src: GBuffer,
+    inset: GBuffer,
     dst: GBuffer,
 ):
     """ResampleAovPass: G-buffer -> display layout, nearest texel (blending depths or normals
-    across an edge would invent geometry). Not part of the frame's hot path."""
+    across an edge would invent geometry); inside the inset radius, the inset's own pixel.
+    Not part of the frame's hot path."""
     row, c = wp.tid()
     eye = c / width
     e = eyes[eye]
-    t = display_texel(mode, e, eye, float(c - eye * width) + 0.5, float(row) + 0.5, cols, rows)
+    x = float(c - eye * width) + 0.5
+    y = float(row) + 0.5
+    q = display_source(x, y, e)
+    if mode == MODE_LOGPOLAR and in_inset(e, q):
+        i = inset_pixel_of(e, eye, q, inset.material.shape[0])
+        copy_texel(inset, i[0], i[1], dst, row, c)
+        return
+    t = display_texel(mode, e, eye, x, y, cols, rows)
     if t[0] < 0:
         dst.material[row, c] = MAT_MISS  # outside the lens's field: black in the image, a miss here
         return
-    j = t[0]
-    s = t[1]
-    dst.position[row, c] = src.position[j, s]
-    dst.normal[row, c] = src.normal[j, s]
-    dst.albedo[row, c] = src.albedo[j, s]
-    dst.depth[row, c] = src.depth[j, s]
-    dst.material[row, c] = src.material[j, s]
+    copy_texel(src, t[0], t[1], dst, row, c)

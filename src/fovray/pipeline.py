@@ -27,11 +27,16 @@ from .camera import DEFAULT_IPD, Eye, HeadPose, get_preset, stereo_eyes
 from .color import srgb_to_linear
 from .errors import FovrayError
 from .foveation import (
+    INSET_MARGIN,
     buffer_size,
     check_alpha,
     check_gaze,
     check_ratio,
     fit_alpha_to_acuity,
+    inset_capacity,
+    inset_first_column,
+    inset_radius,
+    inset_side,
     lens_coefficients,
     log_max_radius,
 )
@@ -45,6 +50,7 @@ from .passes import (
     Geometry,
     Light,
     blur_logpolar,
+    fill_from_inset,
     resample_aovs,
     resolve_display,
     shade_lambert,
@@ -56,7 +62,7 @@ from .scene import Scene
 FOVEA_DEG = 5.0  # the periphery blur starts outside this visual angle from the gaze
 BVH_CHOICES = ("auto", "sah", "median", "lbvh", "cubql")
 AOV_NAMES = ("depth", "normal", "albedo", "position", "material", "color")
-PASS_NAMES = ("gbuffer", "shade", "blur", "inverse")
+PASS_NAMES = ("gbuffer", "shade", "fill", "blur", "inverse")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -71,6 +77,11 @@ class Foveation:
     Defaults are for a headset user: a quarter of the display's rays, alpha chosen from the MAR
     acuity model (it keeps the sample spacing under MAR/2 at this ratio on Quest-class headsets),
     a gentle periphery blur against aliasing, and no lens warp (headset runtimes apply their own).
+
+    inset: near the gaze the log-polar buffer has more texels than the display has pixels (at
+    alpha 1, most of it); with the inset on, those texels are not traced: one ray per display
+    pixel within that radius replaces them (and is copied back into the buffer). Same image
+    inside the radius as the full-resolution render, fewer rays than `ratio` says.
     """
 
     enabled: bool = True
@@ -79,8 +90,11 @@ class Foveation:
     blur: float = 1.0  # Gaussian sigma in texels at the buffer's outer edge; 0 = off
     lens: str | tuple[float, float] = "none"
     buffer: tuple[int, int] | None = None  # explicit (w, h) per eye; overrides ratio
+    inset: bool = True
 
     def validate(self) -> None:
+        if not isinstance(self.inset, bool):
+            raise FovrayError(f"inset {self.inset!r} is not usable: allowed True or False")
         if self.buffer is not None:
             w, h = self.buffer
             if not (isinstance(w, int) and isinstance(h, int) and 2 <= w <= 16384 and 2 <= h <= 16384):
@@ -139,6 +153,7 @@ class Frame:
     eyes: list[Eye]
     gaze_px: list[tuple[float, float]]
     L: list[float]
+    inset: list[tuple[float, int]]  # per eye: inset radius (px, 0 = none) and first traced column
     timings_ms: dict[str, float] = field(default_factory=dict)
     _cache: dict = field(default_factory=dict, repr=False)
 
@@ -437,22 +452,31 @@ class Renderer:
             self.alpha = self.mar_fit.alpha
         else:
             self.alpha = float(f.alpha) if f.enabled else 1.0
+        self.inset_cap, self.fill_cols = (inset_capacity(self.width, self.height, self.cols, self.rows, self.alpha)
+                                          if f.enabled and f.inset else (0.0, 0))
+        self.inset_side = inset_side(self.inset_cap)
         self._allocate()
         self._graph = None
 
     def _allocate(self) -> None:
         shape = (self.rows, 2 * self.cols)
+        side = max(1, self.inset_side)  # (1, 2) placeholders when there is no inset
+        inset = (side, 2 * side)
+        counters = ((self.rows + side,), wp.int32)  # per buffer row, then per inset row
         want = {
             "position": (shape, wp.vec3), "normal": (shape, wp.vec3), "albedo": (shape, wp.vec3),
             "depth": (shape, float), "material": (shape, wp.int32), "color": (shape, wp.vec3),
-            "color_tmp": (shape, wp.vec3), "primary_rays": ((self.rows,), wp.int32),
-            "shadow_rays": ((self.rows,), wp.int32), "display": ((self.height, 2 * self.width), wp.uint32),
+            "color_tmp": (shape, wp.vec3), "primary_rays": counters, "shadow_rays": counters,
+            "display": ((self.height, 2 * self.width), wp.uint32),
+            "inset_position": (inset, wp.vec3), "inset_normal": (inset, wp.vec3), "inset_albedo": (inset, wp.vec3),
+            "inset_depth": (inset, float), "inset_material": (inset, wp.int32), "inset_color": (inset, wp.vec3),
         }
         for name, (shp, dtype) in want.items():
             old = self.buffers.get(name)
             if old is None or old.shape != shp:
                 self.buffers[name] = wp.zeros(shp, dtype=dtype, device=self.device)
         self.gbuffer = _gbuffer(self.buffers)
+        self.inset_gbuffer = _gbuffer({n: self.buffers["inset_" + n] for n in GBUFFER_NAMES})
 
     # -- per frame -----------------------------------------------------------------------------
 
@@ -491,12 +515,22 @@ class Renderer:
             out.append((gx * W, gy * H))
         return out
 
-    def _fill_params(self, eyes: list[Eye], gaze_px, Ls) -> None:
+    def inset_for(self, L: float) -> tuple[float, int]:
+        """This frame's inset radius (px) and first traced column for an eye with this L."""
+        if self.inset_side == 0:
+            return 0.0, 0
+        r = min(inset_radius(self.cols, self.rows, L, self.alpha), self.inset_cap)
+        c0 = min(inset_first_column(r, self.cols, L, self.alpha), self.fill_cols)
+        if math.pi * (r + INSET_MARGIN) ** 2 >= c0 * self.rows:  # it would trace as many rays as it saves
+            return 0.0, 0
+        return r, c0
+
+    def _fill_params(self, eyes: list[Eye], gaze_px, Ls, insets) -> None:
         slot, copied = self._param_slots[self.frame_index % 2]
         if copied is not None:
             wp.synchronize_event(copied)  # the copy that last read this slot is done
         host = slot.numpy()
-        for i, (e, g, L) in enumerate(zip(eyes, gaze_px, Ls)):
+        for i, (e, g, L, (r_in, c0)) in enumerate(zip(eyes, gaze_px, Ls, insets)):
             h = host[i]
             h["origin"], h["forward"], h["right"], h["up"] = e.position, e.forward, e.right, e.up
             h["inv_focal"] = 1.0 / e.focal_px
@@ -507,6 +541,9 @@ class Renderer:
             r_f = e.focal_px * math.tan(math.radians(FOVEA_DEG))
             h["s_fovea"] = min(1.0, max(0.0, math.log(max(r_f, 1.0)) / L) ** self.alpha)
             h["k1"], h["k2"], h["lens_norm"] = self.k1, self.k2, 0.5 * self.width
+            h["inset_r"], h["inset_c0"] = r_in, c0
+            h["inset_x0"] = math.floor(g[0]) - self.inset_side // 2
+            h["inset_y0"] = math.floor(g[1]) - self.inset_side // 2
         wp.copy(self.params, slot)
         if copied is not None:
             wp.record_event(copied)
@@ -518,16 +555,23 @@ class Renderer:
         b["primary_rays"].zero_()
         b["shadow_rays"].zero_()
         tw, th = self.tile
-        n = _launch_size(dim, self.tile)
-        wp.launch(trace_gbuffer, dim=n, device=dev,
-                  inputs=[g, self.params, self.mode, self.cols, tw, th, self.max_t, int(self.count_rays)],
-                  outputs=[self.gbuffer, b["primary_rays"]])
+        n = _launch_size(dim, self.tile)  # threads past n take the inset
+        side = self.inset_side
+        n_all = n + (_launch_size((side, 2 * side), self.tile) if side else 0)
+        wp.launch(trace_gbuffer, dim=n_all, device=dev,
+                  inputs=[g, self.params, self.mode, self.cols, tw, th, self.max_t, int(self.count_rays), n],
+                  outputs=[self.gbuffer, self.inset_gbuffer, b["primary_rays"]])
         mark and mark("gbuffer")
-        wp.launch(shade_lambert, dim=n, device=dev,
+        wp.launch(shade_lambert, dim=n_all, device=dev,
                   inputs=[self.mesh.id, self.lights, self.num_lights, self.ambient, self.background, self.eps,
-                          self.max_t, int(self.count_rays), tw, th, self.gbuffer],
-                  outputs=[b["color"], b["shadow_rays"]])
+                          self.max_t, int(self.count_rays), tw, th, n, self.gbuffer, self.inset_gbuffer],
+                  outputs=[b["color"], b["inset_color"], b["shadow_rays"]])
         mark and mark("shade")
+        if side and self.fill_cols:
+            wp.launch(fill_from_inset, dim=(self.rows, 2 * self.fill_cols), device=dev,
+                      inputs=[self.params, self.cols, self.fill_cols, self.inset_gbuffer, b["inset_color"]],
+                      outputs=[self.gbuffer, b["color"]])
+            mark and mark("fill")
         if self.mode == MODE_LOGPOLAR and self.foveation.blur > 0:
             for along_v, src, dst in ((0, "color", "color_tmp"), (1, "color_tmp", "color")):
                 wp.launch(blur_logpolar, dim=dim, device=dev,
@@ -535,7 +579,7 @@ class Renderer:
                           outputs=[b[dst]])
             mark and mark("blur")
         wp.launch(resolve_display, dim=(self.height, 2 * self.width), device=dev,
-                  inputs=[self.params, self.mode, self.cols, self.rows, self.width, b["color"]],
+                  inputs=[self.params, self.mode, self.cols, self.rows, self.width, b["color"], b["inset_color"]],
                   outputs=[b["display"]])
         mark and mark("inverse")
 
@@ -544,7 +588,8 @@ class Renderer:
         eyes = self.eyes_for(head)
         gaze_px = self.gaze_pixels(eyes, gaze, fixate)
         Ls = [log_max_radius(self.width, self.height, g) for g in gaze_px]
-        self._fill_params(eyes, gaze_px, Ls)
+        insets = [self.inset_for(L) for L in Ls]
+        self._fill_params(eyes, gaze_px, Ls, insets)
         timings: dict[str, float] = {}
         if profile:
             self._profiled(timings)
@@ -558,7 +603,7 @@ class Renderer:
         else:
             self._passes()
         self.frame_index += 1
-        return Frame(self, self.frame_index, eyes, gaze_px, Ls, timings)
+        return Frame(self, self.frame_index, eyes, gaze_px, Ls, insets, timings)
 
     def _profiled(self, timings: dict) -> None:
         if self.is_cuda:
@@ -592,7 +637,7 @@ class Renderer:
         shape = (self.height, 2 * self.width)
         outs = {n: wp.zeros(shape, dtype=self.buffers[n].dtype, device=self.device) for n in GBUFFER_NAMES}
         wp.launch(resample_aovs, dim=shape, device=self.device,
-                  inputs=[self.params, self.mode, self.cols, self.rows, self.width, self.gbuffer],
+                  inputs=[self.params, self.mode, self.cols, self.rows, self.width, self.gbuffer, self.inset_gbuffer],
                   outputs=[_gbuffer(outs)])
         res = {n: _channels(a.numpy()) for n, a in outs.items()}
         miss = res["material"][..., 0] < 0
@@ -613,6 +658,8 @@ class Renderer:
             "gaze_px": [list(g) for g in frame.gaze_px],
             "lens": {"name": f.lens if isinstance(f.lens, str) else "custom", "k1": self.k1, "k2": self.k2},
             "blur": f.blur if f.enabled else 0.0,
+            "inset": {"enabled": bool(f.enabled and f.inset), "side": self.inset_side,
+                      "radius_px": [r for r, _ in frame.inset], "filled_columns": [c for _, c in frame.inset]},
         }
         if self.mar_fit is not None:
             d["mar"] = {"min_ratio": self.mar_fit.min_ratio, "violation": self.mar_fit.violation}
