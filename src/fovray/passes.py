@@ -520,7 +520,12 @@ def resolve_display(
     row, c = wp.tid()
     eye = c / width
     e = eyes[eye]
-    q = display_source(float(c - eye * width) + 0.5, float(row) + 0.5, e)
+    x = c - eye * width
+    no_lens = e.k1 == 0.0 and e.k2 == 0.0
+    if mode == MODE_CARTESIAN and no_lens:  # the pixel itself: skip the four-tap lookup
+        out[row, c] = pack_rgba8(color[row, c])
+        return
+    q = display_source(float(x) + 0.5, float(row) + 0.5, e)
     if q[0] < 0.0 or q[0] > e.width or q[1] < 0.0 or q[1] > e.height:
         out[row, c] = OPAQUE  # outside the rendered field: black
         return
@@ -529,7 +534,10 @@ def resolve_display(
         rgb = sample_bilinear(color, eye, cols, rows, q[0] - 0.5, q[1] - 0.5, 0)
     elif in_inset(e, q):
         side = inset_color.shape[0]
-        rgb = sample_bilinear(inset_color, eye, side, side, q[0] - 0.5 - float(e.inset_x0), q[1] - 0.5 - float(e.inset_y0), 0)
+        if no_lens:
+            rgb = inset_color[row - e.inset_y0, eye * side + x - e.inset_x0]
+        else:
+            rgb = sample_bilinear(inset_color, eye, side, side, q[0] - 0.5 - float(e.inset_x0), q[1] - 0.5 - float(e.inset_y0), 0)
     else:
         t = wp_display_to_buffer(q[0], q[1], e.bw, e.bh, e.L, e.alpha, e.gaze)
         rgb = sample_bilinear(color, eye, cols, rows, t[0] - 0.5, t[1] - 0.5, 1)
