@@ -124,6 +124,9 @@ def test_ipd_blur_lens_and_foveation_toggle():
     f.validate()
     st.press("SPACE")
     assert st.foveation().enabled is True
+    assert st.foveation().inset is True and "inset on" in st.knobs_text()
+    st.press("N")
+    assert st.foveation().inset is False and "inset off" in st.knobs_text()
 
 
 def test_view_layout_help_hud_screenshot_and_quit_keys():
@@ -370,7 +373,7 @@ def test_core_frames_match_renderer_render_after_knob_changes(scene, tmp_path):
     core, st = make_core(scene, tmp_path)
     st.resize(2 * W, H)
     st.mouse(0.3 * W, 0.8 * H)
-    for key in ("BRACKETLEFT", "APOSTROPHE", "PERIOD", "L", "MINUS"):
+    for key in ("BRACKETLEFT", "APOSTROPHE", "PERIOD", "L", "MINUS", "N"):
         st.press(key)
     st.update(0.0)
     st.press("A")

@@ -69,6 +69,7 @@ BINDINGS: tuple[Binding, ...] = (
     Binding("EQUAL", "step_blur", (1,), "periphery blur up"),
     Binding("L", "cycle_lens", (), "lens preset: none / cardboard-v1 / dk1"),
     Binding("SPACE", "toggle_foveation", (), "foveation on/off (A/B against full resolution)"),
+    Binding("N", "toggle_inset", (), "foveal inset on/off (one ray per pixel where texels are denser)"),
     Binding("TAB", "cycle_layout", (), "stereo / left eye / right eye"),
     Binding("_1", "set_view", ("final",), "show the final frame"),
     Binding("_2", "set_view", ("logpolar",), "show the log-polar colour buffer"),
@@ -295,7 +296,8 @@ class ViewerState:
 
     def __init__(self, width: int, height: int, head: HeadPose, *, scale: float = 5.0,
                  enabled: bool = True, ratio: float = 0.25, alpha: float | str = "mar", blur: float = 1.0,
-                 lens: str | tuple = "none", buffer: tuple[int, int] | None = None, ipd: float = 0.063,
+                 lens: str | tuple = "none", buffer: tuple[int, int] | None = None, inset: bool = True,
+                 ipd: float = 0.063,
                  gaze_mode: str = "mouse", gaze=None, fixate=None, gaze_targets=(), trace: GazeTrace | None = None,
                  smoothing_ms: float = 0.0, latency_ms: float = 0.0, view: str = "final", layout: str = "stereo",
                  profile_every: int = 30, vfov_deg: float = 45.0):
@@ -306,7 +308,7 @@ class ViewerState:
         self.vfov_deg = float(vfov_deg)
         # foveation knobs (the applied Foveation is rebuilt when `fov_version` changes)
         self.enabled, self.ratio, self.alpha, self.blur = bool(enabled), float(ratio), alpha, float(blur)
-        self.lens, self.buffer = lens, buffer
+        self.lens, self.buffer, self.inset = lens, buffer, bool(inset)
         self.fitted_alpha: float | None = None  # the renderer's alpha for 'mar' (set by the core)
         self.fov_version = 0
         self.ipd = float(ipd)
@@ -405,6 +407,10 @@ class ViewerState:
         self.enabled = not self.enabled
         self._changed()
 
+    def toggle_inset(self) -> None:
+        self.inset = not self.inset
+        self._changed()
+
     def step_ipd(self, direction: int) -> None:
         self.ipd = min(IPD_MAX, max(IPD_MIN, round(self.ipd + direction * IPD_STEP, 6)))
 
@@ -412,7 +418,7 @@ class ViewerState:
         from .pipeline import Foveation
 
         return Foveation(enabled=self.enabled, ratio=self.ratio, alpha=self.alpha, blur=self.blur,
-                         lens=self.lens, buffer=self.buffer)
+                         lens=self.lens, buffer=self.buffer, inset=self.inset)
 
     # -- display -------------------------------------------------------------------------------
 
@@ -591,7 +597,8 @@ class ViewerState:
                 f"mar={self.fitted_alpha:.2f}" if self.fitted_alpha else "mar")
             buf = f" buf {r.cols}x{r.rows}" if r is not None else ""
             lens = self.lens if isinstance(self.lens, str) else "custom"
-            fov = f"foveated ratio {self.ratio:.3g}{buf} alpha {alpha} blur {self.blur:g} lens {lens}"
+            inset = "on" if self.inset else "off"
+            fov = f"foveated ratio {self.ratio:.3g}{buf} alpha {alpha} blur {self.blur:g} lens {lens} inset {inset}"
         else:
             fov = "FULL resolution (foveation off)"
         return (f"{fov} | ipd {self.ipd * 1e3:.0f} mm\n"
@@ -655,7 +662,8 @@ def state_from_args(args, scene, renderer) -> ViewerState:
         raise FovrayError(f"profile-every {args.profile_every} is out of range: allowed 0 (never)..100000 frames")
     st = ViewerState(renderer.width, renderer.height, renderer.head,
                      scale=float(np.linalg.norm(hi - lo)) or 1.0, enabled=f.enabled, ratio=f.ratio,
-                     alpha=f.alpha, blur=f.blur, lens=f.lens, buffer=f.buffer, ipd=renderer.ipd,
+                     alpha=f.alpha, blur=f.blur, lens=f.lens, buffer=f.buffer, inset=f.inset,
+                     ipd=renderer.ipd,
                      gaze_mode=mode, gaze=gaze, fixate=fixate, trace=trace,
                      gaze_targets=[(t.name, t.position) for t in scene.gaze_targets],
                      smoothing_ms=args.gaze_smoothing, latency_ms=args.gaze_latency, view=args.view,
