@@ -492,9 +492,11 @@ def sample_bilinear(src: wp.array2d(dtype=wp.vec3), eye: int, cols: int, rows: i
     fy = ty - float(y0)
     x1 = wp.min(x0 + 1, cols - 1)
     y1 = y0 + 1
-    if wrap_rows != 0:
-        y0 = (y0 % rows + rows) % rows
-        y1 = (y1 % rows + rows) % rows
+    if wrap_rows != 0:  # ty in [-0.5, rows - 0.5): one step of wrap each way, no integer modulo
+        if y0 < 0:
+            y0 = y0 + rows
+        if y1 >= rows:
+            y1 = y1 - rows
     else:
         y1 = wp.min(y1, rows - 1)
     o = eye * cols
