@@ -11,6 +11,7 @@ CUDA graph on the GPU) plus one small host-to-device copy of the two eyes' param
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import re
@@ -289,6 +290,15 @@ def _launch_size(dim: tuple[int, int], tile: tuple[int, int]) -> int:
     return -(-dim[0] // th) * th * (-(-dim[1] // tw) * tw)
 
 
+@functools.lru_cache(maxsize=256)  # a still gaze (bench, fixed gaze) costs nothing per frame
+def _inset_for(cols: int, rows: int, L: float, alpha: float, cap: float, fill_cols: int) -> tuple[float, int]:
+    r = min(inset_radius(cols, rows, L, alpha), cap)
+    c0 = min(inset_first_column(r, cols, L, alpha), fill_cols)
+    if math.pi * (r + INSET_MARGIN) ** 2 >= c0 * rows:  # it would trace as many rays as it saves
+        return 0.0, 0
+    return r, c0
+
+
 def _channels(a: np.ndarray) -> np.ndarray:
     a = np.asarray(a)
     return a[..., None] if a.ndim == 2 else a
@@ -420,6 +430,7 @@ class Renderer:
             # frame in flight, only (cheaply) on the copy issued two frames ago.
             self._param_slots = [(wp.zeros(2, dtype=EyeParams, device="cpu", pinned=self.is_cuda),
                                   wp.Event(self.device) if self.is_cuda else None) for _ in range(2)]
+            self._param_hosts = [slot.numpy() for slot, _ in self._param_slots]  # views, made once
             self.params = wp.zeros(2, dtype=EyeParams)
         centre = 0.5 * (lo + hi)
         reach = diag + (float(np.linalg.norm(self.head.position - centre)) if self.head else diag)
@@ -484,7 +495,11 @@ class Renderer:
         head = head or self.head
         if head is None:
             raise FovrayError("no head pose: the scene has no camera; pass head=HeadPose(...)")
-        return stereo_eyes(head, self.ipd, self.vfov_deg, self.width, self.height)
+        key = (*np.concatenate([head.position, head.target, head.up]).tolist(), self.ipd, self.vfov_deg)
+        if getattr(self, "_eyes_key", None) != key:  # a still head (bench, fixed camera) reuses its eyes
+            self._eyes = stereo_eyes(head, self.ipd, self.vfov_deg, self.width, self.height)
+            self._eyes_key = key
+        return self._eyes
 
     def gaze_pixels(self, eyes: list[Eye], gaze=None, fixate=None) -> list[tuple[float, float]]:
         """Per-eye gaze in display pixels from: None (centre), (x, y) normalised for both eyes,
@@ -519,17 +534,13 @@ class Renderer:
         """This frame's inset radius (px) and first traced column for an eye with this L."""
         if self.inset_side == 0:
             return 0.0, 0
-        r = min(inset_radius(self.cols, self.rows, L, self.alpha), self.inset_cap)
-        c0 = min(inset_first_column(r, self.cols, L, self.alpha), self.fill_cols)
-        if math.pi * (r + INSET_MARGIN) ** 2 >= c0 * self.rows:  # it would trace as many rays as it saves
-            return 0.0, 0
-        return r, c0
+        return _inset_for(self.cols, self.rows, L, self.alpha, self.inset_cap, self.fill_cols)
 
     def _fill_params(self, eyes: list[Eye], gaze_px, Ls, insets) -> None:
         slot, copied = self._param_slots[self.frame_index % 2]
         if copied is not None:
             wp.synchronize_event(copied)  # the copy that last read this slot is done
-        host = slot.numpy()
+        host = self._param_hosts[self.frame_index % 2]
         for i, (e, g, L, (r_in, c0)) in enumerate(zip(eyes, gaze_px, Ls, insets)):
             h = host[i]
             h["origin"], h["forward"], h["right"], h["up"] = e.position, e.forward, e.right, e.up
