@@ -22,7 +22,7 @@ from fovray.cli import main
 from fovray.foveation import buffer_size, log_max_radius
 
 EYE_KEYS = {"name", "position", "forward", "up", "right", "vfov_deg", "width", "height"}
-FOVEATION_KEYS = {"ratio", "alpha", "buffer", "L", "gaze_px", "lens", "blur"}
+FOVEATION_KEYS = {"ratio", "alpha", "buffer", "L", "gaze_px", "lens", "blur", "inset"}
 
 
 @pytest.fixture(scope="module")
@@ -114,6 +114,21 @@ def test_output_files_follow_the_umask(default_render):
     os.umask(umask)
     for p in (out, out.with_suffix(".json")):
         assert stat.S_IMODE(p.stat().st_mode) == 0o666 & ~umask, p
+
+
+def test_no_inset_traces_every_texel(tmp_path):
+    sides = {}
+    for flag in ([], ["--no-inset"]):
+        out = tmp_path / f"i{len(flag)}.png"
+        assert main(["render", "--width", "64", "--height", "48", "--device", "cpu", "--alpha", "1",
+                     "--out", str(out)] + flag) == 0
+        sides[bool(flag)] = json.loads(out.with_suffix(".json").read_text())
+    on, off = sides[False], sides[True]
+    assert on["foveation"]["inset"]["enabled"] and not off["foveation"]["inset"]["enabled"]
+    assert all(r > 2 for r in on["foveation"]["inset"]["radius_px"])
+    assert off["foveation"]["inset"]["radius_px"] == [0.0, 0.0]
+    w, h = off["foveation"]["buffer"]
+    assert on["rays"]["primary"] < off["rays"]["primary"] <= 2 * w * h
 
 
 @pytest.mark.parametrize("full", [False, True])
