@@ -39,7 +39,7 @@ def run(name, scene, fov, ratios, diagnose=False, fixate=None, **kw):
     header = {"name": name, "scene": scene.name, "triangles": scene.triangle_count,
               "display": f"2x{r.width}x{r.height}", "vfov_deg": r.vfov_deg, "device": r.device,
               "bvh": r.bvh["builder"], "bvh_build_ms": r.bvh["build_ms"], "tile": list(r.tile),
-              "frames": frames, "fixate": None if fixate is None else list(map(float, fixate))}
+              "frames": frames, "block_dim": r.block_dim, "fixate": None if fixate is None else list(map(float, fixate))}
     print(f"== {name}\n{format_table(rows, header)}\n", flush=True)
     results["runs"].append({"header": header, "rows": rows})
     out.write_text(json.dumps(results, indent=1))
@@ -65,6 +65,8 @@ run("room_alpha4", room, Foveation(alpha=4.0, blur=0.0), RATIOS)
 run("room_alpha1_row_order", room, a1, RATIOS, tile=(0, 0))
 run("room_alpha1_tile4x8", room, a1, RATIOS, tile=(4, 8))
 run("room_alpha1_tile16x16", room, a1, RATIOS, tile=(16, 16))
+for bd in (64, 128):
+    run(f"room_alpha1_scene_fov_block{bd}", room, a1, RATIOS, vfov_deg=scene_fov, block_dim=bd)
 for bvh in ("sah", "lbvh"):
     run(f"room_bvh_{bvh}", room, a1, [0.1], bvh=bvh)
 for d in sorted(scenes_dir.iterdir()):

@@ -329,6 +329,7 @@ class Renderer:
         use_graph: bool = True,
         count_rays: bool = True,
         tile: tuple[int, int] = (8, 4),
+        block_dim: int = 256,
         notice=sys.stderr,
     ):
         self.scene = scene
@@ -364,6 +365,9 @@ class Renderer:
         if not (len(tile) == 2 and all(isinstance(t, int) and 0 <= t <= 64 for t in tile) and (tile[0] == 0) == (tile[1] == 0)):
             raise FovrayError(f"tile {tile!r} is not usable: allowed (w, h) with 1..64 each, or (0, 0) for row order")
         self.tile = tuple(tile)
+        if block_dim not in (32, 64, 128, 256, 512, 1024):
+            raise FovrayError(f"block_dim {block_dim!r} is not usable: allowed 32, 64, 128, 256, 512 or 1024")
+        self.block_dim = block_dim  # threads per CUDA block for the trace and shade launches
         self.count_rays = count_rays  # per-row atomic counters; bench times frames with them off too
         self.frame_index = 0
         self.buffers: dict[str, wp.array] = {}
@@ -569,11 +573,11 @@ class Renderer:
         n = _launch_size(dim, self.tile)  # threads past n take the inset
         side = self.inset_side
         n_all = n + (_launch_size((side, 2 * side), self.tile) if side else 0)
-        wp.launch(trace_gbuffer, dim=n_all, device=dev,
+        wp.launch(trace_gbuffer, dim=n_all, device=dev, block_dim=self.block_dim,
                   inputs=[g, self.params, self.mode, self.cols, tw, th, self.max_t, int(self.count_rays), n],
                   outputs=[self.gbuffer, self.inset_gbuffer, b["primary_rays"]])
         mark and mark("gbuffer")
-        wp.launch(shade_lambert, dim=n_all, device=dev,
+        wp.launch(shade_lambert, dim=n_all, device=dev, block_dim=self.block_dim,
                   inputs=[self.mesh.id, self.lights, self.num_lights, self.ambient, self.background, self.eps,
                           self.max_t, int(self.count_rays), tw, th, n, self.gbuffer, self.inset_gbuffer],
                   outputs=[b["color"], b["inset_color"], b["shadow_rays"]])
