@@ -50,6 +50,24 @@ vase = room.gaze_target("red_vase_top").position
 scene_fov = room.camera.vfov_deg
 a1, a1_plain = Foveation(alpha=1.0, blur=0.0), Foveation(alpha=1.0, blur=0.0, inset=False)
 mar, mar_plain = Foveation(alpha="mar", blur=1.0), Foveation(alpha="mar", blur=1.0, inset=False)
+# On this device, inside the inset the foveated image must be the full-resolution one, pixel for pixel
+import numpy as np  # noqa: E402
+
+check = Renderer(room, preset="quest3", foveation=Foveation(enabled=False))
+full_img = check.render(fixate=vase).image.copy()
+check.set_foveation(Foveation(ratio=0.1, alpha=1.0))
+f = check.render(fixate=vase)
+yy, xx = np.mgrid[0:check.height, 0:2 * check.width]
+eye = xx // check.width
+gx = np.where(eye == 0, f.gaze_px[0][0], f.gaze_px[1][0])
+gy = np.where(eye == 0, f.gaze_px[0][1], f.gaze_px[1][1])
+rin = np.where(eye == 0, f.inset[0][0], f.inset[1][0])
+inside = np.hypot(xx % check.width + 0.5 - gx, yy + 0.5 - gy) < rin
+same = float(np.mean(np.all(full_img[inside] == f.image[inside], axis=-1)))
+results["inset_check"] = {"radius_px": [f.inset[0][0], f.inset[1][0]], "pixels": int(inside.sum()), "identical": same}
+print(f"inset check: {inside.sum()} pixels inside the inset, {same:.6f} identical to full resolution", flush=True)
+del check
+
 # the setting (scene camera's field of view, alpha 1, no blur), with and without the inset
 run("room_alpha1_scene_fov", room, a1, RATIOS, vfov_deg=scene_fov, diagnose=True)
 run("room_alpha1_scene_fov_no_inset", room, a1_plain, RATIOS, vfov_deg=scene_fov, diagnose=True)
