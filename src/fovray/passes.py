@@ -33,7 +33,6 @@ MODE_LOGPOLAR = wp.constant(1)
 
 MAT_MISS = wp.constant(-1)  # ray left the scene
 MAT_SKIPPED = wp.constant(-2)  # log-polar texel whose display point lies off the display: no ray traced
-MAT_INSET = wp.constant(-3)  # log-polar texel under the foveal inset: filled from it after shading
 
 OPAQUE = wp.constant(wp.uint32(0xFF000000))  # alpha byte of RGBA8
 
@@ -303,8 +302,7 @@ def trace_gbuffer(
         p = raygen_cartesian(col, row, e)
     else:
         if col < e.inset_c0:
-            mark_untraced(gb, row, c, MAT_INSET)
-            return
+            return  # under the inset: InsetFill writes it
         p = raygen_logpolar(col, row, e)
         if not logpolar_texel_needed(col, p, e):
             mark_untraced(gb, row, c, MAT_SKIPPED)
@@ -360,13 +358,17 @@ def shade_lambert(
     tile_w: int,
     tile_h: int,
     n_buffer: int,
+    eyes: wp.array(dtype=EyeParams),
+    mode: int,
+    cols: int,
     gb: GBuffer,
     inset: GBuffer,
     color: wp.array2d(dtype=wp.vec3),
     inset_color: wp.array2d(dtype=wp.vec3),
     shadow_rays: wp.array(dtype=wp.int32),
 ):
-    """LambertianShadowPass: one shadow ray per light per texel; the buffer and the inset in one launch."""
+    """LambertianShadowPass: one shadow ray per light per texel; the buffer and the inset in one
+    launch. Texels under the inset are skipped (InsetFill gives them the inset's colour)."""
     tid = wp.tid()
     rows = gb.material.shape[0]
     if tid >= n_buffer:
@@ -376,9 +378,14 @@ def shade_lambert(
                         inset, inset_color, shadow_rays, t[0], t[1])
         return
     t = texel_of(tid, rows, gb.material.shape[1], tile_w, tile_h)
-    if t[0] >= 0:
-        shade_texel(mesh, lights, num_lights, ambient, background, eps, max_t, count, t[0],
-                    gb, color, shadow_rays, t[0], t[1])
+    if t[0] < 0:
+        return
+    if mode == MODE_LOGPOLAR:
+        eye = t[1] / cols
+        if t[1] - eye * cols < eyes[eye].inset_c0:
+            return
+    shade_texel(mesh, lights, num_lights, ambient, background, eps, max_t, count, t[0],
+                gb, color, shadow_rays, t[0], t[1])
 
 
 @wp.kernel
@@ -386,14 +393,16 @@ def fill_from_inset(
     eyes: wp.array(dtype=EyeParams),
     cols: int,
     fill_cols: int,
+    gbuffer_too: int,
     inset: GBuffer,
     inset_color: wp.array2d(dtype=wp.vec3),
     gb: GBuffer,
     color: wp.array2d(dtype=wp.vec3),
 ):
-    """InsetFill: each buffer texel under the inset (column < inset_c0) takes the G-buffer and colour
-    of the inset pixel its display point falls in, so the log-polar buffer is whole for the blur
-    and for anyone reading it. Launched over (rows, 2 * fill_cols), fill_cols >= every inset_c0."""
+    """InsetFill: each buffer texel under the inset (column < inset_c0) takes the colour and
+    material of the inset pixel its display point falls in, so the buffer is whole for the blur;
+    with gbuffer_too, also its position, normal, albedo and depth (only when someone reads the
+    buffer: that is most of the buffer's bytes). Launched over (rows, 2 * fill_cols)."""
     row, k = wp.tid()
     eye = k / fill_cols
     col = k - eye * fill_cols
@@ -403,11 +412,15 @@ def fill_from_inset(
     c = eye * cols + col
     p = raygen_logpolar(col, row, e)
     if not logpolar_texel_needed(col, p, e):
-        mark_untraced(gb, row, c, MAT_SKIPPED)
+        gb.material[row, c] = MAT_SKIPPED
+        if gbuffer_too != 0:
+            mark_untraced(gb, row, c, MAT_SKIPPED)
         return
     t = inset_pixel_of(e, eye, p, inset.material.shape[0])
-    copy_texel(inset, t[0], t[1], gb, row, c)
     color[row, c] = inset_color[t[0], t[1]]
+    gb.material[row, c] = inset.material[t[0], t[1]]
+    if gbuffer_too != 0:
+        copy_texel(inset, t[0], t[1], gb, row, c)
 
 
 @wp.func

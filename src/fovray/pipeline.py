@@ -196,7 +196,9 @@ class Frame:
         """A buffer-layout G-buffer or colour array on the device, without a host copy."""
         if name not in AOV_NAMES:
             raise FovrayError(f"buffer {name!r} is unknown: allowed {', '.join(AOV_NAMES)}")
-        return self._live().buffers[name]
+        r = self._live()
+        r.complete_buffers()
+        return r.buffers[name]
 
     def lp_aov(self, name: str) -> np.ndarray:
         """Buffer-layout AOV (h, 2w, C): the log-polar (or Cartesian) G-buffer as traced."""
@@ -370,6 +372,7 @@ class Renderer:
         self.block_dim = block_dim  # threads per CUDA block for the trace and shade launches
         self.count_rays = count_rays  # per-row atomic counters; bench times frames with them off too
         self.frame_index = 0
+        self._completed = -1  # frame whose buffer complete_buffers() has filled
         self.buffers: dict[str, wp.array] = {}
         self._graph = None
         self._upload_scene(bvh)
@@ -579,13 +582,12 @@ class Renderer:
         mark and mark("gbuffer")
         wp.launch(shade_lambert, dim=n_all, device=dev, block_dim=self.block_dim,
                   inputs=[self.mesh.id, self.lights, self.num_lights, self.ambient, self.background, self.eps,
-                          self.max_t, int(self.count_rays), tw, th, n, self.gbuffer, self.inset_gbuffer],
+                          self.max_t, int(self.count_rays), tw, th, n, self.params, self.mode, self.cols,
+                          self.gbuffer, self.inset_gbuffer],
                   outputs=[b["color"], b["inset_color"], b["shadow_rays"]])
         mark and mark("shade")
         if side and self.fill_cols:
-            wp.launch(fill_from_inset, dim=(self.rows, 2 * self.fill_cols), device=dev,
-                      inputs=[self.params, self.cols, self.fill_cols, self.inset_gbuffer, b["inset_color"]],
-                      outputs=[self.gbuffer, b["color"]])
+            self._fill(gbuffer_too=False)
             mark and mark("fill")
         if self.mode == MODE_LOGPOLAR and self.foveation.blur > 0:
             for along_v, src, dst in ((0, "color", "color_tmp"), (1, "color_tmp", "color")):
@@ -597,6 +599,19 @@ class Renderer:
                   inputs=[self.params, self.mode, self.cols, self.rows, self.width, b["color"], b["inset_color"]],
                   outputs=[b["display"]])
         mark and mark("inverse")
+
+    def _fill(self, gbuffer_too: bool) -> None:
+        b = self.buffers
+        wp.launch(fill_from_inset, dim=(self.rows, 2 * self.fill_cols), device=self.device,
+                  inputs=[self.params, self.cols, self.fill_cols, int(gbuffer_too), self.inset_gbuffer, b["inset_color"]],
+                  outputs=[self.gbuffer, b["color"]])
+
+    def complete_buffers(self) -> None:
+        """Give the texels under the inset their G-buffer too (the frame fills only colour and
+        material): before anyone reads the last frame's log-polar G-buffer. Once per frame."""
+        if self.inset_side and self.fill_cols and self._completed != self.frame_index:
+            self._fill(gbuffer_too=True)
+            self._completed = self.frame_index
 
     def render(self, head: HeadPose | None = None, gaze=None, fixate=None, profile: bool = False) -> Frame:
         """Render one stereo frame. `profile=True` times each pass (synchronising between passes)."""

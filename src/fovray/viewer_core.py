@@ -194,6 +194,8 @@ class ViewerCore:
         device, bottom row first); default the core's own array."""
         out = self.out if out is None else out
         r, b = self.r, self.r.buffers
+        if self.state.view in ("depth", "normal"):
+            r.complete_buffers()  # they read the log-polar G-buffer
         wp.launch(present, dim=(r.height, 2 * r.width), device=self.device,
                   inputs=[VIEW_IDS[self.state.view], r.params, r.mode, r.cols, r.rows, r.width, r.height,
                           b["display"], b["color"], b["depth"], b["normal"], b["material"], self.depth_ref,
@@ -212,6 +214,7 @@ class ViewerCore:
         hit = None
         if self.frame is not None and st.mouse_px is not None:
             eye, x, y = st.mouse_px
+            r.complete_buffers()
             wp.launch(pick_point, dim=1, device=self.device,
                       inputs=[r.params, r.mode, r.cols, r.rows, int(eye), float(x), float(y),
                               r.buffers["position"], r.buffers["material"]],
