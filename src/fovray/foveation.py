@@ -181,7 +181,10 @@ def lens_panel(xs, ys, cx: float, cy: float, norm: float, k1: float, k2: float, 
 
 @wp.func
 def wp_buffer_to_display(u: float, v: float, w: float, h: float, L: float, inv_alpha: float, gaze: wp.vec2):
-    r = wp.exp(L * wp.pow(wp.max(u / w, 0.0), inv_alpha))
+    s = wp.max(u / w, 0.0)
+    if inv_alpha != 1.0:  # the classic map needs no pow (two transcendentals per texel)
+        s = wp.pow(s, inv_alpha)
+    r = wp.exp(L * s)
     theta = 6.283185307179586 * v / h
     return wp.vec2(gaze[0] + r * wp.cos(theta), gaze[1] + r * wp.sin(theta))
 
@@ -193,7 +196,10 @@ def wp_display_to_buffer(x: float, y: float, w: float, h: float, L: float, alpha
     r = wp.sqrt(dx * dx + dy * dy)
     u = float(0.0)
     if r > 1.0:
-        u = w * wp.pow(wp.log(r) / L, alpha)
+        u = wp.log(r) / L
+        if alpha != 1.0:
+            u = wp.pow(u, alpha)
+        u = w * u
     theta = wp.atan2(dy, dx)
     if theta < 0.0:
         theta = theta + 6.283185307179586
