@@ -78,6 +78,11 @@ run("room_alpha1", room, a1, RATIOS, diagnose=True)
 run("room_alpha1_no_inset", room, a1_plain, RATIOS)
 run("room_mar_blur1", room, mar, RATIOS)
 run("room_mar_blur1_no_inset", room, mar_plain, RATIOS)
+for d in sorted(scenes_dir.iterdir()):
+    if d.name != "modern_living_room_wig42" and (d / "scene.json").exists():
+        s = load_scene(d)
+        run(f"scene_{d.name}", s, mar, [0.25])
+        run(f"scene_{d.name}_no_inset", s, mar_plain, [0.25])
 run("room_mar_blur1_gaze_vase", room, mar, RATIOS, fixate=vase)
 run("room_alpha4", room, Foveation(alpha=4.0, blur=0.0), RATIOS)
 run("room_alpha1_row_order", room, a1, RATIOS, tile=(0, 0))
@@ -87,8 +92,3 @@ for bd in (64, 128):
     run(f"room_alpha1_scene_fov_block{bd}", room, a1, RATIOS, vfov_deg=scene_fov, block_dim=bd)
 for bvh in ("sah", "lbvh"):
     run(f"room_bvh_{bvh}", room, a1, [0.1], bvh=bvh)
-for d in sorted(scenes_dir.iterdir()):
-    if d.name != "modern_living_room_wig42" and (d / "scene.json").exists():
-        s = load_scene(d)
-        run(f"scene_{d.name}", s, mar, [0.25])
-        run(f"scene_{d.name}_no_inset", s, mar_plain, [0.25])
