@@ -299,12 +299,17 @@ def test_inset_replaces_the_texels_denser_than_the_display(gaze, alpha):
         np.testing.assert_allclose(eye_half(pos, k, w)[inner], (eye.position + t[..., None] * d)[inner], atol=2e-4)
     inset_rays = sum(int(inset_pixels_traced(f, k).sum()) for k in (0, 1))
     assert f.rays["primary"] == traced_texels + inset_rays
+    # the next frame neither traces nor shades the texels under the inset, although their G-buffer
+    # now holds hits (completed for lp_aov above): one shadow ray per traced hit, all lit here
     side = f.sidecar()["foveation"]["inset"]
     assert side["enabled"] and side["radius_px"] == [f.inset[0][0], f.inset[1][0]]
+    primary = f.rays["primary"]
+    again = r.render(gaze=gaze).rays
+    assert again["primary"] == primary and again["shadow"] == primary
     r.set_foveation(Foveation(ratio=0.25, alpha=alpha, inset=False))
     without = r.render(gaze=gaze).rays["primary"]
-    print(f"alpha {alpha}: rays {f.rays['primary']} with the inset, {without} without")
-    assert f.rays["primary"] < (0.8 if alpha == 1.0 else 0.95) * without  # 96 px: more at headset sizes
+    print(f"alpha {alpha}: rays {primary} with the inset, {without} without")
+    assert primary < (0.8 if alpha == 1.0 else 0.95) * without  # 96 px: more at headset sizes
     # where the inset would not save rays (alpha 4 here: the buffer's centre is sparse), there is none
     r.set_foveation(Foveation(ratio=0.25, alpha=4.0))
     assert r.render(gaze=gaze).inset == [(0.0, 0)] * 2
