@@ -4,7 +4,13 @@ full resolution beside foveated in each run (absolute times vary between machine
     python benchmarks/gpu_batch.py SCENES_DIR OUT.json      # SCENES_DIR: a copy of ../shared/scenes
 
 Quest 3 per eye (2064 x 2208). Results are written after each run, so a cut-off batch keeps
-what it measured.
+what it measured. SIZE=64x64 FRAMES=2 rehearses it on the CPU.
+
+On the GPU machine (no package registry): `../shared/device/stage 1.19.0 trimesh==4.5.3` here,
+copy each shared scene's scene.json and scene.glb into an ignored `.scenes/`, then two calls
+back to back: carry [".device/part0"] running `bash .device/part0/receive.sh`; then carry
+[".device/part1", ".device/wheels", ".scenes"] running `source .device/part1/setup.sh &&
+FRAMES=30 python3 benchmarks/gpu_batch.py .scenes $OUT/gpu_batch.json`.
 """
 
 import json
