@@ -178,6 +178,17 @@ def texel_of(tid: int, rows: int, cols2: int, tile_w: int, tile_h: int):
 
 
 @wp.func
+def launch_texel(tid: int, n_buffer: int, gb: GBuffer, inset: GBuffer, tile_w: int, tile_h: int):
+    """Thread of a trace or shade launch -> (row, column, 1 for an inset texel else 0): threads
+    [0, n_buffer) take the buffer, the rest the inset. Row -1: no texel."""
+    if tid >= n_buffer:
+        t = texel_of(tid - n_buffer, inset.material.shape[0], inset.material.shape[1], tile_w, tile_h)
+        return wp.vec3i(t[0], t[1], 1)
+    t = texel_of(tid, gb.material.shape[0], gb.material.shape[1], tile_w, tile_h)
+    return wp.vec3i(t[0], t[1], 0)
+
+
+@wp.func
 def inset_point(e: EyeParams, row: int, col: int):
     """Inset texel (row, col) of one eye -> the centre of the display pixel it holds."""
     return wp.vec2(float(e.inset_x0 + col) + 0.5, float(e.inset_y0 + row) + 0.5)
@@ -272,28 +283,23 @@ def trace_gbuffer(
 ):
     """RayTraceGBufferPass: one closest-hit ray per texel, both eyes and the inset in one launch.
     Threads [0, n_buffer) take the buffer, the rest the inset (rows counted after the buffer's)."""
-    tid = wp.tid()
-    rows = gb.material.shape[0]
-    if tid >= n_buffer:
-        t = texel_of(tid - n_buffer, inset.material.shape[0], inset.material.shape[1], tile_w, tile_h)
-        if t[0] < 0:
-            return
-        side = inset.material.shape[0]
-        eye = t[1] / side
-        e = eyes[eye]
-        p = inset_point(e, t[0], t[1] - eye * side)
-        if not inset_texel_needed(e, p):
-            mark_untraced(inset, t[0], t[1], MAT_SKIPPED)
-            return
-        if count != 0:
-            wp.atomic_add(primary_rays, rows + t[0], 1)
-        trace_texel(g, e, p, max_t, inset, t[0], t[1])
-        return
-    t = texel_of(tid, rows, gb.material.shape[1], tile_w, tile_h)
+    t = launch_texel(wp.tid(), n_buffer, gb, inset, tile_w, tile_h)
     if t[0] < 0:
         return
     row = t[0]
     c = t[1]
+    if t[2] != 0:
+        side = inset.material.shape[0]
+        eye = c / side
+        e = eyes[eye]
+        p = inset_point(e, row, c - eye * side)
+        if not inset_texel_needed(e, p):
+            mark_untraced(inset, row, c, MAT_SKIPPED)
+            return
+        if count != 0:
+            wp.atomic_add(primary_rays, gb.material.shape[0] + row, 1)
+        trace_texel(g, e, p, max_t, inset, row, c)
+        return
     eye = c / cols
     col = c - eye * cols
     e = eyes[eye]
@@ -359,7 +365,6 @@ def shade_lambert(
     tile_h: int,
     n_buffer: int,
     eyes: wp.array(dtype=EyeParams),
-    mode: int,
     cols: int,
     gb: GBuffer,
     inset: GBuffer,
@@ -369,21 +374,16 @@ def shade_lambert(
 ):
     """LambertianShadowPass: one shadow ray per light per texel; the buffer and the inset in one
     launch. Texels under the inset are skipped (InsetFill gives them the inset's colour)."""
-    tid = wp.tid()
-    rows = gb.material.shape[0]
-    if tid >= n_buffer:
-        t = texel_of(tid - n_buffer, inset.material.shape[0], inset.material.shape[1], tile_w, tile_h)
-        if t[0] >= 0:
-            shade_texel(mesh, lights, num_lights, ambient, background, eps, max_t, count, rows + t[0],
-                        inset, inset_color, shadow_rays, t[0], t[1])
-        return
-    t = texel_of(tid, rows, gb.material.shape[1], tile_w, tile_h)
+    t = launch_texel(wp.tid(), n_buffer, gb, inset, tile_w, tile_h)
     if t[0] < 0:
         return
-    if mode == MODE_LOGPOLAR:
-        eye = t[1] / cols
-        if t[1] - eye * cols < eyes[eye].inset_c0:
-            return
+    if t[2] != 0:
+        shade_texel(mesh, lights, num_lights, ambient, background, eps, max_t, count, gb.material.shape[0] + t[0],
+                    inset, inset_color, shadow_rays, t[0], t[1])
+        return
+    eye = t[1] / cols
+    if t[1] - eye * cols < eyes[eye].inset_c0:  # 0 without an inset (and at full resolution)
+        return
     shade_texel(mesh, lights, num_lights, ambient, background, eps, max_t, count, t[0],
                 gb, color, shadow_rays, t[0], t[1])
 
@@ -412,15 +412,17 @@ def fill_from_inset(
     c = eye * cols + col
     p = raygen_logpolar(col, row, e)
     if not logpolar_texel_needed(col, p, e):
-        gb.material[row, c] = MAT_SKIPPED
         if gbuffer_too != 0:
             mark_untraced(gb, row, c, MAT_SKIPPED)
+        else:
+            gb.material[row, c] = MAT_SKIPPED
         return
     t = inset_pixel_of(e, eye, p, inset.material.shape[0])
     color[row, c] = inset_color[t[0], t[1]]
-    gb.material[row, c] = inset.material[t[0], t[1]]
     if gbuffer_too != 0:
         copy_texel(inset, t[0], t[1], gb, row, c)
+    else:
+        gb.material[row, c] = inset.material[t[0], t[1]]
 
 
 @wp.func

@@ -373,6 +373,7 @@ class Renderer:
         self.count_rays = count_rays  # per-row atomic counters; bench times frames with them off too
         self.frame_index = 0
         self._completed = -1  # frame whose buffer complete_buffers() has filled
+        self._eyes_key, self._eyes = None, None  # the last head's eyes (eyes_for)
         self.buffers: dict[str, wp.array] = {}
         self._graph = None
         self._upload_scene(bvh)
@@ -503,7 +504,7 @@ class Renderer:
         if head is None:
             raise FovrayError("no head pose: the scene has no camera; pass head=HeadPose(...)")
         key = (*np.concatenate([head.position, head.target, head.up]).tolist(), self.ipd, self.vfov_deg)
-        if getattr(self, "_eyes_key", None) != key:  # a still head (bench, fixed camera) reuses its eyes
+        if self._eyes_key != key:  # a still head (bench, fixed camera) reuses its eyes
             self._eyes = stereo_eyes(head, self.ipd, self.vfov_deg, self.width, self.height)
             self._eyes_key = key
         return self._eyes
@@ -582,7 +583,7 @@ class Renderer:
         mark and mark("gbuffer")
         wp.launch(shade_lambert, dim=n_all, device=dev, block_dim=self.block_dim,
                   inputs=[self.mesh.id, self.lights, self.num_lights, self.ambient, self.background, self.eps,
-                          self.max_t, int(self.count_rays), tw, th, n, self.params, self.mode, self.cols,
+                          self.max_t, int(self.count_rays), tw, th, n, self.params, self.cols,
                           self.gbuffer, self.inset_gbuffer],
                   outputs=[b["color"], b["inset_color"], b["shadow_rays"]])
         mark and mark("shade")
