@@ -163,6 +163,19 @@ def test_misses_have_inf_depth_nan_position_and_match_the_geometry():
 # ---------------------------------------------------------------------------------------------
 
 
+def shadow_box_scene():
+    """A box hangs between a point light and a floor (y = 0); the camera looks down at the floor."""
+    light = np.array([0.3, 3.0, -2.6])
+    lo, hi = np.array([-0.25, 1.0, -3.25]), np.array([0.25, 1.3, -2.75])
+    floor = quad((0.0, 0.0, -3.0), (4.0, 0, 0), (0, 0, -4.0))  # cross(+X, -Z) = +Y: faces up
+    bv, bi, buv = box(lo, hi)
+    albedo, power = 0.7, 6.0
+    cam = CameraSpec(position=(0.0, 2.2, 0.0), target=(0.0, 0.0, -3.0), up=(0.0, 1.0, 0.0), vfov_deg=50.0)
+    scene = make_scene([(floor[0], floor[1], floor[2], 0), (bv, bi, buv, 1)],
+                       [grey("floor", albedo), grey("box", 0.5)], [point_light(light, power)], camera=cam)
+    return scene, light, (lo, hi), albedo, power
+
+
 def test_box_shadow_falls_where_the_silhouette_projects():
     """A box hangs between a point light and the floor (y = 0); the camera looks down at the floor.
 
@@ -170,14 +183,8 @@ def test_box_shadow_falls_where_the_silhouette_projects():
     Every floor pixel's colour must equal albedo * (ambient + [lit] * I * cos / d^2) with lit
     decided by that hull alone, up to sRGB 8-bit rounding, except within a pixel of the outline.
     """
-    light = np.array([0.3, 3.0, -2.6])
-    lo, hi = np.array([-0.25, 1.0, -3.25]), np.array([0.25, 1.3, -2.75])
-    floor = quad((0.0, 0.0, -3.0), (4.0, 0, 0), (0, 0, -4.0))  # cross(+X, -Z) = +Y: faces up
-    bv, bi, buv = box(lo, hi)
-    albedo, ambient, power = 0.7, 0.05, 6.0
-    cam = CameraSpec(position=(0.0, 2.2, 0.0), target=(0.0, 0.0, -3.0), up=(0.0, 1.0, 0.0), vfov_deg=50.0)
-    scene = make_scene([(floor[0], floor[1], floor[2], 0), (bv, bi, buv, 1)],
-                       [grey("floor", albedo), grey("box", 0.5)], [point_light(light, power)], camera=cam)
+    scene, light, (lo, hi), albedo, power = shadow_box_scene()
+    ambient = 0.05
     r = renderer(scene, W, H, ambient=ambient)
     f = r.render()
     lin = f.image.astype(np.int64)
@@ -218,6 +225,24 @@ def test_box_shadow_falls_where_the_silhouette_projects():
     faces_light = np.sum(n[hit] * (light - pos[hit]), axis=-1) > 0
     assert f.rays["shadow"] == int(faces_light.sum())
     print(f"shadowed px {in_shadow.sum()}, lit px {lit.sum()}, shadow rays {f.rays['shadow']}")
+
+
+@pytest.mark.parametrize("fov", [Foveation(enabled=False), Foveation(ratio=0.25, alpha=1.0, blur=0.0)],
+                         ids=["full", "logpolar-inset"])
+def test_shading_fused_into_the_trace_launch_gives_the_same_frame(fov):
+    """Renderer(fused=True) shades in the trace launch: the same G-buffer, colours, image and ray
+    counts as the two passes, at full resolution and foveated (buffer + inset)."""
+    scene = shadow_box_scene()[0]
+    two, one = (renderer(scene, W, H, foveation=fov, fused=f).render(gaze=(0.4, 0.55)) for f in (False, True))
+    assert one.rays == two.rays and one.rays["shadow"] > 0
+    np.testing.assert_array_equal(one.image, two.image)
+    for name in ("depth", "normal", "material"):
+        np.testing.assert_array_equal(one.aov(name), two.aov(name))
+    if fov.enabled:
+        np.testing.assert_array_equal(one.lp_aov("color"), two.lp_aov("color"))
+        assert one.inset[0][0] > 0, "the setting should have an inset"
+    assert set(one.timings_ms) == set()  # not profiled
+    assert "gbuffer+shade" in one.renderer.render(profile=True).timings_ms
 
 
 def test_directional_light_lambert_and_no_falloff():

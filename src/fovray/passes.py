@@ -1,7 +1,7 @@
 """The frame's passes as Warp kernels. Each reads and writes named buffers and does one thing:
 
   RayTraceGBufferPass   eyes, BVH, materials     -> position, normal, albedo, depth, material
-  LambertianShadowPass  G-buffer, lights, BVH    -> linear colour
+  LambertianShadowPass  G-buffer, lights, BVH    -> linear colour (or fused into the trace launch)
   InsetFill             inset G-buffer, colour   -> the buffer's texels under the inset (log-polar)
   PeripheryBlur         colour, material         -> colour (log-polar only; sigma grows with u)
   InversePolarPass      colour (+ lens)          -> display RGBA8 (sRGB), both eyes side by side
@@ -266,6 +266,65 @@ def trace_texel(g: Geometry, e: EyeParams, p: wp.vec2, max_t: float, gb: GBuffer
     gb.material[row, c] = m
 
 
+@wp.struct
+class Lighting:
+    """What shading needs besides the G-buffer."""
+
+    mesh: wp.uint64  # for shadow rays
+    lights: wp.array(dtype=Light)
+    num_lights: int
+    ambient: float
+    background: wp.vec3
+    eps: float  # shadow-ray offset along the normal
+    max_t: float
+
+
+@wp.func
+def shade_texel(lit: Lighting, count: int, counter: int, gb: GBuffer, color: wp.array2d(dtype=wp.vec3),
+                shadow_rays: wp.array(dtype=wp.int32), row: int, c: int):
+    """albedo * (ambient + sum over lights of visibility * I * n.l [/ d^2]) for texel (row, c)."""
+    if gb.material[row, c] < 0:
+        color[row, c] = lit.background
+        return
+    p = gb.position[row, c]
+    n = gb.normal[row, c]
+    a = gb.albedo[row, c]
+    origin = p + lit.eps * n  # offset against self-intersection, along the ray-facing normal
+    radiance = lit.ambient * a
+    for k in range(lit.num_lights):
+        lt = lit.lights[k]
+        to = lt.to_light
+        dist = lit.max_t
+        falloff = float(1.0)
+        if lt.kind == LIGHT_POINT:
+            v = lt.position - origin
+            dist = wp.length(v)
+            to = v / dist
+            falloff = 1.0 / (dist * dist)
+        ndl = wp.dot(n, to)
+        if ndl > 0.0:
+            if count != 0:
+                wp.atomic_add(shadow_rays, counter, 1)
+            if not wp.mesh_query_ray_anyhit(lit.mesh, origin, to, dist - lit.eps):
+                radiance += (ndl * falloff) * wp.cw_mul(a, lt.intensity)
+    color[row, c] = radiance
+
+
+@wp.func
+def gbuffer_texel(g: Geometry, e: EyeParams, p: wp.vec2, traced: bool, max_t: float, count: int, counter: int,
+                  primary_rays: wp.array(dtype=wp.int32), shade: int, lit: Lighting, shadow_rays: wp.array(dtype=wp.int32),
+                  gb: GBuffer, color: wp.array2d(dtype=wp.vec3), row: int, c: int):
+    """One texel of the trace launch: its G-buffer entry, then (shade = 1) its colour."""
+    if traced:
+        if count != 0:
+            wp.atomic_add(primary_rays, counter, 1)
+        trace_texel(g, e, p, max_t, gb, row, c)
+    else:
+        mark_untraced(gb, row, c, MAT_SKIPPED)
+    if shade != 0:
+        shade_texel(lit, count, counter, gb, color, shadow_rays, row, c)
+
+
 @wp.kernel
 def trace_gbuffer(
     g: Geometry,
@@ -277,12 +336,19 @@ def trace_gbuffer(
     max_t: float,
     count: int,
     n_buffer: int,
+    shade: int,
+    lit: Lighting,
     gb: GBuffer,
     inset: GBuffer,
+    color: wp.array2d(dtype=wp.vec3),
+    inset_color: wp.array2d(dtype=wp.vec3),
     primary_rays: wp.array(dtype=wp.int32),
+    shadow_rays: wp.array(dtype=wp.int32),
 ):
     """RayTraceGBufferPass: one closest-hit ray per texel, both eyes and the inset in one launch.
-    Threads [0, n_buffer) take the buffer, the rest the inset (rows counted after the buffer's)."""
+    Threads [0, n_buffer) take the buffer, the rest the inset (rows counted after the buffer's).
+    shade = 1 fuses LambertianShadowPass in: each thread shades the texel it just traced, which
+    saves the G-buffer's read-back and a second launch's tail (the G-buffer is still written)."""
     t = launch_texel(wp.tid(), n_buffer, gb, inset, tile_w, tile_h)
     if t[0] < 0:
         return
@@ -293,73 +359,27 @@ def trace_gbuffer(
         eye = c / side
         e = eyes[eye]
         p = inset_point(e, row, c - eye * side)
-        if not inset_texel_needed(e, p):
-            mark_untraced(inset, row, c, MAT_SKIPPED)
-            return
-        if count != 0:
-            wp.atomic_add(primary_rays, gb.material.shape[0] + row, 1)
-        trace_texel(g, e, p, max_t, inset, row, c)
+        gbuffer_texel(g, e, p, inset_texel_needed(e, p), max_t, count, gb.material.shape[0] + row, primary_rays,
+                      shade, lit, shadow_rays, inset, inset_color, row, c)
         return
     eye = c / cols
     col = c - eye * cols
     e = eyes[eye]
     p = wp.vec2()
+    traced = bool(True)
     if mode == MODE_CARTESIAN:
         p = raygen_cartesian(col, row, e)
     else:
         if col < e.inset_c0:
             return  # under the inset: InsetFill writes it
         p = raygen_logpolar(col, row, e)
-        if not logpolar_texel_needed(col, p, e):
-            mark_untraced(gb, row, c, MAT_SKIPPED)
-            return
-    if count != 0:
-        wp.atomic_add(primary_rays, row, 1)
-    trace_texel(g, e, p, max_t, gb, row, c)
-
-
-@wp.func
-def shade_texel(mesh: wp.uint64, lights: wp.array(dtype=Light), num_lights: int, ambient: float,
-                background: wp.vec3, eps: float, max_t: float, count: int, counter: int,
-                gb: GBuffer, color: wp.array2d(dtype=wp.vec3), shadow_rays: wp.array(dtype=wp.int32),
-                row: int, c: int):
-    """albedo * (ambient + sum over lights of visibility * I * n.l [/ d^2]) for texel (row, c)."""
-    if gb.material[row, c] < 0:
-        color[row, c] = background
-        return
-    p = gb.position[row, c]
-    n = gb.normal[row, c]
-    a = gb.albedo[row, c]
-    origin = p + eps * n  # offset against self-intersection, along the ray-facing normal
-    radiance = ambient * a
-    for k in range(num_lights):
-        lt = lights[k]
-        to = lt.to_light
-        dist = max_t
-        falloff = float(1.0)
-        if lt.kind == LIGHT_POINT:
-            v = lt.position - origin
-            dist = wp.length(v)
-            to = v / dist
-            falloff = 1.0 / (dist * dist)
-        ndl = wp.dot(n, to)
-        if ndl > 0.0:
-            if count != 0:
-                wp.atomic_add(shadow_rays, counter, 1)
-            if not wp.mesh_query_ray_anyhit(mesh, origin, to, dist - eps):
-                radiance += (ndl * falloff) * wp.cw_mul(a, lt.intensity)
-    color[row, c] = radiance
+        traced = logpolar_texel_needed(col, p, e)
+    gbuffer_texel(g, e, p, traced, max_t, count, row, primary_rays, shade, lit, shadow_rays, gb, color, row, c)
 
 
 @wp.kernel
 def shade_lambert(
-    mesh: wp.uint64,
-    lights: wp.array(dtype=Light),
-    num_lights: int,
-    ambient: float,
-    background: wp.vec3,
-    eps: float,
-    max_t: float,
+    lit: Lighting,
     count: int,
     tile_w: int,
     tile_h: int,
@@ -378,14 +398,12 @@ def shade_lambert(
     if t[0] < 0:
         return
     if t[2] != 0:
-        shade_texel(mesh, lights, num_lights, ambient, background, eps, max_t, count, gb.material.shape[0] + t[0],
-                    inset, inset_color, shadow_rays, t[0], t[1])
+        shade_texel(lit, count, gb.material.shape[0] + t[0], inset, inset_color, shadow_rays, t[0], t[1])
         return
     eye = t[1] / cols
     if t[1] - eye * cols < eyes[eye].inset_c0:  # 0 without an inset (and at full resolution)
         return
-    shade_texel(mesh, lights, num_lights, ambient, background, eps, max_t, count, t[0],
-                gb, color, shadow_rays, t[0], t[1])
+    shade_texel(lit, count, t[0], gb, color, shadow_rays, t[0], t[1])
 
 
 @wp.kernel

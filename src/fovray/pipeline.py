@@ -50,6 +50,7 @@ from .passes import (
     GBuffer,
     Geometry,
     Light,
+    Lighting,
     blur_logpolar,
     fill_from_inset,
     resample_aovs,
@@ -63,7 +64,8 @@ from .scene import Scene
 FOVEA_DEG = 5.0  # the periphery blur starts outside this visual angle from the gaze
 BVH_CHOICES = ("auto", "sah", "median", "lbvh", "cubql")
 AOV_NAMES = ("depth", "normal", "albedo", "position", "material", "color")
-PASS_NAMES = ("gbuffer", "shade", "fill", "blur", "inverse")
+# "gbuffer+shade": the trace launch with shading fused in (Renderer(fused=True)) instead of the two
+PASS_NAMES = ("gbuffer", "shade", "gbuffer+shade", "fill", "blur", "inverse")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -325,6 +327,7 @@ class Renderer:
         ipd: float = DEFAULT_IPD,
         device: str = "auto",
         bvh: str = "auto",
+        bvh_leaf: int | None = None,
         foveation: Foveation | None = None,
         ambient: float = 0.05,
         background: tuple[float, float, float] = (0.02, 0.02, 0.025),
@@ -332,6 +335,7 @@ class Renderer:
         count_rays: bool = True,
         tile: tuple[int, int] = (8, 4),
         block_dim: int = 256,
+        fused: bool = False,
         notice=sys.stderr,
     ):
         self.scene = scene
@@ -361,6 +365,8 @@ class Renderer:
                     self.ipd, self.vfov_deg, self.width, self.height)
         if bvh not in BVH_CHOICES:
             raise FovrayError(f"bvh {bvh!r} is unknown: allowed {', '.join(BVH_CHOICES)}")
+        if bvh_leaf is not None and not (isinstance(bvh_leaf, int) and 1 <= bvh_leaf <= 16):
+            raise FovrayError(f"bvh_leaf {bvh_leaf!r} is not usable: allowed 1..16 triangles per leaf, or None (the builder's default)")
         self.device = select_device(device, notice)
         self.is_cuda = self.device.startswith("cuda")
         self.use_graph = use_graph and self.is_cuda
@@ -370,18 +376,19 @@ class Renderer:
         if block_dim not in (32, 64, 128, 256, 512, 1024):
             raise FovrayError(f"block_dim {block_dim!r} is not usable: allowed 32, 64, 128, 256, 512 or 1024")
         self.block_dim = block_dim  # threads per CUDA block for the trace and shade launches
+        self.fused = bool(fused)  # shade in the trace launch (one launch, no G-buffer read-back)
         self.count_rays = count_rays  # per-row atomic counters; bench times frames with them off too
         self.frame_index = 0
         self._completed = -1  # frame whose buffer complete_buffers() has filled
         self._eyes_key, self._eyes = None, None  # the last head's eyes (eyes_for)
         self.buffers: dict[str, wp.array] = {}
         self._graph = None
-        self._upload_scene(bvh)
+        self._upload_scene(bvh, bvh_leaf)
         self._configure()
 
     # -- set-up --------------------------------------------------------------------------------
 
-    def _upload_scene(self, bvh: str) -> None:
+    def _upload_scene(self, bvh: str, leaf: int | None) -> None:
         s = self.scene
         lo, hi = s.bounds
         diag = float(np.linalg.norm(hi - lo)) or 1.0
@@ -395,13 +402,13 @@ class Renderer:
             choice = bvh if bvh != "auto" else ("cubql" if self.is_cuda else "sah")
             t0 = time.perf_counter()
             try:
-                self.mesh = wp.Mesh(points=points, indices=indices, bvh_constructor=choice)
+                self.mesh = wp.Mesh(points=points, indices=indices, bvh_constructor=choice, bvh_leaf_size=leaf)
             except RuntimeError as exc:
                 if bvh != "auto":
                     raise FovrayError(f"bvh {bvh!r} failed on {self.device}: {exc}") from None
                 choice = "sah"
-                self.mesh = wp.Mesh(points=points, indices=indices, bvh_constructor=choice)
-            self.bvh = {"builder": choice, "build_ms": round((time.perf_counter() - t0) * 1e3, 3)}
+                self.mesh = wp.Mesh(points=points, indices=indices, bvh_constructor=choice, bvh_leaf_size=leaf)
+            self.bvh = {"builder": choice, "leaf_size": leaf, "build_ms": round((time.perf_counter() - t0) * 1e3, 3)}
             g = Geometry()
             g.mesh = self.mesh.id
             g.indices = indices
@@ -432,8 +439,11 @@ class Renderer:
                     d = -np.asarray(lt.direction, float)
                     L.kind, L.to_light = LIGHT_DIRECTIONAL, wp.vec3(*(d / np.linalg.norm(d)))
                 lights.append(L)
-            self.num_lights = len(lights)
             self.lights = wp.array(lights or [Light()], dtype=Light)
+            lit = Lighting()
+            lit.mesh, lit.lights, lit.num_lights = self.mesh.id, self.lights, len(lights)
+            lit.ambient, lit.background, lit.eps = self.ambient, self.background, self.eps
+            self.lighting = lit
             # Two pinned host slots, used in turn: writing one never waits on the GPU for the
             # frame in flight, only (cheaply) on the copy issued two frames ago.
             self._param_slots = [(wp.zeros(2, dtype=EyeParams, device="cpu", pinned=self.is_cuda),
@@ -443,6 +453,7 @@ class Renderer:
         centre = 0.5 * (lo + hi)
         reach = diag + (float(np.linalg.norm(self.head.position - centre)) if self.head else diag)
         self.max_t = 2.0 * reach
+        self.lighting.max_t = self.max_t
 
     def set_count_rays(self, on: bool) -> None:
         if bool(on) != self.count_rays:
@@ -578,15 +589,18 @@ class Renderer:
         side = self.inset_side
         n_all = n + (_launch_size((side, 2 * side), self.tile) if side else 0)
         wp.launch(trace_gbuffer, dim=n_all, device=dev, block_dim=self.block_dim,
-                  inputs=[g, self.params, self.mode, self.cols, tw, th, self.max_t, int(self.count_rays), n],
-                  outputs=[self.gbuffer, self.inset_gbuffer, b["primary_rays"]])
-        mark and mark("gbuffer")
-        wp.launch(shade_lambert, dim=n_all, device=dev, block_dim=self.block_dim,
-                  inputs=[self.mesh.id, self.lights, self.num_lights, self.ambient, self.background, self.eps,
-                          self.max_t, int(self.count_rays), tw, th, n, self.params, self.cols,
-                          self.gbuffer, self.inset_gbuffer],
-                  outputs=[b["color"], b["inset_color"], b["shadow_rays"]])
-        mark and mark("shade")
+                  inputs=[g, self.params, self.mode, self.cols, tw, th, self.max_t, int(self.count_rays), n,
+                          int(self.fused), self.lighting],
+                  outputs=[self.gbuffer, self.inset_gbuffer, b["color"], b["inset_color"], b["primary_rays"], b["shadow_rays"]])
+        if self.fused:
+            mark and mark("gbuffer+shade")
+        else:
+            mark and mark("gbuffer")
+            wp.launch(shade_lambert, dim=n_all, device=dev, block_dim=self.block_dim,
+                      inputs=[self.lighting, int(self.count_rays), tw, th, n, self.params, self.cols,
+                              self.gbuffer, self.inset_gbuffer],
+                      outputs=[b["color"], b["inset_color"], b["shadow_rays"]])
+            mark and mark("shade")
         if side and self.fill_cols:
             self._fill(gbuffer_too=False)
             mark and mark("fill")
