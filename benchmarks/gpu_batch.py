@@ -45,7 +45,7 @@ def run(name, scene, fov, ratios, diagnose=False, fixate=None, **kw):
     header = {"name": name, "scene": scene.name, "triangles": scene.triangle_count,
               "display": f"2x{r.width}x{r.height}", "vfov_deg": r.vfov_deg, "device": r.device,
               "bvh": r.bvh["builder"], "bvh_build_ms": r.bvh["build_ms"], "tile": list(r.tile),
-              "frames": frames, "block_dim": r.block_dim, "fixate": None if fixate is None else list(map(float, fixate))}
+              "frames": frames, "block_dim": r.block_dim, "fused": r.fused, "fixate": None if fixate is None else list(map(float, fixate))}
     print(f"== {name}\n{format_table(rows, header)}\n", flush=True)
     results["runs"].append({"header": header, "rows": rows})
     out.write_text(json.dumps(results, indent=1))
@@ -63,6 +63,7 @@ check = Renderer(room, preset="quest3", foveation=Foveation(enabled=False))
 full_img = check.render(fixate=vase).image.copy()
 check.set_foveation(Foveation(ratio=0.1, alpha=1.0))
 f = check.render(fixate=vase)
+fov_img = f.image.copy()
 yy, xx = np.mgrid[0:check.height, 0:2 * check.width]
 eye = xx // check.width
 gx = np.where(eye == 0, f.gaze_px[0][0], f.gaze_px[1][0])
@@ -72,29 +73,28 @@ inside = np.hypot(xx % check.width + 0.5 - gx, yy + 0.5 - gy) < rin
 same = float(np.mean(np.all(full_img[inside] == f.image[inside], axis=-1)))
 results["inset_check"] = {"radius_px": [f.inset[0][0], f.inset[1][0]], "pixels": int(inside.sum()), "identical": same}
 print(f"inset check: {inside.sum()} pixels inside the inset, {same:.6f} identical to full resolution", flush=True)
+check.fused, check._graph = True, None  # and with shading fused into the trace launch
+results["inset_check"]["fused_identical"] = bool(np.array_equal(check.render(fixate=vase).image, fov_img))
+print(f"fused shading: frame identical to the two passes: {results['inset_check']['fused_identical']}", flush=True)
 del check
 
-# the issue's setting (scene camera's field of view, alpha 1, no blur), with and without the inset
-run("room_alpha1_scene_fov", room, a1, RATIOS, vfov_deg=scene_fov, diagnose=True)
-run("room_alpha1_scene_fov_no_inset", room, a1_plain, RATIOS, vfov_deg=scene_fov, diagnose=True)
-run("room_mar_scene_fov", room, mar, RATIOS, vfov_deg=scene_fov)
-run("room_alpha4_scene_fov", room, Foveation(alpha=4.0, blur=0.0), RATIOS, vfov_deg=scene_fov)
+# the issue's setting (scene camera's field of view, alpha 1, no blur): shading fused into the trace
+# launch or not, with and without the inset
+run("room_alpha1_scene_fov", room, a1, RATIOS, vfov_deg=scene_fov)
+run("room_alpha1_scene_fov_fused", room, a1, RATIOS, vfov_deg=scene_fov, fused=True, diagnose=True)
+run("room_alpha1_scene_fov_no_inset_fused", room, a1_plain, RATIOS, vfov_deg=scene_fov, fused=True)
+run("room_mar_scene_fov_fused", room, mar, RATIOS, vfov_deg=scene_fov, fused=True)
+run("room_alpha4_scene_fov_fused", room, Foveation(alpha=4.0, blur=0.0), RATIOS, vfov_deg=scene_fov, fused=True)
 # the headset's field of view (Quest 3 preset)
-run("room_alpha1", room, a1, RATIOS, diagnose=True)
-run("room_alpha1_no_inset", room, a1_plain, RATIOS)
+run("room_alpha1", room, a1, RATIOS)
+run("room_alpha1_fused", room, a1, RATIOS, fused=True, diagnose=True)
 run("room_mar_blur1", room, mar, RATIOS)
-run("room_mar_blur1_no_inset", room, mar_plain, RATIOS)
+run("room_mar_blur1_fused", room, mar, RATIOS, fused=True)
+run("room_mar_blur1_no_inset_fused", room, mar_plain, RATIOS, fused=True)
+run("room_mar_blur1_gaze_vase_fused", room, mar, RATIOS, fixate=vase, fused=True)
 for d in sorted(scenes_dir.iterdir()):
     if d.name != "modern_living_room_wig42" and (d / "scene.json").exists():
-        s = load_scene(d)
-        run(f"scene_{d.name}", s, mar, [0.25])
-        run(f"scene_{d.name}_no_inset", s, mar_plain, [0.25])
-run("room_mar_blur1_gaze_vase", room, mar, RATIOS, fixate=vase)
-run("room_alpha4", room, Foveation(alpha=4.0, blur=0.0), RATIOS)
-run("room_alpha1_row_order", room, a1, RATIOS, tile=(0, 0))
-run("room_alpha1_tile4x8", room, a1, RATIOS, tile=(4, 8))
-run("room_alpha1_tile16x16", room, a1, RATIOS, tile=(16, 16))
-for bd in (64, 128):
-    run(f"room_alpha1_scene_fov_block{bd}", room, a1, RATIOS, vfov_deg=scene_fov, block_dim=bd)
+        run(f"scene_{d.name}_fused", load_scene(d), mar, [0.25], fused=True)
 for bvh in ("sah", "lbvh"):
-    run(f"room_bvh_{bvh}", room, a1, [0.1], bvh=bvh)
+    run(f"room_bvh_{bvh}_scene_fov_fused", room, a1, [0.5, 0.1], vfov_deg=scene_fov, bvh=bvh, fused=True)
+# Tile shapes, block sizes and the separate passes' BVH builders: run 2 (docs/gpu/h100_run2.json).

@@ -3,13 +3,14 @@
 import json
 import sys
 
-PASSES = ("gbuffer", "shade", "fill", "blur", "inverse")
+PASSES = {"gbuffer": "G-buffer", "shade": "shade", "gbuffer+shade": "G-buffer + shade (fused)", "fill": "fill",
+          "blur": "blur", "inverse": "inverse"}
 
 
 def table(run: dict, uniform: bool = False, passes: bool = True) -> str:
     head = "| setting | buffer | alpha | inset px | primary + shadow rays | rays / full |"
-    if passes:
-        head += " G-buffer | shade | fill | blur | inverse |"
+    shown = [p for p in PASSES if any(p in r["passes_ms"] for r in run["rows"])] if passes else []
+    head += "".join(f" {PASSES[p]} |" for p in shown)
     head += " frame ms | speedup | ideal | share of ideal |" + (" same rays, uniform |" if uniform else "")
     lines = [head, "|" + " --- |" * (head.count("|") - 1)]
     for r in run["rows"]:
@@ -19,8 +20,7 @@ def table(run: dict, uniform: bool = False, passes: bool = True) -> str:
         inset = f"{inset[0]:.0f}" if inset and inset[0] > 0 else "-"
         line = (f"| {r['label']} | {r['buffer'][0]} x {r['buffer'][1]} | {alpha} | {inset} | "
                 f"{rays['primary'] / 1e6:.2f} M + {rays['shadow'] / 1e6:.2f} M | {r.get('ray_fraction', 1):.3f} |")
-        if passes:
-            line += "".join(f" {r['passes_ms'][p]:.3f} |" if p in r["passes_ms"] else " - |" for p in PASSES)
+        line += "".join(f" {r['passes_ms'][p]:.3f} |" if p in r["passes_ms"] else " - |" for p in shown)
         line += f" {r['frame_ms']:.2f} | {r.get('speedup', 1):.2f}x | {r.get('ideal', 1):.1f} | {r.get('share_of_ideal', 1):.2f} |"
         if uniform:
             u = r.get("uniform_equivalent")

@@ -90,7 +90,7 @@ def uniform_equivalent(renderer: Renderer, rows: list[dict], frames: int, warmup
         s = math.sqrt(r["ray_fraction"])
         w, h = max(8, round(renderer.width * s)), max(8, round(renderer.height * s))
         other = Renderer(renderer.scene, width=w, height=h, vfov_deg=renderer.vfov_deg, ipd=renderer.ipd,
-                         device=renderer.device, bvh=renderer.bvh["builder"], bvh_leaf=renderer.bvh["leaf_size"], notice=None,
+                         device=renderer.device, bvh=renderer.bvh["builder"], bvh_leaf=renderer.bvh["leaf_size"], fused=renderer.fused, notice=None,
                          foveation=Foveation(enabled=False), count_rays=False)
         other.head = renderer.head
         for _ in range(warmup):
@@ -108,23 +108,26 @@ def default_settings(fov: Foveation, ratios: list[float] | None) -> list[tuple[s
 
 
 def format_table(rows: list[dict], header: dict) -> str:
+    shown = [p for p in PASS_NAMES if any(p in r["passes_ms"] for r in rows)]  # fused or two passes
+
+    def cells(passes):
+        return " ".join(f"{passes[p]:{max(8, len(p))}.3f}" if p in passes else f"{'-':>{max(8, len(p))}}" for p in shown)
+
     lines = [
         f"scene {header['scene']} | {header['triangles']} triangles | {header['display']} "
         f"| device {header['device']} | bvh {header['bvh']} | {header['frames']} frames",
-        f"{'setting':<12} {'buffer':>11} {'alpha':>5} " + " ".join(f"{p:>8}" for p in PASS_NAMES)
+        f"{'setting':<12} {'buffer':>11} {'alpha':>5} " + " ".join(f"{p:>8}" for p in shown)
         + f" {'frame ms':>9} {'fps':>7} {'Mrays/s':>8} {'rays':>6} {'speedup':>8} {'ideal':>6} {'share':>6}",
     ]
     for r in rows:
         alpha = "-" if r["alpha"] is None else f"{r['alpha']:.2f}"
-        cells = " ".join(f"{r['passes_ms'][p]:8.3f}" if p in r["passes_ms"] else f"{'-':>8}" for p in PASS_NAMES)
         lines.append(
-            f"{r['label']:<12} {r['buffer'][0]:>5}x{r['buffer'][1]:<5} {alpha:>5} {cells} {r['frame_ms']:9.3f} "
+            f"{r['label']:<12} {r['buffer'][0]:>5}x{r['buffer'][1]:<5} {alpha:>5} {cells(r['passes_ms'])} {r['frame_ms']:9.3f} "
             f"{r['fps']:7.1f} {r['mrays_per_s']:8.1f} {r.get('ray_fraction', 1):6.3f} {r.get('speedup', 1):7.2f}x {r.get('ideal', 1):6.2f} "
             f"{r.get('share_of_ideal', 1):6.2f}"
         )
         if "uniform_equivalent" in r:
             u = r["uniform_equivalent"]
-            lines.append(f"{'  uniform':<12} {u['size'][0]:>5}x{u['size'][1]:<5} {'':>5} "
-                         + " ".join(f"{u['passes_ms'][p]:8.3f}" if p in u["passes_ms"] else f"{'-':>8}" for p in PASS_NAMES)
-                         + f" {u['frame_ms']:9.3f}   (same primary rays, spread uniformly)")
+            lines.append(f"{'  uniform':<12} {u['size'][0]:>5}x{u['size'][1]:<5} {'':>5} {cells(u['passes_ms'])}"
+                         f" {u['frame_ms']:9.3f}   (same primary rays, spread uniformly)")
     return "\n".join(lines)
