@@ -334,7 +334,7 @@ class Renderer:
         use_graph: bool = True,
         count_rays: bool = True,
         tile: tuple[int, int] = (8, 4),
-        block_dim: int = 256,
+        block_dim: int = 128,  # H100 run 2: 128 beat 256 by 6 % at full resolution, 2-3 % foveated
         fused: bool = False,
         notice=sys.stderr,
     ):
