@@ -45,10 +45,12 @@ def run(name, scene, fov, ratios, diagnose=False, fixate=None, **kw):
     header = {"name": name, "scene": scene.name, "triangles": scene.triangle_count,
               "display": f"2x{r.width}x{r.height}", "vfov_deg": r.vfov_deg, "device": r.device,
               "bvh": r.bvh["builder"], "bvh_build_ms": r.bvh["build_ms"], "tile": list(r.tile),
-              "frames": frames, "block_dim": r.block_dim, "fused": r.fused, "fixate": None if fixate is None else list(map(float, fixate))}
+              "frames": frames, "block_dim": r.block_dim, "fused": r.fused,
+              "max_registers": r.max_registers, "bvh_leaf": r.bvh["leaf_size"], "fixate": None if fixate is None else list(map(float, fixate))}
     print(f"== {name}\n{format_table(rows, header)}\n", flush=True)
     results["runs"].append({"header": header, "rows": rows})
     out.write_text(json.dumps(results, indent=1))
+    return rows
 
 
 room = load_scene(scenes_dir / "modern_living_room_wig42")
@@ -78,23 +80,33 @@ results["inset_check"]["fused_identical"] = bool(np.array_equal(check.render(fix
 print(f"fused shading: frame identical to the two passes: {results['inset_check']['fused_identical']}", flush=True)
 del check
 
-# the issue's setting (scene camera's field of view, alpha 1, no blur): shading fused into the trace
-# launch or not, with and without the inset
-run("room_alpha1_scene_fov", room, a1, RATIOS, vfov_deg=scene_fov)
-run("room_alpha1_scene_fov_fused", room, a1, RATIOS, vfov_deg=scene_fov, fused=True, diagnose=True)
-run("room_alpha1_scene_fov_no_inset_fused", room, a1_plain, RATIOS, vfov_deg=scene_fov, fused=True)
-run("room_mar_scene_fov_fused", room, mar, RATIOS, vfov_deg=scene_fov, fused=True)
-run("room_alpha4_scene_fov_fused", room, Foveation(alpha=4.0, blur=0.0), RATIOS, vfov_deg=scene_fov, fused=True)
+# The issue's setting (scene camera's field of view, alpha 1, no blur), kernel variants side by
+# side: shading fused into the trace launch or not, CUDA register caps (occupancy against spills).
+variants = {}
+for fused in (False, True):
+    for cap in (None, 80, 72, 64):
+        tag = ("fused" if fused else "two_passes") + (f"_r{cap}" if cap else "")
+        rows = run(f"room_alpha1_scene_fov_{tag}", room, a1, RATIOS, vfov_deg=scene_fov, fused=fused, max_registers=cap)
+        variants[(fused, cap)] = sum(r["frame_ms"] for r in rows)  # full + every ratio: no setting is favoured
+best_fused, best_cap = min(variants, key=variants.get)
+kv = dict(fused=best_fused, max_registers=best_cap)
+results["best_variant"] = kv
+print(f"best variant (sum of frame ms over full and ratios): {kv}", flush=True)
+
+# the rest with the best variant
+run("room_alpha1_scene_fov_best", room, a1, RATIOS, vfov_deg=scene_fov, diagnose=True, **kv)
+run("room_alpha1_scene_fov_no_inset", room, a1_plain, RATIOS, vfov_deg=scene_fov, **kv)
+run("room_mar_scene_fov", room, mar, RATIOS, vfov_deg=scene_fov, **kv)
+run("room_alpha4_scene_fov", room, Foveation(alpha=4.0, blur=0.0), RATIOS, vfov_deg=scene_fov, **kv)
 # the headset's field of view (Quest 3 preset)
-run("room_alpha1", room, a1, RATIOS)
-run("room_alpha1_fused", room, a1, RATIOS, fused=True, diagnose=True)
-run("room_mar_blur1", room, mar, RATIOS)
-run("room_mar_blur1_fused", room, mar, RATIOS, fused=True)
-run("room_mar_blur1_no_inset_fused", room, mar_plain, RATIOS, fused=True)
-run("room_mar_blur1_gaze_vase_fused", room, mar, RATIOS, fixate=vase, fused=True)
+run("room_alpha1", room, a1, RATIOS, diagnose=True, **kv)
+run("room_mar_blur1", room, mar, RATIOS, **kv)
+run("room_mar_blur1_no_inset", room, mar_plain, RATIOS, **kv)
+run("room_mar_blur1_gaze_vase", room, mar, RATIOS, fixate=vase, **kv)
 for d in sorted(scenes_dir.iterdir()):
     if d.name != "modern_living_room_wig42" and (d / "scene.json").exists():
-        run(f"scene_{d.name}_fused", load_scene(d), mar, [0.25], fused=True)
-for bvh in ("sah", "lbvh"):
-    run(f"room_bvh_{bvh}_scene_fov_fused", room, a1, [0.5, 0.1], vfov_deg=scene_fov, bvh=bvh, fused=True)
-# Tile shapes, block sizes and the separate passes' BVH builders: run 2 (docs/gpu/h100_run2.json).
+        run(f"scene_{d.name}", load_scene(d), mar, [0.25], **kv)
+for bvh, leaf in (("cubql", 1), ("cubql", 2), ("cubql", 4), ("sah", None), ("sah", 1), ("sah", 2)):
+    run(f"room_bvh_{bvh}_leaf{leaf or 'default'}_scene_fov", room, a1, [0.5, 0.1], vfov_deg=scene_fov, bvh=bvh,
+        bvh_leaf=leaf, **kv)
+# Tile shapes and block sizes: run 2 (docs/gpu/h100_run2.json).

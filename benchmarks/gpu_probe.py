@@ -3,11 +3,10 @@
     python benchmarks/gpu_probe.py SCENES_DIR OUT.json     # SIZE=64x64 FRAMES=2: a CPU rehearsal
 
 All on the living room, Quest 3 per eye, the scene camera's field of view.
-1. Fused: G-buffer and shading in one launch against two (Renderer(fused=True)).
-2. BVH builder and leaf size, full resolution beside ratios 0.5 and 0.1.
-3. Cost against ray count: Cartesian frames at shrinking sizes. A fixed cost per launch shows as
+(Kernel variants, BVH builders and leaf sizes are compared in gpu_batch.py.)
+1. Cost against ray count: Cartesian frames at shrinking sizes. A fixed cost per launch shows as
    a floor as the ray count falls.
-4. Coherence: the same number of rays all along one direction (one warp = one path through the
+2. Coherence: the same number of rays all along one direction (one warp = one path through the
    BVH), spread at random over the field, and sorted into warp-sized squares. A floor that stays
    with coherent rays is launch-bound; one that goes is the divergent warps' tail.
 """
@@ -21,7 +20,6 @@ from pathlib import Path
 import numpy as np
 import warp as wp
 
-from fovray.bench import bench_settings, default_settings
 from fovray.pipeline import Foveation, Renderer
 from fovray.scene import load_scene
 
@@ -74,37 +72,7 @@ if os.environ.get("NCU"):
 ref = Renderer(room, width=W, height=H, vfov_deg=fov, foveation=Foveation(enabled=False), count_rays=False, notice=None)
 e = ref.eyes_for(None)[0]
 
-# -- 1. fused G-buffer + shading: Renderer(fused=True) against the two passes ---------------------
-rows = []
-for fused in (False, True):
-    r = Renderer(room, width=W, height=H, vfov_deg=fov, fused=fused, notice=None, foveation=Foveation(alpha=1.0, blur=0.0))
-    rs = bench_settings(r, default_settings(r.foveation, [0.5, 0.25, 0.1]), frames=frames, warmup=3)
-    rows.append({"fused": fused, "rows": rs})
-    print(f"fused {fused!s:5s} | " + " | ".join(f"{x['label']} {x['frame_ms']:.3f} ms ({x.get('share_of_ideal', 1):.2f})" for x in rs)
-          + " | passes " + " | ".join(" ".join(f"{k} {v:.3f}" for k, v in x["passes_ms"].items()) for x in rs), flush=True)
-    del r
-results["fused"] = rows
-save()
-
-
-# -- 2. BVH builder and leaf size: full and foveated frames ---------------------------------------
-rows = []
-for builder, leaf in (("cubql", None), ("cubql", 1), ("cubql", 2), ("cubql", 4), ("sah", None), ("sah", 1), ("sah", 2), ("lbvh", 1)):
-    r = Renderer(room, width=W, height=H, vfov_deg=fov, bvh=builder, bvh_leaf=leaf, notice=None,
-                 foveation=Foveation(ratio=0.1, alpha=1.0, blur=0.0))
-    rs = bench_settings(r, default_settings(r.foveation, [0.5, 0.1]), frames=frames, warmup=3)
-    row = {"builder": builder, "leaf": leaf, "build_ms": r.bvh["build_ms"],
-           "frames": {x["label"]: {"frame_ms": x["frame_ms"], "passes_ms": x["passes_ms"]} for x in rs}}
-    rows.append(row)
-    print(f"bvh {builder:5s} leaf {str(leaf):4s} build {r.bvh['build_ms']:8.1f} ms | "
-          + " | ".join(f"{x['label']} {x['frame_ms']:.3f} ms (gbuffer {x['passes_ms']['gbuffer']:.3f}, shade {x['passes_ms']['shade']:.3f})" for x in rs),
-          flush=True)
-    del r
-results["bvh"] = rows
-save()
-
-
-# -- 3. cost against ray count ------------------------------------------------------------------
+# -- 1. cost against ray count ------------------------------------------------------------------
 rows = []
 for s in (1.0, 0.7, 0.5, 0.35, 0.25, 0.18, 0.12, 0.08):
     w, h = max(8, round(W * s)), max(8, round(H * s))
@@ -121,7 +89,7 @@ results["cartesian_sweep"] = rows
 save()
 
 
-# -- 4. coherence ---------------------------------------------------------------------------------
+# -- 2. coherence ---------------------------------------------------------------------------------
 @wp.kernel
 def trace_rays(mesh: wp.uint64, origin: wp.vec3, dirs: wp.array(dtype=wp.vec3), coherent: int, max_t: float,
                out: wp.array(dtype=float)):

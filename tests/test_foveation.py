@@ -577,6 +577,14 @@ def test_bad_settings_are_rejected_before_any_device_work():
     one_line_naming(e, "2.0")
 
 
+@pytest.mark.parametrize("kw,token", [({"max_registers": 7}, "7"), ({"max_registers": 64.5}, "64.5"),
+                                      ({"bvh_leaf": 0}, "0"), ({"block_dim": 100}, "100")])
+def test_bad_kernel_settings(kw, token):
+    with pytest.raises(FovrayError) as e:
+        renderer(lit_plane_scene(), 16, 16, **kw)
+    one_line_naming(e, token)
+
+
 # ---------------------------------------------------------------------------------------------
 # Acuity (MAR)
 # ---------------------------------------------------------------------------------------------

@@ -233,7 +233,9 @@ def test_shading_fused_into_the_trace_launch_gives_the_same_frame(fov):
     """Renderer(fused=True) shades in the trace launch: the same G-buffer, colours, image and ray
     counts as the two passes, at full resolution and foveated (buffer + inset)."""
     scene = shadow_box_scene()[0]
-    two, one = (renderer(scene, W, H, foveation=fov, fused=f).render(gaze=(0.4, 0.55)) for f in (False, True))
+    # (max_registers is a CUDA register cap: on the CPU it only picks another compiled variant)
+    two, one = (renderer(scene, W, H, foveation=fov, fused=f, max_registers=64 if f else None).render(gaze=(0.4, 0.55))
+                for f in (False, True))
     assert one.rays == two.rays and one.rays["shadow"] > 0
     np.testing.assert_array_equal(one.image, two.image)
     for name in ("depth", "normal", "material"):

@@ -20,13 +20,16 @@ the inset into the buffer's skipped texels, and the inverse pass reads the inset
 
 from __future__ import annotations
 
+import functools
+
 import warp as wp
 
 from .foveation import INSET_MARGIN, wp_buffer_to_display, wp_display_to_buffer, wp_lens_source, wp_texel_spacing
 
 # Forward rendering only: no adjoint kernels (halves compile time on the CPU). Fast math on CUDA:
 # the map's log/pow/atan2 and the sRGB curve run per texel and per display pixel.
-wp.set_module_options({"enable_backward": False, "fast_math": True})
+MODULE_OPTIONS = {"enable_backward": False, "fast_math": True}
+wp.set_module_options(MODULE_OPTIONS)
 
 MODE_CARTESIAN = wp.constant(0)
 MODE_LOGPOLAR = wp.constant(1)
@@ -312,98 +315,116 @@ def shade_texel(lit: Lighting, count: int, counter: int, gb: GBuffer, color: wp.
 
 @wp.func
 def gbuffer_texel(g: Geometry, e: EyeParams, p: wp.vec2, traced: bool, max_t: float, count: int, counter: int,
-                  primary_rays: wp.array(dtype=wp.int32), shade: int, lit: Lighting, shadow_rays: wp.array(dtype=wp.int32),
-                  gb: GBuffer, color: wp.array2d(dtype=wp.vec3), row: int, c: int):
-    """One texel of the trace launch: its G-buffer entry, then (shade = 1) its colour."""
+                  primary_rays: wp.array(dtype=wp.int32), gb: GBuffer, row: int, c: int):
+    """One texel of the trace launch: the closest hit, or MAT_SKIPPED where no ray is needed."""
     if traced:
         if count != 0:
             wp.atomic_add(primary_rays, counter, 1)
         trace_texel(g, e, p, max_t, gb, row, c)
     else:
         mark_untraced(gb, row, c, MAT_SKIPPED)
-    if shade != 0:
-        shade_texel(lit, count, counter, gb, color, shadow_rays, row, c)
 
 
-@wp.kernel
-def trace_gbuffer(
-    g: Geometry,
-    eyes: wp.array(dtype=EyeParams),
-    mode: int,
-    cols: int,
-    tile_w: int,
-    tile_h: int,
-    max_t: float,
-    count: int,
-    n_buffer: int,
-    shade: int,
-    lit: Lighting,
-    gb: GBuffer,
-    inset: GBuffer,
-    color: wp.array2d(dtype=wp.vec3),
-    inset_color: wp.array2d(dtype=wp.vec3),
-    primary_rays: wp.array(dtype=wp.int32),
-    shadow_rays: wp.array(dtype=wp.int32),
-):
+# The trace and shade kernels are specialised at compile time (shading fused in or not, a
+# register cap or not): a runtime flag would cost the plain trace kernel the shading code's
+# registers, and registers decide how many warps an SM keeps in flight to hide the BVH's
+# memory latency. Each variant is its own module, compiled only when a renderer asks for it.
+
+
+@functools.cache
+def trace_kernel(fused: bool = False, max_registers: int | None = None):
     """RayTraceGBufferPass: one closest-hit ray per texel, both eyes and the inset in one launch.
     Threads [0, n_buffer) take the buffer, the rest the inset (rows counted after the buffer's).
-    shade = 1 fuses LambertianShadowPass in: each thread shades the texel it just traced, which
-    saves the G-buffer's read-back and a second launch's tail (the G-buffer is still written)."""
-    t = launch_texel(wp.tid(), n_buffer, gb, inset, tile_w, tile_h)
-    if t[0] < 0:
-        return
-    row = t[0]
-    c = t[1]
-    if t[2] != 0:
-        side = inset.material.shape[0]
-        eye = c / side
+    fused: LambertianShadowPass runs in the same thread on the texel just traced, which saves the
+    G-buffer's read-back and a second launch (the G-buffer is still written)."""
+
+    def trace_gbuffer(
+        g: Geometry,
+        eyes: wp.array(dtype=EyeParams),
+        mode: int,
+        cols: int,
+        tile_w: int,
+        tile_h: int,
+        max_t: float,
+        count: int,
+        n_buffer: int,
+        lit: Lighting,
+        gb: GBuffer,
+        inset: GBuffer,
+        color: wp.array2d(dtype=wp.vec3),
+        inset_color: wp.array2d(dtype=wp.vec3),
+        primary_rays: wp.array(dtype=wp.int32),
+        shadow_rays: wp.array(dtype=wp.int32),
+    ):
+        t = launch_texel(wp.tid(), n_buffer, gb, inset, tile_w, tile_h)
+        if t[0] < 0:
+            return
+        row = t[0]
+        c = t[1]
+        if t[2] != 0:
+            side = inset.material.shape[0]
+            eye = c / side
+            e = eyes[eye]
+            p = inset_point(e, row, c - eye * side)
+            counter = gb.material.shape[0] + row
+            gbuffer_texel(g, e, p, inset_texel_needed(e, p), max_t, count, counter, primary_rays, inset, row, c)
+            if wp.static(fused):
+                shade_texel(lit, count, counter, inset, inset_color, shadow_rays, row, c)
+            return
+        eye = c / cols
+        col = c - eye * cols
         e = eyes[eye]
-        p = inset_point(e, row, c - eye * side)
-        gbuffer_texel(g, e, p, inset_texel_needed(e, p), max_t, count, gb.material.shape[0] + row, primary_rays,
-                      shade, lit, shadow_rays, inset, inset_color, row, c)
-        return
-    eye = c / cols
-    col = c - eye * cols
-    e = eyes[eye]
-    p = wp.vec2()
-    traced = bool(True)
-    if mode == MODE_CARTESIAN:
-        p = raygen_cartesian(col, row, e)
-    else:
-        if col < e.inset_c0:
-            return  # under the inset: InsetFill writes it
-        p = raygen_logpolar(col, row, e)
-        traced = logpolar_texel_needed(col, p, e)
-    gbuffer_texel(g, e, p, traced, max_t, count, row, primary_rays, shade, lit, shadow_rays, gb, color, row, c)
+        p = wp.vec2()
+        traced = bool(True)
+        if mode == MODE_CARTESIAN:
+            p = raygen_cartesian(col, row, e)
+        else:
+            if col < e.inset_c0:
+                return  # under the inset: InsetFill writes it
+            p = raygen_logpolar(col, row, e)
+            traced = logpolar_texel_needed(col, p, e)
+        gbuffer_texel(g, e, p, traced, max_t, count, row, primary_rays, gb, row, c)
+        if wp.static(fused):
+            shade_texel(lit, count, row, gb, color, shadow_rays, row, c)
+
+    name = "trace_gbuffer" + ("_shade" if fused else "") + (f"_r{max_registers}" if max_registers else "")
+    return wp.kernel(trace_gbuffer, name=name, module="unique", module_options=MODULE_OPTIONS,
+                     cuda_max_registers=max_registers)
 
 
-@wp.kernel
-def shade_lambert(
-    lit: Lighting,
-    count: int,
-    tile_w: int,
-    tile_h: int,
-    n_buffer: int,
-    eyes: wp.array(dtype=EyeParams),
-    cols: int,
-    gb: GBuffer,
-    inset: GBuffer,
-    color: wp.array2d(dtype=wp.vec3),
-    inset_color: wp.array2d(dtype=wp.vec3),
-    shadow_rays: wp.array(dtype=wp.int32),
-):
+@functools.cache
+def shade_kernel(max_registers: int | None = None):
     """LambertianShadowPass: one shadow ray per light per texel; the buffer and the inset in one
     launch. Texels under the inset are skipped (InsetFill gives them the inset's colour)."""
-    t = launch_texel(wp.tid(), n_buffer, gb, inset, tile_w, tile_h)
-    if t[0] < 0:
-        return
-    if t[2] != 0:
-        shade_texel(lit, count, gb.material.shape[0] + t[0], inset, inset_color, shadow_rays, t[0], t[1])
-        return
-    eye = t[1] / cols
-    if t[1] - eye * cols < eyes[eye].inset_c0:  # 0 without an inset (and at full resolution)
-        return
-    shade_texel(lit, count, t[0], gb, color, shadow_rays, t[0], t[1])
+
+    def shade_lambert(
+        lit: Lighting,
+        count: int,
+        tile_w: int,
+        tile_h: int,
+        n_buffer: int,
+        eyes: wp.array(dtype=EyeParams),
+        cols: int,
+        gb: GBuffer,
+        inset: GBuffer,
+        color: wp.array2d(dtype=wp.vec3),
+        inset_color: wp.array2d(dtype=wp.vec3),
+        shadow_rays: wp.array(dtype=wp.int32),
+    ):
+        t = launch_texel(wp.tid(), n_buffer, gb, inset, tile_w, tile_h)
+        if t[0] < 0:
+            return
+        if t[2] != 0:
+            shade_texel(lit, count, gb.material.shape[0] + t[0], inset, inset_color, shadow_rays, t[0], t[1])
+            return
+        eye = t[1] / cols
+        if t[1] - eye * cols < eyes[eye].inset_c0:  # 0 without an inset (and at full resolution)
+            return
+        shade_texel(lit, count, t[0], gb, color, shadow_rays, t[0], t[1])
+
+    name = "shade_lambert" + (f"_r{max_registers}" if max_registers else "")
+    return wp.kernel(shade_lambert, name=name, module="unique", module_options=MODULE_OPTIONS,
+                     cuda_max_registers=max_registers)
 
 
 @wp.kernel

@@ -55,8 +55,8 @@ from .passes import (
     fill_from_inset,
     resample_aovs,
     resolve_display,
-    shade_lambert,
-    trace_gbuffer,
+    shade_kernel,
+    trace_kernel,
 )
 from .outputs import json_bytes, npy_bytes, png_bytes, write_atomic
 from .scene import Scene
@@ -336,6 +336,7 @@ class Renderer:
         tile: tuple[int, int] = (8, 4),
         block_dim: int = 128,  # H100 run 2: 128 beat 256 by 6 % at full resolution, 2-3 % foveated
         fused: bool = False,
+        max_registers: int | None = None,
         notice=sys.stderr,
     ):
         self.scene = scene
@@ -377,6 +378,9 @@ class Renderer:
             raise FovrayError(f"block_dim {block_dim!r} is not usable: allowed 32, 64, 128, 256, 512 or 1024")
         self.block_dim = block_dim  # threads per CUDA block for the trace and shade launches
         self.fused = bool(fused)  # shade in the trace launch (one launch, no G-buffer read-back)
+        if max_registers is not None and not (isinstance(max_registers, int) and 32 <= max_registers <= 255):
+            raise FovrayError(f"max_registers {max_registers!r} is not usable: allowed 32..255 per thread, or None")
+        self.max_registers = max_registers  # CUDA register cap of the trace and shade kernels
         self.count_rays = count_rays  # per-row atomic counters; bench times frames with them off too
         self.frame_index = 0
         self._completed = -1  # frame whose buffer complete_buffers() has filled
@@ -588,15 +592,14 @@ class Renderer:
         n = _launch_size(dim, self.tile)  # threads past n take the inset
         side = self.inset_side
         n_all = n + (_launch_size((side, 2 * side), self.tile) if side else 0)
-        wp.launch(trace_gbuffer, dim=n_all, device=dev, block_dim=self.block_dim,
-                  inputs=[g, self.params, self.mode, self.cols, tw, th, self.max_t, int(self.count_rays), n,
-                          int(self.fused), self.lighting],
+        wp.launch(trace_kernel(self.fused, self.max_registers), dim=n_all, device=dev, block_dim=self.block_dim,
+                  inputs=[g, self.params, self.mode, self.cols, tw, th, self.max_t, int(self.count_rays), n, self.lighting],
                   outputs=[self.gbuffer, self.inset_gbuffer, b["color"], b["inset_color"], b["primary_rays"], b["shadow_rays"]])
         if self.fused:
             mark and mark("gbuffer+shade")
         else:
             mark and mark("gbuffer")
-            wp.launch(shade_lambert, dim=n_all, device=dev, block_dim=self.block_dim,
+            wp.launch(shade_kernel(self.max_registers), dim=n_all, device=dev, block_dim=self.block_dim,
                       inputs=[self.lighting, int(self.count_rays), tw, th, n, self.params, self.cols,
                               self.gbuffer, self.inset_gbuffer],
                       outputs=[b["color"], b["inset_color"], b["shadow_rays"]])
