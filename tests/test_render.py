@@ -234,7 +234,7 @@ def test_shading_fused_into_the_trace_launch_gives_the_same_frame(fov):
     counts as the two passes, at full resolution and foveated (buffer + inset)."""
     scene = shadow_box_scene()[0]
     # (max_registers is a CUDA register cap: on the CPU it only picks another compiled variant)
-    two, one = (renderer(scene, W, H, foveation=fov, fused=f, max_registers=64 if f else None).render(gaze=(0.4, 0.55))
+    two, one = (renderer(scene, W, H, foveation=fov, fused=f, max_registers=64 if f else 80).render(gaze=(0.4, 0.55))
                 for f in (False, True))
     assert one.rays == two.rays and one.rays["shadow"] > 0
     np.testing.assert_array_equal(one.image, two.image)

@@ -336,7 +336,7 @@ class Renderer:
         tile: tuple[int, int] = (8, 4),
         block_dim: int = 128,  # H100 run 2: 128 beat 256 by 6 % at full resolution, 2-3 % foveated
         fused: bool = False,
-        max_registers: int | None = None,
+        max_registers: int | None = 80,  # sm_90: trace 86 -> 80 registers, no spills (kernel_registers.py)
         notice=sys.stderr,
     ):
         self.scene = scene
