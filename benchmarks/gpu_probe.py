@@ -60,18 +60,6 @@ def timed(fn, n=frames):
 room = load_scene(scenes_dir / "modern_living_room_wig42")
 fov = room.camera.vfov_deg
 
-# -- 0. (NCU=1) one foveated ratio-0.1 frame without a graph, for a profiler to look at ------------
-if os.environ.get("NCU"):
-    r = Renderer(room, width=W, height=H, vfov_deg=fov, foveation=Foveation(ratio=0.1, alpha=1.0, blur=0.0),
-                 count_rays=False, use_graph=False, notice=None)
-    for _ in range(3):
-        r.render()
-    wp.synchronize()
-    sys.exit(0)
-
-ref = Renderer(room, width=W, height=H, vfov_deg=fov, foveation=Foveation(enabled=False), count_rays=False, notice=None)
-e = ref.eyes_for(None)[0]
-
 # -- 1. cost against ray count ------------------------------------------------------------------
 rows = []
 for s in (1.0, 0.7, 0.5, 0.35, 0.25, 0.18, 0.12, 0.08):
