@@ -60,6 +60,9 @@ def timed(fn, n=frames):
 room = load_scene(scenes_dir / "modern_living_room_wig42")
 fov = room.camera.vfov_deg
 
+ref = Renderer(room, width=W, height=H, vfov_deg=fov, foveation=Foveation(enabled=False), count_rays=False, notice=None)
+e = ref.eyes_for(None)[0]
+
 # -- 1. cost against ray count ------------------------------------------------------------------
 rows = []
 for s in (1.0, 0.7, 0.5, 0.35, 0.25, 0.18, 0.12, 0.08):
