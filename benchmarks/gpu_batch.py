@@ -75,10 +75,11 @@ inside = np.hypot(xx % check.width + 0.5 - gx, yy + 0.5 - gy) < rin
 same = float(np.mean(np.all(full_img[inside] == f.image[inside], axis=-1)))
 results["inset_check"] = {"radius_px": [f.inset[0][0], f.inset[1][0]], "pixels": int(inside.sum()), "identical": same}
 print(f"inset check: {inside.sum()} pixels inside the inset, {same:.6f} identical to full resolution", flush=True)
-check.fused, check._graph = True, None  # and with shading fused into the trace launch
-results["inset_check"]["fused_identical"] = bool(np.array_equal(check.render(fixate=vase).image, fov_img))
-print(f"fused shading: frame identical to the two passes: {results['inset_check']['fused_identical']}", flush=True)
 del check
+fused = Renderer(room, preset="quest3", foveation=Foveation(ratio=0.1, alpha=1.0), fused=True)  # same frame?
+results["inset_check"]["fused_identical"] = bool(np.array_equal(fused.render(fixate=vase).image, fov_img))
+print(f"fused shading: frame identical to the two passes: {results['inset_check']['fused_identical']}", flush=True)
+del fused
 
 # The setting (scene camera's field of view, alpha 1, no blur), kernel variants side by
 # side: shading fused into the trace launch or not, CUDA register caps (occupancy against spills).

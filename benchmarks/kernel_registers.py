@@ -26,6 +26,7 @@ ptxas = sys.argv[1]
 BLOCK = 128  # threads per block (Renderer's default)
 wp.config.quiet = True
 wp.init()
+lower_isa = "13.1" in subprocess.run([ptxas, "--version"], capture_output=True, text=True).stdout
 variants = [("trace", trace_kernel(False, None)), ("shade", shade_kernel(None)), ("trace + shade (fused)", trace_kernel(True, None))]
 variants += [(f"trace, cap {n}", trace_kernel(False, n)) for n in (80, 72, 64)]
 variants += [(f"shade, cap {n}", shade_kernel(n)) for n in (72, 64)]
@@ -37,9 +38,8 @@ with tempfile.TemporaryDirectory() as tmp:
         d = Path(tmp) / str(abs(hash(label)))
         wp.compile_aot_module(k.module, arch=90, module_dir=d, use_ptx=True)
         ptx = next(d.glob("*.ptx")).read_bytes().replace(b"\0", b"")
-        ver = subprocess.run([ptxas, "--version"], capture_output=True, text=True).stdout
-        # ptxas 13.1 reads PTX ISA 9.1; Warp 1.19's NVRTC (CUDA 13.4) writes 9.4
-        ptx = re.sub(rb"^\.version \d+\.\d+", b".version 9.1", ptx, count=1, flags=re.M) if "13.1" in ver else ptx
+        if lower_isa:  # ptxas 13.1 reads PTX ISA 9.1; Warp 1.19's NVRTC (CUDA 13.4) writes 9.4
+            ptx = re.sub(rb"^\.version \d+\.\d+", b".version 9.1", ptx, count=1, flags=re.M)
         (d / "k.ptx").write_bytes(ptx)
         info = subprocess.run([ptxas, "-arch=sm_90", "-v", str(d / "k.ptx"), "-o", str(d / "k.cubin")],
                               capture_output=True, text=True).stderr

@@ -90,7 +90,8 @@ def uniform_equivalent(renderer: Renderer, rows: list[dict], frames: int, warmup
         s = math.sqrt(r["ray_fraction"])
         w, h = max(8, round(renderer.width * s)), max(8, round(renderer.height * s))
         other = Renderer(renderer.scene, width=w, height=h, vfov_deg=renderer.vfov_deg, ipd=renderer.ipd,
-                         device=renderer.device, bvh=renderer.bvh["builder"], bvh_leaf=renderer.bvh["leaf_size"], fused=renderer.fused, max_registers=renderer.max_registers, notice=None,
+                         device=renderer.device, bvh=renderer.bvh["builder"], bvh_leaf=renderer.bvh["leaf_size"],
+                         fused=renderer.fused, max_registers=renderer.max_registers, notice=None,
                          foveation=Foveation(enabled=False), count_rays=False)
         other.head = renderer.head
         for _ in range(warmup):
