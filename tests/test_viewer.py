@@ -284,7 +284,8 @@ def test_gaze_trace_loads_interpolates_loops_and_round_trips(tmp_path):
 
 
 @pytest.mark.parametrize("text, match", [
-    ("0,0.1,0.5,0.2\n", "not 5 finite numbers"),
+    ("0,0.1,0.5,0.2\n", "4 columns: allowed 3"),
+    ("0,0.1,0.5,0.2,nan\n", "not finite"),
     ("0,0.1,0.5,0.2,0.5\n0,0.1,0.5,0.2,0.5\n", "does not increase"),
     ("0,1.5,0.5,0.2,0.5\n", "off the display"),
     ("0,0.1,0.5,0.2,0.5\nnope,1,1,1,1\n", "line 2"),

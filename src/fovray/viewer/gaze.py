@@ -5,7 +5,6 @@ Gaze is normalised per eye (0..1, x right, y down), as `Renderer.render(gaze=...
 
 from __future__ import annotations
 
-import csv
 import math
 import os
 from collections import deque
@@ -13,8 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import FovrayError
-from ..motion.gaze import trace_csv
+from ..motion.gaze import read_trace, trace_csv
 from ..outputs import write_atomic
 
 
@@ -61,8 +59,8 @@ class GazeFilter:
 
 
 class GazeTrace:
-    """A recorded gaze trace: CSV rows `time, xl, yl, xr, yr` (seconds; gaze normalised 0..1 per
-    eye, y down). A header row and '#' comments are allowed. Replay interpolates linearly and loops."""
+    """A recorded gaze trace (CSV rows `time, xl, yl, xr, yr` or `time, x, y`; seconds; gaze normalised
+    0..1 per eye, y down) as the viewer replays it: linear between samples, looping at its end."""
 
     def __init__(self, times, gaze, path: str | None = None):
         self.times = np.asarray(times, dtype=np.float64)
@@ -71,38 +69,9 @@ class GazeTrace:
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "GazeTrace":
-        p = Path(path)
-        if not p.exists():
-            raise FovrayError(f"gaze trace {str(p)!r} does not exist")
-        if not p.is_file():
-            raise FovrayError(f"gaze trace {str(p)!r} is not usable: allowed a regular CSV file")
-        times, gaze = [], []
-        with open(p, newline="") as f:
-            for n, row in enumerate(csv.reader(f), 1):
-                cells = [c.strip() for c in row]
-                if not cells or not cells[0] or cells[0].startswith("#"):
-                    continue
-                try:
-                    vals = [float(c) for c in cells]
-                except ValueError:
-                    if not times:
-                        continue  # header
-                    raise FovrayError(f"gaze trace {str(p)!r} line {n}: {row!r} is not 5 numbers "
-                                      "(time, xl, yl, xr, yr)") from None
-                if len(vals) != 5 or not all(math.isfinite(v) for v in vals):
-                    raise FovrayError(f"gaze trace {str(p)!r} line {n}: {row!r} is not 5 finite numbers "
-                                      "(time, xl, yl, xr, yr)")
-                if not all(0.0 <= v <= 1.0 for v in vals[1:]):
-                    raise FovrayError(f"gaze trace {str(p)!r} line {n}: gaze {vals[1:]} is off the display: "
-                                      "allowed 0..1 (normalised per eye)")
-                if times and vals[0] <= times[-1]:
-                    raise FovrayError(f"gaze trace {str(p)!r} line {n}: time {vals[0]:g} s does not increase "
-                                      f"(previous {times[-1]:g} s)")
-                times.append(vals[0])
-                gaze.append(vals[1:])
-        if not times:
-            raise FovrayError(f"gaze trace {str(p)!r} has no samples: expected rows 'time, xl, yl, xr, yr'")
-        return cls(times, gaze, str(p))
+        """The one reader of gaze traces (motion.read_trace: 't,x,y' or 't,xl,yl,xr,yr'), replayed looping."""
+        tr = read_trace(path)
+        return cls(tr.times, tr.gaze, tr.path)
 
     @property
     def duration(self) -> float:
