@@ -6,8 +6,9 @@ foveated in one process on one machine (absolute times vary between machines).
 SCENES_DIR: a copy of ../shared/scenes (scene.json + scene.glb of each). The headset's own field of
 view throughout (the preset's: what `Renderer(scene, preset=...)` gives), and Foveation()'s
 defaults (alpha from MAR, blur 1, the inset) at ratios 0.25 (the default) and 0.1.
-- defaults: Quest 3 on the living room (plus the same rays spread uniformly) and the grey room;
-  Quest 2 and Index on the living room; where the renderer still counts rays by default, the Quest 3
+- defaults: Quest 3 on the living room (plus the same rays spread uniformly) and the grey room,
+  the Varjo XR-4-class preset on both, both headsets with the hidden area off as well (issue 15's
+  table), Quest 3 with TAA on (its pass's cost); Quest 2 and Index on the living room; where the renderer still counts rays by default, the Quest 3
   frame with the counters on as well (what a user's frame cost before they became lazy).
 - variants: shading fused into the trace launch or not x CUDA register caps (occupancy against
   spills), then the inset and fused-frame identity checks;
@@ -73,7 +74,14 @@ grey = load_scene(scenes_dir / "grey_white_room_wig42")
 
 if part == "defaults":
     run("quest3_room", room, preset="quest3", uniform=True)
+    run("varjo_xr4_room", room, preset="varjo_xr4")  # issue 15: where foveation should pay most
+    run("quest3_room_taa", room, preset="quest3", taa=True)  # issue 11: TAA's cost (the taa pass's ms)
     run("quest3_grey_room", grey, preset="quest3")
+    run("varjo_xr4_grey_room", grey, preset="varjo_xr4")
+    run("quest3_room_no_hidden_area", room, preset="quest3", hidden_area=False)
+    run("varjo_xr4_room_no_hidden_area", room, preset="varjo_xr4", hidden_area=False)
+    run("quest3_grey_room_no_hidden_area", grey, preset="quest3", hidden_area=False)
+    run("varjo_xr4_grey_room_no_hidden_area", grey, preset="varjo_xr4", hidden_area=False)
     run("quest2_room", room, ratios=(0.25,), preset="quest2")
     run("index_room", room, ratios=(0.25,), preset="index")
     if HAS_COUNT_RAYS:  # the renderer's own default today: per-row atomic counters on

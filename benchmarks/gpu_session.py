@@ -102,7 +102,7 @@ A = [lambda: step("environment", [py, "-c", "import shutil, subprocess, warp as 
                                   "smi = shutil.which('nvidia-smi'); print(subprocess.run([smi], capture_output=True, text=True).stdout[-1500:] if smi else 'no nvidia-smi'); "
                                   "print('numpy', numpy.__version__, 'pillow', PIL.__version__, 'trimesh', trimesh.__version__); "
                                   "import drjit, mitsuba; print('mitsuba', mitsuba.__version__, 'drjit', drjit.__version__)"], 60),
-     lambda: step("(i) defaults", [py, batch, scenes, str(out / "gpu_batch_defaults.json"), "defaults"], 150),
+     lambda: step("(i) defaults", [py, batch, scenes, str(out / "gpu_batch_defaults.json"), "defaults"], 210),
      lambda: step("(ii) kernel variants", [py, batch, scenes, str(out / "gpu_batch_variants.json"), "variants"], 140),
      lambda: step("(iii) peers", [py, str(HERE / "gpu_peers.py"), scenes, str(out / "gpu_peers.json")], 130)]
 B = [lambda: ncu("r0.1", "0.1"),

@@ -135,3 +135,10 @@ def test_a_profiled_supersampled_frame_times_all_its_samples():
     t = r.render(profile=True).timings_ms
     assert set(t) >= {"gbuffer", "shade", "inverse", "supersample", "frame"}
     assert t["frame"] == sum(v for k, v in t.items() if k != "frame")
+
+
+@pytest.mark.parametrize("kw", [{"current_fovea": 0.0}, {"current_periphery": 1.5}, {"motion_px": -1.0},
+                                {"gamma": float("nan")}, {"saccade_deg": "2"}, {"jitter": 1}])
+def test_bad_taa_settings_are_refused_naming_the_field(kw):
+    with pytest.raises(FovrayError, match=f"TaaSettings.{next(iter(kw))} .* is not usable: allowed"):
+        TaaSettings(**kw)

@@ -5,8 +5,11 @@ under a moving head.
 History lives in display space. Each pixel's surface point (the G-buffer hit under it) is
 projected with last frame's eyes to find where it was; the history there is used unless it shows
 another surface (depth rejection: disocclusion) and is clipped to the current 3x3 neighbourhood
-in YCoCg (variance clipping: no ghosting). Where texels are coarse (eccentricity), more history is
-kept. A saccade moves the log-polar grid's centre: the renderer resets the history then.
+in YCoCg (variance clipping: no ghosting). This frame's weight grows from the gaze to the
+display's edge, where a still image gains most from history; where the image moves it grows to
+1 there, since a moving, blurred periphery loses more to history's lag than it gains
+(BENCHMARKS.md, "TAA's weights"); the fovea keeps its history in motion. A saccade moves the log-polar grid's centre: the renderer
+resets the history then.
 """
 
 from __future__ import annotations
@@ -16,10 +19,12 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
+from ..errors import FovrayError
 from ..pinhole import wp_project
 from .aovs import display_texel
 from .graph import DISPLAY, Context, Pass, Reflection, Resource
 from .inverse import display_source, pack_rgba8
+from .settings import number
 from .structs import MODE_LOGPOLAR, EyeParams, GBuffer, gbuffer_of
 from .texels import eye_ray, in_inset, inset_pixel_of
 
@@ -27,11 +32,19 @@ from .texels import eye_ray, in_inset, inset_pixel_of
 @dataclass(frozen=True)
 class TaaSettings:
     current_fovea: float = 0.25  # weight of this frame at the gaze (less history: stays sharp)
-    current_periphery: float = 0.08  # at the display's edge: coarse texels gain most from history
+    current_periphery: float = 0.08  # at half the display's width from the gaze and beyond, still
+    motion_px: float = 2.0  # there, this frame's weight reaches 1 where the image moved this many pixels (0: off)
     gamma: float = 1.25  # variance clip: history within mean +- gamma sigma of the neighbourhood
     depth_tolerance: float = 0.05  # relative: history from a surface this much nearer/farther is rejected
     saccade_deg: float = 2.0  # a gaze jump larger than this resets the history
     jitter: bool = True  # off: every frame samples the texel centres (for tests of the reprojection)
+
+    def __post_init__(self):
+        for name, lo, hi in (("current_fovea", 1e-3, 1.0), ("current_periphery", 1e-3, 1.0), ("motion_px", 0.0, 1e4),
+                             ("gamma", 1e-3, 1e9), ("depth_tolerance", 1e-6, 1e3), ("saccade_deg", 0.0, 360.0)):
+            number(getattr(self, name), f"TaaSettings.{name}", lo, hi)
+        if not isinstance(self.jitter, bool):
+            raise FovrayError(f"TaaSettings.jitter {self.jitter!r} is not usable: allowed True or False")
 
 
 @wp.struct
@@ -54,6 +67,7 @@ class TaaArgs:
     w_periphery: float
     gamma: float
     depth_tol: float
+    inv_motion_px: float
 
 
 @wp.func
@@ -158,7 +172,9 @@ def temporal_aa(a: TaaArgs, out: wp.array2d(dtype=wp.uint32)):
                 hy = wp.vec3(wp.clamp(hy[0], lo[0], hi[0]), wp.clamp(hy[1], lo[1], hi[1]), wp.clamp(hy[2], lo[2], hi[2]))
                 h = from_ycocg(hy)
                 ecc = wp.clamp(wp.length(q - e.gaze) / (0.5 * e.width), 0.0, 1.0)
-                w = a.w_fovea + (a.w_periphery - a.w_fovea) * ecc
+                moved = wp.length(wp.vec2(pp[0] - float(x) - 0.5, pp[1] - float(row) - 0.5))
+                w_edge = a.w_periphery + (1.0 - a.w_periphery) * wp.min(moved * a.inv_motion_px, 1.0)
+                w = a.w_fovea + (w_edge - a.w_fovea) * ecc
                 result = h + w * (cur - h)
     result = wp.vec3(wp.max(result[0], 0.0), wp.max(result[1], 0.0), wp.max(result[2], 0.0))
     a.next[row, c] = result
@@ -194,6 +210,7 @@ class TemporalAA(Pass):
             a.next, a.next_depth = b[f"taa_history_{1 - parity}"], b[f"taa_depth_{1 - parity}"]
             a.w_fovea, a.w_periphery, a.gamma, a.depth_tol = (s.current_fovea, s.current_periphery, s.gamma,
                                                               s.depth_tolerance)
+            a.inv_motion_px = 1.0 / s.motion_px if s.motion_px > 0.0 else 0.0
             self.args.append(a)
         for k in (0, 1):
             b[f"taa_depth_{k}"].fill_(np.inf)
