@@ -266,8 +266,9 @@ def cmd_motion_sweep(args) -> int:
     from .temporal import format_table, write_motion_sweep
     from .temporal.options import motion_sweep_from_args
 
-    if args.scheduler or args.workers or args.resume:
-        raise FovrayError("--motion is not usable with --scheduler, --workers or --resume: allowed in-process only")
+    if args.scheduler or args.workers or args.resume or args.methods or args.iso_targets:
+        raise FovrayError("--motion is not usable with --scheduler, --workers, --resume, --methods or --iso-targets: "
+                          "allowed in-process, over --ratios")
     ratios = parse_ratios(args.ratios)
     out = Path(args.motion_out) if args.motion_out else Path(args.out) / "motion"
     scene = load_scene_from_options(args)
@@ -291,8 +292,8 @@ def cmd_sweep(args) -> int:
     from .options import gaze_from_options, parse_tile, protected_inputs
     from .scene import load_scene
 
-    ratios, alphas = sweep.parse_ratios(args.ratios), sweep.parse_alphas(args.alphas)
-    metrics = sweep.parse_metrics(args.metrics) if args.metrics else None
+    ratios, metrics = sweep.parse_ratios(args.ratios), sweep.parse_metrics(args.metrics) if args.metrics else None
+    methods, alphas, targets = sweep.method_axis_from_args(args, metrics)  # targets None: no iso table
     fov, tile = foveation_from_options(args), parse_tile(args.tile)
     fov.validate()
     width, height, vfov = display_size(args, _notice(args))
@@ -307,8 +308,8 @@ def cmd_sweep(args) -> int:
         gazes.append(gaze)
         fixates.append(fixate)
         protect += list(protected_inputs(scene))
-    settings = sweep.sweep_settings(ratios, alphas, blur=args.blur, blur_off_too=args.blur_off_too)
-    check_not_input(sweep.output_paths(args.out), protect)
+    settings = sweep.sweep_settings(ratios, alphas, blur=args.blur, blur_off_too=args.blur_off_too, methods=methods)
+    check_not_input(sweep.output_paths(args.out, iso=targets is not None), protect)
     sweep.check_out_dir(args.out, protect=protect)  # before any rendering
     done, parts = [0], None
     try:
@@ -321,12 +322,13 @@ def cmd_sweep(args) -> int:
                                      resume=args.resume, retries=args.retries,
                                      scenes=scenes if client is None else None,
                                      on_done=lambda task: done.__setitem__(0, done[0] + 1))
+        result["iso"] = None if targets is None else sweep.iso_table(result, targets)
         written = sweep.write_sweep(result, args.out, protect=protect, parts=parts)
     except KeyboardInterrupt:
         kept = f"; the {done[0]} tasks it finished are kept: rerun with --resume" if parts is not None and done[0] else ""
         print(f"fovray: interrupted{kept}", file=sys.stderr)
         return EXIT_INTERRUPTED
-    print(sweep.format_table(result))
+    print(sweep.format_table(result) + ("" if targets is None else "\n\n" + sweep.format_iso(result["iso"])))
     _say(args, f"fovray: wrote {', '.join(str(p) for p in written)}")
     return 0
 
@@ -386,7 +388,7 @@ def _add_sweep_parser(sub) -> None:
     s = sub.add_parser("sweep", help="ratio x alpha grid: time and quality against full resolution (CSV, JSON, plots)")
     add_frame_arguments(s, SWEEP_FOVEATION)  # its `scene`: a comma-separated list, 'builtin' the built-in room
     s.add_argument("--ratios", default="0.5,0.25,0.1", help="comma-separated ratios (default 0.5,0.25,0.1)")
-    s.add_argument("--alphas", default="1,2,4", help="comma-separated alphas >= 1 or 'mar' (default 1,2,4)")
+    s.add_argument("--alphas", help="comma-separated alphas >= 1 or 'mar' (default 1,2,4; with --methods mar)")
     s.add_argument("--blur-off-too", action="store_true", help="also measure every setting with the blur off (0)")
     s.add_argument("--out", default="sweep",
                    help="output folder (default ./sweep): sweep.csv, sweep.json, rows.parquet, plots; replaced whole")
@@ -396,9 +398,11 @@ def _add_sweep_parser(sub) -> None:
     s.add_argument("--bins", type=int, default=20, help="eccentricity bins for error vs eccentricity (default 20)")
     s.add_argument("--metrics", help="comma-separated psnr,ssim,flip,jod (default: every installed one; psnr, ssim always)")
     s.add_argument("--no-progress", action="store_true", help="no progress bar")
+    from .sweep import options as sweep_options
     from .temporal.options import add_motion_arguments
 
     add_motion_arguments(s)
+    sweep_options.add_method_arguments(s)
     c = s.add_argument_group("cluster (pip install 'fovray[cluster]')")
     c.add_argument("--scheduler", help="run the tasks on the Dask cluster at this address, tcp://HOST:PORT")
     c.add_argument("--workers", type=int, help="run the tasks on a local Dask cluster of N processes")

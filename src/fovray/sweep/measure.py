@@ -102,13 +102,20 @@ def timing(renderer, label: str, fov, frames: int, warmup: int, gaze) -> dict:
     return row
 
 
-def make_row(label: str, s: SweepSetting | None, t: dict, q: dict, curve: dict, full_ms: float) -> dict:
-    """A row of the table from a bench row `t`, metric columns `q` and the eccentricity curve."""
+def make_row(label: str, s: SweepSetting | None, t: dict, q: dict, curve: dict, full_ms: float, fov,
+             display_px: int) -> dict:
+    """A row of the table from a bench row `t`, metric columns `q` and the eccentricity curve.
+    `fov`: the Foveation measured; `display_px`: both eyes' display pixels."""
     foveated = s is not None
     ms = t["frame_ms"]
     row = {
         "label": label,
+        "method": s.method if foveated else None,
         "foveated": foveated,
+        "inset": fov.inset if foveated else None,
+        "map": fov.map if foveated else None,
+        "shape": fov.shape if foveated else None,
+        "filter": fov.filter if foveated else None,
         "ratio": s.ratio if foveated else 1.0,
         "ratio_actual": t["ratio"],
         "alpha": t["alpha"],
@@ -117,6 +124,7 @@ def make_row(label: str, s: SweepSetting | None, t: dict, q: dict, curve: dict, 
         "buffer_w": t["buffer"][0],
         "buffer_h": t["buffer"][1],
         "rays_primary": t["rays"]["primary"],
+        "rays_per_pixel": t["rays"]["primary"] / display_px,
         "rays_shadow": t["rays"]["shadow"],
         "ms": ms,
         "fps": 1e3 / ms if ms > 0 else None,

@@ -19,7 +19,8 @@ from .settings import csv_columns
 
 PART_SUFFIX = ".parquet"
 REF_SUFFIX = ".ref.npz"
-_STR = {"task", "group", "scene", "label", "alpha_source"}
+_STR = {"task", "group", "scene", "label", "method", "map", "shape", "filter", "alpha_source"}
+_BOOL = {"foveated", "inset"}
 _INT = {"buffer_w", "buffer_h", "rays_primary", "rays_shadow"}
 _CURVES = ("rmse", "rmse_left", "rmse_right")  # error_vs_eccentricity, one list column each: ecc_<name>
 INSTALL = "pip install 'fovray[cluster]'"
@@ -39,7 +40,7 @@ def schema():
     import pyarrow as pa
 
     def kind(c):
-        return pa.string() if c in _STR else pa.bool_() if c == "foveated" else pa.int64() if c in _INT else pa.float64()
+        return pa.string() if c in _STR else pa.bool_() if c in _BOOL else pa.int64() if c in _INT else pa.float64()
 
     fields = [pa.field(c, kind(c)) for c in csv_columns()]
     return pa.schema(fields + [pa.field(f"ecc_{n}", pa.list_(pa.float64())) for n in _CURVES])

@@ -1,4 +1,4 @@
-"""The sweep's plots: quality and frame time against the ratio, error against eccentricity.
+"""The sweep's plots: quality and frame time against the ratio, error against eccentricity, iso-quality.
 
 matplotlib's Agg canvas is used directly (no pyplot): no global backend switch, no display needed.
 """
@@ -12,28 +12,86 @@ import numpy as np
 
 
 def _series(rows):
-    """Foveated rows grouped into lines, one per (alpha, blur), each sorted by ratio.
+    """Foveated rows grouped into lines, one per (method, alpha, blur), each sorted by ratio.
     alpha 'mar' is one line although its fitted alpha changes with the ratio."""
     groups: dict = {}
     for r in rows:
         if r["foveated"]:
             alpha = "mar" if r["alpha_source"] == "mar" else r["alpha"]
-            groups.setdefault((alpha, r["blur"]), []).append(r)
-    two_blurs = len({blur for _, blur in groups}) > 1
+            groups.setdefault((r.get("method") or "", alpha, r["blur"]), []).append(r)
+    two_blurs = len({blur for _, _, blur in groups}) > 1
     out = []
-    for (alpha, blur), rs in sorted(groups.items(), key=lambda kv: (kv[0][0] == "mar", kv[0][0] if kv[0][0] != "mar" else 0, -kv[0][1])):
+    order = sorted(groups.items(), key=lambda kv: (kv[0][0], kv[0][1] == "mar",
+                                                  kv[0][1] if kv[0][1] != "mar" else 0, -kv[0][2]))
+    for (method, alpha, blur), rs in order:
         name = f"alpha {alpha}" if alpha == "mar" else f"alpha {alpha:g}"
+        if method:
+            name = f"{method}, {name}"
         if two_blurs:
             name += f", blur {blur:g}" if blur > 0 else ", no blur"
         out.append((name, blur, sorted(rs, key=lambda r: r["ratio"])))
     return out, two_blurs
 
 
-def plot_pngs(result: dict) -> list[tuple[str, bytes]]:
-    """(file name, PNG bytes) of: quality vs ratio, time vs ratio, error vs eccentricity."""
+def _figure(w, h):
     # Figure + the Agg canvas directly: no pyplot, so no global backend switch and no display
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(w, h), layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _png(fig) -> bytes:
+    data = io.BytesIO()
+    fig.savefig(data, format="png", dpi=110)
+    return data.getvalue()
+
+
+def iso_png(iso: dict, header: dict) -> bytes:
+    """Each target's metric against rays per display pixel: a line per series (the mean over the
+    scenes at each budget, the scenes themselves thin), the targets dotted."""
+    metrics = list(dict.fromkeys(t["metric"] for t in iso["targets"]))
+    fig = _figure(5.5 * len(metrics), 4.5)
+    axes = fig.subplots(1, len(metrics), squeeze=False)[0]
+    colours = {s: f"C{i % 10}" for i, s in enumerate(iso["series"])}
+    for ax, m in zip(axes, metrics):
+        for s in iso["series"]:
+            mine = [p for p in iso["points"] if p["series"] == s]
+            for p in mine:
+                ax.plot(p["rays_per_pixel"], [np.nan if v is None else v for v in p[m]], "-", color=colours[s],
+                        lw=0.6, alpha=0.35)
+            n = min((len(p["rays_per_pixel"]) for p in mine), default=0)
+            if n:  # the mean over the scenes at each budget (same number of budgets everywhere)
+                xs = np.mean([p["rays_per_pixel"][:n] for p in mine], axis=0)
+                ys = np.mean([[np.nan if v is None else v for v in p[m][:n]] for p in mine], axis=0)
+                ax.plot(xs, ys, "-", marker="o", color=colours[s], label=s)
+        for t in iso["targets"]:
+            if t["metric"] == m:
+                ax.axhline(t["value"], color="grey", lw=0.8, ls=":")
+        ax.set_xscale("log")
+        ax.xaxis.set_major_formatter(_plain_formatter())
+        ax.xaxis.set_minor_formatter(_plain_formatter())
+        ax.set_xlabel("rays per display pixel (primary rays / 2 W H)")
+        ax.set_ylabel(m.upper() if m != "jod" else "FovVideoVDP (JOD)")
+        ax.grid(True, which="both", alpha=0.3)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=8)
+    fig.suptitle(f"Iso-quality over {len(iso['scenes'])} scene(s), 2x{header['display']['per_eye'][0]}x"
+                 f"{header['display']['per_eye'][1]}, {header['device']} (thin: each scene; bold: their mean)",
+                 fontsize=10)
+    return _png(fig)
+
+
+def _plain_formatter():
+    from matplotlib.ticker import FuncFormatter
+
+    return FuncFormatter(lambda v, _: f"{v:g}")
+
+
+def plot_pngs(result: dict) -> list[tuple[str, bytes]]:
+    """(file name, PNG bytes) of: quality vs ratio, time vs ratio, error vs eccentricity."""
     from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
     h, rows = result["header"], result["settings"]
@@ -43,16 +101,7 @@ def plot_pngs(result: dict) -> list[tuple[str, bytes]]:
              f"{h['fov_deg']['horizontal']:.0f}x{h['fov_deg']['vertical']:.0f} deg, {h['device']}")
     pngs = []
 
-    def figure(w, h):
-        fig = Figure(figsize=(w, h), layout="constrained")
-        FigureCanvasAgg(fig)
-        return fig
-
-    def png(fig):
-        data = io.BytesIO()
-        fig.savefig(data, format="png", dpi=110)
-        return data.getvalue()
-
+    figure, png = _figure, _png
     def style(blur):
         return "-" if (blur > 0 or not two_blurs) else "--"
 
@@ -64,7 +113,7 @@ def plot_pngs(result: dict) -> list[tuple[str, bytes]]:
         ticks = ratios + ([1.0] if upto_full and 1.0 not in ratios else [])
         ax.set_xticks(ticks, [f"{t:g}" for t in ticks])
         ax.minorticks_off()
-        ax.set_xlabel("ratio (traced texels / display pixels)")
+        ax.set_xlabel("ratio (ray budget: primary rays / display pixels)")
 
     # quality vs ratio
     fig = figure(10, 7.5)

@@ -28,14 +28,16 @@ from .settings import csv_columns
 
 OUTPUT_NAMES = ("sweep.csv", "sweep.json", "quality_vs_ratio.png", "time_vs_ratio.png", "error_vs_eccentricity.png")
 PLOT_NAMES = OUTPUT_NAMES[2:]
+ISO_NAMES = ("iso.csv", "iso.json", "iso_quality.png")  # with an iso table (result["iso"])
 TABLE_NAME = "rows.parquet"
 PARTS_NAME = "parts"
 
 
-def output_paths(out_dir, plots: bool = True) -> list[Path]:
-    """The files of a one-group sweep (several groups put their plots in a folder per group)."""
+def output_paths(out_dir, plots: bool = True, iso: bool = False) -> list[Path]:
+    """The files of a one-group sweep (several groups put their plots in a folder per group), and
+    with `iso` those of the iso-quality table."""
     d = Path(out_dir)
-    return [d / n for n in OUTPUT_NAMES if plots or not n.endswith(".png")]
+    return [d / n for n in OUTPUT_NAMES + (ISO_NAMES if iso else ()) if plots or not n.endswith(".png")]
 
 
 def partial_dir(out_dir) -> Path:
@@ -132,6 +134,12 @@ def write_sweep(result: dict, out_dir, protect=(), parts: Path | None = None) ->
     put("sweep.json", json.dumps(finite(doc), indent=1, allow_nan=False).encode())
     if P.have_pyarrow():
         put(TABLE_NAME, P.table_bytes(rows))
+    iso = result.get("iso")
+    if iso is not None:
+        from .iso import iso_csv
+
+        put("iso.csv", iso_csv(iso))
+        put("iso.json", json.dumps(finite(iso), indent=1, allow_nan=False).encode())
     if result.get("plots_available", True):
         from .plots import plot_pngs
 
@@ -141,6 +149,10 @@ def write_sweep(result: dict, out_dir, protect=(), parts: Path | None = None) ->
             folder = "" if len(groups) == 1 else group_folder(h) + "/"
             for name, png in plot_pngs(sub):
                 put(folder + name, png)
+        if iso is not None:
+            from .plots import iso_png
+
+            put("iso_quality.png", iso_png(iso, result["header"]))
     if parts is not None and Path(parts).is_dir():
         if Path(os.path.abspath(parts)) != w / PARTS_NAME:
             raise FovrayError(f"parts folder {str(parts)!r} is not {str(w / PARTS_NAME)!r}: use prepare_out's")
@@ -197,6 +209,7 @@ def finite(o):
 def format_table(result: dict) -> str:
     """One block per (scene, gaze): its header line, then a line per setting."""
     lines = []
+    wide = max([16] + [len(r["label"]) for r in result["settings"]])
 
     def f(v, spec):
         return f"{'-':>{spec.split('.')[0]}}" if v is None else format(v, spec)
@@ -206,7 +219,7 @@ def format_table(result: dict) -> str:
             f"scene {h['scene']['name']} | display 2x{h['display']['per_eye'][0]}x{h['display']['per_eye'][1]} "
             f"| fov {h['fov_deg']['horizontal']:.1f}x{h['fov_deg']['vertical']:.1f} deg | device {h['device']} "
             f"| fovea {h['fovea_deg']:g} deg",
-            f"{'setting':<16} {'buffer':>11} {'alpha':>5} {'ms':>9} {'speedup':>8} {'ideal':>6} "
+            f"{'setting':<{wide}} {'buffer':>11} {'rays':>5} {'alpha':>5} {'ms':>9} {'speedup':>8} {'ideal':>6} "
             f"{'PSNRfov':>8} {'PSNR':>7} {'SSIMfov':>7} {'SSIM':>6} {'FLIP':>6} {'JOD':>5}",
         ]
         for r in result["settings"]:
@@ -214,7 +227,7 @@ def format_table(result: dict) -> str:
                 continue
             alpha = "-" if r["alpha"] is None else f"{r['alpha']:.2f}"
             lines.append(
-                f"{r['label']:<16} {r['buffer_w']:>5}x{r['buffer_h']:<5} {alpha:>5} {r['ms']:9.3f} "
+                f"{r['label']:<{wide}} {r['buffer_w']:>5}x{r['buffer_h']:<5} {f(r.get('rays_per_pixel'), '5.3f')} {alpha:>5} {r['ms']:9.3f} "
                 f"{f(r['speedup'], '7.2f')}x {r['ideal_speedup']:6.2f} {f(r['psnr_fovea'], '8.2f')} "
                 f"{f(r['psnr'], '7.2f')} {f(r['ssim_fovea'], '7.4f')} {f(r['ssim'], '6.4f')} "
                 f"{f(r['flip'], '6.4f')} {f(r['jod'], '5.2f')}"

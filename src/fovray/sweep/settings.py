@@ -5,7 +5,7 @@ from __future__ import annotations
 import importlib
 import importlib.util
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from ..errors import FovrayError
 from ..foveation import check_alpha, check_ratio
@@ -19,8 +19,9 @@ BUILTIN = "builtin"  # the scene name of the built-in room on the command line a
 
 # Which task a row came from: sorting on "task" gives group-major order, the reference first.
 KEY_COLUMNS = ("task", "group", "scene", "gaze_lx", "gaze_ly", "gaze_rx", "gaze_ry")
-SETTING_COLUMNS = ("label", "foveated", "ratio", "ratio_actual", "alpha", "alpha_source", "blur", "buffer_w",
-                   "buffer_h", "rays_primary", "rays_shadow", "ms", "fps", "speedup", "ideal_speedup",
+SETTING_COLUMNS = ("label", "method", "foveated", "inset", "map", "shape", "filter", "ratio", "ratio_actual",
+                   "alpha", "alpha_source", "blur", "buffer_w", "buffer_h", "rays_primary", "rays_per_pixel",
+                   "rays_shadow", "ms", "fps", "speedup", "ideal_speedup",
                    "share_of_ideal")
 
 
@@ -46,21 +47,50 @@ def time_columns() -> tuple[str, ...]:
 # ---------------------------------------------------------------------------------------------
 
 
+# The method axis: each name fixes the Foveation fields that tell the maps apart (README "Foveation").
+METHODS = {
+    "kfr": dict(inset=False, map="classic", shape="display", filter="bilinear"),  # KFR: every texel traced
+    "classic": dict(inset=True, map="classic", shape="display", filter="bilinear"),  # KFR's map, the inset on
+    "annular": dict(inset=True, map="annular", shape="display", filter="bilinear"),
+    "shaped": dict(inset=True, map="annular", shape="isotropic", filter="bilinear"),  # the default
+    "shaped+catmull-rom": dict(inset=True, map="annular", shape="isotropic", filter="catmull-rom"),
+    "shaped+gaussian": dict(inset=True, map="annular", shape="isotropic", filter="gaussian"),
+}
+METHOD_FIELDS = ("inset", "map", "shape", "filter")
+
+
+def method_fields(method: str | None) -> dict:
+    """The Foveation fields a method sets ({} for None: the sweep's own foveation keeps them)."""
+    if method is None:
+        return {}
+    if method not in METHODS:
+        raise FovrayError(f"method {method!r} is not usable: allowed {', '.join(METHODS)}")
+    return dict(METHODS[method])
+
+
 @dataclass(frozen=True)
 class SweepSetting:
-    """One foveated configuration of the grid: requested ratio, kernel alpha (or 'mar'), blur sigma."""
+    """One foveated configuration of the grid: requested ratio (the ray budget), kernel alpha (or
+    'mar'), blur sigma, and the method (None: inset, map, shape and filter as the sweep's foveation)."""
 
     ratio: float
     alpha: float | str
     blur: float
+    method: str | None = None
 
     @property
     def label(self) -> str:
         a = "mar" if isinstance(self.alpha, str) else f"a{self.alpha:g}"
-        return f"r{self.ratio:g} {a} b{self.blur:g}"
+        return ("" if self.method is None else f"{self.method} ") + f"r{self.ratio:g} {a} b{self.blur:g}"
+
+    def foveation(self, base):
+        """`base` (a Foveation: lens, and without a method inset, map, shape, filter) with this setting."""
+        return replace(base, enabled=True, ratio=self.ratio, alpha=self.alpha, blur=self.blur, buffer=None,
+                       **method_fields(self.method))
 
 
-def _split(text: str, flag: str, example: str = "0.5,0.25,0.1") -> list[str]:
+def split_list(text: str, flag: str, example: str = "0.5,0.25,0.1") -> list[str]:
+    """Comma-separated items of `flag`, stripped; an empty list or item is a one-line error."""
     if not isinstance(text, str) or not text.strip():
         raise FovrayError(f"{flag} {text!r} is empty: allowed comma-separated values, e.g. {example}")
     items = [t.strip() for t in text.split(",")]
@@ -72,7 +102,7 @@ def _split(text: str, flag: str, example: str = "0.5,0.25,0.1") -> list[str]:
 def _parse_values(text: str, flag: str, name: str, allowed: str, check, words=()) -> list:
     """Comma-separated numbers (or one of `words`), each passing `check`, no duplicates."""
     out: list = []
-    for t in _split(text, flag):
+    for t in split_list(text, flag):
         if t.lower() in words:
             v = t.lower()
         else:
@@ -102,11 +132,24 @@ def parse_alphas(text: str) -> list[float | str]:
 
 def parse_metrics(text: str) -> tuple[str, ...]:
     """'psnr,ssim' -> ('psnr', 'ssim'): a subset of psnr, ssim, flip, jod, in that order."""
-    items = [t.lower() for t in _split(text, "--metrics", "psnr,ssim")]
+    items = [t.lower() for t in split_list(text, "--metrics", "psnr,ssim")]
     for t in items:
         if t not in METRICS:
             raise FovrayError(f"metric {t!r} in --metrics is unknown: allowed {', '.join(METRICS)}")
     return tuple(m for m in METRICS if m in items)
+
+
+def parse_methods(text: str) -> list[str]:
+    """'kfr,shaped' -> ['kfr', 'shaped']: names of METHODS (any case), no duplicates, in the order given."""
+    out = []
+    for t in split_list(text, "--methods", "kfr,annular,shaped"):
+        m = t.lower()
+        if m not in METHODS:
+            raise FovrayError(f"method {t!r} in --methods is not usable: allowed {', '.join(METHODS)}")
+        if m in out:
+            raise FovrayError(f"method {t!r} appears twice in --methods: give each method once")
+        out.append(m)
+    return out
 
 
 def parse_scenes(text: str | None) -> list[str]:
@@ -115,7 +158,7 @@ def parse_scenes(text: str | None) -> list[str]:
     if text is None:
         return [BUILTIN]
     out = []
-    for t in _split(text, "scene", "builtin,../shared/scenes/cornell_box"):
+    for t in split_list(text, "scene", "builtin,../shared/scenes/cornell_box"):
         t = BUILTIN if t.lower() in (BUILTIN, "default") else t
         if t in out:
             raise FovrayError(f"scene {t!r} appears twice: give each scene once")
@@ -123,10 +166,14 @@ def parse_scenes(text: str | None) -> list[str]:
     return out
 
 
-def sweep_settings(ratios, alphas, blur: float = 1.0, blur_off_too: bool = False) -> list[SweepSetting]:
-    """The grid, ratio-major: ratio x alpha (x blur on/off when asked; 'off' is blur 0)."""
+def sweep_settings(ratios, alphas, blur: float = 1.0, blur_off_too: bool = False, methods=None) -> list[SweepSetting]:
+    """The grid, method-major then ratio-major: (method x) ratio x alpha (x blur on/off when asked;
+    'off' is blur 0). `methods`: names of METHODS, or None for the sweep's own foveation alone."""
     blurs = [float(blur)] + ([0.0] if blur_off_too and blur > 0 else [])
-    return [SweepSetting(float(r), a if isinstance(a, str) else float(a), b) for r in ratios for a in alphas for b in blurs]
+    for m in methods or ():
+        method_fields(m)
+    return [SweepSetting(float(r), a if isinstance(a, str) else float(a), b, m)
+            for m in (methods or [None]) for r in ratios for a in alphas for b in blurs]
 
 
 # ---------------------------------------------------------------------------------------------

@@ -22,7 +22,7 @@ from ..errors import FovrayError
 from .measure import Reference, make_row, timing
 from .settings import BUILTIN, METRICS, SweepSetting
 
-TASK_FORMAT = 1  # part of every task's hash: bump when a row's meaning changes, so --resume recomputes
+TASK_FORMAT = 2  # part of every task's hash: bump when a row's meaning changes, so --resume recomputes
 CACHE_SIZE = 4  # renderers a process keeps (one per scene and renderer options), least recently used out
 REFERENCE_CACHE_SIZE = 8
 
@@ -134,7 +134,7 @@ def plan_tasks(groups, settings: list[SweepSetting], *, frames: int = 10, warmup
     if bad:
         raise FovrayError(f"metric {bad[0]!r} is unknown: allowed {', '.join(METRICS)}")
     for s in settings:
-        Foveation(ratio=s.ratio, alpha=s.alpha, blur=s.blur).validate()
+        s.foveation(Foveation()).validate()
     fovea_deg, metrics = float(fovea_deg), tuple(metrics)
     scene_index: dict[str, int] = {}
     gaze_count: dict[int, int] = {}
@@ -254,7 +254,8 @@ def _run_reference(task: Task, r, base) -> dict:
     gaze_px = [tuple(map(float, g)) for g in frame.gaze_px]
     ref = Reference(image, gaze_px, fov, task.fovea_deg, task.bins)
     q, curve = ref.compare(image, task.metrics)
-    row = {**_keys(task, r, gaze_n), **make_row("full", None, t, q, curve, full_ms=t["frame_ms"])}
+    row = {**_keys(task, r, gaze_n), **make_row("full", None, t, q, curve, full_ms=t["frame_ms"], fov=full,
+                                                   display_px=2 * r.width * r.height)}
     s, lens = r.scene, base.lens
     lo, hi = s.bounds
     header = {
@@ -290,9 +291,10 @@ def _run_setting(task: Task, r, base, ref: dict, cache: RendererCache) -> dict:
     s = task.setting
     reference = cache.reference(task, ref)
     gaze_n = [tuple(g) for g in ref["gaze_n"]]
-    fov = replace(base, enabled=True, ratio=s.ratio, alpha=s.alpha, blur=s.blur, buffer=None)
+    fov = s.foveation(base)
     t = timing(r, s.label, fov, task.frames, task.warmup, gaze_n)  # leaves `fov` set
     frame = r.render(gaze=gaze_n)
     q, curve = reference.compare(frame.image, task.metrics)
-    row = {**_keys(task, r, gaze_n), **make_row(s.label, s, t, q, curve, full_ms=ref["full_ms"])}
+    row = {**_keys(task, r, gaze_n), **make_row(s.label, s, t, q, curve, full_ms=ref["full_ms"], fov=fov,
+                                                display_px=2 * r.width * r.height)}
     return {"key": task.key, "row": row}
