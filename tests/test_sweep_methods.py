@@ -89,7 +89,7 @@ def test_rows_are_what_the_renderer_traces_for_each_method(result, renderer):
 
 
 def test_rays_to_reach_is_exact_where_the_metric_is_linear_in_log_rays():
-    from fovray.sweep.iso import BELOW, NOT_REACHED, REACHED, rays_to_reach
+    from fovray.sweep.iso import AT_MOST, NOT_REACHED, REACHED, rays_to_reach
 
     a, b = 30.0, 2.5  # metric = a + b ln(rays): the interpolation is exact
     xs = [0.06, 0.09, 0.13, 0.18, 0.25, 0.35]
@@ -104,9 +104,11 @@ def test_rays_to_reach_is_exact_where_the_metric_is_linear_in_log_rays():
     # at a swept budget exactly; below the fewest rays; beyond the most
     assert rays_to_reach(pts, a + b * math.log(0.13)) == (pytest.approx(0.13, rel=1e-12), REACHED)
     assert rays_to_reach(pts, pts[0][1]) == (0.06, REACHED)
-    assert rays_to_reach(pts, pts[0][1] - 1.0) == (0.06, BELOW)
+    assert rays_to_reach(pts, pts[0][1] - 1.0) == (0.06, AT_MOST)
     assert rays_to_reach(pts, pts[-1][1] + 1e-9) == (None, NOT_REACHED)
     assert rays_to_reach([], 1.0) == (None, NOT_REACHED)
+    # a frame identical to the reference (PSNR inf) right after a miss: reached by its rays, an upper bound
+    assert rays_to_reach([(0.1, 30.0), (0.2, math.inf), (0.4, math.inf)], 40.0) == (0.2, AT_MOST)
     # missing values are left out; a dip after the first crossing does not move it
     x, _ = rays_to_reach([(0.1, 1.0), (0.2, None), (0.4, float("nan")), (0.8, 3.0), (1.6, 1.5)], 2.0)
     assert x == pytest.approx(math.sqrt(0.1 * 0.8), rel=1e-12)  # halfway in value: the geometric mean
@@ -124,7 +126,7 @@ def _fake_result(series):
 
 
 def test_iso_table_mean_worst_and_not_reached():
-    from fovray.sweep.iso import BELOW, NOT_REACHED, REACHED, format_iso, iso_csv, iso_table, parse_iso_targets
+    from fovray.sweep.iso import AT_MOST, NOT_REACHED, REACHED, format_iso, iso_csv, iso_table, parse_iso_targets
 
     res = _fake_result({
         "kfr": {"s000-g000": [(0.1, 30.0), (0.4, 34.0)], "s001-g000": [(0.1, 28.0), (0.4, 31.0)]},
@@ -140,20 +142,20 @@ def test_iso_table_mean_worst_and_not_reached():
     assert (by["kfr", "worst", "cow", 32.0]["status"], by["kfr", "worst", "cow", 32.0]["rays_per_pixel"]) == (NOT_REACHED, None)
     # kfr, 29 dB: room below the fewest rays (an upper bound), cow a third of the way in value
     cow = 0.1 * 4 ** (1 / 3)
-    assert by["kfr", "scene", "room", 29.0]["status"] == BELOW
+    assert by["kfr", "scene", "room", 29.0]["status"] == AT_MOST
     assert by["kfr", "scene", "cow", 29.0]["rays_per_pixel"] == pytest.approx(cow, rel=1e-12)
     assert by["kfr", "mean", "", 29.0]["rays_per_pixel"] == pytest.approx((0.1 + cow) / 2, rel=1e-12)
-    assert by["kfr", "mean", "", 29.0]["status"] == BELOW
+    assert by["kfr", "mean", "", 29.0]["status"] == AT_MOST
     assert by["kfr", "worst", "cow", 29.0]["status"] == REACHED
     # shaped, 32 dB: room at its fewest rays exactly, cow halfway
     assert by["shaped", "scene", "room", 32.0]["rays_per_pixel"] == pytest.approx(0.1)
     assert by["shaped", "mean", "", 32.0]["rays_per_pixel"] == pytest.approx(0.15, rel=1e-12)
     assert by["shaped", "worst", "cow", 32.0]["rays_per_pixel"] == pytest.approx(0.2, rel=1e-12)
     md = format_iso(iso).splitlines()
-    assert "| kfr | - | - (cow) | <=" in "\n".join(md)
+    assert "| kfr | - (1/2) | - (cow) | <=0.129 | 0.159 (cow) |" in md
     assert any(line.startswith("| shaped | 0.150 | 0.200 (cow) |") for line in md)
     text = iso_csv(iso).decode().splitlines()
-    assert text[0] == "series,method,over,scene,group,metric,target,rays_per_pixel,status"
+    assert text[0] == "series,method,over,scene,group,metric,target,rays_per_pixel,status,reached,of"
     assert len(text) == 1 + len(iso["rows"]) == 1 + 2 * 2 * (2 + 2)
 
 
@@ -223,7 +225,7 @@ def test_cli_sweep_with_two_methods_writes_the_iso_table(tmp_path, capsys):
     fewest = {m: min(float(r["rays_per_pixel"]) for r in rows if r["method"] == m) for m in ("kfr", "shaped")}
     for r in iso_rows:
         if r["target"] == "1.0":  # every budget reaches 1 dB: the fewest rays swept, an upper bound
-            assert r["status"] == "below" and float(r["rays_per_pixel"]) == pytest.approx(fewest[r["series"]])
+            assert r["status"] == "at most" and float(r["rays_per_pixel"]) == pytest.approx(fewest[r["series"]])
         else:
             assert r["status"] == "not reached" and r["rays_per_pixel"] == ""
 

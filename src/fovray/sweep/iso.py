@@ -7,9 +7,10 @@ from the fewest rays up: with points (x0, m0), (x1, m1), m0 < target <= m1,
 
     rays = exp(ln x0 + (target - m0) / (m1 - m0) * (ln x1 - ln x0)).
 
-"below": the fewest rays swept already reach it (those rays are an upper bound); "not reached": no
-swept budget reaches it. Over the groups: the mean of the rays needed (an upper bound where a group
-is "below"; none where one is not reached) and, beside it, the worst group (the most rays).
+"at most": reached by a budget that does not bracket it, so those rays are an upper bound: the
+fewest rays swept, or a budget whose frame is identical to the reference (PSNR inf) right after one
+that misses; "not reached": no swept budget reaches it. Over the groups: the mean of the rays needed (an upper bound where a group
+is "at most"; none where one is not reached) and, beside it, the worst group (the most rays).
 Rays per display pixel are a frame's primary rays over both eyes' display pixels (2 W H).
 """
 
@@ -33,13 +34,15 @@ TARGET_METRICS = {
     "flip": (False, "flip", "0 <= flip < 1 (lower is better)", lambda v: 0.0 <= v < 1.0),
 }
 DEFAULT_TARGETS = "jod=9.5,jod=9.7,psnr=33"
-REACHED, BELOW, NOT_REACHED = "reached", "below", "not reached"
-ISO_COLUMNS = ("series", "method", "over", "scene", "group", "metric", "target", "rays_per_pixel", "status")
+REACHED, AT_MOST, NOT_REACHED = "reached", "at most", "not reached"
+ISO_COLUMNS = ("series", "method", "over", "scene", "group", "metric", "target", "rays_per_pixel", "status", "reached",
+               "of")
 NOTE = ("rays_per_pixel: primary rays over both eyes' display pixels, interpolated in log(rays) between the "
         "two swept budgets that bracket the target (the first crossing from the fewest rays); status "
-        "'below': reached at the fewest rays swept (rays_per_pixel is that budget, an upper bound); "
-        "'not reached': no swept budget reaches it. over 'mean': the groups' mean; 'worst': the group "
-        "needing the most rays")
+        "'at most': reached by rays_per_pixel, a budget that does not bracket it (the fewest swept, or "
+        "one whose frame equals the reference): an upper bound; "
+        "'not reached': no swept budget reaches it. over 'mean': the groups' mean (none unless every "
+        "group reaches it; reached / of: how many do); 'worst': the group needing the most rays")
 
 
 @dataclass(frozen=True)
@@ -121,8 +124,8 @@ def rays_to_reach(points, target: float, higher_is_better: bool = True) -> tuple
     goal = sign * float(target)
     for i, (x, v) in enumerate(pts):
         if v >= goal:
-            if i == 0:
-                return x, (REACHED if v == goal else BELOW)
+            if i == 0 or math.isinf(v):  # not bracketed: reached by these rays, maybe with fewer
+                return x, (REACHED if v == goal else AT_MOST)
             x0, v0 = pts[i - 1]
             t = (goal - v0) / (v - v0)
             return math.exp(math.log(x0) + t * (math.log(x) - math.log(x0))), REACHED
@@ -193,9 +196,10 @@ def iso_table(result: dict, targets: list[IsoTarget]) -> dict:
                 mean, mean_status, worst = None, NOT_REACHED, missing[0]
             else:
                 mean = sum(c[1] for c in got) / len(got)
-                mean_status = BELOW if any(c[2] == BELOW for c in got) else REACHED
+                mean_status = AT_MOST if any(c[2] == AT_MOST for c in got) else REACHED
                 worst = max(got, key=lambda c: c[1])
-            out_rows.append(_iso_row(name, key[0], "mean", "", "", t, mean, mean_status))
+            out_rows.append({**_iso_row(name, key[0], "mean", "", "", t, mean, mean_status),
+                             "reached": len(got) - len(missing), "of": len(got)})
             out_rows.append(_iso_row(name, key[0], "worst", scenes[worst[0]], worst[0], t, worst[1], worst[2]))
     return {"targets": [{"metric": t.metric, "value": t.value, "label": t.label,
                          "higher_is_better": t.higher_is_better} for t in targets],
@@ -214,11 +218,12 @@ def _iso_row(series, method, over, scene, group, t: IsoTarget, x, status) -> dic
 
 
 def cell(row: dict) -> str:
-    """'0.123', '<=0.060' (reached at the fewest rays swept) or '-' (not reached)."""
+    """'0.123', '<=0.060' (reached by those rays: an upper bound) or '-' (not reached); a mean that is
+    not reached says how many groups reach it ('- (4/6)')."""
     x = row["rays_per_pixel"]
     if x is None:
-        return "-"
-    return f"<={x:.3f}" if row["status"] == BELOW else f"{x:.3f}"
+        return f"- ({row['reached']}/{row['of']})" if row.get("of", 0) > 1 else "-"
+    return f"<={x:.3f}" if row["status"] == AT_MOST else f"{x:.3f}"
 
 
 def format_iso(iso: dict) -> str:
@@ -228,7 +233,8 @@ def format_iso(iso: dict) -> str:
           for r in iso["rows"]}
     head = ["series"] + [f"{lab} {w}" for _, _, lab in targets for w in ("mean", "worst")]
     lines = ["Rays per display pixel to reach each target (mean over scenes; worst scene beside it; "
-             "- : not reached in the swept budgets; <= : reached at the fewest rays swept):", "",
+             "- : not reached in the swept budgets, (k/n): k of n scenes reach it; <= : reached by those "
+             "rays, maybe with fewer):", "",
              "| " + " | ".join(head) + " |", "|" + " --- |" * len(head)]
     for s in iso["series"]:
         cells = [s]
@@ -252,6 +258,6 @@ def iso_csv(iso: dict) -> bytes:
     w = csv.DictWriter(buf, fieldnames=ISO_COLUMNS, lineterminator="\n")
     w.writeheader()
     for r in iso["rows"]:
-        w.writerow({k: ("" if r[k] is None else r[k]) for k in ISO_COLUMNS})
+        w.writerow({k: ("" if r.get(k) is None else r[k]) for k in ISO_COLUMNS})
     return buf.getvalue().encode()
 

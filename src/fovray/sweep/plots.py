@@ -74,7 +74,8 @@ def iso_png(iso: dict, header: dict) -> bytes:
         ax.xaxis.set_major_formatter(_plain_formatter())
         ax.xaxis.set_minor_formatter(_plain_formatter())
         ax.set_xlabel("rays per display pixel (primary rays / 2 W H)")
-        ax.set_ylabel(m.upper() if m != "jod" else "FovVideoVDP (JOD)")
+        ax.set_ylabel({"jod": "FovVideoVDP (JOD)", "psnr": "PSNR, whole frame (dB)",
+                       "psnr_fovea": "PSNR, fovea (dB)"}.get(m, m.upper()))
         ax.grid(True, which="both", alpha=0.3)
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=8)

@@ -255,7 +255,8 @@ def run_sweep(target, settings, *, gaze=None, fixate=None, frames: int = 10, war
     `target`: a Renderer (in-process only), a RendererSpec, or a list of them (several scenes).
     `gaze` / `fixate` are as for Renderer.render, the same for every setting; `gaze` may also be a
     list of such gazes, `fixate` a list of points, one per target. The renderer's own foveation
-    (lens, inset) is kept; ratio, alpha and blur come from each setting. `metrics`: a subset of
+    (lens; inset, map, shape and filter unless the setting has a method) is kept; ratio, alpha and
+    blur come from each setting. The iso-quality table is `iso_table(result, targets)`. `metrics`: a subset of
     psnr, ssim, flip, jod (None: every installed one). `scenes`: Scenes already loaded here, by
     spec scene name (the in-process run reuses them).
     """
