@@ -385,7 +385,8 @@ def _add_bench_parser(sub) -> None:
 
 
 def _add_sweep_parser(sub) -> None:
-    s = sub.add_parser("sweep", help="ratio x alpha grid: time and quality against full resolution (CSV, JSON, plots)")
+    s = sub.add_parser("sweep", help="(method x) ratio x alpha grid: time and quality against full resolution "
+                                      "(CSV, JSON, plots, iso-quality)")
     add_frame_arguments(s, SWEEP_FOVEATION)  # its `scene`: a comma-separated list, 'builtin' the built-in room
     s.add_argument("--ratios", default="0.5,0.25,0.1", help="comma-separated ratios (default 0.5,0.25,0.1)")
     s.add_argument("--alphas", help="comma-separated alphas >= 1 or 'mar' (default 1,2,4; with --methods mar)")

@@ -52,6 +52,8 @@ def _png(fig) -> bytes:
 def iso_png(iso: dict, header: dict) -> bytes:
     """Each target's metric against rays per display pixel: a line per series (the mean over the
     scenes at each budget, the scenes themselves thin), the targets dotted."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
     metrics = list(dict.fromkeys(t["metric"] for t in iso["targets"]))
     fig = _figure(5.5 * len(metrics), 4.5)
     axes = fig.subplots(1, len(metrics), squeeze=False)[0]
@@ -71,8 +73,9 @@ def iso_png(iso: dict, header: dict) -> bytes:
             if t["metric"] == m:
                 ax.axhline(t["value"], color="grey", lw=0.8, ls=":")
         ax.set_xscale("log")
-        ax.xaxis.set_major_formatter(_plain_formatter())
-        ax.xaxis.set_minor_formatter(_plain_formatter())
+        ax.xaxis.set_major_locator(LogLocator(base=10.0, subs=(1.0, 2.0, 3.0, 5.0)))
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+        ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel("rays per display pixel (primary rays / 2 W H)")
         ax.set_ylabel({"jod": "FovVideoVDP (JOD)", "psnr": "PSNR, whole frame (dB)",
                        "psnr_fovea": "PSNR, fovea (dB)"}.get(m, m.upper()))
@@ -83,12 +86,6 @@ def iso_png(iso: dict, header: dict) -> bytes:
                  f"{header['display']['per_eye'][1]}, {header['device']} (thin: each scene; bold: their mean)",
                  fontsize=10)
     return _png(fig)
-
-
-def _plain_formatter():
-    from matplotlib.ticker import FuncFormatter
-
-    return FuncFormatter(lambda v, _: f"{v:g}")
 
 
 def plot_pngs(result: dict) -> list[tuple[str, bytes]]:
