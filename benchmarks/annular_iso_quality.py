@@ -8,6 +8,8 @@ PSNRs. Prints a Markdown table; --json writes every row.
 Methods: KFR (classic map, no inset, display-aspect buffer), annular (display aspect), annular +
 shaped (isotropic), and the shaped annulus with each filter; `--baseline SRC` also runs another
 checkout's default (e.g. the code before the annular map) at its own ratios, in a subprocess.
+`fovray sweep --methods kfr,classic,annular,shaped,... --metrics psnr,jod` measures the same methods
+within one checkout with FovVideoVDP too, and writes their iso-quality table (iso.csv, iso.json).
 """
 
 from __future__ import annotations
