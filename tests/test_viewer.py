@@ -283,19 +283,14 @@ def test_gaze_trace_loads_interpolates_loops_and_round_trips(tmp_path):
     assert back.times.tolist() == [0.0, 0.5] and back.at(0.25)[0].tolist() == pytest.approx([0.2, 0.3])
 
 
-@pytest.mark.parametrize("text, match", [
-    ("0,0.1,0.5,0.2\n", "4 columns: allowed 3"),
-    ("0,0.1,0.5,0.2,nan\n", "not finite"),
-    ("0,0.1,0.5,0.2,0.5\n0,0.1,0.5,0.2,0.5\n", "does not increase"),
-    ("0,1.5,0.5,0.2,0.5\n", "off the display"),
-    ("0,0.1,0.5,0.2,0.5\nnope,1,1,1,1\n", "line 2"),
-    ("time,xl\n", "has no samples"),
-])
-def test_bad_gaze_traces_name_the_line(tmp_path, text, match):
+def test_the_viewer_reads_traces_through_the_motion_reader(tmp_path):
+    """read_trace's own errors are tested in test_motion; the viewer shows them and takes 't,x,y' too."""
     p = tmp_path / "t.csv"
-    p.write_text(text)
-    with pytest.raises(FovrayError, match=match):
+    p.write_text("0,0.1,0.5,0.2,0.5\nnope,1,1,1,1\n")
+    with pytest.raises(FovrayError, match="line 2: 'nope' is not a number"):
         GazeTrace.load(p)
+    p.write_text("t,x,y\n0,0.25,0.5\n1,0.75,0.5\n")
+    assert GazeTrace.load(p).at(0.5).tolist() == pytest.approx([[0.5, 0.5], [0.5, 0.5]])
 
 
 # ---------------------------------------------------------------------------------------------
