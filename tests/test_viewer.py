@@ -290,7 +290,7 @@ def test_the_viewer_reads_traces_through_the_motion_reader(tmp_path):
     with pytest.raises(FovrayError, match="line 2: 'nope' is not a number"):
         GazeTrace.load(p)
     p.write_text("t,x,y\n0,0.25,0.5\n1,0.75,0.5\n")
-    assert GazeTrace.load(p).at(0.5).tolist() == pytest.approx([[0.5, 0.5], [0.5, 0.5]])
+    assert GazeTrace.load(p).at(0.5).ravel().tolist() == pytest.approx([0.5, 0.5, 0.5, 0.5])
 
 
 # ---------------------------------------------------------------------------------------------
