@@ -1,19 +1,22 @@
 """A ray budget, not a buffer ratio: the log-polar buffer's size and shape from the primary rays a
 frame may trace (inset + buffer), and the texel shape that suits the periphery.
 
-`ratio` = primary rays per frame / display pixels. The buffer that meets it is solved for the
-gaze at the display's centre, where the inset is whole and largest: buffers are allocated once,
-and any other gaze traces fewer rays (more of the buffer falls off the display).
+`ratio` = primary rays per frame / the full-resolution frame's primary rays: the display's pixels,
+less those in a headset's hidden area (which no frame traces). The buffer that meets it is solved
+for the gaze at the display's centre, where the inset is whole and largest: buffers are allocated
+once, and any other gaze traces fewer rays (more of the buffer falls off the display).
 """
 
 from __future__ import annotations
 
 import functools
+import hashlib
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import FovrayError
 from .inset import INSET_MARGIN, OVERLAP_PX, annulus_radius, inset_first_column, inset_radius
 from .logpolar import TWO_PI, log_max_radius, texel_spacing
 
@@ -54,11 +57,76 @@ def eye_layout(w: int, h: int, L: float, alpha: float, annular: bool, inset: boo
     return 0.0, r, c0
 
 
+class HiddenArea:
+    """The eyes' hidden-area masks, (eyes, H, W) bool, True where the lens shows nothing (the
+    kernels' `hidden`, one eye per block of W columns): equal and hashed by content, so that the
+    plans solved for them are cached like any other."""
+
+    __slots__ = ("masks", "_key")
+
+    def __init__(self, masks):
+        m = np.array(masks, dtype=bool, copy=True)
+        if m.ndim == 2:
+            m = m[None]
+        if m.ndim != 3 or 0 in m.shape:
+            raise FovrayError(f"hidden-area masks of shape {m.shape} are not usable: allowed (eyes, H, W)")
+        m.flags.writeable = False
+        self.masks = m
+        self._key = (m.shape, hashlib.sha1(np.packbits(m).tobytes()).hexdigest())
+
+    @classmethod
+    def from_display(cls, mask, width: int) -> "HiddenArea":
+        """From the (H, 2W) mask of both eyes side by side (left eye on the left)."""
+        m = np.asarray(mask)
+        return cls(np.stack([m[:, i * width:(i + 1) * width] for i in range(m.shape[1] // width)]))
+
+    @property
+    def eyes(self) -> int:
+        return self.masks.shape[0]
+
+    @property
+    def visible_pixels(self) -> int:
+        """Pixels the lens shows, all eyes: the full-resolution frame's primary rays."""
+        return int(self.masks.size - np.count_nonzero(self.masks))
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, HiddenArea) and self._key == other._key
+
+    def __hash__(self) -> int:
+        return hash(self._key)
+
+
+def visible_at(hidden: np.ndarray, x, y) -> np.ndarray:
+    """Is display point (x, y) outside the hidden area? The pixel under it, clamped to the display
+    (numpy twin of render/texels.py's visible_at; hidden: one eye's (H, W) mask)."""
+    H, W = hidden.shape
+    ix = np.clip(np.floor(x).astype(np.int64), 0, W - 1)
+    iy = np.clip(np.floor(y).astype(np.int64), 0, H - 1)
+    return ~hidden[iy, ix]
+
+
+def visible_near(hidden: np.ndarray, x, y, r) -> np.ndarray:
+    """Does a visible pixel lie within about r of (x, y): the point or one of the eight around it
+    at radius r (numpy twin of render/texels.py's visible_near)."""
+    x, y, r = np.broadcast_arrays(np.asarray(x, np.float64), np.asarray(y, np.float64), np.asarray(r, np.float64))
+    out = visible_at(hidden, x, y)
+    for k in range(8):
+        rest = ~out
+        if not rest.any():
+            break
+        a = 0.25 * math.pi * k
+        out[rest] = visible_at(hidden, x[rest] + r[rest] * math.cos(a), y[rest] + r[rest] * math.sin(a))
+    return out
+
+
 def traced_rays(width: int, height: int, w: int, h: int, L: float, alpha: float, gaze,
-                log_r0: float = 0.0, inset_r: float = 0.0, c0: int = 0, reach: float = 2.0) -> int:
+                log_r0: float = 0.0, inset_r: float = 0.0, c0: int = 0, reach: float = 2.0,
+                hidden: np.ndarray | None = None) -> int:
     """Primary rays one eye traces, by the kernels' own rules (texels.py): buffer texels from column
     c0 on whose display point, grown by `reach` texel spacings + 1 px (2 for bilinear, 3 for the
-    4 x 4 filters), touches the display; inset pixels within inset_r + INSET_MARGIN of the gaze."""
+    4 x 4 filters), touches the display; inset pixels within inset_r + INSET_MARGIN of the gaze.
+    hidden: the eye's (H, W) hidden-area mask, or None: then a buffer texel is traced only where a
+    visible pixel lies within that margin (visible_near), an inset pixel only where it is visible."""
     u = np.arange(c0, w) + 0.5
     n = 0
     if u.size:
@@ -68,13 +136,21 @@ def traced_rays(width: int, height: int, w: int, h: int, L: float, alpha: float,
         theta = TWO_PI * (np.arange(h) + 0.5) / h
         x = gaze[0] + np.cos(theta)[:, None] * r
         y = gaze[1] + np.sin(theta)[:, None] * r
-        n = int(np.count_nonzero((x > -m) & (x < width + m) & (y > -m) & (y < height + m)))
+        on = (x > -m) & (x < width + m) & (y > -m) & (y < height + m)
+        if hidden is None:
+            n = int(np.count_nonzero(on))
+        else:
+            rows, cols = np.nonzero(on)
+            n = int(np.count_nonzero(visible_near(hidden, x[rows, cols], y[rows, cols], m[cols])))
     if inset_r > 0:
         rr = inset_r + INSET_MARGIN
         xs = np.arange(max(0, math.floor(gaze[0] - rr)), min(width, math.ceil(gaze[0] + rr) + 1)) + 0.5
         ys = np.arange(max(0, math.floor(gaze[1] - rr)), min(height, math.ceil(gaze[1] + rr) + 1)) + 0.5
         d2 = (xs[None, :] - gaze[0]) ** 2 + (ys[:, None] - gaze[1]) ** 2
-        n += int(np.count_nonzero(d2 < rr * rr))
+        inside = d2 < rr * rr
+        if hidden is not None:
+            inside &= visible_at(hidden, xs[None, :], ys[:, None])
+        n += int(np.count_nonzero(inside))
     return n
 
 
@@ -82,19 +158,33 @@ def traced_rays(width: int, height: int, w: int, h: int, L: float, alpha: float,
 class BufferChoice:
     w: int
     h: int
-    rays: int  # primary rays per eye with the gaze at the display's centre
+    rays: int  # primary rays per eye with the gaze at the display's centre (the eyes' mean, rounded)
+    eye_rays: tuple[int, ...] = ()  # each eye's, where a hidden area makes them differ
 
 
 @functools.lru_cache(maxsize=64)
 def solve_buffer(width: int, height: int, ratio: float, shape: str, alpha: float, annular: bool,
-                 inset: bool, reach: float = 2.0) -> BufferChoice:
-    """The buffer whose frame traces ratio * W * H primary rays per eye (gaze at the centre):
-    the w (bisection over integers) whose count is nearest the budget, h following from the shape:
-    the display's aspect, or `isotropic_aspect` with the r0 that (w, h) gives (a fixed point, a
-    few iterations). Off by at most about one column's rays from the budget, where reachable."""
+                 inset: bool, reach: float = 2.0, hidden: HiddenArea | None = None) -> BufferChoice:
+    """The buffer whose frame traces ratio x the full-resolution frame's primary rays per eye (gaze
+    at the centre): the w (bisection over integers) whose count is nearest the budget, h following
+    from the shape: the display's aspect, or `isotropic_aspect` with the r0 that (w, h) gives (a
+    fixed point, a few iterations). Off by at most about one column's rays from the budget, where
+    reachable. hidden: the eyes' hidden area, or None: the full frame traces W * H rays per eye,
+    with it only the visible pixels, and the count (each eye's, by its mask, averaged over the
+    eyes: their masks are usually mirror images but need not be) skips what the kernels skip."""
     gaze = (0.5 * width, 0.5 * height)
     L = log_max_radius(width, height, gaze)
-    budget = ratio * width * height
+    masks = [None] if hidden is None else list(hidden.masks)
+    if hidden is not None and hidden.masks.shape[1:] != (height, width):
+        raise FovrayError(f"hidden-area masks of shape {hidden.masks.shape[1:]} are not usable: "
+                          f"allowed the display's ({height}, {width})")
+    budget = ratio * (width * height if hidden is None else hidden.visible_pixels / hidden.eyes)
+
+    def count(w: int, h: int, l0: float, r_in: float, c0: int) -> tuple[int, ...]:
+        return tuple(traced_rays(width, height, w, h, L, alpha, gaze, l0, r_in, c0, reach, m) for m in masks)
+
+    def mean(counts: tuple[int, ...]) -> float:
+        return sum(counts) / len(counts)
 
     def shaped(w: int) -> tuple[int, tuple[float, float, int]]:
         if shape == "display":
@@ -111,9 +201,9 @@ def solve_buffer(width: int, height: int, ratio: float, shape: str, alpha: float
         return h, lay
 
     @functools.cache
-    def rays(w: int) -> tuple[int, int]:
-        h, (l0, r_in, c0) = shaped(w)
-        return h, traced_rays(width, height, w, h, L, alpha, gaze, l0, r_in, c0, reach)
+    def rays(w: int) -> tuple[int, float]:
+        h, lay = shaped(w)
+        return h, mean(count(w, h, *lay))
 
     lo, hi = 2, 2
     while hi < 16384 and rays(hi)[1] < budget:
@@ -125,9 +215,11 @@ def solve_buffer(width: int, height: int, ratio: float, shape: str, alpha: float
     h, _ = rays(best)
 
     @functools.cache
-    def rays_h(hh: int) -> int:
-        l0, r_in, c0 = eye_layout(best, hh, L, alpha, annular, inset)
-        return traced_rays(width, height, best, hh, L, alpha, gaze, l0, r_in, c0, reach)
+    def counts_h(hh: int) -> tuple[int, ...]:
+        return count(best, hh, *eye_layout(best, hh, L, alpha, annular, inset))
+
+    def rays_h(hh: int) -> float:
+        return mean(counts_h(hh))
 
     # a step of w moves the count by about a column and h with it: trim h by up to 8 rows (the
     # count grows with h: bisect for the rows that bracket the budget)
@@ -140,4 +232,5 @@ def solve_buffer(width: int, height: int, ratio: float, shape: str, alpha: float
         mid = (lo + hi) // 2
         lo, hi = (mid, hi) if rays_h(mid) < budget else (lo, mid)
     h = min((lo, hi), key=lambda hh: (abs(rays_h(hh) - budget), abs(hh - h)))
-    return BufferChoice(best, h, rays_h(h))
+    c = counts_h(h)
+    return BufferChoice(best, h, round(mean(c)), c if hidden is not None else ())

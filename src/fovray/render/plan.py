@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from ..errors import FovrayError
 from ..foveation import (OVERLAP_PX, SHAPES, AcuityFit, annulus_capacity, check_alpha, check_ratio, eye_layout,
                          filter_id, fit_alpha_for_buffer, inset_capacity, inset_side, lens_coefficients, solve_buffer)
+from ..foveation.budget import HiddenArea
 
 FOVEA_DEG = 5.0  # the periphery blur starts outside this visual angle from the gaze
 MODE_CARTESIAN, MODE_LOGPOLAR = 0, 1  # the kernels' MODE_* constants
@@ -24,8 +25,9 @@ class Foveation:
     acuity model, a gentle periphery blur against aliasing, and no lens warp (headset runtimes
     apply their own).
 
-    ratio: the ray budget, primary rays per frame over display pixels (inset + buffer, gaze at
-    the display's centre); the buffer's size follows from it. buffer=(w, h) fixes the shape instead.
+    ratio: the ray budget, primary rays per frame (inset + buffer, gaze at the display's centre)
+    over the full-resolution frame's: the display's pixels, less a headset's hidden area, which
+    no frame traces; the buffer's size follows from it. buffer=(w, h) fixes the shape instead.
     inset: near the gaze one ray per display pixel (the full-resolution image there). With the
     annular map (the default) the log-polar buffer covers only r0 <= r <= exp(L), r0 where its
     innermost column is as dense as the display, and the inverse pass blends inset and buffer
@@ -97,8 +99,9 @@ class FoveationPlan:
     spp: int = 1  # samples per pixel (stratified, box-filtered): the ground truth for clips
     annular: bool = False  # the buffer covers r0 <= r <= exp(L) only
     filter: int = 0  # inverse pass reconstruction (foveation.FILTERS)
-    budget: float | None = None  # requested rays / display pixels (None: an explicit buffer)
+    budget: float | None = None  # requested rays / full_rays (None: an explicit buffer)
     planned_rays: int = 0  # primary rays per eye with the gaze at the display's centre (budget plans)
+    full_rays: int = 0  # the full-resolution frame's primary rays, both eyes: the visible pixels
 
     @property
     def linear_out(self) -> bool:
@@ -107,14 +110,20 @@ class FoveationPlan:
 
     @classmethod
     def make(cls, f: Foveation, width: int, height: int, vfov_deg: float, fused: bool = False, taa: bool = False,
-             spp: int = 1, intrinsics=None) -> "FoveationPlan":
+             spp: int = 1, intrinsics=None, hidden: HiddenArea | None = None) -> "FoveationPlan":
         """intrinsics: the (left) eye's pinhole.Intrinsics where they are not a centred frustum of
-        vfov_deg (a headset): the MAR fit then uses each pixel's real angle, about the optical axis."""
+        vfov_deg (a headset): the MAR fit then uses each pixel's real angle, about the optical axis.
+        hidden: both eyes' hidden area (foveation.HiddenArea), which the budget and the ray count
+        leave out as the kernels do; None: every display pixel counts."""
         f.validate()
+        if hidden is not None and not (isinstance(hidden, HiddenArea) and hidden.masks.shape == (2, height, width)):
+            raise FovrayError(f"hidden area {hidden!r:.60} is not usable: allowed None or a HiddenArea of two "
+                              f"{width} x {height} masks")
         k1, k2 = lens_coefficients(f.lens)
+        full = 2 * width * height if hidden is None else hidden.visible_pixels
         if not f.enabled:
             return cls(width, height, float(vfov_deg), MODE_CARTESIAN, width, height, 1.0, None, 0.0, k1, k2,
-                       0.0, 0, 0, bool(fused), taa=bool(taa), spp=int(spp))
+                       0.0, 0, 0, bool(fused), taa=bool(taa), spp=int(spp), full_rays=full)
         annular, inset = f.annular, f.inset
         centre = (0.5 * width, 0.5 * height)
         mar_fit, planned = None, 0
@@ -123,7 +132,7 @@ class FoveationPlan:
         if f.buffer is not None:
             cols, rows = f.buffer
         else:
-            b = solve_buffer(width, height, float(f.ratio), f.shape, alpha, annular, inset, reach)
+            b = solve_buffer(width, height, float(f.ratio), f.shape, alpha, annular, inset, reach, hidden)
             cols, rows, planned = b.w, b.h, b.rays
         if f.alpha == "mar":
             # alpha for this shape, then (with a budget) the shape for that alpha, once
@@ -133,7 +142,7 @@ class FoveationPlan:
                                            intrinsics=intrinsics)
             alpha = mar_fit.alpha
             if f.buffer is None and alpha != 1.0:
-                b = solve_buffer(width, height, float(f.ratio), f.shape, alpha, annular, inset, reach)
+                b = solve_buffer(width, height, float(f.ratio), f.shape, alpha, annular, inset, reach, hidden)
                 cols, rows, planned = b.w, b.h, b.rays
         if annular:
             cap, fill_cols = annulus_capacity(width, height, cols, rows, alpha), 0
@@ -145,7 +154,8 @@ class FoveationPlan:
             cap, fill_cols, side = 0.0, 0, 0
         return cls(width, height, float(vfov_deg), MODE_LOGPOLAR, cols, rows, alpha, mar_fit, float(f.blur), k1, k2,
                    cap, fill_cols, side, bool(fused), taa=bool(taa), spp=int(spp), annular=annular and cap > 0, filter=filter_id(f.filter),
-                   budget=float(f.ratio) if f.buffer is None else None, planned_rays=planned)
+                   budget=float(f.ratio) if f.buffer is None else None, planned_rays=planned,
+                   full_rays=full)
 
     @property
     def logpolar(self) -> bool:

@@ -24,6 +24,7 @@ from .. import __version__
 from ..camera import DEFAULT_IPD, Eye, HeadPose, headset_eyes, stereo_eyes
 from ..errors import FovrayError
 from ..foveation import check_gaze, log_max_radius
+from ..foveation.budget import HiddenArea
 from ..scene import Scene
 from . import aovs, inset
 from .device import select_device
@@ -93,6 +94,8 @@ class Renderer:
         if not isinstance(hidden_area, bool):
             raise FovrayError(f"hidden_area {hidden_area!r} is not usable: allowed True or False")
         self._hidden_np = self._hidden_mask() if hidden_area else None
+        # hashed once: the plan's ray budget counts what the kernels skip
+        self._hidden_area = None if self._hidden_np is None else HiddenArea.from_display(self._hidden_np, self._width)
         ambient = number(ambient, "ambient", 0.0, 1e6)
         if not (isinstance(background, (tuple, list)) and len(background) == 3):
             raise FovrayError(f"background {background!r} is not usable: allowed three finite numbers >= 0")
@@ -212,7 +215,7 @@ class Renderer:
     def _configure(self) -> None:
         k = self._make_eyes(self._head or _ANY_HEAD)[0].k if self.headset is not None else None
         self.plan = FoveationPlan.make(self._foveation, self._width, self._height, self._vfov, self.launch.fused,
-                                       self._taa, self._spp, intrinsics=k)
+                                       self._taa, self._spp, intrinsics=k, hidden=self._hidden_area)
         self.graph = FrameGraph([cls() for cls in self._pass_classes], self.plan, self._device, self._buffers)
         self._buffers = self.graph.buffers
         self.ctx = Context(self.plan, self._buffers, self.eye_params, self.dscene, self.launch, self._device)
@@ -450,7 +453,14 @@ class Renderer:
             "buffer_ratio": p.ratio if f.enabled else 1.0,
             "requested_ratio": f.ratio if f.enabled and f.buffer is None else None,
             "budget": p.budget,
+            # what `budget` is a fraction of: the full-resolution frame's primary rays, the display
+            # pixels less the hidden area's (equal to the display's pixels without a hidden area)
+            "budget_of": "full_frame_rays",
+            "full_frame_rays": p.full_rays,
+            "budget_rays": p.budget * p.full_rays if p.budget is not None and f.enabled else None,
+            "planned_rays": 2 * p.planned_rays if p.budget is not None and f.enabled else None,
             "rays_per_display_pixel": frame.rays["primary"] / (2 * p.width * p.height),
+            "rays_over_full_frame": frame.rays["primary"] / p.full_rays,
             "map": ("annular" if p.annular else "classic") if f.enabled else None,
             "shape": f.shape if f.enabled and f.buffer is None else None,
             "filter": f.filter if f.enabled else None,
