@@ -3,6 +3,8 @@ between the eyes; the hidden area is never traced and black; the gaze defaults t
 
 from __future__ import annotations
 
+import dataclasses
+
 import math
 
 import numpy as np
@@ -71,8 +73,10 @@ CORNER = (((0.0, 0.0), (0.5, 0.0), (0.0, 0.5)),)
 @pytest.mark.parametrize("fov", [Foveation(enabled=False), Foveation(ratio=0.5, alpha=1.0, inset=False)])
 def test_hidden_pixels_are_never_traced_and_are_black(fov):
     scene = _marker_scene(0.0, 0.0)
-    hidden = renderer(scene, None, None, preset=_headset(CORNER), foveation=fov)
     plain = renderer(scene, None, None, preset=_headset(), foveation=fov)
+    if fov.enabled:  # the same buffer: a ray budget's would shrink with the hidden area (test_budget_hidden)
+        fov = dataclasses.replace(fov, buffer=(plain.plan.cols, plain.plan.rows))
+    hidden = renderer(scene, None, None, preset=_headset(CORNER), foveation=fov)
     fh, fp = hidden.render(), plain.render()
     ys, xs = np.mgrid[0:64, 0:80]
     corner = (xs + 0.5) / 80 + (ys + 0.5) / 64 < 0.5
