@@ -1,6 +1,7 @@
 """The ray budget with a headset's hidden area: `ratio` is a fraction of the full-resolution frame's
-primary rays (the visible pixels), and the planner counts what the kernels trace, hidden pixels
-skipped. Without a hidden area the buffers are those solved before the hidden area counted."""
+primary rays (the visible pixels), planned for each eye's lens centre (the default gaze), and the
+planner counts what the kernels trace, hidden pixels skipped. Without a hidden area the buffers are
+those solved before the hidden area counted."""
 
 from __future__ import annotations
 
@@ -53,7 +54,8 @@ def test_the_plan_counts_what_the_kernels_trace_with_a_hidden_area(quest3, fov):
     W, H = r.width, r.height
     masks = eye_masks(r)
     with r.settings(foveation=fov):
-        f = r.render(gaze=(0.5, 0.5))
+        f = r.render()  # the default gaze: each eye's lens centre, which the plan is for
+        assert [tuple(g) for g in f.gaze_px] == [tuple(e.centre_px) for e in f.eyes]
         p = r.plan
         traced = f.rays["primary"]
         # both eyes, inset + buffer: the planner's count (each eye by its own mask)
@@ -78,8 +80,9 @@ def test_ratio_traces_that_fraction_of_the_full_frames_rays(quest3, full_rays, f
     r = quest3
     assert full_rays == 2 * r.width * r.height - r.hidden_pixels
     with r.settings(foveation=fov):
-        f = r.render(gaze=(0.5, 0.5))
+        f = r.render()
         side = f.sidecar()["foveation"]
+        centre = r.render(gaze=(0.5, 0.5)).rays["primary"]
     traced = f.rays["primary"]
     print(f"{_label(fov)}: {traced} rays, {traced / full_rays:.4f} of the full frame's {full_rays}")
     assert traced / full_rays == pytest.approx(fov.ratio, rel=0.04)
@@ -89,14 +92,15 @@ def test_ratio_traces_that_fraction_of_the_full_frames_rays(quest3, full_rays, f
     assert side["rays_over_full_frame"] == pytest.approx(traced / full_rays)
     assert side["rays_per_display_pixel"] == pytest.approx(traced / (2 * r.width * r.height))
     assert abs(side["planned_rays"] - traced) <= r.plan.rows
+    assert centre > traced  # nearer the display's centre more of the buffer lands on the display
 
 
 def test_methods_trace_the_same_rays_at_equal_ratio(quest3):
     counts = {}
     for m in ("classic", "annular", "shaped"):
         with quest3.settings(foveation=Foveation(ratio=0.25, **METHODS[m])):
-            counts[m] = quest3.render(gaze=(0.5, 0.5)).rays["primary"]
-    assert max(counts.values()) / min(counts.values()) < 1.06, counts
+            counts[m] = quest3.render().rays["primary"]
+    assert max(counts.values()) / min(counts.values()) < 1.03, counts
 
 
 # The buffers solved before the hidden area counted (main at 595303f), which must not move without one.

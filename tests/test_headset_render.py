@@ -4,7 +4,6 @@ between the eyes; the hidden area is never traced and black; the gaze defaults t
 from __future__ import annotations
 
 import dataclasses
-
 import math
 
 import numpy as np

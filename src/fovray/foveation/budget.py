@@ -158,30 +158,37 @@ def traced_rays(width: int, height: int, w: int, h: int, L: float, alpha: float,
 class BufferChoice:
     w: int
     h: int
-    rays: int  # primary rays per eye with the gaze at the display's centre (the eyes' mean, rounded)
+    rays: int  # primary rays per eye at the planned gaze (the eyes' mean, rounded)
     eye_rays: tuple[int, ...] = ()  # each eye's, where a hidden area makes them differ
 
 
 @functools.lru_cache(maxsize=64)
 def solve_buffer(width: int, height: int, ratio: float, shape: str, alpha: float, annular: bool,
-                 inset: bool, reach: float = 2.0, hidden: HiddenArea | None = None) -> BufferChoice:
+                 inset: bool, reach: float = 2.0, hidden: HiddenArea | None = None,
+                 gazes: tuple[tuple[float, float], ...] | None = None) -> BufferChoice:
     """The buffer whose frame traces ratio x the full-resolution frame's primary rays per eye (gaze
     at the centre): the w (bisection over integers) whose count is nearest the budget, h following
     from the shape: the display's aspect, or `isotropic_aspect` with the r0 that (w, h) gives (a
     fixed point, a few iterations). Off by at most about one column's rays from the budget, where
     reachable. hidden: the eyes' hidden area, or None: the full frame traces W * H rays per eye,
     with it only the visible pixels, and the count (each eye's, by its mask, averaged over the
-    eyes: their masks are usually mirror images but need not be) skips what the kernels skip."""
-    gaze = (0.5 * width, 0.5 * height)
-    L = log_max_radius(width, height, gaze)
+    eyes: their masks are usually mirror images but need not be) skips what the kernels skip.
+    gazes: each eye's gaze (px) to plan for instead of the display's centre (the shape follows the
+    first eye's L)."""
     masks = [None] if hidden is None else list(hidden.masks)
+    gazes = tuple(tuple(map(float, g)) for g in gazes) if gazes else ((0.5 * width, 0.5 * height),) * len(masks)
+    if len(gazes) != len(masks):
+        raise FovrayError(f"gazes {gazes!r} are not usable: allowed one (x, y) per eye ({len(masks)})")
+    Ls = [log_max_radius(width, height, g) for g in gazes]
+    L = Ls[0]
     if hidden is not None and hidden.masks.shape[1:] != (height, width):
         raise FovrayError(f"hidden-area masks of shape {hidden.masks.shape[1:]} are not usable: "
                           f"allowed the display's ({height}, {width})")
     budget = ratio * (width * height if hidden is None else hidden.visible_pixels / hidden.eyes)
 
-    def count(w: int, h: int, l0: float, r_in: float, c0: int) -> tuple[int, ...]:
-        return tuple(traced_rays(width, height, w, h, L, alpha, gaze, l0, r_in, c0, reach, m) for m in masks)
+    def count(w: int, h: int) -> tuple[int, ...]:
+        return tuple(traced_rays(width, height, w, h, Li, alpha, g, *eye_layout(w, h, Li, alpha, annular, inset), reach, m)
+                     for m, g, Li in zip(masks, gazes, Ls))
 
     def mean(counts: tuple[int, ...]) -> float:
         return sum(counts) / len(counts)
@@ -202,8 +209,8 @@ def solve_buffer(width: int, height: int, ratio: float, shape: str, alpha: float
 
     @functools.cache
     def rays(w: int) -> tuple[int, float]:
-        h, lay = shaped(w)
-        return h, mean(count(w, h, *lay))
+        h, _ = shaped(w)
+        return h, mean(count(w, h))
 
     lo, hi = 2, 2
     while hi < 16384 and rays(hi)[1] < budget:
@@ -216,7 +223,7 @@ def solve_buffer(width: int, height: int, ratio: float, shape: str, alpha: float
 
     @functools.cache
     def counts_h(hh: int) -> tuple[int, ...]:
-        return count(best, hh, *eye_layout(best, hh, L, alpha, annular, inset))
+        return count(best, hh)
 
     def rays_h(hh: int) -> float:
         return mean(counts_h(hh))

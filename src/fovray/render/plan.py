@@ -25,9 +25,11 @@ class Foveation:
     acuity model, a gentle periphery blur against aliasing, and no lens warp (headset runtimes
     apply their own).
 
-    ratio: the ray budget, primary rays per frame (inset + buffer, gaze at the display's centre)
-    over the full-resolution frame's: the display's pixels, less a headset's hidden area, which
-    no frame traces; the buffer's size follows from it. buffer=(w, h) fixes the shape instead.
+    ratio: the ray budget, primary rays per frame (inset + buffer) over the full-resolution
+    frame's; the buffer's size follows from it. Planned for the gaze at the display's centre,
+    where a frame traces the most; with a headset's hidden area, which no frame traces, the full
+    frame is the visible pixels and the plan is for each eye's lens centre (the default gaze,
+    which the hidden area surrounds). buffer=(w, h) fixes the shape instead.
     inset: near the gaze one ray per display pixel (the full-resolution image there). With the
     annular map (the default) the log-polar buffer covers only r0 <= r <= exp(L), r0 where its
     innermost column is as dense as the display, and the inverse pass blends inset and buffer
@@ -100,7 +102,7 @@ class FoveationPlan:
     annular: bool = False  # the buffer covers r0 <= r <= exp(L) only
     filter: int = 0  # inverse pass reconstruction (foveation.FILTERS)
     budget: float | None = None  # requested rays / full_rays (None: an explicit buffer)
-    planned_rays: int = 0  # primary rays per eye with the gaze at the display's centre (budget plans)
+    planned_rays: int = 0  # primary rays per eye (the eyes' mean) at the planned gaze (budget plans)
     full_rays: int = 0  # the full-resolution frame's primary rays, both eyes: the visible pixels
 
     @property
@@ -110,11 +112,12 @@ class FoveationPlan:
 
     @classmethod
     def make(cls, f: Foveation, width: int, height: int, vfov_deg: float, fused: bool = False, taa: bool = False,
-             spp: int = 1, intrinsics=None, hidden: HiddenArea | None = None) -> "FoveationPlan":
+             spp: int = 1, intrinsics=None, hidden: HiddenArea | None = None, gazes=None) -> "FoveationPlan":
         """intrinsics: the (left) eye's pinhole.Intrinsics where they are not a centred frustum of
         vfov_deg (a headset): the MAR fit then uses each pixel's real angle, about the optical axis.
         hidden: both eyes' hidden area (foveation.HiddenArea), which the budget and the ray count
-        leave out as the kernels do; None: every display pixel counts."""
+        leave out as the kernels do; None: every display pixel counts. gazes: each eye's gaze (px)
+        the budget is planned for, None: the display's centre."""
         f.validate()
         if hidden is not None and not (isinstance(hidden, HiddenArea) and hidden.masks.shape == (2, height, width)):
             raise FovrayError(f"hidden area {hidden!r:.60} is not usable: allowed None or a HiddenArea of two "
@@ -127,12 +130,13 @@ class FoveationPlan:
         annular, inset = f.annular, f.inset
         centre = (0.5 * width, 0.5 * height)
         mar_fit, planned = None, 0
+        gazes = None if gazes is None else tuple((float(x), float(y)) for x, y in gazes)
         reach = 2.0 if filter_id(f.filter) == 0 else 3.0  # texel spacings the inverse pass's taps reach
         alpha = 1.0 if f.alpha == "mar" else float(f.alpha)
         if f.buffer is not None:
             cols, rows = f.buffer
         else:
-            b = solve_buffer(width, height, float(f.ratio), f.shape, alpha, annular, inset, reach, hidden)
+            b = solve_buffer(width, height, float(f.ratio), f.shape, alpha, annular, inset, reach, hidden, gazes)
             cols, rows, planned = b.w, b.h, b.rays
         if f.alpha == "mar":
             # alpha for this shape, then (with a budget) the shape for that alpha, once
@@ -142,7 +146,7 @@ class FoveationPlan:
                                            intrinsics=intrinsics)
             alpha = mar_fit.alpha
             if f.buffer is None and alpha != 1.0:
-                b = solve_buffer(width, height, float(f.ratio), f.shape, alpha, annular, inset, reach, hidden)
+                b = solve_buffer(width, height, float(f.ratio), f.shape, alpha, annular, inset, reach, hidden, gazes)
                 cols, rows, planned = b.w, b.h, b.rays
         if annular:
             cap, fill_cols = annulus_capacity(width, height, cols, rows, alpha), 0

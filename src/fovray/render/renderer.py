@@ -213,9 +213,13 @@ class Renderer:
         self._history = False
 
     def _configure(self) -> None:
-        k = self._make_eyes(self._head or _ANY_HEAD)[0].k if self.headset is not None else None
+        eyes = self._make_eyes(self._head or _ANY_HEAD)
+        k = eyes[0].k if self.headset is not None else None
+        # with a hidden area the budget is the full frame's visible pixels, planned at the gaze a
+        # headset frame defaults to (each eye's lens centre, which the hidden area surrounds)
+        gazes = None if self._hidden_area is None else tuple(e.centre_px for e in eyes)
         self.plan = FoveationPlan.make(self._foveation, self._width, self._height, self._vfov, self.launch.fused,
-                                       self._taa, self._spp, intrinsics=k, hidden=self._hidden_area)
+                                       self._taa, self._spp, intrinsics=k, hidden=self._hidden_area, gazes=gazes)
         self.graph = FrameGraph([cls() for cls in self._pass_classes], self.plan, self._device, self._buffers)
         self._buffers = self.graph.buffers
         self.ctx = Context(self.plan, self._buffers, self.eye_params, self.dscene, self.launch, self._device)
