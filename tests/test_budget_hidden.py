@@ -12,7 +12,7 @@ import warp as wp
 from fovray.errors import FovrayError
 from fovray.foveation import (INSET_MARGIN, buffer_to_display, log_max_radius, solve_buffer, texel_spacing,
                               traced_rays)
-from fovray.foveation.budget import HiddenArea, visible_at, visible_near
+from fovray.foveation.budget import HiddenArea, clear_radius, visible_at, visible_near
 from fovray.headset import hidden_area_mask
 from fovray.pipeline import Foveation, Renderer
 from fovray.render.plan import FoveationPlan
@@ -167,6 +167,19 @@ def test_a_hidden_half_is_skipped_where_no_margin_reaches_past_it():
     px, py = np.meshgrid(np.arange(W) + 0.5, np.arange(H) + 0.5)
     inside = (px - g[0]) ** 2 + (py - g[1]) ** 2 < (8.0 + INSET_MARGIN) ** 2
     assert traced_rays(W, H, 2, 2, L, 1.0, g, 0.0, 8.0, 2, hidden=m) == np.count_nonzero(inside & (px >= W / 2))
+
+
+def test_the_clear_radius_shortcut_counts_the_same(quest3):
+    W, H = quest3.width, quest3.height
+    for m, e in zip(eye_masks(quest3), quest3.eyes_for()):
+        g = e.centre_px
+        cr = clear_radius(m, g)
+        ys, xs = np.nonzero(m)
+        assert 0 < cr <= np.min(np.hypot(xs + 0.5 - g[0], ys + 0.5 - g[1]))
+        L = log_max_radius(W, H, g)
+        for w, h, a, l0, c0 in ((40, 120, 1.0, np.log(12.0), 0), (60, 64, 2.0, 0.0, 9), (25, 300, 1.0, np.log(30.0), 0)):
+            args = (W, H, w, h, L, a, g, l0, 6.0, c0, 2.0, m)
+            assert traced_rays(*args) == traced_rays(*args, clear_r=0.0) == traced_rays(*args, clear_r=cr)
 
 
 @wp.kernel

@@ -100,9 +100,11 @@ def visible_at(hidden: np.ndarray, x, y) -> np.ndarray:
     """Is display point (x, y) outside the hidden area? The pixel under it, clamped to the display
     (numpy twin of render/texels.py's visible_at; hidden: one eye's (H, W) mask)."""
     H, W = hidden.shape
-    ix = np.clip(np.floor(x).astype(np.int64), 0, W - 1)
-    iy = np.clip(np.floor(y).astype(np.int64), 0, H - 1)
-    return ~hidden[iy, ix]
+    # clamping before truncation is the kernel's floor-then-clamp: both give 0 below 0
+    ix = np.clip(x, 0, W - 1).astype(np.intp)
+    iy = np.clip(y, 0, H - 1).astype(np.intp)
+    iy *= W
+    return ~np.take(hidden.ravel(), iy + ix)
 
 
 def visible_near(hidden: np.ndarray, x, y, r) -> np.ndarray:
@@ -110,25 +112,50 @@ def visible_near(hidden: np.ndarray, x, y, r) -> np.ndarray:
     at radius r (numpy twin of render/texels.py's visible_near)."""
     x, y, r = np.broadcast_arrays(np.asarray(x, np.float64), np.asarray(y, np.float64), np.asarray(r, np.float64))
     out = visible_at(hidden, x, y)
-    for k in range(8):
-        rest = ~out
-        if not rest.any():
-            break
-        a = 0.25 * math.pi * k
-        out[rest] = visible_at(hidden, x[rest] + r[rest] * math.cos(a), y[rest] + r[rest] * math.sin(a))
+    rest = np.flatnonzero(~out)  # only points in a hidden pixel look around (few)
+    out.ravel()[rest] = _visible_around(hidden, x.ravel()[rest], y.ravel()[rest], r.ravel()[rest])
     return out
+
+
+def _visible_around(hidden: np.ndarray, x, y, r) -> np.ndarray:
+    """Is one of the eight points at radius r around (x, y) (flat arrays) visible?"""
+    near = np.zeros(np.shape(x), dtype=bool)
+    for k in range(8):
+        a = 0.25 * math.pi * k
+        near |= visible_at(hidden, x + r * math.cos(a), y + r * math.sin(a))
+    return near
+
+
+def clear_radius(hidden: np.ndarray, gaze) -> float:
+    """The distance from the gaze to the nearest hidden pixel or display edge: a display point
+    nearer the gaze lies in a visible pixel of the display."""
+    H, W = hidden.shape
+    edge = min(gaze[0], W - gaze[0], gaze[1], H - gaze[1])
+    iy, ix = np.nonzero(hidden)
+    if ix.size == 0:
+        return max(0.0, edge)
+    dx = np.maximum(np.maximum(ix - gaze[0], gaze[0] - (ix + 1)), 0.0)  # to the pixel's square
+    dy = np.maximum(np.maximum(iy - gaze[1], gaze[1] - (iy + 1)), 0.0)
+    return max(0.0, min(edge, float(np.sqrt(np.min(dx * dx + dy * dy)))))
 
 
 def traced_rays(width: int, height: int, w: int, h: int, L: float, alpha: float, gaze,
                 log_r0: float = 0.0, inset_r: float = 0.0, c0: int = 0, reach: float = 2.0,
-                hidden: np.ndarray | None = None) -> int:
+                hidden: np.ndarray | None = None, clear_r: float | None = None) -> int:
     """Primary rays one eye traces, by the kernels' own rules (texels.py): buffer texels from column
     c0 on whose display point, grown by `reach` texel spacings + 1 px (2 for bilinear, 3 for the
     4 x 4 filters), touches the display; inset pixels within inset_r + INSET_MARGIN of the gaze.
     hidden: the eye's (H, W) hidden-area mask, or None: then a buffer texel is traced only where a
-    visible pixel lies within that margin (visible_near), an inset pixel only where it is visible."""
+    visible pixel lies within that margin (visible_near), an inset pixel only where it is visible.
+    clear_r: `clear_radius(hidden, gaze)` where the caller has it (columns inside it are whole)."""
     u = np.arange(c0, w) + 0.5
     n = 0
+    if u.size and hidden is not None:
+        # columns whose circle lies inside the clear radius are traced whole: count them by rows
+        r = np.exp(log_r0 + (L - log_r0) * (u / w) ** (1.0 / alpha))
+        clear_r = clear_radius(hidden, gaze) if clear_r is None else clear_r
+        k = int(np.searchsorted(r, clear_r - 1e-6))  # r grows with the column
+        n, u = k * h, u[k:]
     if u.size:
         r = np.exp(log_r0 + (L - log_r0) * (u / w) ** (1.0 / alpha))
         radial, angular = texel_spacing(u, w, h, L, alpha, log_r0)
@@ -139,9 +166,11 @@ def traced_rays(width: int, height: int, w: int, h: int, L: float, alpha: float,
         on = (x > -m) & (x < width + m) & (y > -m) & (y < height + m)
         if hidden is None:
             n = int(np.count_nonzero(on))
-        else:
-            rows, cols = np.nonzero(on)
-            n = int(np.count_nonzero(visible_near(hidden, x[rows, cols], y[rows, cols], m[cols])))
+        else:  # visible_near, looking around only from the (few) points in a hidden pixel
+            vis = visible_at(hidden, x, y)
+            n += int(np.count_nonzero(on & vis))
+            rows, cols = np.nonzero(on & ~vis)
+            n += int(np.count_nonzero(_visible_around(hidden, x[rows, cols], y[rows, cols], m[cols])))
     if inset_r > 0:
         rr = inset_r + INSET_MARGIN
         xs = np.arange(max(0, math.floor(gaze[0] - rr)), min(width, math.ceil(gaze[0] + rr) + 1)) + 0.5
@@ -186,9 +215,11 @@ def solve_buffer(width: int, height: int, ratio: float, shape: str, alpha: float
                           f"allowed the display's ({height}, {width})")
     budget = ratio * (width * height if hidden is None else hidden.visible_pixels / hidden.eyes)
 
+    clear = [None if m is None else clear_radius(m, g) for m, g in zip(masks, gazes)]
+
     def count(w: int, h: int) -> tuple[int, ...]:
-        return tuple(traced_rays(width, height, w, h, Li, alpha, g, *eye_layout(w, h, Li, alpha, annular, inset), reach, m)
-                     for m, g, Li in zip(masks, gazes, Ls))
+        return tuple(traced_rays(width, height, w, h, Li, alpha, g, *eye_layout(w, h, Li, alpha, annular, inset), reach,
+                                 m, cr) for m, g, Li, cr in zip(masks, gazes, Ls, clear))
 
     def mean(counts: tuple[int, ...]) -> float:
         return sum(counts) / len(counts)
