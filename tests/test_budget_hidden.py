@@ -177,7 +177,8 @@ def test_the_clear_radius_shortcut_counts_the_same(quest3):
         ys, xs = np.nonzero(m)
         assert 0 < cr <= np.min(np.hypot(xs + 0.5 - g[0], ys + 0.5 - g[1]))
         L = log_max_radius(W, H, g)
-        for w, h, a, l0, c0 in ((40, 120, 1.0, np.log(12.0), 0), (60, 64, 2.0, 0.0, 9), (25, 300, 1.0, np.log(30.0), 0)):
+        layouts = ((40, 120, 1.0, np.log(12.0), 0), (60, 64, 2.0, 0.0, 9), (25, 300, 1.0, np.log(30.0), 0))
+        for w, h, a, l0, c0 in layouts:
             args = (W, H, w, h, L, a, g, l0, 6.0, c0, 2.0, m)
             assert traced_rays(*args) == traced_rays(*args, clear_r=0.0) == traced_rays(*args, clear_r=cr)
 
