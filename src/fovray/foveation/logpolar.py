@@ -40,7 +40,7 @@ def buffer_size(width: int, height: int, ratio: float) -> tuple[int, int]:
 def check_ratio(ratio: float) -> None:
     if not (isinstance(ratio, (int, float)) and not isinstance(ratio, bool) and math.isfinite(ratio)
             and 0.0 < ratio <= 1.0):
-        raise FovrayError(f"ratio {ratio!r} is out of range: allowed 0 < ratio <= 1 (primary rays over display pixels)")
+        raise FovrayError(f"ratio {ratio!r} is out of range: allowed 0 < ratio <= 1 (primary rays over the full frame's)")
 
 
 def check_alpha(alpha: float) -> None:

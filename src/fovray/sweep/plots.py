@@ -111,7 +111,7 @@ def plot_pngs(result: dict) -> list[tuple[str, bytes]]:
         ticks = ratios + ([1.0] if upto_full and 1.0 not in ratios else [])
         ax.set_xticks(ticks, [f"{t:g}" for t in ticks])
         ax.minorticks_off()
-        ax.set_xlabel("ratio (ray budget: primary rays / display pixels)")
+        ax.set_xlabel("ratio (ray budget: primary rays / the full frame's)")
 
     # quality vs ratio
     fig = figure(10, 7.5)

@@ -146,7 +146,7 @@ def _against_ratio(result, key, ylabel, title) -> bytes:
     if ticks:
         ax.set_xticks(ticks, [f"{t:g}" for t in ticks])
         ax.minorticks_off()
-    ax.set_xlabel("ratio (log-polar texels / display pixels)")
+    ax.set_xlabel("ratio (ray budget: primary rays / the full frame's)")
     ax.set_ylabel(ylabel)
     ax.set_title(title, fontsize=9)
     ax.grid(alpha=0.3)
