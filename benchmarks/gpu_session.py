@@ -7,6 +7,7 @@ A: (i) the defaults (gpu_batch.py defaults), (ii) the kernel variants (gpu_batch
 B: (iv) Nsight Compute on the trace and shade kernels at ratio 0.1, (v) the scaling curves
    (scaling.py display, triangles), then ncu at full resolution, gpu_probe.py, BVH builders.
 ALL: A, then B up to the scaling curves, in one call. Q: the defaults at the presets alone.
+S: the defaults, ncu at ratio 0.1, the variants, the display-size curve (a short lease).
 Every step writes its results under OUT_DIR as it goes (at most 8 files per group: what the
 device tool brings back), and its output into OUT_DIR/session_<group>.log. A step that
 overruns its limit (or what is left of SECONDS, default 570) is stopped and the next one starts.
@@ -114,9 +115,12 @@ B = [lambda: ncu("r0.1", "0.1"),
 # ALL: one call in priority order, for a lease that may allow only one (at most 8 files come back:
 # the log, three JSON of A, two ncu CSV, two scaling JSON; ncu full, probe and bvh are B's).
 Q = [lambda: step("(i) defaults, quick", [py, batch, scenes, str(out / "gpu_batch_quick.json"), "quick"], 600)]
-groups = {"A": A, "B": B, "ALL": A + B[:3], "Q": Q}
+# S: a short lease (what is left of a session's device time): the defaults, then what Nsight shows
+# of the sparse trace, then the kernel variants and the display-size curve
+S = [A[0], A[1], B[0], A[2], B[1]]
+groups = {"A": A, "B": B, "ALL": A + B[:3], "Q": Q, "S": S}
 if group not in groups:
-    sys.exit(f"group {group!r} is unknown: allowed A, B, ALL, Q")
+    sys.exit(f"group {group!r} is unknown: allowed A, B, ALL, Q, S")
 for s in groups[group]:
     s()
 say(f"# done at {time.strftime('%H:%M:%S')}")
