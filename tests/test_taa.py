@@ -142,3 +142,28 @@ def test_a_profiled_supersampled_frame_times_all_its_samples():
 def test_bad_taa_settings_are_refused_naming_the_field(kw):
     with pytest.raises(FovrayError, match=f"TaaSettings.{next(iter(kw))} .* is not usable: allowed"):
         TaaSettings(**kw)
+
+
+def _texel_depth(r, head):
+    return r.render(head=head).aov("depth")[..., 0]
+
+
+def test_jitter_fades_at_the_edge_when_the_image_moves_and_stays_when_still():
+    """Where the image moves at the display's edge TAA keeps no history there, so the samples
+    there are not jittered (jitter nothing averages is flicker); near the gaze, and everywhere
+    on a still view, they are."""
+    s = _wall_scene(textured=False)
+    plain = renderer(s, 48, 32, foveation=Foveation(enabled=False))
+    turning = renderer(s, 48, 32, foveation=Foveation(enabled=False), taa=True)
+    still = renderer(s, 48, 32, foveation=Foveation(enabled=False), taa=True)
+    for k in range(3):  # 4 deg a frame: many pixels at the edge
+        moving = _texel_depth(turning, _head(yaw_deg=4.0 * k))
+        resting = _texel_depth(still, _head())
+    ref_moving, ref_still = _texel_depth(plain, _head(yaw_deg=8.0)), _texel_depth(plain, _head())
+    y, x = np.mgrid[0:32, 0:96] + 0.5
+    r = np.hypot(x % 48 - 24.0, y - 16.0)  # from each eye's gaze, the display's centre
+    edge, centre = r > 25.0, r < 6.0  # beyond half the width (+ a jitter), and near the gaze
+    assert edge.sum() >= 40
+    np.testing.assert_allclose(moving[edge], ref_moving[edge], rtol=1e-5)  # unjittered at the edge
+    assert not np.allclose(moving[centre], ref_moving[centre], rtol=1e-6)  # jittered near the gaze
+    assert not np.allclose(resting[edge], ref_still[edge], rtol=1e-6)  # jittered everywhere when still

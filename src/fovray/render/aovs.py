@@ -10,7 +10,7 @@ from ..foveation import wp_display_to_annulus
 from .graph import Context
 from .inverse import display_source, resolve_args, resolve_linear
 from .structs import GBUFFER_FIELDS, MAT_MISS, MAT_SKIPPED, MODE_LOGPOLAR, EyeParams, GBuffer, Target, gbuffer_of
-from .texels import copy_texel, in_inset, inset_pixel_of
+from .texels import copy_texel, in_inset, inset_pixel_of, jitter_at
 
 
 @wp.func
@@ -18,8 +18,9 @@ def nearest_texel(mode: int, e: EyeParams, x: float, y: float, cols: int, rows: 
     t = wp.vec2(x, y)
     if mode == MODE_LOGPOLAR:
         t = wp_display_to_annulus(x, y, e.bw, e.bh, e.L, e.log_r0, e.alpha, e.gaze)
-    i = wp.clamp(int(wp.floor(t[0] - e.jitter[0])), 0, cols - 1)
-    j = int(wp.floor(t[1] - e.jitter[1]))
+    jit = jitter_at(e, wp.vec2(x, y))
+    i = wp.clamp(int(wp.floor(t[0] - jit[0])), 0, cols - 1)
+    j = int(wp.floor(t[1] - jit[1]))
     if mode == MODE_LOGPOLAR:
         j = (j % rows + rows) % rows
     else:

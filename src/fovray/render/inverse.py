@@ -11,7 +11,7 @@ import warp as wp
 from ..foveation import wp_display_to_annulus, wp_filter_weights, wp_lens_source
 from .graph import DISPLAY, Context, Pass, Reflection, Resource
 from .structs import MODE_CARTESIAN, OPAQUE, EyeParams, TexelWalk
-from .texels import in_inset, visible_at
+from .texels import in_inset, jitter_at, visible_at
 
 
 @wp.struct
@@ -103,8 +103,9 @@ def sample_filtered(src: wp.array2d(dtype=wp.vec3), eye: int, cols: int, rows: i
 def buffer_color(a: ResolveArgs, e: EyeParams, eye: int, q: wp.vec2):
     """The log-polar buffer's colour at undistorted display point q."""
     t = wp_display_to_annulus(q[0], q[1], e.bw, e.bh, e.L, e.log_r0, e.alpha, e.gaze)
-    tx = t[0] - 0.5 - e.jitter[0]  # texel i holds the sample at i + 0.5 + jitter
-    ty = t[1] - 0.5 - e.jitter[1]
+    j = jitter_at(e, q)
+    tx = t[0] - 0.5 - j[0]  # texel i holds the sample at i + 0.5 + jitter
+    ty = t[1] - 0.5 - j[1]
     if a.filter == 0:
         return sample_bilinear(a.color, eye, a.cols, a.rows, tx, ty, 1)
     return sample_filtered(a.color, eye, a.cols, a.rows, tx, ty, a.filter)
@@ -131,7 +132,8 @@ def display_color(a: ResolveArgs, row: int, c: int):
         if direct:
             rgb = a.color[row, c]
         else:
-            rgb = sample_bilinear(a.color, eye, a.cols, a.rows, q[0] - 0.5 - e.jitter[0], q[1] - 0.5 - e.jitter[1], 0)
+            jit = jitter_at(e, q)
+            rgb = sample_bilinear(a.color, eye, a.cols, a.rows, q[0] - 0.5 - jit[0], q[1] - 0.5 - jit[1], 0)
     elif in_inset(e, q):
         side = a.inset_color.shape[0]
         if direct:
@@ -139,8 +141,9 @@ def display_color(a: ResolveArgs, row: int, c: int):
             j = wp.clamp(x - e.inset_x0, 0, side - 1)
             rgb = a.inset_color[i, eye * side + j]
         else:
-            rgb = sample_bilinear(a.inset_color, eye, side, side, q[0] - 0.5 - e.jitter[0] - float(e.inset_x0),
-                                  q[1] - 0.5 - e.jitter[1] - float(e.inset_y0), 0)
+            jit = jitter_at(e, q)
+            rgb = sample_bilinear(a.inset_color, eye, side, side, q[0] - 0.5 - jit[0] - float(e.inset_x0),
+                                  q[1] - 0.5 - jit[1] - float(e.inset_y0), 0)
         if e.overlap > 0.0:  # the annulus's band: towards the buffer, smoothly, as r reaches inset_r
             d = q - e.gaze
             s = (wp.sqrt(wp.dot(d, d)) - (e.inset_r - e.overlap)) / e.overlap

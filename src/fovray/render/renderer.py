@@ -25,6 +25,7 @@ from ..camera import DEFAULT_IPD, Eye, HeadPose, headset_eyes, stereo_eyes
 from ..errors import FovrayError
 from ..foveation import check_gaze, log_max_radius
 from ..foveation.budget import HiddenArea
+from ..pinhole import project, world_directions
 from ..scene import Scene
 from . import aovs, inset
 from .device import select_device
@@ -114,6 +115,7 @@ class Renderer:
         self.taa_settings = taa_settings or TaaSettings()
         self._jitters = jitter_sequence(16)
         self._last_gaze = None  # the previous frame's gaze (px, per eye): a jump is a saccade
+        self._last_eyes = None  # and its eyes: how far the image moved
         self._device = select_device(device, notice)
         self.is_cuda = self._device.startswith("cuda")
         self.use_graph = bool(use_graph) and self.is_cuda
@@ -317,7 +319,8 @@ class Renderer:
             out.append((gx * W, gy * H))
         return out
 
-    def _fill_params(self, eyes: list[Eye], gaze_px, Ls, insets, jitter=(0.0, 0.0), history: bool = False) -> None:
+    def _fill_params(self, eyes: list[Eye], gaze_px, Ls, insets, jitter=(0.0, 0.0), history: bool = False,
+                     fade: float = 0.0) -> None:
         slot, copied = self._slots[self.frame_index % 2]
         if copied is not None:
             wp.synchronize_event(copied)  # the copy that last read this slot is done
@@ -339,7 +342,7 @@ class Renderer:
             h["extra_reach"] = p.extra_reach
             h["inset_x0"] = math.floor(g[0]) - side // 2
             h["inset_y0"] = math.floor(g[1]) - side // 2
-            h["jitter"], h["history"] = jitter, int(history)
+            h["jitter"], h["history"], h["jitter_fade"] = jitter, int(history), fade
         wp.copy(self.eye_params, slot)
         if copied is not None:
             wp.record_event(copied)
@@ -363,19 +366,35 @@ class Renderer:
                 else:
                     self.graph.execute(self.ctx)
         else:
-            jitter, history = (0.0, 0.0), False
+            jitter, history, fade = (0.0, 0.0), False, 0.0
             if self._taa:
                 if self.taa_settings.jitter:
                     jitter = tuple(self._jitters[self.frame_index % len(self._jitters)])
                 history = self._history and not self._saccade(eyes, gaze_px)
+                if history and self._last_eyes is not None and self.taa_settings.motion_px > 0.0:
+                    fade = min(self._edge_motion_px(eyes, gaze_px) / self.taa_settings.motion_px, 1.0)
                 wp.copy(self.eyes_prev, self.eye_params)  # last frame's eyes, before this frame's land
                 self.ctx.scratch["parity"] = self.frame_index % 2
-            self._fill_params(eyes, gaze_px, Ls, insets, jitter, history)
+            self._fill_params(eyes, gaze_px, Ls, insets, jitter, history, fade)
+            self._last_eyes = eyes
             self._launch(profile, timings)
             self._history = self._taa
         self._last_gaze = [tuple(g) for g in gaze_px]
         self.frame_index += 1
         return Frame(self, self.frame_index, eyes, gaze_px, Ls, insets, timings)
+
+    def _edge_motion_px(self, eyes: list[Eye], gaze_px) -> float:
+        """How far the image moved since last frame at half the display's width from the gaze (the
+        mean over eight far points and both eyes): where TAA's history fades (TaaSettings.motion_px)."""
+        a = np.arange(8) * (np.pi / 4)
+        moved = []
+        for e, p, g in zip(eyes, self._last_eyes, gaze_px):
+            x = np.clip(g[0] + 0.5 * self._width * np.cos(a), 0.5, self._width - 0.5)
+            y = np.clip(g[1] + 0.5 * self._width * np.sin(a), 0.5, self._height - 0.5)
+            far = e.position + 1e4 * world_directions(x, y, e.k, e.forward, e.right, e.up)
+            px, py, _ = project(far, p.k, p.position, p.forward, p.right, p.up)
+            moved.append(np.nan_to_num(np.hypot(px - x, py - y), nan=1e9))
+        return float(np.mean(moved))
 
     def _saccade(self, eyes: list[Eye], gaze_px) -> bool:
         """A gaze jump above the threshold: the log-polar grid's centre moved, the history is stale."""

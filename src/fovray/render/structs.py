@@ -52,6 +52,7 @@ class EyeParams:
     inset_y0: int
     inset_c0: int  # first buffer column traced; the columns before it are filled from the inset
     jitter: wp.vec2  # this frame's sample offset within a texel (and inset pixel), in texels: [-0.5, 0.5)
+    jitter_fade: float  # how much of the jitter is gone at the display's edge (texels.jitter_at)
     history: int  # 1: the temporal history is usable this frame; 0: reset (first frame, saccade)
     log_r0: float  # ln r0 of the annular map: the buffer covers r0 <= r <= exp(L) (0: the classic map)
     overlap: float  # px inside inset_r where inset and buffer are blended (0: none, the classic map)

@@ -11,14 +11,28 @@ from .structs import EyeParams, GBuffer, TexelWalk
 
 
 @wp.func
+def jitter_at(e: EyeParams, p: wp.vec2):
+    """This frame's jitter for a sample near display point p. It fades from the gaze to the
+    display's edge as far as TAA's history does there (the image moving at the edge: TaaSettings.
+    motion_px): jitter that no history averages is flicker."""
+    ecc = wp.clamp(wp.length(p - e.gaze) / (0.5 * e.width), 0.0, 1.0)
+    return e.jitter * (1.0 - ecc * e.jitter_fade)
+
+
+@wp.func
 def raygen_cartesian(col: int, row: int, e: EyeParams):
-    return wp.vec2(float(col) + 0.5 + e.jitter[0], float(row) + 0.5 + e.jitter[1])
+    p = wp.vec2(float(col) + 0.5, float(row) + 0.5)
+    return p + jitter_at(e, p)
 
 
 @wp.func
 def raygen_logpolar(col: int, row: int, e: EyeParams):
-    return wp_annulus_to_display(float(col) + 0.5 + e.jitter[0], float(row) + 0.5 + e.jitter[1], e.bw, e.bh, e.L,
-                                 e.log_r0, e.inv_alpha, e.gaze)
+    p = wp_annulus_to_display(float(col) + 0.5, float(row) + 0.5, e.bw, e.bh, e.L, e.log_r0, e.inv_alpha, e.gaze)
+    if e.jitter[0] == 0.0 and e.jitter[1] == 0.0:
+        return p
+    j = jitter_at(e, p)
+    return wp_annulus_to_display(float(col) + 0.5 + j[0], float(row) + 0.5 + j[1], e.bw, e.bh, e.L, e.log_r0,
+                                 e.inv_alpha, e.gaze)
 
 
 @wp.func
@@ -113,7 +127,8 @@ def launch_texel(tid: int, walk: TexelWalk, gb: GBuffer, inset: GBuffer):
 @wp.func
 def inset_point(e: EyeParams, row: int, col: int):
     """Inset texel (row, col) of one eye -> the centre of the display pixel it holds."""
-    return wp.vec2(float(e.inset_x0 + col) + 0.5 + e.jitter[0], float(e.inset_y0 + row) + 0.5 + e.jitter[1])
+    p = wp.vec2(float(e.inset_x0 + col) + 0.5, float(e.inset_y0 + row) + 0.5)
+    return p + jitter_at(e, p)
 
 
 @wp.func
