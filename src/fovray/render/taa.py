@@ -8,7 +8,8 @@ another surface (depth rejection: disocclusion) and is clipped to the current 3x
 in YCoCg (variance clipping: no ghosting). This frame's weight grows from the gaze to the
 display's edge, where a still image gains most from history; where the image moves it grows to
 1 there, since a moving, blurred periphery loses more to history's lag than it gains
-(BENCHMARKS.md, "TAA's weights"); the fovea keeps its history in motion. A saccade moves the log-polar grid's centre: the renderer
+(BENCHMARKS.md, "TAA's weights"); the fovea keeps its history in motion. The jitter fades with
+the history (texels.jitter_at): jitter that no history averages is flicker. A saccade moves the log-polar grid's centre: the renderer
 resets the history then.
 """
 
@@ -33,7 +34,7 @@ from .texels import eye_ray, in_inset, inset_pixel_of
 class TaaSettings:
     current_fovea: float = 0.25  # weight of this frame at the gaze (less history: stays sharp)
     current_periphery: float = 0.08  # at half the display's width from the gaze and beyond, still
-    motion_px: float = 2.0  # there, this frame's weight reaches 1 where the image moved this many pixels (0: off)
+    motion_px: float = 2.0  # there, this frame's weight reaches 1 (and the jitter 0) where the image moved this far (0: off)
     gamma: float = 1.25  # variance clip: history within mean +- gamma sigma of the neighbourhood
     depth_tolerance: float = 0.05  # relative: history from a surface this much nearer/farther is rejected
     saccade_deg: float = 2.0  # a gaze jump larger than this resets the history
