@@ -9,8 +9,8 @@ in YCoCg (variance clipping: no ghosting). This frame's weight grows from the ga
 display's edge, where a still image gains most from history; where the image moves it grows to
 1 there, since a moving, blurred periphery loses more to history's lag than it gains
 (BENCHMARKS.md, "TAA's weights"); the fovea keeps its history in motion. The jitter fades with
-the history (texels.jitter_at): jitter that no history averages is flicker. A saccade moves the log-polar grid's centre: the renderer
-resets the history then.
+the history (texels.jitter_at): jitter that no history averages is flicker. A saccade moves the
+log-polar grid's centre: the renderer resets the history then.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from .graph import DISPLAY, Context, Pass, Reflection, Resource
 from .inverse import display_source, pack_rgba8
 from .settings import number
 from .structs import MODE_LOGPOLAR, EyeParams, GBuffer, gbuffer_of
-from .texels import eye_ray, in_inset, inset_pixel_of
+from .texels import edge_eccentricity, eye_ray, in_inset, inset_pixel_of
 
 
 @dataclass(frozen=True)
@@ -172,7 +172,7 @@ def temporal_aa(a: TaaArgs, out: wp.array2d(dtype=wp.uint32)):
                 hi = mean + a.gamma * sigma
                 hy = wp.vec3(wp.clamp(hy[0], lo[0], hi[0]), wp.clamp(hy[1], lo[1], hi[1]), wp.clamp(hy[2], lo[2], hi[2]))
                 h = from_ycocg(hy)
-                ecc = wp.clamp(wp.length(q - e.gaze) / (0.5 * e.width), 0.0, 1.0)
+                ecc = edge_eccentricity(e, q)
                 moved = wp.length(wp.vec2(pp[0] - float(x) - 0.5, pp[1] - float(row) - 0.5))
                 w_edge = a.w_periphery + (1.0 - a.w_periphery) * wp.min(moved * a.inv_motion_px, 1.0)
                 w = a.w_fovea + (w_edge - a.w_fovea) * ecc

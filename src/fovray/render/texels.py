@@ -11,12 +11,18 @@ from .structs import EyeParams, GBuffer, TexelWalk
 
 
 @wp.func
+def edge_eccentricity(e: EyeParams, p: wp.vec2):
+    """0 at the gaze, 1 at half the display's width from it and beyond: where TAA's blend weight
+    and the jitter's fade ramp, which must agree."""
+    return wp.clamp(wp.length(p - e.gaze) / (0.5 * e.width), 0.0, 1.0)
+
+
+@wp.func
 def jitter_at(e: EyeParams, p: wp.vec2):
     """This frame's jitter for a sample near display point p. It fades from the gaze to the
     display's edge as far as TAA's history does there (the image moving at the edge: TaaSettings.
     motion_px): jitter that no history averages is flicker."""
-    ecc = wp.clamp(wp.length(p - e.gaze) / (0.5 * e.width), 0.0, 1.0)
-    return e.jitter * (1.0 - ecc * e.jitter_fade)
+    return e.jitter * (1.0 - edge_eccentricity(e, p) * e.jitter_fade)
 
 
 @wp.func
