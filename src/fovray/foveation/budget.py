@@ -4,7 +4,9 @@ frame may trace (inset + buffer), and the texel shape that suits the periphery.
 `ratio` = primary rays per frame / the full-resolution frame's primary rays: the display's pixels,
 less those in a headset's hidden area (which no frame traces). The buffer that meets it is solved
 for the gaze at the display's centre, where the inset is whole and largest: buffers are allocated
-once, and any other gaze traces fewer rays (more of the buffer falls off the display).
+once, and any other gaze traces fewer rays (more of the buffer falls off the display). With a
+hidden area it is solved for each eye's lens centre (the default gaze, which the hidden area
+surrounds); a gaze nearer the display's centre then traces somewhat more.
 """
 
 from __future__ import annotations
@@ -145,19 +147,19 @@ def traced_rays(width: int, height: int, w: int, h: int, L: float, alpha: float,
     """Primary rays one eye traces, by the kernels' own rules (texels.py): buffer texels from column
     c0 on whose display point, grown by `reach` texel spacings + 1 px (2 for bilinear, 3 for the
     4 x 4 filters), touches the display; inset pixels within inset_r + INSET_MARGIN of the gaze.
-    hidden: the eye's (H, W) hidden-area mask, or None: then a buffer texel is traced only where a
-    visible pixel lies within that margin (visible_near), an inset pixel only where it is visible.
-    clear_r: `clear_radius(hidden, gaze)` where the caller has it (columns inside it are whole)."""
+    hidden: the eye's (H, W) hidden-area mask (None: every pixel is visible); with it a buffer
+    texel is traced only where a visible pixel lies within that margin (visible_near), an inset
+    pixel only where it is visible. clear_r: `clear_radius(hidden, gaze)` where the caller has it
+    (columns inside it are whole)."""
     u = np.arange(c0, w) + 0.5
+    r = np.exp(log_r0 + (L - log_r0) * (u / w) ** (1.0 / alpha))
     n = 0
     if u.size and hidden is not None:
         # columns whose circle lies inside the clear radius are traced whole: count them by rows
-        r = np.exp(log_r0 + (L - log_r0) * (u / w) ** (1.0 / alpha))
         clear_r = clear_radius(hidden, gaze) if clear_r is None else clear_r
         k = int(np.searchsorted(r, clear_r - 1e-6))  # r grows with the column
-        n, u = k * h, u[k:]
+        n, u, r = k * h, u[k:], r[k:]
     if u.size:
-        r = np.exp(log_r0 + (L - log_r0) * (u / w) ** (1.0 / alpha))
         radial, angular = texel_spacing(u, w, h, L, alpha, log_r0)
         m = reach * np.maximum(radial, angular) + 1.0
         theta = TWO_PI * (np.arange(h) + 0.5) / h
