@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..motion.gaze import GazeTrace as MotionGazeTrace
 from ..motion.gaze import read_trace, trace_csv
 from ..outputs import write_atomic
 
@@ -58,24 +59,16 @@ class GazeFilter:
         return self.value.copy()
 
 
-class GazeTrace:
+class GazeTrace(MotionGazeTrace):
     """A recorded gaze trace (CSV rows `time, xl, yl, xr, yr` or `time, x, y`; seconds; gaze normalised
-    0..1 per eye, y down) as the viewer replays it: linear between samples, looping at its end."""
-
-    def __init__(self, times, gaze, path: str | None = None):
-        self.times = np.asarray(times, dtype=np.float64)
-        self.gaze = np.asarray(gaze, dtype=np.float64).reshape(-1, 2, 2)
-        self.path = path
+    0..1 per eye, y down) as the viewer replays it: linear between samples, looping at its end
+    (motion.GazeTrace holds its ends: a clip has a length, the viewer runs on)."""
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "GazeTrace":
         """The one reader of gaze traces (motion.read_trace: 't,x,y' or 't,xl,yl,xr,yr'), replayed looping."""
         tr = read_trace(path)
         return cls(tr.times, tr.gaze, tr.path)
-
-    @property
-    def duration(self) -> float:
-        return float(self.times[-1] - self.times[0])
 
     def at(self, t: float) -> np.ndarray:
         """(2, 2) gaze at t seconds after the trace's first sample, looping at its end."""
