@@ -11,7 +11,7 @@ defaults (alpha from MAR, blur 1, the inset) at ratios 0.25 (the default) and 0.
   table), Quest 3 with TAA on (its pass's cost); Quest 2 and Index on the living room; where the renderer still counts rays by default, the Quest 3
   frame with the counters on as well (what a user's frame cost before they became lazy).
 - variants: shading fused into the trace launch or not x CUDA register caps (occupancy against
-  spills), then the inset and fused-frame identity checks;
+  spills) x the two eyes' rays for a texel in neighbouring threads (pair_eyes) at the default cap, then the inset and fused-frame identity checks;
 - bvh: BVH builders and leaf sizes (default kernel variant).
 Timing: benchmarks/timing.py. Results are written after every run, so a cut-off batch keeps what
 it measured. SIZE=64x64 FRAMES=2 rehearses it on the CPU. benchmarks/gpu_session.py runs it on the
@@ -96,14 +96,15 @@ elif part == "quick":  # the VR bar alone, for a lease of a minute or two
 
 elif part == "variants":
     variants = {}
-    for cap in (80, None, 72, 64):  # 80: the default; a cut-off batch keeps the likeliest winners
+    # cap 80 and unpaired eyes: the default; a cut-off batch keeps the likeliest winners
+    for cap, pair in ((80, False), (80, True), (None, False), (72, False), (64, False)):
         for fused in (False, True):
-            tag = ("fused" if fused else "two_passes") + (f"_r{cap}" if cap else "_uncapped")
-            rows = run(f"quest3_room_{tag}", room, preset="quest3", fused=fused, max_registers=cap)
-            variants[(fused, cap)] = sum(x["frame_ms"] for x in rows)  # full + every ratio: no setting is favoured
-    best_fused, best_cap = min(variants, key=variants.get)
-    results["variant_sums_ms"] = {f"fused={f} max_registers={c}": v for (f, c), v in variants.items()}
-    results["best_variant"] = kv = dict(fused=best_fused, max_registers=best_cap)
+            tag = ("fused" if fused else "two_passes") + (f"_r{cap}" if cap else "_uncapped") + ("_paired" if pair else "")
+            rows = run(f"quest3_room_{tag}", room, preset="quest3", fused=fused, max_registers=cap, pair_eyes=pair)
+            variants[(fused, cap, pair)] = sum(x["frame_ms"] for x in rows)  # full + every ratio: no setting is favoured
+    best_fused, best_cap, best_pair = min(variants, key=variants.get)
+    results["variant_sums_ms"] = {f"fused={f} max_registers={c} pair_eyes={p}": v for (f, c, p), v in variants.items()}
+    results["best_variant"] = kv = dict(fused=best_fused, max_registers=best_cap, pair_eyes=best_pair)
     print(f"best variant (sum of frame ms over full and ratios): {kv}", flush=True)
     save()
 
@@ -120,12 +121,14 @@ elif part == "variants":
     eye = xx // W
     gx = np.where(eye == 0, f.gaze_px[0][0], f.gaze_px[1][0])
     gy = np.where(eye == 0, f.gaze_px[0][1], f.gaze_px[1][1])
-    rin = np.where(eye == 0, sc["inset"]["radius_px"][0], sc["inset"]["radius_px"][1])
+    # within r0 the inset alone (beyond it the inverse pass blends in the buffer across overlap_px)
+    r0 = sc["inset"].get("r0_px", sc["inset"]["radius_px"])
+    rin = np.where(eye == 0, r0[0], r0[1])
     inside = np.hypot(xx % W + 0.5 - gx, yy + 0.5 - gy) < rin
     same = float(np.mean(np.all(full_img[inside] == fov_img[inside], axis=-1))) if inside.any() else None
     del check
     fused = make_renderer(room, preset="quest3", foveation=Foveation(ratio=0.1), fused=True)
-    results["checks"] = {"inset_radius_px": sc["inset"]["radius_px"], "inset_pixels": int(inside.sum()),
+    results["checks"] = {"inset_radius_px": sc["inset"]["radius_px"], "r0_px": r0, "inset_pixels": int(inside.sum()),
                          "inset_identical": same,
                          "fused_identical": bool(np.array_equal(fused.render(fixate=vase).image, fov_img))}
     del fused
