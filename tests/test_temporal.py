@@ -51,7 +51,7 @@ def test_a_clip_identical_to_the_ground_truth_has_no_error():
         e.add(f, f, ecc)
     q = e.result()
     assert q["frames"] == 6 and q["fovea_psnr"] == math.inf
-    for kind in ("temporal", "static"):
+    for kind in ("temporal", "added_flicker", "static"):
         assert all(q[kind][b] == 0.0 for b in BAND_NAMES if q[kind][b] is not None)
         assert q[kind]["10_20"] == 0.0 and q[kind]["beyond_10"] == 0.0
 
@@ -75,6 +75,30 @@ def test_a_flickering_band_has_error_only_there_of_its_known_size():
     counts = np.bincount(band.ravel(), minlength=5)
     assert q["temporal"]["beyond_10"] == pytest.approx(a * counts[2] / counts[2:].sum())
     assert q["fovea_psnr"] == math.inf
+
+
+def test_added_flicker_counts_change_the_ground_truth_lacks_and_not_change_the_clip_misses():
+    gt, ecc = _clip(), eccentricity_map(K, GAZE)
+    still = np.repeat(gt[:1], len(gt), axis=0)
+    inside = band_index(ecc) == BAND_NAMES.index("10_20")
+    a = 12
+    # a still ground truth, and a clip that toggles by a in one band: every change is flicker
+    toggling = ClipErrors()
+    for t, f in enumerate(still):
+        test = f.copy()
+        test[inside] += np.uint8(a * (t % 2))
+        toggling.add(test, f, ecc)
+    q = toggling.result()
+    assert q["added_flicker"]["10_20"] == pytest.approx(a) and q["temporal"]["10_20"] == pytest.approx(a)
+    assert all(q["added_flicker"][b] in (0.0, None) for b in BAND_NAMES if b != "10_20")
+    # a frozen clip of a changing ground truth: it misses every change (temporal error) and adds none
+    frozen = ClipErrors()
+    for f in gt:
+        frozen.add(gt[0], f, ecc)
+    q = frozen.result()
+    expected = np.abs(np.diff(gt.astype(np.int16), axis=0)).mean(axis=-1)[:, inside].mean()
+    assert q["temporal"]["10_20"] == pytest.approx(expected) and expected > 10
+    assert all(q["added_flicker"][b] in (0.0, None) for b in (*BAND_NAMES, "beyond_10"))
 
 
 def test_a_steady_offset_in_the_fovea_is_static_error_not_flicker():
@@ -249,7 +273,7 @@ def test_fovray_sweep_motion_writes_the_temporal_table(tmp_path, capsys):
 
     out = tmp_path / "sw"
     code = main(["sweep", "--motion", "pan", "--width", "24", "--height", "16", "--device", "cpu", "--ratios", "0.5",
-                 "--motion-frames", "3", "--gt-spp", "2", "--jod-eyes", "none", "--no-progress", "--out", str(out)])
+                 "--motion-frames", "3", "--gt-spp", "2", "--jod-eyes", "none", "--out", str(out)])  # with its progress bar
     assert code == 0, capsys.readouterr().err
     rows = (out / "motion" / "motion_sweep.csv").read_text().splitlines()
     assert len(rows) == 1 + 4  # full and ratio 0.5, each with TAA on and off

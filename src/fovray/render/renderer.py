@@ -34,7 +34,7 @@ from .frame import Frame
 from .frame_passes import FRAME_PASSES
 from .graph import Context, FrameGraph, Pass
 from .plan import Foveation, FoveationPlan
-from .settings import LaunchSettings, headset_of, number, sampling, size
+from .settings import LaunchSettings, display_of, headset_of, number, sampling, size
 from .structs import EyeParams, TexelWalk, target_of
 from .taa import TaaSettings, jitter_sequence, stratified_jitter
 from .texels import launch_size
@@ -60,26 +60,10 @@ class Renderer:
         if foveation is not None and not isinstance(foveation, Foveation):
             raise FovrayError(f"foveation {foveation!r:.60} is not usable: allowed a Foveation")
         self.scene, self.notice = scene, notice
-        width, height = size(width, "width"), size(height, "height")
         self.headset = headset_of(preset)
         cam = scene.camera
-        if self.headset is not None:
-            # the headset fixes each eye's field of view; one size option scales its target (same aspect)
-            if vfov_deg is not None:
-                raise FovrayError(f"vfov_deg {vfov_deg!r} with a headset is not usable: allowed None "
-                                  "(the headset fixes each eye's field of view)")
-            w0, h0 = self.headset.left.width, self.headset.left.height
-            aspect = w0 / h0
-            if width is None and height is None:
-                width, height = w0, h0
-            vfov_deg = math.degrees(self.headset.left.angles.angle_up - self.headset.left.angles.angle_down)
-        else:
-            aspect = cam.aspect if cam and cam.aspect else 4.0 / 3.0
-            if width is None and height is None:
-                width = 640
-        width = width if width is not None else max(8, round(height * aspect))
-        height = height if height is not None else max(8, round(width / aspect))
-        self._width, self._height = int(width), int(height)
+        self._width, self._height, vfov_deg = display_of(self.headset, cam, size(width, "width"),
+                                                         size(height, "height"), vfov_deg)
         self.preset = self.headset.name if self.headset is not None else None
         self._vfov = number(vfov_deg if vfov_deg is not None else (cam.vfov_deg if cam else 45.0),
                              "vertical field of view (deg)", 1.0, 170.0)
@@ -275,6 +259,11 @@ class Renderer:
 
         masks = [hidden_area_mask(v.with_size(self._width, self._height)) for v in self.headset.eyes]
         return np.ascontiguousarray(np.concatenate(masks, axis=1).astype(np.uint8))
+
+    @property
+    def hidden_mask(self) -> np.ndarray | None:
+        """(H, 2W) bool, True in the headset's hidden area (never traced, black); None if it has none."""
+        return None if self._hidden_np is None else self._hidden_np.astype(bool)
 
     @property
     def hidden_pixels(self) -> int:

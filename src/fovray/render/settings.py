@@ -56,6 +56,28 @@ def headset_of(preset):
     return load_headset(preset)
 
 
+def display_of(headset, cam, width, height, vfov_deg) -> tuple[int, int, float | None]:
+    """(width, height, vfov_deg) per eye: a headset's own target and field of view (one size option
+    scales the target at its aspect), else the options with the scene camera's aspect (640 wide
+    by default)."""
+    if headset is not None:
+        if vfov_deg is not None:
+            raise FovrayError(f"vfov_deg {vfov_deg!r} with a headset is not usable: allowed None "
+                              "(the headset fixes each eye's field of view)")
+        w0, h0 = headset.left.width, headset.left.height
+        aspect = w0 / h0
+        if width is None and height is None:
+            width, height = w0, h0
+        vfov_deg = math.degrees(headset.left.angles.angle_up - headset.left.angles.angle_down)
+    else:
+        aspect = cam.aspect if cam and cam.aspect else 4.0 / 3.0
+        if width is None and height is None:
+            width = 640
+    width = width if width is not None else max(8, round(height * aspect))
+    height = height if height is not None else max(8, round(width / aspect))
+    return int(width), int(height), vfov_deg
+
+
 def sampling(taa, spp) -> tuple[bool, int]:
     if not isinstance(taa, bool):
         raise FovrayError(f"taa {taa!r} is not usable: allowed True or False")

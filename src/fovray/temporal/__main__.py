@@ -34,20 +34,14 @@ def main(argv=None) -> int:
     try:
         from ..render.renderer import Renderer
         from ..scene import load_scene
-        from .options import clip_frames, head_path, parse_ratios
+        from .options import parse_ratios
         from . import check_motion_out, format_table, motion_sweep_from_args, write_motion_sweep
-        from .motion_sweep import progress_bar, motion_settings
 
         ratios = parse_ratios(args.ratios)
         out = check_motion_out(args.motion_out or args.out)
         scene = load_scene(args.scene)
         r = Renderer(scene, preset=args.preset, width=args.width, height=args.height, device=args.device)
-        frames = clip_frames(args, head_path(args, scene, r))
-        step, close = progress_bar(frames * (1 + len(motion_settings(ratios))), not args.no_progress)
-        try:
-            result = motion_sweep_from_args(args, scene, r, ratios, progress=step)
-        finally:
-            close()
+        result = motion_sweep_from_args(args, scene, r, ratios, progress=not args.no_progress)
         paths = write_motion_sweep(result, out)
     except FovrayError as exc:
         print(f"fovray: {exc}", file=sys.stderr)

@@ -6,6 +6,10 @@ errors are in sRGB levels (0..255), the values a display is sent. For each band 
 
 - temporal error: mean |(T_t - T_t-1) - (G_t - G_t-1)| over the band's pixels (of frame t) and
   frames t >= 1, channels averaged: the flicker the ground truth does not have;
+- added flicker: mean max(|T_t - T_t-1| - |G_t - G_t-1|, 0), the same pixels and frames: change the
+  ground truth lacks, one-sided. The temporal error also counts change the clip *misses*, so a
+  clip that resolves less than the ground truth scores on it even when perfectly stable (the
+  ground truth blurred by a 1 px Gaussian does, BENCHMARKS.md); added flicker barely does;
 - static error: mean |T_t - G_t| over the band's pixels and every frame;
 - fovea PSNR: per frame over the pixels within `fovea_deg` (peak 255, three channels), the mean of
   the frames' dB (inf only when every frame's fovea is identical).
@@ -70,6 +74,7 @@ class ClipErrors:
         n = len(BAND_NAMES)
         self.t_sum, self.t_n = np.zeros(n), np.zeros(n)
         self.s_sum, self.s_n = np.zeros(n), np.zeros(n)
+        self.f_sum = np.zeros(n)  # added flicker: over the temporal error's pixels (t_n)
         self.psnr: list[float] = []
         self.prev: tuple[np.ndarray, np.ndarray] | None = None
         self.frames = 0
@@ -99,8 +104,11 @@ class ClipErrors:
         self.s_n += np.bincount(b[keep], None, n)
         if self.prev is not None:
             pt, pg = self.prev
-            flicker = np.abs((t - pt) - (g - pg)).mean(axis=2)
+            dt, dg = t - pt, g - pg
+            flicker = np.abs(dt - dg).mean(axis=2)
+            added = np.maximum(np.abs(dt) - np.abs(dg), 0).mean(axis=2)
             self.t_sum += np.bincount(b[keep], flicker[keep], n)
+            self.f_sum += np.bincount(b[keep], added[keep], n)
             self.t_n += np.bincount(b[keep], None, n)
         if fovea.any():
             mse = float(((t[fovea] - g[fovea]).astype(np.float64) ** 2).mean()) / 255.0**2
@@ -109,8 +117,9 @@ class ClipErrors:
         self.frames += 1
 
     def result(self) -> dict:
-        """temporal / static: {band: mean levels or None where no pixel}, plus 'beyond_10' pooled over
-        the bands beyond 10 deg; fovea_psnr: mean dB (None with no fovea pixel); frames."""
+        """temporal / added_flicker / static: {band: mean levels or None where no pixel}, plus
+        'beyond_10' pooled over the bands beyond 10 deg; fovea_psnr: mean dB (None with no fovea
+        pixel); frames."""
         far = np.asarray(BAND_EDGES[:-1]) >= BEYOND_DEG
 
         def per_band(s, n):
@@ -120,7 +129,8 @@ class ClipErrors:
 
         psnr = None if not self.psnr else (math.inf if all(math.isinf(p) for p in self.psnr)
                                            else float(np.mean(self.psnr)))
-        return {"temporal": per_band(self.t_sum, self.t_n), "static": per_band(self.s_sum, self.s_n),
+        return {"temporal": per_band(self.t_sum, self.t_n), "added_flicker": per_band(self.f_sum, self.t_n),
+                "static": per_band(self.s_sum, self.s_n),
                 "fovea_psnr": psnr, "frames": self.frames}
 
 

@@ -50,16 +50,6 @@ def _int(v, label: str, lo: int, hi: int) -> int:
     return int(v)
 
 
-def _hidden_mask(renderer) -> np.ndarray | None:
-    """(H, 2W) bool, True where the headset's hidden area is (never traced, black): excluded from every mean."""
-    if renderer.hidden_pixels == 0 or renderer.headset is None:
-        return None
-    from ..headset import hidden_area_mask
-
-    return np.concatenate([hidden_area_mask(v.with_size(renderer.width, renderer.height))
-                           for v in renderer.headset.eyes], axis=1)
-
-
 def _render(renderer, path, gaze, t: float):
     start = time.perf_counter()
     frame = renderer.render(head=path.at(t), profile=True, **gaze.render_kwargs(t))
@@ -99,8 +89,8 @@ def run_motion_sweep(renderer, path, gaze, *, ratios=(0.5, 0.25, 0.1), frames: i
     for t in times:  # every frame's head and gaze, before the first frame is rendered
         renderer.gaze_pixels(renderer.eyes_for(path.at(float(t))), **gaze.render_kwargs(float(t)))
     jod_skip = jod_available() if jod_eyes else "no eyes asked for"
-    valid = _hidden_mask(renderer)
-    valid = None if valid is None else ~valid
+    # the headset's hidden area (never traced, black) is excluded from every mean
+    valid = None if renderer.hidden_mask is None else ~renderer.hidden_mask
     base = renderer.foveation
     full = dataclasses.replace(base, enabled=False)
     tick = progress or (lambda label: None)
@@ -162,7 +152,7 @@ def _row(s: MotionSetting, q: dict, ms: list, rays: list, jods: dict) -> dict:
            "jod": float(np.mean(list(jods.values()))) if jods else None}
     for e in EYES:
         row[f"jod_{e}"] = jods.get(e)
-    for kind in ("temporal", "static"):
+    for kind in ("temporal", "added_flicker", "static"):
         for b in SUMMARY_KEYS:
             row[f"{kind}_{b}"] = q[kind][b]
     row["fovea_psnr"] = q["fovea_psnr"]
@@ -171,16 +161,18 @@ def _row(s: MotionSetting, q: dict, ms: list, rays: list, jods: dict) -> dict:
 
 CSV_COLUMNS = ("setting", "ratio", "taa", "frames", "rays_primary", "rays_shadow", "ms_per_frame", "jod",
                "jod_left", "jod_right", *(f"temporal_{b}" for b in SUMMARY_KEYS),
+               *(f"added_flicker_{b}" for b in SUMMARY_KEYS),
                *(f"static_{b}" for b in SUMMARY_KEYS), "fovea_psnr")
 
 
 def format_table(result: dict) -> str:
     """The rows as a fixed-width text table (what the entry point prints)."""
     cols = [("setting", 14, "s"), ("jod", 6, ".2f"), *((f"temporal_{b}", 8, ".2f") for b in BAND_NAMES),
-            ("static_beyond_10", 9, ".2f"), ("fovea_psnr", 7, ".2f"), ("rays_primary", 9, ".0f"),
+            *((f"added_flicker_{b}", 7, ".2f") for b in BAND_NAMES[2:]), ("static_beyond_10", 9, ".2f"), ("fovea_psnr", 7, ".2f"), ("rays_primary", 9, ".0f"),
             ("ms_per_frame", 9, ".1f")]
     names = {"temporal_0_5": "T0-5", "temporal_5_10": "T5-10", "temporal_10_20": "T10-20",
-             "temporal_20_40": "T20-40", "temporal_40_plus": "T40+", "static_beyond_10": "S>10",
+             "temporal_20_40": "T20-40", "temporal_40_plus": "T40+", "added_flicker_10_20": "F10-20",
+             "added_flicker_20_40": "F20-40", "added_flicker_40_plus": "F40+", "static_beyond_10": "S>10",
              "fovea_psnr": "PSNRf", "rays_primary": "rays", "ms_per_frame": "ms"}
     lines = [" ".join(f"{names.get(c, c):>{w}}" for c, w, _ in cols)]
     for r in result["rows"]:

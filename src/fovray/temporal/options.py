@@ -115,16 +115,21 @@ def clip_frames(args, path) -> int:
     return args.motion_frames or max(2, math.ceil(path.duration * float(args.fps) - 1e-9))
 
 
-def motion_sweep_from_args(args, scene, renderer, ratios, progress=None) -> dict:
-    """The sweep `fovray sweep --motion PATH ...` asks for (call write_motion_sweep on the result)."""
+def motion_sweep_from_args(args, scene, renderer, ratios, progress: bool = False) -> dict:
+    """The sweep `fovray sweep --motion PATH ...` asks for (call write_motion_sweep on the result);
+    progress: a bar over every clip's frames (tqdm, where installed)."""
     path = head_path(args, scene, renderer)
     fps = float(args.fps)
     n = args.motion_frames
     seconds = (n / fps) if n else path.duration
     gaze = gaze_source(args, scene, renderer, seconds)
-    from .motion_sweep import run_motion_sweep
+    from .motion_sweep import motion_settings, progress_bar, run_motion_sweep
 
-    return run_motion_sweep(renderer, path, gaze, ratios=ratios, frames=n, fps=fps, gt_spp=args.gt_spp,
-                            fovea_deg=float(getattr(args, "fovea_deg", 5.0)),
-                            jod_eyes=parse_jod_eyes(args.jod_eyes), progress=progress,
-                            header={"scene": scene.name, "path": args.motion, "gaze": gaze_label(args)})
+    step, close = progress_bar(clip_frames(args, path) * (1 + len(motion_settings(ratios))), bool(progress))
+    try:
+        return run_motion_sweep(renderer, path, gaze, ratios=ratios, frames=n, fps=fps, gt_spp=args.gt_spp,
+                                fovea_deg=float(getattr(args, "fovea_deg", 5.0)),
+                                jod_eyes=parse_jod_eyes(args.jod_eyes), progress=step,
+                                header={"scene": scene.name, "path": args.motion, "gaze": gaze_label(args)})
+    finally:
+        close()
