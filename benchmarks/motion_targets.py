@@ -2,8 +2,8 @@
 
     PYTHONPATH=src python benchmarks/motion_targets.py motion/motion_sweep.json [--ratio 0.25]
 
-prints the table (setting: JOD, temporal error per band, static error beyond 10 deg, fovea PSNR,
-rays, ms) and each target as met / missed with the numbers it compares.
+prints the table (setting: JOD, temporal error per band, added flicker beyond 10 deg, static error
+beyond 10 deg, fovea PSNR, rays, ms) and each target as met / missed with the numbers it compares.
 """
 
 from __future__ import annotations
@@ -63,12 +63,15 @@ def main(argv=None) -> int:
     h = doc["header"]
     print(f"{h.get('scene')} {h.get('path')} {h.get('gaze')}: {h['frames']} frames at {h['fps']:g} fps, "
           f"{h['width']}x{h['height']} per eye ({h.get('preset')}), ground truth {doc['ground_truth']['spp']} spp, {h['device']}")
-    print("| setting | JOD | T 0-5 | T 5-10 | T 10-20 | T 20-40 | T 40+ | S >10 | PSNR fovea | rays | ms |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    added = "added_flicker_10_20" in doc["rows"][0] if doc["rows"] else False  # sweeps before it lack it
+    print("| setting | JOD | T 0-5 | T 5-10 | T 10-20 | T 20-40 | T 40+ |" + (" F 10-20 | F 20-40 | F 40+ |" if added else "")
+          + " S >10 | PSNR fovea | rays | ms |")
+    print("|---" * (11 + 3 * added) + "|")
     for r in doc["rows"]:
         f = lambda v, s=".2f": "-" if v is None else format(_num(v), s)  # noqa: E731
         print(f"| {r['setting']} | {f(r['jod'])} | " + " | ".join(f(r[f'temporal_{b}']) for b in
               ("0_5", "5_10", "10_20", "20_40", "40_plus")) +
+              ("".join(f" | {f(r[f'added_flicker_{b}'])}" for b in BANDS) if added else "") +
               f" | {f(r['static_beyond_10'])} | {f(r['fovea_psnr'])} | {f(r['rays_primary'], '.0f')} | {f(r['ms_per_frame'], '.0f')} |")
     for name, ok, detail in targets(doc, a.ratio):
         print(f"{'MET   ' if ok else ('n/a   ' if ok is None else 'MISSED')} {name}: {detail}")
