@@ -103,7 +103,9 @@ def test_a_saccade_resets_the_history():
     r.render(gaze=(0.3, 0.5))
     r.render(gaze=(0.3, 0.5))
     jumped = r.render(gaze=(0.8, 0.4)).image
-    assert np.array_equal(jumped, plain.render(gaze=(0.8, 0.4)).image)
+    # no history: this frame alone, as without TAA, but through TAA's half-float buffers (a level at most)
+    diff = np.abs(jumped.astype(int) - plain.render(gaze=(0.8, 0.4)).image.astype(int))
+    assert diff.max() <= 1 and np.mean(diff == 0) > 0.99
 
 
 def _err(a, b):

@@ -173,6 +173,15 @@ def resolve_linear(a: ResolveArgs, out: wp.array2d(dtype=wp.vec3)):
     out[row, c] = wp.vec3(rgbw[0], rgbw[1], rgbw[2])
 
 
+@wp.kernel
+def resolve_half(a: ResolveArgs, out: wp.array2d(dtype=wp.vec3h)):
+    """The same in half floats, for TAA or supersampling: TAA reads it nine times a pixel at display
+    size, where it is bound by memory traffic; half keeps 11 bits, finer than the 8-bit output."""
+    row, c = wp.tid()
+    rgbw = display_color(a, row, c)
+    out[row, c] = wp.vec3h(wp.vec3(rgbw[0], rgbw[1], rgbw[2]))
+
+
 def resolve_args(ctx: Context) -> ResolveArgs:
     a, p, b = ResolveArgs(), ctx.plan, ctx.buffers
     a.eyes, a.mode, a.cols, a.rows, a.width = ctx.eyes, p.mode, p.cols, p.rows, p.width
@@ -187,14 +196,14 @@ class InversePolarPass(Pass):
 
     def reflect(self, plan) -> Reflection:
         if plan.linear_out:
-            out = Resource("display_linear", DISPLAY, wp.vec3, "linear colour before encoding, for TAA or supersampling")
+            out = Resource("display_linear", DISPLAY, wp.vec3h, "linear colour before encoding, for TAA or supersampling")
         else:
             out = Resource("display", DISPLAY, wp.uint32, "RGBA8 sRGB, both eyes side by side")
         return Reflection(inputs=("eyes", "color", "inset_color"), outputs=(out,))
 
     def bind(self, ctx: Context) -> None:
         self.args = resolve_args(ctx)
-        self.kernel, self.out = ((resolve_linear, "display_linear") if ctx.plan.linear_out
+        self.kernel, self.out = ((resolve_half, "display_linear") if ctx.plan.linear_out
                                  else (resolve_display, "display"))
 
     def execute(self, ctx: Context) -> None:

@@ -449,9 +449,9 @@ class Renderer:
     def resample_aovs(self) -> dict[str, np.ndarray]:
         out = aovs.resample(self.ctx)
         if self._spp > 1:  # the samples' mean, as displayed
-            out["color"] = self._buffers["display_linear"].numpy()
+            out["color"] = self._buffers["display_linear"].numpy().astype(np.float32)
         elif self._taa:  # the accumulated colour, as displayed
-            out["color"] = self._buffers[f"taa_history_{1 - self.ctx.scratch['parity']}"].numpy()
+            out["color"] = self._buffers[f"taa_history_{1 - self.ctx.scratch['parity']}"].numpy().astype(np.float32)
         return out
 
     def rays_traced(self) -> dict[str, int]:

@@ -59,11 +59,13 @@ class TaaArgs:
     height: int
     gb: GBuffer
     inset: GBuffer
-    current: wp.array2d(dtype=wp.vec3)  # this frame, linear, display layout
-    history: wp.array2d(dtype=wp.vec3)
-    history_depth: wp.array2d(dtype=float)
-    next: wp.array2d(dtype=wp.vec3)
-    next_depth: wp.array2d(dtype=float)
+    # half floats: at display size the pass is bound by memory traffic (a history and its depth
+    # read and written per pixel, and this frame's 3x3 neighbourhood read)
+    current: wp.array2d(dtype=wp.vec3h)  # this frame, linear, display layout
+    history: wp.array2d(dtype=wp.vec3h)
+    history_depth: wp.array2d(dtype=wp.float16)
+    next: wp.array2d(dtype=wp.vec3h)
+    next_depth: wp.array2d(dtype=wp.float16)
     w_fovea: float
     w_periphery: float
     gamma: float
@@ -121,14 +123,14 @@ def history_tap(a: TaaArgs, eye: int, px: float, py: float, hit: float, expected
         xx = wp.clamp(x0 + dx, 0, a.width - 1)
         yy = wp.clamp(y0 + dy, 0, a.height - 1)
         w = wp.where(dx == 0, 1.0 - fx, fx) * wp.where(dy == 0, 1.0 - fy, fy)
-        hd = a.history_depth[yy, eye * a.width + xx]
+        hd = float(a.history_depth[yy, eye * a.width + xx])
         same = bool(False)
         if hit > 0.0:
             same = wp.abs(hd - expected) <= a.depth_tol * expected
         else:
             same = hd == wp.inf
         if same and w > 0.0:
-            acc += w * a.history[yy, eye * a.width + xx]
+            acc += w * wp.vec3(a.history[yy, eye * a.width + xx])
             wsum += w
     return wp.vec4(acc[0], acc[1], acc[2], wsum)
 
@@ -139,7 +141,7 @@ def temporal_aa(a: TaaArgs, out: wp.array2d(dtype=wp.uint32)):
     eye = c / a.width
     e = a.eyes[eye]
     x = c - eye * a.width
-    cur = a.current[row, c]
+    cur = wp.vec3(a.current[row, c])
     # the neighbourhood's mean and spread, in YCoCg
     m1 = wp.vec3(0.0)
     m2 = wp.vec3(0.0)
@@ -147,7 +149,7 @@ def temporal_aa(a: TaaArgs, out: wp.array2d(dtype=wp.uint32)):
         for dx in range(-1, 2):
             yy = wp.clamp(row + dy, 0, a.height - 1)
             xx = eye * a.width + wp.clamp(x + dx, 0, a.width - 1)
-            s = to_ycocg(a.current[yy, xx])
+            s = to_ycocg(wp.vec3(a.current[yy, xx]))
             m1 += s
             m2 += wp.cw_mul(s, s)
     mean = m1 / 9.0
@@ -178,8 +180,8 @@ def temporal_aa(a: TaaArgs, out: wp.array2d(dtype=wp.uint32)):
                 w = a.w_fovea + (w_edge - a.w_fovea) * ecc
                 result = h + w * (cur - h)
     result = wp.vec3(wp.max(result[0], 0.0), wp.max(result[1], 0.0), wp.max(result[2], 0.0))
-    a.next[row, c] = result
-    a.next_depth[row, c] = depth
+    a.next[row, c] = wp.vec3h(result)
+    a.next_depth[row, c] = wp.float16(depth)
     out[row, c] = pack_rgba8(result)
 
 
@@ -191,10 +193,10 @@ class TemporalAA(Pass):
 
     def reflect(self, plan) -> Reflection:
         outs = (Resource("display", DISPLAY, wp.uint32, "RGBA8 sRGB, both eyes side by side"),
-                Resource("taa_history_0", DISPLAY, wp.vec3, "accumulated linear colour"),
-                Resource("taa_history_1", DISPLAY, wp.vec3),
-                Resource("taa_depth_0", DISPLAY, float, "distance to the surface each history pixel shows"),
-                Resource("taa_depth_1", DISPLAY, float))
+                Resource("taa_history_0", DISPLAY, wp.vec3h, "accumulated linear colour"),
+                Resource("taa_history_1", DISPLAY, wp.vec3h),
+                Resource("taa_depth_0", DISPLAY, wp.float16, "distance to the surface each history pixel shows"),
+                Resource("taa_depth_1", DISPLAY, wp.float16))
         return Reflection(inputs=("eyes", "eyes_prev", "display_linear", "depth", "material",
                                   "inset_depth", "inset_material"), outputs=outs)
 
@@ -246,21 +248,21 @@ def stratified_jitter(spp: int, seed: int = 0) -> np.ndarray:
 
 
 @wp.kernel
-def accumulate(src: wp.array2d(dtype=wp.vec3), acc: wp.array2d(dtype=wp.vec3), first: int):
+def accumulate(src: wp.array2d(dtype=wp.vec3h), acc: wp.array2d(dtype=wp.vec3), first: int):
     i, j = wp.tid()
     if first != 0:
-        acc[i, j] = src[i, j]
+        acc[i, j] = wp.vec3(src[i, j])
     else:
-        acc[i, j] = acc[i, j] + src[i, j]
+        acc[i, j] = acc[i, j] + wp.vec3(src[i, j])
 
 
 @wp.kernel
-def resolve_mean(acc: wp.array2d(dtype=wp.vec3), scale: float, linear: wp.array2d(dtype=wp.vec3),
+def resolve_mean(acc: wp.array2d(dtype=wp.vec3), scale: float, linear: wp.array2d(dtype=wp.vec3h),
                  out: wp.array2d(dtype=wp.uint32)):
     """The supersampled frame: the box-filtered mean of its jittered samples."""
     i, j = wp.tid()
     c = acc[i, j] * scale
-    linear[i, j] = c
+    linear[i, j] = wp.vec3h(c)
     out[i, j] = pack_rgba8(c)
 
 
