@@ -88,6 +88,9 @@ def _areas(t: np.ndarray) -> np.ndarray:
     return 0.5 * np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
 
 
+MIN_EXTENT_TAN = 1e-3
+
+
 def outline_hidden_area(fov, fraction: float, extents=None, segments: int = 256,
                         where: str = "headset") -> np.ndarray:
     """APPROXIMATE hidden area where a runtime's mesh is not published but its area is: the target
@@ -96,10 +99,12 @@ def outline_hidden_area(fov, fraction: float, extents=None, segments: int = 256,
     "head FOV"), its exponent found by bisection so that `mesh_area` equals `fraction`."""
     tl, tr, tu, td = fov.tangents()
     ext = fov.tangents() if extents is None else extents.tangents()
-    inside = tl <= ext[0] < 0 < ext[1] <= tr and td <= ext[3] < 0 < ext[2] <= tu
+    m = MIN_EXTENT_TAN  # the outline's radii divide by the extents: none may vanish
+    inside = tl <= ext[0] <= -m and m <= ext[1] <= tr and td <= ext[3] <= -m and m <= ext[2] <= tu
     if not (tl < 0 < tr and td < 0 < tu and inside):
         raise FovrayError(f"{where}: hidden_area 'outline' is not usable: allowed only for a frustum that contains "
-                          "its optical axis, with extents inside it (angleLeft <= left < 0 < right <= angleRight, same for down/up)")
+                          "its optical axis, with extents inside it (angleLeft <= left < 0 < right <= angleRight, "
+                          f"same for down/up; each at least {math.degrees(math.atan(m)):.2g} deg from the axis)")
     if fraction <= 0:
         return np.zeros((0, 3, 2))
     lo, hi = math.log(0.5), math.log(1000.0)  # hidden area falls as the exponent grows

@@ -121,17 +121,25 @@ def _finite(x) -> bool:
         return False
 
 
+# Bounds that keep the spline's arithmetic finite (a segment's velocity is a coordinate difference
+# over a time difference): far beyond any recording or scene.
+MAX_SECONDS, MIN_STEP_S, MAX_COORD = 1e7, 1e-6, 1e6
+
+
 def check_key(where: str, t, position, target, up, previous_t=None) -> None:
     """One line naming the bad value of a key: t finite and increasing, vectors finite, the target
     away from the position, up not along the view direction."""
-    if not _finite(t):
-        raise FovrayError(f"{where}: t {_short(t)} is not usable: allowed a finite number of seconds")
-    if previous_t is not None and t <= previous_t:
-        raise FovrayError(f"{where}: t {t!r} does not increase (previous key {previous_t!r}): allowed increasing t")
+    if not (_finite(t) and abs(float(t)) <= MAX_SECONDS):
+        raise FovrayError(f"{where}: t {_short(t)} is not usable: allowed a finite number of seconds, "
+                          f"-{MAX_SECONDS:g}..{MAX_SECONDS:g}")
+    if previous_t is not None and not t >= previous_t + MIN_STEP_S:
+        raise FovrayError(f"{where}: t {t!r} does not increase (previous key {previous_t!r}): allowed t at least "
+                          f"{MIN_STEP_S:g} s after the previous key's")
     for name, v in (("position", position), ("target", target), ("up", up)):
         a = v.tolist() if isinstance(v, np.ndarray) else v
-        if not (isinstance(a, (list, tuple)) and len(a) == 3 and all(_finite(x) for x in a)):
-            raise FovrayError(f"{where}: {name} {_short(v)} is not usable: allowed 3 finite numbers [x, y, z]")
+        if not (isinstance(a, (list, tuple)) and len(a) == 3 and all(_finite(x) and abs(float(x)) <= MAX_COORD for x in a)):
+            raise FovrayError(f"{where}: {name} {_short(v)} is not usable: allowed 3 finite numbers [x, y, z], "
+                              f"each within +-{MAX_COORD:g}")
     f = np.asarray(target, float) - np.asarray(position, float)
     if np.linalg.norm(f) < 1e-9:
         raise FovrayError(f"{where}: target {_short(target)} equals position: allowed a target away from the head")
