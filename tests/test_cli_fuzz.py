@@ -51,3 +51,42 @@ def test_any_render_command_line_succeeds_or_is_one_line(argv, tmp_path_factory,
         assert len(errors) == 1, (argv, err)
         assert not any(out_dir.iterdir()), argv  # nothing half-written
     assert set(os.listdir(".")) == before  # nothing written beside the run
+
+
+VIDEO_OPTIONS = {
+    "--path": st.sampled_from(["still", "pan", "orbit", "walk", "spin", "", "missing.json"]),
+    "--fps": st.sampled_from(["90", "1", "0", "-30", "1e9", "nan", "x"]),
+    "--frames": st.sampled_from(["2", "1", "0", "-1", "x", "3"]),
+    "--saccades": st.sampled_from(["0", "7", "-1", "x"]),
+    "--gaze": VECTORS, "--fixate": VECTORS, "--ratio": NUMBERS,
+    "--taa": st.sampled_from(["on", "off", "maybe"]), "--crf": st.sampled_from(["18", "0", "51", "52", "-1"]),
+    "--spp": st.sampled_from(["1", "2", "0"]),
+}
+VIDEO_FLAGS = ["--full", "--reference", "--quiet", "--no-progress"]
+
+
+@st.composite
+def video_argvs(draw):
+    argv = ["video", "--device", "cpu", "--width", draw(st.sampled_from(["16", "24", "7", "x"])), "--frames", "2"]
+    for name in draw(st.lists(st.sampled_from(sorted(VIDEO_OPTIONS)), max_size=4, unique=True)):
+        argv += [name, draw(VIDEO_OPTIONS[name])]
+    argv += draw(st.lists(st.sampled_from(VIDEO_FLAGS), max_size=2, unique=True))
+    return argv
+
+
+@settings(max_examples=int(os.environ.get("FOVRAY_CLI_FUZZ_EXAMPLES", "25")), deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(argv=video_argvs())
+def test_any_video_command_line_succeeds_or_is_one_line(argv, tmp_path_factory, capsys):
+    out_dir = tmp_path_factory.mktemp("fuzz_video")
+    before = set(os.listdir("."))
+    code = main(argv + ["--out", str(out_dir / "c.mp4")])
+    err = capsys.readouterr().err
+    assert "Traceback" not in err, (argv, err)
+    assert code in (0, 2), (argv, code, err)
+    if code == 0:
+        assert (out_dir / "c.mp4").is_file() and (out_dir / "c.jsonl").is_file()
+    else:
+        errors = [ln for ln in err.strip().splitlines() if ln.startswith("fovray: error: ")]
+        assert len(errors) == 1, (argv, err)
+        assert not any(out_dir.iterdir()), argv  # nothing half-written
+    assert set(os.listdir(".")) == before
