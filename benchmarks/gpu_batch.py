@@ -1,7 +1,7 @@
 """GPU batch run 3: the defaults a user gets, and the kernel variants, full resolution beside
 foveated in one process on one machine (absolute times vary between machines).
 
-    python benchmarks/gpu_batch.py SCENES_DIR OUT.json defaults|quick|variants|bvh
+    python benchmarks/gpu_batch.py SCENES_DIR OUT.json defaults|quick|tiny|variants|bvh
 
 SCENES_DIR: a copy of ../shared/scenes (scene.json + scene.glb of each). The headset's own field of
 view throughout (the preset's: what `Renderer(scene, preset=...)` gives), and Foveation()'s
@@ -88,6 +88,11 @@ if part == "defaults":
         run("quest3_room_counting", room, ratios=(0.25,), preset="quest3", count_rays=True)
     run("quest3_room_gaze_vase", room, preset="quest3", fixate=room.gaze_target("red_vase_top").position)
 
+elif part == "tiny":  # what a lease of a minute can hold: the defaults' bar, TAA's cost, the big display
+    run("quest3_room", room, preset="quest3")
+    run("quest3_room_taa", room, preset="quest3", taa=True)
+    run("varjo_xr4_room", room, preset="varjo_xr4")
+
 elif part == "quick":  # the VR bar alone, for a lease of a minute or two
     run("quest3_room", room, preset="quest3")
     run("quest2_room", room, ratios=(0.25,), preset="quest2")
@@ -139,5 +144,5 @@ elif part == "bvh":  # BVH builders and leaf sizes, with the default kernel vari
     for bvh, leaf in (("cubql", 2), ("cubql", 4), ("sah", None), ("lbvh", None)):
         run(f"quest3_room_bvh_{bvh}_leaf{leaf or 'default'}", room, preset="quest3", bvh=bvh, bvh_leaf=leaf)
 else:
-    sys.exit(f"part {part!r} is unknown: allowed defaults, quick, variants, bvh")
+    sys.exit(f"part {part!r} is unknown: allowed defaults, quick, tiny, variants, bvh")
 print(f"done in {time.perf_counter() - t_start:.0f} s", flush=True)

@@ -1,6 +1,6 @@
 """One GPU lease's work, in priority order, each step under its own time limit.
 
-    python benchmarks/gpu_session.py SCENES_DIR OUT_DIR A|B|ALL|Q [SECONDS]
+    python benchmarks/gpu_session.py SCENES_DIR OUT_DIR A|B|ALL|Q|S|T [SECONDS]
 
 A: (i) the defaults (gpu_batch.py defaults), (ii) the kernel variants (gpu_batch.py variants),
    (iii) the peers on the same rays (gpu_peers.py: Warp's query, Mitsuba 3 cuda_ad_rgb, Embree).
@@ -8,6 +8,7 @@ B: (iv) Nsight Compute on the trace and shade kernels at ratio 0.1, (v) the scal
    (scaling.py display, triangles), then ncu at full resolution, gpu_probe.py, BVH builders.
 ALL: A, then B up to the scaling curves, in one call. Q: the defaults at the presets alone.
 S: the defaults, ncu at ratio 0.1, the variants, the display-size curve (a short lease).
+T: Quest 3 at the defaults, with TAA, and the XR-4-class display (a lease of a minute or two).
 Every step writes its results under OUT_DIR as it goes (at most 8 files per group: what the
 device tool brings back), and its output into OUT_DIR/session_<group>.log. A step that
 overruns its limit (or what is left of SECONDS, default 570) is stopped and the next one starts.
@@ -118,9 +119,11 @@ Q = [lambda: step("(i) defaults, quick", [py, batch, scenes, str(out / "gpu_batc
 # S: a short lease (what is left of a session's device time): the defaults, then what Nsight shows
 # of the sparse trace, then the kernel variants and the display-size curve
 S = [A[0], A[1], B[0], A[2], B[1]]
-groups = {"A": A, "B": B, "ALL": A + B[:3], "Q": Q, "S": S}
+# T: a lease of a minute or two: Quest 3 at the defaults, with TAA, and the XR-4-class display
+T = [lambda: step("(i) defaults, tiny", [py, batch, scenes, str(out / "gpu_batch_tiny.json"), "tiny"], 600)]
+groups = {"A": A, "B": B, "ALL": A + B[:3], "Q": Q, "S": S, "T": T}
 if group not in groups:
-    sys.exit(f"group {group!r} is unknown: allowed A, B, ALL, Q, S")
+    sys.exit(f"group {group!r} is unknown: allowed A, B, ALL, Q, S, T")
 for s in groups[group]:
     s()
 say(f"# done at {time.strftime('%H:%M:%S')}")
