@@ -175,8 +175,8 @@ def resolve_linear(a: ResolveArgs, out: wp.array2d(dtype=wp.vec3)):
 
 @wp.kernel
 def resolve_half(a: ResolveArgs, out: wp.array2d(dtype=wp.vec3h)):
-    """The same in half floats, for TAA or supersampling: TAA reads it nine times a pixel at display
-    size, where it is bound by memory traffic; half keeps 11 bits, finer than the 8-bit output."""
+    """The same in half floats, for TAA: it reads them nine times a pixel at display size, where it
+    is bound by memory traffic; half keeps 11 bits, finer than the 8-bit output."""
     row, c = wp.tid()
     rgbw = display_color(a, row, c)
     out[row, c] = wp.vec3h(wp.vec3(rgbw[0], rgbw[1], rgbw[2]))
@@ -196,15 +196,20 @@ class InversePolarPass(Pass):
 
     def reflect(self, plan) -> Reflection:
         if plan.linear_out:
-            out = Resource("display_linear", DISPLAY, wp.vec3h, "linear colour before encoding, for TAA or supersampling")
+            # half floats for TAA, which reads them at display size every frame; full floats for the
+            # supersampled ground truth, whose samples are summed
+            out = Resource("display_linear", DISPLAY, wp.vec3h if plan.taa else wp.vec3,
+                           "linear colour before encoding, for TAA or supersampling")
         else:
             out = Resource("display", DISPLAY, wp.uint32, "RGBA8 sRGB, both eyes side by side")
         return Reflection(inputs=("eyes", "color", "inset_color"), outputs=(out,))
 
     def bind(self, ctx: Context) -> None:
         self.args = resolve_args(ctx)
-        self.kernel, self.out = ((resolve_half, "display_linear") if ctx.plan.linear_out
-                                 else (resolve_display, "display"))
+        if ctx.plan.linear_out:
+            self.kernel, self.out = (resolve_half if ctx.plan.taa else resolve_linear), "display_linear"
+        else:
+            self.kernel, self.out = resolve_display, "display"
 
     def execute(self, ctx: Context) -> None:
         wp.launch(self.kernel, dim=(ctx.plan.height, 2 * ctx.plan.width), device=ctx.device,

@@ -248,21 +248,21 @@ def stratified_jitter(spp: int, seed: int = 0) -> np.ndarray:
 
 
 @wp.kernel
-def accumulate(src: wp.array2d(dtype=wp.vec3h), acc: wp.array2d(dtype=wp.vec3), first: int):
+def accumulate(src: wp.array2d(dtype=wp.vec3), acc: wp.array2d(dtype=wp.vec3), first: int):
     i, j = wp.tid()
     if first != 0:
-        acc[i, j] = wp.vec3(src[i, j])
+        acc[i, j] = src[i, j]
     else:
-        acc[i, j] = acc[i, j] + wp.vec3(src[i, j])
+        acc[i, j] = acc[i, j] + src[i, j]
 
 
 @wp.kernel
-def resolve_mean(acc: wp.array2d(dtype=wp.vec3), scale: float, linear: wp.array2d(dtype=wp.vec3h),
+def resolve_mean(acc: wp.array2d(dtype=wp.vec3), scale: float, linear: wp.array2d(dtype=wp.vec3),
                  out: wp.array2d(dtype=wp.uint32)):
     """The supersampled frame: the box-filtered mean of its jittered samples."""
     i, j = wp.tid()
     c = acc[i, j] * scale
-    linear[i, j] = wp.vec3h(c)
+    linear[i, j] = c
     out[i, j] = pack_rgba8(c)
 
 
