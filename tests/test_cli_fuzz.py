@@ -38,14 +38,17 @@ def argvs(draw):
 @settings(max_examples=int(os.environ.get("FOVRAY_CLI_FUZZ_EXAMPLES", "40")), deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(argv=argvs())
 def test_any_render_command_line_succeeds_or_is_one_line(argv, tmp_path_factory, capsys):
-    out_dir = tmp_path_factory.mktemp("fuzz")
+    _succeeds_or_is_one_line(argv, tmp_path_factory.mktemp("fuzz"), "x.png", ("x.png", "x.json"), capsys)
+
+
+def _succeeds_or_is_one_line(argv, out_dir, out_name, outputs, capsys):
     before = set(os.listdir("."))
-    code = main(argv + ["--out", str(out_dir / "x.png")])
+    code = main(argv + ["--out", str(out_dir / out_name)])
     err = capsys.readouterr().err
     assert "Traceback" not in err, (argv, err)
     assert code in (0, 2), (argv, code, err)
     if code == 0:
-        assert (out_dir / "x.png").is_file() and (out_dir / "x.json").is_file()
+        assert all((out_dir / name).is_file() for name in outputs), argv
     else:
         errors = [ln for ln in err.strip().splitlines() if ln.startswith("fovray: error: ")]
         assert len(errors) == 1, (argv, err)
@@ -77,16 +80,4 @@ def video_argvs(draw):
 @settings(max_examples=int(os.environ.get("FOVRAY_CLI_FUZZ_EXAMPLES", "25")), deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(argv=video_argvs())
 def test_any_video_command_line_succeeds_or_is_one_line(argv, tmp_path_factory, capsys):
-    out_dir = tmp_path_factory.mktemp("fuzz_video")
-    before = set(os.listdir("."))
-    code = main(argv + ["--out", str(out_dir / "c.mp4")])
-    err = capsys.readouterr().err
-    assert "Traceback" not in err, (argv, err)
-    assert code in (0, 2), (argv, code, err)
-    if code == 0:
-        assert (out_dir / "c.mp4").is_file() and (out_dir / "c.jsonl").is_file()
-    else:
-        errors = [ln for ln in err.strip().splitlines() if ln.startswith("fovray: error: ")]
-        assert len(errors) == 1, (argv, err)
-        assert not any(out_dir.iterdir()), argv  # nothing half-written
-    assert set(os.listdir(".")) == before
+    _succeeds_or_is_one_line(argv, tmp_path_factory.mktemp("fuzz_video"), "c.mp4", ("c.mp4", "c.jsonl"), capsys)

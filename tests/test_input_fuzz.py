@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import copy
 import json
-import math
 import os
 
 import numpy as np
@@ -126,10 +125,8 @@ def test_a_broken_head_path_loads_and_moves_or_is_one_line(data, tmp_path_factor
     path = _loads_or_one_line(read_path, f, data)
     if path is None:
         return
-    for t in np.linspace(-0.5, path.duration + 0.5, 7):
-        pose = path.at(float(t))
-        for v in (pose.position, pose.target, pose.up):
-            assert np.all(np.isfinite(v))
+    poses = [path.at(float(t)) for t in np.linspace(-0.5, path.duration + 0.5, 7)]
+    assert all(np.all(np.isfinite([p.position, p.target, p.up])) for p in poses)
 
 
 TRACE = "t,xl,yl,xr,yr\n0.0,0.5,0.5,0.5,0.5\n0.011,0.52,0.5,0.51,0.5\n0.022,0.6,0.45,0.59,0.45\n"
@@ -162,6 +159,5 @@ def test_a_broken_gaze_trace_loads_and_gives_gaze_or_is_one_line(data, tmp_path_
     trace = _loads_or_one_line(read_trace, f, data)
     if trace is None:
         return
-    for t in np.linspace(-0.1, trace.duration + 0.1, 5):
-        for x, y in trace.at(float(t)):
-            assert math.isfinite(x) and math.isfinite(y) and 0.0 <= x <= 1.0 and 0.0 <= y <= 1.0
+    gaze = np.array([trace.at(float(t)) for t in np.linspace(-0.1, trace.duration + 0.1, 5)])
+    assert np.all(np.isfinite(gaze)) and gaze.min() >= 0.0 and gaze.max() <= 1.0
