@@ -30,6 +30,15 @@ def targets(doc: dict, ratio: float = 0.25) -> list[tuple[str, bool | None, str]
         detail = "; ".join(f"{b}: {on[f'temporal_{b}']:.2f} vs 0.5 x {off[f'temporal_{b}']:.2f}, full {full[f'temporal_{b}']:.2f}"
                            for b in bands)
         out.append((f"temporal error beyond 10 deg, ratio {ratio:g} + TAA <= 0.5 x without and < full 1 spp", ok, detail))
+    if on and off and full and on.get("added_flicker_10_20") is not None:
+        # the same comparison in added flicker (change the truth lacks): not one of the issue's targets
+        bands = [b for b in BANDS if on[f"added_flicker_{b}"] is not None]
+        ok = all(on[f"added_flicker_{b}"] <= 0.5 * off[f"added_flicker_{b}"] and on[f"added_flicker_{b}"] < full[f"added_flicker_{b}"]
+                 for b in bands)
+        detail = "; ".join(f"{b}: {on[f'added_flicker_{b}']:.2f} vs 0.5 x {off[f'added_flicker_{b}']:.2f}, "
+                           f"full {full[f'added_flicker_{b}']:.2f}" for b in bands)
+        out.append((f"(for reference) added flicker beyond 10 deg, ratio {ratio:g} + TAA <= 0.5 x without and < full 1 spp",
+                    ok, detail))
     if full and full_taa:
         bands = [b for b in BANDS if full[f"temporal_{b}"] is not None]
         ok = all(full_taa[f"temporal_{b}"] <= 0.6 * full[f"temporal_{b}"] for b in bands)
