@@ -27,16 +27,18 @@ FLAGS = ["--full", "--no-inset", "--quiet", "--json"]
 
 
 @st.composite
-def argvs(draw):
-    argv = ["render", "--device", "cpu", "--width", draw(st.sampled_from(["16", "24", "7", "-3", "x"]))]
-    for name in draw(st.lists(st.sampled_from(sorted(OPTIONS)), max_size=4, unique=True)):
-        argv += [name, draw(OPTIONS[name])]
-    argv += draw(st.lists(st.sampled_from(FLAGS), max_size=2, unique=True))
+def command_lines(draw, command, widths, options, flags, fixed=()):
+    """`command` on the CPU at one of `widths`, then up to four of `options` with drawn values and up
+    to two of `flags`."""
+    argv = [command, "--device", "cpu", "--width", draw(st.sampled_from(widths)), *fixed]
+    for name in draw(st.lists(st.sampled_from(sorted(options)), max_size=4, unique=True)):
+        argv += [name, draw(options[name])]
+    argv += draw(st.lists(st.sampled_from(flags), max_size=2, unique=True))
     return argv
 
 
 @settings(max_examples=int(os.environ.get("FOVRAY_CLI_FUZZ_EXAMPLES", "40")), deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(argv=argvs())
+@given(argv=command_lines("render", ["16", "24", "7", "-3", "x"], OPTIONS, FLAGS))
 def test_any_render_command_line_succeeds_or_is_one_line(argv, tmp_path_factory, capsys):
     _succeeds_or_is_one_line(argv, tmp_path_factory.mktemp("fuzz"), "x.png", ("x.png", "x.json"), capsys)
 
@@ -68,16 +70,7 @@ VIDEO_OPTIONS = {
 VIDEO_FLAGS = ["--full", "--reference", "--quiet", "--no-progress"]
 
 
-@st.composite
-def video_argvs(draw):
-    argv = ["video", "--device", "cpu", "--width", draw(st.sampled_from(["16", "24", "7", "x"])), "--frames", "2"]
-    for name in draw(st.lists(st.sampled_from(sorted(VIDEO_OPTIONS)), max_size=4, unique=True)):
-        argv += [name, draw(VIDEO_OPTIONS[name])]
-    argv += draw(st.lists(st.sampled_from(VIDEO_FLAGS), max_size=2, unique=True))
-    return argv
-
-
 @settings(max_examples=int(os.environ.get("FOVRAY_CLI_FUZZ_EXAMPLES", "25")), deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(argv=video_argvs())
+@given(argv=command_lines("video", ["16", "24", "7", "x"], VIDEO_OPTIONS, VIDEO_FLAGS, fixed=("--frames", "2")))
 def test_any_video_command_line_succeeds_or_is_one_line(argv, tmp_path_factory, capsys):
     _succeeds_or_is_one_line(argv, tmp_path_factory.mktemp("fuzz_video"), "c.mp4", ("c.mp4", "c.jsonl"), capsys)
