@@ -33,10 +33,11 @@ def raygen_cartesian(col: int, row: int, e: EyeParams):
 
 @wp.func
 def raygen_logpolar(col: int, row: int, e: EyeParams):
-    p = wp_annulus_to_display(float(col) + 0.5, float(row) + 0.5, e.bw, e.bh, e.L, e.log_r0, e.inv_alpha, e.gaze)
-    if e.jitter[0] == 0.0 and e.jitter[1] == 0.0:
-        return p
-    j = jitter_at(e, p)
+    j = e.jitter
+    if e.jitter_fade != 0.0 and (j[0] != 0.0 or j[1] != 0.0):
+        # the fade depends on where the texel's centre lands: one more mapping, only in motion
+        j = jitter_at(e, wp_annulus_to_display(float(col) + 0.5, float(row) + 0.5, e.bw, e.bh, e.L, e.log_r0,
+                                               e.inv_alpha, e.gaze))
     return wp_annulus_to_display(float(col) + 0.5 + j[0], float(row) + 0.5 + j[1], e.bw, e.bh, e.L, e.log_r0,
                                  e.inv_alpha, e.gaze)
 
