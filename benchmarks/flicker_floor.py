@@ -22,7 +22,7 @@ from scipy.ndimage import gaussian_filter
 from fovray.motion import Fixation, load_path
 from fovray.render import Renderer, init_warp
 from fovray.scene import load_scene
-from fovray.temporal.clip_metrics import ClipErrors, frame_eccentricity
+from fovray.temporal import ClipErrors, frame_eccentricity, render_clip_frames
 
 
 def main() -> None:
@@ -40,17 +40,16 @@ def main() -> None:
     gaze = Fixation.on_target(scene, "red_vase_top")
     times = np.arange(a.frames) / 90.0
     base = r.foveation
-    valid = None if r.hidden_mask is None else ~r.hidden_mask
+    hidden = r.hidden_mask
+    valid = None if hidden is None else ~hidden
 
-    def clip(fov, taa, spp=1):
+    def clip(fov, taa, spp=1):  # the motion sweep's own clip, frame for frame
         images, eccs = [], []
-        with r.settings(foveation=fov, taa=taa, spp=spp):
-            r.render(head=path.at(0.0), **gaze.render_kwargs(0.0))  # TAA's history starts at frame 0
-        with r.settings(foveation=fov, taa=taa, spp=spp):
-            for t in times:
-                f = r.render(head=path.at(float(t)), **gaze.render_kwargs(float(t)))
-                images.append(f.image.copy())
-                eccs.append(frame_eccentricity(f.eyes, f.gaze_px))
+
+        def keep(i, frame, image, ms):
+            images.append(image)
+            eccs.append(frame_eccentricity(frame.eyes, frame.gaze_px))
+        render_clip_frames(r, path, gaze, times, {"foveation": fov, "taa": taa, "spp": spp}, keep)
         return images, eccs
 
     full = dataclasses.replace(base, enabled=False)

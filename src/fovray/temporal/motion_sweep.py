@@ -58,8 +58,10 @@ def _render(renderer, path, gaze, t: float):
     return frame, image, float(frame.timings_ms.get("frame", wall))
 
 
-def _clip(renderer, path, gaze, times, settings: dict, each):
-    """Render one clip under `settings`; `each(i, frame, image, ms)` sees every frame."""
+def render_clip_frames(renderer, path, gaze, times, settings: dict, each):
+    """Render one clip along `path` with `gaze` at `times` (seconds) under `settings` (what
+    Renderer.settings takes); `each(i, frame, image, ms)` sees every frame. A first frame at
+    times[0] comes before the clip, so a clip with TAA starts with its history."""
     with renderer.settings(**settings):
         _render(renderer, path, gaze, float(times[0]))  # compiles; its history goes with the block
     with renderer.settings(**settings):
@@ -90,7 +92,8 @@ def run_motion_sweep(renderer, path, gaze, *, ratios=(0.5, 0.25, 0.1), frames: i
         renderer.gaze_pixels(renderer.eyes_for(path.at(float(t))), **gaze.render_kwargs(float(t)))
     jod_skip = jod_available() if jod_eyes else "no eyes asked for"
     # the headset's hidden area (never traced, black) is excluded from every mean
-    valid = None if renderer.hidden_mask is None else ~renderer.hidden_mask
+    hidden = renderer.hidden_mask
+    valid = None if hidden is None else ~hidden
     base = renderer.foveation
     full = dataclasses.replace(base, enabled=False)
     tick = progress or (lambda label: None)
@@ -106,7 +109,7 @@ def run_motion_sweep(renderer, path, gaze, *, ratios=(0.5, 0.25, 0.1), frames: i
         gt_rays.append(frame.rays)
         tick(f"ground truth ({gt_spp} spp)")
 
-    _clip(renderer, path, gaze, times, {"foveation": full, "taa": False, "spp": gt_spp}, keep_truth)
+    render_clip_frames(renderer, path, gaze, times, {"foveation": full, "taa": False, "spp": gt_spp}, keep_truth)
     hfov = [e.hfov_deg for e in renderer.eyes_for(path.at(0.0))]
 
     rows = []
@@ -125,7 +128,7 @@ def run_motion_sweep(renderer, path, gaze, *, ratios=(0.5, 0.25, 0.1), frames: i
             tick(s.label)
 
         fov = full if s.ratio is None else dataclasses.replace(base, enabled=True, ratio=s.ratio)
-        _clip(renderer, path, gaze, times, {"foveation": fov, "taa": s.taa, "spp": 1}, measure)
+        render_clip_frames(renderer, path, gaze, times, {"foveation": fov, "taa": s.taa, "spp": 1}, measure)
         jods = {}
         if jod_skip is None:
             clip, gt = np.stack(images), np.stack(truth)
@@ -168,8 +171,8 @@ CSV_COLUMNS = ("setting", "ratio", "taa", "frames", "rays_primary", "rays_shadow
 def format_table(result: dict) -> str:
     """The rows as a fixed-width text table (what the entry point prints)."""
     cols = [("setting", 14, "s"), ("jod", 6, ".2f"), *((f"temporal_{b}", 8, ".2f") for b in BAND_NAMES),
-            *((f"added_flicker_{b}", 7, ".2f") for b in BAND_NAMES[2:]), ("static_beyond_10", 9, ".2f"), ("fovea_psnr", 7, ".2f"), ("rays_primary", 9, ".0f"),
-            ("ms_per_frame", 9, ".1f")]
+            *((f"added_flicker_{b}", 7, ".2f") for b in BAND_NAMES[2:]), ("static_beyond_10", 9, ".2f"),
+            ("fovea_psnr", 7, ".2f"), ("rays_primary", 9, ".0f"), ("ms_per_frame", 9, ".1f")]
     names = {"temporal_0_5": "T0-5", "temporal_5_10": "T5-10", "temporal_10_20": "T10-20",
              "temporal_20_40": "T20-40", "temporal_40_plus": "T40+", "added_flicker_10_20": "F10-20",
              "added_flicker_20_40": "F20-40", "added_flicker_40_plus": "F40+", "static_beyond_10": "S>10",
