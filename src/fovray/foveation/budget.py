@@ -168,11 +168,8 @@ def traced_rays(width: int, height: int, w: int, h: int, L: float, alpha: float,
         on = (x > -m) & (x < width + m) & (y > -m) & (y < height + m)
         if hidden is None:
             n = int(np.count_nonzero(on))
-        else:  # visible_near, looking around only from the (few) points in a hidden pixel
-            vis = visible_at(hidden, x, y)
-            n += int(np.count_nonzero(on & vis))
-            rows, cols = np.nonzero(on & ~vis)
-            n += int(np.count_nonzero(_visible_around(hidden, x[rows, cols], y[rows, cols], m[cols])))
+        else:
+            n += int(np.count_nonzero(visible_near(hidden, x[on], y[on], np.broadcast_to(m, x.shape)[on])))
     if inset_r > 0:
         rr = inset_r + INSET_MARGIN
         xs = np.arange(max(0, math.floor(gaze[0] - rr)), min(width, math.ceil(gaze[0] + rr) + 1)) + 0.5
