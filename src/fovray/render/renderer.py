@@ -78,7 +78,7 @@ class Renderer:
             raise FovrayError(f"texture_lod {texture_lod!r} is not usable: allowed True or False")
         if not isinstance(hidden_area, bool):
             raise FovrayError(f"hidden_area {hidden_area!r} is not usable: allowed True or False")
-        self._hidden_np = self._hidden_mask() if hidden_area else None
+        self._hidden_np = self._build_hidden_mask() if hidden_area else None
         # hashed once: the plan's ray budget counts what the kernels skip
         self._hidden_area = None if self._hidden_np is None else HiddenArea.from_display(self._hidden_np, self._width)
         ambient = number(ambient, "ambient", 0.0, 1e6)
@@ -251,7 +251,7 @@ class Renderer:
             return headset_eyes(head, self.headset, self._width, self._height)
         return stereo_eyes(head, self._ipd, self._vfov, self._width, self._height)
 
-    def _hidden_mask(self) -> np.ndarray | None:
+    def _build_hidden_mask(self) -> np.ndarray | None:
         """(H, 2W) uint8, 1 where the headset's hidden-area mesh covers the pixel centre; None if none."""
         if self.headset is None or not any(len(v.hidden_area) for v in self.headset.eyes):
             return None
