@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from fovray.cli import join_negative_values, main
+from cli_checks import interruptible
 from cli_checks import one_error as _one_error
 
 PLANE_OBJ = "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nf 1 2 3\nf 1 3 4\n"
@@ -189,7 +190,7 @@ def _interrupt(argv, ready: str, cwd):
 
     env = dict(os.environ, PYTHONPATH=str(Path(fovray.__file__).resolve().parents[1]))  # this checkout's code
     proc = subprocess.Popen([sys.executable, "-m", "fovray.cli", *argv], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, cwd=cwd, env=env)
+                            stderr=subprocess.PIPE, text=True, cwd=cwd, env=env, preexec_fn=interruptible)
     try:
         t0 = time.monotonic()
         while True:
@@ -216,7 +217,7 @@ def _interrupt(argv, ready: str, cwd):
 def test_ctrl_c_is_one_line_and_exit_130(tmp_path, argv):
     code, err = _interrupt(argv + ["--device", "cpu"], "preset quest3 at", tmp_path)
     assert "Traceback" not in err
-    assert err.strip().splitlines()[-1:] == ["fovray: interrupted"], err
+    assert err.strip().splitlines()[-1:] == ["fovray: interrupted"], (code, err)
     assert code == 130
     assert not list(tmp_path.glob("*.png")) and not list(tmp_path.glob("**/sweep.json"))
 

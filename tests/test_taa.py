@@ -169,3 +169,25 @@ def test_jitter_fades_at_the_edge_when_the_image_moves_and_stays_when_still():
     np.testing.assert_allclose(moving[edge], ref_moving[edge], rtol=1e-5)  # unjittered at the edge
     assert not np.allclose(moving[centre], ref_moving[centre], rtol=1e-6)  # jittered near the gaze
     assert not np.allclose(resting[edge], ref_still[edge], rtol=1e-6)  # jittered everywhere when still
+
+
+def test_a_clip_does_not_depend_on_the_frames_before_it():
+    """The jitter phase and the supersampling seeds restart with the history, so a sweep's row is
+    the same clip whether it runs first or after other settings."""
+    s = _wall_scene(cells=8, repeat=1.0)  # cells a few pixels wide: jitter changes the image
+    heads = [_head(yaw_deg=0.4 * i) for i in range(3)]
+
+    def clip(r):
+        return [r.render(head=h).image for h in heads]
+
+    for kw in ({"taa": True}, {"spp": 4}):
+        fresh = clip(renderer(s, 40, 32, **kw))
+        used = renderer(s, 40, 32, **kw)
+        for i in range(5):  # an odd number of other frames first: a phase that leaks shows
+            used.render(head=_head(yaw_deg=-1.0 * i))
+        used.reset_history()
+        again = clip(used)
+        for a, b in zip(fresh, again):
+            assert np.array_equal(a, b), kw
+        # and without the reset the history (and so the clip) differs: the test can fail
+        assert not np.array_equal(clip(used)[0], fresh[0])

@@ -187,7 +187,8 @@ def test_a_still_head_without_taa_flickers_exactly_as_the_ground_truth_does():
     res = run_motion_sweep(r, still, FixedGaze(None), ratios=(), frames=6, fps=30.0, gt_spp=4, jod_eyes=())
     ref = _tiny()
     with ref.settings(foveation=Foveation(enabled=False), spp=4):
-        ref.render(head=still.at(0.0))  # the sweep's untimed first frame: the same sample seeds after it
+        ref.render(head=still.at(0.0))  # the sweep's untimed first frame
+        ref.reset_history()  # a clip starts its sample sequence afresh, whatever came before it
         gt = [ref.render(head=still.at(i / 30.0)).image.astype(np.int16) for i in range(6)]
         eyes, gaze = ref.eyes_for(still.at(0.0)), ref.gaze_pixels(ref.eyes_for(still.at(0.0)))
     ecc = np.concatenate([eccentricity_map(e.k, g) for e, g in zip(eyes, gaze)], axis=1)

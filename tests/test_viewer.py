@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from cli_checks import interruptible
 from fovray.camera import HeadPose
 from fovray.errors import FovrayError
 from fovray.viewer import (
@@ -505,7 +506,7 @@ def test_ctrl_c_in_the_window_is_one_line_and_keeps_the_recorded_gaze(xvfb_displ
     rec = tmp_path / "gaze.csv"
     proc = subprocess.Popen([sys.executable, "-m", "fovray.cli", "view", "--preset", "quest3", "--width", "32",
                              "--device", "cpu", "--record-gaze", str(rec)], env=env, cwd=tmp_path,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=interruptible)
     try:
         line = proc.stderr.readline()  # the preset line: set-up has begun
         assert "preset quest3 at 32x35" in line, line

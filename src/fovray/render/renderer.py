@@ -104,6 +104,7 @@ class Renderer:
         self.is_cuda = self._device.startswith("cuda")
         self.use_graph = bool(use_graph) and self.is_cuda
         self.frame_index = 0
+        self._sequence = 0  # frames since the history last started: the jitter's and the samples' phase
         self._completed = -1  # frame whose buffer complete_buffers() has filled
         self._eyes_key, self._eyes = None, None
         self._graph_exec = None
@@ -195,8 +196,10 @@ class Renderer:
             self._configure()
 
     def reset_history(self) -> None:
-        """Start the temporal history afresh with the next frame (a cut in a clip, a teleport)."""
-        self._history = False
+        """Start the temporal history afresh with the next frame (a cut in a clip, a teleport).
+        The jitter sequence and the supersampling seeds restart with it, so a clip's frames do not
+        depend on what the renderer drew before it."""
+        self._history, self._sequence = False, 0
 
     def _configure(self) -> None:
         eyes = self._make_eyes(self._head or _ANY_HEAD)
@@ -213,7 +216,7 @@ class Renderer:
         self._bind_walk()
         self.graph.bind(self.ctx)
         self._graph_exec = {}
-        self._history = False  # the TAA history starts empty
+        self.reset_history()  # the TAA history starts empty
 
     def _bind_walk(self) -> None:
         """The trace and shade launches' structs: which thread takes which texel, and the targets."""
@@ -343,8 +346,9 @@ class Renderer:
         Ls = [log_max_radius(self._width, self._height, g) for g in gaze_px]
         insets = [self.plan.inset_for(L) for L in Ls]
         timings: dict[str, float] = {}
+        sequence, self._sequence = self._sequence, self._sequence + 1
         if self._spp > 1:
-            for k, j in enumerate(stratified_jitter(self._spp, seed=self.frame_index)):
+            for k, j in enumerate(stratified_jitter(self._spp, seed=sequence)):
                 self._fill_params(eyes, gaze_px, Ls, insets, tuple(j))
                 self.ctx.scratch["sample"] = k
                 if profile:  # each pass's time summed over the samples
@@ -358,7 +362,7 @@ class Renderer:
             jitter, history, fade = (0.0, 0.0), False, 0.0
             if self._taa:
                 if self.taa_settings.jitter:
-                    jitter = tuple(self._jitters[self.frame_index % len(self._jitters)])
+                    jitter = tuple(self._jitters[sequence % len(self._jitters)])
                 history = self._history and not self._saccade(eyes, gaze_px)
                 if history and self._last_eyes is not None and self.taa_settings.motion_px > 0.0:
                     fade = min(self._edge_motion_px(eyes, gaze_px) / self.taa_settings.motion_px, 1.0)
