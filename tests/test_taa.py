@@ -108,6 +108,16 @@ def test_a_saccade_resets_the_history():
     assert diff.max() <= 1 and np.mean(diff == 0) > 0.99
 
 
+def test_each_frame_says_what_taa_did():
+    s = _wall_scene()
+    r = renderer(s, 48, 32, foveation=Foveation(), taa=True)
+    frames = [r.render(gaze=g).taa for g in ((0.3, 0.5), (0.3, 0.5), (0.8, 0.4), (0.8, 0.4))]
+    assert [f["history"] for f in frames] == [False, True, False, True]  # the third is a saccade
+    np.testing.assert_allclose([f["jitter"] for f in frames], jitter_sequence(16)[:4])
+    assert all(f["motion_fade"] < 1e-9 for f in frames)  # a still head: the image does not move
+    assert renderer(s, 48, 32).render().taa is None
+
+
 def _err(a, b):
     return np.abs(a.astype(float) - b.astype(float)).mean()
 

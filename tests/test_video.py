@@ -13,6 +13,7 @@ from fovray import viewer
 from fovray.camera import HeadPose, stereo_eyes
 from fovray.cli import main
 from fovray.motion import builtin_path, read_trace
+from fovray.render.taa import jitter_sequence
 from fovray.scene import load_scene
 
 iio = pytest.importorskip("imageio.v2", reason="imageio not installed (pip install 'fovray[video]')")
@@ -20,7 +21,7 @@ pytest.importorskip("imageio_ffmpeg", reason="imageio-ffmpeg not installed (pip 
 
 W, H, N = 32, 24, 4
 SIZE = ["--width", str(W), "--height", str(H), "--no-progress"]
-RECORD_KEYS = {"frame", "t", "foveated", "head", "gaze_px", "fixate", "rays", "ms", "timings_ms"}
+RECORD_KEYS = {"frame", "t", "foveated", "head", "gaze_px", "fixate", "rays", "ms", "timings_ms", "taa"}
 
 
 def _decode(path):
@@ -81,6 +82,10 @@ def test_sidecar_has_one_line_per_frame_matching_path_and_gaze(pan_clip):
         np.testing.assert_allclose(r["head"]["target"], want.target, atol=1e-9)
         assert r["rays"]["primary"] > 0 and r["ms"] > 0
         assert len(r["gaze_px"]) == 2
+        # TAA as applied: the clip's own jitter sequence from its first frame, history after it
+        np.testing.assert_allclose(r["taa"]["jitter"], jitter_sequence(16)[r["frame"] % 16])
+        assert 0.0 <= r["taa"]["motion_fade"] <= 1.0
+    assert recs[0]["taa"]["history"] is False and recs[1]["taa"]["history"] is True
 
 
 def test_reference_writes_the_full_resolution_clip_beside_it(pan_clip):

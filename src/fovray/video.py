@@ -3,7 +3,7 @@
 Frame i is at t = i / fps: the head is `path.at(t)`, the gaze the source's at t (a trace, a
 synthetic saccade trace, a fixed gaze or a fixation point the renderer projects each frame).
 Beside clip.mp4 goes clip.jsonl, one JSON line per frame (t, head pose, gaze in display pixels per
-eye, rays, ms); --reference renders the same clip at full resolution (clip.full.mp4 and
+eye, rays, ms, and Frame.taa: what TAA did); --reference renders the same clip at full resolution (clip.full.mp4 and
 clip.full.jsonl); --frames-dir also writes every frame as PNG (frame_0000.png, full_0000.png).
 
 Everything that can be checked is checked before the first frame (outputs, the path, the gaze
@@ -239,7 +239,7 @@ def frame_record(i: int, t: float, head, kwargs: dict, frame, foveated: bool) ->
             "gaze_px": [[float(x), float(y)] for x, y in frame.gaze_px],
             "fixate": None if fix is None else [float(v) for v in fix],
             "rays": frame.rays, "ms": float(frame.timings_ms.get("frame", float("nan"))),
-            "timings_ms": {k: float(v) for k, v in frame.timings_ms.items()}}
+            "timings_ms": {k: float(v) for k, v in frame.timings_ms.items()}, "taa": frame.taa}
 
 
 def render_clip(renderer, path, source, times, encoder: Encoder, pngs, foveated: bool, bar=None) -> list[dict]:

@@ -54,6 +54,10 @@ class Frame:
     L: list[float]
     inset: list[tuple[float, int]]  # per eye: inset radius (px, 0 = none) and first traced column
     timings_ms: dict[str, float] = field(default_factory=dict)
+    # TAA as this frame applied it (None without TAA): the samples' jitter (texels of the buffer,
+    # pixels of the inset and of full resolution), whether it blended reprojected history (not on
+    # a clip's first frame, nor after a saccade), and how far motion faded history and jitter (0..1)
+    taa: dict | None = None
     _cache: dict = field(default_factory=dict, repr=False)
 
     def _live(self):

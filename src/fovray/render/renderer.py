@@ -346,6 +346,7 @@ class Renderer:
         Ls = [log_max_radius(self._width, self._height, g) for g in gaze_px]
         insets = [self.plan.inset_for(L) for L in Ls]
         timings: dict[str, float] = {}
+        taa = None
         sequence, self._sequence = self._sequence, self._sequence + 1
         if self._spp > 1:
             for k, j in enumerate(stratified_jitter(self._spp, seed=sequence)):
@@ -368,13 +369,14 @@ class Renderer:
                     fade = min(self._edge_motion_px(eyes, gaze_px) / self.taa_settings.motion_px, 1.0)
                 wp.copy(self.eyes_prev, self.eye_params)  # last frame's eyes, before this frame's land
                 self.ctx.scratch["parity"] = self.frame_index % 2
+                taa = {"jitter": [float(jitter[0]), float(jitter[1])], "history": bool(history), "motion_fade": float(fade)}
             self._fill_params(eyes, gaze_px, Ls, insets, jitter, history, fade)
             self._last_eyes = eyes
             self._launch(profile, timings)
             self._history = self._taa
         self._last_gaze = [tuple(g) for g in gaze_px]
         self.frame_index += 1
-        return Frame(self, self.frame_index, eyes, gaze_px, Ls, insets, timings)
+        return Frame(self, self.frame_index, eyes, gaze_px, Ls, insets, timings, taa)
 
     def _edge_motion_px(self, eyes: list[Eye], gaze_px) -> float:
         """How far the image moved since last frame at half the display's width from the gaze (the
