@@ -201,3 +201,20 @@ def test_a_clip_does_not_depend_on_the_frames_before_it():
             assert np.array_equal(a, b), kw
         # and without the reset the history (and so the clip) differs: the test can fail
         assert not np.array_equal(clip(used)[0], fresh[0])
+
+
+def test_the_edge_motion_measures_rotation_not_translation():
+    from fovray.render.taa import edge_motion_px
+
+    r = renderer(_wall_scene(), 64, 48, ipd=0.0)
+    still = r.eyes_for(_head())
+    gaze = [(32.0, 24.0)] * 2
+    assert edge_motion_px(still, still, gaze, 64, 48) == pytest.approx(0.0, abs=1e-6)
+    # a step sideways barely moves points at the far distance it measures (parallax ~ 1e-4)
+    moved = edge_motion_px(r.eyes_for(_head(x=0.1)), still, gaze, 64, 48)
+    assert moved < 1e-2
+    # a yaw of d moves the gaze's own pixel by f tan(d) and every point farther out by more
+    d = math.radians(1.0)
+    f = still[0].k.fx
+    moved = edge_motion_px(r.eyes_for(_head(yaw_deg=1.0)), still, gaze, 64, 48)
+    assert f * math.tan(d) < moved < 2.0 * f * math.tan(d)

@@ -25,7 +25,6 @@ from ..camera import DEFAULT_IPD, Eye, HeadPose, headset_eyes, stereo_eyes
 from ..errors import FovrayError
 from ..foveation import check_gaze, log_max_radius
 from ..foveation.budget import HiddenArea
-from ..pinhole import project, world_directions
 from ..scene import Scene
 from . import aovs, inset
 from .device import select_device
@@ -36,7 +35,7 @@ from .graph import Context, FrameGraph, Pass
 from .plan import Foveation, FoveationPlan
 from .settings import LaunchSettings, display_of, headset_of, number, sampling, size
 from .structs import EyeParams, TexelWalk, target_of
-from .taa import TaaSettings, jitter_sequence, stratified_jitter
+from .taa import TaaSettings, edge_motion_px, is_saccade, jitter_sequence, stratified_jitter
 from .texels import launch_size
 
 _ANY_HEAD = HeadPose(np.zeros(3), np.array([0, 0, -1.0]), np.array([0, 1.0, 0]))
@@ -364,9 +363,10 @@ class Renderer:
             if self._taa:
                 if self.taa_settings.jitter:
                     jitter = tuple(self._jitters[sequence % len(self._jitters)])
-                history = self._history and not self._saccade(eyes, gaze_px)
+                history = self._history and not is_saccade(eyes, gaze_px, self._last_gaze, self.taa_settings)
                 if history and self._last_eyes is not None and self.taa_settings.motion_px > 0.0:
-                    fade = min(self._edge_motion_px(eyes, gaze_px) / self.taa_settings.motion_px, 1.0)
+                    moved = edge_motion_px(eyes, self._last_eyes, gaze_px, self._width, self._height)
+                    fade = min(moved / self.taa_settings.motion_px, 1.0)
                 wp.copy(self.eyes_prev, self.eye_params)  # last frame's eyes, before this frame's land
                 self.ctx.scratch["parity"] = self.frame_index % 2
                 taa = {"jitter": [float(jitter[0]), float(jitter[1])], "history": bool(history), "motion_fade": float(fade)}
@@ -377,27 +377,6 @@ class Renderer:
         self._last_gaze = [tuple(g) for g in gaze_px]
         self.frame_index += 1
         return Frame(self, self.frame_index, eyes, gaze_px, Ls, insets, timings, taa)
-
-    def _edge_motion_px(self, eyes: list[Eye], gaze_px) -> float:
-        """How far the image moved since last frame at half the display's width from the gaze (the
-        mean over eight far points and both eyes): where TAA's history fades (TaaSettings.motion_px)."""
-        a = np.arange(8) * (np.pi / 4)
-        moved = []
-        for e, p, g in zip(eyes, self._last_eyes, gaze_px):
-            x = np.clip(g[0] + 0.5 * self._width * np.cos(a), 0.5, self._width - 0.5)
-            y = np.clip(g[1] + 0.5 * self._width * np.sin(a), 0.5, self._height - 0.5)
-            far = e.position + 1e4 * world_directions(x, y, e.k, e.forward, e.right, e.up)
-            px, py, _ = project(far, p.k, p.position, p.forward, p.right, p.up)
-            moved.append(np.nan_to_num(np.hypot(px - x, py - y), nan=1e9))
-        return float(np.mean(moved))
-
-    def _saccade(self, eyes: list[Eye], gaze_px) -> bool:
-        """A gaze jump above the threshold: the log-polar grid's centre moved, the history is stale."""
-        if self._last_gaze is None:
-            return True
-        limit = math.radians(self.taa_settings.saccade_deg)
-        return any(math.hypot(g[0] - p[0], g[1] - p[1]) / e.focal_px > limit
-                   for e, g, p in zip(eyes, gaze_px, self._last_gaze))
 
     def _launch(self, profile: bool, timings: dict) -> None:
         if profile:

@@ -15,13 +15,14 @@ log-polar grid's centre: the renderer resets the history then.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 import warp as wp
 
 from ..errors import FovrayError
-from ..pinhole import wp_project
+from ..pinhole import project, world_directions, wp_project
 from .aovs import display_texel
 from .graph import DISPLAY, Context, Pass, Reflection, Resource
 from .inverse import display_source, pack_rgba8
@@ -46,6 +47,29 @@ class TaaSettings:
             number(getattr(self, name), f"TaaSettings.{name}", lo, hi)
         if not isinstance(self.jitter, bool):
             raise FovrayError(f"TaaSettings.jitter {self.jitter!r} is not usable: allowed True or False")
+
+
+def is_saccade(eyes, gaze_px, last_gaze, settings: TaaSettings) -> bool:
+    """A gaze jump above the threshold (or no last gaze): the log-polar grid's centre moved, so
+    the history is stale."""
+    if last_gaze is None:
+        return True
+    limit = math.radians(settings.saccade_deg)
+    return any(math.hypot(g[0] - p[0], g[1] - p[1]) / e.focal_px > limit for e, g, p in zip(eyes, gaze_px, last_gaze))
+
+
+def edge_motion_px(eyes, last_eyes, gaze_px, width: int, height: int) -> float:
+    """How far the image moved since last frame at half the display's width from the gaze (the
+    mean over eight far points and both eyes): where TAA's history fades (TaaSettings.motion_px)."""
+    a = np.arange(8) * (np.pi / 4)
+    moved = []
+    for e, p, g in zip(eyes, last_eyes, gaze_px):
+        x = np.clip(g[0] + 0.5 * width * np.cos(a), 0.5, width - 0.5)
+        y = np.clip(g[1] + 0.5 * width * np.sin(a), 0.5, height - 0.5)
+        far = e.position + 1e4 * world_directions(x, y, e.k, e.forward, e.right, e.up)
+        px, py, _ = project(far, p.k, p.position, p.forward, p.right, p.up)
+        moved.append(np.nan_to_num(np.hypot(px - x, py - y), nan=1e9))
+    return float(np.mean(moved))
 
 
 @wp.struct
