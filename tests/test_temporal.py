@@ -156,6 +156,7 @@ def test_the_sweep_writes_its_files_with_a_row_per_setting(tmp_path):
     assert [row["taa"] for row in res["rows"]] == [False, True, False, True]
     assert all(row["frames"] == 6 and row["rays_primary"] > 0 and row["ms_per_frame"] > 0 for row in res["rows"])
     assert res["rows"][2]["rays_primary"] < res["rows"][0]["rays_primary"]  # foveated traces fewer
+    assert [row["history_resets"] for row in res["rows"]] == [None, 0, None, 0]  # a fixed gaze: no saccade
     assert res["header"]["jod_skipped"] and res["ground_truth"]["spp"] == 4
     assert r.foveation.ratio == 0.5 and r.foveation.enabled  # the renderer's settings are restored
     out = tmp_path / "motion"
@@ -198,6 +199,19 @@ def test_a_still_head_without_taa_flickers_exactly_as_the_ground_truth_does():
     for k, b in enumerate(BAND_NAMES):
         if (band == k).any():
             assert res["rows"][0][f"temporal_{b}"] == pytest.approx(flicker[band == k].mean(), abs=1e-9)
+
+
+def test_each_taa_row_counts_the_saccades_that_reset_its_history():
+    from fovray.motion import GazeTrace
+
+    r = _tiny()
+    still = builtin_path("still", r.head)
+    # the gaze jumps 0.4 of the display's width (far above the 2 deg threshold) once, at frame 3
+    t = np.arange(6) / 30.0
+    g = np.where((t < 0.09)[:, None, None], 0.3, 0.7) * np.ones((6, 2, 2))
+    g[..., 1] = 0.5
+    res = run_motion_sweep(r, still, GazeTrace(t, g), ratios=(0.5,), frames=6, fps=30.0, gt_spp=1, jod_eyes=())
+    assert [row["history_resets"] for row in res["rows"]] == [None, 1, None, 1]
 
 
 def test_bad_sweep_arguments_are_one_line_errors(tmp_path):

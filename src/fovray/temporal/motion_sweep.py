@@ -114,7 +114,7 @@ def run_motion_sweep(renderer, path, gaze, *, ratios=(0.5, 0.25, 0.1), frames: i
 
     rows = []
     for s in settings:
-        errors, images, ms, rays = ClipErrors(fovea_deg), [], [], []
+        errors, images, ms, rays, taa = ClipErrors(fovea_deg), [], [], [], []
 
         def measure(i, frame, image, t_ms):
             if frame.gaze_px and np.abs(np.asarray(frame.gaze_px) - fix[i]).max() > 1e-6:
@@ -125,6 +125,7 @@ def run_motion_sweep(renderer, path, gaze, *, ratios=(0.5, 0.25, 0.1), frames: i
                 images.append(image)
             ms.append(t_ms)
             rays.append(frame.rays)
+            taa.append(frame.taa)
             tick(s.label)
 
         fov = full if s.ratio is None else dataclasses.replace(base, enabled=True, ratio=s.ratio)
@@ -136,7 +137,10 @@ def run_motion_sweep(renderer, path, gaze, *, ratios=(0.5, 0.25, 0.1), frames: i
                 k = EYES.index(e)
                 jods[e] = video_jod(gt[:, :, k * w:(k + 1) * w], clip[:, :, k * w:(k + 1) * w],
                                     np.stack(fix)[:, k], fps, hfov[k])
-        rows.append(_row(s, errors.result(), ms, rays, jods))
+        row = _row(s, errors.result(), ms, rays, jods)
+        # frames after the first whose history TAA dropped (saccades): what the clip's TAA did
+        row["history_resets"] = sum(not t["history"] for t in taa[1:]) if s.taa else None
+        rows.append(row)
     gt_row = {"spp": gt_spp, "frames": n, "ms_per_frame": float(np.mean(gt_ms)),
               "rays_primary": float(np.mean([r.get("primary", 0) for r in gt_rays]))}
     head = {"frames": n, "fps": float(fps), "seconds": n / float(fps), "width": w, "height": renderer.height,
@@ -165,7 +169,7 @@ def _row(s: MotionSetting, q: dict, ms: list, rays: list, jods: dict) -> dict:
 CSV_COLUMNS = ("setting", "ratio", "taa", "frames", "rays_primary", "rays_shadow", "ms_per_frame", "jod",
                "jod_left", "jod_right", *(f"temporal_{b}" for b in SUMMARY_KEYS),
                *(f"added_flicker_{b}" for b in SUMMARY_KEYS),
-               *(f"static_{b}" for b in SUMMARY_KEYS), "fovea_psnr")
+               *(f"static_{b}" for b in SUMMARY_KEYS), "fovea_psnr", "history_resets")
 
 
 def format_table(result: dict) -> str:
