@@ -3,8 +3,9 @@
 Frame i is at t = i / fps: the head is `path.at(t)`, the gaze the source's at t (a trace, a
 synthetic saccade trace, a fixed gaze or a fixation point the renderer projects each frame).
 Beside clip.mp4 goes clip.jsonl, one JSON line per frame (t, head pose, gaze in display pixels per
-eye, rays, ms, and Frame.taa: what TAA did); --reference renders the same clip at full resolution (clip.full.mp4 and
-clip.full.jsonl); --frames-dir also writes every frame as PNG (frame_0000.png, full_0000.png).
+eye, rays, ms, and Frame.taa: what TAA did); --reference renders the same clip at full resolution
+(clip.full.mp4 and clip.full.jsonl); --frames-dir also writes every frame as PNG (frame_0000.png,
+full_0000.png).
 
 Everything that can be checked is checked before the first frame (outputs, the path, the gaze
 source at every frame); the clips are encoded into temporary files beside their targets and

@@ -61,7 +61,8 @@ def _render(renderer, path, gaze, t: float):
 def render_clip_frames(renderer, path, gaze, times, settings: dict, each):
     """Render one clip along `path` with `gaze` at `times` (seconds) under `settings` (what
     Renderer.settings takes); `each(i, frame, image, ms)` sees every frame. A first frame at
-    times[0] comes before the clip, so a clip with TAA starts with its history."""
+    times[0], in a block of its own, loads the kernels; the clip's own block then starts its TAA
+    history, jitter sequence and sample seeds afresh, so no clip depends on the one before it."""
     with renderer.settings(**settings):
         _render(renderer, path, gaze, float(times[0]))  # compiles; its history goes with the block
     with renderer.settings(**settings):
