@@ -13,7 +13,8 @@ Every step writes its results under OUT_DIR as it goes (at most 8 files per grou
 device tool brings back), and its output into OUT_DIR/session_<group>.log. A step that
 overruns its limit (or what is left of SECONDS, default 570) is stopped and the next one starts.
 On the GPU machine, after staging (.device/, see BENCHMARKS.md):
-    source .device/part1/setup.sh && python3 benchmarks/gpu_session.py .scenes $OUT A
+    source .device/part1/setup.sh && WARP_CACHE_PATH=$PWD/.kcache python3 benchmarks/gpu_session.py .scenes $OUT A
+(.kcache: the kernels prebuilt by kernel_cache.py, carried; without it every module compiles.)
 SIZE=64x64 FRAMES=2 rehearses it on the CPU (ncu is skipped where it is absent).
 """
 

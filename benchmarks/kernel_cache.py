@@ -1,0 +1,69 @@
+"""Build Warp's kernel cache for the GPU machine here, on a machine with no GPU.
+
+    python benchmarks/kernel_cache.py DIR [--arch 90 | --cpu]
+
+Each GPU lease starts on a fresh machine, which compiles every kernel module with NVRTC on first
+launch (BENCHMARKS.md, run 3: seconds a module, most of a minute per batch of variants). Warp's
+public ahead-of-time API compiles the same modules here, for sm_90 (H100 and H200) as both PTX
+and CUBIN, since Warp picks one by the driver it finds; on the GPU machine
+`export WARP_CACHE_PATH=$PWD/DIR` makes its ordinary first launch find them. A module whose
+hash differs there (another Warp, other options) is simply compiled as before.
+
+`--cpu` builds the same modules for this machine's CPU instead: a run with WARP_CACHE_PATH=DIR
+and `wp.config.verbose` then says whether each module was found ("cached"), the check that the
+modules and options listed here are the ones a render loads.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+# the modules gpu_session.py's steps load (trace and shade kernels are made per variant, each in a
+# module of its own), and the block size each one is launched with
+TRACE_CAPS = (80, None, 72, 64)  # gpu_batch.py's variants; 80 is the default
+BLOCK_DIM = 128  # LaunchSettings.block_dim: the trace and shade launches pass it
+NAMED = ("fovray.render.inset", "fovray.render.blur",
+         "fovray.render.inverse", "fovray.render.aovs", "fovray.render.taa", "fovray.peers.backends")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("dir")
+    ap.add_argument("--arch", type=int, default=90)
+    ap.add_argument("--cpu", action="store_true")
+    a = ap.parse_args()
+    os.makedirs(a.dir, exist_ok=True)
+    os.environ["WARP_CACHE_PATH"] = os.path.abspath(a.dir)
+
+    import importlib
+
+    import warp as wp
+
+    from fovray.render.device import init_warp
+    from fovray.render.shade import shade_kernel
+    from fovray.render.trace import trace_kernel
+
+    init_warp()
+    targets = [dict(device="cpu")] if a.cpu else [dict(arch=a.arch, use_ptx=True), dict(arch=a.arch, use_ptx=False)]
+    t0 = time.perf_counter()
+    jobs = [(name, importlib.import_module(name), None) for name in NAMED]
+    for cap in TRACE_CAPS:
+        jobs += [(f"trace fused={f} cap={cap}", trace_kernel(f, cap).module, BLOCK_DIM) for f in (False, True)]
+        jobs.append((f"shade cap={cap}", shade_kernel(cap).module, BLOCK_DIM))
+    for label, module, block_dim in jobs:
+        if a.cpu:
+            block_dim = 1  # Warp launches every CPU kernel one thread to a block, whatever it is asked
+        if block_dim is not None:
+            # a module's launch block size is part of its hash; unique modules are launched at 128
+            wp.set_module_options({"block_dim": block_dim}, module=module)
+        for t in targets:
+            wp.compile_aot_module(module, **t)
+        print(f"{label}: built ({time.perf_counter() - t0:.1f} s so far)", flush=True)
+    print(f"kernel cache: {len(jobs)} modules x {len(targets)} targets in {a.dir} "
+          f"({time.perf_counter() - t0:.1f} s)")
+
+
+if __name__ == "__main__":
+    main()
