@@ -125,6 +125,16 @@ T = [lambda: step("(i) defaults, tiny", [py, batch, scenes, str(out / "gpu_batch
 groups = {"A": A, "B": B, "ALL": A + B[:3], "Q": Q, "S": S, "T": T}
 if group not in groups:
     sys.exit(f"group {group!r} is unknown: allowed A, B, ALL, Q, S, T")
+
+
+def cached_modules() -> set[str]:
+    root = Path(os.environ.get("WARP_CACHE_PATH", "/nonexistent"))
+    return {p.name for p in root.glob("*/wp_*")}
+
+
+before = cached_modules()
 for s in groups[group]:
     s()
+built = cached_modules() - before
+say(f"# kernel cache: {len(before)} modules carried, {len(built)} compiled here{': ' if built else ''}{' '.join(sorted(built))}")
 say(f"# done at {time.strftime('%H:%M:%S')}")
