@@ -1,4 +1,4 @@
-"""Analytic test scenes and their closed-form answers, shared by test_render.py and test_foveation.py.
+"""Analytic test scenes and their closed-form answers, shared by the render and foveation tests.
 
 Everything here is plain numpy: quads and boxes as triangle soups, ray-plane intersection, the
 bilinear repeating texture lookup, a 2-D convex hull with signed distance, and sRGB encoding.
