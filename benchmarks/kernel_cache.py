@@ -9,9 +9,10 @@ and CUBIN, since Warp picks one by the driver it finds; on the GPU machine
 `export WARP_CACHE_PATH=$PWD/DIR` makes its ordinary first launch find them. A module whose
 hash differs there (another Warp, other options) is simply compiled as before.
 
-`--cpu` builds the same modules for this machine's CPU instead: a run with WARP_CACHE_PATH=DIR
-and `wp.config.verbose` then says whether each module was found ("cached"), the check that the
-modules and options listed here are the ones a render loads.
+`--cpu` builds the same modules for this machine's CPU instead, to check that the modules and
+options listed here are the ones a session loads: a rehearsal with WARP_CACHE_PATH=DIR
+(`SIZE=64x64 FRAMES=2 python benchmarks/gpu_session.py .scenes OUT ALL`) then ends with
+"kernel cache: 18 modules carried, 0 compiled here". Rebuild after any kernel change.
 """
 
 from __future__ import annotations
@@ -23,7 +24,6 @@ import time
 # the modules gpu_session.py's steps load (trace and shade kernels are made per variant, each in a
 # module of its own), and the block size each one is launched with
 TRACE_CAPS = (80, None, 72, 64)  # gpu_batch.py's variants; 80 is the default
-BLOCK_DIM = 128  # LaunchSettings.block_dim: the trace and shade launches pass it
 NAMED = ("fovray.render.inset", "fovray.render.blur",
          "fovray.render.inverse", "fovray.render.aovs", "fovray.render.taa", "fovray.peers.backends")
 
@@ -42,21 +42,23 @@ def main() -> None:
     import warp as wp
 
     from fovray.render.device import init_warp
+    from fovray.render.settings import LaunchSettings
     from fovray.render.shade import shade_kernel
     from fovray.render.trace import trace_kernel
 
     init_warp()
+    block = LaunchSettings().block_dim  # the trace and shade launches pass it; the others take Warp's
     targets = [dict(device="cpu")] if a.cpu else [dict(arch=a.arch, use_ptx=True), dict(arch=a.arch, use_ptx=False)]
     t0 = time.perf_counter()
     jobs = [(name, importlib.import_module(name), None) for name in NAMED]
     for cap in TRACE_CAPS:
-        jobs += [(f"trace fused={f} cap={cap}", trace_kernel(f, cap).module, BLOCK_DIM) for f in (False, True)]
-        jobs.append((f"shade cap={cap}", shade_kernel(cap).module, BLOCK_DIM))
+        jobs += [(f"trace fused={f} cap={cap}", trace_kernel(f, cap).module, block) for f in (False, True)]
+        jobs.append((f"shade cap={cap}", shade_kernel(cap).module, block))
     for label, module, block_dim in jobs:
         if a.cpu:
             block_dim = 1  # Warp launches every CPU kernel one thread to a block, whatever it is asked
         if block_dim is not None:
-            # a module's launch block size is part of its hash; unique modules are launched at 128
+            # a module's launch block size is part of its hash
             wp.set_module_options({"block_dim": block_dim}, module=module)
         for t in targets:
             wp.compile_aot_module(module, **t)
