@@ -347,3 +347,14 @@ def test_a_slow_first_frame_says_what_follows(tmp_path, capsys, monkeypatch):
     assert main(["render", "--width", "16", "--device", "cpu", "--out", str(tmp_path / "o.png")]) == 0
     lines = [ln for ln in capsys.readouterr().err.splitlines() if "the first frame took" in ln]
     assert len(lines) == 1 and "timed frame takes about as long again" in lines[0]
+
+
+def test_version_is_one_line_with_fovray_warp_and_python(capsys):
+    import sys
+
+    import fovray
+
+    assert main(["--version"]) == 0
+    out = capsys.readouterr().out.strip().splitlines()
+    assert len(out) == 1
+    assert out[0].startswith(f"fovray {fovray.__version__} (warp-lang ") and sys.version.split()[0] in out[0]

@@ -415,8 +415,23 @@ def _add_scenes_parser(sub) -> None:
     s.set_defaults(func=cmd_scenes)
 
 
+def versions_line() -> str:
+    """What a bug report needs first; read from the installed metadata, so Warp is not imported."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    from . import __version__
+
+    try:
+        warp = version("warp-lang")
+    except PackageNotFoundError:
+        warp = "not installed"
+    return f"fovray {__version__} (warp-lang {warp}, Python {sys.version.split()[0]})"
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="fovray", description="Foveated stereo ray tracing for VR (NVIDIA Warp)")
+    parser.add_argument("--version", action="version", version=versions_line(),
+                        help="print fovray's, Warp's and Python's versions and exit")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     _add_render_parser(sub)
     _add_bench_parser(sub)
