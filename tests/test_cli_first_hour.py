@@ -358,3 +358,27 @@ def test_version_is_one_line_with_fovray_warp_and_python(capsys):
     out = capsys.readouterr().out.strip().splitlines()
     assert len(out) == 1
     assert out[0].startswith(f"fovray {fovray.__version__} (warp-lang ") and sys.version.split()[0] in out[0]
+
+
+def test_python_dash_m_fovray_is_the_command_line():
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-m", "fovray", "--version"], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0 and out.stdout.startswith("fovray "), out.stderr
+    bad = subprocess.run([sys.executable, "-m", "fovray", "render", "--ratio", "7"], capture_output=True, text=True,
+                         timeout=60)
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1 and "ratio" in bad.stderr, bad.stderr
+
+
+@pytest.mark.parametrize("argv,token", [(["render", "--ratio", "7"], "ratio 7"), (["render", "--blur", "-1"], "blur"),
+                                        (["render", "--bvh", "zzz"], "bvh"), (["render", "--width", "100000"], "width"),
+                                        (["render", "--tile", "3"], "'none'"), (["bench", "--blur", "-1"], "blur"),
+                                        (["video", "--blur", "9", "--frames", "2"], "blur")])
+def test_a_bad_setting_is_the_only_line_even_where_the_device_falls_back(tmp_path, capsys, argv, token):
+    """The default device is auto: on a machine without a GPU the Renderer's fallback notice must not
+    come before the error (every setting is checked before the device is chosen)."""
+    ext = ".mp4" if argv[0] == "video" else ".png"
+    out = [] if argv[0] == "bench" else ["--out", str(tmp_path / f"o{ext}")]
+    code = main(argv + out)
+    _one_error(code, capsys.readouterr().err, token)

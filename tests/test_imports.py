@@ -76,8 +76,9 @@ def test_package_init_is_imported_only_from_outside():
 
 
 def test_nothing_imports_the_cli():
+    # the command line is the top layer; only `python -m fovray` (its other entry point) runs it
     g = _graph()
-    assert [m for m, deps in g.items() if "fovray.cli" in deps] == []
+    assert [m for m, deps in g.items() if "fovray.cli" in deps and m != "fovray.__main__"] == []
 
 
 def test_no_private_names_imported_across_our_modules():
@@ -87,5 +88,7 @@ def test_no_private_names_imported_across_our_modules():
         if not _ours(name):
             continue
         for mod, names in _imports(p, name):
-            bad += [f"{name}: from {mod} import {n}" for n in names if n.startswith("_")]
+            # dunders (__version__) are public by Python's convention
+            bad += [f"{name}: from {mod} import {n}" for n in names
+                    if n.startswith("_") and not (n.startswith("__") and n.endswith("__"))]
     assert bad == []

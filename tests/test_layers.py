@@ -87,7 +87,8 @@ def test_no_module_reaches_into_another_modules_private_names():
 
 
 def test_nothing_imports_the_cli():
-    bad = [a for a, b, _ in _imports(_modules()) if b == "fovray.cli" and a != "fovray.cli"]
+    # `python -m fovray` is the command line's other entry point, not a layer below it
+    bad = [a for a, b, _ in _imports(_modules()) if b == "fovray.cli" and a not in ("fovray.cli", "fovray.__main__")]
     assert not bad, f"modules importing the CLI: {bad}"
 
 

@@ -197,11 +197,11 @@ def cmd_bench(args) -> int:
     ratios = parse_ratios(args.ratios) if args.ratios else None
     scene = load_scene_from_options(args)
     gaze, fixate = gaze_from_options(args, scene)
-    device = select_device(args.device, _notice(args))
+    device = select_device(args.device, notice=None)  # the size a CPU bench picks; the Renderer says it
     picked = device == "cpu" and args.width is None and args.height is None
     if picked:
         args.width = CPU_BENCH_WIDTH
-    r = renderer_from_options(args, scene, _notice(args), device=device)
+    r = renderer_from_options(args, scene, _notice(args))
     settings = default_settings(r.foveation, ratios)
     frames = args.frames
     if frames is None and device == "cpu":

@@ -100,12 +100,12 @@ def parse_floats(text: str, n: int, label: str) -> tuple[float, ...]:
     return vals
 
 
-def parse_size(text: str, label: str, example: str = "1024x1100") -> tuple[int, int]:
+def parse_size(text: str, label: str, allowed: str = "'WxH', e.g. 1024x1100") -> tuple[int, int]:
     """'WxH' -> (w, h), integers."""
     try:
         w, h = (int(v) for v in str(text).lower().split("x"))
     except ValueError:
-        raise FovrayError(f"{label} {text!r} is not usable: allowed 'WxH', e.g. {example}") from None
+        raise FovrayError(f"{label} {text!r} is not usable: allowed {allowed}") from None
     return w, h
 
 
@@ -119,7 +119,7 @@ def parse_alpha(text: str) -> float | str:
 
 
 def parse_tile(text: str) -> tuple[int, int]:
-    return (0, 0) if text == "none" else parse_size(text, "tile", "8x4' or 'none")
+    return (0, 0) if text == "none" else parse_size(text, "tile", "'WxH' (e.g. 8x4) or 'none'")
 
 
 def check_count(value: int, label: str, lo: int, hi: int, unit: str = "") -> int:
@@ -255,15 +255,14 @@ def gaze_from_options(args, scene):
 
 def renderer_from_options(args, scene=None, notice=sys.stderr, device: str | None = None):
     """A Renderer from the frame options (`fovray render`'s), on `scene` (default: load args.scene)
-    and `device` (default: resolve args.device first, so a missing GPU fails before the upload)."""
+    and `device` (default: args.device, which the Renderer resolves after checking every other
+    setting and before the upload, so a bad value is one line and a missing GPU fails early)."""
     from .pipeline import Renderer
 
     camera_from_options(args)  # bad --camera / --up: fail before any device work
     scene = load_scene_from_options(args) if scene is None else scene
-    from .render.device import select_device
-
-    device = select_device(args.device, notice) if device is None else device
     width, height, vfov = display_size(args, notice)
+    device = args.device if device is None else device
     taa = getattr(args, "taa", "off") == "on"
     r = Renderer(scene, width=width, height=height, preset=args.preset, vfov_deg=vfov, ipd=args.ipd,
                  device=device, bvh=args.bvh, foveation=foveation_from_options(args), tile=parse_tile(args.tile),

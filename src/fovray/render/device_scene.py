@@ -15,16 +15,21 @@ BVH_CHOICES = ("auto", "sah", "median", "lbvh", "cubql")
 MAX_LIGHTS = 255  # a texel's shadow-ray count is one byte
 
 
+def check_scene_settings(scene, bvh: str, leaf: int | None) -> None:
+    """What DeviceScene refuses, checked without a device (the Renderer asks before choosing one)."""
+    if bvh not in BVH_CHOICES:
+        raise FovrayError(f"bvh {bvh!r} is unknown: allowed {', '.join(BVH_CHOICES)}")
+    if leaf is not None and not (isinstance(leaf, int) and not isinstance(leaf, bool) and 1 <= leaf <= 16):
+        raise FovrayError(f"bvh_leaf {leaf!r} is not usable: allowed 1..16 triangles per leaf, or None (the builder's default)")
+    if len(scene.lights) > MAX_LIGHTS:
+        raise FovrayError(f"{len(scene.lights)} lights are not usable: allowed at most {MAX_LIGHTS}")
+
+
 class DeviceScene:
     def __init__(self, scene, device: str, bvh: str = "auto", leaf: int | None = None,
                  ambient: float = 0.05, background=(0.02, 0.02, 0.025), head_position=None,
                  texture_lod: bool = True):
-        if bvh not in BVH_CHOICES:
-            raise FovrayError(f"bvh {bvh!r} is unknown: allowed {', '.join(BVH_CHOICES)}")
-        if leaf is not None and not (isinstance(leaf, int) and not isinstance(leaf, bool) and 1 <= leaf <= 16):
-            raise FovrayError(f"bvh_leaf {leaf!r} is not usable: allowed 1..16 triangles per leaf, or None (the builder's default)")
-        if len(scene.lights) > MAX_LIGHTS:
-            raise FovrayError(f"{len(scene.lights)} lights are not usable: allowed at most {MAX_LIGHTS}")
+        check_scene_settings(scene, bvh, leaf)
         self.scene, self.device, self.texture_lod = scene, device, bool(texture_lod)
         self.ambient, self.background = float(ambient), tuple(float(c) for c in background)
         lo, hi = scene.bounds

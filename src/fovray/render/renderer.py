@@ -28,7 +28,7 @@ from ..foveation.budget import HiddenArea
 from ..scene import Scene
 from . import aovs, inset
 from .device import select_device
-from .device_scene import DeviceScene
+from .device_scene import DeviceScene, check_scene_settings
 from .frame import Frame
 from .frame_passes import FRAME_PASSES
 from .graph import Context, FrameGraph, Pass
@@ -97,6 +97,7 @@ class Renderer:
             raise FovrayError(f"taa_settings {taa_settings!r:.60} is not usable: allowed a TaaSettings")
         self.taa_settings = taa_settings or TaaSettings()
         self._jitters = jitter_sequence(16)
+        check_scene_settings(scene, bvh, bvh_leaf)  # every setting is checked before the device is chosen
         self._last_gaze = None  # the previous frame's gaze (px, per eye): a jump is a saccade
         self._last_eyes = None  # and its eyes: how far the image moved
         self._device = select_device(device, notice)
