@@ -374,11 +374,13 @@ def test_python_dash_m_fovray_is_the_command_line():
 @pytest.mark.parametrize("argv,token", [(["render", "--ratio", "7"], "ratio 7"), (["render", "--blur", "-1"], "blur"),
                                         (["render", "--bvh", "zzz"], "bvh"), (["render", "--width", "100000"], "width"),
                                         (["render", "--tile", "3"], "'none'"), (["bench", "--blur", "-1"], "blur"),
-                                        (["video", "--blur", "9", "--frames", "2"], "blur")])
+                                        (["video", "--blur", "9", "--frames", "2"], "blur"),
+                                        (["video", "--spp", "4", "--frames", "2"], "--taa off"),
+                                        (["sweep", "--motion", "pan", "--gt-spp", "0"], "spp 0")])
 def test_a_bad_setting_is_the_only_line_even_where_the_device_falls_back(tmp_path, capsys, argv, token):
     """The default device is auto: on a machine without a GPU the Renderer's fallback notice must not
     come before the error (every setting is checked before the device is chosen)."""
-    ext = ".mp4" if argv[0] == "video" else ".png"
-    out = [] if argv[0] == "bench" else ["--out", str(tmp_path / f"o{ext}")]
+    ext = {"video": ".mp4", "render": ".png", "sweep": ""}.get(argv[0])
+    out = [] if ext is None else ["--out", str(tmp_path / f"o{ext}")]
     code = main(argv + out)
     _one_error(code, capsys.readouterr().err, token)

@@ -136,6 +136,16 @@ def test_taa_and_supersampling_converge_to_the_antialiased_image():
     assert _err(img, gt.image) < 0.6 * _err(one, gt.image)
 
 
+def test_a_supersampled_frame_counts_the_rays_of_every_sample():
+    """spp 4 traces every pixel four times: the sidecar's rays are all of them, not the last sample's."""
+    s = _wall_scene()
+    one = renderer(s, 24, 16).render().rays
+    four = renderer(s, 24, 16, spp=4).render().rays
+    assert one["primary"] == 2 * 24 * 16 and four["primary"] == 4 * one["primary"]
+    # one shadow ray per lit hit: jittered samples hit the wall's edge or miss it a little differently
+    assert 3.6 * one["shadow"] <= four["shadow"] <= 4.4 * one["shadow"] and one["shadow"] > 0
+
+
 @pytest.mark.parametrize("kw", [{"taa": "yes"}, {"spp": 0}, {"spp": 2.5}, {"taa": True, "spp": 4}])
 def test_bad_sampling_settings_are_refused(kw):
     with pytest.raises(FovrayError, match="is not usable"):

@@ -264,12 +264,13 @@ def cmd_motion_sweep(args) -> int:
     from .options import check_not_input, load_scene_from_options, protected_inputs, renderer_from_options
     from .sweep import parse_ratios
     from .temporal import format_table, write_motion_sweep
-    from .temporal.options import motion_sweep_from_args
+    from .temporal.options import check_motion_args, motion_sweep_from_args
 
     if args.scheduler or args.workers or args.resume or args.methods or args.iso_targets:
         raise FovrayError("--motion is not usable with --scheduler, --workers, --resume, --methods or --iso-targets: "
                           "allowed in-process, over --ratios")
     ratios = parse_ratios(args.ratios)
+    check_motion_args(args)
     out = Path(args.motion_out) if args.motion_out else Path(args.out) / "motion"
     scene = load_scene_from_options(args)
     protect = protected_inputs(scene, extra=[p for p in (args.gaze_trace, args.motion) if p and Path(p).exists()])

@@ -263,10 +263,13 @@ def renderer_from_options(args, scene=None, notice=sys.stderr, device: str | Non
     scene = load_scene_from_options(args) if scene is None else scene
     width, height, vfov = display_size(args, notice)
     device = args.device if device is None else device
-    taa = getattr(args, "taa", "off") == "on"
+    taa, spp = getattr(args, "taa", "off") == "on", getattr(args, "spp", 1)
+    if taa and spp != 1:  # the Renderer refuses the pair too; here the message can name the flags
+        raise FovrayError(f"spp {spp} is not usable with TAA (on by default in `fovray video`): allowed --spp 1, "
+                          "or --taa off for a supersampled clip")
     r = Renderer(scene, width=width, height=height, preset=args.preset, vfov_deg=vfov, ipd=args.ipd,
                  device=device, bvh=args.bvh, foveation=foveation_from_options(args), tile=parse_tile(args.tile),
-                 taa=taa, spp=getattr(args, "spp", 1) if not taa else 1, notice=notice)
+                 taa=taa, spp=spp, notice=notice)
     head = head_from_options(args, r.head)
     if head is not r.head:
         r.set_head(head)

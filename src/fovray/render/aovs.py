@@ -107,13 +107,22 @@ def resample(ctx: Context) -> dict[str, np.ndarray]:
     return res
 
 
-def rays_traced(ctx: Context) -> dict[str, int]:
+def count_rays_into(ctx: Context, counts: wp.array) -> None:
+    """Add the last pass's primary and shadow rays (what its G-buffer and shading wrote) to `counts`
+    (2 int32, on the device): a frame of several samples counts each as it is traced."""
     p, s = ctx.plan, ctx.scratch
-    counts = wp.zeros(2, dtype=wp.int32, device=ctx.device)
     wp.launch(count_rays, dim=(p.rows, 2 * p.cols), device=ctx.device,
               inputs=[ctx.eyes, p.cols, int(p.logpolar), s["buffer"], counts])
     if p.inset_side:
         wp.launch(count_rays, dim=(p.inset_side, 2 * p.inset_side), device=ctx.device,
                   inputs=[ctx.eyes, p.cols, 0, s["inset"], counts])
-    primary, shadow = (int(v) for v in counts.numpy())
+
+
+def rays_traced(ctx: Context, per_sample: wp.array | None = None) -> dict[str, int]:
+    """The frame's rays: the sum of `per_sample` ((samples, 2) counts, one row per sample), else the
+    last pass's."""
+    if per_sample is None:
+        per_sample = wp.zeros((1, 2), dtype=wp.int32, device=ctx.device)
+        count_rays_into(ctx, per_sample[0])
+    primary, shadow = (int(v) for v in per_sample.numpy().astype(np.int64).sum(axis=0))
     return {"primary": primary, "shadow": shadow}

@@ -119,6 +119,7 @@ class Renderer:
             self._hosts = [slot.numpy() for slot, _ in self._slots]
             self.eye_params = wp.zeros(2, dtype=EyeParams)
             self.eyes_prev = wp.zeros(2, dtype=EyeParams)  # last frame's, for TAA's reprojection
+            self._sample_rays = wp.zeros((1024, 2), dtype=wp.int32)  # a frame of spp > 1 samples: all their rays
             self._hidden = wp.array(self._hidden_np if self._hidden_np is not None else np.zeros((1, 2), np.uint8),
                                     dtype=wp.uint8)
         self._configure()
@@ -349,6 +350,7 @@ class Renderer:
         taa = None
         sequence, self._sequence = self._sequence, self._sequence + 1
         if self._spp > 1:
+            self._sample_rays.zero_()  # a row per sample: one sample's count fits in int32, 1024 might not
             for k, j in enumerate(stratified_jitter(self._spp, seed=sequence)):
                 self._fill_params(eyes, gaze_px, Ls, insets, tuple(j))
                 self.ctx.scratch["sample"] = k
@@ -359,6 +361,7 @@ class Renderer:
                         timings[name] = timings.get(name, 0.0) + ms
                 else:
                     self.graph.execute(self.ctx)
+                aovs.count_rays_into(self.ctx, self._sample_rays[k])  # every sample's rays, not the last one's
         else:
             jitter, history, fade = (0.0, 0.0), False, 0.0
             if self._taa:
@@ -441,7 +444,7 @@ class Renderer:
         return out
 
     def rays_traced(self) -> dict[str, int]:
-        return aovs.rays_traced(self.ctx)
+        return aovs.rays_traced(self.ctx, self._sample_rays if self._spp > 1 else None)
 
     def foveation_json(self, frame: Frame) -> dict:
         f, p = self._foveation, self.plan

@@ -70,6 +70,19 @@ def render_clip_frames(renderer, path, gaze, times, settings: dict, each):
             each(i, *_render(renderer, path, gaze, float(t)))
 
 
+def check_motion_settings(frames, fps, gt_spp, fovea_deg, jod_eyes) -> None:
+    """What run_motion_sweep refuses, checked without a renderer (the CLI asks before it makes one)."""
+    if not (isinstance(fps, (int, float)) and math.isfinite(fps) and 1.0 <= fps <= 1000.0):
+        raise FovrayError(f"fps {fps!r} is not usable: allowed 1..1000")
+    if frames is not None:
+        _int(frames, "frames", 2, 100000)
+    _int(gt_spp, "ground-truth spp", 1, 1024)
+    bad = [e for e in jod_eyes if e not in EYES]
+    if bad:
+        raise FovrayError(f"JOD eye {bad[0]!r} is not usable: allowed {', '.join(EYES)}")
+    ClipErrors(fovea_deg)  # checks fovea_deg
+
+
 def run_motion_sweep(renderer, path, gaze, *, ratios=(0.5, 0.25, 0.1), frames: int | None = None,
                      fps: float = 90.0, gt_spp: int = 16, fovea_deg: float = 5.0, jod_eyes=EYES,
                      progress=None, header: dict | None = None) -> dict:
@@ -79,14 +92,10 @@ def run_motion_sweep(renderer, path, gaze, *, ratios=(0.5, 0.25, 0.1), frames: i
     frames: clip length (default the path's duration at `fps`); jod_eyes: the eyes FovVideoVDP rates
     (their mean is the row's JOD; () for none; skipped with a reason when pyfvvdp is missing);
     progress: called with a label after every frame. Returns {"header", "ground_truth", "rows"}."""
-    if not (isinstance(fps, (int, float)) and math.isfinite(fps) and 1.0 <= fps <= 1000.0):
-        raise FovrayError(f"fps {fps!r} is not usable: allowed 1..1000")
-    n = _int(frames, "frames", 2, 100000) if frames is not None else max(2, math.ceil(path.duration * fps - 1e-9))
-    gt_spp = _int(gt_spp, "ground-truth spp", 1, 1024)
-    bad = [e for e in jod_eyes if e not in EYES]
-    if bad:
-        raise FovrayError(f"JOD eye {bad[0]!r} is not usable: allowed {', '.join(EYES)}")
-    zoning = ClipErrors(fovea_deg)  # checks fovea_deg before any frame
+    check_motion_settings(frames, fps, gt_spp, fovea_deg, jod_eyes)
+    n = int(frames) if frames is not None else max(2, math.ceil(path.duration * fps - 1e-9))
+    gt_spp = int(gt_spp)
+    zoning = ClipErrors(fovea_deg)
     settings = motion_settings(ratios)
     times = np.arange(n) / float(fps)
     for t in times:  # every frame's head and gaze, before the first frame is rendered

@@ -115,6 +115,15 @@ def clip_frames(args, path) -> int:
     return args.motion_frames or max(2, math.ceil(path.duration * float(args.fps) - 1e-9))
 
 
+def check_motion_args(args) -> None:
+    """The motion sweep's own options, checked before the renderer is made (and so before the
+    device notice): a bad value is one line."""
+    from .motion_sweep import check_motion_settings
+
+    check_motion_settings(args.motion_frames, float(args.fps), args.gt_spp, float(getattr(args, "fovea_deg", 5.0)),
+                          parse_jod_eyes(args.jod_eyes))
+
+
 def motion_sweep_from_args(args, scene, renderer, ratios, progress: bool = False) -> dict:
     """The sweep `fovray sweep --motion PATH ...` asks for (call write_motion_sweep on the result);
     progress: a bar over every clip's frames (tqdm, where installed)."""
