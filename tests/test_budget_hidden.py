@@ -211,3 +211,27 @@ def test_the_visibility_rules_agree_with_the_kernels():
         assert np.mean((got & 1).astype(bool) == at) == 1.0
         assert np.mean((got >> 1).astype(bool) == near) > 0.998  # float32 rounding on pixel edges
         assert near.any() and not near.all() and (near & ~at).any()
+
+
+def _with_hidden(triangles):
+    from fovray.headset import headset_from_json, load_headset
+
+    d = load_headset("quest3").to_json()
+    for e in ("left", "right"):
+        d["eyes"][e]["hidden_area"]["triangles"] = triangles
+    return headset_from_json(d)
+
+
+def test_a_hidden_area_that_hides_everything_is_refused_not_divided_by():
+    everything = [[[0, 0], [1, 0], [1, 1]], [[0, 0], [1, 1], [0, 1]]]
+    with pytest.raises(FovrayError, match="whole 32x35 target is not usable"):
+        Renderer(default_scene(), preset=_with_hidden(everything), width=32, device="cpu", notice=None)
+
+
+@pytest.mark.parametrize("n,size,match", [(8193, 0.001, "8193 triangles"), (200, 0.4, "cover the target 64.0 times")])
+def test_a_hidden_area_that_would_take_long_to_rasterise_is_refused(n, size, match):
+    """Real meshes: hundreds of thin border triangles. A hostile file of many or overlapping large
+    ones would keep the rasteriser busy for minutes at a headset's size."""
+    tri = [[0.1, 0.1], [0.1 + size, 0.1], [0.1, 0.1 + 2 * size]]
+    with pytest.raises(FovrayError, match=match):
+        _with_hidden([tri] * n)

@@ -114,6 +114,7 @@ class EyeView:
             t = t.reshape(0, 3, 2)
         if t.ndim != 3 or t.shape[1:] != (3, 2) or not np.all(np.isfinite(t)):
             raise _bad(f"eye view {self.name}", "hidden_area", f"shape {t.shape}", "a finite (N, 3, 2) array")
+        _check_hidden_work(f"eye view {self.name}", t)
         object.__setattr__(self, "hidden_area", t)
 
     def intrinsics_params(self) -> dict:
@@ -222,6 +223,22 @@ class Headset:
 
 
 # ----------------------------------------------------------------------------- loading, checks
+
+# A runtime's hidden area is a border of thin triangles (the presets: 33 to 520 triangles whose
+# bounding boxes add up to under 0.7 of the target). Each triangle is rasterised over its bounding
+# box, so these bound the work a hostile file can ask for, far above any real mesh.
+MAX_HIDDEN_TRIANGLES = 8192
+MAX_HIDDEN_BOX_COVER = 4.0  # the triangles' bounding boxes, summed, over the target's area
+
+
+def _check_hidden_work(where, t: np.ndarray) -> None:
+    if len(t) > MAX_HIDDEN_TRIANGLES:
+        raise _bad(where, "hidden_area", f"{len(t)} triangles", f"at most {MAX_HIDDEN_TRIANGLES} triangles per eye")
+    cover = float(np.sum(np.ptp(t[..., 0], axis=1) * np.ptp(t[..., 1], axis=1))) if len(t) else 0.0
+    if cover > MAX_HIDDEN_BOX_COVER:
+        raise _bad(where, "hidden_area", f"triangles whose bounding boxes cover the target {cover:.1f} times",
+                   f"at most {MAX_HIDDEN_BOX_COVER:g} times over (a hidden area is a border of thin triangles)")
+
 
 def _bad(where, key, value, allowed) -> FovrayError:
     shown = repr(value) if isinstance(value, (int, float, str, type(None))) else json.dumps(value)

@@ -262,6 +262,10 @@ class Renderer:
         from ..headset import hidden_area_mask
 
         masks = [hidden_area_mask(v.with_size(self._width, self._height)) for v in self.headset.eyes]
+        for v, m in zip(self.headset.eyes, masks):
+            if m.all():  # nothing left to trace or to show
+                raise FovrayError(f"headset {self.headset.name!r}: a {v.name} hidden area covering the whole "
+                                  f"{self._width}x{self._height} target is not usable: allowed one that leaves pixels to see")
         return np.ascontiguousarray(np.concatenate(masks, axis=1).astype(np.uint8))
 
     @property
