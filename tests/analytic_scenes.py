@@ -154,3 +154,9 @@ def grey(name="grey", c=0.8):
 
 def point_light(position, power):
     return Light("point", (power, power, power), position=tuple(map(float, position)))
+
+
+def eye_half(a, eye: int, width: int | None = None):
+    """One eye's half of a side-by-side stereo array (width: half of `a`'s unless given)."""
+    width = a.shape[1] // 2 if width is None else width
+    return a[:, eye * width : (eye + 1) * width]

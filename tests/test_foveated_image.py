@@ -12,9 +12,9 @@ import math
 
 import numpy as np
 import pytest
-import warp as wp
 
-from analytic_scenes import checker_texture, make_scene, pixel_centres, point_light, psnr, quad, renderer, srgb_encode
+from analytic_scenes import (checker_texture, eye_half, make_scene, pixel_centres, point_light, psnr, quad, renderer,
+                             srgb_encode)
 from fovray import foveation as F
 from fovray.errors import FovrayError
 from fovray.pipeline import Foveation
@@ -23,12 +23,6 @@ from fovray.scene import Material
 W = H = 96
 DIAG = math.hypot(W, H)
 FOVEA_PX = 0.05 * DIAG  # "within 5 % of the image diagonal of the gaze": 6.8 px here
-
-wp.set_module_options({"enable_backward": False})
-
-
-def eye_half(a, eye, width=W):
-    return a[:, eye * width : (eye + 1) * width]
 
 # ---------------------------------------------------------------------------------------------
 # Quality: fovea vs periphery against the full-resolution reference

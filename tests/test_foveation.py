@@ -15,6 +15,7 @@ import pytest
 import warp as wp
 
 from analytic_scenes import (
+    eye_half,
     grey,
     make_scene,
     pixel_centres,
@@ -32,10 +33,6 @@ DIAG = math.hypot(W, H)
 FOVEA_PX = 0.05 * DIAG  # "within 5 % of the image diagonal of the gaze": 6.8 px here
 
 wp.set_module_options({"enable_backward": False})
-
-
-def eye_half(a, eye, width=W):
-    return a[:, eye * width : (eye + 1) * width]
 
 
 # ---------------------------------------------------------------------------------------------
