@@ -21,11 +21,11 @@ import argparse
 import os
 import time
 
-# the modules gpu_session.py's steps load (trace and shade kernels are made per variant, each in a
-# module of its own), and the block size each one is launched with
 TRACE_CAPS = (80, None, 72, 64)  # gpu_batch.py's variants; 80 is the default
-NAMED = ("fovray.render.inset", "fovray.render.blur",
-         "fovray.render.inverse", "fovray.render.aovs", "fovray.render.taa", "fovray.peers.backends")
+# trace and shade kernels are made per variant, each in a module of its own (built below); the
+# other kernel modules a session loads: the renderer's, and the Warp peer's
+FACTORY_MODULES = ("fovray.render.trace", "fovray.render.shade")
+EXTRA_MODULES = ("fovray.peers.backends",)
 
 
 def main() -> None:
@@ -41,7 +41,7 @@ def main() -> None:
 
     import warp as wp
 
-    from fovray.render.device import init_warp
+    from fovray.render.device import KERNEL_MODULES, init_warp
     from fovray.render.settings import LaunchSettings
     from fovray.render.shade import shade_kernel
     from fovray.render.trace import trace_kernel
@@ -50,7 +50,8 @@ def main() -> None:
     block = LaunchSettings().block_dim  # the trace and shade launches pass it; the others take Warp's
     targets = [dict(device="cpu")] if a.cpu else [dict(arch=a.arch, use_ptx=True), dict(arch=a.arch, use_ptx=False)]
     t0 = time.perf_counter()
-    jobs = [(name, importlib.import_module(name), None) for name in NAMED]
+    named = [m for m in KERNEL_MODULES if m not in FACTORY_MODULES] + list(EXTRA_MODULES)
+    jobs = [(name, importlib.import_module(name), None) for name in named]
     for cap in TRACE_CAPS:
         jobs += [(f"trace fused={f} cap={cap}", trace_kernel(f, cap).module, block) for f in (False, True)]
         jobs.append((f"shade cap={cap}", shade_kernel(cap).module, block))

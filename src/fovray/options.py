@@ -253,22 +253,21 @@ def gaze_from_options(args, scene):
     return None, None
 
 
-def renderer_from_options(args, scene=None, notice=sys.stderr, device: str | None = None):
-    """A Renderer from the frame options (`fovray render`'s), on `scene` (default: load args.scene)
-    and `device` (default: args.device, which the Renderer resolves after checking every other
-    setting and before the upload, so a bad value is one line and a missing GPU fails early)."""
+def renderer_from_options(args, scene=None, notice=sys.stderr):
+    """A Renderer from the frame options (`fovray render`'s), on `scene` (default: load args.scene).
+    The Renderer resolves args.device after checking every other setting and before the upload, so
+    a bad value is one line and a missing GPU fails early."""
     from .pipeline import Renderer
 
     camera_from_options(args)  # bad --camera / --up: fail before any device work
     scene = load_scene_from_options(args) if scene is None else scene
     width, height, vfov = display_size(args, notice)
-    device = args.device if device is None else device
     taa, spp = getattr(args, "taa", "off") == "on", getattr(args, "spp", 1)
     if taa and spp != 1:  # the Renderer refuses the pair too; here the message can name the flags
         raise FovrayError(f"spp {spp} is not usable with TAA (on by default in `fovray video`): allowed --spp 1, "
                           "or --taa off for a supersampled clip")
     r = Renderer(scene, width=width, height=height, preset=args.preset, vfov_deg=vfov, ipd=args.ipd,
-                 device=device, bvh=args.bvh, foveation=foveation_from_options(args), tile=parse_tile(args.tile),
+                 device=args.device, bvh=args.bvh, foveation=foveation_from_options(args), tile=parse_tile(args.tile),
                  taa=taa, spp=spp, notice=notice)
     head = head_from_options(args, r.head)
     if head is not r.head:

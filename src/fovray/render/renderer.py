@@ -33,7 +33,7 @@ from .frame import Frame
 from .frame_passes import FRAME_PASSES
 from .graph import Context, FrameGraph, Pass
 from .plan import Foveation, FoveationPlan
-from .settings import LaunchSettings, display_of, headset_of, number, sampling, size
+from .settings import MAX_SPP, LaunchSettings, display_of, headset_of, number, sampling, size
 from .structs import EyeParams, TexelWalk, target_of
 from .taa import TaaSettings, edge_motion_px, is_saccade, jitter_sequence, stratified_jitter
 from .texels import launch_size
@@ -119,7 +119,7 @@ class Renderer:
             self._hosts = [slot.numpy() for slot, _ in self._slots]
             self.eye_params = wp.zeros(2, dtype=EyeParams)
             self.eyes_prev = wp.zeros(2, dtype=EyeParams)  # last frame's, for TAA's reprojection
-            self._sample_rays = wp.zeros((1024, 2), dtype=wp.int32)  # a frame of spp > 1 samples: all their rays
+            self._sample_rays = wp.zeros((MAX_SPP, 2), dtype=wp.int32)  # a frame of spp > 1 samples: all their rays
             self._hidden = wp.array(self._hidden_np if self._hidden_np is not None else np.zeros((1, 2), np.uint8),
                                     dtype=wp.uint8)
         self._configure()
@@ -354,7 +354,7 @@ class Renderer:
         taa = None
         sequence, self._sequence = self._sequence, self._sequence + 1
         if self._spp > 1:
-            self._sample_rays.zero_()  # a row per sample: one sample's count fits in int32, 1024 might not
+            self._sample_rays.zero_()  # a row per sample: one sample's count fits in int32, MAX_SPP might not
             for k, j in enumerate(stratified_jitter(self._spp, seed=sequence)):
                 self._fill_params(eyes, gaze_px, Ls, insets, tuple(j))
                 self.ctx.scratch["sample"] = k

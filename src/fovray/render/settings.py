@@ -78,11 +78,14 @@ def display_of(headset, cam, width, height, vfov_deg) -> tuple[int, int, float |
     return int(width), int(height), vfov_deg
 
 
+MAX_SPP = 1024  # samples per pixel: a ground truth, not a frame for the headset
+
+
 def sampling(taa, spp) -> tuple[bool, int]:
     if not isinstance(taa, bool):
         raise FovrayError(f"taa {taa!r} is not usable: allowed True or False")
-    if not (isinstance(spp, (int, np.integer)) and not isinstance(spp, bool) and 1 <= spp <= 1024):
-        raise FovrayError(f"spp {spp!r} is not usable: allowed an integer 1..1024 samples per pixel")
+    if not (isinstance(spp, (int, np.integer)) and not isinstance(spp, bool) and 1 <= spp <= MAX_SPP):
+        raise FovrayError(f"spp {spp!r} is not usable: allowed an integer 1..{MAX_SPP} samples per pixel")
     if taa and spp > 1:
         raise FovrayError("taa with spp > 1 is not usable: allowed one of them (spp renders a still ground truth)")
     return taa, int(spp)

@@ -72,11 +72,13 @@ def render_clip_frames(renderer, path, gaze, times, settings: dict, each):
 
 def check_motion_settings(frames, fps, gt_spp, fovea_deg, jod_eyes) -> None:
     """What run_motion_sweep refuses, checked without a renderer (the CLI asks before it makes one)."""
+    from ..render.settings import MAX_SPP
+
     if not (isinstance(fps, (int, float)) and math.isfinite(fps) and 1.0 <= fps <= 1000.0):
         raise FovrayError(f"fps {fps!r} is not usable: allowed 1..1000")
     if frames is not None:
         _int(frames, "frames", 2, 100000)
-    _int(gt_spp, "ground-truth spp", 1, 1024)
+    _int(gt_spp, "ground-truth spp", 1, MAX_SPP)
     bad = [e for e in jod_eyes if e not in EYES]
     if bad:
         raise FovrayError(f"JOD eye {bad[0]!r} is not usable: allowed {', '.join(EYES)}")
