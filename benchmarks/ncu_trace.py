@@ -1,10 +1,11 @@
 """The frames Nsight Compute profiles (benchmarks/gpu_session.py runs `ncu` on this script).
 
-    python benchmarks/ncu_trace.py SCENES_DIR RATIO|full WARMUP_FRAMES
+    python benchmarks/ncu_trace.py SCENES_DIR RATIO|full WARMUP_FRAMES [taa]
 
 The living room at Quest 3 size with the preset's field of view and Foveation()'s defaults at
 RATIO (or the full-resolution frame), launched without a CUDA graph so that each pass is its own
-kernel launch: WARMUP_FRAMES frames, then one more, which ncu picks with --launch-skip.
+kernel launch: WARMUP_FRAMES frames, then one more, which ncu picks with --launch-skip; `taa`
+turns temporal anti-aliasing on (its pass is the kernel `temporal_aa`).
 """
 
 import sys
@@ -19,7 +20,9 @@ from fovray.scene import load_scene
 
 scenes_dir, which, warmup = Path(sys.argv[1]), sys.argv[2], int(sys.argv[3])
 fov = Foveation(enabled=False) if which == "full" else Foveation(ratio=float(which))
-r = make_renderer(load_scene(scenes_dir / "modern_living_room_wig42"), preset="quest3", foveation=fov, use_graph=False)
+taa = sys.argv[4:] == ["taa"]
+r = make_renderer(load_scene(scenes_dir / "modern_living_room_wig42"), preset="quest3", foveation=fov, use_graph=False,
+                  taa=taa)
 for _ in range(warmup + 1):
     r.render()
 wp.synchronize_device(r.device)

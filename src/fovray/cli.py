@@ -126,7 +126,7 @@ def cmd_render(args) -> int:
     check_writable_file(args.out)
     frame_paths(args.out, aovs, not args.full, fmt)  # a bad name fails before the scene loads
     scene = load_scene_from_options(args)
-    protect = protected_inputs(scene)
+    protect = protected_inputs(scene, args)
     check_not_input(frame_paths(args.out, aovs, not args.full, fmt), protect)
     gaze, fixate = gaze_from_options(args, scene)
     r = renderer_from_options(args, scene, _notice(args))
@@ -266,14 +266,14 @@ def cmd_motion_sweep(args) -> int:
     from .temporal import format_table, write_motion_sweep
     from .temporal.options import check_motion_args, motion_sweep_from_args
 
-    if args.scheduler or args.workers or args.resume or args.methods or args.iso_targets:
+    if args.scheduler is not None or args.workers is not None or args.resume or args.methods or args.iso_targets:
         raise FovrayError("--motion is not usable with --scheduler, --workers, --resume, --methods or --iso-targets: "
                           "allowed in-process, over --ratios")
     ratios = parse_ratios(args.ratios)
     check_motion_args(args)
     out = Path(args.motion_out) if args.motion_out else Path(args.out) / "motion"
     scene = load_scene_from_options(args)
-    protect = protected_inputs(scene, extra=[p for p in (args.gaze_trace, args.motion) if p and Path(p).exists()])
+    protect = protected_inputs(scene, args)
     check_not_input([out / "motion_sweep.csv", out / "motion_sweep.json"], protect)
     r = renderer_from_options(args, scene, _notice(args))
     result = motion_sweep_from_args(args, scene, r, ratios, progress=not (args.no_progress or args.quiet))
@@ -288,6 +288,9 @@ def cmd_motion_sweep(args) -> int:
 def cmd_sweep(args) -> int:
     if args.motion:
         return cmd_motion_sweep(args)
+    from .temporal.options import check_no_motion_options
+
+    check_no_motion_options(args)
     from . import sweep
     from .options import camera_from_options, check_not_input, display_size, foveation_from_options
     from .options import gaze_from_options, parse_tile, protected_inputs
@@ -308,7 +311,7 @@ def cmd_sweep(args) -> int:
                                         tile=tile, foveation=fov, head=head))
         gazes.append(gaze)
         fixates.append(fixate)
-        protect += list(protected_inputs(scene))
+        protect += list(protected_inputs(scene, args))
     settings = sweep.sweep_settings(ratios, alphas, blur=args.blur, blur_off_too=args.blur_off_too, methods=methods)
     check_not_input(sweep.output_paths(args.out, iso=targets is not None), protect)
     sweep.check_out_dir(args.out, protect=protect)  # before any rendering

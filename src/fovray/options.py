@@ -280,10 +280,16 @@ def renderer_from_options(args, scene=None, notice=sys.stderr):
 # ---------------------------------------------------------------------------------------------
 
 
-def protected_inputs(scene, extra=()) -> tuple[str, ...]:
+# options that name a file the run reads (each may also name a built-in: counted only where such
+# a file exists, which protects a file that happens to share a built-in's name, harmlessly)
+INPUT_FILE_OPTIONS = ("preset", "gaze_trace", "motion", "path")
+
+
+def protected_inputs(scene, args=None, extra=()) -> tuple[str, ...]:
     """Every file the run read: the scene's own files (`Scene.input_files` where the loader lists
     them), the files in its folder and that folder's sub-folders that look like scene parts
-    (textures sit in `textures/`), and `extra` (gaze traces, recorded paths)."""
+    (textures sit in `textures/`), the files `args` names (INPUT_FILE_OPTIONS: a headset preset,
+    gaze trace, head path) and `extra`."""
     paths = [str(p) for p in getattr(scene, "input_files", ()) or ()]
     if scene.path:
         here = Path(scene.path)
@@ -294,6 +300,8 @@ def protected_inputs(scene, extra=()) -> tuple[str, ...]:
                 paths += [str(q) for q in p.iterdir() if q.suffix.lower() in SCENE_SUFFIXES]
             elif here.is_dir() or p.suffix.lower() in SCENE_SUFFIXES:
                 paths.append(str(p))
+    named = (getattr(args, k, None) for k in INPUT_FILE_OPTIONS) if args is not None else ()
+    paths += [v for v in named if isinstance(v, str) and v and os.path.lexists(v)]
     paths += [str(p) for p in extra if p]
     return tuple(dict.fromkeys(paths))
 

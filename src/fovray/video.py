@@ -224,6 +224,38 @@ class Encoder:
             self.tmp.unlink()
 
 
+class FrameFiles:
+    """A clip's PNG frames (`--frames-dir`, which exists), written into a hidden folder in it and
+    moved into place by `commit()` once every clip is encoded; `discard()` removes them: an
+    interrupted or failed run leaves none of the set."""
+
+    def __init__(self, targets: list[Path]):
+        self.targets = list(targets)
+        self.tmp = None
+        if self.targets:
+            self.tmp = self.targets[0].parent / f".fovray-frames.{os.getpid()}.{secrets.token_hex(4)}.tmp"
+            self.tmp.mkdir()
+
+    def write(self, i: int, data: bytes) -> None:
+        with open(self.tmp / self.targets[i].name, "wb") as f:
+            f.write(data)
+
+    def commit(self) -> None:
+        if self.tmp is None:
+            return
+        for t in self.targets:
+            os.replace(self.tmp / t.name, t)
+        self.tmp.rmdir()
+        self.tmp = None
+
+    def discard(self) -> None:
+        if self.tmp is not None:
+            import shutil
+
+            shutil.rmtree(self.tmp, ignore_errors=True)
+            self.tmp = None
+
+
 def _first_line(exc: BaseException) -> str:
     text = str(exc).strip()
     return f"{type(exc).__name__}: {text.splitlines()[0] if text else ''}"
@@ -243,8 +275,9 @@ def frame_record(i: int, t: float, head, kwargs: dict, frame, foveated: bool) ->
             "timings_ms": {k: float(v) for k, v in frame.timings_ms.items()}, "taa": frame.taa}
 
 
-def render_clip(renderer, path, source, times, encoder: Encoder, pngs, foveated: bool, bar=None) -> list[dict]:
-    from .outputs import png_bytes, write_atomic
+def render_clip(renderer, path, source, times, encoder: Encoder, pngs: FrameFiles, foveated: bool,
+                bar=None) -> list[dict]:
+    from .outputs import png_bytes
 
     records = []
     head0 = path.at(times[0])
@@ -256,8 +289,8 @@ def render_clip(renderer, path, source, times, encoder: Encoder, pngs, foveated:
         frame = renderer.render(head=head, profile=True, **kwargs)
         image = frame.image
         encoder.append(image)
-        if pngs:
-            write_atomic(pngs[i], png_bytes(image))
+        if pngs.targets:
+            pngs.write(i, png_bytes(image))
         records.append(frame_record(i, float(t), head, kwargs, frame, foveated))
         if bar is not None:
             bar.update(1)
@@ -273,7 +306,7 @@ def _progress(total: int, disable: bool):
 
 
 def cmd_video(args) -> int:
-    encoders: list[Encoder] = []
+    encoders: list = []  # Encoders and FrameFiles not yet committed
     try:
         return _video(args, encoders)
     except KeyboardInterrupt:
@@ -306,8 +339,7 @@ def _video(args, encoders: list) -> int:
     n = frame_count(args, path, trace.duration if trace is not None else 0.0)
     times = np.arange(n) / args.fps
     source = trace if trace is not None else gaze_source(args, scene, r, n / args.fps)
-    protect = list(options.protected_inputs(scene))
-    protect += [p for p in (args.path, args.gaze_trace) if p and os.path.lexists(p)]
+    protect = list(options.protected_inputs(scene, args))
     pngs = {c.mp4: frame_pngs(c, args.frames_dir, n) for c in clips}
     check_not_inputs([f for c in clips for f in (c.mp4, c.jsonl, *pngs[c.mp4])], protect)
     for t in times:  # every frame's head and gaze, before the first frame is rendered
@@ -315,10 +347,11 @@ def _video(args, encoders: list) -> int:
 
     bar = _progress(n * len(clips), args.no_progress)
     try:
-        records = {}
+        records, encs = {}, {}
         for c in clips:
-            enc = Encoder(c.mp4, args.fps, args.crf)
-            encoders.append(enc)
+            enc = encs[c.mp4] = Encoder(c.mp4, args.fps, args.crf)
+            pngs[c.mp4] = FrameFiles(pngs[c.mp4])
+            encoders += [enc, pngs[c.mp4]]  # staged outputs: cmd_video discards them if the run ends early
             if c.foveated:
                 records[c.mp4] = render_clip(r, path, source, times, enc, pngs[c.mp4], True, bar)
             else:
@@ -330,9 +363,10 @@ def _video(args, encoders: list) -> int:
             bar.close()
     from .outputs import write_atomic
 
-    for c, enc in zip(clips, encoders):
-        enc.commit()
+    for c in clips:
+        encs[c.mp4].commit()
         write_atomic(c.jsonl, "".join(json.dumps(rec) + "\n" for rec in records[c.mp4]).encode())
+        pngs[c.mp4].commit()
     encoders.clear()
     rec = records[clips[0].mp4]
     ms = float(np.mean([x["ms"] for x in rec]))

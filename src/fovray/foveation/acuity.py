@@ -77,7 +77,9 @@ def sampling_violation(width, height, vfov_deg, ratio, alpha, gaze, slope=MAR_SL
     ecc = _angle_deg(d0, dg)
     pixel = _angle_deg(d0, _rays(x0 + 1.0, y0, width, height, tan_half_v, intrinsics))
     allowed = np.maximum(mar_deg(ecc, slope) / 2.0, pixel)
-    return float(np.max((spacing / allowed)[inside]))
+    v = spacing / allowed
+    # a display far narrower than tall (or wide) can leave no sample inside: then all of them count
+    return float(np.max(v[inside] if inside.any() else v))
 
 
 def fit_alpha_to_acuity(width, height, vfov_deg, ratio, gaze, slope=MAR_SLOPE) -> AcuityFit:

@@ -21,6 +21,7 @@ import numpy as np
 
 from ..errors import FovrayError
 from .files import read_text
+from .paths import MAX_SECONDS
 
 MAX_TRACE_BYTES = 64 * 1024 * 1024
 TRACE_HEADER = ("time", "xl", "yl", "xr", "yr")  # the viewer's (viewer.write_gaze_trace)
@@ -44,8 +45,9 @@ class GazeTrace:
         if len(self.times) == 0 or len(self.times) != len(self.gaze):
             raise FovrayError(f"gaze trace of {len(self.times)} times and {len(self.gaze)} samples is not usable: "
                               "allowed one or more samples, one time each")
-        if not (np.all(np.isfinite(self.times)) and np.all(np.diff(self.times) > 0)):
-            raise FovrayError("gaze trace times are not usable: allowed finite, strictly increasing seconds")
+        if not (np.all(np.abs(self.times) <= MAX_SECONDS) and np.all(np.diff(self.times) > 0)):
+            raise FovrayError(f"gaze trace times are not usable: allowed strictly increasing seconds within "
+                              f"+-{MAX_SECONDS:g} (as a head path's)")
         if not (np.all(np.isfinite(self.gaze)) and self.gaze.min() >= 0.0 and self.gaze.max() <= 1.0):
             raise FovrayError("gaze trace gaze is not usable: allowed finite values in 0..1 (normalised per eye)")
         self.path = path

@@ -44,12 +44,13 @@ WALK_ROOM_DIAG = 10.0  # m: scenes smaller than this walk proportionally slower 
 
 
 def frame_matrix(forward, up) -> np.ndarray:
-    """Columns right, up, -forward (the camera's local x, y, z in world space): a rotation."""
+    """Columns right, up, -forward (the camera's local x, y, z in world space): a rotation; of
+    (n, 3) forwards and ups, the (n, 3, 3) rotations."""
     f = np.asarray(forward, float)
-    f = f / np.linalg.norm(f)
+    f = f / np.linalg.norm(f, axis=-1, keepdims=True)
     r = np.cross(f, np.asarray(up, float))
-    r /= np.linalg.norm(r)
-    return np.stack([r, np.cross(r, f), -f], axis=1)
+    r /= np.linalg.norm(r, axis=-1, keepdims=True)
+    return np.stack([r, np.cross(r, f), -f], axis=-1)
 
 
 def quat_from_matrix(m: np.ndarray) -> np.ndarray:
@@ -140,11 +141,14 @@ def check_key(where: str, t, position, target, up, previous_t=None) -> None:
         if not (isinstance(a, (list, tuple)) and len(a) == 3 and all(_finite(x) and abs(float(x)) <= MAX_COORD for x in a)):
             raise FovrayError(f"{where}: {name} {_short(v)} is not usable: allowed 3 finite numbers [x, y, z], "
                               f"each within +-{MAX_COORD:g}")
-    f = np.asarray(target, float) - np.asarray(position, float)
-    if np.linalg.norm(f) < 1e-9:
+    # plain floats: numpy's per-call overhead on 3-vectors made a recording of 180k keys load in 30 s
+    fx, fy, fz = (float(target[i]) - float(position[i]) for i in range(3))
+    ux, uy, uz = (float(up[i]) for i in range(3))
+    fn, un = math.sqrt(fx * fx + fy * fy + fz * fz), math.sqrt(ux * ux + uy * uy + uz * uz)
+    if fn < 1e-9:
         raise FovrayError(f"{where}: target {_short(target)} equals position: allowed a target away from the head")
-    u = np.asarray(up, float)
-    if np.linalg.norm(u) < 1e-12 or np.linalg.norm(np.cross(f / np.linalg.norm(f), u / np.linalg.norm(u))) < 1e-6:
+    cx, cy, cz = fy * uz - fz * uy, fz * ux - fx * uz, fx * uy - fy * ux
+    if un < 1e-12 or math.sqrt(cx * cx + cy * cy + cz * cz) / (fn * un) < 1e-6:
         raise FovrayError(f"{where}: up {_short(up)} is parallel to the view direction (or zero): "
                           "allowed any other direction")
 
@@ -154,19 +158,23 @@ class HeadPath:
     outside them). Consecutive keys should turn the head by less than 180 degrees: slerp takes
     the shorter way round."""
 
-    def __init__(self, keys: list[Key], name: str = "path"):
+    def __init__(self, keys: list[Key], name: str = "path", lines=None):
+        """lines: each key's line in the file it came from, for the messages (read_path)."""
         if not keys:
             raise FovrayError(f"head path {name!r} has no keys: allowed one or more {{t, position, target, up}}")
         for i, k in enumerate(keys):
-            check_key(f"head path {name!r} key {i}", k.t, k.position, k.target, k.up,
+            line = f" (line {lines[i]})" if lines is not None and lines[i] else ""
+            check_key(f"head path {name!r} key {i}{line}", k.t, k.position, k.target, k.up,
                       keys[i - 1].t if i else None)
-        self.keys = list(keys)
+        keys = [Key(float(k.t), *(np.array(v, float) for v in (k.position, k.target, k.up))) for k in keys]
+        self.keys = keys
         self.name = name
         self.times = np.array([k.t for k in keys], float)
         self.positions = np.array([k.position for k in keys], float)
         fwd = np.array([k.target - k.position for k in keys], float)
         self.distances = np.linalg.norm(fwd, axis=1)
-        self.quats = np.array([quat_from_matrix(frame_matrix(f, k.up)) for f, k in zip(fwd, keys)])
+        ups = np.array([k.up for k in keys], float)
+        self.quats = np.array([quat_from_matrix(m) for m in frame_matrix(fwd, ups)])
         self._tangents = self._catmull_rom_tangents()
 
     @classmethod
@@ -293,15 +301,18 @@ class _Obj(dict):
 def _json_with_lines(text: str):
     """json.loads, but each object is an _Obj carrying its line number. Uses the pure-Python
     scanner, whose object parser can be wrapped; files are capped so its speed does not matter."""
+    import bisect
+    import re
     from json import decoder, scanner
 
     dec = json.JSONDecoder()
+    newlines = [m.start() for m in re.finditer("\n", text)]  # counting them per object is quadratic
 
     def parse_object(s_and_end, *rest):
-        s, end = s_and_end
+        end = s_and_end[1]
         obj, new_end = decoder.JSONObject(s_and_end, *rest)
         o = _Obj(obj)
-        o.line = s.count("\n", 0, end) + 1
+        o.line = bisect.bisect_left(newlines, end) + 1
         return o, new_end
 
     dec.parse_object = parse_object
@@ -336,6 +347,7 @@ def read_path(path: str | os.PathLike) -> HeadPath:
         raise FovrayError(f"head path {str(p)!r}: expected {{\"keys\": [{{t, position, target, up}}, ...]}} "
                           "or that list, with at least one key")
     keys: list[Key] = []
+    lines: list[int] = []
     for i, k in enumerate(keys_doc):
         line = getattr(k, "line", 0)
         where = f"head path {str(p)!r} key {i}" + (f" (line {line})" if line else "")
@@ -347,11 +359,9 @@ def read_path(path: str | os.PathLike) -> HeadPath:
         extra = sorted(set(k) - {"t", "position", "target", "up"})
         if extra:
             raise FovrayError(f"{where}: field {extra[0]!r} is unknown: allowed t, position, target, up")
-        t = k["t"]
-        check_key(where, t, k["position"], k["target"], k["up"], keys[-1].t if keys else None)
-        pos, tgt, up = (np.array(k[n], float) for n in ("position", "target", "up"))
-        keys.append(Key(float(t), pos, tgt, up))
-    return HeadPath(keys, str(p))
+        keys.append(Key(k["t"], k["position"], k["target"], k["up"]))  # HeadPath checks the values
+        lines.append(line)
+    return HeadPath(keys, str(p), lines)
 
 
 def load_path(spec: str, base_head: HeadPose | None, scene_diag: float | None = None) -> HeadPath:

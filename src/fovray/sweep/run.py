@@ -78,7 +78,7 @@ def connect(scheduler: str | None = None, workers: int | None = None, *, timeout
     except ImportError:
         raise FovrayError(f"--scheduler / --workers need Dask, which is not installed: {CLUSTER_INSTALL}") from None
     cluster = None
-    if scheduler:
+    if scheduler is not None:
         if not isinstance(scheduler, str) or "://" not in scheduler:
             raise FovrayError(f"scheduler address {scheduler!r} is not usable: allowed tcp://HOST:PORT")
         try:

@@ -32,17 +32,21 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
+        from ..options import protected_inputs
         from ..render.renderer import Renderer
         from ..scene import load_scene
-        from .options import parse_ratios
+        from .options import check_motion_args, parse_ratios
         from . import check_motion_out, format_table, motion_sweep_from_args, write_motion_sweep
 
         ratios = parse_ratios(args.ratios)
-        out = check_motion_out(args.motion_out or args.out)
+        check_motion_args(args)
+        check_motion_out(args.motion_out or args.out)  # a bad folder fails before the scene loads
         scene = load_scene(args.scene)
+        protect = protected_inputs(scene, args)  # the scene's, the preset's, the gaze trace's and the path's files
+        out = check_motion_out(args.motion_out or args.out, protect)
         r = Renderer(scene, preset=args.preset, width=args.width, height=args.height, device=args.device)
         result = motion_sweep_from_args(args, scene, r, ratios, progress=not args.no_progress)
-        paths = write_motion_sweep(result, out)
+        paths = write_motion_sweep(result, out, protect=protect)
     except FovrayError as exc:
         print(f"fovray: {exc}", file=sys.stderr)
         return 2

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import sys
 import time
 from dataclasses import dataclass
@@ -70,6 +71,42 @@ def render_clip_frames(renderer, path, gaze, times, settings: dict, each):
             each(i, *_render(renderer, path, gaze, float(t)))
 
 
+MAX_CLIP_FRAMES = 100000
+
+
+def clip_length(path, fps: float, frames: int | None = None) -> int:
+    """Frames per clip: `frames`, else the path's duration at `fps` (at least 2). A path too long
+    for a clip is refused by name rather than rendered for days."""
+    if frames is not None:
+        return int(frames)
+    n = path.duration * fps
+    if not n <= MAX_CLIP_FRAMES:
+        raise FovrayError(f"head path {path.name!r} lasts {path.duration:.6g} s: {n:.6g} frames at {fps:g} fps are "
+                          f"not usable: allowed at most {MAX_CLIP_FRAMES} (give --motion-frames)")
+    return max(2, math.ceil(n - 1e-9))
+
+
+def machine_memory_bytes() -> int | None:
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (AttributeError, OSError, ValueError):
+        return None
+
+
+def check_clip_memory(frames: int, width: int, height: int, memory: int | None = None) -> None:
+    """The sweep keeps every ground-truth frame (RGB8, both eyes) with its eccentricity zones (2
+    bytes a pixel), and one setting's frames for FovVideoVDP: refused beyond half the machine's
+    memory, which would end in the kernel's out-of-memory kill instead of a line."""
+    memory = machine_memory_bytes() if memory is None else memory
+    if memory is None:
+        return
+    need = int(frames) * 2 * int(width) * int(height) * (3 + 2 + 3)
+    if need > memory // 2:
+        raise FovrayError(f"a motion sweep of {frames} frames at {width}x{height} per eye is not usable: it keeps "
+                          f"{need / 1e9:.1f} GB of frames, allowed at most {memory / 2e9:.1f} GB (half this "
+                          "machine's memory): fewer --motion-frames or a smaller size")
+
+
 def check_motion_settings(frames, fps, gt_spp, fovea_deg, jod_eyes) -> None:
     """What run_motion_sweep refuses, checked without a renderer (the CLI asks before it makes one)."""
     from ..render.settings import MAX_SPP
@@ -95,7 +132,8 @@ def run_motion_sweep(renderer, path, gaze, *, ratios=(0.5, 0.25, 0.1), frames: i
     (their mean is the row's JOD; () for none; skipped with a reason when pyfvvdp is missing);
     progress: called with a label after every frame. Returns {"header", "ground_truth", "rows"}."""
     check_motion_settings(frames, fps, gt_spp, fovea_deg, jod_eyes)
-    n = int(frames) if frames is not None else max(2, math.ceil(path.duration * fps - 1e-9))
+    n = clip_length(path, fps, frames)
+    check_clip_memory(n, renderer.width, renderer.height)
     gt_spp = int(gt_spp)
     zoning = ClipErrors(fovea_deg)
     settings = motion_settings(ratios)

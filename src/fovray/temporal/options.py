@@ -10,6 +10,20 @@ from ..errors import FovrayError
 from .motion_sweep import EYES
 
 
+# the motion sweep's own options and their defaults: without --motion, one set otherwise is refused
+MOTION_ONLY = {"gaze_trace": None, "saccades": None, "motion_frames": None, "fps": 90.0, "gt_spp": 16,
+               "jod_eyes": "left,right", "motion_out": None}
+
+
+def check_no_motion_options(args) -> None:
+    """`fovray sweep` without --motion sweeps still frames: a motion option would be ignored."""
+    given = [k for k, default in MOTION_ONLY.items() if getattr(args, k, default) != default]
+    if given:
+        flag = "--" + given[0].replace("_", "-")
+        raise FovrayError(f"{flag} {getattr(args, given[0])!r} is not usable without --motion: allowed with "
+                          "--motion PATH (a motion sweep), or left out")
+
+
 def add_motion_arguments(parser: argparse.ArgumentParser) -> None:
     g = parser.add_argument_group("motion (temporal quality)")
     g.add_argument("--motion", metavar="PATH",
@@ -19,9 +33,9 @@ def add_motion_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--saccades", type=int, metavar="SEED", help="a synthetic saccade trace from this seed")
     g.add_argument("--motion-frames", type=int, metavar="N",
                    help="frames per clip (default: the path's duration at --fps)")
-    g.add_argument("--fps", type=float, default=90.0, help="frames per second of the clips (default 90)")
-    g.add_argument("--gt-spp", type=int, default=16, help="samples per pixel of the ground truth (default 16)")
-    g.add_argument("--jod-eyes", default="left,right",
+    g.add_argument("--fps", type=float, default=MOTION_ONLY["fps"], help="frames per second of the clips (default 90)")
+    g.add_argument("--gt-spp", type=int, default=MOTION_ONLY["gt_spp"], help="samples per pixel of the ground truth (default 16)")
+    g.add_argument("--jod-eyes", default=MOTION_ONLY["jod_eyes"],
                    help="eyes FovVideoVDP rates, 'left,right', 'left', 'right' or 'none' (default both)")
     g.add_argument("--motion-out", metavar="DIR",
                    help="folder for motion_sweep.csv/.json and plots (default OUT/motion)")
@@ -110,9 +124,9 @@ def head_path(args, scene, renderer):
 
 def clip_frames(args, path) -> int:
     """Frames per clip: --motion-frames, else the path's duration at --fps (at least 2)."""
-    import math
+    from .motion_sweep import clip_length
 
-    return args.motion_frames or max(2, math.ceil(path.duration * float(args.fps) - 1e-9))
+    return clip_length(path, float(args.fps), args.motion_frames)
 
 
 def check_motion_args(args) -> None:

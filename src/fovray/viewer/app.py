@@ -83,8 +83,8 @@ def write_recordings(args, state) -> None:
 
 
 def view_inputs(args, scene) -> tuple[str, ...]:
-    """The files `fovray view` reads: the scene's and the gaze trace."""
-    return protected_inputs(scene, extra=(args.gaze_trace,) if args.gaze_trace else ())
+    """The files `fovray view` reads: the scene's, the headset preset's and the gaze trace."""
+    return protected_inputs(scene, args)
 
 
 def state_from_args(args, scene, renderer) -> ViewerState:
