@@ -83,8 +83,8 @@ class TaaArgs:
     height: int
     gb: GBuffer
     inset: GBuffer
-    # half floats: at display size the pass is bound by memory traffic (a history and its depth
-    # read and written per pixel, and this frame's 3x3 neighbourhood read)
+    # half floats: a history and its depth read and written per pixel, and this frame's 3x3
+    # neighbourhood read, in half the bytes (the pass is compute bound on the H200 even so: run 3)
     current: wp.array2d(dtype=wp.vec3h)  # this frame, linear, display layout
     history: wp.array2d(dtype=wp.vec3h)
     history_depth: wp.array2d(dtype=wp.float16)

@@ -1,0 +1,137 @@
+"""Misuse found by probing the less-trodden commands: a headset file, gaze trace or head path a
+run reads is never one of its outputs; a clip too long or too big for memory, a trace spanning
+1e308 s, a display 1000 times taller than wide, motion options without --motion and an empty
+scheduler address are one line each; PNG frames of an interrupted clip are not left behind."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from fovray.cli import main
+from fovray.errors import FovrayError
+from fovray.foveation import sampling_violation
+from fovray.headset import load_headset
+from fovray.motion import GazeTrace
+from fovray.motion.paths import HeadPath, Key
+from fovray.temporal.motion_sweep import check_clip_memory, clip_length
+from fovray.video import FrameFiles
+from cli_checks import one_error
+
+TINY = ["--width", "24", "--device", "cpu"]
+SMALL_PRESET = ["--width", "32", "--device", "cpu"]
+
+
+def _preset(path):
+    path.write_text(json.dumps(load_headset("quest3").to_json()))
+    return path.read_bytes()
+
+
+def test_render_refuses_a_sidecar_onto_its_preset(tmp_path, capsys):
+    preset = tmp_path / "h.json"
+    before = _preset(preset)
+    code = main(["render", *SMALL_PRESET, "--preset", str(preset), "--out", str(tmp_path / "h.png")])
+    one_error(code, capsys.readouterr().err, "input")
+    assert preset.read_bytes() == before and not (tmp_path / "h.png").exists()
+
+
+def test_sweep_refuses_an_out_folder_holding_its_preset(tmp_path, capsys):
+    out = tmp_path / "sw"
+    out.mkdir()
+    preset = out / "sweep.json"
+    before = _preset(preset)
+    code = main(["sweep", *SMALL_PRESET, "-q", "--preset", str(preset), "--ratios", "0.5", "--alphas", "1", "--frames", "1",
+                 "--warmup", "0", "--out", str(out)])
+    one_error(code, capsys.readouterr().err, "input")
+    assert preset.read_bytes() == before
+
+
+def test_motion_module_refuses_to_overwrite_its_gaze_trace(tmp_path, capsys):
+    from fovray.temporal.__main__ import main as temporal_main
+
+    out = tmp_path / "mo"
+    out.mkdir()
+    trace = out / "motion_sweep.csv"
+    trace.write_text("t,x,y\n0,0.5,0.5\n0.02,0.6,0.5\n")
+    before = trace.read_bytes()
+    code = temporal_main(["default", "--width", "24", "--device", "cpu", "--ratios", "0.5", "--motion-frames", "2",
+                          "--gt-spp", "1", "--jod-eyes", "none", "--motion", "still", "--gaze-trace", str(trace),
+                          "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and "input" in err and len(err.strip().splitlines()) == 1, err
+    assert trace.read_bytes() == before
+
+
+def _path(t_end):
+    up = np.array([0.0, 1.0, 0.0])
+    return HeadPath([Key(0.0, np.zeros(3), np.array([0.0, 0.0, -1.0]), up),
+                     Key(t_end, np.array([1.0, 0.0, 0.0]), np.array([1.0, 0.0, -1.0]), up)], "long")
+
+
+def test_a_path_too_long_for_a_clip_names_motion_frames():
+    assert clip_length(_path(1.0), 90.0) == 90
+    assert clip_length(_path(1e7), 90.0, frames=4) == 4
+    with pytest.raises(FovrayError, match="--motion-frames"):
+        clip_length(_path(1e7), 90.0)
+
+
+def test_a_clip_set_beyond_half_the_memory_is_refused():
+    check_clip_memory(10, 64, 64, memory=10**9)
+    with pytest.raises(FovrayError, match="fewer --motion-frames"):
+        check_clip_memory(100000, 2064, 2240, memory=64 * 2**30)
+
+
+def test_trace_times_are_bounded_like_a_head_paths():
+    GazeTrace([-1e7, 1e7], [[0.5, 0.5], [0.5, 0.5]])
+    with pytest.raises(FovrayError, match="1e\\+07"):
+        GazeTrace([-1e308, 1e308], [[0.5, 0.5], [0.5, 0.5]])
+
+
+def test_video_with_a_trace_spanning_1e308_s_is_one_line(tmp_path, capsys):
+    pytest.importorskip("imageio_ffmpeg")
+    trace = tmp_path / "t.csv"
+    trace.write_text("t,x,y\n-1e308,0.5,0.5\n1e308,0.5,0.5\n")
+    code = main(["video", *TINY, "--gaze-trace", str(trace), "--out", str(tmp_path / "c.mp4")])
+    one_error(code, capsys.readouterr().err, "gaze trace times")
+
+
+@pytest.mark.parametrize("w, h", [(8, 8000), (16384, 8)])
+def test_sampling_check_of_a_sliver_display_is_finite(w, h):
+    v = sampling_violation(w, h, 90.0, 0.25, 1.0, (w / 2, h / 2))
+    assert np.isfinite(v) and v > 0
+
+
+@pytest.mark.parametrize("flag, value", [("--gt-spp", "0"), ("--fps", "nan"), ("--jod-eyes", "bogus"),
+                                         ("--saccades", "3"), ("--motion-frames", "4"), ("--motion-out", "x")])
+def test_motion_options_without_motion_are_refused(tmp_path, capsys, flag, value):
+    code = main(["sweep", *TINY, "--ratios", "0.5", "--alphas", "1", "--frames", "1", "--warmup", "0",
+                 flag, value, "--out", str(tmp_path / "o")])
+    one_error(code, capsys.readouterr().err, flag)
+    assert not (tmp_path / "o").exists()
+
+
+def test_an_empty_scheduler_address_is_refused(tmp_path, capsys):
+    pytest.importorskip("distributed")
+    code = main(["sweep", *TINY, "--ratios", "0.5", "--alphas", "1", "--frames", "1", "--warmup", "0",
+                 "--scheduler", "", "--out", str(tmp_path / "o")])
+    one_error(code, capsys.readouterr().err, "scheduler address ''")
+
+
+def test_frame_files_appear_only_as_a_whole_set(tmp_path):
+    targets = [tmp_path / f"frame_{i:04d}.png" for i in range(3)]
+    kept = FrameFiles(targets)
+    for i in range(3):
+        kept.write(i, b"png %d" % i)
+    assert sorted(p.name for p in tmp_path.iterdir() if not p.name.startswith(".")) == []
+    kept.commit()
+    assert [p.read_bytes() for p in targets] == [b"png 0", b"png 1", b"png 2"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [p.name for p in targets]  # no staging folder left
+
+    other = tmp_path / "other"
+    other.mkdir()
+    dropped = FrameFiles([other / "frame_0000.png", other / "frame_0001.png"])
+    dropped.write(0, b"png")
+    dropped.discard()
+    assert list(other.iterdir()) == []
