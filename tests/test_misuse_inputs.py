@@ -135,3 +135,49 @@ def test_frame_files_appear_only_as_a_whole_set(tmp_path):
     dropped.write(0, b"png")
     dropped.discard()
     assert list(other.iterdir()) == []
+
+
+@pytest.fixture
+def sigint_restored():
+    import signal
+
+    from fovray import interrupts
+
+    old = signal.getsignal(signal.SIGINT)
+    signal.signal(signal.SIGINT, signal.default_int_handler)  # a suite run as a background job ignores SIGINT
+    yield interrupts
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    interrupts.install()  # clears the record
+    signal.signal(signal.SIGINT, old)
+
+
+def _ctrl_c():
+    import os
+    import signal
+    import time
+
+    os.kill(os.getpid(), signal.SIGINT)
+    time.sleep(0.05)  # the handler runs at the next bytecode
+
+
+def test_a_swallowed_ctrl_c_still_stops_every_output(tmp_path, sigint_restored):
+    from fovray.outputs import write_atomic
+
+    sigint_restored.install()
+    try:
+        _ctrl_c()
+    except BaseException:  # noqa: BLE001  (what trimesh's optional imports and __del__ do with it)
+        pass
+    with pytest.raises(KeyboardInterrupt):
+        write_atomic(tmp_path / "out.png", b"data")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_ctrl_c_held_during_imports_arrives_after_them(sigint_restored):
+    sigint_restored.install()
+    reached_end = False
+    with pytest.raises(KeyboardInterrupt):
+        with sigint_restored.held():
+            _ctrl_c()
+            reached_end = True  # the import block is not cut short (nor can it swallow the interrupt)
+    assert reached_end

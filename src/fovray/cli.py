@@ -463,6 +463,9 @@ def parse_args(argv=None) -> argparse.Namespace:
 
 
 def main(argv=None) -> int:
+    from .interrupts import install
+
+    install()
     try:
         args = parse_args(argv)
         import_libraries()

@@ -268,20 +268,14 @@ def _flip_module():
 def _fvvdp_module():
     # Importing torch takes seconds, and a Ctrl-C that lands meanwhile is lost: hold SIGINT back
     # during the import, so that it arrives (as KeyboardInterrupt) right after.
-    import signal
-    import threading
+    from .interrupts import held
 
-    main = threading.current_thread() is threading.main_thread() and hasattr(signal, "pthread_sigmask")
-    if main:
-        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-    try:
-        import pyfvvdp
-        import torch
-    except ImportError:
-        raise FovrayError(_JOD_MISSING) from None
-    finally:
-        if main:
-            signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+    with held():
+        try:
+            import pyfvvdp
+            import torch
+        except ImportError:
+            raise FovrayError(_JOD_MISSING) from None
     return pyfvvdp, torch
 
 

@@ -353,16 +353,9 @@ def import_libraries() -> None:
     """Import the heavy libraries with SIGINT held back: a Ctrl-C that lands while some of their
     native start-up code runs (scipy's under trimesh, torch's) is otherwise lost. It arrives, as
     KeyboardInterrupt, when they are in."""
-    import signal
-    import threading
+    from .interrupts import held
 
-    held = threading.current_thread() is threading.main_thread() and hasattr(signal, "pthread_sigmask")
-    if held:
-        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-    try:
+    with held():
         import numpy  # noqa: F401
         import trimesh  # noqa: F401
         import warp  # noqa: F401
-    finally:
-        if held:
-            signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})

@@ -17,6 +17,9 @@ def _umask() -> int:
 
 
 def write_atomic(path: Path, data: bytes) -> None:
+    from .interrupts import check
+
+    check()  # a Ctrl-C swallowed on the way still stops every output
     path = Path(path)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:

@@ -212,7 +212,10 @@ class Encoder:
             raise self._failed(f"ffmpeg wrote {n} of {self.frames} frames")
 
     def commit(self) -> None:
+        from .interrupts import check
+
         self.close()
+        check()
         os.replace(self.tmp, self.target)
 
     def discard(self) -> None:
@@ -241,8 +244,11 @@ class FrameFiles:
             f.write(data)
 
     def commit(self) -> None:
+        from .interrupts import check
+
         if self.tmp is None:
             return
+        check()
         for t in self.targets:
             os.replace(self.tmp / t.name, t)
         self.tmp.rmdir()

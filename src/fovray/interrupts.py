@@ -1,0 +1,60 @@
+"""Ctrl-C that cannot be lost. Python raises KeyboardInterrupt wherever the main thread happens to
+be, and some places swallow it: a library's `except BaseException` around an optional import
+(trimesh's), or an object's `__del__` ("Exception ignored in ..."). Then the run went on and
+wrote its outputs. So the CLI records every SIGINT (`install`), and every output checks the
+record before it lands (`check`, called by outputs.write_atomic and the video's commits)."""
+
+from __future__ import annotations
+
+import contextlib
+import signal
+import threading
+
+_seen = False
+
+
+def _on_sigint(signum, frame):
+    global _seen
+    _seen = True
+    raise KeyboardInterrupt
+
+
+def install() -> None:
+    """Record SIGINT as well as raising it (the CLI, once, from the main thread)."""
+    global _seen
+    _seen = False
+    # a process started with SIGINT ignored (a background job, nohup) keeps ignoring it
+    if threading.current_thread() is threading.main_thread() and signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
+        signal.signal(signal.SIGINT, _on_sigint)
+
+
+def check() -> None:
+    """KeyboardInterrupt if a Ctrl-C came and was swallowed on the way: no output after it."""
+    if _seen:
+        raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def held():
+    """SIGINT held back for the block and raised, as KeyboardInterrupt, when it ends: blocked for
+    the main thread while native start-up code runs (scipy's under trimesh, torch's), and
+    recorded rather than raised where it still reaches Python (through a thread numpy already
+    started) inside an import that would swallow it."""
+    if threading.current_thread() is not threading.main_thread() or signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        yield
+        return
+    got = []
+    old = signal.signal(signal.SIGINT, lambda signum, frame: got.append(signum))
+    mask = hasattr(signal, "pthread_sigmask")
+    if mask:
+        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        if mask:
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # a pending one lands in `got`
+        signal.signal(signal.SIGINT, old)
+    if got:
+        if old is _on_sigint:
+            _on_sigint(signal.SIGINT, None)
+        raise KeyboardInterrupt
