@@ -181,3 +181,26 @@ def test_ctrl_c_held_during_imports_arrives_after_them(sigint_restored):
             _ctrl_c()
             reached_end = True  # the import block is not cut short (nor can it swallow the interrupt)
     assert reached_end
+
+
+@pytest.mark.parametrize("position", [[0, 1, 3, 4], np.array(["a", "b", "c"]), [0, None, 3], [0, float("nan"), 3]])
+def test_head_pose_takes_three_finite_numbers(position):
+    from fovray.camera import HeadPose
+
+    with pytest.raises(FovrayError, match="head pose position"):
+        HeadPose(position, [0, 1, 0], [0, 1, 0])
+    assert HeadPose([0, 1, 3], (0, 1, 0), np.array([0, 1, 0])).position.dtype == np.float64  # lists work too
+
+
+def test_renderer_refuses_passes_that_leave_out_the_frame_and_a_notice_that_cannot_write():
+    from fovray.render import Renderer
+    from fovray.scene import load_scene
+
+    scene = load_scene(None)
+    with pytest.raises(FovrayError, match="write no 'display'"):
+        Renderer(scene, width=24, device="cpu", passes=(), notice=None)
+    with pytest.raises(FovrayError, match="notice 5 is not usable"):
+        Renderer(scene, width=24, device="cpu", notice=5)
+    r = Renderer(scene, width=24, device="cpu", notice=None)
+    with pytest.raises(FovrayError, match="eyes None is not usable"):
+        r.gaze_pixels(None, gaze=(0.5, 0.5))

@@ -107,6 +107,17 @@ class HeadPose:
     target: np.ndarray
     up: np.ndarray
 
+    def __post_init__(self):
+        for name in ("position", "target", "up"):
+            v = getattr(self, name)
+            try:
+                a = np.asarray(v, dtype=np.float64)
+            except (TypeError, ValueError):
+                a = None
+            if a is None or a.shape != (3,) or not np.all(np.isfinite(a)):
+                raise FovrayError(f"head pose {name} {str(v)[:60]} is not usable: allowed three finite numbers (x, y, z)")
+            setattr(self, name, a)
+
     @classmethod
     def from_spec(cls, spec: CameraSpec) -> "HeadPose":
         return cls(np.asarray(spec.position, float), np.asarray(spec.target, float), np.asarray(spec.up, float))

@@ -69,7 +69,7 @@ def _outline_triangles(fov, ext: tuple, n: float, segments: int) -> np.ndarray:
     corners = np.arctan2([tu, tu, td, td], [tl, tr, tl, tr])
     th = np.unique(np.concatenate([np.linspace(-math.pi, math.pi, segments + 1), corners]))
     c, s = np.cos(th), np.sin(th)
-    with np.errstate(divide="ignore", invalid="ignore"):  # distance along each ray to the target's edge
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # distance along each ray to the target's edge
         sx = np.where(c > 0, tr / c, np.where(c < 0, tl / c, np.inf))
         sy = np.where(s > 0, tu / s, np.where(s < 0, td / s, np.inf))
         a = np.where(c >= 0, er, -el)

@@ -11,6 +11,7 @@ import signal
 import threading
 
 _seen = False
+_kept = 0  # inside keep_on_interrupt(): outputs that are written after a Ctrl-C on purpose
 
 
 def _on_sigint(signum, frame):
@@ -30,8 +31,20 @@ def install() -> None:
 
 def check() -> None:
     """KeyboardInterrupt if a Ctrl-C came and was swallowed on the way: no output after it."""
-    if _seen:
+    if _seen and not _kept:
         raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def keep_on_interrupt():
+    """Outputs written after a Ctrl-C on purpose (the viewer's recordings: what the user did is
+    kept): check() lets them through."""
+    global _kept
+    _kept += 1
+    try:
+        yield
+    finally:
+        _kept -= 1
 
 
 @contextlib.contextmanager

@@ -86,10 +86,17 @@ def shape_of(layout: str, plan) -> tuple[int, int]:
 class FrameGraph:
     """The enabled passes in order, and the buffers they declare."""
 
-    def __init__(self, passes: list[Pass], plan, device: str, buffers: dict[str, wp.array] | None = None):
+    def __init__(self, passes: list[Pass], plan, device: str, buffers: dict[str, wp.array] | None = None,
+                 required: tuple[str, ...] = ()):
+        """required: the buffers the graph's user reads after the passes (the Renderer: the
+        G-buffers and the display); a set of passes that writes none of one is refused."""
         self.passes = [p for p in passes if p.enabled(plan)]
         self.plan = plan
         self.resources = self._validate(plan)
+        missing = [n for n in required if n not in self.resources]
+        if missing:
+            raise FovrayError(f"passes ({', '.join(self.names) or 'none'}) write no {missing[0]!r}, which the frame "
+                              "reads: allowed passes that do (render.FRAME_PASSES, or a superset)")
         self.buffers = self._allocate(plan, device, buffers or {})
 
     def _validate(self, plan) -> dict[str, Resource]:

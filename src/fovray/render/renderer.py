@@ -34,11 +34,13 @@ from .frame_passes import FRAME_PASSES
 from .graph import Context, FrameGraph, Pass
 from .plan import Foveation, FoveationPlan
 from .settings import MAX_SPP, LaunchSettings, display_of, headset_of, number, sampling, size
-from .structs import EyeParams, TexelWalk, target_of
+from .structs import GBUFFER_FIELDS, EyeParams, TexelWalk, target_of
 from .taa import TaaSettings, edge_motion_px, is_saccade, jitter_sequence, stratified_jitter
 from .texels import launch_size
 
 _ANY_HEAD = HeadPose(np.zeros(3), np.array([0, 0, -1.0]), np.array([0, 1.0, 0]))
+# what the renderer reads of the graph's buffers: the trace and shade targets, and the frame
+FRAME_READS = ("display", *(pre + n for pre in ("", "inset_") for n in (*GBUFFER_FIELDS, "color", "shadow_rays")))
 
 
 class Renderer:
@@ -58,6 +60,8 @@ class Renderer:
             raise FovrayError(f"scene {scene!r:.60} is not usable: allowed a Scene (fovray.load_scene)")
         if foveation is not None and not isinstance(foveation, Foveation):
             raise FovrayError(f"foveation {foveation!r:.60} is not usable: allowed a Foveation")
+        if notice is not None and not callable(getattr(notice, "write", None)):
+            raise FovrayError(f"notice {notice!r:.60} is not usable: allowed a text stream (sys.stderr) or None")
         self.scene, self.notice = scene, notice
         self.headset = headset_of(preset)
         cam = scene.camera
@@ -210,7 +214,8 @@ class Renderer:
         gazes = None if self._hidden_area is None else tuple(e.centre_px for e in eyes)
         self.plan = FoveationPlan.make(self._foveation, self._width, self._height, self._vfov, self.launch.fused,
                                        self._taa, self._spp, intrinsics=k, hidden=self._hidden_area, gazes=gazes)
-        self.graph = FrameGraph([cls() for cls in self._pass_classes], self.plan, self._device, self._buffers)
+        self.graph = FrameGraph([cls() for cls in self._pass_classes], self.plan, self._device, self._buffers,
+                                required=FRAME_READS)
         self._buffers = self.graph.buffers
         self.ctx = Context(self.plan, self._buffers, self.eye_params, self.dscene, self.launch, self._device)
         self.ctx.scratch.update(eyes_prev=self.eyes_prev, parity=0, sample=0, taa_settings=self.taa_settings)
@@ -281,6 +286,8 @@ class Renderer:
     def gaze_pixels(self, eyes: list[Eye], gaze=None, fixate=None) -> list[tuple[float, float]]:
         """Per-eye gaze in display pixels from: None (each eye's optical axis), (x, y) normalised for
         both eyes, ((xl, yl), (xr, yr)) normalised per eye, or `fixate`, a world point both eyes look at."""
+        if not (isinstance(eyes, (list, tuple)) and len(eyes) == 2):
+            raise FovrayError(f"eyes {eyes!r:.60} is not usable: allowed the two eyes of Renderer.eyes_for(head)")
         W, H = self._width, self._height
         if fixate is not None:
             if gaze is not None:

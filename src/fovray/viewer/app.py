@@ -138,7 +138,10 @@ def run_viewer(args, notice=sys.stderr) -> int:
     try:
         win.run(max_fps=args.max_fps, frames=args.frames)
     finally:
-        write_recordings(args, state)  # also after Ctrl-C: what was recorded is kept
+        from ..interrupts import keep_on_interrupt
+
+        with keep_on_interrupt():
+            write_recordings(args, state)  # also after Ctrl-C: what was recorded is kept
     ms = win.timing_summary()
     print(f"{core.summary()}; per frame: step {ms['step']:.2f} ms, upload {ms['upload']:.2f} ms, "
           f"draw {ms['draw']:.2f} ms")
