@@ -29,6 +29,7 @@ import numpy as np
 from timing import HAS_COUNT_RAYS, gpu_name, line, make_renderer, measure, relate, settings, uniform_equivalent
 
 from fovray.pipeline import Foveation
+from fovray.render.settings import LaunchSettings
 from fovray.scene import load_scene
 
 scenes_dir, out, part = Path(sys.argv[1]), Path(sys.argv[2]), sys.argv[3]
@@ -132,11 +133,12 @@ elif part == "variants":
     inside = np.hypot(xx % W + 0.5 - gx, yy + 0.5 - gy) < rin
     same = float(np.mean(np.all(full_img[inside] == fov_img[inside], axis=-1))) if inside.any() else None
     del check
-    fused = make_renderer(room, preset="quest3", foveation=Foveation(ratio=0.1), fused=True)
+    # the default is fused (run 3): the other way is two passes
+    other = make_renderer(room, preset="quest3", foveation=Foveation(ratio=0.1), fused=not LaunchSettings().fused)
     results["checks"] = {"inset_radius_px": sc["inset"]["radius_px"], "r0_px": r0, "inset_pixels": int(inside.sum()),
                          "inset_identical": same,
-                         "fused_identical": bool(np.array_equal(fused.render(fixate=vase).image, fov_img))}
-    del fused
+                         "fused_identical": bool(np.array_equal(other.render(fixate=vase).image, fov_img))}
+    del other
     print(f"checks: {results['checks']}", flush=True)
     save()
 

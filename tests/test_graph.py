@@ -48,13 +48,13 @@ def test_one_registry_names_the_passes_and_each_reflects_what_it_touches():
 
 
 def test_which_passes_run_follows_the_plan(scene):
-    r = Renderer(scene, width=64, height=48, device="cpu", notice=None)
+    r = Renderer(scene, width=64, height=48, device="cpu", notice=None, fused=False)
     assert r.pass_names == ("gbuffer", "shade", "blur", "inverse")  # the annular map: nothing to fill
     r.set_foveation(Foveation(map="classic"))
     assert r.pass_names == ("gbuffer", "shade", "fill", "blur", "inverse")
     r.set_foveation(Foveation(enabled=False))
     assert r.pass_names == ("gbuffer", "shade", "inverse")
-    fused = Renderer(scene, width=64, height=48, device="cpu", notice=None, fused=True,
+    fused = Renderer(scene, width=64, height=48, device="cpu", notice=None,  # fused: the default
                      foveation=Foveation(blur=0, map="classic"))
     assert fused.pass_names == ("gbuffer+shade", "fill", "inverse")
     assert set(fused.render(profile=True).timings_ms) == {"gbuffer+shade", "fill", "inverse", "frame"}

@@ -155,7 +155,7 @@ def test_bad_sampling_settings_are_refused(kw):
 def test_a_profiled_supersampled_frame_times_all_its_samples():
     r = renderer(_wall_scene(), 16, 12, spp=4)
     t = r.render(profile=True).timings_ms
-    assert set(t) >= {"gbuffer", "shade", "inverse", "supersample", "frame"}
+    assert set(t) >= {"gbuffer+shade", "inverse", "supersample", "frame"}
     assert t["frame"] == sum(v for k, v in t.items() if k != "frame")
 
 

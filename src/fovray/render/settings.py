@@ -18,7 +18,7 @@ class LaunchSettings:
     tile: tuple[int, int] = (8, 4)  # a warp's tile of texels; (0, 0) row order
     block_dim: int = 128  # threads per CUDA block
     max_registers: int | None = 80  # CUDA register cap
-    fused: bool = False  # shading in the trace launch
+    fused: bool = True  # shading in the trace launch (4 to 7 % faster on the GPU: BENCHMARKS.md, run 3)
     pair_eyes: bool = False  # the two eyes' rays for a texel in neighbouring threads
 
     def validate(self) -> None:
