@@ -228,3 +228,18 @@ def test_the_edge_motion_measures_rotation_not_translation():
     f = still[0].k.fx
     moved = edge_motion_px(r.eyes_for(_head(yaw_deg=1.0)), still, gaze, 64, 48)
     assert f * math.tan(d) < moved < 2.0 * f * math.tan(d)
+
+
+def test_taa_finds_each_pixels_surface_through_the_lens_once():
+    """With the barrel pre-distortion TAA's surface point is the one the pixel shows: its history
+    depth equals the depth AOV (nearest texel, through the lens once), not the texel under the
+    lens mapping applied twice."""
+    s = _wall_scene(with_box=True)
+    r = renderer(s, 48, 32, taa=True, foveation=Foveation(ratio=0.5, lens="dk1"),
+                 taa_settings=TaaSettings(jitter=False))
+    f = r.render()
+    written = r._buffers[f"taa_depth_{1 - r.ctx.scratch['parity']}"].numpy().astype(np.float64)
+    depth = f.aov("depth")[..., 0].astype(np.float64)
+    hit = np.isfinite(depth) & (depth > 0) & np.isfinite(written)
+    assert hit.mean() > 0.3
+    np.testing.assert_allclose(written[hit], depth[hit], rtol=2e-3)

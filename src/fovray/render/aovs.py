@@ -29,14 +29,20 @@ def nearest_texel(mode: int, e: EyeParams, x: float, y: float, cols: int, rows: 
 
 
 @wp.func
-def display_texel(mode: int, e: EyeParams, eye: int, x: float, y: float, cols: int, rows: int):
-    """(row, column) of the buffer texel nearest to what panel point (x, y) of `eye` shows (after
-    the lens), or (-1, -1) outside the lens's field (black in the image)."""
-    q = display_source(x, y, e)
+def source_texel(mode: int, e: EyeParams, eye: int, q: wp.vec2, cols: int, rows: int):
+    """(row, column) of the buffer texel nearest to point q of the undistorted eye image (the
+    lens already undone: display_source), or (-1, -1) outside the lens's field."""
     if q[0] < 0.0 or q[0] > e.width or q[1] < 0.0 or q[1] > e.height:
         return wp.vec2i(-1, -1)
     t = nearest_texel(mode, e, q[0], q[1], cols, rows)
     return wp.vec2i(t[1], eye * cols + t[0])
+
+
+@wp.func
+def display_texel(mode: int, e: EyeParams, eye: int, x: float, y: float, cols: int, rows: int):
+    """(row, column) of the buffer texel nearest to what panel point (x, y) of `eye` shows (after
+    the lens), or (-1, -1) outside the lens's field (black in the image)."""
+    return source_texel(mode, e, eye, display_source(x, y, e), cols, rows)
 
 
 @wp.struct

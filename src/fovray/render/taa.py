@@ -23,7 +23,7 @@ import warp as wp
 
 from ..errors import FovrayError
 from ..pinhole import project, world_directions, wp_project
-from .aovs import display_texel
+from .aovs import source_texel
 from .graph import DISPLAY, Context, Pass, Reflection, Resource
 from .inverse import display_source, pack_rgba8
 from .settings import number
@@ -119,7 +119,7 @@ def surface_under(a: TaaArgs, e: EyeParams, eye: int, q: wp.vec2):
         if a.inset.material[i[0], i[1]] >= 0:
             depth = a.inset.depth[i[0], i[1]]
     else:
-        t = display_texel(a.mode, e, eye, q[0], q[1], a.cols, a.rows)
+        t = source_texel(a.mode, e, eye, q, a.cols, a.rows)  # q is past the lens already
         if t[0] >= 0 and a.gb.material[t[0], t[1]] >= 0:
             depth = a.gb.depth[t[0], t[1]]
     if depth > 0.0:
