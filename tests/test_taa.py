@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from analytic_scenes import HEAD, checker_texture, grey, make_scene, quad, renderer
+from analytic_scenes import checker_texture, grey, make_scene, quad, renderer
 from fovray.camera import HeadPose
 from fovray.errors import FovrayError
 from fovray.pinhole import Intrinsics, project
