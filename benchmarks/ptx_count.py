@@ -1,0 +1,71 @@
+"""How heavy each kernel is, without a GPU: the PTX instructions of its forward entry for sm_90.
+
+    PYTHONPATH=src python benchmarks/ptx_count.py [MODULE ...]
+
+Warp's NVRTC compiles the modules here, with no driver (its public ahead-of-time API, as
+benchmarks/kernel_cache.py does), into a scratch cache; each `.entry ..._cuda_kernel_forward` is
+counted by instructions and by the kinds that dominate. A static count, not an executed one
+(both sides of a branch count, a loop counts once): a proxy for comparing two versions of a
+kernel, which only the GPU can time (BENCHMARKS.md, "TAA's pass"). Default modules: the
+frame's passes after the trace (the AOV resample, inverse, TAA).
+"""
+
+from __future__ import annotations
+
+import collections
+import glob
+import importlib
+import os
+import re
+import shutil
+import sys
+import tempfile
+
+DEFAULT = ("fovray.render.aovs", "fovray.render.inverse", "fovray.render.taa")
+_ENTRY = re.compile(r"\.entry (\w+_cuda_kernel_forward)\((.*?)\n\}\n", re.S)
+
+
+def count(ptx: str) -> dict[str, collections.Counter]:
+    """{kernel entry: Counter of instruction kinds} of one PTX file."""
+    out = {}
+    for m in _ENTRY.finditer(ptx):
+        kinds = collections.Counter()
+        for line in m.group(2).splitlines():
+            s = line.strip()
+            if not s or ";" not in s or s.startswith(("//", ".", "$", "{", "}", ")")):
+                continue
+            op = s.split()[1] if s.startswith("@") else s.split()[0]
+            kinds[op.split(".")[0]] += 1
+        out[m.group(1)] = kinds
+    return out
+
+
+def main() -> None:
+    names = sys.argv[1:] or DEFAULT
+    cache = tempfile.mkdtemp(prefix="ptx_count_")
+    os.environ["WARP_CACHE_PATH"] = cache  # before Warp starts: nothing lands in the user's cache
+    import warp as wp
+
+    from fovray.render.device import init_warp
+
+    init_warp(silence_native=True)
+    try:
+        _report(names, cache, wp)
+    finally:
+        shutil.rmtree(cache, ignore_errors=True)
+
+
+def _report(names, cache: str, wp) -> None:
+    for name in names:
+        wp.compile_aot_module(importlib.import_module(name), arch=90, use_ptx=True)
+        stem = "wp_" + name
+        for path in sorted(glob.glob(os.path.join(cache, "**", f"{stem}_*.ptx"), recursive=True)):
+            with open(path) as f:
+                kernels = count(f.read())
+            for kernel, kinds in sorted(kernels.items()):
+                top = ", ".join(f"{k} {n}" for k, n in kinds.most_common(6))
+                print(f"{name}: {kernel}: {sum(kinds.values())} instructions ({top})")
+
+
+if __name__ == "__main__":
+    main()
