@@ -5,7 +5,7 @@ sweep's columns and the sidecar's timings all come from.
   gbuffer         eyes, scene                            G-buffer (position, normal, albedo, depth,
                                                          material), the same for the inset
   shade           G-buffer, scene (lights, BVH)          color, shadow_rays (+ inset_)
-  gbuffer+shade   eyes, scene                            both of the above, one launch (fused=True)
+  gbuffer+shade   eyes, scene                            both of the above, one launch (the default)
   fill            inset_color, inset_material            color, material under the inset
   blur            color, material                        color (log-polar only)
   inverse         color, inset_color                     display (RGBA8 sRGB), or display_linear

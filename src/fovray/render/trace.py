@@ -153,7 +153,8 @@ class RayTraceGBufferPass(Pass):
 
 
 class TraceAndShadePass(RayTraceGBufferPass):
-    """The trace launch with LambertianShadowPass fused in (Renderer(fused=True)): same frame."""
+    """The trace launch with LambertianShadowPass fused in (the default; Renderer(fused=False) runs
+    the two): the same frame."""
 
     name = "gbuffer+shade"
     fused = True
