@@ -204,3 +204,92 @@ def test_renderer_refuses_passes_that_leave_out_the_frame_and_a_notice_that_cann
     r = Renderer(scene, width=24, device="cpu", notice=None)
     with pytest.raises(FovrayError, match="eyes None is not usable"):
         r.gaze_pixels(None, gaze=(0.5, 0.5))
+
+
+# ---------------------------------------------------------------- the second probe's findings
+
+
+def test_a_sweep_out_named_like_a_working_folder_is_refused(tmp_path, capsys):
+    code = main(["sweep", *TINY, "--ratios", "0.5", "--alphas", "1", "--frames", "1", "--warmup", "0",
+                 "--out", str(tmp_path / "s.partial")])
+    one_error(code, capsys.readouterr().err, ".partial")
+
+
+def test_a_linked_parts_folder_is_refused(tmp_path, capsys):
+    pytest.importorskip("pyarrow")
+    other = tmp_path / "other_parts"
+    other.mkdir()
+    (other / "keep.txt").write_text("another sweep's")
+    (tmp_path / "t.partial").mkdir()
+    (tmp_path / "t.partial" / "parts").symlink_to(other)
+    code = main(["sweep", *TINY, "--ratios", "0.5", "--alphas", "1", "--frames", "1", "--warmup", "0",
+                 "--resume", "--out", str(tmp_path / "t")])
+    one_error(code, capsys.readouterr().err, "symbolic link")
+    assert [p.name for p in other.iterdir()] == ["keep.txt"]
+
+
+def test_render_checks_its_whole_output_set_before_writing(tmp_path, capsys):
+    (tmp_path / "c.json").mkdir()  # the sidecar's name is taken by a folder
+    code = main(["render", *TINY, "--aov", "depth", "--out", str(tmp_path / "c.png")])
+    one_error(code, capsys.readouterr().err, "c.json")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["c.json"]
+
+
+def test_output_names_near_the_limit_work_and_beyond_it_are_one_line(tmp_path, capsys):
+    ok = tmp_path / ("b" * 245 + ".png")  # the sidecar's name is 250 bytes: legal, its temp file's was not
+    assert main(["render", *TINY, "-q", "--out", str(ok)]) == 0
+    assert ok.exists() and ok.with_suffix(".json").exists()
+    code = main(["render", *TINY, "--out", str(tmp_path / ("b" * 252 + ".png"))])
+    one_error(code, capsys.readouterr().err, "at most 255")
+
+
+@pytest.mark.parametrize("args, kw", [((None,), {}), ((b"x.png",), {}), (("a.png",), {"aovs": None}),
+                                      (("a.png",), {"aovs": "depth"}), (("a.png",), {"protect": [3]}),
+                                      (("a\0b.png",), {}), (("d.png",), {})])
+def test_frame_save_refuses_odd_arguments(tmp_path, monkeypatch, args, kw):
+    from fovray.render import Renderer
+    from fovray.scene import load_scene
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "d.png").mkdir()
+    f = Renderer(load_scene(None), width=24, device="cpu", notice=None).render()
+    with pytest.raises(FovrayError, match="is not usable|is a folder"):
+        f.save(*args, **kw)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d.png"]
+
+
+def test_a_frame_is_stale_once_its_renderer_changes_settings():
+    from fovray.pipeline import Foveation
+    from fovray.render import Renderer
+    from fovray.scene import load_scene
+
+    r = Renderer(load_scene(None), width=24, device="cpu", notice=None)
+    f = r.render()
+    f.sidecar()
+    r.set_foveation(Foveation(enabled=False))
+    with pytest.raises(FovrayError, match="changed its settings"):
+        f.sidecar()
+    g = r.render()
+    r.set_ipd(0.07)
+    with pytest.raises(FovrayError, match="changed its settings"):
+        g.aov("depth")
+    h = r.render()
+    with r.settings(ipd=0.05):
+        pass  # restored: the same settings, but they moved in between
+    with pytest.raises(FovrayError, match="changed its settings"):
+        h.image
+
+
+@pytest.mark.parametrize("targets, token", [
+    ([{"name": "top\nTraceback", "position": [0, 0, 0]}], "printable"),
+    ([{"name": "dup", "position": [0, 0, 0]}, {"name": "dup", "position": [1, 0, 0]}], "another gaze target"),
+    ([{"name": "0,0,0", "position": [0, 0, 0]}], "point x,y,z"),
+    ([{"name": "n" * 65, "position": [0, 0, 0]}], "1..64"),
+])
+def test_gaze_target_names_are_unique_printable_and_not_points(tmp_path, targets, token):
+    from fovray.scene import load_scene
+
+    (tmp_path / "plane.obj").write_text("v -1 -1 0\nv 1 -1 0\nv 1 1 0\nf 1 2 3\n")
+    (tmp_path / "scene.json").write_text(json.dumps({"mesh": "plane.obj", "gaze_targets": targets}))
+    with pytest.raises(FovrayError, match=token):
+        load_scene(str(tmp_path))

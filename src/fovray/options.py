@@ -317,7 +317,12 @@ def _identity(path) -> tuple:
 
 
 def check_not_input(outputs, protect, flag: str = "--out") -> None:
-    """FovrayError if an output is one of the inputs, by resolved path or by inode (hard links)."""
+    """FovrayError if an output is one of the inputs, by resolved path or by inode (hard links), or
+    cannot be a file (a folder, a name too long): outputs are checked as a set before any is written."""
+    from .outputs import check_output_files
+
+    outputs = list(outputs)
+    check_output_files(outputs, flag)
     resolved, inodes = set(), set()
     for p in protect:
         r, i = _identity(p)
@@ -333,7 +338,10 @@ def check_not_input(outputs, protect, flag: str = "--out") -> None:
 def check_writable_file(path, flag: str = "--out") -> Path:
     """The folder of an output file exists, is a folder and can be written; the path itself is not
     a folder. Checked before any work."""
+    from .outputs import check_output_files
+
     p = Path(path)
+    check_output_files([p], flag)
     if p.is_dir():
         raise FovrayError(f"{flag} {str(p)!r} is a folder: allowed a file name, e.g. {str(p / 'out.png')!r}")
     parent = p.parent

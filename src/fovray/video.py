@@ -171,8 +171,10 @@ class Encoder:
     def __init__(self, target: Path, fps: float, crf: int):
         import imageio.v2 as iio
 
+        from .outputs import TEMP_STEM
+
         # A fresh random name, created by ffmpeg itself, so the file gets the usual umask mode.
-        self.tmp = target.parent / f".{target.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp.mp4"
+        self.tmp = target.parent / f".{target.name[:TEMP_STEM]}.{os.getpid()}.{secrets.token_hex(4)}.tmp.mp4"
         self.target = target
         self.writer = iio.get_writer(self.tmp, format="FFMPEG", mode="I", fps=fps, codec="libx264",
                                      pixelformat="yuv420p", quality=None, macro_block_size=1,

@@ -11,7 +11,7 @@ import warp as wp
 
 from ..camera import Eye
 from ..errors import FovrayError
-from ..outputs import json_bytes, npy_bytes, png_bytes, write_atomic
+from ..outputs import check_output_files, json_bytes, npy_bytes, png_bytes, write_atomic
 
 AOV_NAMES = ("depth", "normal", "albedo", "position", "material", "color")
 
@@ -60,11 +60,18 @@ class Frame:
     taa: dict | None = None
     _cache: dict = field(default_factory=dict, repr=False)
 
+    def __post_init__(self):
+        # the renderer's settings when this frame was drawn: its sidecar and AOVs describe those
+        self.settings_generation = self.renderer.settings_generation
+
     def _live(self):
         r = self.renderer
         if self.index != r.frame_index:
             raise FovrayError(f"frame {self.index} was overwritten by frame {r.frame_index}: "
                               "read a frame's outputs before rendering the next one")
+        if self.settings_generation != r.settings_generation:
+            raise FovrayError(f"frame {self.index}'s renderer changed its settings (foveation, ipd or sampling) since "
+                              "it was drawn: read a frame's outputs before changing them")
         return r
 
     @property
@@ -137,9 +144,9 @@ class Frame:
 
     def save(self, path: str | os.PathLike, aovs: tuple[str, ...] = (), protect: tuple = ()) -> list[Path]:
         """Write PNG + JSON sidecar (+ AOV .npy files), each whole or not at all. Returns the paths."""
-        aovs = tuple(dict.fromkeys(aovs))
         foveated = self.renderer.foveation.enabled
         paths = check_outputs(path, aovs, foveated, protect)
+        aovs = tuple(dict.fromkeys(aovs))
         data = [png_bytes(self.image), json_bytes(self.sidecar())]
         for name in aovs:
             data.append(npy_bytes(self.aov(name)))
@@ -155,6 +162,13 @@ def check_outputs(path: str | os.PathLike, aovs: tuple[str, ...] = (), foveated:
     """The files Frame.save(path, aovs) writes, in order, after checking them (call it before
     rendering to fail fast): FovrayError for a bad name or AOV, a missing folder, or an input file
     (`protect`) that would be overwritten."""
+    if not isinstance(path, (str, os.PathLike)) or isinstance(path, bytes) or "\0" in str(path):
+        raise FovrayError(f"output {path!r:.60} is not usable: allowed a file name (str or path) ending in .png")
+    for label, names in (("aovs", aovs), ("protect", protect)):
+        if isinstance(names, (str, bytes)) or not isinstance(names, (tuple, list)) \
+                or not all(isinstance(n, (str, os.PathLike)) and not isinstance(n, bytes) for n in names):
+            kind = "AOV names, e.g. ('depth',)" if label == "aovs" else "input paths"
+            raise FovrayError(f"{label} {names!r:.60} is not usable: allowed a tuple of {kind}")
     path = Path(path)
     if path.suffix.lower() != ".png":
         raise FovrayError(f"output {str(path)!r} is not usable: allowed a file name ending in .png")
@@ -173,4 +187,5 @@ def check_outputs(path: str | os.PathLike, aovs: tuple[str, ...] = (), foveated:
             raise FovrayError(f"output {str(p)!r} would overwrite an input file: choose another --out")
     if not path.parent.exists():
         raise FovrayError(f"output folder {str(path.parent)!r} does not exist")
+    check_output_files(paths, "path")
     return paths

@@ -108,6 +108,7 @@ class Renderer:
         self.is_cuda = self._device.startswith("cuda")
         self.use_graph = bool(use_graph) and self.is_cuda
         self.frame_index = 0
+        self.settings_generation = 0  # counts settings changes: a Frame drawn before one is stale
         self._sequence = 0  # frames since the history last started: the jitter's and the samples' phase
         self._completed = -1  # frame whose buffer complete_buffers() has filled
         self._eyes_key, self._eyes = None, None
@@ -157,6 +158,8 @@ class Renderer:
 
     def set_ipd(self, ipd: float) -> None:
         ipd = number(ipd, "ipd (m)", 0.0, 0.5)
+        if ipd != self._ipd:
+            self.settings_generation += 1
         self._ipd = ipd
         if self.headset is not None and self.headset.ipd != ipd:
             self.headset = self.headset.with_ipd(ipd)
@@ -191,7 +194,9 @@ class Renderer:
                 self._configure()
             elif self._foveation is not saved[0]:
                 self.set_foveation(saved[0])
-            self._head, self._ipd = saved[1], saved[2]
+            self._head = saved[1]
+            if self._ipd != saved[2]:
+                self.set_ipd(saved[2])  # the headset's eyes too
 
     def setsampling(self, *, taa: bool | None = None, spp: int | None = None) -> None:
         """Temporal anti-aliasing on or off; samples per pixel (a supersampled ground truth)."""
@@ -207,6 +212,7 @@ class Renderer:
         self._history, self._sequence = False, 0
 
     def _configure(self) -> None:
+        self.settings_generation += 1
         eyes = self._make_eyes(self._head or _ANY_HEAD)
         k = eyes[0].k if self.headset is not None else None
         # with a hidden area the budget is the full frame's visible pixels, planned at the gaze a

@@ -84,7 +84,8 @@ class Scene:
         for g in self.gaze_targets:
             if g.name == name:
                 return g
-        known = ", ".join(g.name for g in self.gaze_targets) or "none"
+        names = [g.name for g in self.gaze_targets]
+        known = ", ".join(names[:12]) + (f" and {len(names) - 12} more" if len(names) > 12 else "") if names else "none"
         raise FovrayError(f"unknown gaze target {name!r} in scene {self.name!r}: known targets: {known}")
 
     def summary(self) -> dict:

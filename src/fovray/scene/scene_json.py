@@ -116,12 +116,33 @@ def _parse_lights(ls, where: str) -> list[Light]:
     return out
 
 
+MAX_TARGET_NAME = 64
+
+
+def _looks_like_point(name: str) -> bool:
+    """'1,2,3' would be read by --fixate as a world point, not as this target."""
+    parts = name.split(",")
+    if len(parts) != 3:
+        return False
+    try:
+        [float(v) for v in parts]
+    except ValueError:
+        return False
+    return True
+
+
 def _parse_gaze(gs, where: str) -> list[GazeTarget]:
     out = []
     for w, g in _objects(gs, where, "gaze_targets", "{name, position}", GAZE_KEYS):
         name = g.get("name")
         if not isinstance(name, str) or not name:
             raise FovrayError(f"{w}.name must be a non-empty string, got {short(name)}")
+        # a name is given back on the command line (--fixate NAME) and printed in one-line errors
+        if len(name) > MAX_TARGET_NAME or not name.isprintable() or _looks_like_point(name):
+            raise FovrayError(f"{w}.name {short(name)} is not usable: allowed 1..{MAX_TARGET_NAME} printable "
+                              "characters that do not read as a point x,y,z")
+        if any(t.name == name for t in out):
+            raise FovrayError(f"{w}.name {short(name)} is not usable: another gaze target has it (names are unique)")
         if "position" not in g:
             raise FovrayError(f"{w} is missing 'position' (3 numbers)")
         out.append(GazeTarget(name, position3(g["position"], f"{w}.position")))

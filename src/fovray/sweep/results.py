@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import FovrayError
-from ..outputs import write_atomic
+from ..outputs import TEMP_STEM, write_atomic
 from . import parts as P
 from .settings import csv_columns
 
@@ -51,6 +51,9 @@ def check_out_dir(out_dir, protect=()) -> Path:
     d = Path(os.path.abspath(out_dir))
     if d.exists() and not d.is_dir():
         raise FovrayError(f"--out {str(out_dir)!r} is a file: give a folder for sweep.csv, sweep.json and the plots")
+    if d.name.endswith(".partial"):  # another sweep's working folder, which that sweep replaces or deletes
+        raise FovrayError(f"--out {str(out_dir)!r} ends in .partial, the name of a running sweep's working folder: "
+                          "allowed any other name")
     cwd = Path.cwd()
     if d == cwd or d in cwd.parents:
         raise FovrayError(f"--out {str(out_dir)!r} contains the working folder: allowed a folder of its own, e.g. sweep/")
@@ -80,6 +83,9 @@ def prepare_out(out_dir, protect=(), resume: bool = False) -> Path | None:
     parts = w / PARTS_NAME
     if w.exists() and not w.is_dir():
         raise FovrayError(f"{str(w)!r} is a file: it is where a sweep writes as it runs; remove it")
+    for link in (w, parts, d / PARTS_NAME):  # a link would have the sweep prune and write another folder
+        if link.is_symlink():
+            raise FovrayError(f"{str(link)!r} is a symbolic link: allowed a folder of the sweep's own")
     if not resume and parts.is_dir() and any(parts.iterdir()):
         raise FovrayError(f"{str(w)!r} holds an interrupted sweep: pass --resume to finish it, or remove that folder")
     try:
@@ -164,7 +170,7 @@ def write_sweep(result: dict, out_dir, protect=(), parts: Path | None = None) ->
 
 def _swap_in(new: Path, dest: Path) -> None:
     """`new` becomes `dest` in one step; the old `dest` is removed after."""
-    trash = dest.with_name(f".{dest.name}.old-{os.getpid()}")
+    trash = dest.with_name(f".{dest.name[:TEMP_STEM]}.old-{os.getpid()}")
     if dest.exists():
         if _exchange(new, dest):
             os.rename(new, trash)  # `new` now holds the old results

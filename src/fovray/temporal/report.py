@@ -17,7 +17,7 @@ import shutil
 from pathlib import Path
 
 from ..errors import FovrayError
-from ..outputs import write_atomic
+from ..outputs import TEMP_STEM, write_atomic
 from .clip_metrics import BAND_EDGES, BAND_NAMES
 from .motion_sweep import CSV_COLUMNS
 
@@ -81,8 +81,9 @@ def write_motion_sweep(result: dict, out_dir, protect=(), plots: bool = True) ->
     if plots:
         files += plot_pngs(result)
     parent = d.absolute().parent
-    tmp = parent / f".{d.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp"
-    old = parent / f".{d.name}.{os.getpid()}.{secrets.token_hex(4)}.old"
+    stem = d.name[:TEMP_STEM]
+    tmp = parent / f".{stem}.{os.getpid()}.{secrets.token_hex(4)}.tmp"
+    old = parent / f".{stem}.{os.getpid()}.{secrets.token_hex(4)}.old"
     try:
         tmp.mkdir()
         for name, data in files:
