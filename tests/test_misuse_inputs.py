@@ -293,3 +293,30 @@ def test_gaze_target_names_are_unique_printable_and_not_points(tmp_path, targets
     (tmp_path / "scene.json").write_text(json.dumps({"mesh": "plane.obj", "gaze_targets": targets}))
     with pytest.raises(FovrayError, match=token):
         load_scene(str(tmp_path))
+
+
+def test_a_hand_edited_part_or_reference_is_run_again(tmp_path, capsys):
+    pa = pytest.importorskip("pyarrow")
+    import pyarrow.parquet as pq
+
+    args = ["sweep", *TINY, "-q", "--ratios", "0.5,0.25", "--alphas", "1", "--frames", "1", "--warmup", "0"]
+    out = tmp_path / "s"
+    assert main([*args, "--out", str(out)]) == 0
+    before = json.loads((out / "sweep.json").read_text())
+    part = next(p for p in sorted((out / "parts").glob("*.parquet")) if "ratio" in json.dumps(pq.read_table(p).to_pylist()))
+    t = pq.read_table(part)
+    i = t.schema.get_field_index("ms")
+    edited = t.set_column(i, "ms", pa.array([None], pa.float64())).replace_schema_metadata(t.schema.metadata)
+    pq.write_table(edited, part)  # its digest kept, its content changed
+    ref = next((out / "parts").glob("*.ref.npz"))
+    with np.load(ref) as z:
+        meta = json.loads(z["meta"].tobytes().decode())
+        keep = {k: z[k] for k in z.files}
+    meta["header"] = {}
+    keep["meta"] = np.frombuffer(json.dumps(meta).encode(), np.uint8)
+    np.savez(ref, **keep)
+    capsys.readouterr()
+    assert main([*args, "--resume", "--out", str(out)]) == 0, capsys.readouterr().err
+    after = json.loads((out / "sweep.json").read_text())
+    assert [r["label"] for r in after["settings"]] == [r["label"] for r in before["settings"]]
+    assert all(r["ms"] is not None and r["ms"] > 0 for r in after["settings"])

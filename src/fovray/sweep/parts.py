@@ -3,10 +3,15 @@
 A part is written whole (temp file, rename), so a part that exists is a finished task: `--resume`
 skips it. A reference task also leaves `<key>.ref.npz`, its frame's image and header, which the
 settings still to run need; it is written before the part, so a part never lacks it.
+
+Each file carries a digest of its content, and one that does not match (hand-edited, or from
+another program) counts as unreadable: its task runs again. A resumed sweep never takes a row it
+did not write itself (a null label or a NaN time would otherwise reach the results).
 """
 
 from __future__ import annotations
 
+import hashlib
 import io
 import json
 from pathlib import Path
@@ -61,20 +66,40 @@ def row_of(rec: dict) -> dict:
     return row
 
 
+_DIGEST = b"fovray_digest"
+
+
+def _digest(*parts: bytes) -> str:
+    h = hashlib.sha256()
+    for p in parts:
+        h.update(len(p).to_bytes(8, "little") + p)
+    return h.hexdigest()
+
+
+def _records_digest(records: list[dict]) -> str:
+    return _digest(json.dumps(records, sort_keys=True).encode())
+
+
 def table_bytes(rows: list[dict]) -> bytes:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
+    table = pa.Table.from_pylist([record(r) for r in rows], schema=schema())
+    table = table.replace_schema_metadata({_DIGEST: _records_digest(table.to_pylist()).encode()})
     buf = io.BytesIO()
-    pq.write_table(pa.Table.from_pylist([record(r) for r in rows], schema=schema()), buf)
+    pq.write_table(table, buf)
     return buf.getvalue()
 
 
 def read_table(path) -> list[dict]:
-    """Rows of a parts file or of rows.parquet."""
+    """Rows of a parts file or of rows.parquet; ValueError for one whose digest does not match."""
     import pyarrow.parquet as pq
 
-    return [row_of(rec) for rec in pq.read_table(path, schema=schema()).to_pylist()]
+    stored = (pq.read_schema(path).metadata or {}).get(_DIGEST)
+    records = pq.read_table(path, schema=schema()).to_pylist()
+    if stored is None or stored.decode() != _records_digest(records):
+        raise ValueError(f"{path}: not a table this sweep wrote (its digest does not match)")
+    return [row_of(rec) for rec in records]
 
 
 def write_part(parts: Path, result: dict) -> None:
@@ -82,17 +107,21 @@ def write_part(parts: Path, result: dict) -> None:
     key = result["key"]
     if "ref" in result:
         ref = result["ref"]
-        meta = {k: ref[k] for k in ("gaze_n", "gaze_px", "fov", "full_ms", "header")}
+        meta = json.dumps({k: ref[k] for k in ("gaze_n", "gaze_px", "fov", "full_ms", "header")}).encode()
+        image = np.ascontiguousarray(ref["image"])
+        digest = _digest(meta, image.tobytes(), str((image.shape, image.dtype.str)).encode()).encode()
         buf = io.BytesIO()
-        np.savez(buf, image=ref["image"], meta=np.frombuffer(json.dumps(meta).encode(), np.uint8))
+        np.savez(buf, image=image, meta=np.frombuffer(meta, np.uint8), digest=np.frombuffer(digest, np.uint8))
         write_atomic(parts / f"{key}{REF_SUFFIX}", buf.getvalue())
     write_atomic(parts / f"{key}{PART_SUFFIX}", table_bytes([result["row"]]))
 
 
 def _read_ref(path: Path) -> dict:
     with np.load(path, allow_pickle=False) as z:
-        meta = json.loads(z["meta"].tobytes().decode())
-        return {"image": z["image"], **meta}
+        meta, image, digest = z["meta"].tobytes(), np.ascontiguousarray(z["image"]), z["digest"].tobytes()
+    if digest.decode() != _digest(meta, image.tobytes(), str((image.shape, image.dtype.str)).encode()):
+        raise ValueError(f"{path}: not a reference this sweep wrote (its digest does not match)")
+    return {"image": image, **json.loads(meta.decode())}
 
 
 def read_parts(parts: Path, tasks) -> tuple[dict, dict]:
