@@ -320,3 +320,27 @@ def test_a_hand_edited_part_or_reference_is_run_again(tmp_path, capsys):
     after = json.loads((out / "sweep.json").read_text())
     assert [r["label"] for r in after["settings"]] == [r["label"] for r in before["settings"]]
     assert all(r["ms"] is not None and r["ms"] > 0 for r in after["settings"])
+
+
+@pytest.mark.parametrize("value", ["", ",", "depth,,normal"])
+def test_an_aov_list_with_an_empty_item_is_refused(tmp_path, capsys, value):
+    code = main(["render", *TINY, "--aov", value, "--out", str(tmp_path / "a.png")])
+    one_error(code, capsys.readouterr().err, "--aov")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_scenes_of_a_file_says_it_is_a_file(tmp_path, capsys):
+    f = tmp_path / "f.txt"
+    f.write_text("x")
+    one_error(main(["scenes", str(f)]), capsys.readouterr().err, "is a file")
+
+
+def test_a_scene_json_given_from_inside_its_folder_is_named_after_the_folder(tmp_path, monkeypatch):
+    from fovray.scene import load_scene
+
+    d = tmp_path / "my_room"
+    d.mkdir()
+    (d / "plane.obj").write_text("v -1 -1 0\nv 1 -1 0\nv 1 1 0\nf 1 2 3\n")
+    (d / "scene.json").write_text(json.dumps({"mesh": "plane.obj"}))
+    monkeypatch.chdir(d)
+    assert load_scene("scene.json").name == "my_room"

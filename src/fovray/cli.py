@@ -122,7 +122,10 @@ def cmd_render(args) -> int:
     )
 
     fmt = check_format(args.aov_format)
-    aovs = check_aovs(a for a in (args.aov or "").split(",") if a)
+    names = args.aov.split(",") if args.aov is not None else []
+    if any(not n.strip() for n in names):
+        raise FovrayError(f"--aov {args.aov!r} is not usable: allowed AOV names separated by commas, e.g. depth,normal")
+    aovs = check_aovs(n.strip() for n in names)
     check_writable_file(args.out)
     frame_paths(args.out, aovs, not args.full, fmt)  # a bad name fails before the scene loads
     scene = load_scene_from_options(args)

@@ -26,8 +26,8 @@ def scene_entries(folder) -> list[Path]:
     """The loadable scenes in `folder`: sub-folders with a scene.json or one mesh, and mesh files."""
     d = Path(folder)
     if not d.is_dir():
-        raise FovrayError(f"scenes folder {str(d)!r} does not exist: allowed a folder of scenes, "
-                          "e.g. ../shared/scenes")
+        what = "is a file, not a folder" if d.exists() else "does not exist"
+        raise FovrayError(f"scenes folder {str(d)!r} {what}: allowed a folder of scenes, e.g. ../shared/scenes")
     out = []
     for p in sorted(d.iterdir()):
         if p.is_dir():

@@ -54,7 +54,8 @@ def read_scene_json(p: Path, files: SceneFiles) -> SceneDescription:
     mesh_path = p.parent / mesh_rel
     if mesh_path.suffix.lower() not in MESH_EXTENSIONS:
         raise FovrayError(f"{where}: 'mesh' {mesh_rel!r} has an unsupported extension: allowed {', '.join(MESH_EXTENSIONS)}")
-    name = data.get("name", p.parent.name if p.name == "scene.json" else p.stem)
+    # the folder's name (resolved: `scene.json` given from inside its folder has a parent of '')
+    name = data.get("name", p.resolve().parent.name if p.name == "scene.json" else p.stem)
     if not isinstance(name, str):
         raise FovrayError(f"{where}: 'name' must be a string, got {short(name)}")
     up = vec3(data["up"], f"{where}: 'up'", nonzero=True) if "up" in data else None
