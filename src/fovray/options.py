@@ -338,12 +338,12 @@ def check_not_input(outputs, protect, flag: str = "--out") -> None:
 def check_writable_file(path, flag: str = "--out") -> Path:
     """The folder of an output file exists, is a folder and can be written; the path itself is not
     a folder. Checked before any work."""
-    from .outputs import check_output_files
+    from .outputs import NAME_MAX, check_output_files
 
     p = Path(path)
-    check_output_files([p], flag)
-    if p.is_dir():
+    if len(os.fsencode(p.name)) <= NAME_MAX and p.is_dir():  # a longer name cannot be stat'ed
         raise FovrayError(f"{flag} {str(p)!r} is a folder: allowed a file name, e.g. {str(p / 'out.png')!r}")
+    check_output_files([p], flag)
     parent = p.parent
     for up in (parent, *parent.parents):
         if up.exists():
