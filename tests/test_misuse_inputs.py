@@ -344,3 +344,14 @@ def test_a_scene_json_given_from_inside_its_folder_is_named_after_the_folder(tmp
     (d / "scene.json").write_text(json.dumps({"mesh": "plane.obj"}))
     monkeypatch.chdir(d)
     assert load_scene("scene.json").name == "my_room"
+
+
+def test_a_first_row_with_a_typo_is_an_error_not_a_header(tmp_path):
+    from fovray.motion import read_trace
+
+    f = tmp_path / "t.csv"
+    f.write_text("0,0.5,x\n0.1,0.5,0.5\n0.2,0.6,0.5\n")
+    with pytest.raises(FovrayError, match="line 1: 'x' is not a number"):
+        read_trace(f)
+    f.write_text("time,gaze_x,gaze_y\n0.1,0.5,0.5\n0.2,0.6,0.5\n")  # another tool's header names
+    assert read_trace(f).times.tolist() == [0.1, 0.2]

@@ -101,8 +101,10 @@ def read_trace(path: str | os.PathLike) -> GazeTrace:
         try:
             vals = [float(c) for c in cells]
         except ValueError:
-            if not times and not header_seen:
-                header_seen = True  # a header line: only before the first sample
+            # a header line: only before the first sample, and only names (a sample with a typo in
+            # it, '0,0.5,x', is an error, not a header that silently drops the row)
+            if not times and not header_seen and not any(_is_float(c) for c in cells):
+                header_seen = True
                 continue
             bad = next(c for c in cells if not _is_float(c))
             raise FovrayError(f"{where} line {n}: {bad!r} is not a number: allowed rows 't,x,y' or "
