@@ -243,3 +243,20 @@ def test_taa_finds_each_pixels_surface_through_the_lens_once():
     hit = np.isfinite(depth) & (depth > 0) & np.isfinite(written)
     assert hit.mean() > 0.3
     np.testing.assert_allclose(written[hit], depth[hit], rtol=2e-3)
+    assert hit.mean() > 0.3
+    np.testing.assert_allclose(written[hit], depth[hit], rtol=2e-3)
+
+
+def test_taa_keeps_the_hidden_area_black_in_motion():
+    """No history reaches the headset's hidden area (nothing is traced there; it is black), and a
+    visible pixel's history takes nothing from it."""
+    from fovray.render import Renderer
+
+    r = Renderer(_wall_scene(with_box=True), preset="quest3", width=48, device="cpu", notice=None, taa=True)
+    hidden = r.hidden_mask
+    assert hidden.any()
+    for i in range(5):
+        yaw = math.radians(1.5 * i)
+        img = r.render(head=HeadPose(np.zeros(3), np.array([math.sin(yaw), 0.0, -math.cos(yaw)]),
+                                     np.array([0.0, 1.0, 0.0]))).image
+        assert not img[hidden].any(), f"frame {i}: {np.count_nonzero(img[hidden].max(-1))} hidden pixels lit"

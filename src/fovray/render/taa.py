@@ -27,8 +27,8 @@ from .aovs import source_texel
 from .graph import DISPLAY, Context, Pass, Reflection, Resource
 from .inverse import display_source, pack_rgba8
 from .settings import number
-from .structs import MODE_LOGPOLAR, EyeParams, GBuffer, gbuffer_of
-from .texels import edge_eccentricity, eye_ray, in_inset, inset_pixel_of
+from .structs import MODE_LOGPOLAR, OPAQUE, EyeParams, GBuffer, TexelWalk, gbuffer_of
+from .texels import edge_eccentricity, eye_ray, in_inset, inset_pixel_of, visible_at
 
 
 @dataclass(frozen=True)
@@ -83,6 +83,7 @@ class TaaArgs:
     height: int
     gb: GBuffer
     inset: GBuffer
+    walk: TexelWalk  # the hidden area
     # half floats: a history and its depth read and written per pixel, and this frame's 3x3
     # neighbourhood read, in half the bytes (the pass is compute bound on the H200 even so: run 3)
     current: wp.array2d(dtype=wp.vec3h)  # this frame, linear, display layout
@@ -165,6 +166,14 @@ def temporal_aa(a: TaaArgs, out: wp.array2d(dtype=wp.uint32)):
     eye = c / a.width
     e = a.eyes[eye]
     x = c - eye * a.width
+    q = display_source(float(x) + 0.5, float(row) + 0.5, e)
+    if q[0] < 0.0 or q[0] > e.width or q[1] < 0.0 or q[1] > e.height or not visible_at(a.walk, eye, q):
+        # outside the rendered field (the hidden area, beyond the lens): black as the inverse pass
+        # left it, with a history depth that matches nothing, so no neighbour takes it either
+        a.next[row, c] = wp.vec3h(wp.vec3(0.0))
+        a.next_depth[row, c] = wp.float16(wp.nan)
+        out[row, c] = OPAQUE
+        return
     cur = wp.vec3(a.current[row, c])
     # the neighbourhood's mean and spread, in YCoCg
     m1 = wp.vec3(0.0)
@@ -179,7 +188,6 @@ def temporal_aa(a: TaaArgs, out: wp.array2d(dtype=wp.uint32)):
     mean = m1 / 9.0
     var = m2 / 9.0 - wp.cw_mul(mean, mean)
     sigma = wp.vec3(wp.sqrt(wp.max(var[0], 0.0)), wp.sqrt(wp.max(var[1], 0.0)), wp.sqrt(wp.max(var[2], 0.0)))
-    q = display_source(float(x) + 0.5, float(row) + 0.5, e)
     hit = surface_under(a, e, eye, q)
     world = wp.vec3(hit[0], hit[1], hit[2])
     depth = wp.inf
@@ -232,6 +240,7 @@ class TemporalAA(Pass):
             a.eyes, a.prev = ctx.eyes, ctx.scratch["eyes_prev"]
             a.mode, a.cols, a.rows, a.width, a.height = p.mode, p.cols, p.rows, p.width, p.height
             a.gb, a.inset = gbuffer_of(b), gbuffer_of(b, "inset_")
+            a.walk = ctx.scratch["walk"]
             a.current = b["display_linear"]
             a.history, a.history_depth = b[f"taa_history_{parity}"], b[f"taa_depth_{parity}"]
             a.next, a.next_depth = b[f"taa_history_{1 - parity}"], b[f"taa_depth_{1 - parity}"]
