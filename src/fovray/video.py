@@ -100,15 +100,6 @@ def frame_pngs(clip: Clip, frames_dir: str | None, n: int) -> list[Path]:
     return [Path(frames_dir) / f"{clip.png_prefix}{i:0{digits}d}.png" for i in range(n)]
 
 
-def check_not_inputs(paths, protect) -> None:
-    protected = {Path(p).resolve() for p in protect if p}
-    for p in paths:
-        if Path(p).resolve() in protected:
-            raise FovrayError(f"output {str(p)!r} would overwrite an input file: choose another --out / --frames-dir")
-        if Path(p).is_dir():
-            raise FovrayError(f"output {str(p)!r} is a folder: allowed a file name")
-
-
 def require_encoder() -> str:
     """The ffmpeg binary imageio-ffmpeg ships; one line naming the extra when it is missing."""
     try:
@@ -349,7 +340,8 @@ def _video(args, encoders: list) -> int:
     source = trace if trace is not None else gaze_source(args, scene, r, n / args.fps)
     protect = list(options.protected_inputs(scene, args))
     pngs = {c.mp4: frame_pngs(c, args.frames_dir, n) for c in clips}
-    check_not_inputs([f for c in clips for f in (c.mp4, c.jsonl, *pngs[c.mp4])], protect)
+    options.check_not_input([f for c in clips for f in (c.mp4, c.jsonl, *pngs[c.mp4])], protect,
+                            "--out / --frames-dir")
     for t in times:  # every frame's head and gaze, before the first frame is rendered
         r.gaze_pixels(r.eyes_for(path.at(t)), **source.render_kwargs(t))
 

@@ -11,7 +11,7 @@ import warp as wp
 from ..foveation import wp_display_to_annulus, wp_filter_weights, wp_lens_source
 from .graph import DISPLAY, Context, Pass, Reflection, Resource
 from .structs import MODE_CARTESIAN, OPAQUE, EyeParams, TexelWalk
-from .texels import in_inset, jitter_at, visible_at
+from .texels import in_inset, jitter_at, shown_at
 
 
 @wp.struct
@@ -125,7 +125,7 @@ def display_color(a: ResolveArgs, row: int, c: int):
     if a.mode == MODE_CARTESIAN and direct and a.walk.has_hidden == 0:  # the pixel itself: no lookup
         return wp.vec4(a.color[row, c][0], a.color[row, c][1], a.color[row, c][2], 1.0)
     q = display_source(float(x) + 0.5, float(row) + 0.5, e)
-    if q[0] < 0.0 or q[0] > e.width or q[1] < 0.0 or q[1] > e.height or not visible_at(a.walk, eye, q):
+    if not shown_at(a.walk, e, eye, q):
         return wp.vec4(0.0, 0.0, 0.0, -1.0)
     rgb = wp.vec3()
     if a.mode == MODE_CARTESIAN:

@@ -28,7 +28,7 @@ from .graph import DISPLAY, Context, Pass, Reflection, Resource
 from .inverse import display_source, pack_rgba8
 from .settings import number
 from .structs import MODE_LOGPOLAR, OPAQUE, EyeParams, GBuffer, TexelWalk, gbuffer_of
-from .texels import edge_eccentricity, eye_ray, in_inset, inset_pixel_of, visible_at
+from .texels import edge_eccentricity, eye_ray, in_inset, inset_pixel_of, shown_at
 
 
 @dataclass(frozen=True)
@@ -167,7 +167,7 @@ def temporal_aa(a: TaaArgs, out: wp.array2d(dtype=wp.uint32)):
     e = a.eyes[eye]
     x = c - eye * a.width
     q = display_source(float(x) + 0.5, float(row) + 0.5, e)
-    if q[0] < 0.0 or q[0] > e.width or q[1] < 0.0 or q[1] > e.height or not visible_at(a.walk, eye, q):
+    if not shown_at(a.walk, e, eye, q):
         # outside the rendered field (the hidden area, beyond the lens): black as the inverse pass
         # left it, with a history depth that matches nothing, so no neighbour takes it either
         a.next[row, c] = wp.vec3h(wp.vec3(0.0))

@@ -69,6 +69,15 @@ def visible_at(w: TexelWalk, eye: int, p: wp.vec2):
 
 
 @wp.func
+def shown_at(w: TexelWalk, e: EyeParams, eye: int, q: wp.vec2):
+    """Is undistorted point q in the rendered field: inside the lens's image and outside the hidden
+    area? (What the inverse pass shows black, and TAA keeps black.)"""
+    if q[0] < 0.0 or q[0] > e.width or q[1] < 0.0 or q[1] > e.height:
+        return False
+    return visible_at(w, eye, q)
+
+
+@wp.func
 def visible_near(w: TexelWalk, eye: int, p: wp.vec2, r: float):
     """Does any visible pixel lie within about r of p (the point and eight around it)? A texel
     whose bilinear taps reach a visible pixel must be traced."""

@@ -80,6 +80,10 @@ def _records_digest(records: list[dict]) -> str:
     return _digest(json.dumps(records, sort_keys=True).encode())
 
 
+def _ref_digest(meta: bytes, image: np.ndarray) -> bytes:
+    return _digest(meta, image.tobytes(), str((image.shape, image.dtype.str)).encode()).encode()
+
+
 def table_bytes(rows: list[dict]) -> bytes:
     import pyarrow as pa
     import pyarrow.parquet as pq
@@ -109,9 +113,9 @@ def write_part(parts: Path, result: dict) -> None:
         ref = result["ref"]
         meta = json.dumps({k: ref[k] for k in ("gaze_n", "gaze_px", "fov", "full_ms", "header")}).encode()
         image = np.ascontiguousarray(ref["image"])
-        digest = _digest(meta, image.tobytes(), str((image.shape, image.dtype.str)).encode()).encode()
         buf = io.BytesIO()
-        np.savez(buf, image=image, meta=np.frombuffer(meta, np.uint8), digest=np.frombuffer(digest, np.uint8))
+        np.savez(buf, image=image, meta=np.frombuffer(meta, np.uint8),
+                 digest=np.frombuffer(_ref_digest(meta, image), np.uint8))
         write_atomic(parts / f"{key}{REF_SUFFIX}", buf.getvalue())
     write_atomic(parts / f"{key}{PART_SUFFIX}", table_bytes([result["row"]]))
 
@@ -119,7 +123,7 @@ def write_part(parts: Path, result: dict) -> None:
 def _read_ref(path: Path) -> dict:
     with np.load(path, allow_pickle=False) as z:
         meta, image, digest = z["meta"].tobytes(), np.ascontiguousarray(z["image"]), z["digest"].tobytes()
-    if digest.decode() != _digest(meta, image.tobytes(), str((image.shape, image.dtype.str)).encode()):
+    if digest != _ref_digest(meta, image):
         raise ValueError(f"{path}: not a reference this sweep wrote (its digest does not match)")
     return {"image": image, **json.loads(meta.decode())}
 

@@ -114,7 +114,7 @@ def check_motion_settings(frames, fps, gt_spp, fovea_deg, jod_eyes) -> None:
     if not (isinstance(fps, (int, float)) and math.isfinite(fps) and 1.0 <= fps <= 1000.0):
         raise FovrayError(f"fps {fps!r} is not usable: allowed 1..1000")
     if frames is not None:
-        _int(frames, "frames", 2, 100000)
+        _int(frames, "frames", 2, MAX_CLIP_FRAMES)
     _int(gt_spp, "ground-truth spp", 1, MAX_SPP)
     bad = [e for e in jod_eyes if e not in EYES]
     if bad:
