@@ -1,7 +1,7 @@
 """GPU batch run 3: the defaults a user gets, and the kernel variants, full resolution beside
 foveated in one process on one machine (absolute times vary between machines).
 
-    python benchmarks/gpu_batch.py SCENES_DIR OUT.json defaults|quick|tiny|variants|bvh
+    python benchmarks/gpu_batch.py SCENES_DIR OUT.json defaults|quick|tiny|variants|sparse|bvh
 
 SCENES_DIR: a copy of ../shared/scenes (scene.json + scene.glb of each). The headset's own field of
 view throughout (the preset's: what `Renderer(scene, preset=...)` gives), and Foveation()'s
@@ -12,6 +12,10 @@ defaults (alpha from MAR, blur 1, the inset) at ratios 0.25 (the default) and 0.
   frame with the counters on as well (what a user's frame cost before they became lazy).
 - variants: shading fused into the trace launch or not x CUDA register caps (occupancy against
   spills) x the two eyes' rays for a texel in neighbouring threads (pair_eyes) at the default cap, then the inset and fused-frame identity checks;
+- sparse: the trace launch's shape against the sparse-ray gap (issue 16 item 3): CUDA blocks of
+  32 and 64 threads (a block's slot frees only when all its warps are done), persistent threads
+  drawing texels from a counter, other thread tiles; Quest 3 and the XR-4-class display; then
+  the persistent frame's identity with the plain one, on the device;
 - bvh: BVH builders and leaf sizes (default kernel variant).
 Timing: benchmarks/timing.py. Results are written after every run, so a cut-off batch keeps what
 it measured. SIZE=64x64 FRAMES=2 rehearses it on the CPU. benchmarks/gpu_session.py runs it on the
@@ -142,9 +146,29 @@ elif part == "variants":
     print(f"checks: {results['checks']}", flush=True)
     save()
 
+elif part == "sparse":
+    shapes = (("default", {}), ("persistent", dict(persistent=True)), ("block32", dict(block_dim=32)),
+              ("block64", dict(block_dim=64)), ("persistent_block64", dict(persistent=True, block_dim=64)),
+              ("tile16x8", dict(tile=(16, 8))), ("tile4x8", dict(tile=(4, 8))), ("two_passes_persistent", dict(fused=False, persistent=True)))
+    sums = {}
+    for tag, kw in shapes:
+        sums[tag] = sum(x["frame_ms"] for x in run(f"quest3_room_{tag}", room, preset="quest3", **kw))
+    results["shape_sums_ms"] = sums
+    best = min(sums, key=sums.get)
+    print(f"best launch shape (sum of frame ms over full and ratios): {best}", flush=True)
+    xr4 = list(shapes[:3]) + ([] if best in dict(shapes[:3]) else [(best, dict(shapes)[best])])
+    for tag, kw in xr4:  # the big display: the default, the two likeliest, and the Quest 3 winner
+        run(f"varjo_xr4_room_{tag}", room, preset="varjo_xr4", **kw)
+    vase = room.gaze_target("red_vase_top").position
+    imgs = [make_renderer(room, preset="quest3", foveation=Foveation(ratio=0.1), persistent=p).render(fixate=vase).image.copy()
+            for p in (False, True)]
+    results["checks"] = {"persistent_identical": bool(np.array_equal(*imgs))}
+    print(f"checks: {results['checks']}", flush=True)
+    save()
+
 elif part == "bvh":  # BVH builders and leaf sizes, with the default kernel variant
     for bvh, leaf in (("cubql", 2), ("cubql", 4), ("sah", None), ("lbvh", None)):
         run(f"quest3_room_bvh_{bvh}_leaf{leaf or 'default'}", room, preset="quest3", bvh=bvh, bvh_leaf=leaf)
 else:
-    sys.exit(f"part {part!r} is unknown: allowed defaults, quick, tiny, variants, bvh")
+    sys.exit(f"part {part!r} is unknown: allowed defaults, quick, tiny, variants, sparse, bvh")
 print(f"done in {time.perf_counter() - t_start:.0f} s", flush=True)

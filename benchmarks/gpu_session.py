@@ -1,6 +1,6 @@
 """One GPU lease's work, in priority order, each step under its own time limit.
 
-    python benchmarks/gpu_session.py SCENES_DIR OUT_DIR A|B|ALL|Q|S|T [SECONDS]
+    python benchmarks/gpu_session.py SCENES_DIR OUT_DIR A|B|ALL|Q|S|T|U [SECONDS]
 
 A: (i) the defaults (gpu_batch.py defaults), (ii) the kernel variants (gpu_batch.py variants),
    (iii) the peers on the same rays (gpu_peers.py: Warp's query, Mitsuba 3 cuda_ad_rgb, Embree).
@@ -9,6 +9,8 @@ B: (iv) Nsight Compute on the trace and shade kernels at ratio 0.1, (v) the scal
 ALL: A, then B up to the scaling curves, in one call. Q: the defaults at the presets alone.
 S: the defaults, ncu at ratio 0.1, the variants, the display-size curve (a short lease).
 T: Quest 3 at the defaults, with TAA, and the XR-4-class display (a lease of a minute or two).
+U: T for this tree and each .ab/NAME/src beside it (an A/B on one machine), the launch shapes
+   against the sparse-ray gap (gpu_batch.py sparse), Nsight on the XR-4 frame's passes, the defaults.
 Every step writes its results under OUT_DIR as it goes (at most 8 files per group: what the
 device tool brings back), and its output into OUT_DIR/session_<group>.log. A step that
 overruns its limit (or what is left of SECONDS, default 570) is stopped and the next one starts.
@@ -69,13 +71,24 @@ def step(name: str, cmd: list[str], limit: float, stdout_file: Path | None = Non
         watchdog.cancel()
         if stdout_file:
             sink.close()
+    pack()
     if stopped:
         say(f"## {name}: STOPPED at its limit after {time.monotonic() - t0:.0f} s (results so far are kept)")
     else:
         say(f"## {name}: exit {p.returncode} after {time.monotonic() - t0:.0f} s")
 
 
-def ncu(tag: str, which: str) -> None:
+def pack() -> None:
+    """PACK=FILE: OUT_DIR as one tarball, rewritten after every step (the device tool brings back
+    at most 8 files; a call cut off keeps the last one)."""
+    target = os.environ.get("PACK")
+    if target:
+        tmp = target + ".tmp"
+        subprocess.run(["tar", "czf", tmp, "-C", str(out), "."], check=False)
+        os.replace(tmp, target)
+
+
+def ncu(tag: str, which: str, kernels: str = "trace_gbuffer|shade_lambert", per_frame: int = 2, extra=()) -> None:
     import glob
 
     exe = shutil.which("ncu") or next(iter(sorted(glob.glob("/opt/nvidia/nsight-compute/*/ncu")
@@ -86,13 +99,13 @@ def ncu(tag: str, which: str) -> None:
     warmup = 3
     rep = f"/tmp/ncu_{tag}"
     # --clock-control none: measure the card as found (ncu would otherwise lock its clocks)
-    step(f"ncu {tag}", [exe, "--clock-control", "none", "--kernel-name", "regex:trace_gbuffer|shade_lambert",
-                        "--launch-skip", str(2 * warmup), "--launch-count", "2", "--section", "SpeedOfLight",
+    step(f"ncu {tag}", [exe, "--clock-control", "none", "--kernel-name", f"regex:{kernels}",
+                        "--launch-skip", str(per_frame * warmup), "--launch-count", str(per_frame), "--section", "SpeedOfLight",
                         "--section", "Occupancy", "--section", "LaunchStats", "--section", "WarpStateStats",
                         "--section", "SchedulerStats", "--section", "MemoryWorkloadAnalysis",
                         "--section", "MemoryWorkloadAnalysis_Tables", "--section", "ComputeWorkloadAnalysis",
                         "--section", "SourceCounters", "-f", "-o", rep,
-                        py, str(HERE / "ncu_trace.py"), scenes, which, str(warmup)], 80)
+                        py, str(HERE / "ncu_trace.py"), scenes, which, str(warmup), *extra], 80)
     if Path(rep + ".ncu-rep").exists():
         for page in ("details", "raw"):
             step(f"ncu {tag} {page} csv", [exe, "--import", rep + ".ncu-rep", "--page", page, "--csv"], 40,
@@ -122,9 +135,22 @@ Q = [lambda: step("(i) defaults, quick", [py, batch, scenes, str(out / "gpu_batc
 S = [A[0], A[1], B[0], A[2], B[1]]
 # T: a lease of a minute or two: Quest 3 at the defaults, with TAA, and the XR-4-class display
 T = [lambda: step("(i) defaults, tiny", [py, batch, scenes, str(out / "gpu_batch_tiny.json"), "tiny"], 600)]
-groups = {"A": A, "B": B, "ALL": A + B[:3], "Q": Q, "S": S, "T": T}
+# U: A/B of source trees on one warm machine (each .ab/NAME/src, copied from a commit: see
+# BENCHMARKS.md, run 4), this tree first; then the launch shapes against the sparse-ray gap, Nsight
+# on the fixed passes at the XR-4-class display, and the defaults
+def tree_step(name: str, src: str) -> None:
+    path = os.pathsep.join((os.environ.get("SITE", "/root/site"), src))  # SITE: where Warp is (setup.sh's)
+    step(f"A/B {name}", ["env", f"PYTHONPATH={path}", py, batch, scenes, str(out / f"ab_{name}.json"), "tiny"], 100)
+
+
+trees = sorted(p for p in Path(".ab").glob("*/src") if p.is_dir())
+U = ([A[0], lambda: tree_step("this", str(HERE.parent / "src"))] + [lambda t=t: tree_step(t.parent.name, str(t)) for t in trees]
+     + [lambda: step("sparse-ray launch shapes", [py, batch, scenes, str(out / "gpu_batch_sparse.json"), "sparse"], 200),
+        lambda: ncu("xr4_r0.25", "0.25", "trace_gbuffer|blur_logpolar|resolve_display", 4, ("preset=varjo_xr4",)),
+        A[1]])
+groups = {"A": A, "B": B, "ALL": A + B[:3], "Q": Q, "S": S, "T": T, "U": U}
 if group not in groups:
-    sys.exit(f"group {group!r} is unknown: allowed A, B, ALL, Q, S, T")
+    sys.exit(f"group {group!r} is unknown: allowed A, B, ALL, Q, S, T, U")
 
 
 def cached_modules() -> set[str]:

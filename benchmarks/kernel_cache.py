@@ -22,6 +22,9 @@ import os
 import time
 
 TRACE_CAPS = (80, None, 72, 64)  # gpu_batch.py's variants; 80 is the default
+# gpu_batch.py sparse: (fused, persistent, block_dim) of the trace launch at cap 80 (tiles are not
+# compiled in)
+LAUNCH_SHAPES = ((True, True, 128), (True, False, 32), (True, False, 64), (True, True, 64), (False, True, 128))
 # trace and shade kernels are made per variant, each in a module of its own (built below); the
 # other kernel modules a session loads: the renderer's, and the Warp peer's
 FACTORY_MODULES = ("fovray.render.trace", "fovray.render.shade")
@@ -55,6 +58,7 @@ def main() -> None:
     for cap in TRACE_CAPS:
         jobs += [(f"trace fused={f} cap={cap}", trace_kernel(f, cap).module, block) for f in (False, True)]
         jobs.append((f"shade cap={cap}", shade_kernel(cap).module, block))
+    jobs += [(f"trace fused={f} persistent={p} block={b}", trace_kernel(f, 80, p).module, b) for f, p, b in LAUNCH_SHAPES]
     for label, module, block_dim in jobs:
         if a.cpu:
             block_dim = 1  # Warp launches every CPU kernel one thread to a block, whatever it is asked

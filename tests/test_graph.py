@@ -131,3 +131,22 @@ def test_pairing_the_eyes_in_neighbouring_threads_gives_the_same_frame(scene, fo
                  notice=None).render(gaze=(0.4, 0.6))
     assert np.array_equal(a.image, b.image) and a.rays == b.rays
     assert np.array_equal(a.lp_aov("depth"), b.lp_aov("depth"), equal_nan=True)
+
+
+@pytest.mark.parametrize("fov", [Foveation(), Foveation(enabled=False)])
+@pytest.mark.parametrize("fused", [True, False])
+def test_persistent_threads_drawing_texels_from_a_counter_give_the_same_frame(scene, fov, fused):
+    from fovray.render.settings import LaunchSettings, resident_threads
+
+    a = Renderer(scene, width=50, height=38, device="cpu", foveation=fov, fused=fused, notice=None)
+    b = Renderer(scene, width=50, height=38, device="cpu", foveation=fov, fused=fused, persistent=True, notice=None)
+    walk = b.ctx.scratch["walk"]
+    assert walk.n_resident < walk.n_items  # most texels are drawn from the counter
+    for _ in range(2):  # the counter starts again each frame
+        fa, fb = a.render(gaze=(0.4, 0.6)), b.render(gaze=(0.4, 0.6))
+        assert np.array_equal(fa.image, fb.image) and fa.rays == fb.rays
+        assert np.array_equal(fa.lp_aov("depth"), fb.lp_aov("depth"), equal_nan=True)
+    assert int(b.ctx.scratch["work"].numpy()[0]) >= walk.n_items - walk.n_resident
+    # an H100 (132 SMs) at the default cap 80 keeps 6 blocks of 128 an SM; uncapped, a guessed 128
+    assert resident_threads(LaunchSettings(), 132) == 132 * 768
+    assert resident_threads(LaunchSettings(max_registers=None, block_dim=32), 2) == 2 * 16 * 32

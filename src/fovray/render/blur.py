@@ -26,10 +26,21 @@ def blur_sigma(col: int, e: EyeParams, strength: float):
     return strength * wp.clamp((s - e.s_fovea) / wp.max(1.0 - e.s_fovea, 1.0e-6), 0.0, 1.0)
 
 
+@wp.func
+def blur_tap(a: BlurArgs, rr: int, ci: int, w: float, acc: wp.vec4):
+    """acc (rgb, weight sum) plus texel (rr, ci) at weight w, unless it was not traced."""
+    if a.material[rr, ci] == MAT_SKIPPED:
+        return acc
+    c = a.src[rr, ci]
+    return acc + wp.vec4(w * c[0], w * c[1], w * c[2], w)
+
+
 @wp.kernel
 def blur_logpolar(a: BlurArgs):
     """One separable direction. Untraced texels carry no weight, so the display's edge does not
-    bleed background."""
+    bleed background. Taps come in pairs (k, -k) of one weight; the weights exp(-k^2 / 2 sigma^2)
+    are q^(k^2) with q = exp(-1 / 2 sigma^2), built by multiplication (one exp a texel), and rows
+    wrap by a subtraction (a modulo costs more than the tap)."""
     row, c = wp.tid()
     eye = c / a.cols
     col = c - eye * a.cols
@@ -40,21 +51,29 @@ def blur_logpolar(a: BlurArgs):
         return
     radius = wp.min(int(wp.ceil(3.0 * sigma)), 12)
     rows = int(e.bh)
-    acc = wp.vec3(0.0)
-    wsum = float(0.0)
-    for k in range(-radius, radius + 1):
-        rr = row
-        cc = col
+    q = wp.exp(-0.5 / (sigma * sigma))
+    w = float(1.0)
+    step = q  # w_k / w_(k-1) = q^(2k - 1)
+    acc = blur_tap(a, row, c, 1.0, wp.vec4(0.0))
+    base = eye * a.cols
+    for k in range(1, radius + 1):
+        w = w * step
+        step = step * q * q
         if a.along_v != 0:
-            rr = ((row + k) % rows + rows) % rows
+            up = row + k
+            down = row - k
+            if k >= rows:  # a buffer of fewer rows than the radius: wrap more than once
+                up = up % rows
+                down = (down % rows + rows) % rows
+            else:
+                if up >= rows:
+                    up = up - rows
+                if down < 0:
+                    down = down + rows
+            acc = blur_tap(a, down, c, w, blur_tap(a, up, c, w, acc))
         else:
-            cc = wp.clamp(col + k, 0, a.cols - 1)
-        ci = eye * a.cols + cc
-        if a.material[rr, ci] != MAT_SKIPPED:
-            wk = wp.exp(-0.5 * float(k * k) / (sigma * sigma))
-            acc += wk * a.src[rr, ci]
-            wsum += wk
-    a.dst[row, c] = acc / wsum
+            acc = blur_tap(a, row, base + wp.max(col - k, 0), w, blur_tap(a, row, base + wp.min(col + k, a.cols - 1), w, acc))
+    a.dst[row, c] = wp.vec3(acc[0], acc[1], acc[2]) / acc[3]
 
 
 class PeripheryBlur(Pass):

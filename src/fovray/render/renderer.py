@@ -34,9 +34,9 @@ from .frame_passes import FRAME_PASSES
 from .graph import Context, FrameGraph, Pass
 from .plan import Foveation, FoveationPlan
 from .settings import MAX_SPP, LaunchSettings, display_of, headset_of, number, sampling, size
-from .structs import GBUFFER_FIELDS, EyeParams, TexelWalk, target_of
+from .structs import GBUFFER_FIELDS, EyeParams, target_of
 from .taa import TaaSettings, edge_motion_px, is_saccade, jitter_sequence, stratified_jitter
-from .texels import launch_size
+from .texels import texel_walk
 
 _ANY_HEAD = HeadPose(np.zeros(3), np.array([0, 0, -1.0]), np.array([0, 1.0, 0]))
 # what the renderer reads of the graph's buffers: the trace and shade targets, and the frame
@@ -54,7 +54,7 @@ class Renderer:
                  foveation: Foveation | None = None, ambient: float = 0.05,
                  background: tuple[float, float, float] = (0.02, 0.02, 0.025), use_graph: bool = True,
                  tile: tuple[int, int] = (8, 4), block_dim: int = 128, fused: bool = True,
-                 max_registers: int | None = 80, pair_eyes: bool = False, passes: tuple = FRAME_PASSES, taa: bool = False, spp: int = 1,
+                 max_registers: int | None = 80, pair_eyes: bool = False, persistent: bool = False, passes: tuple = FRAME_PASSES, taa: bool = False, spp: int = 1,
                  taa_settings: TaaSettings | None = None, texture_lod: bool = True, notice=sys.stderr):
         if not isinstance(scene, Scene):
             raise FovrayError(f"scene {scene!r:.60} is not usable: allowed a Scene (fovray.load_scene)")
@@ -89,7 +89,7 @@ class Renderer:
             raise FovrayError(f"background {background!r} is not usable: allowed three finite numbers >= 0")
         background = tuple(number(c, "background", 0.0, 1e6) for c in background)
         self.launch = LaunchSettings(tuple(tile) if isinstance(tile, list) else tile, block_dim, max_registers, fused,
-                                     pair_eyes)
+                                     pair_eyes, persistent)
         self.launch.validate()
         self._foveation = foveation or Foveation()
         self._foveation.validate()
@@ -232,20 +232,10 @@ class Renderer:
 
     def _bind_walk(self) -> None:
         """The trace and shade launches' structs: which thread takes which texel, and the targets."""
-        p, s = self.plan, self.ctx.scratch
-        pair = self.launch.pair_eyes
-
-        def threads(rows: int, cols: int) -> int:
-            return 2 * launch_size((rows, cols), self.launch.tile) if pair else launch_size((rows, 2 * cols), self.launch.tile)
-
-        n = threads(p.rows, p.cols)
-        walk = TexelWalk()
-        walk.mode, walk.cols, walk.n_buffer, walk.pair_eyes = p.mode, p.cols, n, int(pair)
-        walk.tile_w, walk.tile_h = self.launch.tile
-        walk.width, walk.height = p.width, p.height
-        walk.hidden, walk.has_hidden = self._hidden, int(self._hidden_np is not None)
-        s["walk"], s["buffer"], s["inset"] = walk, target_of(self._buffers), target_of(self._buffers, "inset_")
-        s["threads"] = n + (threads(p.inset_side, p.inset_side) if p.inset_side else 0)
+        s = self.ctx.scratch
+        s["walk"] = walk = texel_walk(self.plan, self.launch, self._hidden, self._hidden_np is not None, self._device)
+        s["buffer"], s["inset"] = target_of(self._buffers), target_of(self._buffers, "inset_")
+        s["threads"], s["work"] = walk.n_items, walk.work
 
     # -- per frame -----------------------------------------------------------------------------
 

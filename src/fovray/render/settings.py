@@ -20,6 +20,7 @@ class LaunchSettings:
     max_registers: int | None = 80  # CUDA register cap
     fused: bool = True  # shading in the trace launch (4 to 7 % faster on the GPU: BENCHMARKS.md, run 3)
     pair_eyes: bool = False  # the two eyes' rays for a texel in neighbouring threads
+    persistent: bool = False  # the trace launch as resident threads drawing texels from a counter
 
     def validate(self) -> None:
         t = self.tile
@@ -32,9 +33,19 @@ class LaunchSettings:
         m = self.max_registers
         if m is not None and not (isinstance(m, int) and not isinstance(m, bool) and 32 <= m <= 255):
             raise FovrayError(f"max_registers {m!r} is not usable: allowed 32..255 per thread, or None")
-        for name in ("fused", "pair_eyes"):
+        for name in ("fused", "pair_eyes", "persistent"):
             if not isinstance(getattr(self, name), bool):
                 raise FovrayError(f"{name} {getattr(self, name)!r} is not usable: allowed True or False")
+
+
+def resident_threads(launch: LaunchSettings, sm_count: int) -> int:
+    """Threads the GPU keeps in flight for the trace launch: the register file (65536 per SM) over
+    the registers a thread may use (the cap, else a guess of 128), in whole blocks, at most 64
+    warps an SM. A persistent launch of this size fills every SM once."""
+    regs = launch.max_registers or 128
+    warps = min(64, 65536 // (regs * 32))
+    blocks = max(1, warps // max(1, launch.block_dim // 32))
+    return max(1, sm_count) * blocks * launch.block_dim
 
 
 def size(v, label: str):

@@ -138,6 +138,9 @@ class TexelWalk:
     height: int
     hidden: wp.array2d(dtype=wp.uint8)  # (H, 2W) 1 where the lens shows nothing (the hidden area mesh)
     has_hidden: int
+    n_items: int  # threads of a plain launch: the texels' tiles of the buffer and the inset
+    n_resident: int  # threads of a persistent launch (LaunchSettings.persistent), which draw the rest
+    work: wp.array(dtype=wp.int32)  # from this counter
 
 
 GBUFFER_FIELDS = ("position", "normal", "albedo", "depth", "material", "geo_normal")

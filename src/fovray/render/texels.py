@@ -7,6 +7,7 @@ import warp as wp
 
 from ..foveation import INSET_MARGIN, wp_annulus_spacing, wp_annulus_to_display
 from ..pinhole import wp_world_direction
+from .settings import resident_threads
 from .structs import EyeParams, GBuffer, TexelWalk
 
 
@@ -22,6 +23,8 @@ def jitter_at(e: EyeParams, p: wp.vec2):
     """This frame's jitter for a sample near display point p. It fades from the gaze to the
     display's edge as far as TAA's history does there (the image moving at the edge: TaaSettings.
     motion_px): jitter that no history averages is flicker."""
+    if e.jitter_fade == 0.0:  # every frame without TAA in motion: skip the distance (the display pass's per-pixel cost)
+        return e.jitter
     return e.jitter * (1.0 - edge_eccentricity(e, p) * e.jitter_fade)
 
 
@@ -191,3 +194,23 @@ def launch_size(dim: tuple[int, int], tile: tuple[int, int]) -> int:
     if tw == 0:
         return dim[0] * dim[1]
     return -(-dim[0] // th) * th * (-(-dim[1] // tw) * tw)
+
+
+def texel_walk(plan, launch, hidden: wp.array, has_hidden: bool, device) -> TexelWalk:
+    """The trace and shade launches' struct: which thread takes which texel (the buffer's tiles, then
+    the inset's), and for a persistent trace launch how many threads it holds and their counter."""
+
+    def threads(rows: int, cols: int) -> int:
+        if launch.pair_eyes:
+            return 2 * launch_size((rows, cols), launch.tile)
+        return launch_size((rows, 2 * cols), launch.tile)
+
+    w = TexelWalk()
+    w.mode, w.cols, w.n_buffer, w.pair_eyes = plan.mode, plan.cols, threads(plan.rows, plan.cols), int(launch.pair_eyes)
+    w.tile_w, w.tile_h = launch.tile
+    w.width, w.height = plan.width, plan.height
+    w.hidden, w.has_hidden = hidden, int(has_hidden)
+    w.n_items = w.n_buffer + (threads(plan.inset_side, plan.inset_side) if plan.inset_side else 0)
+    w.n_resident = min(w.n_items, resident_threads(launch, wp.get_device(device).sm_count))
+    w.work = wp.zeros(1, dtype=wp.int32, device=device)
+    return w

@@ -61,64 +61,87 @@ def trace_texel(g: Geometry, e: EyeParams, p: wp.vec2, spread: float, max_t: flo
     gb.material[row, c] = m
 
 
+@wp.func
+def trace_item(tid: int, g: Geometry, eyes: wp.array(dtype=EyeParams), walk: TexelWalk, max_t: float, buf: Target,
+               inset: Target):
+    """Thread tid's texel traced into its G-buffer -> (row, column, 1 for the inset) for the shading
+    to follow; row -1: nothing for this thread (past the last tile, or under the inset, which
+    InsetFill writes)."""
+    t = launch_texel(tid, walk, buf.gb, inset.gb)
+    if t[0] < 0:
+        return t
+    row = t[0]
+    c = t[1]
+    if t[2] != 0:
+        side = inset.gb.material.shape[0]
+        eye = c / side
+        e = eyes[eye]
+        p = inset_point(e, row, c - eye * side)
+        if inset_texel_needed(e, p) and visible_at(walk, eye, p):
+            trace_texel(g, e, p, e.inv_fy, max_t, inset.gb, row, c)
+        else:
+            mark_untraced(inset.gb, row, c, MAT_SKIPPED)
+        return t
+    eye = c / walk.cols
+    col = c - eye * walk.cols
+    e = eyes[eye]
+    p = wp.vec2()
+    traced = bool(True)
+    spread = e.inv_fy  # one pixel's angle on the axis
+    if walk.mode == MODE_CARTESIAN:
+        p = raygen_cartesian(col, row, e)
+        traced = visible_at(walk, eye, p)
+    else:
+        if col < e.inset_c0:
+            return wp.vec3i(-1, -1, 0)  # under the inset: InsetFill writes it
+        p = raygen_logpolar(col, row, e)
+        traced = logpolar_texel_needed(col, p, e)
+        sp = wp_annulus_spacing(float(col) + 0.5, e.bw, e.bh, e.L, e.log_r0, e.inv_alpha)
+        spread = wp.max(wp.max(sp[0], sp[1]), 1.0) * e.inv_fy
+        if traced and walk.has_hidden != 0:
+            traced = visible_near(walk, eye, p, texel_margin(col, e))
+    if traced:
+        trace_texel(g, e, p, spread, max_t, buf.gb, row, c)
+    else:
+        mark_untraced(buf.gb, row, c, MAT_SKIPPED)
+    return t
+
+
 # The trace kernel is specialised at compile time (shading fused in or not, a register cap or
-# not): a runtime flag would cost the plain trace kernel the shading code's registers, and
-# registers decide how many warps an SM keeps in flight to hide the BVH's memory latency.
+# not, persistent threads or not): a runtime flag would cost the plain trace kernel the shading
+# code's registers, and registers decide how many warps an SM keeps in flight to hide the BVH's
+# memory latency.
 
 
 @functools.cache
-def trace_kernel(fused: bool = False, max_registers: int | None = None):
+def trace_kernel(fused: bool = False, max_registers: int | None = None, persistent: bool = False):
     """Threads [0, n_buffer) take the buffer, the rest the inset. fused: LambertianShadowPass runs
     in the same thread on the texel just traced, which saves the G-buffer's read-back and a second
-    launch (the G-buffer is still written)."""
+    launch (the G-buffer is still written). persistent: the launch holds only as many threads as
+    the GPU keeps resident (walk.n_resident), and each takes the next texel from a shared counter
+    when its last is done, so an SM's warp slots stay full while a few warps trace long rays (a
+    block is replaced only when all its warps are done)."""
 
     def trace_gbuffer(g: Geometry, eyes: wp.array(dtype=EyeParams), walk: TexelWalk, max_t: float,
                       lit: Lighting, buf: Target, inset: Target):
-        t = launch_texel(wp.tid(), walk, buf.gb, inset.gb)
-        if t[0] < 0:
-            return
-        row = t[0]
-        c = t[1]
-        if t[2] != 0:
-            side = inset.gb.material.shape[0]
-            eye = c / side
-            e = eyes[eye]
-            p = inset_point(e, row, c - eye * side)
-            if inset_texel_needed(e, p) and visible_at(walk, eye, p):
-                trace_texel(g, e, p, e.inv_fy, max_t, inset.gb, row, c)
-            else:
-                mark_untraced(inset.gb, row, c, MAT_SKIPPED)
+        item = wp.tid()
+        while item < walk.n_items:
+            t = trace_item(item, g, eyes, walk, max_t, buf, inset)
             if wp.static(fused):
-                shade_texel(lit, inset, row, c)
-            return
-        eye = c / walk.cols
-        col = c - eye * walk.cols
-        e = eyes[eye]
-        p = wp.vec2()
-        traced = bool(True)
-        spread = e.inv_fy  # one pixel's angle on the axis
-        if walk.mode == MODE_CARTESIAN:
-            p = raygen_cartesian(col, row, e)
-            traced = visible_at(walk, eye, p)
-        else:
-            if col < e.inset_c0:
-                return  # under the inset: InsetFill writes it
-            p = raygen_logpolar(col, row, e)
-            traced = logpolar_texel_needed(col, p, e)
-            sp = wp_annulus_spacing(float(col) + 0.5, e.bw, e.bh, e.L, e.log_r0, e.inv_alpha)
-            spread = wp.max(wp.max(sp[0], sp[1]), 1.0) * e.inv_fy
-            if traced and walk.has_hidden != 0:
-                traced = visible_near(walk, eye, p, texel_margin(col, e))
-        if traced:
-            trace_texel(g, e, p, spread, max_t, buf.gb, row, c)
-        else:
-            mark_untraced(buf.gb, row, c, MAT_SKIPPED)
-        if wp.static(fused):
-            shade_texel(lit, buf, row, c)
+                if t[0] >= 0:
+                    if t[2] != 0:
+                        shade_texel(lit, inset, t[0], t[1])
+                    else:
+                        shade_texel(lit, buf, t[0], t[1])
+            if wp.static(persistent):
+                item = walk.n_resident + wp.atomic_add(walk.work, 0, 1)
+            else:
+                item = walk.n_items
 
     from .device import MODULE_OPTIONS
 
-    name = "trace_gbuffer" + ("_shade" if fused else "") + (f"_r{max_registers}" if max_registers else "")
+    name = ("trace_gbuffer" + ("_shade" if fused else "") + (f"_r{max_registers}" if max_registers else "")
+            + ("_persistent" if persistent else ""))
     return wp.kernel(trace_gbuffer, name=name, module="unique", module_options=MODULE_OPTIONS,
                      cuda_max_registers=max_registers)
 
@@ -145,8 +168,11 @@ class RayTraceGBufferPass(Pass):
         return Reflection(inputs=("eyes", "scene"), outputs=GBUFFER_OUTPUTS + INSET_OUTPUTS)
 
     def execute(self, ctx: Context) -> None:
-        s = ctx.scratch
-        wp.launch(trace_kernel(self.fused, ctx.launch.max_registers), dim=s["threads"], device=ctx.device,
+        s, persistent = ctx.scratch, ctx.launch.persistent
+        if persistent:
+            s["work"].zero_()  # the texel counter the resident threads draw from
+        wp.launch(trace_kernel(self.fused, ctx.launch.max_registers, persistent),
+                  dim=s["walk"].n_resident if persistent else s["threads"], device=ctx.device,
                   block_dim=ctx.launch.block_dim,
                   inputs=[ctx.scene.geometry, ctx.eyes, s["walk"], ctx.scene.max_t, ctx.scene.lighting,
                           s["buffer"], s["inset"]])
