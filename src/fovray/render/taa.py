@@ -23,7 +23,7 @@ import warp as wp
 
 from ..errors import FovrayError
 from ..pinhole import project, world_directions, wp_project
-from .aovs import source_texel
+from .aovs import nearest_texel
 from .graph import DISPLAY, Context, Pass, Reflection, Resource
 from .inverse import display_source, pack_rgba8
 from .settings import number
@@ -99,73 +99,113 @@ class TaaArgs:
 
 
 @wp.func
-def to_ycocg(c: wp.vec3):
-    return wp.vec3(0.25 * c[0] + 0.5 * c[1] + 0.25 * c[2], 0.5 * c[0] - 0.5 * c[2], -0.25 * c[0] + 0.5 * c[1] - 0.25 * c[2])
+def clamp_index(i: int, n: int):
+    """i clamped to [0, n). The lower bound last: the compiler then knows the index is not
+    negative and drops the wrap Warp's array access adds for negative indices."""
+    return wp.max(wp.min(i, n - 1), 0)
 
 
 @wp.func
-def from_ycocg(c: wp.vec3):
-    return wp.vec3(c[0] + c[1] - c[2], c[0] + c[2], c[0] - c[1] - c[2])
+def ycocg4(c: wp.vec3):
+    """(4 Y, 2 Co, 4 Cg): YCoCg with each channel scaled by a power of two, which costs four
+    operations instead of eight and changes nothing of a per-channel clip of mean +- gamma sigma."""
+    t = c[0] + c[2]
+    g2 = 2.0 * c[1]
+    return wp.vec3(t + g2, c[0] - c[2], g2 - t)
+
+
+@wp.func
+def from_ycocg4(s: wp.vec3):
+    d = 0.25 * (s[0] - s[2])  # Y - Cg
+    return wp.vec3(d + 0.5 * s[1], 0.25 * (s[0] + s[2]), d - 0.5 * s[1])
 
 
 @wp.func
 def surface_under(a: TaaArgs, e: EyeParams, eye: int, q: wp.vec2):
-    """World point the pixel at panel point q shows (w = 1), or a far point along its ray (w = 0).
-    The point is on the pixel's own ray at its texel's depth: a coarse periphery texel covers
-    many pixels, and its one hit point would send all of them to the same place in the history."""
+    """(World point, distance) the pixel at panel point q shows (distance 0: none; the point is
+    then a far point along its ray). The point is on the pixel's own ray at its texel's depth: a
+    coarse periphery texel covers many pixels, and its one hit point would send all of them to the
+    same place in the history. q is in the rendered field (shown_at)."""
     d = eye_ray(e, q)
-    depth = float(-1.0)
+    depth = float(0.0)
     if a.mode == MODE_LOGPOLAR and in_inset(e, q):
         i = inset_pixel_of(e, eye, q, a.inset.material.shape[0])
         if a.inset.material[i[0], i[1]] >= 0:
             depth = a.inset.depth[i[0], i[1]]
     else:
-        t = source_texel(a.mode, e, eye, q, a.cols, a.rows)  # q is past the lens already
-        if t[0] >= 0 and a.gb.material[t[0], t[1]] >= 0:
-            depth = a.gb.depth[t[0], t[1]]
+        t = nearest_texel(a.mode, e, q[0], q[1], a.cols, a.rows)  # q is past the lens already
+        if a.gb.material[t[1], eye * a.cols + t[0]] >= 0:
+            depth = a.gb.depth[t[1], eye * a.cols + t[0]]
     if depth > 0.0:
-        p = e.origin + depth * d
-        return wp.vec4(p[0], p[1], p[2], 1.0)
+        p = e.origin + depth * d  # d is a unit vector: depth is the distance
+        return wp.vec4(p[0], p[1], p[2], depth)
     f = e.origin + 1.0e4 * d
     return wp.vec4(f[0], f[1], f[2], 0.0)
 
 
 @wp.func
-def history_tap(a: TaaArgs, eye: int, px: float, py: float, hit: float, expected: float):
-    """Bilinear history at (px, py) from the taps that show the same surface (w = their weight):
-    a tap across a depth edge would bleed the occluder into the revealed background."""
+def history_corner(a: TaaArgs, y: int, x: int, w: float, hit: float, expected: float, tol: float):
+    """One bilinear tap of the history (w x colour, w), or nothing where it shows another surface."""
+    if w > 0.0:
+        hd = float(a.history_depth[y, x])
+        if wp.where(hit > 0.0, wp.abs(hd - expected) <= tol, hd == wp.inf):
+            h = wp.vec3(a.history[y, x])
+            return wp.vec4(w * h[0], w * h[1], w * h[2], w)
+    return wp.vec4(0.0)
+
+
+@wp.func
+def history_tap(a: TaaArgs, xo: int, px: float, py: float, hit: float, expected: float):
+    """Bilinear history at (px, py) of the eye whose columns start at xo, from the taps that show
+    the same surface (w = their weight): a tap across a depth edge would bleed the occluder into
+    the revealed background."""
     tx = px - 0.5
     ty = py - 0.5
-    x0 = int(wp.floor(tx))
-    y0 = int(wp.floor(ty))
-    fx = tx - float(x0)
-    fy = ty - float(y0)
-    acc = wp.vec3(0.0)
-    wsum = float(0.0)
-    for k in range(4):
-        dx = k % 2
-        dy = k / 2
-        xx = wp.clamp(x0 + dx, 0, a.width - 1)
-        yy = wp.clamp(y0 + dy, 0, a.height - 1)
-        w = wp.where(dx == 0, 1.0 - fx, fx) * wp.where(dy == 0, 1.0 - fy, fy)
-        hd = float(a.history_depth[yy, eye * a.width + xx])
-        same = bool(False)
-        if hit > 0.0:
-            same = wp.abs(hd - expected) <= a.depth_tol * expected
-        else:
-            same = hd == wp.inf
-        if same and w > 0.0:
-            acc += w * wp.vec3(a.history[yy, eye * a.width + xx])
-            wsum += w
-    return wp.vec4(acc[0], acc[1], acc[2], wsum)
+    fx0 = wp.floor(tx)
+    fy0 = wp.floor(ty)
+    fx = tx - fx0
+    fy = ty - fy0
+    x0 = int(fx0)
+    y0 = int(fy0)
+    xa = xo + clamp_index(x0, a.width)
+    xb = xo + clamp_index(x0 + 1, a.width)
+    ya = clamp_index(y0, a.height)
+    yb = clamp_index(y0 + 1, a.height)
+    tol = a.depth_tol * expected
+    acc = history_corner(a, ya, xa, (1.0 - fx) * (1.0 - fy), hit, expected, tol)
+    acc += history_corner(a, ya, xb, fx * (1.0 - fy), hit, expected, tol)
+    acc += history_corner(a, yb, xa, (1.0 - fx) * fy, hit, expected, tol)
+    acc += history_corner(a, yb, xb, fx * fy, hit, expected, tol)
+    return acc
+
+
+@wp.func
+def clip_to_neighbourhood(a: TaaArgs, xo: int, x: int, row: int, h: wp.vec3):
+    """History h clipped to this frame's 3 x 3 neighbourhood's mean +- gamma sigma, in YCoCg."""
+    m1 = wp.vec3(0.0)
+    m2 = wp.vec3(0.0)
+    for dy in range(-1, 2):
+        yy = clamp_index(row + dy, a.height)
+        for dx in range(-1, 2):
+            s = ycocg4(wp.vec3(a.current[yy, xo + clamp_index(x + dx, a.width)]))
+            m1 += s
+            m2 += wp.cw_mul(s, s)
+    mean = m1 / 9.0
+    var = m2 / 9.0 - wp.cw_mul(mean, mean)
+    r = a.gamma * wp.vec3(wp.sqrt(wp.max(var[0], 0.0)), wp.sqrt(wp.max(var[1], 0.0)), wp.sqrt(wp.max(var[2], 0.0)))
+    hy = ycocg4(h)
+    return from_ycocg4(wp.vec3(wp.clamp(hy[0], mean[0] - r[0], mean[0] + r[0]),
+                               wp.clamp(hy[1], mean[1] - r[1], mean[1] + r[1]),
+                               wp.clamp(hy[2], mean[2] - r[2], mean[2] + r[2])))
 
 
 @wp.kernel
 def temporal_aa(a: TaaArgs, out: wp.array2d(dtype=wp.uint32)):
     row, c = wp.tid()
-    eye = c / a.width
+    eye = wp.where(c < a.width, 0, 1)  # c < 2 width: no integer division
+    xo = eye * a.width
     e = a.eyes[eye]
-    x = c - eye * a.width
+    x = c - xo
     q = display_source(float(x) + 0.5, float(row) + 0.5, e)
     if not shown_at(a.walk, e, eye, q):
         # outside the rendered field (the hidden area, beyond the lens): black as the inverse pass
@@ -175,45 +215,25 @@ def temporal_aa(a: TaaArgs, out: wp.array2d(dtype=wp.uint32)):
         out[row, c] = OPAQUE
         return
     cur = wp.vec3(a.current[row, c])
-    # the neighbourhood's mean and spread, in YCoCg
-    m1 = wp.vec3(0.0)
-    m2 = wp.vec3(0.0)
-    for dy in range(-1, 2):
-        for dx in range(-1, 2):
-            yy = wp.clamp(row + dy, 0, a.height - 1)
-            xx = eye * a.width + wp.clamp(x + dx, 0, a.width - 1)
-            s = to_ycocg(wp.vec3(a.current[yy, xx]))
-            m1 += s
-            m2 += wp.cw_mul(s, s)
-    mean = m1 / 9.0
-    var = m2 / 9.0 - wp.cw_mul(mean, mean)
-    sigma = wp.vec3(wp.sqrt(wp.max(var[0], 0.0)), wp.sqrt(wp.max(var[1], 0.0)), wp.sqrt(wp.max(var[2], 0.0)))
     hit = surface_under(a, e, eye, q)
     world = wp.vec3(hit[0], hit[1], hit[2])
-    depth = wp.inf
-    if hit[3] > 0.0:
-        depth = wp.length(world - e.origin)
     result = cur
-    pe = a.prev[eye]
     if e.history != 0:
+        pe = a.prev[eye]
         pp = wp_project(world, pe.origin, pe.forward, pe.right, pe.up, pe.cx, pe.cy, 1.0 / pe.inv_fx, 1.0 / pe.inv_fy)
         if pp[2] > 0.0 and pp[0] >= 0.0 and pp[0] < a.width and pp[1] >= 0.0 and pp[1] < a.height:
-            tap = history_tap(a, eye, pp[0], pp[1], hit[3], wp.length(world - pe.origin))
-            if tap[3] > 0.5:  # most of the footprint shows this surface
-                h = wp.vec3(tap[0], tap[1], tap[2]) / tap[3]
-                hy = to_ycocg(h)
-                lo = mean - a.gamma * sigma
-                hi = mean + a.gamma * sigma
-                hy = wp.vec3(wp.clamp(hy[0], lo[0], hi[0]), wp.clamp(hy[1], lo[1], hi[1]), wp.clamp(hy[2], lo[2], hi[2]))
-                h = from_ycocg(hy)
-                ecc = edge_eccentricity(e, q)
-                moved = wp.length(wp.vec2(pp[0] - float(x) - 0.5, pp[1] - float(row) - 0.5))
-                w_edge = a.w_periphery + (1.0 - a.w_periphery) * wp.min(moved * a.inv_motion_px, 1.0)
-                w = a.w_fovea + (w_edge - a.w_fovea) * ecc
-                result = h + w * (cur - h)
+            moved = wp.length(wp.vec2(pp[0] - float(x) - 0.5, pp[1] - float(row) - 0.5))
+            w_edge = a.w_periphery + (1.0 - a.w_periphery) * wp.min(moved * a.inv_motion_px, 1.0)
+            w = a.w_fovea + (w_edge - a.w_fovea) * edge_eccentricity(e, q)
+            # weight 1 (the moving edge): this frame alone, whatever the history holds
+            if w < 1.0:
+                tap = history_tap(a, xo, pp[0], pp[1], hit[3], wp.length(world - pe.origin))
+                if tap[3] > 0.5:  # most of the footprint shows this surface
+                    h = clip_to_neighbourhood(a, xo, x, row, wp.vec3(tap[0], tap[1], tap[2]) / tap[3])
+                    result = h + w * (cur - h)
     result = wp.vec3(wp.max(result[0], 0.0), wp.max(result[1], 0.0), wp.max(result[2], 0.0))
     a.next[row, c] = wp.vec3h(result)
-    a.next_depth[row, c] = wp.float16(depth)
+    a.next_depth[row, c] = wp.float16(wp.where(hit[3] > 0.0, hit[3], wp.inf))
     out[row, c] = pack_rgba8(result)
 
 
