@@ -22,7 +22,12 @@ def nearest_texel(mode: int, e: EyeParams, x: float, y: float, cols: int, rows: 
     i = wp.clamp(int(wp.floor(t[0] - jit[0])), 0, cols - 1)
     j = int(wp.floor(t[1] - jit[1]))
     if mode == MODE_LOGPOLAR:
-        j = (j % rows + rows) % rows
+        # the angle's row: t[1] is in [0, rows] and the jitter within half a texel, so j is in
+        # [-1, rows] and one step of wrap each way is the modulo (two integer divisions saved)
+        if j < 0:
+            j += rows
+        elif j >= rows:
+            j -= rows
     else:
         j = wp.clamp(j, 0, rows - 1)
     return wp.vec2i(i, j)

@@ -190,8 +190,8 @@ def clip_to_neighbourhood(a: TaaArgs, xo: int, x: int, row: int, h: wp.vec3):
             s = ycocg4(wp.vec3(a.current[yy, xo + clamp_index(x + dx, a.width)]))
             m1 += s
             m2 += wp.cw_mul(s, s)
-    mean = m1 / 9.0
-    var = m2 / 9.0 - wp.cw_mul(mean, mean)
+    mean = m1 * (1.0 / 9.0)
+    var = m2 * (1.0 / 9.0) - wp.cw_mul(mean, mean)
     r = a.gamma * wp.vec3(wp.sqrt(wp.max(var[0], 0.0)), wp.sqrt(wp.max(var[1], 0.0)), wp.sqrt(wp.max(var[2], 0.0)))
     hy = ycocg4(h)
     return from_ycocg4(wp.vec3(wp.clamp(hy[0], mean[0] - r[0], mean[0] + r[0]),
