@@ -106,6 +106,13 @@ def clamp_index(i: int, n: int):
 
 
 @wp.func
+def eye_column(xo: int, i: int, n: int):
+    """Column i, clamped to [0, n), of the eye whose columns start at xo: the last max (never
+    binding) lets the compiler see the sum is not negative, as clamp_index does."""
+    return wp.max(xo + clamp_index(i, n), 0)
+
+
+@wp.func
 def ycocg4(c: wp.vec3):
     """(4 Y, 2 Co, 4 Cg): YCoCg with each channel scaled by a power of two, which costs four
     operations instead of eight and changes nothing of a per-channel clip of mean +- gamma sigma."""
@@ -144,11 +151,12 @@ def surface_under(a: TaaArgs, e: EyeParams, eye: int, q: wp.vec2):
 
 
 @wp.func
-def history_corner(a: TaaArgs, y: int, x: int, w: float, hit: float, expected: float, tol: float):
-    """One bilinear tap of the history (w x colour, w), or nothing where it shows another surface."""
+def history_corner(a: TaaArgs, y: int, x: int, w: float, lo: float, hi: float):
+    """One bilinear tap of the history (w x colour, w), or nothing where its depth is outside
+    [lo, hi]: it shows another surface."""
     if w > 0.0:
         hd = float(a.history_depth[y, x])
-        if wp.where(hit > 0.0, wp.abs(hd - expected) <= tol, hd == wp.inf):
+        if hd >= lo and hd <= hi:  # NaN (outside the rendered field) is in no window
             h = wp.vec3(a.history[y, x])
             return wp.vec4(w * h[0], w * h[1], w * h[2], w)
     return wp.vec4(0.0)
@@ -167,15 +175,22 @@ def history_tap(a: TaaArgs, xo: int, px: float, py: float, hit: float, expected:
     fy = ty - fy0
     x0 = int(fx0)
     y0 = int(fy0)
-    xa = xo + clamp_index(x0, a.width)
-    xb = xo + clamp_index(x0 + 1, a.width)
+    xa = eye_column(xo, x0, a.width)
+    xb = eye_column(xo, x0 + 1, a.width)
     ya = clamp_index(y0, a.height)
     yb = clamp_index(y0 + 1, a.height)
-    tol = a.depth_tol * expected
-    acc = history_corner(a, ya, xa, (1.0 - fx) * (1.0 - fy), hit, expected, tol)
-    acc += history_corner(a, ya, xb, fx * (1.0 - fy), hit, expected, tol)
-    acc += history_corner(a, yb, xa, (1.0 - fx) * fy, hit, expected, tol)
-    acc += history_corner(a, yb, xb, fx * fy, hit, expected, tol)
+    # the depths that show this surface: within the tolerance of the expected distance, or for a
+    # far point (no surface) the background's inf alone
+    lo = wp.inf
+    hi = wp.inf
+    if hit > 0.0:
+        tol = a.depth_tol * expected
+        lo = expected - tol
+        hi = expected + tol
+    acc = history_corner(a, ya, xa, (1.0 - fx) * (1.0 - fy), lo, hi)
+    acc += history_corner(a, ya, xb, fx * (1.0 - fy), lo, hi)
+    acc += history_corner(a, yb, xa, (1.0 - fx) * fy, lo, hi)
+    acc += history_corner(a, yb, xb, fx * fy, lo, hi)
     return acc
 
 
@@ -187,7 +202,7 @@ def clip_to_neighbourhood(a: TaaArgs, xo: int, x: int, row: int, h: wp.vec3):
     for dy in range(-1, 2):
         yy = clamp_index(row + dy, a.height)
         for dx in range(-1, 2):
-            s = ycocg4(wp.vec3(a.current[yy, xo + clamp_index(x + dx, a.width)]))
+            s = ycocg4(wp.vec3(a.current[yy, eye_column(xo, x + dx, a.width)]))
             m1 += s
             m2 += wp.cw_mul(s, s)
     mean = m1 * (1.0 / 9.0)
@@ -202,8 +217,12 @@ def clip_to_neighbourhood(a: TaaArgs, xo: int, x: int, row: int, h: wp.vec3):
 @wp.kernel
 def temporal_aa(a: TaaArgs, out: wp.array2d(dtype=wp.uint32)):
     row, c = wp.tid()
+    # never negative, but the compiler cannot know that of a thread index or a launch argument:
+    # said here, it drops the wrap of negative indices from the array accesses below
+    row = wp.max(row, 0)
+    c = wp.max(c, 0)
     eye = wp.where(c < a.width, 0, 1)  # c < 2 width: no integer division
-    xo = eye * a.width
+    xo = wp.where(c < a.width, 0, wp.max(a.width, 0))  # the eye's first column
     e = a.eyes[eye]
     x = c - xo
     q = display_source(float(x) + 0.5, float(row) + 0.5, e)
