@@ -260,3 +260,24 @@ def test_taa_keeps_the_hidden_area_black_in_motion():
         img = r.render(head=HeadPose(np.zeros(3), np.array([math.sin(yaw), 0.0, -math.cos(yaw)]),
                                      np.array([0.0, 1.0, 0.0]))).image
         assert not img[hidden].any(), f"frame {i}: {np.count_nonzero(img[hidden].max(-1))} hidden pixels lit"
+
+
+def test_where_the_image_moves_at_the_edge_taa_shows_this_frame_alone():
+    """Beyond half the display's width from the gaze, where the image moved more than motion_px,
+    this frame's weight is 1: the pixel is this frame's, whatever the history holds (the kernel
+    then skips the history), and the same as without TAA (the jitter is gone there too)."""
+    s = _wall_scene(cells=8, repeat=2.0)  # cells a few pixels wide: history and jitter show
+    plain = renderer(s, 48, 32, foveation=Foveation(enabled=False))
+    want = plain.render(head=_head(yaw_deg=8.0)).image.astype(int)
+    y, x = np.mgrid[0:32, 0:96] + 0.5
+    edge = np.hypot(x % 48 - 24.0, y - 16.0) > 25.0
+    assert edge.sum() >= 40
+    for settings, faded in ((TaaSettings(), True), (TaaSettings(motion_px=0.0), False)):
+        turning = renderer(s, 48, 32, foveation=Foveation(enabled=False), taa=True, taa_settings=settings)
+        for k in range(3):  # 4 deg a frame
+            img = turning.render(head=_head(yaw_deg=4.0 * k)).image.astype(int)
+        err = np.abs(img[edge] - want[edge]).max()
+        if faded:
+            assert err <= 1  # half-float history buffers: a level at most
+        else:
+            assert err > 1  # without the fade the history shows there: the test can fail
