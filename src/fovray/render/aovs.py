@@ -15,10 +15,15 @@ from .texels import copy_texel, in_inset, inset_pixel_of, jitter_at
 
 @wp.func
 def nearest_texel(mode: int, e: EyeParams, x: float, y: float, cols: int, rows: int):
+    return nearest_jittered_texel(mode, e, x, y, cols, rows, jitter_at(e, wp.vec2(x, y)))
+
+
+@wp.func
+def nearest_jittered_texel(mode: int, e: EyeParams, x: float, y: float, cols: int, rows: int, jit: wp.vec2):
+    """nearest_texel given the jitter of a sample at (x, y) (jitter_at)."""
     t = wp.vec2(x, y)
     if mode == MODE_LOGPOLAR:
         t = wp_display_to_annulus(x, y, e.bw, e.bh, e.L, e.log_r0, e.alpha, e.gaze)
-    jit = jitter_at(e, wp.vec2(x, y))
     i = wp.clamp(int(wp.floor(t[0] - jit[0])), 0, cols - 1)
     j = int(wp.floor(t[1] - jit[1]))
     if mode == MODE_LOGPOLAR:

@@ -23,12 +23,12 @@ import warp as wp
 
 from ..errors import FovrayError
 from ..pinhole import project, world_directions, wp_project
-from .aovs import nearest_texel
+from .aovs import nearest_jittered_texel
 from .graph import DISPLAY, Context, Pass, Reflection, Resource
 from .inverse import display_source, pack_rgba8
 from .settings import number
 from .structs import MODE_LOGPOLAR, OPAQUE, EyeParams, GBuffer, TexelWalk, gbuffer_of
-from .texels import edge_eccentricity, eye_ray, in_inset, inset_pixel_of, shown_at
+from .texels import edge_eccentricity, eye_ray, in_inset, inset_pixel_of, jitter_at_eccentricity, shown_at
 
 
 @dataclass(frozen=True)
@@ -128,11 +128,11 @@ def from_ycocg4(s: wp.vec3):
 
 
 @wp.func
-def surface_under(a: TaaArgs, e: EyeParams, eye: int, q: wp.vec2):
+def surface_under(a: TaaArgs, e: EyeParams, eye: int, q: wp.vec2, ecc: float):
     """(World point, distance) the pixel at panel point q shows (distance 0: none; the point is
     then a far point along its ray). The point is on the pixel's own ray at its texel's depth: a
     coarse periphery texel covers many pixels, and its one hit point would send all of them to the
-    same place in the history. q is in the rendered field (shown_at)."""
+    same place in the history. q is in the rendered field (shown_at); ecc is its edge_eccentricity."""
     d = eye_ray(e, q)
     depth = float(0.0)
     if a.mode == MODE_LOGPOLAR and in_inset(e, q):
@@ -140,7 +140,8 @@ def surface_under(a: TaaArgs, e: EyeParams, eye: int, q: wp.vec2):
         if a.inset.material[i[0], i[1]] >= 0:
             depth = a.inset.depth[i[0], i[1]]
     else:
-        t = nearest_texel(a.mode, e, q[0], q[1], a.cols, a.rows)  # q is past the lens already
+        jit = jitter_at_eccentricity(e, ecc)
+        t = nearest_jittered_texel(a.mode, e, q[0], q[1], a.cols, a.rows, jit)  # q is past the lens already
         if a.gb.material[t[1], eye * a.cols + t[0]] >= 0:
             depth = a.gb.depth[t[1], eye * a.cols + t[0]]
     if depth > 0.0:
@@ -234,7 +235,8 @@ def temporal_aa(a: TaaArgs, out: wp.array2d(dtype=wp.uint32)):
         out[row, c] = OPAQUE
         return
     cur = wp.vec3(a.current[row, c])
-    hit = surface_under(a, e, eye, q)
+    ecc = edge_eccentricity(e, q)
+    hit = surface_under(a, e, eye, q, ecc)
     world = wp.vec3(hit[0], hit[1], hit[2])
     result = cur
     if e.history != 0:
@@ -243,7 +245,7 @@ def temporal_aa(a: TaaArgs, out: wp.array2d(dtype=wp.uint32)):
         if pp[2] > 0.0 and pp[0] >= 0.0 and pp[0] < a.width and pp[1] >= 0.0 and pp[1] < a.height:
             moved = wp.length(wp.vec2(pp[0] - float(x) - 0.5, pp[1] - float(row) - 0.5))
             w_edge = a.w_periphery + (1.0 - a.w_periphery) * wp.min(moved * a.inv_motion_px, 1.0)
-            w = a.w_fovea + (w_edge - a.w_fovea) * edge_eccentricity(e, q)
+            w = a.w_fovea + (w_edge - a.w_fovea) * ecc
             # weight 1 (the moving edge): this frame alone, whatever the history holds
             if w < 1.0:
                 tap = history_tap(a, xo, pp[0], pp[1], hit[3], wp.length(world - pe.origin))

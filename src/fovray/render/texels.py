@@ -22,7 +22,13 @@ def jitter_at(e: EyeParams, p: wp.vec2):
     """This frame's jitter for a sample near display point p. It fades from the gaze to the
     display's edge as far as TAA's history does there (the image moving at the edge: TaaSettings.
     motion_px): jitter that no history averages is flicker."""
-    return e.jitter * (1.0 - edge_eccentricity(e, p) * e.jitter_fade)
+    return jitter_at_eccentricity(e, edge_eccentricity(e, p))
+
+
+@wp.func
+def jitter_at_eccentricity(e: EyeParams, ecc: float):
+    """jitter_at for a point whose edge_eccentricity is known (TAA needs it for its weight too)."""
+    return e.jitter * (1.0 - ecc * e.jitter_fade)
 
 
 @wp.func
