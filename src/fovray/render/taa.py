@@ -152,14 +152,12 @@ def surface_under(a: TaaArgs, e: EyeParams, eye: int, q: wp.vec2, ecc: float):
 
 
 @wp.func
-def history_corner(a: TaaArgs, y: int, x: int, w: float, lo: float, hi: float):
-    """One bilinear tap of the history (w x colour, w), or nothing where its depth is outside
+def history_corner(a: TaaArgs, y: int, x: int, w: float, hd: float, lo: float, hi: float):
+    """One bilinear tap of the history (w x colour, w), or nothing where its depth hd is outside
     [lo, hi]: it shows another surface."""
-    if w > 0.0:
-        hd = float(a.history_depth[y, x])
-        if hd >= lo and hd <= hi:  # NaN (outside the rendered field) is in no window
-            h = wp.vec3(a.history[y, x])
-            return wp.vec4(w * h[0], w * h[1], w * h[2], w)
+    if w > 0.0 and hd >= lo and hd <= hi:  # NaN (outside the rendered field) is in no window
+        h = wp.vec3(a.history[y, x])
+        return wp.vec4(w * h[0], w * h[1], w * h[2], w)
     return wp.vec4(0.0)
 
 
@@ -188,10 +186,15 @@ def history_tap(a: TaaArgs, xo: int, px: float, py: float, hit: float, expected:
         tol = a.depth_tol * expected
         lo = expected - tol
         hi = expected + tol
-    acc = history_corner(a, ya, xa, (1.0 - fx) * (1.0 - fy), lo, hi)
-    acc += history_corner(a, ya, xb, fx * (1.0 - fy), lo, hi)
-    acc += history_corner(a, yb, xa, (1.0 - fx) * fy, lo, hi)
-    acc += history_corner(a, yb, xb, fx * fy, lo, hi)
+    # the four depths read before any branch: their loads overlap
+    d00 = float(a.history_depth[ya, xa])
+    d01 = float(a.history_depth[ya, xb])
+    d10 = float(a.history_depth[yb, xa])
+    d11 = float(a.history_depth[yb, xb])
+    acc = history_corner(a, ya, xa, (1.0 - fx) * (1.0 - fy), d00, lo, hi)
+    acc += history_corner(a, ya, xb, fx * (1.0 - fy), d01, lo, hi)
+    acc += history_corner(a, yb, xa, (1.0 - fx) * fy, d10, lo, hi)
+    acc += history_corner(a, yb, xb, fx * fy, d11, lo, hi)
     return acc
 
 
