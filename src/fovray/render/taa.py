@@ -199,14 +199,18 @@ def history_tap(a: TaaArgs, xo: int, px: float, py: float, hit: float, expected:
 
 
 @wp.func
-def clip_to_neighbourhood(a: TaaArgs, xo: int, x: int, row: int, h: wp.vec3):
-    """History h clipped to this frame's 3 x 3 neighbourhood's mean +- gamma sigma, in YCoCg."""
+def clip_to_neighbourhood(a: TaaArgs, xo: int, x: int, row: int, cur: wp.vec3, h: wp.vec3):
+    """History h clipped to this frame's 3 x 3 neighbourhood (around cur, the pixel's own) mean
+    +- gamma sigma, in YCoCg."""
     m1 = wp.vec3(0.0)
     m2 = wp.vec3(0.0)
     for dy in range(-1, 2):
         yy = clamp_index(row + dy, a.height)
         for dx in range(-1, 2):
-            s = ycocg4(wp.vec3(a.current[yy, eye_column(xo, x + dx, a.width)]))
+            v = cur
+            if dx != 0 or dy != 0:
+                v = wp.vec3(a.current[yy, eye_column(xo, x + dx, a.width)])
+            s = ycocg4(v)
             m1 += s
             m2 += wp.cw_mul(s, s)
     mean = m1 * (1.0 / 9.0)
@@ -253,7 +257,7 @@ def temporal_aa(a: TaaArgs, out: wp.array2d(dtype=wp.uint32)):
             if w < 1.0:
                 tap = history_tap(a, xo, pp[0], pp[1], hit[3], wp.length(world - pe.origin))
                 if tap[3] > 0.5:  # most of the footprint shows this surface
-                    h = clip_to_neighbourhood(a, xo, x, row, wp.vec3(tap[0], tap[1], tap[2]) / tap[3])
+                    h = clip_to_neighbourhood(a, xo, x, row, cur, wp.vec3(tap[0], tap[1], tap[2]) / tap[3])
                     result = h + w * (cur - h)
     result = wp.vec3(wp.max(result[0], 0.0), wp.max(result[1], 0.0), wp.max(result[2], 0.0))
     a.next[row, c] = wp.vec3h(result)
