@@ -114,7 +114,7 @@ def eye_column(xo: int, i: int, n: int):
 
 @wp.func
 def ycocg4(c: wp.vec3):
-    """(4 Y, 2 Co, 4 Cg): YCoCg with each channel scaled by a power of two, which costs four
+    """(4 Y, 2 Co, 4 Cg): YCoCg with each channel scaled by a power of two, which costs five
     operations instead of eight and changes nothing of a per-channel clip of mean +- gamma sigma."""
     t = c[0] + c[2]
     g2 = 2.0 * c[1]
