@@ -28,7 +28,8 @@ from .graph import DISPLAY, Context, Pass, Reflection, Resource
 from .inverse import display_source, pack_rgba8
 from .settings import number
 from .structs import MODE_LOGPOLAR, OPAQUE, EyeParams, GBuffer, TexelWalk, gbuffer_of
-from .texels import edge_eccentricity, eye_ray, in_inset, inset_pixel_of, jitter_at_eccentricity, shown_at
+from .texels import (clamp_index, edge_eccentricity, eye_ray, in_inset, inset_pixel_of, jitter_at_eccentricity,
+                     shown_at)
 
 
 @dataclass(frozen=True)
@@ -96,13 +97,6 @@ class TaaArgs:
     gamma: float
     depth_tol: float
     inv_motion_px: float
-
-
-@wp.func
-def clamp_index(i: int, n: int):
-    """i clamped to [0, n). The lower bound last: the compiler then knows the index is not
-    negative and drops the wrap Warp's array access adds for negative indices."""
-    return wp.max(wp.min(i, n - 1), 0)
 
 
 @wp.func

@@ -11,6 +11,13 @@ from .structs import EyeParams, GBuffer, TexelWalk
 
 
 @wp.func
+def clamp_index(i: int, n: int):
+    """i clamped to [0, n) (n >= 1). The lower bound last: the compiler then knows the index is
+    not negative and drops the wrap Warp's array access adds for negative indices."""
+    return wp.max(wp.min(i, n - 1), 0)
+
+
+@wp.func
 def edge_eccentricity(e: EyeParams, p: wp.vec2):
     """0 at the gaze, 1 at half the display's width from it and beyond: where TAA's blend weight
     and the jitter's fade ramp, which must agree."""
@@ -69,8 +76,8 @@ def visible_at(w: TexelWalk, eye: int, p: wp.vec2):
     """Is display point p outside the hidden area (what the lens never shows)?"""
     if w.has_hidden == 0:
         return True
-    x = wp.clamp(int(wp.floor(p[0])), 0, w.width - 1)
-    y = wp.clamp(int(wp.floor(p[1])), 0, w.height - 1)
+    x = clamp_index(int(wp.floor(p[0])), w.width)
+    y = clamp_index(int(wp.floor(p[1])), w.height)
     return w.hidden[y, eye * w.width + x] == wp.uint8(0)
 
 
@@ -170,8 +177,8 @@ def in_inset(e: EyeParams, q: wp.vec2):
 @wp.func
 def inset_pixel_of(e: EyeParams, eye: int, q: wp.vec2, side: int):
     """(row, column) of the inset texel holding the display pixel that contains point q."""
-    i = wp.clamp(int(wp.floor(q[1])) - e.inset_y0, 0, side - 1)
-    return wp.vec2i(i, eye * side + wp.clamp(int(wp.floor(q[0])) - e.inset_x0, 0, side - 1))
+    i = clamp_index(int(wp.floor(q[1])) - e.inset_y0, side)
+    return wp.vec2i(i, eye * side + clamp_index(int(wp.floor(q[0])) - e.inset_x0, side))
 
 
 @wp.func
