@@ -10,19 +10,29 @@ from ..foveation import wp_display_to_annulus
 from .graph import Context
 from .inverse import display_source, resolve_args, resolve_linear
 from .structs import GBUFFER_FIELDS, MAT_MISS, MAT_SKIPPED, MODE_LOGPOLAR, EyeParams, GBuffer, Target, gbuffer_of
-from .texels import copy_texel, in_inset, inset_pixel_of, jitter_at
+from .texels import clamp_index, copy_texel, in_inset, inset_pixel_of, jitter_at
 
 
 @wp.func
 def nearest_texel(mode: int, e: EyeParams, x: float, y: float, cols: int, rows: int):
+    return nearest_jittered_texel(mode, e, x, y, cols, rows, jitter_at(e, wp.vec2(x, y)))
+
+
+@wp.func
+def nearest_jittered_texel(mode: int, e: EyeParams, x: float, y: float, cols: int, rows: int, jit: wp.vec2):
+    """nearest_texel given the jitter of a sample at (x, y) (jitter_at)."""
     t = wp.vec2(x, y)
     if mode == MODE_LOGPOLAR:
         t = wp_display_to_annulus(x, y, e.bw, e.bh, e.L, e.log_r0, e.alpha, e.gaze)
-    jit = jitter_at(e, wp.vec2(x, y))
-    i = wp.clamp(int(wp.floor(t[0] - jit[0])), 0, cols - 1)
+    i = clamp_index(int(wp.floor(t[0] - jit[0])), cols)
     j = int(wp.floor(t[1] - jit[1]))
     if mode == MODE_LOGPOLAR:
-        j = (j % rows + rows) % rows
+        # the angle's row: t[1] is in [0, rows] and the jitter within half a texel, so j is in
+        # [-1, rows] and one step of wrap each way is the modulo (two integer divisions saved)
+        if j < 0:
+            j += rows
+        elif j >= rows:
+            j -= rows
     else:
         j = wp.clamp(j, 0, rows - 1)
     return wp.vec2i(i, j)
