@@ -41,13 +41,17 @@ class TaaSettings:
     depth_tolerance: float = 0.05  # relative: history from a surface this much nearer/farther is rejected
     saccade_deg: float = 2.0  # a gaze jump larger than this resets the history
     jitter: bool = True  # off: every frame samples the texel centres (for tests of the reprojection)
+    # one pass that reconstructs each pixel and accumulates it (resolve_taa.ResolveTAA), its clip
+    # neighbourhood the texels the reconstruction read, instead of the inverse pass and this one
+    fused_resolve: bool = False
 
     def __post_init__(self):
         for name, lo, hi in (("current_fovea", 1e-3, 1.0), ("current_periphery", 1e-3, 1.0), ("motion_px", 0.0, 1e4),
                              ("gamma", 1e-3, 1e9), ("depth_tolerance", 1e-6, 1e3), ("saccade_deg", 0.0, 360.0)):
             number(getattr(self, name), f"TaaSettings.{name}", lo, hi)
-        if not isinstance(self.jitter, bool):
-            raise FovrayError(f"TaaSettings.jitter {self.jitter!r} is not usable: allowed True or False")
+        for name in ("jitter", "fused_resolve"):
+            if not isinstance(getattr(self, name), bool):
+                raise FovrayError(f"TaaSettings.{name} {getattr(self, name)!r} is not usable: allowed True or False")
 
 
 def is_saccade(eyes, gaze_px, last_gaze, settings: TaaSettings) -> bool:
@@ -127,7 +131,6 @@ def surface_under(a: TaaArgs, e: EyeParams, eye: int, q: wp.vec2, ecc: float):
     then a far point along its ray). The point is on the pixel's own ray at its texel's depth: a
     coarse periphery texel covers many pixels, and its one hit point would send all of them to the
     same place in the history. q is in the rendered field (shown_at); ecc is its edge_eccentricity."""
-    d = eye_ray(e, q)
     depth = float(0.0)
     if a.mode == MODE_LOGPOLAR and in_inset(e, q):
         i = inset_pixel_of(e, eye, q, a.inset.material.shape[0])
@@ -138,6 +141,13 @@ def surface_under(a: TaaArgs, e: EyeParams, eye: int, q: wp.vec2, ecc: float):
         t = nearest_jittered_texel(a.mode, e, q[0], q[1], a.cols, a.rows, jit)  # q is past the lens already
         if a.gb.material[t[1], eye * a.cols + t[0]] >= 0:
             depth = a.gb.depth[t[1], eye * a.cols + t[0]]
+    return surface_at(e, q, depth)
+
+
+@wp.func
+def surface_at(e: EyeParams, q: wp.vec2, depth: float):
+    """surface_under given the distance its texel saw (0: none)."""
+    d = eye_ray(e, q)
     if depth > 0.0:
         p = e.origin + depth * d  # d is a unit vector: depth is the distance
         return wp.vec4(p[0], p[1], p[2], depth)
@@ -207,13 +217,58 @@ def clip_to_neighbourhood(a: TaaArgs, xo: int, x: int, row: int, cur: wp.vec3, h
             s = ycocg4(v)
             m1 += s
             m2 += wp.cw_mul(s, s)
-    mean = m1 * (1.0 / 9.0)
-    var = m2 * (1.0 / 9.0) - wp.cw_mul(mean, mean)
-    r = a.gamma * wp.vec3(wp.sqrt(wp.max(var[0], 0.0)), wp.sqrt(wp.max(var[1], 0.0)), wp.sqrt(wp.max(var[2], 0.0)))
+    return clip_to_moments(a.gamma, m1, m2, 1.0 / 9.0, h)
+
+
+@wp.func
+def clip_to_moments(gamma: float, m1: wp.vec3, m2: wp.vec3, inv_n: float, h: wp.vec3):
+    """History h clipped to mean +- gamma sigma of n colours whose ycocg4 sum to m1 and whose
+    squares sum to m2."""
+    mean = m1 * inv_n
+    var = m2 * inv_n - wp.cw_mul(mean, mean)
+    r = gamma * wp.vec3(wp.sqrt(wp.max(var[0], 0.0)), wp.sqrt(wp.max(var[1], 0.0)), wp.sqrt(wp.max(var[2], 0.0)))
     hy = ycocg4(h)
     return from_ycocg4(wp.vec3(wp.clamp(hy[0], mean[0] - r[0], mean[0] + r[0]),
                                wp.clamp(hy[1], mean[1] - r[1], mean[1] + r[1]),
                                wp.clamp(hy[2], mean[2] - r[2], mean[2] + r[2])))
+
+
+@wp.func
+def write_outside(a: TaaArgs, row: int, c: int, out: wp.array2d(dtype=wp.uint32)):
+    """A pixel outside the rendered field (the hidden area, beyond the lens): black as the inverse
+    pass leaves it, with a history depth that matches nothing, so no neighbour takes it either."""
+    a.next[row, c] = wp.vec3h(wp.vec3(0.0))
+    a.next_depth[row, c] = wp.float16(wp.nan)
+    out[row, c] = OPAQUE
+
+
+@wp.func
+def reprojected_history(a: TaaArgs, e: EyeParams, eye: int, xo: int, x: int, row: int, ecc: float, hit: wp.vec4):
+    """(Last frame's colour where the pixel's surface point hit[0:3] was, unclipped; this frame's
+    weight w): w = 1 where there is none to take (no history, off the display, another surface, or
+    the moving edge, where this frame alone is shown whatever the history holds)."""
+    if e.history != 0:
+        world = wp.vec3(hit[0], hit[1], hit[2])
+        pe = a.prev[eye]
+        pp = wp_project(world, pe.origin, pe.forward, pe.right, pe.up, pe.cx, pe.cy, 1.0 / pe.inv_fx, 1.0 / pe.inv_fy)
+        if pp[2] > 0.0 and pp[0] >= 0.0 and pp[0] < a.width and pp[1] >= 0.0 and pp[1] < a.height:
+            moved = wp.length(wp.vec2(pp[0] - float(x) - 0.5, pp[1] - float(row) - 0.5))
+            w_edge = a.w_periphery + (1.0 - a.w_periphery) * wp.min(moved * a.inv_motion_px, 1.0)
+            w = a.w_fovea + (w_edge - a.w_fovea) * ecc
+            if w < 1.0:  # else no history fetch
+                tap = history_tap(a, xo, pp[0], pp[1], hit[3], wp.length(world - pe.origin))
+                if tap[3] > 0.5:  # most of the footprint shows this surface
+                    h = wp.vec3(tap[0], tap[1], tap[2]) / tap[3]
+                    return wp.vec4(h[0], h[1], h[2], w)
+    return wp.vec4(0.0, 0.0, 0.0, 1.0)
+
+
+@wp.func
+def write_pixel(a: TaaArgs, row: int, c: int, result: wp.vec3, hit: wp.vec4, out: wp.array2d(dtype=wp.uint32)):
+    result = wp.vec3(wp.max(result[0], 0.0), wp.max(result[1], 0.0), wp.max(result[2], 0.0))
+    a.next[row, c] = wp.vec3h(result)
+    a.next_depth[row, c] = wp.float16(wp.where(hit[3] > 0.0, hit[3], wp.inf))
+    out[row, c] = pack_rgba8(result)
 
 
 @wp.kernel
@@ -229,69 +284,63 @@ def temporal_aa(a: TaaArgs, out: wp.array2d(dtype=wp.uint32)):
     x = c - xo
     q = display_source(float(x) + 0.5, float(row) + 0.5, e)
     if not shown_at(a.walk, e, eye, q):
-        # outside the rendered field (the hidden area, beyond the lens): black as the inverse pass
-        # left it, with a history depth that matches nothing, so no neighbour takes it either
-        a.next[row, c] = wp.vec3h(wp.vec3(0.0))
-        a.next_depth[row, c] = wp.float16(wp.nan)
-        out[row, c] = OPAQUE
+        write_outside(a, row, c, out)
         return
     cur = wp.vec3(a.current[row, c])
     ecc = edge_eccentricity(e, q)
     hit = surface_under(a, e, eye, q, ecc)
-    world = wp.vec3(hit[0], hit[1], hit[2])
+    hw = reprojected_history(a, e, eye, xo, x, row, ecc, hit)
     result = cur
-    if e.history != 0:
-        pe = a.prev[eye]
-        pp = wp_project(world, pe.origin, pe.forward, pe.right, pe.up, pe.cx, pe.cy, 1.0 / pe.inv_fx, 1.0 / pe.inv_fy)
-        if pp[2] > 0.0 and pp[0] >= 0.0 and pp[0] < a.width and pp[1] >= 0.0 and pp[1] < a.height:
-            moved = wp.length(wp.vec2(pp[0] - float(x) - 0.5, pp[1] - float(row) - 0.5))
-            w_edge = a.w_periphery + (1.0 - a.w_periphery) * wp.min(moved * a.inv_motion_px, 1.0)
-            w = a.w_fovea + (w_edge - a.w_fovea) * ecc
-            # weight 1 (the moving edge): this frame alone, whatever the history holds
-            if w < 1.0:
-                tap = history_tap(a, xo, pp[0], pp[1], hit[3], wp.length(world - pe.origin))
-                if tap[3] > 0.5:  # most of the footprint shows this surface
-                    h = clip_to_neighbourhood(a, xo, x, row, cur, wp.vec3(tap[0], tap[1], tap[2]) / tap[3])
-                    result = h + w * (cur - h)
-    result = wp.vec3(wp.max(result[0], 0.0), wp.max(result[1], 0.0), wp.max(result[2], 0.0))
-    a.next[row, c] = wp.vec3h(result)
-    a.next_depth[row, c] = wp.float16(wp.where(hit[3] > 0.0, hit[3], wp.inf))
-    out[row, c] = pack_rgba8(result)
+    if hw[3] < 1.0:
+        h = clip_to_neighbourhood(a, xo, x, row, cur, wp.vec3(hw[0], hw[1], hw[2]))
+        result = h + hw[3] * (cur - h)
+    write_pixel(a, row, c, result, hit, out)
+
+
+def taa_outputs() -> tuple[Resource, ...]:
+    return (Resource("display", DISPLAY, wp.uint32, "RGBA8 sRGB, both eyes side by side"),
+            Resource("taa_history_0", DISPLAY, wp.vec3h, "accumulated linear colour"),
+            Resource("taa_history_1", DISPLAY, wp.vec3h),
+            Resource("taa_depth_0", DISPLAY, wp.float16, "distance to the surface each history pixel shows"),
+            Resource("taa_depth_1", DISPLAY, wp.float16))
+
+
+def taa_args(ctx: Context, current: wp.array | None) -> list[TaaArgs]:
+    """The launch structs of the two parities (read one history, write the other, in turn); the
+    history depths start as inf (no surface matches them)."""
+    p, b, s = ctx.plan, ctx.buffers, ctx.scratch["taa_settings"]
+    out = []
+    for parity in (0, 1):
+        a = TaaArgs()
+        a.eyes, a.prev = ctx.eyes, ctx.scratch["eyes_prev"]
+        a.mode, a.cols, a.rows, a.width, a.height = p.mode, p.cols, p.rows, p.width, p.height
+        a.gb, a.inset = gbuffer_of(b), gbuffer_of(b, "inset_")
+        a.walk = ctx.scratch["walk"]
+        if current is not None:
+            a.current = current
+        a.history, a.history_depth = b[f"taa_history_{parity}"], b[f"taa_depth_{parity}"]
+        a.next, a.next_depth = b[f"taa_history_{1 - parity}"], b[f"taa_depth_{1 - parity}"]
+        a.w_fovea, a.w_periphery, a.gamma, a.depth_tol = (s.current_fovea, s.current_periphery, s.gamma,
+                                                          s.depth_tolerance)
+        a.inv_motion_px = 1.0 / s.motion_px if s.motion_px > 0.0 else 0.0
+        out.append(a)
+    for k in (0, 1):
+        b[f"taa_depth_{k}"].fill_(np.inf)
+    return out
 
 
 class TemporalAA(Pass):
     name = "taa"
 
     def enabled(self, plan) -> bool:
-        return plan.taa
+        return plan.taa and not plan.fused_resolve
 
     def reflect(self, plan) -> Reflection:
-        outs = (Resource("display", DISPLAY, wp.uint32, "RGBA8 sRGB, both eyes side by side"),
-                Resource("taa_history_0", DISPLAY, wp.vec3h, "accumulated linear colour"),
-                Resource("taa_history_1", DISPLAY, wp.vec3h),
-                Resource("taa_depth_0", DISPLAY, wp.float16, "distance to the surface each history pixel shows"),
-                Resource("taa_depth_1", DISPLAY, wp.float16))
         return Reflection(inputs=("eyes", "eyes_prev", "display_linear", "depth", "material",
-                                  "inset_depth", "inset_material"), outputs=outs)
+                                  "inset_depth", "inset_material"), outputs=taa_outputs())
 
     def bind(self, ctx: Context) -> None:
-        p, b, s = ctx.plan, ctx.buffers, ctx.scratch["taa_settings"]
-        self.args = []
-        for parity in (0, 1):  # two histories, read one and write the other, in turn
-            a = TaaArgs()
-            a.eyes, a.prev = ctx.eyes, ctx.scratch["eyes_prev"]
-            a.mode, a.cols, a.rows, a.width, a.height = p.mode, p.cols, p.rows, p.width, p.height
-            a.gb, a.inset = gbuffer_of(b), gbuffer_of(b, "inset_")
-            a.walk = ctx.scratch["walk"]
-            a.current = b["display_linear"]
-            a.history, a.history_depth = b[f"taa_history_{parity}"], b[f"taa_depth_{parity}"]
-            a.next, a.next_depth = b[f"taa_history_{1 - parity}"], b[f"taa_depth_{1 - parity}"]
-            a.w_fovea, a.w_periphery, a.gamma, a.depth_tol = (s.current_fovea, s.current_periphery, s.gamma,
-                                                              s.depth_tolerance)
-            a.inv_motion_px = 1.0 / s.motion_px if s.motion_px > 0.0 else 0.0
-            self.args.append(a)
-        for k in (0, 1):
-            b[f"taa_depth_{k}"].fill_(np.inf)
+        self.args = taa_args(ctx, ctx.buffers["display_linear"])
 
     def execute(self, ctx: Context) -> None:
         wp.launch(temporal_aa, dim=(ctx.plan.height, 2 * ctx.plan.width), device=ctx.device,
