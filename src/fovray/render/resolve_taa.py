@@ -24,7 +24,7 @@ import warp as wp
 from ..foveation import wp_display_to_annulus
 from .graph import Context, Pass, Reflection
 from .inverse import ResolveArgs, bilinear_blend, bilinear_taps, display_source, filtered_taps, resolve_args
-from .structs import MODE_CARTESIAN, EyeParams, GBuffer
+from .structs import MODE_CARTESIAN, GBuffer
 from .taa import (TaaArgs, clip_to_moments, reprojected_history, surface_at, taa_args, taa_outputs, write_outside,
                   write_pixel, ycocg4)
 from .texels import edge_eccentricity, in_inset, jitter_at_eccentricity, shown_at
@@ -62,34 +62,26 @@ def nearest_of(cell: wp.vec4i, f: wp.vec2):
 
 
 @wp.func
-def grid_tap(src: wp.array2d(dtype=wp.vec3), gb: GBuffer, eye: int, cols: int, rows: int, tx: float, ty: float,
-             wrap_rows: int, kind: int):
-    """Colour at texel coordinates (tx, ty) of one eye's buffer (bilinear, or the 4 x 4 filter
-    kind), the moments of the 2 x 2 texels around it, and the distance the nearest of them saw."""
-    rgb = wp.vec3(0.0)
-    c00 = wp.vec3(0.0)
-    c01 = wp.vec3(0.0)
-    c10 = wp.vec3(0.0)
-    c11 = wp.vec3(0.0)
-    cell = wp.vec4i(0)
-    f = wp.vec2(0.0)
-    if kind == 0:
-        c00, c01, c10, c11, cell, f = bilinear_taps(src, eye, cols, rows, tx, ty, wrap_rows)
-        rgb = bilinear_blend(c00, c01, c10, c11, f)
-    else:
-        rgb, c00, c01, c10, c11, cell, f = filtered_taps(src, eye, cols, rows, tx, ty, kind)
+def bilinear_grid_tap(src: wp.array2d(dtype=wp.vec3), gb: GBuffer, eye: int, cols: int, rows: int, tx: float,
+                      ty: float, wrap_rows: int):
+    """Bilinear colour at texel coordinates (tx, ty) of one eye's buffer, the moments of the 2 x 2
+    texels it blends, and the distance the nearest of them saw."""
+    c00, c01, c10, c11, cell, f = bilinear_taps(src, eye, cols, rows, tx, ty, wrap_rows)
     m1, m2 = moments(c00, c01, c10, c11)
     n = nearest_of(cell, f)
-    return rgb, m1, m2, texel_depth(gb, n[1], eye * cols + n[0])
+    return bilinear_blend(c00, c01, c10, c11, f), m1, m2, texel_depth(gb, n[1], eye * cols + n[0])
 
 
 @wp.func
-def buffer_tap(a: ResolveTaaArgs, e: EyeParams, eye: int, q: wp.vec2, jit: wp.vec2):
-    """inverse.buffer_color at undistorted display point q, with grid_tap's moments and depth."""
-    t = wp_display_to_annulus(q[0], q[1], e.bw, e.bh, e.L, e.log_r0, e.alpha, e.gaze)
-    # texel i holds the sample at i + 0.5 + jitter
-    return grid_tap(a.r.color, a.t.gb, eye, a.r.cols, a.r.rows, t[0] - 0.5 - jit[0], t[1] - 0.5 - jit[1], 1,
-                    a.r.filter)
+def grid_tap(src: wp.array2d(dtype=wp.vec3), gb: GBuffer, eye: int, cols: int, rows: int, tx: float, ty: float,
+             wrap_rows: int, kind: int):
+    """bilinear_grid_tap, or with a 4 x 4 filter (kind) the moments of its central 2 x 2."""
+    if kind == 0:
+        return bilinear_grid_tap(src, gb, eye, cols, rows, tx, ty, wrap_rows)
+    rgb, c00, c01, c10, c11, cell, f = filtered_taps(src, eye, cols, rows, tx, ty, kind)
+    m1, m2 = moments(c00, c01, c10, c11)
+    n = nearest_of(cell, f)
+    return rgb, m1, m2, texel_depth(gb, n[1], eye * cols + n[0])
 
 
 @wp.kernel
@@ -115,27 +107,33 @@ def resolve_taa(a: ResolveTaaArgs, out: wp.array2d(dtype=wp.uint32)):
     m1 = wp.vec3(0.0)
     m2 = wp.vec3(0.0)
     depth = float(0.0)
-    if a.t.mode == MODE_CARTESIAN:
-        cur, m1, m2, depth = grid_tap(a.r.color, a.t.gb, eye, a.r.cols, a.r.rows, q[0] - 0.5 - jit[0],
-                                      q[1] - 0.5 - jit[1], 0, 0)
-    elif in_inset(e, q):
+    cartesian = a.t.mode == MODE_CARTESIAN
+    s = float(1.0)  # the buffer's share of the colour
+    if not cartesian and in_inset(e, q):
         side = a.r.inset_color.shape[0]
-        cur, m1, m2, depth = grid_tap(a.r.inset_color, a.t.inset, eye, side, side,
-                                      q[0] - 0.5 - jit[0] - float(e.inset_x0), q[1] - 0.5 - jit[1] - float(e.inset_y0),
-                                      0, 0)
+        cur, m1, m2, depth = bilinear_grid_tap(a.r.inset_color, a.t.inset, eye, side, side,
+                                               q[0] - 0.5 - jit[0] - float(e.inset_x0),
+                                               q[1] - 0.5 - jit[1] - float(e.inset_y0), 0)
+        s = 0.0
         if e.overlap > 0.0:  # the annulus's band: towards the buffer, smoothly, as r reaches inset_r
             d = q - e.gaze
-            s = (wp.sqrt(wp.dot(d, d)) - (e.inset_r - e.overlap)) / e.overlap
-            if s > 0.0:
-                s = s * s * (3.0 - 2.0 * s)
-                # the depth stays the inset's (TemporalAA's surface_under); the box spans both
-                rgb, b1, b2, bd = buffer_tap(a, e, eye, q, jit)
-                cur = cur * (1.0 - s) + rgb * s
-                m1 += b1
-                m2 += b2
-                inv_n = 0.125
-    else:
-        cur, m1, m2, depth = buffer_tap(a, e, eye, q, jit)
+            s = wp.max((wp.sqrt(wp.dot(d, d)) - (e.inset_r - e.overlap)) / e.overlap, 0.0)
+            s = s * s * (3.0 - 2.0 * s)
+    # one buffer tap for the periphery and the band alike: the kernel holds one copy of its code
+    if s > 0.0:
+        t = q
+        if not cartesian:
+            t = wp_display_to_annulus(q[0], q[1], e.bw, e.bh, e.L, e.log_r0, e.alpha, e.gaze)
+        # texel i holds the sample at i + 0.5 + jitter; the display grid's rows clamp, the angle's wrap
+        rgb, b1, b2, bd = grid_tap(a.r.color, a.t.gb, eye, a.r.cols, a.r.rows, t[0] - 0.5 - jit[0],
+                                   t[1] - 0.5 - jit[1], wp.where(cartesian, 0, 1), wp.where(cartesian, 0, a.r.filter))
+        if s < 1.0:  # the band: the depth stays the inset's (as TemporalAA's surface_under), the box spans both
+            cur = cur * (1.0 - s) + rgb * s
+            m1 += b1
+            m2 += b2
+            inv_n = 0.125
+        else:
+            cur, m1, m2, depth = rgb, b1, b2, bd
     hit = surface_at(e, q, depth)
     hw = reprojected_history(a.t, e, eye, xo, x, row, ecc, hit)
     result = cur
