@@ -25,9 +25,9 @@ from ..foveation import wp_display_to_annulus
 from .graph import Context, Pass, Reflection
 from .inverse import ResolveArgs, bilinear_blend, bilinear_taps, display_source, filtered_taps, resolve_args
 from .structs import MODE_CARTESIAN, GBuffer
-from .taa import (TaaArgs, clip_to_moments, reprojected_history, surface_at, taa_args, taa_outputs, write_outside,
-                  write_pixel, ycocg4)
-from .texels import edge_eccentricity, in_inset, jitter_at_eccentricity, shown_at
+from .taa import (TaaArgs, clip_to_box, moment_box, reprojected_history, surface_at, taa_args, taa_outputs,
+                  write_outside, write_pixel, ycocg4)
+from .texels import clamp_index, edge_eccentricity, in_inset, jitter_at_eccentricity, shown_at
 
 
 @wp.struct
@@ -62,26 +62,51 @@ def nearest_of(cell: wp.vec4i, f: wp.vec2):
 
 
 @wp.func
+def window_moments(src: wp.array2d(dtype=wp.vec3), eye: int, cols: int, rows: int, n: wp.vec2i):
+    """moments of the 3 x 3 texels around texel n (column, row) of one eye, the grid clamped."""
+    o = eye * cols
+    m1 = wp.vec3(0.0)
+    m2 = wp.vec3(0.0)
+    for dy in range(-1, 2):
+        yy = clamp_index(n[1] + dy, rows)
+        for dx in range(-1, 2):
+            v = ycocg4(src[yy, o + clamp_index(n[0] + dx, cols)])
+            m1 += v
+            m2 += wp.cw_mul(v, v)
+    return m1, m2
+
+
+@wp.func
 def bilinear_grid_tap(src: wp.array2d(dtype=wp.vec3), gb: GBuffer, eye: int, cols: int, rows: int, tx: float,
-                      ty: float, wrap_rows: int):
-    """Bilinear colour at texel coordinates (tx, ty) of one eye's buffer, the moments of the 2 x 2
-    texels it blends, and the distance the nearest of them saw."""
+                      ty: float, wrap_rows: int, pixels: int):
+    """Bilinear colour at texel coordinates (tx, ty) of one eye's buffer, the moments of its
+    neighbourhood and their count, and the distance the nearest texel saw. The neighbourhood:
+    the 2 x 2 texels the tap blends; where a texel is a display pixel (pixels != 0: the inset, the
+    full-resolution frame) the 3 x 3 around the nearest, TemporalAA's display window there (a
+    2 x 2 keeps less history, and the fovea flickers: BENCHMARKS.md, "the fused resolve")."""
     c00, c01, c10, c11, cell, f = bilinear_taps(src, eye, cols, rows, tx, ty, wrap_rows)
-    m1, m2 = moments(c00, c01, c10, c11)
     n = nearest_of(cell, f)
-    return bilinear_blend(c00, c01, c10, c11, f), m1, m2, texel_depth(gb, n[1], eye * cols + n[0])
+    m1 = wp.vec3(0.0)
+    m2 = wp.vec3(0.0)
+    k = float(4.0)
+    if pixels != 0:
+        m1, m2 = window_moments(src, eye, cols, rows, n)
+        k = 9.0
+    else:
+        m1, m2 = moments(c00, c01, c10, c11)
+    return bilinear_blend(c00, c01, c10, c11, f), m1, m2, k, texel_depth(gb, n[1], eye * cols + n[0])
 
 
 @wp.func
 def grid_tap(src: wp.array2d(dtype=wp.vec3), gb: GBuffer, eye: int, cols: int, rows: int, tx: float, ty: float,
-             wrap_rows: int, kind: int):
+             wrap_rows: int, kind: int, pixels: int):
     """bilinear_grid_tap, or with a 4 x 4 filter (kind) the moments of its central 2 x 2."""
     if kind == 0:
-        return bilinear_grid_tap(src, gb, eye, cols, rows, tx, ty, wrap_rows)
+        return bilinear_grid_tap(src, gb, eye, cols, rows, tx, ty, wrap_rows, pixels)
     rgb, c00, c01, c10, c11, cell, f = filtered_taps(src, eye, cols, rows, tx, ty, kind)
     m1, m2 = moments(c00, c01, c10, c11)
     n = nearest_of(cell, f)
-    return rgb, m1, m2, texel_depth(gb, n[1], eye * cols + n[0])
+    return rgb, m1, m2, float(4.0), texel_depth(gb, n[1], eye * cols + n[0])
 
 
 @wp.kernel
@@ -102,7 +127,7 @@ def resolve_taa(a: ResolveTaaArgs, out: wp.array2d(dtype=wp.uint32)):
     ecc = edge_eccentricity(e, q)
     # jittered samples are reconstructed at the pixel centre (inverse.display_color says why)
     jit = jitter_at_eccentricity(e, ecc)
-    inv_n = 0.25
+    k = float(0.0)  # colours in the clip's neighbourhood
     cur = wp.vec3(0.0)
     m1 = wp.vec3(0.0)
     m2 = wp.vec3(0.0)
@@ -111,9 +136,9 @@ def resolve_taa(a: ResolveTaaArgs, out: wp.array2d(dtype=wp.uint32)):
     s = float(1.0)  # the buffer's share of the colour
     if not cartesian and in_inset(e, q):
         side = a.r.inset_color.shape[0]
-        cur, m1, m2, depth = bilinear_grid_tap(a.r.inset_color, a.t.inset, eye, side, side,
-                                               q[0] - 0.5 - jit[0] - float(e.inset_x0),
-                                               q[1] - 0.5 - jit[1] - float(e.inset_y0), 0)
+        cur, m1, m2, k, depth = bilinear_grid_tap(a.r.inset_color, a.t.inset, eye, side, side,
+                                                  q[0] - 0.5 - jit[0] - float(e.inset_x0),
+                                                  q[1] - 0.5 - jit[1] - float(e.inset_y0), 0, 1)
         s = 0.0
         if e.overlap > 0.0:  # the annulus's band: towards the buffer, smoothly, as r reaches inset_r
             d = q - e.gaze
@@ -125,20 +150,26 @@ def resolve_taa(a: ResolveTaaArgs, out: wp.array2d(dtype=wp.uint32)):
         if not cartesian:
             t = wp_display_to_annulus(q[0], q[1], e.bw, e.bh, e.L, e.log_r0, e.alpha, e.gaze)
         # texel i holds the sample at i + 0.5 + jitter; the display grid's rows clamp, the angle's wrap
-        rgb, b1, b2, bd = grid_tap(a.r.color, a.t.gb, eye, a.r.cols, a.r.rows, t[0] - 0.5 - jit[0],
-                                   t[1] - 0.5 - jit[1], wp.where(cartesian, 0, 1), wp.where(cartesian, 0, a.r.filter))
+        rgb, b1, b2, bk, bd = grid_tap(a.r.color, a.t.gb, eye, a.r.cols, a.r.rows, t[0] - 0.5 - jit[0],
+                                       t[1] - 0.5 - jit[1], wp.where(cartesian, 0, 1),
+                                       wp.where(cartesian, 0, a.r.filter), wp.where(cartesian, 1, 0))
         if s < 1.0:  # the band: the depth stays the inset's (as TemporalAA's surface_under), the box spans both
             cur = cur * (1.0 - s) + rgb * s
             m1 += b1
             m2 += b2
-            inv_n = 0.125
+            k += bk
         else:
-            cur, m1, m2, depth = rgb, b1, b2, bd
+            cur, m1, m2, k, depth = rgb, b1, b2, bk, bd
     hit = surface_at(e, q, depth)
     hw = reprojected_history(a.t, e, eye, xo, x, row, ecc, hit)
     result = cur
     if hw[3] < 1.0:
-        h = clip_to_moments(a.t.gamma, m1, m2, inv_n, wp.vec3(hw[0], hw[1], hw[2]))
+        # the box grown to hold this frame's colour: an interpolation near one bright texel, or a
+        # 4 x 4 filter's overshoot, lies outside mean +- gamma sigma of a few texels, and a still
+        # image would be clipped away from itself
+        lo, hi = moment_box(a.t.gamma, m1, m2, 1.0 / k)
+        cy = ycocg4(cur)
+        h = clip_to_box(wp.min(lo, cy), wp.max(hi, cy), wp.vec3(hw[0], hw[1], hw[2]))
         result = h + hw[3] * (cur - h)
     write_pixel(a.t, row, c, result, hit, out)
 
