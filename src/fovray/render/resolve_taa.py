@@ -6,13 +6,14 @@ with three things the two passes did twice or through memory left out:
   - no display_linear: this frame's colour stays in registers;
   - the pixel's texel, whose G-buffer depth places its surface point, is the nearest of the
     texels the tap read, not a second display -> texel map;
-  - the history is clipped to those texels' colours (the bilinear footprint's 2 x 2; the central
-    2 x 2 of a 4 x 4 filter; the inset's 2 x 2 pixels; in the annulus's band both sets) rather than
-    to a 3 x 3 display neighbourhood read again. In the periphery a 3 x 3 display window lies
-    within one texel's bilinear cell, its colours interpolations of the same four texels, so they
-    are the neighbourhood there; near the gaze, where a texel is a pixel, the clip box is a 2 x 2
-    instead of a 3 x 3 window (tighter: less history kept at edges). An unjittered tap is a
-    bilinear one with zero weights: its box is the pixel and its right and lower neighbours.
+  - in the log-polar buffer the history is clipped to the colours of the texels the tap read (the
+    bilinear footprint's 2 x 2, the central 2 x 2 of a 4 x 4 filter) rather than to a 3 x 3
+    display window read again: in the periphery that window lies within one texel's bilinear
+    cell, its colours interpolations of the same four texels. Where a texel is a display pixel
+    (the inset, the full-resolution frame) a 2 x 2 box is tighter than the window and keeps too
+    little history (the fovea flickers), so there the box is the 3 x 3 texels around the nearest,
+    the window TemporalAA uses; in the annulus's band, both sets. The box also holds this frame's
+    colour, which an interpolation near one bright texel or a filter's overshoot may lie outside.
 History, weights, depth rejection, the hidden area and the RGBA8 output are TemporalAA's
 (taa.reprojected_history, write_pixel, write_outside), as are its buffers.
 """
@@ -24,7 +25,7 @@ import warp as wp
 from ..foveation import wp_display_to_annulus
 from .graph import Context, Pass, Reflection
 from .inverse import ResolveArgs, bilinear_blend, bilinear_taps, display_source, filtered_taps, resolve_args
-from .structs import MODE_CARTESIAN, GBuffer
+from .structs import MODE_CARTESIAN
 from .taa import (TaaArgs, clip_to_box, moment_box, reprojected_history, surface_at, taa_args, taa_outputs,
                   write_outside, write_pixel, ycocg4)
 from .texels import clamp_index, edge_eccentricity, in_inset, jitter_at_eccentricity, shown_at
@@ -47,10 +48,10 @@ def moments(c00: wp.vec3, c01: wp.vec3, c10: wp.vec3, c11: wp.vec3):
 
 
 @wp.func
-def texel_depth(gb: GBuffer, row: int, col: int):
-    """The distance texel (row, col) saw; 0: no surface (a miss, untraced)."""
-    if gb.material[row, col] >= 0:
-        return gb.depth[row, col]
+def texel_depth(material: wp.array2d(dtype=wp.int32), depth: wp.array2d(dtype=float), row: int, col: int):
+    """The distance texel (row, col) of a G-buffer saw; 0: no surface (a miss, untraced)."""
+    if material[row, col] >= 0:
+        return depth[row, col]
     return float(0.0)
 
 
@@ -77,36 +78,39 @@ def window_moments(src: wp.array2d(dtype=wp.vec3), eye: int, cols: int, rows: in
 
 
 @wp.func
-def bilinear_grid_tap(src: wp.array2d(dtype=wp.vec3), gb: GBuffer, eye: int, cols: int, rows: int, tx: float,
-                      ty: float, wrap_rows: int, pixels: int):
-    """Bilinear colour at texel coordinates (tx, ty) of one eye's buffer, the moments of its
-    neighbourhood and their count, and the distance the nearest texel saw. The neighbourhood:
-    the 2 x 2 texels the tap blends; where a texel is a display pixel (pixels != 0: the inset, the
-    full-resolution frame) the 3 x 3 around the nearest, TemporalAA's display window there (a
-    2 x 2 keeps less history, and the fovea flickers: BENCHMARKS.md, "the fused resolve")."""
-    c00, c01, c10, c11, cell, f = bilinear_taps(src, eye, cols, rows, tx, ty, wrap_rows)
+def pixel_grid_tap(src: wp.array2d(dtype=wp.vec3), material: wp.array2d(dtype=wp.int32),
+                   depth: wp.array2d(dtype=float), eye: int, cols: int, rows: int, tx: float, ty: float):
+    """Bilinear colour at texel coordinates (tx, ty) of a grid whose texels are display pixels (the
+    inset, the full-resolution frame), the moments of the 3 x 3 texels around the nearest and
+    their count, and the distance the nearest saw. The 3 x 3 is TemporalAA's display window there:
+    the 2 x 2 the tap blends is a tighter box, which keeps less history, and the fovea flickers."""
+    c00, c01, c10, c11, cell, f = bilinear_taps(src, eye, cols, rows, tx, ty, 0)
     n = nearest_of(cell, f)
-    m1 = wp.vec3(0.0)
-    m2 = wp.vec3(0.0)
-    k = float(4.0)
-    if pixels != 0:
-        m1, m2 = window_moments(src, eye, cols, rows, n)
-        k = 9.0
-    else:
-        m1, m2 = moments(c00, c01, c10, c11)
-    return bilinear_blend(c00, c01, c10, c11, f), m1, m2, k, texel_depth(gb, n[1], eye * cols + n[0])
+    m1, m2 = window_moments(src, eye, cols, rows, n)
+    return (bilinear_blend(c00, c01, c10, c11, f), m1, m2, float(9.0),
+            texel_depth(material, depth, n[1], eye * cols + n[0]))
 
 
 @wp.func
-def grid_tap(src: wp.array2d(dtype=wp.vec3), gb: GBuffer, eye: int, cols: int, rows: int, tx: float, ty: float,
-             wrap_rows: int, kind: int, pixels: int):
-    """bilinear_grid_tap, or with a 4 x 4 filter (kind) the moments of its central 2 x 2."""
-    if kind == 0:
-        return bilinear_grid_tap(src, gb, eye, cols, rows, tx, ty, wrap_rows, pixels)
-    rgb, c00, c01, c10, c11, cell, f = filtered_taps(src, eye, cols, rows, tx, ty, kind)
+def buffer_tap(a: ResolveTaaArgs, eye: int, tx: float, ty: float):
+    """The log-polar buffer's colour at texel coordinates (tx, ty) (bilinear or the plan's 4 x 4
+    filter), the moments of the 2 x 2 texels around the point and their count, and the distance
+    the nearest of them saw."""
+    c00 = wp.vec3(0.0)
+    c01 = wp.vec3(0.0)
+    c10 = wp.vec3(0.0)
+    c11 = wp.vec3(0.0)
+    cell = wp.vec4i(0)
+    f = wp.vec2(0.0)
+    rgb = wp.vec3(0.0)
+    if a.r.filter == 0:
+        c00, c01, c10, c11, cell, f = bilinear_taps(a.r.color, eye, a.r.cols, a.r.rows, tx, ty, 1)
+        rgb = bilinear_blend(c00, c01, c10, c11, f)
+    else:
+        rgb, c00, c01, c10, c11, cell, f = filtered_taps(a.r.color, eye, a.r.cols, a.r.rows, tx, ty, a.r.filter)
     m1, m2 = moments(c00, c01, c10, c11)
     n = nearest_of(cell, f)
-    return rgb, m1, m2, float(4.0), texel_depth(gb, n[1], eye * cols + n[0])
+    return rgb, m1, m2, float(4.0), texel_depth(a.t.gb.material, a.t.gb.depth, n[1], eye * a.r.cols + n[0])
 
 
 @wp.kernel
@@ -133,26 +137,35 @@ def resolve_taa(a: ResolveTaaArgs, out: wp.array2d(dtype=wp.uint32)):
     m2 = wp.vec3(0.0)
     depth = float(0.0)
     cartesian = a.t.mode == MODE_CARTESIAN
-    s = float(1.0)  # the buffer's share of the colour
-    if not cartesian and in_inset(e, q):
-        side = a.r.inset_color.shape[0]
-        cur, m1, m2, k, depth = bilinear_grid_tap(a.r.inset_color, a.t.inset, eye, side, side,
-                                                  q[0] - 0.5 - jit[0] - float(e.inset_x0),
-                                                  q[1] - 0.5 - jit[1] - float(e.inset_y0), 0, 1)
+    inset = not cartesian and in_inset(e, q)
+    s = float(1.0)  # the log-polar buffer's share of the colour
+    if cartesian or inset:
+        # one tap for both grids of display pixels: the kernel holds one copy of its code
+        src = a.r.color
+        material = a.t.gb.material
+        dist = a.t.gb.depth
+        cols = a.r.cols
+        rows = a.r.rows
+        o = wp.vec2(0.0)
+        if inset:
+            src = a.r.inset_color
+            material = a.t.inset.material
+            dist = a.t.inset.depth
+            cols = a.r.inset_color.shape[0]
+            rows = cols
+            o = wp.vec2(float(e.inset_x0), float(e.inset_y0))
+        # texel i holds the sample at i + 0.5 + jitter
+        cur, m1, m2, k, depth = pixel_grid_tap(src, material, dist, eye, cols, rows, q[0] - 0.5 - jit[0] - o[0],
+                                               q[1] - 0.5 - jit[1] - o[1])
         s = 0.0
-        if e.overlap > 0.0:  # the annulus's band: towards the buffer, smoothly, as r reaches inset_r
+        if inset and e.overlap > 0.0:  # the annulus's band: towards the buffer, smoothly, as r reaches inset_r
             d = q - e.gaze
             s = wp.max((wp.sqrt(wp.dot(d, d)) - (e.inset_r - e.overlap)) / e.overlap, 0.0)
             s = s * s * (3.0 - 2.0 * s)
-    # one buffer tap for the periphery and the band alike: the kernel holds one copy of its code
+    # one buffer tap for the periphery and the band alike
     if s > 0.0:
-        t = q
-        if not cartesian:
-            t = wp_display_to_annulus(q[0], q[1], e.bw, e.bh, e.L, e.log_r0, e.alpha, e.gaze)
-        # texel i holds the sample at i + 0.5 + jitter; the display grid's rows clamp, the angle's wrap
-        rgb, b1, b2, bk, bd = grid_tap(a.r.color, a.t.gb, eye, a.r.cols, a.r.rows, t[0] - 0.5 - jit[0],
-                                       t[1] - 0.5 - jit[1], wp.where(cartesian, 0, 1),
-                                       wp.where(cartesian, 0, a.r.filter), wp.where(cartesian, 1, 0))
+        t = wp_display_to_annulus(q[0], q[1], e.bw, e.bh, e.L, e.log_r0, e.alpha, e.gaze)
+        rgb, b1, b2, bk, bd = buffer_tap(a, eye, t[0] - 0.5 - jit[0], t[1] - 0.5 - jit[1])
         if s < 1.0:  # the band: the depth stays the inset's (as TemporalAA's surface_under), the box spans both
             cur = cur * (1.0 - s) + rgb * s
             m1 += b1
