@@ -7,7 +7,7 @@ benchmarks/kernel_cache.py does), into a scratch cache; each `.entry ..._cuda_ke
 counted by instructions and by the kinds that dominate. A static count, not an executed one
 (both sides of a branch count, a loop counts once): a proxy for comparing two versions of a
 kernel, which only the GPU can time (BENCHMARKS.md, "TAA's pass"). Default modules: the
-frame's passes after the trace (the AOV resample, inverse, TAA).
+frame's passes after the trace (the AOV resample, inverse, TAA, the fused resolve + TAA).
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ import shutil
 import sys
 import tempfile
 
-DEFAULT = ("fovray.render.aovs", "fovray.render.inverse", "fovray.render.taa")
+DEFAULT = ("fovray.render.aovs", "fovray.render.inverse", "fovray.render.taa", "fovray.render.resolve_taa")
 _ENTRY = re.compile(r"\.entry (\w+_cuda_kernel_forward)\((.*?)\n\}\n", re.S)
 
 
