@@ -2,7 +2,7 @@
 
 Per display pixel it reconstructs the colour as the inverse pass does (lens, log-polar map,
 bilinear or 4 x 4 filter tap, inset, the annulus's band) and accumulates it as TemporalAA does,
-with three things the two passes did twice or through memory left out:
+without what the two passes did twice or through memory:
   - no display_linear: this frame's colour stays in registers;
   - the pixel's texel, whose G-buffer depth places its surface point, is the nearest of the
     texels the tap read, not a second display -> texel map;
@@ -39,7 +39,7 @@ class ResolveTaaArgs:
 
 @wp.func
 def moments(c00: wp.vec3, c01: wp.vec3, c10: wp.vec3, c11: wp.vec3):
-    """Sums of the four colours' ycocg4 and of their squares (clip_to_moments)."""
+    """Sums of the four colours' ycocg4 and of their squares (taa.moment_box)."""
     s0 = ycocg4(c00)
     s1 = ycocg4(c01)
     s2 = ycocg4(c10)
@@ -58,7 +58,8 @@ def texel_depth(material: wp.array2d(dtype=wp.int32), depth: wp.array2d(dtype=fl
 @wp.func
 def nearest_of(cell: wp.vec4i, f: wp.vec2):
     """(column, row) within the eye of the footprint's texel nearest to the tap: the one
-    nearest_jittered_texel finds for the same point."""
+    nearest_jittered_texel finds for the same point (in the inset TemporalAA takes the pixel that
+    holds the point, unjittered: the same pixel unless a lens moves the point off its centre)."""
     return wp.vec2i(wp.where(f[0] >= 0.5, cell[1], cell[0]), wp.where(f[1] >= 0.5, cell[3], cell[2]))
 
 
