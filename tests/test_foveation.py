@@ -429,3 +429,24 @@ def test_sampling_violation_decreases_as_ratio_grows():
     assert all(a > b for a, b in zip(v, v[1:])), v
     # spacing scales as 1 / sqrt(ratio) where the MAR (not the pixel) bounds it
     assert v[0] / v[2] == pytest.approx(math.sqrt(0.1 / 0.02), rel=0.15)
+
+
+def test_the_lens_panel_map_is_its_numpy_twin_and_inverts_the_source_map():
+    import warp as wp
+
+    from fovray.foveation import lens_panel, lens_source, wp_lens_panel
+
+    @wp.kernel
+    def panel(xs: wp.array(dtype=float), ys: wp.array(dtype=float), k1: float, k2: float, out: wp.array(dtype=wp.vec2)):
+        i = wp.tid()
+        out[i] = wp_lens_panel(xs[i], ys[i], 50.0, 40.0, 50.0, k1, k2)
+
+    g = np.stack(np.meshgrid(np.linspace(-50, 150, 41), np.linspace(-60, 140, 37)), -1).reshape(-1, 2)
+    for k1, k2 in ((0.22, 0.24), (0.441, 0.156), (2.0, 2.0)):
+        out = wp.zeros(len(g), dtype=wp.vec2, device="cpu")
+        wp.launch(panel, dim=len(g), device="cpu", inputs=[wp.array(g[:, 0].astype(np.float32), device="cpu"),
+                                                            wp.array(g[:, 1].astype(np.float32), device="cpu"), k1, k2, out])
+        px, py = lens_panel(g[:, 0], g[:, 1], 50.0, 40.0, 50.0, k1, k2)
+        np.testing.assert_allclose(out.numpy(), np.stack([px, py], -1), atol=2e-3)
+        sx, sy = lens_source(px, py, 50.0, 40.0, 50.0, k1, k2)  # and it is the source map's inverse
+        np.testing.assert_allclose(np.stack([sx, sy], -1), g, atol=1e-6)

@@ -64,12 +64,7 @@ def test_a_frame_without_history_is_the_inverse_pass_image(view):
     assert np.mean(np.isclose(da[hit], db[hit], rtol=1e-3)) > 0.995
 
 
-# under a lens both passes look the history up at the pixel's undistorted point, not at the panel
-# pixel the history is stored at: a still view is clipped off itself by a few levels (TemporalAA's)
-LENS_HISTORY = pytest.mark.xfail(strict=True, reason="TAA reprojects into undistorted coordinates, history is panel layout")
-
-
-@pytest.mark.parametrize("view", [pytest.param(v, marks=LENS_HISTORY) if v == "lens" else v for v in VIEWS])
+@pytest.mark.parametrize("view", VIEWS)
 def test_a_still_unjittered_view_is_the_two_pass_taa_image(view):
     """A still camera without jitter: every frame the same samples, the history the same image,
     so the neighbourhood (texels or display window) clips nothing away and both show the frame."""

@@ -13,7 +13,7 @@ from .filters import (FILTER_BILINEAR, FILTER_CATMULL_ROM, FILTER_GAUSSIAN, FILT
                       filter_id, filter_weights, sample_filtered, wp_filter_weights)
 from .inset import (INSET_MARGIN, INSET_MIN_RADIUS, OVERLAP_PX, annulus_capacity, annulus_radius,  # noqa: F401
                     inset_capacity, inset_first_column, inset_radius, inset_side)
-from .lens import LENS_PRESETS, lens_coefficients, lens_panel, lens_source, wp_lens_source  # noqa: F401
+from .lens import LENS_PRESETS, lens_coefficients, lens_panel, lens_source, wp_lens_panel, wp_lens_source  # noqa: F401
 from .logpolar import (TWO_PI, buffer_size, buffer_to_display, check_alpha, check_gaze, check_ratio,  # noqa: F401
                        display_to_buffer, log_max_radius, texel_spacing, wp_annulus_spacing, wp_annulus_to_display,
                        wp_display_to_annulus)

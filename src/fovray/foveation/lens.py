@@ -46,6 +46,24 @@ def wp_lens_source(x: float, y: float, cx: float, cy: float, norm: float, k1: fl
     return wp.vec2(cx + dx * s * norm, cy + dy * s * norm)
 
 
+@wp.func
+def wp_lens_panel(xs: float, ys: float, cx: float, cy: float, norm: float, k1: float, k2: float):
+    """lens_panel's twin. Barrel coefficients are >= 0, so r (1 + k1 r^2 + k2 r^4) is convex and
+    increasing: Newton from r = r_src approaches the root from above, quadratically (10 steps reach
+    float precision at k1 = k2 = 2 and twice the normalised radius)."""
+    dx = (xs - cx) / norm
+    dy = (ys - cy) / norm
+    rs = wp.sqrt(dx * dx + dy * dy)
+    if rs <= 0.0:
+        return wp.vec2(xs, ys)
+    r = rs
+    for _ in range(10):
+        r2 = r * r
+        r = r - (r * (1.0 + k1 * r2 + k2 * r2 * r2) - rs) / (1.0 + 3.0 * k1 * r2 + 5.0 * k2 * r2 * r2)
+    s = r / rs
+    return wp.vec2(cx + dx * s * norm, cy + dy * s * norm)
+
+
 # ---------------------------------------------------------------------------------------------
 # Lens presets
 # ---------------------------------------------------------------------------------------------

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import warp as wp
 
-from ..foveation import wp_display_to_annulus, wp_filter_weights, wp_lens_source
+from ..foveation import wp_display_to_annulus, wp_filter_weights, wp_lens_panel, wp_lens_source
 from .graph import DISPLAY, Context, Pass, Reflection, Resource
 from .structs import MODE_CARTESIAN, OPAQUE, EyeParams, TexelWalk
 from .texels import in_inset, jitter_at, shown_at
@@ -83,6 +83,15 @@ def bilinear_blend(c00: wp.vec3, c01: wp.vec3, c10: wp.vec3, c11: wp.vec3, f: wp
     top = c00 * (1.0 - f[0]) + c01 * f[0]
     bot = c10 * (1.0 - f[0]) + c11 * f[0]
     return top * (1.0 - f[1]) + bot * f[1]
+
+
+@wp.func
+def panel_point(p: wp.vec2, e: EyeParams):
+    """display_source's inverse: the panel point that shows undistorted point p (where TAA's
+    history, stored per panel pixel, holds a reprojected surface)."""
+    if e.k1 == 0.0 and e.k2 == 0.0:
+        return p
+    return wp_lens_panel(p[0], p[1], e.lens_cx, e.lens_cy, e.lens_norm, e.k1, e.k2)
 
 
 @wp.func

@@ -25,7 +25,7 @@ from ..errors import FovrayError
 from ..pinhole import project, world_directions, wp_project
 from .aovs import nearest_jittered_texel
 from .graph import DISPLAY, Context, Pass, Reflection, Resource
-from .inverse import display_source, pack_rgba8
+from .inverse import display_source, pack_rgba8, panel_point
 from .settings import number
 from .structs import MODE_LOGPOLAR, OPAQUE, EyeParams, GBuffer, TexelWalk, gbuffer_of
 from .texels import (clamp_index, edge_eccentricity, eye_ray, in_inset, inset_pixel_of, jitter_at_eccentricity,
@@ -262,8 +262,10 @@ def reprojected_history(a: TaaArgs, e: EyeParams, eye: int, xo: int, x: int, row
     if e.history != 0:
         world = wp.vec3(hit[0], hit[1], hit[2])
         pe = a.prev[eye]
-        pp = wp_project(world, pe.origin, pe.forward, pe.right, pe.up, pe.cx, pe.cy, 1.0 / pe.inv_fx, 1.0 / pe.inv_fy)
-        if pp[2] > 0.0 and pp[0] >= 0.0 and pp[0] < a.width and pp[1] >= 0.0 and pp[1] < a.height:
+        pu = wp_project(world, pe.origin, pe.forward, pe.right, pe.up, pe.cx, pe.cy, 1.0 / pe.inv_fx, 1.0 / pe.inv_fy)
+        # the history is stored per panel pixel: under a lens, the panel point that showed it
+        pp = panel_point(wp.vec2(pu[0], pu[1]), pe)
+        if pu[2] > 0.0 and pp[0] >= 0.0 and pp[0] < a.width and pp[1] >= 0.0 and pp[1] < a.height:
             moved = wp.length(wp.vec2(pp[0] - float(x) - 0.5, pp[1] - float(row) - 0.5))
             w_edge = a.w_periphery + (1.0 - a.w_periphery) * wp.min(moved * a.inv_motion_px, 1.0)
             w = a.w_fovea + (w_edge - a.w_fovea) * ecc
