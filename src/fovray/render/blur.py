@@ -42,7 +42,7 @@ def blur_logpolar(a: BlurArgs):
     are q^(k^2) with q = exp(-1 / 2 sigma^2), built by multiplication (one exp a texel), and rows
     wrap by a subtraction (a modulo costs more than the tap)."""
     row, c = wp.tid()
-    eye = c / a.cols
+    eye = wp.where(c < a.cols, 0, 1)  # c < 2 cols: no integer division
     col = c - eye * a.cols
     e = a.eyes[eye]
     sigma = blur_sigma(col, e, a.strength)

@@ -165,7 +165,7 @@ def buffer_color(a: ResolveArgs, e: EyeParams, eye: int, q: wp.vec2):
 @wp.func
 def display_color(a: ResolveArgs, row: int, c: int):
     """Linear colour the panel pixel (row, c) shows; w < 0: outside the rendered field (black)."""
-    eye = c / a.width
+    eye = wp.where(c < a.width, 0, 1)  # c < 2 width: no integer division (a display pass's pixel is cheap)
     e = a.eyes[eye]
     x = c - eye * a.width
     no_lens = e.k1 == 0.0 and e.k2 == 0.0
