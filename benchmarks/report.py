@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 
 PASSES = {"gbuffer": "G-buffer", "shade": "shade", "gbuffer+shade": "G-buffer + shade", "fill": "fill",
-          "blur": "blur", "inverse": "inverse", "taa": "TAA"}
+          "blur": "blur", "inverse": "inverse", "taa": "TAA", "resolve+taa": "resolve + TAA"}
 
 
 def _rays(x):
