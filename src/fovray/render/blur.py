@@ -7,6 +7,7 @@ import warp as wp
 
 from .graph import BUFFER, Context, Pass, Reflection, Resource
 from .structs import MAT_SKIPPED, EyeParams
+from .texels import eye_of
 
 
 @wp.struct
@@ -42,8 +43,9 @@ def blur_logpolar(a: BlurArgs):
     are q^(k^2) with q = exp(-1 / 2 sigma^2), built by multiplication (one exp a texel), and rows
     wrap by a subtraction (a modulo costs more than the tap)."""
     row, c = wp.tid()
-    eye = wp.where(c < a.cols, 0, 1)  # c < 2 cols: no integer division
-    col = c - eye * a.cols
+    ex = eye_of(c, a.cols)
+    eye = ex[0]
+    col = c - ex[1]
     e = a.eyes[eye]
     sigma = blur_sigma(col, e, a.strength)
     if sigma < 0.25 or a.material[row, c] == MAT_SKIPPED:
@@ -55,7 +57,7 @@ def blur_logpolar(a: BlurArgs):
     w = float(1.0)
     step = q  # w_k / w_(k-1) = q^(2k - 1)
     acc = blur_tap(a, row, c, 1.0, wp.vec4(0.0))
-    base = eye * a.cols
+    base = ex[1]
     for k in range(1, radius + 1):
         w = w * step
         step = step * q * q

@@ -11,7 +11,7 @@ import warp as wp
 from ..foveation import wp_display_to_annulus, wp_filter_weights, wp_lens_panel, wp_lens_source
 from .graph import DISPLAY, Context, Pass, Reflection, Resource
 from .structs import MODE_CARTESIAN, OPAQUE, EyeParams, TexelWalk
-from .texels import in_inset, jitter_at, shown_at
+from .texels import eye_of, in_inset, jitter_at, shown_at
 
 
 @wp.struct
@@ -143,6 +143,17 @@ def filtered_taps(src: wp.array2d(dtype=wp.vec3), eye: int, cols: int, rows: int
 
 
 @wp.func
+def footprint_taps(src: wp.array2d(dtype=wp.vec3), eye: int, cols: int, rows: int, tx: float, ty: float, kind: int):
+    """The log-polar buffer's tap of filter `kind` (0 bilinear, wrapping rows) at texel coordinates
+    (tx, ty): its colour, then the 2 x 2 texels it blends most as bilinear_taps gives them."""
+    if kind == 0:
+        c00, c01, c10, c11, cell, f = bilinear_taps(src, eye, cols, rows, tx, ty, 1)
+        return bilinear_blend(c00, c01, c10, c11, f), c00, c01, c10, c11, cell, f
+    rgb, d00, d01, d10, d11, dcell, df = filtered_taps(src, eye, cols, rows, tx, ty, kind)
+    return rgb, d00, d01, d10, d11, dcell, df
+
+
+@wp.func
 def sample_filtered(src: wp.array2d(dtype=wp.vec3), eye: int, cols: int, rows: int, tx: float, ty: float,
                     kind: int):
     """4 x 4 separable filter tap at texel coordinates (tx, ty) of one eye (filtered_taps)."""
@@ -165,9 +176,10 @@ def buffer_color(a: ResolveArgs, e: EyeParams, eye: int, q: wp.vec2):
 @wp.func
 def display_color(a: ResolveArgs, row: int, c: int):
     """Linear colour the panel pixel (row, c) shows; w < 0: outside the rendered field (black)."""
-    eye = wp.where(c < a.width, 0, 1)  # c < 2 width: no integer division (a display pass's pixel is cheap)
+    ex = eye_of(c, a.width)
+    eye = ex[0]
     e = a.eyes[eye]
-    x = c - eye * a.width
+    x = c - ex[1]
     no_lens = e.k1 == 0.0 and e.k2 == 0.0
     # Jittered samples (TAA, supersampling) are always reconstructed at the pixel centre: each
     # frame then shows the same image, filtered, and the accumulation converges to it; unjittered

@@ -24,11 +24,11 @@ import warp as wp
 
 from ..foveation import wp_display_to_annulus
 from .graph import Context, Pass, Reflection
-from .inverse import ResolveArgs, bilinear_blend, bilinear_taps, display_source, filtered_taps, resolve_args
+from .inverse import ResolveArgs, bilinear_blend, bilinear_taps, display_source, footprint_taps, resolve_args
 from .structs import MODE_CARTESIAN
 from .taa import (TaaArgs, clip_to_box, moment_box, reprojected_history, surface_at, taa_args, taa_outputs,
-                  write_outside, write_pixel, ycocg4)
-from .texels import clamp_index, edge_eccentricity, in_inset, jitter_at_eccentricity, shown_at
+                  texel_depth, write_outside, write_pixel, ycocg4)
+from .texels import clamp_index, edge_eccentricity, eye_of, in_inset, jitter_at_eccentricity, shown_at
 
 
 @wp.struct
@@ -45,14 +45,6 @@ def moments(c00: wp.vec3, c01: wp.vec3, c10: wp.vec3, c11: wp.vec3):
     s2 = ycocg4(c10)
     s3 = ycocg4(c11)
     return s0 + s1 + s2 + s3, wp.cw_mul(s0, s0) + wp.cw_mul(s1, s1) + wp.cw_mul(s2, s2) + wp.cw_mul(s3, s3)
-
-
-@wp.func
-def texel_depth(material: wp.array2d(dtype=wp.int32), depth: wp.array2d(dtype=float), row: int, col: int):
-    """The distance texel (row, col) of a G-buffer saw; 0: no surface (a miss, untraced)."""
-    if material[row, col] >= 0:
-        return depth[row, col]
-    return float(0.0)
 
 
 @wp.func
@@ -97,18 +89,7 @@ def buffer_tap(a: ResolveTaaArgs, eye: int, tx: float, ty: float):
     """The log-polar buffer's colour at texel coordinates (tx, ty) (bilinear or the plan's 4 x 4
     filter), the moments of the 2 x 2 texels around the point and their count, and the distance
     the nearest of them saw."""
-    c00 = wp.vec3(0.0)
-    c01 = wp.vec3(0.0)
-    c10 = wp.vec3(0.0)
-    c11 = wp.vec3(0.0)
-    cell = wp.vec4i(0)
-    f = wp.vec2(0.0)
-    rgb = wp.vec3(0.0)
-    if a.r.filter == 0:
-        c00, c01, c10, c11, cell, f = bilinear_taps(a.r.color, eye, a.r.cols, a.r.rows, tx, ty, 1)
-        rgb = bilinear_blend(c00, c01, c10, c11, f)
-    else:
-        rgb, c00, c01, c10, c11, cell, f = filtered_taps(a.r.color, eye, a.r.cols, a.r.rows, tx, ty, a.r.filter)
+    rgb, c00, c01, c10, c11, cell, f = footprint_taps(a.r.color, eye, a.r.cols, a.r.rows, tx, ty, a.r.filter)
     m1, m2 = moments(c00, c01, c10, c11)
     n = nearest_of(cell, f)
     return rgb, m1, m2, float(4.0), texel_depth(a.t.gb.material, a.t.gb.depth, n[1], eye * a.r.cols + n[0])
@@ -120,9 +101,9 @@ def resolve_taa(a: ResolveTaaArgs, out: wp.array2d(dtype=wp.uint32)):
     # never negative (the compiler cannot know it of a thread index): no index wrap below
     row = wp.max(row, 0)
     c = wp.max(c, 0)
-    w = a.t.width
-    eye = wp.where(c < w, 0, 1)
-    xo = wp.where(c < w, 0, wp.max(w, 0))
+    ex = eye_of(c, a.t.width)
+    eye = ex[0]
+    xo = ex[1]
     e = a.t.eyes[eye]
     x = c - xo
     q = display_source(float(x) + 0.5, float(row) + 0.5, e)

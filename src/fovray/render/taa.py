@@ -28,8 +28,8 @@ from .graph import DISPLAY, Context, Pass, Reflection, Resource
 from .inverse import display_source, pack_rgba8, panel_point
 from .settings import number
 from .structs import MODE_LOGPOLAR, OPAQUE, EyeParams, GBuffer, TexelWalk, gbuffer_of
-from .texels import (clamp_index, edge_eccentricity, eye_ray, in_inset, inset_pixel_of, jitter_at_eccentricity,
-                     shown_at)
+from .texels import (clamp_index, edge_eccentricity, eye_of, eye_ray, in_inset, inset_pixel_of,
+                     jitter_at_eccentricity, shown_at)
 
 
 @dataclass(frozen=True)
@@ -126,6 +126,14 @@ def from_ycocg4(s: wp.vec3):
 
 
 @wp.func
+def texel_depth(material: wp.array2d(dtype=wp.int32), depth: wp.array2d(dtype=float), row: int, col: int):
+    """The distance texel (row, col) of a G-buffer saw; 0: no surface (a miss, untraced)."""
+    if material[row, col] >= 0:
+        return depth[row, col]
+    return float(0.0)
+
+
+@wp.func
 def surface_under(a: TaaArgs, e: EyeParams, eye: int, q: wp.vec2, ecc: float):
     """(World point, distance) the pixel at panel point q shows (distance 0: none; the point is
     then a far point along its ray). The point is on the pixel's own ray at its texel's depth: a
@@ -134,13 +142,11 @@ def surface_under(a: TaaArgs, e: EyeParams, eye: int, q: wp.vec2, ecc: float):
     depth = float(0.0)
     if a.mode == MODE_LOGPOLAR and in_inset(e, q):
         i = inset_pixel_of(e, eye, q, a.inset.material.shape[0])
-        if a.inset.material[i[0], i[1]] >= 0:
-            depth = a.inset.depth[i[0], i[1]]
+        depth = texel_depth(a.inset.material, a.inset.depth, i[0], i[1])
     else:
         jit = jitter_at_eccentricity(e, ecc)
         t = nearest_jittered_texel(a.mode, e, q[0], q[1], a.cols, a.rows, jit)  # q is past the lens already
-        if a.gb.material[t[1], eye * a.cols + t[0]] >= 0:
-            depth = a.gb.depth[t[1], eye * a.cols + t[0]]
+        depth = texel_depth(a.gb.material, a.gb.depth, t[1], eye * a.cols + t[0])
     return surface_at(e, q, depth)
 
 
@@ -292,8 +298,9 @@ def temporal_aa(a: TaaArgs, out: wp.array2d(dtype=wp.uint32)):
     # said here, it drops the wrap of negative indices from the array accesses below
     row = wp.max(row, 0)
     c = wp.max(c, 0)
-    eye = wp.where(c < a.width, 0, 1)  # c < 2 width: no integer division
-    xo = wp.where(c < a.width, 0, wp.max(a.width, 0))  # the eye's first column
+    ex = eye_of(c, a.width)
+    eye = ex[0]
+    xo = ex[1]
     e = a.eyes[eye]
     x = c - xo
     q = display_source(float(x) + 0.5, float(row) + 0.5, e)

@@ -19,6 +19,14 @@ def clamp_index(i: int, n: int):
 
 
 @wp.func
+def eye_of(c: int, width: int):
+    """(eye, the eye's first column) of column c of a row holding both eyes side by side, each
+    `width` wide (c < 2 width): a comparison, not an integer division, which costs more than a
+    display pass's whole lookup; the max lets the compiler see the column is not negative."""
+    return wp.vec2i(wp.where(c < width, 0, 1), wp.where(c < width, 0, wp.max(width, 0)))
+
+
+@wp.func
 def edge_eccentricity(e: EyeParams, p: wp.vec2):
     """0 at the gaze, 1 at half the display's width from it and beyond: where TAA's blend weight
     and the jitter's fade ramp, which must agree."""
