@@ -8,6 +8,10 @@ counted by instructions and by the kinds that dominate. A static count, not an e
 (both sides of a branch count, a loop counts once): a proxy for comparing two versions of a
 kernel, which only the GPU can time (BENCHMARKS.md, "TAA's pass"). Default modules: the
 frame's passes after the trace (the AOV resample, inverse, TAA, the fused resolve + TAA).
+
+Where `cuobjdump` is found (on PATH, or from the `kernels` extra: `pip install -e '.[kernels]'`, the
+CUDA toolkit's own, no driver needed) the same modules are also built as sm_90 CUBIN and each
+kernel's registers, stack and local (spilled) bytes are printed: what bounds its occupancy.
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ import importlib
 import os
 import re
 import shutil
+import subprocess
 import sys
 import tempfile
 
@@ -65,6 +70,40 @@ def _report(names, cache: str, wp) -> None:
             for kernel, kinds in sorted(kernels.items()):
                 top = ", ".join(f"{k} {n}" for k, n in kinds.most_common(6))
                 print(f"{name}: {kernel}: {sum(kinds.values())} instructions ({top})")
+    tool = cuobjdump()
+    if tool is None:
+        print("registers: no cuobjdump here (pip install -e '.[kernels]')")
+        return
+    for name in names:
+        wp.compile_aot_module(importlib.import_module(name), arch=90, use_ptx=False)
+        for path in sorted(glob.glob(os.path.join(cache, "**", f"wp_{name}_*.cubin"), recursive=True)):
+            usage = subprocess.run([tool, "-res-usage", path], capture_output=True, text=True).stdout
+            for kernel, res in resources(usage).items():
+                print(f"{name}: {kernel}: {res['REG']} registers, stack {res['STACK']} B, local {res['LOCAL']} B")
+
+
+def cuobjdump() -> str | None:
+    """The cuobjdump on PATH, else the one the nvidia-cuda-cuobjdump wheel puts in site-packages."""
+    found = shutil.which("cuobjdump")
+    if found:
+        return found
+    for root in sys.path:
+        hits = sorted(glob.glob(os.path.join(root, "nvidia", "cu*", "bin", "cuobjdump")))
+        if hits:
+            return hits[-1]
+    return None
+
+
+def resources(usage: str) -> dict[str, dict[str, int]]:
+    """{forward kernel entry: {REG, STACK, LOCAL, ...}} of `cuobjdump -res-usage` output."""
+    out, kernel = {}, None
+    for line in usage.splitlines():
+        if "Function " in line:
+            kernel = line.split("Function ", 1)[1].strip(" :")
+        elif kernel and kernel.endswith("_cuda_kernel_forward") and "REG:" in line:
+            out[kernel] = {k: int(v) for k, v in re.findall(r"(\w+):(\d+)", line)}
+            kernel = None
+    return out
 
 
 if __name__ == "__main__":
