@@ -151,7 +151,7 @@ trees = [lambda t=t: tree_step(t.parent.name, str(t))
                          key=lambda t: (FIRST.index(t.parent.name) if t.parent.name in FIRST else len(FIRST), t.parent.name))]
 U = ([A[0], lambda: tree_step("this", str(HERE.parent / "src"))] + trees[:1]
      + [lambda: step("sparse-ray launch shapes", [py, batch, scenes, str(out / "gpu_batch_sparse.json"), "sparse"], 200)]
-     + trees[1:2] + [lambda: ncu("xr4_r0.25", "0.25", "trace_gbuffer|blur_logpolar|resolve_display", 4, ("preset=varjo_xr4",))]
+     + trees[1:2] + [lambda: ncu("xr4_r0.25", "0.25", "trace_gbuffer|blur_along|resolve_display", 4, ("preset=varjo_xr4",))]
      + trees[2:] + [A[1]])
 groups = {"A": A, "B": B, "ALL": A + B[:3], "Q": Q, "S": S, "T": T, "U": U}
 if group not in groups:

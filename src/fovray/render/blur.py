@@ -15,7 +15,6 @@ class BlurArgs:
     eyes: wp.array(dtype=EyeParams)
     cols: int
     strength: float  # sigma in texels at the buffer's outer edge
-    along_v: int  # 0: along u (clamped), 1: along v (wrapping in angle)
     material: wp.array2d(dtype=wp.int32)
     src: wp.array2d(dtype=wp.vec3)
     dst: wp.array2d(dtype=wp.vec3)
@@ -36,13 +35,12 @@ def blur_tap(a: BlurArgs, rr: int, ci: int, w: float, acc: wp.vec4):
     return acc + wp.vec4(w * c[0], w * c[1], w * c[2], w)
 
 
-@wp.kernel
-def blur_logpolar(a: BlurArgs):
-    """One separable direction. Untraced texels carry no weight, so the display's edge does not
-    bleed background. Taps come in pairs (k, -k) of one weight; the weights exp(-k^2 / 2 sigma^2)
-    are q^(k^2) with q = exp(-1 / 2 sigma^2), built by multiplication (one exp a texel), and rows
-    wrap by a subtraction (a modulo costs more than the tap)."""
-    row, c = wp.tid()
+@wp.func
+def blur_texel(a: BlurArgs, row: int, c: int, along_v: int):
+    """One separable direction at texel (row, c). Untraced texels carry no weight, so the display's
+    edge does not bleed background. Taps come in pairs (k, -k) of one weight; the weights
+    exp(-k^2 / 2 sigma^2) are q^(k^2) with q = exp(-1 / 2 sigma^2), built by multiplication (one
+    exp a texel), and rows wrap by a subtraction (a modulo costs more than the tap)."""
     ex = eye_of(c, a.cols)
     eye = ex[0]
     col = c - ex[1]
@@ -61,7 +59,7 @@ def blur_logpolar(a: BlurArgs):
     for k in range(1, radius + 1):
         w = w * step
         step = step * q * q
-        if a.along_v != 0:
+        if along_v != 0:
             up = row + k
             down = row - k
             if k >= rows:  # a buffer of fewer rows than the radius: wrap more than once
@@ -78,6 +76,20 @@ def blur_logpolar(a: BlurArgs):
     a.dst[row, c] = wp.vec3(acc[0], acc[1], acc[2]) / acc[3]
 
 
+# one kernel a direction, the direction a constant in each: with it a runtime flag, the loop held
+# both directions' index arithmetic live at once (56 registers against 38, ptx_count.py)
+@wp.kernel
+def blur_along_u(a: BlurArgs):
+    row, c = wp.tid()
+    blur_texel(a, row, c, 0)
+
+
+@wp.kernel
+def blur_along_v(a: BlurArgs):
+    row, c = wp.tid()
+    blur_texel(a, row, c, 1)
+
+
 class PeripheryBlur(Pass):
     name = "blur"
 
@@ -91,12 +103,13 @@ class PeripheryBlur(Pass):
 
     def bind(self, ctx: Context) -> None:
         b, self.args = ctx.buffers, []
-        for along_v, src, dst in ((0, "color", "color_tmp"), (1, "color_tmp", "color")):
+        # along u (clamped), then along v (wrapping in angle)
+        for kernel, src, dst in ((blur_along_u, "color", "color_tmp"), (blur_along_v, "color_tmp", "color")):
             a = BlurArgs()
-            a.eyes, a.cols, a.strength, a.along_v = ctx.eyes, ctx.plan.cols, float(ctx.plan.blur), along_v
+            a.eyes, a.cols, a.strength = ctx.eyes, ctx.plan.cols, float(ctx.plan.blur)
             a.material, a.src, a.dst = b["material"], b[src], b[dst]
-            self.args.append(a)
+            self.args.append((kernel, a))
 
     def execute(self, ctx: Context) -> None:
-        for a in self.args:
-            wp.launch(blur_logpolar, dim=(ctx.plan.rows, 2 * ctx.plan.cols), device=ctx.device, inputs=[a])
+        for kernel, a in self.args:
+            wp.launch(kernel, dim=(ctx.plan.rows, 2 * ctx.plan.cols), device=ctx.device, inputs=[a])
