@@ -15,7 +15,7 @@ from ..errors import FovrayError
 KERNEL_MODULES = ("fovray.render.trace", "fovray.render.shade", "fovray.render.inset", "fovray.render.blur",
                   "fovray.render.inverse", "fovray.render.aovs", "fovray.render.taa",
                   "fovray.render.resolve_taa")
-MODULE_OPTIONS = {"enable_backward": False, "fast_math": True}
+MODULE_OPTIONS = {"enable_backward": False, "fast_math": True, "default_grid_stride": False}
 
 _configured = False
 
