@@ -9,6 +9,7 @@ registers and at most 64 warps, so a kernel of R registers keeps floor(65536 / (
 warps in flight, rounded down to whole blocks. A BVH traversal is a chain of dependent loads;
 more warps in flight hide more of their latency. Warp's NVRTC may emit a newer PTX ISA than the
 ptxas wheel reads; the header is lowered to the wheel's version (the kernels use nothing newer).
+The other kernels (blur, inverse, TAA, the AOVs): benchmarks/ptx_count.py, with cuobjdump.
 """
 
 import math

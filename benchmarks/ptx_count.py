@@ -11,7 +11,9 @@ frame's passes after the trace (the AOV resample, inverse, TAA, the fused resolv
 
 Where `cuobjdump` is found (on PATH, or from the `kernels` extra: `pip install -e '.[kernels]'`, the
 CUDA toolkit's own, no driver needed) the same modules are also built as sm_90 CUBIN and each
-kernel's registers, stack and local (spilled) bytes are printed: what bounds its occupancy.
+kernel's registers, stack and local bytes are printed: what bounds its occupancy. For the trace
+and shade kernels' variants, with spill stores and loads apart from the traversal's stack, see
+benchmarks/kernel_registers.py (ptxas -v).
 """
 
 from __future__ import annotations
