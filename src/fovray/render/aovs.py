@@ -10,7 +10,7 @@ from ..foveation import wp_display_to_annulus
 from .graph import Context
 from .inverse import display_source, resolve_args, resolve_linear
 from .structs import GBUFFER_FIELDS, MAT_MISS, MAT_SKIPPED, MODE_LOGPOLAR, EyeParams, GBuffer, Target, gbuffer_of
-from .texels import clamp_index, copy_texel, in_inset, inset_pixel_of, jitter_at
+from .texels import clamp_index, copy_texel, eye_of, in_inset, inset_pixel_of, jitter_at
 
 
 @wp.func
@@ -71,14 +71,16 @@ def resample_aovs(a: ResampleArgs, dst: GBuffer):
     """G-buffer -> display layout, nearest texel (blending depths or normals across an edge would
     invent geometry); inside the inset radius, the inset's own pixel."""
     row, c = wp.tid()
-    eye = c / a.width
+    ex = eye_of(c, a.width)
+    eye = ex[0]
+    x = float(c - ex[1]) + 0.5
     e = a.eyes[eye]
-    q = display_source(float(c - eye * a.width) + 0.5, float(row) + 0.5, e)
+    q = display_source(x, float(row) + 0.5, e)
     if a.mode == MODE_LOGPOLAR and in_inset(e, q):
         i = inset_pixel_of(e, eye, q, a.inset.material.shape[0])
         copy_texel(a.inset, i[0], i[1], dst, row, c)
         return
-    t = display_texel(a.mode, e, eye, float(c - eye * a.width) + 0.5, float(row) + 0.5, a.cols, a.rows)
+    t = display_texel(a.mode, e, eye, x, float(row) + 0.5, a.cols, a.rows)
     if t[0] < 0:
         dst.material[row, c] = MAT_MISS  # outside the lens's field: black in the image, a miss here
         return
@@ -93,8 +95,8 @@ def count_rays(eyes: wp.array(dtype=EyeParams), cols: int, logpolar: int, t: Tar
     if t.gb.material[row, c] == MAT_SKIPPED:
         return
     if logpolar != 0:
-        eye = c / cols
-        if c - eye * cols < eyes[eye].inset_c0:
+        ex = eye_of(c, cols)
+        if c - ex[1] < eyes[ex[0]].inset_c0:
             return
     wp.atomic_add(counts, 0, 1)
     wp.atomic_add(counts, 1, int(t.shadow_rays[row, c]))

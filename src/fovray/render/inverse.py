@@ -168,9 +168,8 @@ def buffer_color(a: ResolveArgs, e: EyeParams, eye: int, q: wp.vec2):
     j = jitter_at(e, q)
     tx = t[0] - 0.5 - j[0]  # texel i holds the sample at i + 0.5 + jitter
     ty = t[1] - 0.5 - j[1]
-    if a.filter == 0:
-        return sample_bilinear(a.color, eye, a.cols, a.rows, tx, ty, 1)
-    return sample_filtered(a.color, eye, a.cols, a.rows, tx, ty, a.filter)
+    rgb, c00, c01, c10, c11, cell, f = footprint_taps(a.color, eye, a.cols, a.rows, tx, ty, a.filter)
+    return rgb
 
 
 @wp.func

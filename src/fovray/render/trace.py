@@ -12,8 +12,8 @@ from .graph import BUFFER, INSET, Context, Pass, Reflection, Resource
 from .shade import shade_texel
 from .textures import sample_texture, wp_texture_lod
 from .structs import MAT_MISS, MAT_SKIPPED, MODE_CARTESIAN, EyeParams, Geometry, GBuffer, Lighting, Target, TexelWalk
-from .texels import (eye_ray, inset_point, inset_texel_needed, launch_texel, logpolar_texel_needed, mark_untraced,
-                     raygen_cartesian, raygen_logpolar, texel_margin, visible_at, visible_near)
+from .texels import (eye_of, eye_ray, inset_point, inset_texel_needed, launch_texel, logpolar_texel_needed,
+                     mark_untraced, raygen_cartesian, raygen_logpolar, texel_margin, visible_at, visible_near)
 
 
 @wp.func
@@ -74,16 +74,18 @@ def trace_item(tid: int, g: Geometry, eyes: wp.array(dtype=EyeParams), walk: Tex
     c = t[1]
     if t[2] != 0:
         side = inset.gb.material.shape[0]
-        eye = c / side
+        ex = eye_of(c, side)
+        eye = ex[0]
         e = eyes[eye]
-        p = inset_point(e, row, c - eye * side)
+        p = inset_point(e, row, c - ex[1])
         if inset_texel_needed(e, p) and visible_at(walk, eye, p):
             trace_texel(g, e, p, e.inv_fy, max_t, inset.gb, row, c)
         else:
             mark_untraced(inset.gb, row, c, MAT_SKIPPED)
         return t
-    eye = c / walk.cols
-    col = c - eye * walk.cols
+    ex = eye_of(c, walk.cols)
+    eye = ex[0]
+    col = c - ex[1]
     e = eyes[eye]
     p = wp.vec2()
     traced = bool(True)
