@@ -143,16 +143,21 @@ def tree_step(name: str, src: str) -> None:
     step(f"A/B {name}", ["env", f"PYTHONPATH={path}", py, batch, scenes, str(out / f"ab_{name}.json"), "tiny"], 100)
 
 
+trees = {t.parent.name: (lambda t=t: tree_step(t.parent.name, str(t)))
+         for t in sorted(Path(".ab").glob("*/src")) if t.is_dir()}
+
+
+def tree(name: str) -> list:
+    """The A/B step of .ab/NAME, taken out of `trees` (none where it is not staged)."""
+    return [trees.pop(name)] if name in trees else []
+
+
 # the trees in the order of what their figures decide (a short lease keeps the first): the fused
-# resolve + TAA as the default, run 3's code, then the others by name
-FIRST = ("resolve", "base")
-trees = [lambda t=t: tree_step(t.parent.name, str(t))
-         for t in sorted((t for t in Path(".ab").glob("*/src") if t.is_dir()),
-                         key=lambda t: (FIRST.index(t.parent.name) if t.parent.name in FIRST else len(FIRST), t.parent.name))]
-U = ([A[0], lambda: tree_step("this", str(HERE.parent / "src"))] + trees[:1]
+# resolve + TAA as the default, run 3's code (base), then any others by name
+U = ([A[0], lambda: tree_step("this", str(HERE.parent / "src"))] + tree("resolve")
      + [lambda: step("sparse-ray launch shapes", [py, batch, scenes, str(out / "gpu_batch_sparse.json"), "sparse"], 200)]
-     + trees[1:2] + [lambda: ncu("xr4_r0.25", "0.25", "trace_gbuffer|blur_along|resolve_display", 4, ("preset=varjo_xr4",))]
-     + trees[2:] + [A[1]])
+     + tree("base") + [lambda: ncu("xr4_r0.25", "0.25", "trace_gbuffer|blur_along|resolve_display", 4, ("preset=varjo_xr4",))]
+     + list(trees.values()) + [A[1]])
 groups = {"A": A, "B": B, "ALL": A + B[:3], "Q": Q, "S": S, "T": T, "U": U}
 if group not in groups:
     sys.exit(f"group {group!r} is unknown: allowed A, B, ALL, Q, S, T, U")

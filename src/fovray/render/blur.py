@@ -76,8 +76,8 @@ def blur_texel(a: BlurArgs, row: int, c: int, along_v: int):
     a.dst[row, c] = wp.vec3(acc[0], acc[1], acc[2]) / acc[3]
 
 
-# one kernel a direction, the direction a constant in each: with it a runtime flag, the loop held
-# both directions' index arithmetic live at once (56 registers against 38, ptx_count.py)
+# one kernel a direction, the direction a constant in each: with the direction a runtime flag, the
+# loop held both directions' index arithmetic live at once (56 registers against 38, ptx_count.py)
 @wp.kernel
 def blur_along_u(a: BlurArgs):
     row, c = wp.tid()
