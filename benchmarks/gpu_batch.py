@@ -1,7 +1,7 @@
 """GPU batch run 3: the defaults a user gets, and the kernel variants, full resolution beside
 foveated in one process on one machine (absolute times vary between machines).
 
-    python benchmarks/gpu_batch.py SCENES_DIR OUT.json defaults|quick|tiny|variants|sparse|bvh
+    python benchmarks/gpu_batch.py SCENES_DIR OUT.json defaults|quick|tiny|variants|sparse|taa|bvh
 
 SCENES_DIR: a copy of ../shared/scenes (scene.json + scene.glb of each). The headset's own field of
 view throughout (the preset's: what `Renderer(scene, preset=...)` gives), and Foveation()'s
@@ -16,6 +16,8 @@ defaults (alpha from MAR, blur 1, the inset) at ratios 0.25 (the default) and 0.
   32 and 64 threads (a block's slot frees only when all its warps are done), persistent threads
   drawing texels from a counter, other thread tiles; Quest 3 and the XR-4-class display; then
   the persistent frame's identity with the plain one, on the device;
+- taa: TAA's passes (issue 11's cost target): the inverse pass + TemporalAA against the fused
+  ResolveTAA, at Quest 3 and the XR-4-class display;
 - bvh: BVH builders and leaf sizes (default kernel variant).
 Timing: benchmarks/timing.py. Results are written after every run, so a cut-off batch keeps what
 it measured. SIZE=64x64 FRAMES=2 rehearses it on the CPU. benchmarks/gpu_session.py runs it on the
@@ -26,6 +28,7 @@ import json
 import os
 import sys
 import time
+from dataclasses import asdict, is_dataclass
 from pathlib import Path
 
 import numpy as np
@@ -34,6 +37,7 @@ from timing import HAS_COUNT_RAYS, gpu_name, line, make_renderer, measure, relat
 
 from fovray.pipeline import Foveation
 from fovray.render.settings import LaunchSettings
+from fovray.render.taa import TaaSettings
 from fovray.scene import load_scene
 
 scenes_dir, out, part = Path(sys.argv[1]), Path(sys.argv[2]), sys.argv[3]
@@ -59,7 +63,7 @@ def run(name, scene, ratios=(0.25, 0.1), uniform=False, gaze=None, fixate=None, 
                 x["uniform_equivalent"] = u
     header = {"name": name, "scene": scene.name, "triangles": scene.triangle_count, "display": f"2x{r.width}x{r.height}",
               "vfov_deg": r.vfov_deg, "preset": r.preset, "device": r.device, "bvh": r.bvh,
-              "options": {k: v for k, v in kw.items() if k != "preset"}, "frames": frames,
+              "options": {k: asdict(v) if is_dataclass(v) else v for k, v in kw.items() if k != "preset"}, "frames": frames,
               "count_rays": kw.get("count_rays", False) if HAS_COUNT_RAYS else "lazy",
               "fixate": None if fixate is None else [float(v) for v in fixate], "seconds": round(time.perf_counter() - t0, 1)}
     print(f"== {name}: {scene.name} {header['display']} vfov {r.vfov_deg:g} {kw} ({header['seconds']} s)", flush=True)
@@ -149,7 +153,7 @@ elif part == "variants":
 elif part == "sparse":
     shapes = (("default", {}), ("persistent", dict(persistent=True)), ("block32", dict(block_dim=32)),
               ("block64", dict(block_dim=64)), ("persistent_block64", dict(persistent=True, block_dim=64)),
-              ("tile16x8", dict(tile=(16, 8))), ("tile4x8", dict(tile=(4, 8))), ("two_passes_persistent", dict(fused=False, persistent=True)))
+              ("tile8x4", dict(tile=(8, 4))), ("tile4x8", dict(tile=(4, 8))), ("two_passes_persistent", dict(fused=False, persistent=True)))
     sums = {}
     for tag, kw in shapes:
         sums[tag] = sum(x["frame_ms"] for x in run(f"quest3_room_{tag}", room, preset="quest3", **kw))
@@ -166,9 +170,16 @@ elif part == "sparse":
     print(f"checks: {results['checks']}", flush=True)
     save()
 
+elif part == "taa":  # issue 11: the two TAA passes against the fused one
+    for fused_resolve in (False, True):
+        ts = TaaSettings(fused_resolve=fused_resolve)
+        tag = "fused_resolve" if fused_resolve else "two_passes"
+        run(f"quest3_room_taa_{tag}", room, preset="quest3", taa=True, taa_settings=ts)
+        run(f"varjo_xr4_room_taa_{tag}", room, preset="varjo_xr4", taa=True, taa_settings=ts)
+
 elif part == "bvh":  # BVH builders and leaf sizes, with the default kernel variant
     for bvh, leaf in (("cubql", 2), ("cubql", 4), ("sah", None), ("lbvh", None)):
         run(f"quest3_room_bvh_{bvh}_leaf{leaf or 'default'}", room, preset="quest3", bvh=bvh, bvh_leaf=leaf)
 else:
-    sys.exit(f"part {part!r} is unknown: allowed defaults, quick, tiny, variants, sparse, bvh")
+    sys.exit(f"part {part!r} is unknown: allowed defaults, quick, tiny, variants, sparse, taa, bvh")
 print(f"done in {time.perf_counter() - t_start:.0f} s", flush=True)

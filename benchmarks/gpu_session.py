@@ -11,6 +11,8 @@ S: the defaults, ncu at ratio 0.1, the variants, the display-size curve (a short
 T: Quest 3 at the defaults, with TAA, and the XR-4-class display (a lease of a minute or two).
 U: T for this tree and each .ab/NAME/src beside it (an A/B on one machine), the launch shapes
    against the sparse-ray gap (gpu_batch.py sparse), Nsight on the XR-4 frame's passes, the defaults.
+V: (after U) this tree against run 3's (.ab/base), TAA's two passes against the fused one and
+   Nsight on both, the launch shapes, the kernel variants, the defaults: run 4 again, on the H100.
 Every step writes its results under OUT_DIR as it goes (at most 8 files per group: what the
 device tool brings back), and its output into OUT_DIR/session_<group>.log. A step that
 overruns its limit (or what is left of SECONDS, default 570) is stopped and the next one starts.
@@ -158,9 +160,17 @@ U = ([A[0], lambda: tree_step("this", str(HERE.parent / "src"))] + tree("resolve
      + [lambda: step("sparse-ray launch shapes", [py, batch, scenes, str(out / "gpu_batch_sparse.json"), "sparse"], 200)]
      + tree("base") + [lambda: ncu("xr4_r0.25", "0.25", "trace_gbuffer|blur_along|resolve_display", 4, ("preset=varjo_xr4",))]
      + list(trees.values()) + [A[1]])
-groups = {"A": A, "B": B, "ALL": A + B[:3], "Q": Q, "S": S, "T": T, "U": U}
+TAA_KERNELS = "temporal_aa|resolve_half|resolve_taa"
+V = [A[0], lambda: tree_step("this", str(HERE.parent / "src")), lambda: tree_step("base", ".ab/base/src"),
+     lambda: step("TAA: two passes and fused", [py, batch, scenes, str(out / "gpu_batch_taa.json"), "taa"], 100),
+     lambda: ncu("taa_r0.25", "0.25", TAA_KERNELS, 2, ("taa",)),
+     lambda: ncu("taa_fused_r0.25", "0.25", TAA_KERNELS, 1, ("taa", "fused_resolve")),
+     lambda: step("sparse-ray launch shapes", [py, batch, scenes, str(out / "gpu_batch_sparse.json"), "sparse"], 200),
+     A[2],
+     A[1]]
+groups = {"A": A, "B": B, "ALL": A + B[:3], "Q": Q, "S": S, "T": T, "U": U, "V": V}
 if group not in groups:
-    sys.exit(f"group {group!r} is unknown: allowed A, B, ALL, Q, S, T, U")
+    sys.exit(f"group {group!r} is unknown: allowed A, B, ALL, Q, S, T, U, V")
 
 
 def cached_modules() -> set[str]:

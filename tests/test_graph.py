@@ -135,6 +135,29 @@ def test_pairing_the_eyes_in_neighbouring_threads_gives_the_same_frame(scene, fo
 
 
 @pytest.mark.parametrize("fov", [Foveation(), Foveation(enabled=False)])
+def test_the_thread_tile_changes_which_thread_traces_a_texel_not_the_frame(scene, fov):
+    frames = [Renderer(scene, width=50, height=38, device="cpu", foveation=fov, tile=t, notice=None).render(gaze=(0.4, 0.6))
+              for t in ((16, 8), (8, 4), (3, 5), (0, 0))]
+    for f in frames[1:]:
+        assert np.array_equal(frames[0].image, f.image) and frames[0].rays == f.rays
+
+
+def test_the_default_tile_is_one_everywhere():
+    """The CLI's --tile and a sweep task's tile default to LaunchSettings.tile (they are spelled
+    out there to keep those modules free of the renderer's imports)."""
+    import inspect
+
+    from fovray.cli import build_parser
+    from fovray.options import parse_tile
+    from fovray.render.settings import LaunchSettings
+    from fovray.sweep.tasks import RendererSpec
+
+    assert inspect.signature(Renderer).parameters["tile"].default == LaunchSettings.tile
+    assert RendererSpec().tile == LaunchSettings.tile
+    assert parse_tile(build_parser().parse_args(["render"]).tile) == LaunchSettings.tile
+
+
+@pytest.mark.parametrize("fov", [Foveation(), Foveation(enabled=False)])
 @pytest.mark.parametrize("fused", [True, False])
 def test_persistent_threads_drawing_texels_from_a_counter_give_the_same_frame(scene, fov, fused):
     from fovray.render.settings import LaunchSettings, resident_threads

@@ -43,7 +43,8 @@ def add_frame_arguments(p, foveation=FOVEATION_OPTIONS) -> None:
     p.add_argument("--device", default="auto",
                    help="auto, cpu, cuda or cuda:N (default auto: the GPU if there is one, else the CPU)")
     p.add_argument("--bvh", default="auto", help="BVH builder: auto, sah, median, lbvh, cubql")
-    p.add_argument("--tile", default="8x4", help="thread tile WxH for tracing and shading, or 'none' for row order")
+    p.add_argument("--tile", default="16x8",  # LaunchSettings.tile (tests/test_graph.py checks they agree)
+                   help="thread tile WxH for tracing and shading, or 'none' for row order")
     p.add_argument("--camera", help="head pose 'x,y,z:x,y,z' (position:target); default the scene's camera")
     p.add_argument("--up", help="head up vector 'x,y,z' (with --camera)")
     p.add_argument("--spp", type=int, default=1,
@@ -119,7 +120,7 @@ def parse_alpha(text: str) -> float | str:
 
 
 def parse_tile(text: str) -> tuple[int, int]:
-    return (0, 0) if text == "none" else parse_size(text, "tile", "'WxH' (e.g. 8x4) or 'none'")
+    return (0, 0) if text == "none" else parse_size(text, "tile", "'WxH' (e.g. 16x8) or 'none'")
 
 
 def check_count(value: int, label: str, lo: int, hi: int, unit: str = "") -> int:

@@ -54,7 +54,7 @@ class Renderer:
                  device: str = "auto", bvh: str = "auto", bvh_leaf: int | None = None,
                  foveation: Foveation | None = None, ambient: float = 0.05,
                  background: tuple[float, float, float] = (0.02, 0.02, 0.025), use_graph: bool = True,
-                 tile: tuple[int, int] = (8, 4), block_dim: int = 128, fused: bool = True,
+                 tile: tuple[int, int] = LaunchSettings.tile, block_dim: int = 128, fused: bool = True,
                  max_registers: int | None = 80, pair_eyes: bool = False, persistent: bool = False, passes: tuple = FRAME_PASSES, taa: bool = False, spp: int = 1,
                  taa_settings: TaaSettings | None = None, texture_lod: bool = True, notice=sys.stderr):
         if not isinstance(scene, Scene):

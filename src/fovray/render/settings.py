@@ -15,7 +15,7 @@ from ..errors import FovrayError
 class LaunchSettings:
     """How the trace and shade kernels are launched (README, "Kernel launch settings")."""
 
-    tile: tuple[int, int] = (8, 4)  # a warp's tile of texels; (0, 0) row order
+    tile: tuple[int, int] = (16, 8)  # a block's tile of texels (BENCHMARKS.md, run 4); (0, 0) row order
     block_dim: int = 128  # threads per CUDA block
     max_registers: int | None = 80  # CUDA register cap
     fused: bool = True  # shading in the trace launch (4 to 7 % faster on the GPU: BENCHMARKS.md, run 3)

@@ -41,7 +41,7 @@ class RendererSpec:
     ipd: float = 0.063
     device: str = "auto"
     bvh: str = "auto"
-    tile: tuple[int, int] = (8, 4)
+    tile: tuple[int, int] = (16, 8)  # LaunchSettings.tile (tests/test_graph.py checks they agree)
     foveation: object = None  # a pipeline.Foveation (the lens and inset every setting keeps); None: the default
     head: tuple | None = None
 
