@@ -90,7 +90,10 @@ def pack() -> None:
         os.replace(tmp, target)
 
 
-def ncu(tag: str, which: str, kernels: str = "trace_gbuffer|shade_lambert", per_frame: int = 2, extra=()) -> None:
+def ncu(tag: str, which: str, kernels: str = "trace_gbuffer|shade_lambert", per_frame: int = 2, extra=(),
+        source: bool = False) -> None:
+    """Nsight Compute on `per_frame` kernels of one frame; `source`: also each SASS instruction's
+    executions and stalls (the source page), to see where a kernel's issue slots go."""
     import glob
 
     exe = shutil.which("ncu") or next(iter(sorted(glob.glob("/opt/nvidia/nsight-compute/*/ncu")
@@ -112,6 +115,9 @@ def ncu(tag: str, which: str, kernels: str = "trace_gbuffer|shade_lambert", per_
         for page in ("details", "raw"):
             step(f"ncu {tag} {page} csv", [exe, "--import", rep + ".ncu-rep", "--page", page, "--csv"], 40,
                  stdout_file=out / f"ncu_{tag}_{page}.csv")
+        if source:
+            step(f"ncu {tag} source csv", [exe, "--import", rep + ".ncu-rep", "--page", "source", "--print-source", "sass",
+                                           "--csv"], 40, stdout_file=out / f"ncu_{tag}_source.csv")
 
 
 say(f"# gpu_session {group} at {time.strftime('%H:%M:%S')}; SIZE={os.environ.get('SIZE')} FRAMES={os.environ.get('FRAMES')}")
@@ -163,8 +169,9 @@ U = ([A[0], lambda: tree_step("this", str(HERE.parent / "src"))] + tree("resolve
 TAA_KERNELS = "temporal_aa|resolve_half|resolve_taa"
 V = [A[0], lambda: tree_step("this", str(HERE.parent / "src")), lambda: tree_step("base", ".ab/base/src"),
      lambda: step("TAA: two passes and fused", [py, batch, scenes, str(out / "gpu_batch_taa.json"), "taa"], 100),
-     lambda: ncu("taa_r0.25", "0.25", TAA_KERNELS, 2, ("taa",)),
-     lambda: ncu("taa_fused_r0.25", "0.25", TAA_KERNELS, 1, ("taa", "fused_resolve")),
+     lambda: ncu("taa_r0.25", "0.25", TAA_KERNELS, 2, ("taa",), source=True),
+     lambda: ncu("taa_fused_r0.25", "0.25", TAA_KERNELS, 1, ("taa", "fused_resolve"), source=True),
+     lambda: ncu("xr4_inverse_r0.25", "0.25", "resolve_display", 1, ("preset=varjo_xr4",), source=True),
      lambda: step("sparse-ray launch shapes", [py, batch, scenes, str(out / "gpu_batch_sparse.json"), "sparse"], 200),
      A[2],
      A[1]]
