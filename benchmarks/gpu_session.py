@@ -11,8 +11,8 @@ S: the defaults, ncu at ratio 0.1, the variants, the display-size curve (a short
 T: Quest 3 at the defaults, with TAA, and the XR-4-class display (a lease of a minute or two).
 U: T for this tree and each .ab/NAME/src beside it (an A/B on one machine), the launch shapes
    against the sparse-ray gap (gpu_batch.py sparse), Nsight on the XR-4 frame's passes, the defaults.
-V: (after U) this tree against run 3's (.ab/base), TAA's two passes against the fused one and
-   Nsight on both, the launch shapes, the kernel variants, the defaults: run 4 again, on the H100.
+V: (after U) this tree, TAA's two passes against the fused one and Nsight on both, the kernel
+   variants, Nsight on the XR-4 inverse pass, the launch shapes, run 3's tree, the defaults.
 Every step writes its results under OUT_DIR as it goes (at most 8 files per group: what the
 device tool brings back), and its output into OUT_DIR/session_<group>.log. A step that
 overruns its limit (or what is left of SECONDS, default 570) is stopped and the next one starts.
@@ -167,13 +167,14 @@ U = ([A[0], lambda: tree_step("this", str(HERE.parent / "src"))] + tree("resolve
      + tree("base") + [lambda: ncu("xr4_r0.25", "0.25", "trace_gbuffer|blur_along|resolve_display", 4, ("preset=varjo_xr4",))]
      + list(trees.values()) + [A[1]])
 TAA_KERNELS = "temporal_aa|resolve_half|resolve_taa"
-V = [A[0], lambda: tree_step("this", str(HERE.parent / "src")), lambda: tree_step("base", ".ab/base/src"),
+V = [A[0], lambda: tree_step("this", str(HERE.parent / "src")),
      lambda: step("TAA: two passes and fused", [py, batch, scenes, str(out / "gpu_batch_taa.json"), "taa"], 100),
      lambda: ncu("taa_r0.25", "0.25", TAA_KERNELS, 2, ("taa",), source=True),
      lambda: ncu("taa_fused_r0.25", "0.25", TAA_KERNELS, 1, ("taa", "fused_resolve"), source=True),
+     A[2],
      lambda: ncu("xr4_inverse_r0.25", "0.25", "resolve_display", 1, ("preset=varjo_xr4",), source=True),
      lambda: step("sparse-ray launch shapes", [py, batch, scenes, str(out / "gpu_batch_sparse.json"), "sparse"], 200),
-     A[2],
+     lambda: tree_step("base", ".ab/base/src"),
      A[1]]
 groups = {"A": A, "B": B, "ALL": A + B[:3], "Q": Q, "S": S, "T": T, "U": U, "V": V}
 if group not in groups:
