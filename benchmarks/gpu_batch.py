@@ -16,8 +16,9 @@ defaults (alpha from MAR, blur 1, the inset) at ratios 0.25 (the default) and 0.
   32 and 64 threads (a block's slot frees only when all its warps are done), persistent threads
   drawing texels from a counter, other thread tiles; Quest 3 and the XR-4-class display; then
   the persistent frame's identity with the plain one, on the device;
-- taa: TAA's passes (issue 11's cost target): the inverse pass + TemporalAA against the fused
-  ResolveTAA, at Quest 3 and the XR-4-class display;
+- taa: TAA's pass (issue 11's cost target) at Quest 3 and the XR-4-class display (the fused
+  resolve + TAA it was timed against lost by 25 to 45 % on the H100 and is gone: BENCHMARKS.md,
+  run 5);
 - bvh: BVH builders and leaf sizes (default kernel variant).
 Timing: benchmarks/timing.py. Results are written after every run, so a cut-off batch keeps what
 it measured. SIZE=64x64 FRAMES=2 rehearses it on the CPU. benchmarks/gpu_session.py runs it on the
@@ -37,7 +38,6 @@ from timing import HAS_COUNT_RAYS, gpu_name, line, make_renderer, measure, relat
 
 from fovray.pipeline import Foveation
 from fovray.render.settings import LaunchSettings
-from fovray.render.taa import TaaSettings
 from fovray.scene import load_scene
 
 scenes_dir, out, part = Path(sys.argv[1]), Path(sys.argv[2]), sys.argv[3]
@@ -170,12 +170,9 @@ elif part == "sparse":
     print(f"checks: {results['checks']}", flush=True)
     save()
 
-elif part == "taa":  # issue 11: the two TAA passes against the fused one
-    for fused_resolve in (False, True):
-        ts = TaaSettings(fused_resolve=fused_resolve)
-        tag = "fused_resolve" if fused_resolve else "two_passes"
-        run(f"quest3_room_taa_{tag}", room, preset="quest3", taa=True, taa_settings=ts)
-        run(f"varjo_xr4_room_taa_{tag}", room, preset="varjo_xr4", taa=True, taa_settings=ts)
+elif part == "taa":  # issue 11: TAA's pass
+    run("quest3_room_taa", room, preset="quest3", taa=True)
+    run("varjo_xr4_room_taa", room, preset="varjo_xr4", taa=True)
 
 elif part == "bvh":  # BVH builders and leaf sizes, with the default kernel variant
     for bvh, leaf in (("cubql", 2), ("cubql", 4), ("sah", None), ("lbvh", None)):

@@ -166,11 +166,10 @@ U = ([A[0], lambda: tree_step("this", str(HERE.parent / "src"))] + tree("resolve
      + [lambda: step("sparse-ray launch shapes", [py, batch, scenes, str(out / "gpu_batch_sparse.json"), "sparse"], 200)]
      + tree("base") + [lambda: ncu("xr4_r0.25", "0.25", "trace_gbuffer|blur_along|resolve_display", 4, ("preset=varjo_xr4",))]
      + list(trees.values()) + [A[1]])
-TAA_KERNELS = "temporal_aa|resolve_half|resolve_taa"
+TAA_KERNELS = "temporal_aa|resolve_half"
 V = [A[0], lambda: tree_step("this", str(HERE.parent / "src")),
-     lambda: step("TAA: two passes and fused", [py, batch, scenes, str(out / "gpu_batch_taa.json"), "taa"], 100),
+     lambda: step("TAA's pass", [py, batch, scenes, str(out / "gpu_batch_taa.json"), "taa"], 100),
      lambda: ncu("taa_r0.25", "0.25", TAA_KERNELS, 2, ("taa",), source=True),
-     lambda: ncu("taa_fused_r0.25", "0.25", TAA_KERNELS, 1, ("taa", "fused_resolve"), source=True),
      A[2],
      lambda: ncu("xr4_inverse_r0.25", "0.25", "resolve_display", 1, ("preset=varjo_xr4",), source=True),
      lambda: step("sparse-ray launch shapes", [py, batch, scenes, str(out / "gpu_batch_sparse.json"), "sparse"], 200),

@@ -1,13 +1,12 @@
 """The frames Nsight Compute profiles (benchmarks/gpu_session.py runs `ncu` on this script).
 
-    python benchmarks/ncu_trace.py SCENES_DIR RATIO|full WARMUP_FRAMES [taa] [fused_resolve] [preset=NAME]
+    python benchmarks/ncu_trace.py SCENES_DIR RATIO|full WARMUP_FRAMES [taa] [preset=NAME]
 
 The living room at Quest 3 size with the preset's field of view and Foveation()'s defaults at
 RATIO (or the full-resolution frame), launched without a CUDA graph so that each pass is its own
 kernel launch: WARMUP_FRAMES frames, then one more, which ncu picks with --launch-skip; `taa`
-turns temporal anti-aliasing on (its pass is the kernel `temporal_aa`; with `fused_resolve`,
-`resolve_taa`); preset=varjo_xr4 another
-headset.
+turns temporal anti-aliasing on (its pass is the kernel `temporal_aa`); preset=varjo_xr4
+another headset.
 """
 
 import sys
@@ -18,16 +17,14 @@ import warp as wp
 from timing import make_renderer
 
 from fovray.pipeline import Foveation
-from fovray.render.taa import TaaSettings
 from fovray.scene import load_scene
 
 scenes_dir, which, warmup = Path(sys.argv[1]), sys.argv[2], int(sys.argv[3])
 fov = Foveation(enabled=False) if which == "full" else Foveation(ratio=float(which))
 taa = "taa" in sys.argv[4:]
-taa_settings = TaaSettings(fused_resolve="fused_resolve" in sys.argv[4:])
 preset = next((a.split("=", 1)[1] for a in sys.argv[4:] if a.startswith("preset=")), "quest3")
 r = make_renderer(load_scene(scenes_dir / "modern_living_room_wig42"), preset=preset, foveation=fov, use_graph=False,
-                  taa=taa, taa_settings=taa_settings)
+                  taa=taa)
 for _ in range(warmup + 1):
     r.render()
 wp.synchronize_device(r.device)

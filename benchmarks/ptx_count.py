@@ -28,7 +28,7 @@ import subprocess
 import sys
 import tempfile
 
-DEFAULT = ("fovray.render.aovs", "fovray.render.inverse", "fovray.render.taa", "fovray.render.resolve_taa")
+DEFAULT = ("fovray.render.aovs", "fovray.render.inverse", "fovray.render.taa")
 _ENTRY = re.compile(r"\.entry (\w+_cuda_kernel_forward)\((.*?)\n\}\n", re.S)
 
 

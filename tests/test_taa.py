@@ -3,7 +3,6 @@ translating heads), disocclusion, saccade resets, and the supersampled ground tr
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
@@ -18,14 +17,6 @@ from fovray.render.taa import TaaSettings, jitter_sequence, stratified_jitter
 from fovray.scene import Light, Material
 
 NO_JITTER = TaaSettings(jitter=False, gamma=1e6)  # no clip either: history shows through
-# the kernel tests run with the two passes (inverse, taa) and with the fused one (resolve+taa)
-BOTH_PATHS = pytest.mark.parametrize("fused", [False, True], ids=["two-pass", "fused"])
-
-
-def _taa(fused, settings=None):
-    return dataclasses.replace(settings or TaaSettings(), fused_resolve=fused)
-
-
 def _wall_scene(with_box=False, cells=16, repeat=6.0, textured=True):
     tex = checker_texture(cells)
     v, i, uv = quad((0.0, 0.0, -4.0), (3.0, 0, 0), (0, 3.0, 0))
@@ -55,8 +46,7 @@ def test_jitter_sequences_are_deterministic_and_stay_within_a_texel():
     assert len(cells) == 16  # one sample in each cell of the 4 x 4 grid
 
 
-@BOTH_PATHS
-def test_the_reprojection_of_a_pure_rotation_is_the_analytic_warp(fused):
+def test_the_reprojection_of_a_pure_rotation_is_the_analytic_warp():
     k = Intrinsics.symmetric(60.0, 64, 48)
     f = k.fy
     d = math.radians(3.0)
@@ -70,7 +60,7 @@ def test_the_reprojection_of_a_pure_rotation_is_the_analytic_warp(fused):
     np.testing.assert_allclose(px, k.cx + f * np.tan(ang - d), atol=1e-9)
     # and the kernel's: a turning head with TAA shows the turned frame, not the last one
     s = _wall_scene(cells=4, repeat=1.0)  # cells ~20 px wide: resampling blurs only their edges
-    r = renderer(s, 64, 48, ipd=0.0, taa=True, taa_settings=_taa(fused, NO_JITTER))
+    r = renderer(s, 64, 48, ipd=0.0, taa=True, taa_settings=NO_JITTER)
     plain = renderer(s, 64, 48, ipd=0.0)
     r.render(head=_head(yaw_deg=0.0))
     turned = r.render(head=_head(yaw_deg=3.0)).image.astype(float)
@@ -81,20 +71,18 @@ def test_the_reprojection_of_a_pure_rotation_is_the_analytic_warp(fused):
     assert err < 0.25 * np.abs(still - want)[inner].mean() and err < 6.0
 
 
-@BOTH_PATHS
-def test_a_still_camera_reprojects_to_itself(fused):
+def test_a_still_camera_reprojects_to_itself():
     s = _wall_scene()
-    r = renderer(s, 48, 32, taa=True, taa_settings=_taa(fused, NO_JITTER))
+    r = renderer(s, 48, 32, taa=True, taa_settings=NO_JITTER)
     ref = renderer(s, 48, 32).render().image.astype(int)
     for _ in range(4):
         img = r.render().image.astype(int)
     assert np.abs(img - ref).max() <= 1
 
 
-@BOTH_PATHS
-def test_a_disoccluded_background_takes_no_history_from_the_object_that_covered_it(fused):
+def test_a_disoccluded_background_takes_no_history_from_the_object_that_covered_it():
     s = _wall_scene(with_box=True, textured=False)  # any wall history is right: only the box's would show
-    r = renderer(s, 64, 48, ipd=0.0, taa=True, taa_settings=_taa(fused, NO_JITTER))
+    r = renderer(s, 64, 48, ipd=0.0, taa=True, taa_settings=NO_JITTER)
     plain = renderer(s, 64, 48, ipd=0.0)
     box_then = plain.render(head=_head(0.0)).aov("material")[..., 0] == 1
     r.render(head=_head(0.0))
@@ -106,10 +94,9 @@ def test_a_disoccluded_background_takes_no_history_from_the_object_that_covered_
     assert np.abs(moved[revealed] - now.image.astype(int)[revealed]).max() <= 1
 
 
-@BOTH_PATHS
-def test_a_saccade_resets_the_history(fused):
+def test_a_saccade_resets_the_history():
     s = _wall_scene()
-    r = renderer(s, 48, 32, foveation=Foveation(), taa=True, taa_settings=_taa(fused, NO_JITTER))
+    r = renderer(s, 48, 32, foveation=Foveation(), taa=True, taa_settings=NO_JITTER)
     plain = renderer(s, 48, 32, foveation=Foveation())
     r.render(gaze=(0.3, 0.5))
     r.render(gaze=(0.3, 0.5))
@@ -133,8 +120,7 @@ def _err(a, b):
     return np.abs(a.astype(float) - b.astype(float)).mean()
 
 
-@BOTH_PATHS
-def test_taa_and_supersampling_converge_to_the_antialiased_image(fused):
+def test_taa_and_supersampling_converge_to_the_antialiased_image():
     s = _wall_scene()
     kw = {"texture_lod": False}  # the checker aliases as geometry would: only more samples help
     gt = renderer(s, 48, 32, spp=64, **kw).render()
@@ -142,7 +128,7 @@ def test_taa_and_supersampling_converge_to_the_antialiased_image(fused):
     ss = renderer(s, 48, 32, spp=16, **kw).render()
     assert ss.aov("color").shape == (32, 96, 3)
     assert _err(ss.image, gt.image) < 0.5 * _err(one, gt.image)
-    r = renderer(s, 48, 32, taa=True, taa_settings=_taa(fused), **kw)
+    r = renderer(s, 48, 32, taa=True, taa_settings=TaaSettings(), **kw)
     for _ in range(24):
         img = r.render().image
     assert _err(img, gt.image) < 0.6 * _err(one, gt.image)
@@ -173,7 +159,7 @@ def test_a_profiled_supersampled_frame_times_all_its_samples():
 
 @pytest.mark.parametrize("kw", [{"current_fovea": 0.0}, {"current_periphery": 1.5}, {"motion_px": -1.0},
                                 {"gamma": float("nan")}, {"saccade_deg": "2"}, {"jitter": 1},
-                                {"fused_resolve": "yes"}, {"fused_resolve": None}])
+                                {"jitter": "yes"}, {"jitter": None}])
 def test_bad_taa_settings_are_refused_naming_the_field(kw):
     with pytest.raises(FovrayError, match=f"TaaSettings.{next(iter(kw))} .* is not usable: allowed"):
         TaaSettings(**kw)
@@ -243,14 +229,13 @@ def test_the_edge_motion_measures_rotation_not_translation():
     assert f * math.tan(d) < moved < 2.0 * f * math.tan(d)
 
 
-@BOTH_PATHS
-def test_taa_finds_each_pixels_surface_through_the_lens_once(fused):
+def test_taa_finds_each_pixels_surface_through_the_lens_once():
     """With the barrel pre-distortion TAA's surface point is the one the pixel shows: its history
     depth equals the depth AOV (nearest texel, through the lens once), not the texel under the
     lens mapping applied twice."""
     s = _wall_scene(with_box=True)
     r = renderer(s, 48, 32, taa=True, foveation=Foveation(ratio=0.5, lens="dk1"),
-                 taa_settings=_taa(fused, TaaSettings(jitter=False)))
+                 taa_settings=TaaSettings(jitter=False))
     f = r.render()
     written = r._buffers[f"taa_depth_{1 - r.ctx.scratch['parity']}"].numpy().astype(np.float64)
     depth = f.aov("depth")[..., 0].astype(np.float64)
@@ -261,14 +246,13 @@ def test_taa_finds_each_pixels_surface_through_the_lens_once(fused):
     np.testing.assert_allclose(written[hit], depth[hit], rtol=2e-3)
 
 
-@BOTH_PATHS
-def test_taa_keeps_the_hidden_area_black_in_motion(fused):
+def test_taa_keeps_the_hidden_area_black_in_motion():
     """No history reaches the headset's hidden area (nothing is traced there; it is black), and a
     visible pixel's history takes nothing from it."""
     from fovray.render import Renderer
 
     r = Renderer(_wall_scene(with_box=True), preset="quest3", width=48, device="cpu", notice=None, taa=True,
-                 taa_settings=_taa(fused))
+                 taa_settings=TaaSettings())
     hidden = r.hidden_mask
     assert hidden.any()
     for i in range(5):
@@ -281,8 +265,7 @@ def test_taa_keeps_the_hidden_area_black_in_motion(fused):
         assert np.isnan(depth[hidden]).all() and not np.isnan(depth[~hidden]).any()
 
 
-@BOTH_PATHS
-def test_where_the_image_moves_at_the_edge_taa_shows_this_frame_alone(fused):
+def test_where_the_image_moves_at_the_edge_taa_shows_this_frame_alone():
     """Beyond half the display's width from the gaze, where the image moved more than motion_px,
     this frame's weight is 1: the pixel is this frame's, whatever the history holds (the kernel
     then skips the history), and the same as without TAA (the jitter is gone there too)."""
@@ -293,7 +276,7 @@ def test_where_the_image_moves_at_the_edge_taa_shows_this_frame_alone(fused):
     edge = np.hypot(x % 48 - 24.0, y - 16.0) > 25.0
     assert edge.sum() >= 40
     for settings, faded in ((TaaSettings(), True), (TaaSettings(motion_px=0.0), False)):
-        turning = renderer(s, 48, 32, foveation=Foveation(enabled=False), taa=True, taa_settings=_taa(fused, settings))
+        turning = renderer(s, 48, 32, foveation=Foveation(enabled=False), taa=True, taa_settings=settings)
         for k in range(3):  # 4 deg a frame
             img = turning.render(head=_head(yaw_deg=4.0 * k)).image.astype(int)
         err = np.abs(img[edge] - want[edge]).max()

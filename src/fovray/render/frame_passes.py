@@ -11,8 +11,6 @@ sweep's columns and the sidecar's timings all come from.
   inverse         color, inset_color                     display (RGBA8 sRGB), or display_linear
                                                          when a later pass encodes (TAA, spp > 1)
   taa             display_linear, G-buffer, last eyes    display, its own history (taa=True)
-  resolve+taa     color, inset_color, G-buffer, last     inverse and taa in one (TaaSettings.
-                  eyes                                   fused_resolve): display, taa's history
   supersample     display_linear, once per sample        display: the samples' mean (spp > 1)
 
 To add a pass: write a class with name, enabled(plan), reflect(plan) and execute(ctx) (see
@@ -24,11 +22,10 @@ from __future__ import annotations
 from .blur import PeripheryBlur
 from .inset import InsetFill
 from .inverse import InversePolarPass
-from .resolve_taa import ResolveTAA
 from .shade import LambertianShadowPass
 from .taa import SupersampleResolve, TemporalAA
 from .trace import RayTraceGBufferPass, TraceAndShadePass
 
 FRAME_PASSES = (RayTraceGBufferPass, TraceAndShadePass, LambertianShadowPass, InsetFill, PeripheryBlur,
-                InversePolarPass, TemporalAA, ResolveTAA, SupersampleResolve)
+                InversePolarPass, TemporalAA, SupersampleResolve)
 PASS_NAMES = tuple(p.name for p in FRAME_PASSES)

@@ -52,11 +52,9 @@ def display_source(x: float, y: float, e: EyeParams):
 
 
 @wp.func
-def bilinear_taps(src: wp.array2d(dtype=wp.vec3), eye: int, cols: int, rows: int, tx: float, ty: float, wrap_rows: int):
-    """The four texels a bilinear tap at texel coordinates (tx, ty) of one eye reads (texel centres
-    at integers): their colours (top left, top right, bottom left, bottom right), their columns
-    and rows (x0, x1, y0, y1, within the eye) and the weights (fx, fy). Columns clamp; rows clamp
-    or wrap (the log-polar angle), so theta = 0 blends first and last rows."""
+def sample_bilinear(src: wp.array2d(dtype=wp.vec3), eye: int, cols: int, rows: int, tx: float, ty: float, wrap_rows: int):
+    """Bilinear tap at texel coordinates (tx, ty) of one eye (texel centres at integers). Columns
+    clamp; rows clamp or wrap (the log-polar angle), so theta = 0 blends first and last rows."""
     tx = wp.clamp(tx, 0.0, float(cols - 1))
     if wrap_rows == 0:
         ty = wp.clamp(ty, 0.0, float(rows - 1))
@@ -74,15 +72,9 @@ def bilinear_taps(src: wp.array2d(dtype=wp.vec3), eye: int, cols: int, rows: int
     else:
         y1 = wp.min(y1, rows - 1)
     o = eye * cols
-    return (src[y0, o + x0], src[y0, o + x1], src[y1, o + x0], src[y1, o + x1], wp.vec4i(x0, x1, y0, y1),
-            wp.vec2(fx, fy))
-
-
-@wp.func
-def bilinear_blend(c00: wp.vec3, c01: wp.vec3, c10: wp.vec3, c11: wp.vec3, f: wp.vec2):
-    top = c00 * (1.0 - f[0]) + c01 * f[0]
-    bot = c10 * (1.0 - f[0]) + c11 * f[0]
-    return top * (1.0 - f[1]) + bot * f[1]
+    top = src[y0, o + x0] * (1.0 - fx) + src[y0, o + x1] * fx
+    bot = src[y1, o + x0] * (1.0 - fx) + src[y1, o + x1] * fx
+    return top * (1.0 - fy) + bot * fy
 
 
 @wp.func
@@ -95,18 +87,9 @@ def panel_point(p: wp.vec2, e: EyeParams):
 
 
 @wp.func
-def sample_bilinear(src: wp.array2d(dtype=wp.vec3), eye: int, cols: int, rows: int, tx: float, ty: float, wrap_rows: int):
-    """Bilinear tap at texel coordinates (tx, ty) of one eye (bilinear_taps)."""
-    c00, c01, c10, c11, cell, f = bilinear_taps(src, eye, cols, rows, tx, ty, wrap_rows)
-    return bilinear_blend(c00, c01, c10, c11, f)
-
-
-@wp.func
-def filtered_taps(src: wp.array2d(dtype=wp.vec3), eye: int, cols: int, rows: int, tx: float, ty: float, kind: int):
+def sample_filtered(src: wp.array2d(dtype=wp.vec3), eye: int, cols: int, rows: int, tx: float, ty: float, kind: int):
     """4 x 4 separable filter tap at texel coordinates (tx, ty) of one eye (foveation/filters.py):
-    columns clamp, rows wrap (the angle). Clamped at 0: Catmull-Rom's lobes may undershoot. Also
-    what bilinear_taps returns of the central 2 x 2 of the sixteen texels it reads (TAA's clip
-    neighbourhood), after the colour."""
+    columns clamp, rows wrap (the angle). Clamped at 0: Catmull-Rom's lobes may undershoot."""
     tx = wp.clamp(tx, 0.0, float(cols - 1))
     x0 = int(wp.floor(tx))
     y0 = int(wp.floor(ty))
@@ -114,51 +97,13 @@ def filtered_taps(src: wp.array2d(dtype=wp.vec3), eye: int, cols: int, rows: int
     wy = wp_filter_weights(kind, ty - float(y0))
     o = eye * cols
     acc = wp.vec3(0.0)
-    c00 = wp.vec3(0.0)
-    c01 = wp.vec3(0.0)
-    c10 = wp.vec3(0.0)
-    c11 = wp.vec3(0.0)
-    cell = wp.vec4i(0)
     for i in range(4):
         yy = ((y0 + i - 1) % rows + rows) % rows
         line = wp.vec3(0.0)
         for j in range(4):
-            xx = wp.clamp(x0 + j - 1, 0, cols - 1)
-            v = src[yy, o + xx]
-            line += wx[j] * v
-            if i == 1 and j == 1:
-                c00 = v
-                cell = wp.vec4i(xx, cell[1], yy, cell[3])
-            if i == 1 and j == 2:
-                c01 = v
-                cell = wp.vec4i(cell[0], xx, cell[2], cell[3])
-            if i == 2 and j == 1:
-                c10 = v
-                cell = wp.vec4i(cell[0], cell[1], cell[2], yy)
-            if i == 2 and j == 2:
-                c11 = v
+            line += wx[j] * src[yy, o + wp.clamp(x0 + j - 1, 0, cols - 1)]
         acc += wy[i] * line
-    return (wp.vec3(wp.max(acc[0], 0.0), wp.max(acc[1], 0.0), wp.max(acc[2], 0.0)), c00, c01, c10, c11, cell,
-            wp.vec2(tx - float(x0), ty - float(y0)))
-
-
-@wp.func
-def footprint_taps(src: wp.array2d(dtype=wp.vec3), eye: int, cols: int, rows: int, tx: float, ty: float, kind: int):
-    """The log-polar buffer's tap of filter `kind` (0 bilinear, wrapping rows) at texel coordinates
-    (tx, ty): its colour, then the 2 x 2 texels it blends most as bilinear_taps gives them."""
-    if kind == 0:
-        c00, c01, c10, c11, cell, f = bilinear_taps(src, eye, cols, rows, tx, ty, 1)
-        return bilinear_blend(c00, c01, c10, c11, f), c00, c01, c10, c11, cell, f
-    rgb, d00, d01, d10, d11, dcell, df = filtered_taps(src, eye, cols, rows, tx, ty, kind)
-    return rgb, d00, d01, d10, d11, dcell, df
-
-
-@wp.func
-def sample_filtered(src: wp.array2d(dtype=wp.vec3), eye: int, cols: int, rows: int, tx: float, ty: float,
-                    kind: int):
-    """4 x 4 separable filter tap at texel coordinates (tx, ty) of one eye (filtered_taps)."""
-    rgb, c00, c01, c10, c11, cell, f = filtered_taps(src, eye, cols, rows, tx, ty, kind)
-    return rgb
+    return wp.vec3(wp.max(acc[0], 0.0), wp.max(acc[1], 0.0), wp.max(acc[2], 0.0))
 
 
 @wp.func
@@ -168,8 +113,9 @@ def buffer_color(a: ResolveArgs, e: EyeParams, eye: int, q: wp.vec2):
     j = jitter_at(e, q)
     tx = t[0] - 0.5 - j[0]  # texel i holds the sample at i + 0.5 + jitter
     ty = t[1] - 0.5 - j[1]
-    rgb, c00, c01, c10, c11, cell, f = footprint_taps(a.color, eye, a.cols, a.rows, tx, ty, a.filter)
-    return rgb
+    if a.filter == 0:
+        return sample_bilinear(a.color, eye, a.cols, a.rows, tx, ty, 1)
+    return sample_filtered(a.color, eye, a.cols, a.rows, tx, ty, a.filter)
 
 
 @wp.func
@@ -255,9 +201,6 @@ def resolve_args(ctx: Context) -> ResolveArgs:
 
 class InversePolarPass(Pass):
     name = "inverse"
-
-    def enabled(self, plan) -> bool:
-        return not plan.fused_resolve  # resolve_taa.ResolveTAA reconstructs then
 
     def reflect(self, plan) -> Reflection:
         if plan.linear_out:

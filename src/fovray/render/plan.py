@@ -101,7 +101,6 @@ class FoveationPlan:
     spp: int = 1  # samples per pixel (stratified, box-filtered): the ground truth for clips
     annular: bool = False  # the buffer covers r0 <= r <= exp(L) only
     filter: int = 0  # inverse pass reconstruction (foveation.FILTERS)
-    fused_resolve: bool = False  # with TAA: one pass reconstructs and accumulates (TaaSettings.fused_resolve)
     budget: float | None = None  # requested rays / full_rays (None: an explicit buffer)
     planned_rays: int = 0  # primary rays per eye (the eyes' mean) at the planned gaze (budget plans)
     full_rays: int = 0  # the full-resolution frame's primary rays, both eyes: the visible pixels

@@ -13,7 +13,6 @@ CUDA graph on the GPU) plus one small host-to-device copy of the two eyes' param
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import math
 import sys
 import time
@@ -221,8 +220,6 @@ class Renderer:
         gazes = None if self._hidden_area is None else tuple(e.centre_px for e in eyes)
         self.plan = FoveationPlan.make(self._foveation, self._width, self._height, self._vfov, self.launch.fused,
                                        self._taa, self._spp, intrinsics=k, hidden=self._hidden_area, gazes=gazes)
-        if self._taa and self.taa_settings.fused_resolve:
-            self.plan = dataclasses.replace(self.plan, fused_resolve=True)
         self.graph = FrameGraph([cls() for cls in self._pass_classes], self.plan, self._device, self._buffers,
                                 required=FRAME_READS)
         self._buffers = self.graph.buffers

@@ -41,17 +41,13 @@ class TaaSettings:
     depth_tolerance: float = 0.05  # relative: history from a surface this much nearer/farther is rejected
     saccade_deg: float = 2.0  # a gaze jump larger than this resets the history
     jitter: bool = True  # off: every frame samples the texel centres (for tests of the reprojection)
-    # one pass that reconstructs each pixel and accumulates it (resolve_taa.ResolveTAA), its clip
-    # neighbourhood the texels the reconstruction read, instead of the inverse pass and this one
-    fused_resolve: bool = False
 
     def __post_init__(self):
         for name, lo, hi in (("current_fovea", 1e-3, 1.0), ("current_periphery", 1e-3, 1.0), ("motion_px", 0.0, 1e4),
                              ("gamma", 1e-3, 1e9), ("depth_tolerance", 1e-6, 1e3), ("saccade_deg", 0.0, 360.0)):
             number(getattr(self, name), f"TaaSettings.{name}", lo, hi)
-        for name in ("jitter", "fused_resolve"):
-            if not isinstance(getattr(self, name), bool):
-                raise FovrayError(f"TaaSettings.{name} {getattr(self, name)!r} is not usable: allowed True or False")
+        if not isinstance(self.jitter, bool):
+            raise FovrayError(f"TaaSettings.jitter {self.jitter!r} is not usable: allowed True or False")
 
 
 def is_saccade(eyes, gaze_px, last_gaze, settings: TaaSettings) -> bool:
@@ -354,7 +350,7 @@ class TemporalAA(Pass):
     name = "taa"
 
     def enabled(self, plan) -> bool:
-        return plan.taa and not plan.fused_resolve
+        return plan.taa
 
     def reflect(self, plan) -> Reflection:
         return Reflection(inputs=("eyes", "eyes_prev", "display_linear", "depth", "material",
