@@ -7,11 +7,12 @@ benchmarks/kernel_cache.py does), into a scratch cache; each `.entry ..._cuda_ke
 counted by instructions and by the kinds that dominate. A static count, not an executed one
 (both sides of a branch count, a loop counts once): a proxy for comparing two versions of a
 kernel, which only the GPU can time (BENCHMARKS.md, "TAA's pass"). Default modules: the
-frame's passes after the trace (the AOV resample, inverse, TAA, the fused resolve + TAA).
+frame's passes after the trace (the AOV resample, inverse, TAA).
 
 Where `cuobjdump` is found (on PATH, or from the `kernels` extra: `pip install -e '.[kernels]'`, the
 CUDA toolkit's own, no driver needed) the same modules are also built as sm_90 CUBIN and each
-kernel's registers, stack and local bytes are printed: what bounds its occupancy. For the trace
+kernel's registers, stack and local bytes are printed (what bounds its occupancy), with its
+static SASS instructions. For the trace
 and shade kernels' variants, with spill stores and loads apart from the traversal's stack, see
 benchmarks/kernel_registers.py (ptxas -v).
 """
@@ -80,8 +81,12 @@ def _report(names, cache: str, wp) -> None:
         wp.compile_aot_module(importlib.import_module(name), arch=90, use_ptx=False)
         for path in sorted(glob.glob(os.path.join(cache, "**", f"wp_{name}_*.cubin"), recursive=True)):
             usage = subprocess.run([tool, "-res-usage", path], capture_output=True, text=True).stdout
+            # -sass runs nvdisasm, which the nvidia-cuda-nvdisasm wheel puts beside cuobjdump
+            env = dict(os.environ, PATH=os.pathsep.join((os.path.dirname(tool), os.environ.get("PATH", ""))))
+            sass = sass_counts(subprocess.run([tool, "-sass", path], capture_output=True, text=True, env=env).stdout)
             for kernel, res in resources(usage).items():
-                print(f"{name}: {kernel}: {res['REG']} registers, stack {res['STACK']} B, local {res['LOCAL']} B")
+                print(f"{name}: {kernel}: {res['REG']} registers, stack {res['STACK']} B, local {res['LOCAL']} B, "
+                      f"{sass.get(kernel, 0)} SASS instructions")
 
 
 def cuobjdump() -> str | None:
@@ -94,6 +99,19 @@ def cuobjdump() -> str | None:
         if hits:
             return hits[-1]
     return None
+
+
+def sass_counts(sass: str) -> dict[str, int]:
+    """{forward kernel entry: static SASS instructions} of `cuobjdump -sass` output (the trailing
+    NOPs and BRA-to-self that pad a function are left out)."""
+    out, kernel = {}, None
+    for line in sass.splitlines():
+        if "Function : " in line:
+            kernel = line.split("Function : ", 1)[1].strip()
+            out[kernel] = 0
+        elif kernel and re.match(r"\s*/\*[0-9a-f]{4,}\*/\s+\S", line) and not re.search(r"\b(NOP|BRA `?\(\.L_x_\d+\)`?\s*;\s*$)", line):
+            out[kernel] += 1
+    return out
 
 
 def resources(usage: str) -> dict[str, dict[str, int]]:
