@@ -175,9 +175,15 @@ V = [A[0], lambda: tree_step("this", str(HERE.parent / "src")),
      lambda: step("sparse-ray launch shapes", [py, batch, scenes, str(out / "gpu_batch_sparse.json"), "sparse"], 200),
      lambda: tree_step("base", ".ab/base/src"),
      A[1]]
-groups = {"A": A, "B": B, "ALL": A + B[:3], "Q": Q, "S": S, "T": T, "U": U, "V": V}
+# W: TAA's surface distance from the inverse pass (branch taa-depth-from-inverse: flat48 its head,
+# with TAA's arrays flat; depth48 its first commit; depth56 that without the inverse pass's cap of
+# 48 registers), between two runs of this tree
+W = [A[0], lambda: tree_step("this", str(HERE.parent / "src")), lambda: tree_step("flat48", ".ab/flat48/src"),
+     lambda: tree_step("depth48", ".ab/depth48/src"), lambda: tree_step("depth56", ".ab/depth56/src"),
+     lambda: tree_step("this_again", str(HERE.parent / "src"))]
+groups = {"A": A, "B": B, "ALL": A + B[:3], "Q": Q, "S": S, "T": T, "U": U, "V": V, "W": W}
 if group not in groups:
-    sys.exit(f"group {group!r} is unknown: allowed A, B, ALL, Q, S, T, U, V")
+    sys.exit(f"group {group!r} is unknown: allowed A, B, ALL, Q, S, T, U, V, W")
 
 
 def cached_modules() -> set[str]:
