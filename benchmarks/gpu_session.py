@@ -177,8 +177,10 @@ V = [A[0], lambda: tree_step("this", str(HERE.parent / "src")),
      A[1]]
 # W: TAA's surface distance from the inverse pass (branch taa-depth-from-inverse: flat48 its head,
 # with TAA's arrays flat; depth48 its first commit; depth56 that without the inverse pass's cap of
-# 48 registers), between two runs of this tree
+# 48 registers) and the clip box of five pixels (branch taa-cross-clip: cross48), between two runs
+# of this tree
 W = [A[0], lambda: tree_step("this", str(HERE.parent / "src")), lambda: tree_step("flat48", ".ab/flat48/src"),
+     lambda: tree_step("cross48", ".ab/cross48/src"),
      lambda: tree_step("depth48", ".ab/depth48/src"), lambda: tree_step("depth56", ".ab/depth56/src"),
      lambda: tree_step("this_again", str(HERE.parent / "src"))]
 groups = {"A": A, "B": B, "ALL": A + B[:3], "Q": Q, "S": S, "T": T, "U": U, "V": V, "W": W}
