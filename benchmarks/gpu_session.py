@@ -91,9 +91,10 @@ def pack() -> None:
 
 
 def ncu(tag: str, which: str, kernels: str = "trace_gbuffer|shade_lambert", per_frame: int = 2, extra=(),
-        source: bool = False) -> None:
+        source: bool = False, src: str | None = None) -> None:
     """Nsight Compute on `per_frame` kernels of one frame; `source`: also each SASS instruction's
-    executions and stalls (the source page), to see where a kernel's issue slots go."""
+    executions and stalls (the source page), to see where a kernel's issue slots go; `src`: the
+    fovray tree to profile (an .ab/NAME/src), else this one."""
     import glob
 
     exe = shutil.which("ncu") or next(iter(sorted(glob.glob("/opt/nvidia/nsight-compute/*/ncu")
@@ -104,7 +105,8 @@ def ncu(tag: str, which: str, kernels: str = "trace_gbuffer|shade_lambert", per_
     warmup = 3
     rep = f"/tmp/ncu_{tag}"
     # --clock-control none: measure the card as found (ncu would otherwise lock its clocks)
-    step(f"ncu {tag}", [exe, "--clock-control", "none", "--kernel-name", f"regex:{kernels}",
+    tree = [] if src is None else ["env", f"PYTHONPATH={os.pathsep.join((os.environ.get('SITE', '/root/site'), src))}"]
+    step(f"ncu {tag}", tree + [exe, "--clock-control", "none", "--kernel-name", f"regex:{kernels}",
                         "--launch-skip", str(per_frame * warmup), "--launch-count", str(per_frame), "--section", "SpeedOfLight",
                         "--section", "Occupancy", "--section", "LaunchStats", "--section", "WarpStateStats",
                         "--section", "SchedulerStats", "--section", "MemoryWorkloadAnalysis",
@@ -182,7 +184,8 @@ V = [A[0], lambda: tree_step("this", str(HERE.parent / "src")),
 W = [A[0], lambda: tree_step("this", str(HERE.parent / "src")), lambda: tree_step("flat48", ".ab/flat48/src"),
      lambda: tree_step("cross48", ".ab/cross48/src"),
      lambda: tree_step("depth48", ".ab/depth48/src"), lambda: tree_step("depth56", ".ab/depth56/src"),
-     lambda: tree_step("this_again", str(HERE.parent / "src"))]
+     lambda: tree_step("this_again", str(HERE.parent / "src")),
+     lambda: ncu("taa_cross48_r0.25", "0.25", TAA_KERNELS, 2, ("taa",), source=True, src=".ab/cross48/src")]
 groups = {"A": A, "B": B, "ALL": A + B[:3], "Q": Q, "S": S, "T": T, "U": U, "V": V, "W": W}
 if group not in groups:
     sys.exit(f"group {group!r} is unknown: allowed A, B, ALL, Q, S, T, U, V, W")
