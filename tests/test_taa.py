@@ -17,6 +17,8 @@ from fovray.render.taa import TaaSettings, jitter_sequence, stratified_jitter
 from fovray.scene import Light, Material
 
 NO_JITTER = TaaSettings(jitter=False, gamma=1e6)  # no clip either: history shows through
+
+
 def _wall_scene(with_box=False, cells=16, repeat=6.0, textured=True):
     tex = checker_texture(cells)
     v, i, uv = quad((0.0, 0.0, -4.0), (3.0, 0, 0), (0, 3.0, 0))

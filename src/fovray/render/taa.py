@@ -223,28 +223,17 @@ def clip_to_neighbourhood(a: TaaArgs, xo: int, x: int, row: int, cur: wp.vec3, h
 
 
 @wp.func
-def moment_box(gamma: float, m1: wp.vec3, m2: wp.vec3, inv_n: float):
-    """(Lower, upper) corner of mean +- gamma sigma of n colours whose ycocg4 sum to m1 and whose
-    squares sum to m2."""
+def clip_to_moments(gamma: float, m1: wp.vec3, m2: wp.vec3, inv_n: float, h: wp.vec3):
+    """History h clipped to mean +- gamma sigma of n colours whose ycocg4 sum to m1 and whose
+    squares sum to m2, per ycocg4 channel."""
     mean = m1 * inv_n
     var = m2 * inv_n - wp.cw_mul(mean, mean)
     r = gamma * wp.vec3(wp.sqrt(wp.max(var[0], 0.0)), wp.sqrt(wp.max(var[1], 0.0)), wp.sqrt(wp.max(var[2], 0.0)))
-    return mean - r, mean + r
-
-
-@wp.func
-def clip_to_box(lo: wp.vec3, hi: wp.vec3, h: wp.vec3):
-    """History h clipped to the box [lo, hi] in ycocg4."""
+    lo = mean - r
+    hi = mean + r
     hy = ycocg4(h)
     return from_ycocg4(wp.vec3(wp.clamp(hy[0], lo[0], hi[0]), wp.clamp(hy[1], lo[1], hi[1]),
                                wp.clamp(hy[2], lo[2], hi[2])))
-
-
-@wp.func
-def clip_to_moments(gamma: float, m1: wp.vec3, m2: wp.vec3, inv_n: float, h: wp.vec3):
-    """History h clipped to mean +- gamma sigma of n colours (moment_box)."""
-    lo, hi = moment_box(gamma, m1, m2, inv_n)
-    return clip_to_box(lo, hi, h)
 
 
 @wp.func
