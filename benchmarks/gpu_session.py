@@ -90,6 +90,12 @@ def pack() -> None:
         os.replace(tmp, target)
 
 
+def tree_env(src: str) -> list[str]:
+    """The command prefix that runs the fovray tree at `src` (an .ab/NAME/src) instead of this one."""
+    path = os.pathsep.join((os.environ.get("SITE", "/root/site"), src))  # SITE: where Warp is (setup.sh's)
+    return ["env", f"PYTHONPATH={path}"]
+
+
 def ncu(tag: str, which: str, kernels: str = "trace_gbuffer|shade_lambert", per_frame: int = 2, extra=(),
         source: bool = False, src: str | None = None) -> None:
     """Nsight Compute on `per_frame` kernels of one frame; `source`: also each SASS instruction's
@@ -105,7 +111,7 @@ def ncu(tag: str, which: str, kernels: str = "trace_gbuffer|shade_lambert", per_
     warmup = 3
     rep = f"/tmp/ncu_{tag}"
     # --clock-control none: measure the card as found (ncu would otherwise lock its clocks)
-    tree = [] if src is None else ["env", f"PYTHONPATH={os.pathsep.join((os.environ.get('SITE', '/root/site'), src))}"]
+    tree = [] if src is None else tree_env(src)
     step(f"ncu {tag}", tree + [exe, "--clock-control", "none", "--kernel-name", f"regex:{kernels}",
                         "--launch-skip", str(per_frame * warmup), "--launch-count", str(per_frame), "--section", "SpeedOfLight",
                         "--section", "Occupancy", "--section", "LaunchStats", "--section", "WarpStateStats",
@@ -149,8 +155,7 @@ T = [lambda: step("(i) defaults, tiny", [py, batch, scenes, str(out / "gpu_batch
 # BENCHMARKS.md, run 4), this tree first; then the launch shapes against the sparse-ray gap, Nsight
 # on the fixed passes at the XR-4-class display, and the defaults
 def tree_step(name: str, src: str) -> None:
-    path = os.pathsep.join((os.environ.get("SITE", "/root/site"), src))  # SITE: where Warp is (setup.sh's)
-    step(f"A/B {name}", ["env", f"PYTHONPATH={path}", py, batch, scenes, str(out / f"ab_{name}.json"), "tiny"], 100)
+    step(f"A/B {name}", tree_env(src) + [py, batch, scenes, str(out / f"ab_{name}.json"), "tiny"], 100)
 
 
 trees = {t.parent.name: (lambda t=t: tree_step(t.parent.name, str(t)))
