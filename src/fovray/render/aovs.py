@@ -10,7 +10,7 @@ from ..foveation import wp_display_to_annulus
 from .graph import Context
 from .inverse import display_source, resolve_args, resolve_linear
 from .structs import GBUFFER_FIELDS, MAT_MISS, MAT_SKIPPED, MODE_LOGPOLAR, EyeParams, GBuffer, Target, gbuffer_of
-from .texels import clamp_index, copy_texel, eye_of, in_inset, inset_pixel_of, jitter_at
+from .texels import copy_texel, eye_of, in_inset, inset_pixel_of, jitter_at, jittered_texel_at
 
 
 @wp.func
@@ -24,18 +24,7 @@ def nearest_jittered_texel(mode: int, e: EyeParams, x: float, y: float, cols: in
     t = wp.vec2(x, y)
     if mode == MODE_LOGPOLAR:
         t = wp_display_to_annulus(x, y, e.bw, e.bh, e.L, e.log_r0, e.alpha, e.gaze)
-    i = clamp_index(int(wp.floor(t[0] - jit[0])), cols)
-    j = int(wp.floor(t[1] - jit[1]))
-    if mode == MODE_LOGPOLAR:
-        # the angle's row: t[1] is in [0, rows] and the jitter within half a texel, so j is in
-        # [-1, rows] and one step of wrap each way is the modulo (two integer divisions saved)
-        if j < 0:
-            j += rows
-        elif j >= rows:
-            j -= rows
-    else:
-        j = wp.clamp(j, 0, rows - 1)
-    return wp.vec2i(i, j)
+    return jittered_texel_at(mode, t, jit, cols, rows)
 
 
 @wp.func

@@ -11,7 +11,7 @@ import warp as wp
 from ..foveation import wp_display_to_annulus, wp_filter_weights, wp_lens_panel, wp_lens_source
 from .graph import DISPLAY, Context, Pass, Reflection, Resource
 from .structs import MODE_CARTESIAN, OPAQUE, EyeParams, TexelWalk
-from .texels import eye_of, in_inset, jitter_at, shown_at
+from .texels import eye_of, in_inset, inset_pixel_of, jitter_at, jittered_texel_at, shown_at, texel_depth
 
 
 @wp.struct
@@ -25,6 +25,11 @@ class ResolveArgs:
     inset_color: wp.array2d(dtype=wp.vec3)
     walk: TexelWalk  # for the hidden area
     filter: int  # foveation.FILTERS index: 0 bilinear, 1 Catmull-Rom, 2 Gaussian (log-polar buffer only)
+    # with TAA: the G-buffers' distances, for the depth of the texel each pixel shows
+    depth: wp.array2d(dtype=float)
+    material: wp.array2d(dtype=wp.int32)
+    inset_depth: wp.array2d(dtype=float)
+    inset_material: wp.array2d(dtype=wp.int32)
 
 
 @wp.func
@@ -108,19 +113,24 @@ def sample_filtered(src: wp.array2d(dtype=wp.vec3), eye: int, cols: int, rows: i
 
 @wp.func
 def buffer_color(a: ResolveArgs, e: EyeParams, eye: int, q: wp.vec2):
-    """The log-polar buffer's colour at undistorted display point q."""
+    """The log-polar buffer's colour at undistorted display point q, and (column, row) of the
+    texel whose jittered sample is nearest to q."""
     t = wp_display_to_annulus(q[0], q[1], e.bw, e.bh, e.L, e.log_r0, e.alpha, e.gaze)
     j = jitter_at(e, q)
     tx = t[0] - 0.5 - j[0]  # texel i holds the sample at i + 0.5 + jitter
     ty = t[1] - 0.5 - j[1]
+    n = jittered_texel_at(a.mode, t, j, a.cols, a.rows)
     if a.filter == 0:
-        return sample_bilinear(a.color, eye, a.cols, a.rows, tx, ty, 1)
-    return sample_filtered(a.color, eye, a.cols, a.rows, tx, ty, a.filter)
+        return sample_bilinear(a.color, eye, a.cols, a.rows, tx, ty, 1), n
+    return sample_filtered(a.color, eye, a.cols, a.rows, tx, ty, a.filter), n
 
 
 @wp.func
-def display_color(a: ResolveArgs, row: int, c: int):
-    """Linear colour the panel pixel (row, c) shows; w < 0: outside the rendered field (black)."""
+def display_color(a: ResolveArgs, row: int, c: int, with_depth: int):
+    """Linear colour the panel pixel (row, c) shows; w < 0: outside the rendered field (black),
+    else with_depth != 0 (a constant in each kernel, so the others carry no trace of it): the
+    distance to the surface it shows, that of the texel whose jittered sample is nearest to it
+    (texel_depth; 0: none), which TAA reprojects; else 1."""
     ex = eye_of(c, a.width)
     eye = ex[0]
     e = a.eyes[eye]
@@ -131,19 +141,27 @@ def display_color(a: ResolveArgs, row: int, c: int):
     # ones sit on the pixel centres and are read directly.
     direct = no_lens and e.jitter[0] == 0.0 and e.jitter[1] == 0.0
     if a.mode == MODE_CARTESIAN and direct and a.walk.has_hidden == 0:  # the pixel itself: no lookup
-        return wp.vec4(a.color[row, c][0], a.color[row, c][1], a.color[row, c][2], 1.0)
+        d = float(1.0)
+        if with_depth != 0:
+            d = texel_depth(a.material, a.depth, row, c)
+        return wp.vec4(a.color[row, c][0], a.color[row, c][1], a.color[row, c][2], d)
     q = display_source(float(x) + 0.5, float(row) + 0.5, e)
     if not shown_at(a.walk, e, eye, q):
         return wp.vec4(0.0, 0.0, 0.0, -1.0)
     rgb = wp.vec3()
+    inset = False
+    n = wp.vec2i(0)  # the nearest texel: (column, row) in the eye's buffer, or the inset's (row, column)
     if a.mode == MODE_CARTESIAN:
+        jit = jitter_at(e, q)
+        n = jittered_texel_at(a.mode, q, jit, a.cols, a.rows)
         if direct:
             rgb = a.color[row, c]
         else:
-            jit = jitter_at(e, q)
             rgb = sample_bilinear(a.color, eye, a.cols, a.rows, q[0] - 0.5 - jit[0], q[1] - 0.5 - jit[1], 0)
     elif in_inset(e, q):
         side = a.inset_color.shape[0]
+        inset = True
+        n = inset_pixel_of(e, eye, q, side)
         if direct:
             i = wp.clamp(row - e.inset_y0, 0, side - 1)
             j = wp.clamp(x - e.inset_x0, 0, side - 1)
@@ -153,20 +171,27 @@ def display_color(a: ResolveArgs, row: int, c: int):
             rgb = sample_bilinear(a.inset_color, eye, side, side, q[0] - 0.5 - jit[0] - float(e.inset_x0),
                                   q[1] - 0.5 - jit[1] - float(e.inset_y0), 0)
         if e.overlap > 0.0:  # the annulus's band: towards the buffer, smoothly, as r reaches inset_r
-            d = q - e.gaze
-            s = (wp.sqrt(wp.dot(d, d)) - (e.inset_r - e.overlap)) / e.overlap
+            g = q - e.gaze
+            s = (wp.sqrt(wp.dot(g, g)) - (e.inset_r - e.overlap)) / e.overlap
             if s > 0.0:
                 s = s * s * (3.0 - 2.0 * s)
-                rgb = rgb * (1.0 - s) + buffer_color(a, e, eye, q) * s
+                band, unused = buffer_color(a, e, eye, q)
+                rgb = rgb * (1.0 - s) + band * s
     else:
-        rgb = buffer_color(a, e, eye, q)
-    return wp.vec4(rgb[0], rgb[1], rgb[2], 1.0)
+        rgb, n = buffer_color(a, e, eye, q)
+    d = float(1.0)
+    if with_depth != 0:
+        if inset:
+            d = texel_depth(a.inset_material, a.inset_depth, n[0], n[1])
+        else:
+            d = texel_depth(a.material, a.depth, n[1], eye * a.cols + n[0])
+    return wp.vec4(rgb[0], rgb[1], rgb[2], d)
 
 
 @wp.kernel
 def resolve_display(a: ResolveArgs, out: wp.array2d(dtype=wp.uint32)):
     row, c = wp.tid()
-    rgbw = display_color(a, row, c)
+    rgbw = display_color(a, row, c, 0)
     if rgbw[3] < 0.0:
         out[row, c] = OPAQUE  # outside the rendered field: black
         return
@@ -177,17 +202,19 @@ def resolve_display(a: ResolveArgs, out: wp.array2d(dtype=wp.uint32)):
 def resolve_linear(a: ResolveArgs, out: wp.array2d(dtype=wp.vec3)):
     """The colour AOV: what resolve_display shows, before the sRGB encoding and its [0, 1] clip."""
     row, c = wp.tid()
-    rgbw = display_color(a, row, c)
+    rgbw = display_color(a, row, c, 0)
     out[row, c] = wp.vec3(rgbw[0], rgbw[1], rgbw[2])
 
 
-@wp.kernel
-def resolve_half(a: ResolveArgs, out: wp.array2d(dtype=wp.vec3h)):
-    """The same in half floats, for TAA: it reads them nine times a pixel at display size, where it
-    is bound by memory traffic; half keeps 11 bits, finer than the 8-bit output."""
+@wp.kernel(cuda_max_registers=48)
+def resolve_half(a: ResolveArgs, out: wp.array2d(dtype=wp.vec3h), depth: wp.array2d(dtype=float)):
+    """The same in half floats, for TAA (half keeps 11 bits, finer than the 8-bit output), and the
+    distance to the surface each pixel shows (display_color's), NaN outside the rendered field:
+    TAA reprojects it without repeating this pass's display-to-texel map."""
     row, c = wp.tid()
-    rgbw = display_color(a, row, c)
+    rgbw = display_color(a, row, c, 1)
     out[row, c] = wp.vec3h(wp.vec3(rgbw[0], rgbw[1], rgbw[2]))
+    depth[row, c] = wp.where(rgbw[3] < 0.0, wp.nan, rgbw[3])
 
 
 def resolve_args(ctx: Context) -> ResolveArgs:
@@ -196,6 +223,9 @@ def resolve_args(ctx: Context) -> ResolveArgs:
     a.color, a.inset_color = b["color"], b["inset_color"]
     a.walk = ctx.scratch["walk"]
     a.filter = p.filter
+    if p.taa:
+        a.depth, a.material = b["depth"], b["material"]
+        a.inset_depth, a.inset_material = b["inset_depth"], b["inset_material"]
     return a
 
 
@@ -210,6 +240,11 @@ class InversePolarPass(Pass):
                            "linear colour before encoding, for TAA or supersampling")
         else:
             out = Resource("display", DISPLAY, wp.uint32, "RGBA8 sRGB, both eyes side by side")
+        if plan.taa:
+            depth = Resource("display_depth", DISPLAY, float,
+                             "distance to the surface each pixel shows (0: none, NaN: not shown), for TAA")
+            return Reflection(inputs=("eyes", "color", "inset_color", "depth", "material", "inset_depth",
+                                      "inset_material"), outputs=(out, depth))
         return Reflection(inputs=("eyes", "color", "inset_color"), outputs=(out,))
 
     def bind(self, ctx: Context) -> None:
@@ -220,5 +255,6 @@ class InversePolarPass(Pass):
             self.kernel, self.out = resolve_display, "display"
 
     def execute(self, ctx: Context) -> None:
+        outs = [ctx.buffers[self.out]] + ([ctx.buffers["display_depth"]] if self.kernel is resolve_half else [])
         wp.launch(self.kernel, dim=(ctx.plan.height, 2 * ctx.plan.width), device=ctx.device,
-                  inputs=[self.args, ctx.buffers[self.out]])
+                  inputs=[self.args, *outs])

@@ -23,13 +23,11 @@ import warp as wp
 
 from ..errors import FovrayError
 from ..pinhole import project, world_directions, wp_project
-from .aovs import nearest_jittered_texel
 from .graph import DISPLAY, Context, Pass, Reflection, Resource
 from .inverse import display_source, pack_rgba8, panel_point
 from .settings import number
-from .structs import MODE_LOGPOLAR, OPAQUE, EyeParams, GBuffer, TexelWalk, gbuffer_of
-from .texels import (clamp_index, edge_eccentricity, eye_of, eye_ray, in_inset, inset_pixel_of,
-                     jitter_at_eccentricity, shown_at)
+from .structs import OPAQUE, EyeParams
+from .texels import clamp_index, edge_eccentricity, eye_of, eye_ray
 
 
 @dataclass(frozen=True)
@@ -77,14 +75,9 @@ def edge_motion_px(eyes, last_eyes, gaze_px, width: int, height: int) -> float:
 class TaaArgs:
     eyes: wp.array(dtype=EyeParams)
     prev: wp.array(dtype=EyeParams)
-    mode: int
-    cols: int
-    rows: int
     width: int
     height: int
-    gb: GBuffer
-    inset: GBuffer
-    walk: TexelWalk  # the hidden area
+    depth: wp.array2d(dtype=float)  # the inverse pass's display_depth: each pixel's surface, NaN: not shown
     # half floats: a history and its depth read and written per pixel, and this frame's 3x3
     # neighbourhood read, in half the bytes (the pass is compute bound on the H200 even so: run 3)
     current: wp.array2d(dtype=wp.vec3h)  # this frame, linear, display layout
@@ -122,33 +115,11 @@ def from_ycocg4(s: wp.vec3):
 
 
 @wp.func
-def texel_depth(material: wp.array2d(dtype=wp.int32), depth: wp.array2d(dtype=float), row: int, col: int):
-    """The distance texel (row, col) of a G-buffer saw; 0: no surface (a miss, untraced)."""
-    if material[row, col] >= 0:
-        return depth[row, col]
-    return float(0.0)
-
-
-@wp.func
-def surface_under(a: TaaArgs, e: EyeParams, eye: int, q: wp.vec2, ecc: float):
-    """(World point, distance) the pixel at panel point q shows (distance 0: none; the point is
-    then a far point along its ray). The point is on the pixel's own ray at its texel's depth: a
-    coarse periphery texel covers many pixels, and its one hit point would send all of them to the
-    same place in the history. q is in the rendered field (shown_at); ecc is its edge_eccentricity."""
-    depth = float(0.0)
-    if a.mode == MODE_LOGPOLAR and in_inset(e, q):
-        i = inset_pixel_of(e, eye, q, a.inset.material.shape[0])
-        depth = texel_depth(a.inset.material, a.inset.depth, i[0], i[1])
-    else:
-        jit = jitter_at_eccentricity(e, ecc)
-        t = nearest_jittered_texel(a.mode, e, q[0], q[1], a.cols, a.rows, jit)  # q is past the lens already
-        depth = texel_depth(a.gb.material, a.gb.depth, t[1], eye * a.cols + t[0])
-    return surface_at(e, q, depth)
-
-
-@wp.func
 def surface_at(e: EyeParams, q: wp.vec2, depth: float):
-    """surface_under given the distance its texel saw (0: none)."""
+    """(World point, distance) the pixel at panel point q shows, given the distance its texel saw
+    (the inverse pass's display_depth; 0: none, and the point is then a far point along its ray).
+    The point is on the pixel's own ray at its texel's depth: a coarse periphery texel covers many
+    pixels, and its one hit point would send all of them to the same place in the history."""
     d = eye_ray(e, q)
     if depth > 0.0:
         p = e.origin + depth * d  # d is a unit vector: depth is the distance
@@ -288,13 +259,14 @@ def temporal_aa(a: TaaArgs, out: wp.array2d(dtype=wp.uint32)):
     xo = ex[1]
     e = a.eyes[eye]
     x = c - xo
-    q = display_source(float(x) + 0.5, float(row) + 0.5, e)
-    if not shown_at(a.walk, e, eye, q):
+    depth = a.depth[row, c]
+    if depth != depth:  # NaN: outside the rendered field (the inverse pass's shown_at)
         write_outside(a, row, c, out)
         return
+    q = display_source(float(x) + 0.5, float(row) + 0.5, e)
     cur = wp.vec3(a.current[row, c])
     ecc = edge_eccentricity(e, q)
-    hit = surface_under(a, e, eye, q, ecc)
+    hit = surface_at(e, q, depth)
     hw = reprojected_history(a, e, eye, xo, x, row, ecc, hit)
     result = cur
     if hw[3] < 1.0:
@@ -319,9 +291,8 @@ def taa_args(ctx: Context, current: wp.array | None) -> list[TaaArgs]:
     for parity in (0, 1):
         a = TaaArgs()
         a.eyes, a.prev = ctx.eyes, ctx.scratch["eyes_prev"]
-        a.mode, a.cols, a.rows, a.width, a.height = p.mode, p.cols, p.rows, p.width, p.height
-        a.gb, a.inset = gbuffer_of(b), gbuffer_of(b, "inset_")
-        a.walk = ctx.scratch["walk"]
+        a.width, a.height = p.width, p.height
+        a.depth = b["display_depth"]
         if current is not None:
             a.current = current
         a.history, a.history_depth = b[f"taa_history_{parity}"], b[f"taa_depth_{parity}"]
@@ -342,8 +313,7 @@ class TemporalAA(Pass):
         return plan.taa
 
     def reflect(self, plan) -> Reflection:
-        return Reflection(inputs=("eyes", "eyes_prev", "display_linear", "depth", "material",
-                                  "inset_depth", "inset_material"), outputs=taa_outputs())
+        return Reflection(inputs=("eyes", "eyes_prev", "display_linear", "display_depth"), outputs=taa_outputs())
 
     def bind(self, ctx: Context) -> None:
         self.args = taa_args(ctx, ctx.buffers["display_linear"])

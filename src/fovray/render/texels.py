@@ -8,7 +8,7 @@ import warp as wp
 from ..foveation import INSET_MARGIN, wp_annulus_spacing, wp_annulus_to_display
 from ..pinhole import wp_world_direction
 from .settings import resident_threads
-from .structs import EyeParams, GBuffer, TexelWalk
+from .structs import MODE_LOGPOLAR, EyeParams, GBuffer, TexelWalk
 
 
 @wp.func
@@ -235,3 +235,29 @@ def texel_walk(plan, launch, hidden: wp.array, has_hidden: bool, device) -> Texe
     w.n_resident = min(w.n_items, resident_threads(launch, wp.get_device(device).sm_count))
     w.work = wp.zeros(1, dtype=wp.int32, device=device)
     return w
+
+
+@wp.func
+def jittered_texel_at(mode: int, t: wp.vec2, jit: wp.vec2, cols: int, rows: int):
+    """(column, row) of the texel whose jittered sample is nearest to buffer point t (the display
+    point already mapped: wp_display_to_annulus, or itself for a Cartesian buffer)."""
+    i = clamp_index(int(wp.floor(t[0] - jit[0])), cols)
+    j = int(wp.floor(t[1] - jit[1]))
+    if mode == MODE_LOGPOLAR:
+        # the angle's row: t[1] is in [0, rows] and the jitter within half a texel, so j is in
+        # [-1, rows] and one step of wrap each way is the modulo (two integer divisions saved)
+        if j < 0:
+            j += rows
+        elif j >= rows:
+            j -= rows
+    else:
+        j = wp.clamp(j, 0, rows - 1)
+    return wp.vec2i(i, j)
+
+
+@wp.func
+def texel_depth(material: wp.array2d(dtype=wp.int32), depth: wp.array2d(dtype=float), row: int, col: int):
+    """The distance texel (row, col) of a G-buffer saw; 0: no surface (a miss, untraced)."""
+    if material[row, col] >= 0:
+        return depth[row, col]
+    return float(0.0)
