@@ -77,14 +77,17 @@ class TaaArgs:
     prev: wp.array(dtype=EyeParams)
     width: int
     height: int
-    depth: wp.array2d(dtype=float)  # the inverse pass's display_depth: each pixel's surface, NaN: not shown
+    depth: wp.array(dtype=float)  # the inverse pass's display_depth: each pixel's surface, NaN: not shown
     # half floats: a history and its depth read and written per pixel, and this frame's 3x3
-    # neighbourhood read, in half the bytes (the pass is compute bound on the H200 even so: run 3)
-    current: wp.array2d(dtype=wp.vec3h)  # this frame, linear, display layout
-    history: wp.array2d(dtype=wp.vec3h)
-    history_depth: wp.array2d(dtype=wp.float16)
-    next: wp.array2d(dtype=wp.vec3h)
-    next_depth: wp.array2d(dtype=wp.float16)
+    # neighbourhood read, in half the bytes (the pass is compute bound on the H200 even so: run 3).
+    # The display-sized arrays are flat views, indexed row * pitch + column: one 32-bit index and
+    # one wide multiply an access, where a 2D index costs two wide multiplies and their carries
+    pitch: int  # both eyes' columns
+    current: wp.array(dtype=wp.vec3h)  # this frame, linear, display layout
+    history: wp.array(dtype=wp.vec3h)
+    history_depth: wp.array(dtype=wp.float16)
+    next: wp.array(dtype=wp.vec3h)
+    next_depth: wp.array(dtype=wp.float16)
     w_fovea: float
     w_periphery: float
     gamma: float
@@ -133,7 +136,7 @@ def history_corner(a: TaaArgs, y: int, x: int, w: float, hd: float, lo: float, h
     """One bilinear tap of the history (w x colour, w), or nothing where its depth hd is outside
     [lo, hi]: it shows another surface."""
     if w > 0.0 and hd >= lo and hd <= hi:  # NaN (outside the rendered field) is in no window
-        h = wp.vec3(a.history[y, x])
+        h = wp.vec3(a.history[y * a.pitch + x])
         return wp.vec4(w * h[0], w * h[1], w * h[2], w)
     return wp.vec4(0.0)
 
@@ -164,10 +167,12 @@ def history_tap(a: TaaArgs, xo: int, px: float, py: float, hit: float, expected:
         lo = expected - tol
         hi = expected + tol
     # the four depths read before any branch: their loads overlap
-    d00 = float(a.history_depth[ya, xa])
-    d01 = float(a.history_depth[ya, xb])
-    d10 = float(a.history_depth[yb, xa])
-    d11 = float(a.history_depth[yb, xb])
+    ra = ya * a.pitch
+    rb = yb * a.pitch
+    d00 = float(a.history_depth[ra + xa])
+    d01 = float(a.history_depth[ra + xb])
+    d10 = float(a.history_depth[rb + xa])
+    d11 = float(a.history_depth[rb + xb])
     acc = history_corner(a, ya, xa, (1.0 - fx) * (1.0 - fy), d00, lo, hi)
     acc += history_corner(a, ya, xb, fx * (1.0 - fy), d01, lo, hi)
     acc += history_corner(a, yb, xa, (1.0 - fx) * fy, d10, lo, hi)
@@ -186,7 +191,7 @@ def clip_to_neighbourhood(a: TaaArgs, xo: int, x: int, row: int, cur: wp.vec3, h
         for dx in range(-1, 2):
             v = cur
             if dx != 0 or dy != 0:
-                v = wp.vec3(a.current[yy, eye_column(xo, x + dx, a.width)])
+                v = wp.vec3(a.current[yy * a.pitch + eye_column(xo, x + dx, a.width)])
             s = ycocg4(v)
             m1 += s
             m2 += wp.cw_mul(s, s)
@@ -211,8 +216,9 @@ def clip_to_moments(gamma: float, m1: wp.vec3, m2: wp.vec3, inv_n: float, h: wp.
 def write_outside(a: TaaArgs, row: int, c: int, out: wp.array2d(dtype=wp.uint32)):
     """A pixel outside the rendered field (the hidden area, beyond the lens): black as the inverse
     pass leaves it, with a history depth that matches nothing, so no neighbour takes it either."""
-    a.next[row, c] = wp.vec3h(wp.vec3(0.0))
-    a.next_depth[row, c] = wp.float16(wp.nan)
+    i = row * a.pitch + c
+    a.next[i] = wp.vec3h(wp.vec3(0.0))
+    a.next_depth[i] = wp.float16(wp.nan)
     out[row, c] = OPAQUE
 
 
@@ -242,8 +248,9 @@ def reprojected_history(a: TaaArgs, e: EyeParams, eye: int, xo: int, x: int, row
 @wp.func
 def write_pixel(a: TaaArgs, row: int, c: int, result: wp.vec3, hit: wp.vec4, out: wp.array2d(dtype=wp.uint32)):
     result = wp.vec3(wp.max(result[0], 0.0), wp.max(result[1], 0.0), wp.max(result[2], 0.0))
-    a.next[row, c] = wp.vec3h(result)
-    a.next_depth[row, c] = wp.float16(wp.where(hit[3] > 0.0, hit[3], wp.inf))
+    i = row * a.pitch + c
+    a.next[i] = wp.vec3h(result)
+    a.next_depth[i] = wp.float16(wp.where(hit[3] > 0.0, hit[3], wp.inf))
     out[row, c] = pack_rgba8(result)
 
 
@@ -259,12 +266,12 @@ def temporal_aa(a: TaaArgs, out: wp.array2d(dtype=wp.uint32)):
     xo = ex[1]
     e = a.eyes[eye]
     x = c - xo
-    depth = a.depth[row, c]
+    depth = a.depth[row * a.pitch + c]
     if depth != depth:  # NaN: outside the rendered field (the inverse pass's shown_at)
         write_outside(a, row, c, out)
         return
     q = display_source(float(x) + 0.5, float(row) + 0.5, e)
-    cur = wp.vec3(a.current[row, c])
+    cur = wp.vec3(a.current[row * a.pitch + c])
     ecc = edge_eccentricity(e, q)
     hit = surface_at(e, q, depth)
     hw = reprojected_history(a, e, eye, xo, x, row, ecc, hit)
@@ -292,11 +299,12 @@ def taa_args(ctx: Context, current: wp.array | None) -> list[TaaArgs]:
         a = TaaArgs()
         a.eyes, a.prev = ctx.eyes, ctx.scratch["eyes_prev"]
         a.width, a.height = p.width, p.height
-        a.depth = b["display_depth"]
+        a.pitch = 2 * p.width
+        a.depth = b["display_depth"].flatten()
         if current is not None:
-            a.current = current
-        a.history, a.history_depth = b[f"taa_history_{parity}"], b[f"taa_depth_{parity}"]
-        a.next, a.next_depth = b[f"taa_history_{1 - parity}"], b[f"taa_depth_{1 - parity}"]
+            a.current = current.flatten()
+        a.history, a.history_depth = b[f"taa_history_{parity}"].flatten(), b[f"taa_depth_{parity}"].flatten()
+        a.next, a.next_depth = b[f"taa_history_{1 - parity}"].flatten(), b[f"taa_depth_{1 - parity}"].flatten()
         a.w_fovea, a.w_periphery, a.gamma, a.depth_tol = (s.current_fovea, s.current_periphery, s.gamma,
                                                           s.depth_tolerance)
         a.inv_motion_px = 1.0 / s.motion_px if s.motion_px > 0.0 else 0.0
