@@ -1,6 +1,6 @@
 """One GPU lease's work, in priority order, each step under its own time limit.
 
-    python benchmarks/gpu_session.py SCENES_DIR OUT_DIR A|B|ALL|Q|S|T|U [SECONDS]
+    python benchmarks/gpu_session.py SCENES_DIR OUT_DIR A|B|ALL|Q|S|T|U|V|W|M [SECONDS]
 
 A: (i) the defaults (gpu_batch.py defaults), (ii) the kernel variants (gpu_batch.py variants),
    (iii) the peers on the same rays (gpu_peers.py: Warp's query, Mitsuba 3 cuda_ad_rgb, Embree).
@@ -13,6 +13,7 @@ U: T for this tree and each .ab/NAME/src beside it (an A/B on one machine), the 
    against the sparse-ray gap (gpu_batch.py sparse), Nsight on the XR-4 frame's passes, the defaults.
 V: (after U) this tree, TAA's two passes against the fused one and Nsight on both, the kernel
    variants, Nsight on the XR-4 inverse pass, the launch shapes, run 3's tree, the defaults.
+W: run 6's A/B of TAA's cuts. M: issue 11's motion sweeps at Quest 3 size (pyfvvdp, scipy staged).
 Every step writes its results under OUT_DIR as it goes (at most 8 files per group: what the
 device tool brings back), and its output into OUT_DIR/session_<group>.log. A step that
 overruns its limit (or what is left of SECONDS, default 570) is stopped and the next one starts.
@@ -191,9 +192,29 @@ W = [A[0], lambda: tree_step("this", str(HERE.parent / "src")), lambda: tree_ste
      lambda: tree_step("depth48", ".ab/depth48/src"), lambda: tree_step("depth56", ".ab/depth56/src"),
      lambda: tree_step("this_again", str(HERE.parent / "src")),
      lambda: ncu("taa_cross48_r0.25", "0.25", TAA_KERNELS, 2, ("taa",), source=True, src=".ab/cross48/src")]
-groups = {"A": A, "B": B, "ALL": A + B[:3], "Q": Q, "S": S, "T": T, "U": U, "V": V, "W": W}
+
+
+def motion(tag: str, limit: float, *args: str) -> None:
+    """`fovray sweep --motion pan` on the living room at Quest 3 size (issue 11's clip: 24 frames, a
+    16-spp ground truth, FovVideoVDP on the left eye, on the GPU); SIZE and FRAMES shrink it for a
+    rehearsal."""
+    size = os.environ.get("SIZE")
+    cmd = [py, "-m", "fovray", "sweep", str(Path(scenes) / "modern_living_room_wig42"), "--motion", "pan",
+           "--preset", "quest3", "--motion-frames", os.environ.get("FRAMES", "24"), "--gt-spp", "16",
+           "--jod-eyes", "left", "--out", str(out / tag), "--no-progress", *args]
+    step(f"motion {tag}", cmd + (["--width", size.split("x")[0]] if size else []), limit)
+
+
+# M: issue 11's temporal targets at the size it names (Quest 3, 2064 x 2240 per eye), on the GPU:
+# the pan with fixation on the vase at three ratios, then the synthetic saccade trace at 0.25
+M = [lambda: step("environment", [py, "-c", "import torch, pyfvvdp, scipy, warp as wp; wp.init(); "
+                                  "print('torch', torch.__version__, 'cuda', torch.cuda.is_available(), 'scipy', scipy.__version__)"], 60),
+     lambda: motion("motion_pan", 330, "--fixate", "red_vase_top", "--ratios", "0.5,0.25,0.1"),
+     lambda: motion("motion_saccades", 200, "--saccades", "3", "--ratios", "0.25"),
+     lambda: step("(i) defaults, tiny", [py, batch, scenes, str(out / "gpu_batch_tiny.json"), "tiny"], 60)]
+groups = {"A": A, "B": B, "ALL": A + B[:3], "Q": Q, "S": S, "T": T, "U": U, "V": V, "W": W, "M": M}
 if group not in groups:
-    sys.exit(f"group {group!r} is unknown: allowed A, B, ALL, Q, S, T, U, V, W")
+    sys.exit(f"group {group!r} is unknown: allowed A, B, ALL, Q, S, T, U, V, W, M")
 
 
 def cached_modules() -> set[str]:
