@@ -1,6 +1,6 @@
 """One GPU lease's work, in priority order, each step under its own time limit.
 
-    python benchmarks/gpu_session.py SCENES_DIR OUT_DIR A|B|ALL|Q|S|T|U|V|W|M [SECONDS]
+    python benchmarks/gpu_session.py SCENES_DIR OUT_DIR A|B|ALL|Q|S|T|U|V|W|M|X [SECONDS]
 
 A: (i) the defaults (gpu_batch.py defaults), (ii) the kernel variants (gpu_batch.py variants),
    (iii) the peers on the same rays (gpu_peers.py: Warp's query, Mitsuba 3 cuda_ad_rgb, Embree).
@@ -14,6 +14,7 @@ U: T for this tree and each .ab/NAME/src beside it (an A/B on one machine), the 
 V: (after U) this tree, TAA's two passes against the fused one and Nsight on both, the kernel
    variants, Nsight on the XR-4 inverse pass, the launch shapes, run 3's tree, the defaults.
 W: run 6's A/B of TAA's cuts. M: issue 11's motion sweeps at Quest 3 size (pyfvvdp, scipy staged).
+X: TAA's settings one at a time on that clip (taa_variants.py).
 Every step writes its results under OUT_DIR as it goes (at most 8 files per group: what the
 device tool brings back), and its output into OUT_DIR/session_<group>.log. A step that
 overruns its limit (or what is left of SECONDS, default 570) is stopped and the next one starts.
@@ -212,9 +213,14 @@ M = [lambda: step("environment", [py, "-c", "import torch, pyfvvdp, scipy, warp 
      lambda: motion("motion_pan", 330, "--fixate", "red_vase_top", "--ratios", "0.5,0.25,0.1"),
      lambda: motion("motion_saccades", 200, "--saccades", "3", "--ratios", "0.25"),
      lambda: step("(i) defaults, tiny", [py, batch, scenes, str(out / "gpu_batch_tiny.json"), "tiny"], 60)]
-groups = {"A": A, "B": B, "ALL": A + B[:3], "Q": Q, "S": S, "T": T, "U": U, "V": V, "W": W, "M": M}
+# X: TAA's settings one at a time on the same clip at Quest 3 size (taa_variants.py: no FovVideoVDP)
+X = [lambda: step("TAA variants", [py, str(HERE / "taa_variants.py"), str(Path(scenes) / "modern_living_room_wig42"),
+                                   str(out / "taa_variants.json")]
+                  + (["--width", os.environ["SIZE"].split("x")[0], "--frames", os.environ.get("FRAMES", "24")]
+                     if os.environ.get("SIZE") else []), 540)]
+groups = {"A": A, "B": B, "ALL": A + B[:3], "Q": Q, "S": S, "T": T, "U": U, "V": V, "W": W, "M": M, "X": X}
 if group not in groups:
-    sys.exit(f"group {group!r} is unknown: allowed A, B, ALL, Q, S, T, U, V, W, M")
+    sys.exit(f"group {group!r} is unknown: allowed A, B, ALL, Q, S, T, U, V, W, M, X")
 
 
 def cached_modules() -> set[str]:
