@@ -182,20 +182,21 @@ def history_tap(a: TaaArgs, xo: int, px: float, py: float, hit: float, expected:
 
 @wp.func
 def clip_to_neighbourhood(a: TaaArgs, xo: int, x: int, row: int, cur: wp.vec3, h: wp.vec3):
-    """History h clipped to this frame's 3 x 3 neighbourhood (around cur, the pixel's own) mean
-    +- gamma sigma, in YCoCg."""
-    m1 = wp.vec3(0.0)
-    m2 = wp.vec3(0.0)
-    for dy in range(-1, 2):
-        yy = clamp_index(row + dy, a.height)
-        for dx in range(-1, 2):
-            v = cur
-            if dx != 0 or dy != 0:
-                v = wp.vec3(a.current[yy * a.pitch + eye_column(xo, x + dx, a.width)])
-            s = ycocg4(v)
-            m1 += s
-            m2 += wp.cw_mul(s, s)
-    return clip_to_moments(a.gamma, m1, m2, 1.0 / 9.0, h)
+    """History h clipped to mean +- gamma sigma, in YCoCg, of this frame's pixel (cur) and its four
+    edge neighbours: 12 half-float loads where the 3 x 3 box takes 24. In the CPU pan sweep (258 px,
+    BENCHMARKS.md run 5) it costs 2 to 7 % more added flicker at 10-20 deg and 0.05 dB at the
+    fovea, and no JOD."""
+    s = ycocg4(cur)
+    m1 = s
+    m2 = wp.cw_mul(s, s)
+    for k in range(4):
+        dx = wp.where(k < 2, 2 * k - 1, 0)
+        dy = wp.where(k < 2, 0, 2 * k - 5)
+        v = wp.vec3(a.current[clamp_index(row + dy, a.height) * a.pitch + eye_column(xo, x + dx, a.width)])
+        t = ycocg4(v)
+        m1 += t
+        m2 += wp.cw_mul(t, t)
+    return clip_to_moments(a.gamma, m1, m2, 1.0 / 5.0, h)
 
 
 @wp.func
