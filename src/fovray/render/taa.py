@@ -4,8 +4,8 @@ under a moving head.
 
 History lives in display space. Each pixel's surface point (the G-buffer hit under it) is
 projected with last frame's eyes to find where it was; the history there is used unless it shows
-another surface (depth rejection: disocclusion) and is clipped to the current 3x3 neighbourhood
-in YCoCg (variance clipping: no ghosting). This frame's weight grows from the gaze to the
+another surface (depth rejection: disocclusion) and is clipped to the current pixel and its four
+neighbours in YCoCg (variance clipping: no ghosting). This frame's weight grows from the gaze to the
 display's edge, where a still image gains most from history; where the image moves it grows to
 1 there, since a moving, blurred periphery loses more to history's lag than it gains
 (BENCHMARKS.md, "TAA's weights"); the fovea keeps its history in motion. The jitter fades with
@@ -78,7 +78,7 @@ class TaaArgs:
     width: int
     height: int
     depth: wp.array(dtype=float)  # the inverse pass's display_depth: each pixel's surface, NaN: not shown
-    # half floats: a history and its depth read and written per pixel, and this frame's 3x3
+    # half floats: a history and its depth read and written per pixel, and this frame's five-pixel
     # neighbourhood read, in half the bytes (the pass is compute bound on the H200 even so: run 3).
     # The display-sized arrays are flat views, indexed row * pitch + column: one 32-bit index and
     # one wide multiply an access, where a 2D index costs two wide multiplies and their carries
@@ -183,9 +183,10 @@ def history_tap(a: TaaArgs, xo: int, px: float, py: float, hit: float, expected:
 @wp.func
 def clip_to_neighbourhood(a: TaaArgs, xo: int, x: int, row: int, cur: wp.vec3, h: wp.vec3):
     """History h clipped to mean +- gamma sigma, in YCoCg, of this frame's pixel (cur) and its four
-    edge neighbours: 12 half-float loads where the 3 x 3 box takes 24. In the CPU pan sweep (258 px,
-    BENCHMARKS.md run 5) it costs 2 to 7 % more added flicker at 10-20 deg and 0.05 dB at the
-    fovea, and no JOD."""
+    edge neighbours: 12 half-float loads where the 3 x 3 box takes 24, 10 % of the pass on the H100.
+    At Quest 3 size it flickers no more than the 3 x 3 box (BENCHMARKS.md, "TAA's settings at
+    Quest 3 size"); at an eighth of that, where a pixel spans eight times the angle, it adds 2 to
+    7 % at 10-20 deg."""
     s = ycocg4(cur)
     m1 = s
     m2 = wp.cw_mul(s, s)
