@@ -249,12 +249,14 @@ class InversePolarPass(Pass):
 
     def bind(self, ctx: Context) -> None:
         self.args = resolve_args(ctx)
-        if ctx.plan.linear_out:
-            self.kernel, self.out = (resolve_half if ctx.plan.taa else resolve_linear), "display_linear"
+        b = ctx.buffers
+        if ctx.plan.taa:
+            self.kernel, self.outs = resolve_half, [b["display_linear"], b["display_depth"]]
+        elif ctx.plan.linear_out:
+            self.kernel, self.outs = resolve_linear, [b["display_linear"]]
         else:
-            self.kernel, self.out = resolve_display, "display"
+            self.kernel, self.outs = resolve_display, [b["display"]]
 
     def execute(self, ctx: Context) -> None:
-        outs = [ctx.buffers[self.out]] + ([ctx.buffers["display_depth"]] if self.kernel is resolve_half else [])
         wp.launch(self.kernel, dim=(ctx.plan.height, 2 * ctx.plan.width), device=ctx.device,
-                  inputs=[self.args, *outs])
+                  inputs=[self.args, *self.outs])
