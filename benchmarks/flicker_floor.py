@@ -35,8 +35,7 @@ def main() -> None:
     init_warp(silence_native=True)
     scene = load_scene(a.scene)
     r = Renderer(scene, preset="quest3", width=a.width, device=a.device)
-    lo, hi = scene.bounds
-    path = load_path("pan", r.head, float(np.linalg.norm(np.asarray(hi) - np.asarray(lo))))
+    path = load_path("pan", r.head, scene.diagonal)
     gaze = Fixation.on_target(scene, "red_vase_top")
     times = np.arange(a.frames) / 90.0
     base = r.foveation

@@ -333,8 +333,7 @@ def _video(args, encoders: list) -> int:
     if r.height % 2:
         raise FovrayError(f"height {r.height} per eye is odd: allowed an even height (H.264 in yuv420p halves it)")
     if path is None:
-        lo, hi = scene.bounds
-        path = load_path(args.path, r.head, float(np.linalg.norm(hi - lo)))
+        path = load_path(args.path, r.head, scene.diagonal)
     n = frame_count(args, path, trace.duration if trace is not None else 0.0)
     times = np.arange(n) / args.fps
     source = trace if trace is not None else gaze_source(args, scene, r, n / args.fps)

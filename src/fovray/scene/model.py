@@ -79,6 +79,12 @@ class Scene:
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         return self.vertices.min(axis=0), self.vertices.max(axis=0)
 
+    @property
+    def diagonal(self) -> float:
+        """Length of the bounds' diagonal: the scene's scale, which built-in head paths follow."""
+        lo, hi = self.bounds
+        return float(np.linalg.norm(hi - lo))
+
     def gaze_target(self, name: str) -> GazeTarget:
         """The gaze target called `name`; FovrayError listing the known names otherwise."""
         for g in self.gaze_targets:

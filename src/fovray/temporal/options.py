@@ -114,12 +114,9 @@ def gaze_label(args) -> str:
 
 def head_path(args, scene, renderer):
     """The --motion head path (a built-in one relative to the renderer's head pose)."""
-    import numpy as np
-
     from ..motion import load_path
 
-    lo, hi = scene.bounds
-    return load_path(args.motion, renderer.head, float(np.linalg.norm(np.asarray(hi) - np.asarray(lo))))
+    return load_path(args.motion, renderer.head, scene.diagonal)
 
 
 def clip_frames(args, path) -> int:
