@@ -26,11 +26,12 @@ loader (load_scene).
 from ..color import srgb_to_linear
 from .files import is_input, same_file
 from .loader import SCENE_EXTENSIONS, load_scene
-from .model import CameraSpec, GazeTarget, Light, Material, Scene, frame_bounds, headlights
+from .model import (CameraSpec, Environment, GazeTarget, Light, Material, Scene, TextureTransform, frame_bounds,
+                    headlights)
 from .room import default_scene
 from .scene_json import MESH_EXTENSIONS
 
 __all__ = [
-    "CameraSpec", "GazeTarget", "Light", "Material", "Scene", "MESH_EXTENSIONS", "SCENE_EXTENSIONS",
-    "default_scene", "frame_bounds", "headlights", "is_input", "load_scene", "same_file", "srgb_to_linear",
+    "CameraSpec", "Environment", "GazeTarget", "Light", "Material", "Scene", "MESH_EXTENSIONS", "SCENE_EXTENSIONS",
+    "default_scene", "frame_bounds", "headlights", "is_input", "load_scene", "same_file", "srgb_to_linear", "TextureTransform",
 ]

@@ -14,25 +14,74 @@ from .values import MAX_COORD, MAX_UV, normalize_rows, t3
 
 
 @dataclass
+class TextureTransform:
+    """KHR_texture_transform: uv' = T(offset) R(rotation) S(scale) uv (the extension's order)."""
+
+    offset: tuple[float, float] = (0.0, 0.0)
+    rotation: float = 0.0  # radians, counter-clockwise in UV space
+    scale: tuple[float, float] = (1.0, 1.0)
+
+
+@dataclass
 class Material:
+    """glTF 2.0 metallic-roughness, as the spec defines each factor (defaults: the spec's, except
+    metallic, which is 0 for formats that have no such notion; the glTF loader sets the file's
+    value or the spec's default 1). Textures are indices into Scene.textures, -1 for none."""
+
     name: str
     base_color: tuple[float, float, float, float] = (0.8, 0.8, 0.8, 1.0)  # linear RGBA factor
-    texture: int = -1  # index into Scene.textures, -1 for none
+    texture: int = -1  # base colour texture (sRGB decoded to linear on load)
+    metallic: float = 0.0
+    roughness: float = 1.0  # perceptual roughness; GGX alpha = roughness ** 2
+    metallic_roughness_texture: int = -1  # linear: G = roughness, B = metallic (glTF)
+    normal_texture: int = -1  # tangent-space, linear
+    normal_scale: float = 1.0
+    emissive: tuple[float, float, float] = (0.0, 0.0, 0.0)  # linear, emissiveFactor x emissive_strength
+    emissive_texture: int = -1  # sRGB decoded to linear on load
+    alpha_mode: str = "OPAQUE"  # "OPAQUE", "MASK" or "BLEND"
+    alpha_cutoff: float = 0.5
+    double_sided: bool = True  # False: back faces are culled, as glTF says
+    wrap: tuple[int, int] = (10497, 10497)  # glTF sampler wrapS, wrapT (REPEAT, 33071 CLAMP, 33648 MIRROR)
+    uv_transform: TextureTransform | None = None
+
+    @property
+    def emits(self) -> bool:
+        return self.emissive_texture >= 0 or any(c > 0.0 for c in self.emissive)
 
 
 @dataclass
 class Light:
-    kind: str  # "point" (1/d^2 falloff) or "directional"
+    """Point and spot intensities are in W/sr, directional ones irradiance in W/m^2 (pbrt and
+    Mitsuba 3's convention; glTF's cd and lux map to them one to one). Direct shading has no 1/pi
+    in its Lambert term, so it shows a light pi times brighter than the path tracer (README)."""
+
+    kind: str  # "point" (1/d^2 falloff), "spot" (a point light with a cone) or "directional"
     intensity: tuple[float, float, float]
-    position: tuple[float, float, float] | None = None  # point lights
-    direction: tuple[float, float, float] | None = None  # directional: direction the light travels
+    position: tuple[float, float, float] | None = None  # point and spot lights
+    direction: tuple[float, float, float] | None = None  # directional and spot: the way the light travels
+    inner_cone: float = 0.0  # spot: radians from the axis at full intensity
+    outer_cone: float = math.pi / 4  # spot: radians from the axis where it reaches 0 (glTF's smoothstep)
+    range: float | None = None  # glTF range: the light reaches no farther (None: unlimited)
+
+
+@dataclass
+class Environment:
+    """Light from infinitely far away: a uniform radiance, or an equirectangular map (rows top to
+    bottom from +up to -up, columns from -Z round through +X; linear RGB) scaled by it."""
+
+    radiance: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    map: np.ndarray | None = None  # (h, w, 3) float32 linear radiance
 
     def to_json(self) -> dict:
         d = {"type": self.kind, "intensity": list(map(float, self.intensity))}
-        if self.kind == "point":
+        if self.position is not None:
             d["position"] = list(map(float, self.position))
-        else:
+        if self.direction is not None:
             d["direction"] = list(map(float, self.direction))
+        if self.kind == "spot":
+            d["inner_cone"], d["outer_cone"] = float(self.inner_cone), float(self.outer_cone)
+        if self.range is not None:
+            d["range"] = float(self.range)
         return d
 
 
@@ -61,9 +110,12 @@ class Scene:
     tri_material: np.ndarray  # (T,) int32 into materials
     materials: list[Material]
     normals: np.ndarray | None = None  # (V, 3) float32 unit vertex normals, or None: face normals
+    colors: np.ndarray | None = None  # (V, 4) float32 linear RGBA vertex colours (glTF COLOR_0), or None
+    tangents: np.ndarray | None = None  # (V, 4) float32 glTF TANGENT (xyz, w = bitangent sign), or None
     uvs: np.ndarray | None = None  # (V, 2) float32, glTF convention (see the package doc)
     textures: list[np.ndarray] = field(default_factory=list)  # each (h, w, 4) float32 linear RGBA
     lights: list[Light] = field(default_factory=list)
+    environment: Environment | None = None  # None: the background colour lights nothing
     camera: CameraSpec | None = None
     gaze_targets: list[GazeTarget] = field(default_factory=list)
     up: tuple[float, float, float] = (0.0, 1.0, 0.0)
