@@ -56,17 +56,25 @@ def _one_line(exc: BaseException) -> str:
 
 @contextlib.contextmanager
 def connect(scheduler: str | None = None, workers: int | None = None, *, timeout: float = 10.0,
-            gpu: bool = False, notice="stderr"):
-    """A dask.distributed Client for the sweep, or None (in-process) when neither is given.
+            gpu: bool = False, notice="stderr", gpus=None):
+    """A dask.distributed Client for the sweep, or None (in-process) when none is given.
     `scheduler`: address of a running scheduler ('tcp://HOST:PORT'); `workers`: start a local
-    cluster of that many processes, one thread each (with a GPU resource each when `gpu`), and
-    print its dashboard address. Closed (and the local cluster stopped) on leaving the block."""
+    cluster of that many processes, one thread each (with a GPU resource each when `gpu`);
+    `gpus` ('all' or N): a local cluster of one worker per visible GPU, each pinned to its own
+    (sweep.gpus). A local cluster prints its dashboard address. Closed (and the local cluster
+    stopped) on leaving the block."""
     notice = sys.stderr if notice == "stderr" else notice
-    if scheduler is not None and workers is not None:
-        raise FovrayError("--scheduler and --workers are both given: allowed one (a running cluster, or a local one)")
-    if scheduler is None and workers is None:
+    given = [name for name, v in (("--scheduler", scheduler), ("--workers", workers), ("--gpus", gpus)) if v is not None]
+    if len(given) > 1:
+        raise FovrayError(f"{' and '.join(given)} are given together: allowed one (a running cluster, or a local one)")
+    if not given:
         yield None
         return
+    devices = None
+    if gpus is not None:
+        from .gpus import pick_gpus
+
+        devices = pick_gpus(gpus)  # checked before Dask is imported: a bad value is the user's line
     if workers is not None and not (isinstance(workers, int) and 1 <= workers <= 1024):
         raise FovrayError(f"--workers {workers!r} is out of range: allowed 1..1024 processes")
     if not (isinstance(timeout, (int, float)) and 0 < timeout <= 3600):
@@ -87,16 +95,22 @@ def connect(scheduler: str | None = None, workers: int | None = None, *, timeout
             raise FovrayError(f"scheduler {scheduler!r} is not reachable ({_one_line(exc)}): allowed the "
                               f"tcp://HOST:PORT of a running dask scheduler") from None
     else:
-        cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                           dashboard_address=":0", resources={"GPU": 1} if gpu else None,
-                                           silence_logs=logging.CRITICAL, preload=["fovray.sweep.worker"])
+        if devices is not None:
+            from .gpus import gpu_cluster
+
+            cluster, workers = gpu_cluster(devices, silence_logs=logging.CRITICAL), len(devices)
+        else:
+            cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                               dashboard_address=":0", resources={"GPU": 1} if gpu else None,
+                                               silence_logs=logging.CRITICAL, preload=["fovray.sweep.worker"])
         client = distributed.Client(cluster)
         if notice is not None:
             import importlib.util
 
             plural = "es" if workers != 1 else ""
+            pinned = f", one per GPU ({','.join(devices)})" if devices is not None else ""
             bokeh = "" if importlib.util.find_spec("bokeh") else f" (its pages need bokeh: {CLUSTER_INSTALL})"
-            print(f"fovray: local Dask cluster of {workers} worker process{plural}; dashboard "
+            print(f"fovray: local Dask cluster of {workers} worker process{plural}{pinned}; dashboard "
                   f"{client.dashboard_link}{bokeh}", file=notice)
     try:
         yield client
