@@ -1,31 +1,25 @@
 """One GPU lease's work, in priority order, each step under its own time limit.
 
-    python benchmarks/gpu_session.py SCENES_DIR OUT_DIR A|B|ALL|Q|S|T|U|V|W|M|X [SECONDS]
+    python benchmarks/gpu_session.py SCENES_DIR OUT_DIR GROUP[,GROUP...] [SECONDS]
+    python benchmarks/gpu_session.py --help          # the groups, one line each
 
-A: (i) the defaults (gpu_batch.py defaults), (ii) the kernel variants (gpu_batch.py variants),
-   (iii) the peers on the same rays (gpu_peers.py: Warp's query, Mitsuba 3 cuda_ad_rgb, Embree).
-B: (iv) Nsight Compute on the trace and shade kernels at ratio 0.1, (v) the scaling curves
-   (scaling.py display, triangles), then ncu at full resolution, gpu_probe.py, BVH builders.
-ALL: A, then B up to the scaling curves, in one call. Q: the defaults at the presets alone.
-S: the defaults, ncu at ratio 0.1, the variants, the display-size curve (a short lease).
-T: Quest 3 at the defaults, with TAA, and the XR-4-class display (a lease of a minute or two).
-U: T for this tree and each .ab/NAME/src beside it (an A/B on one machine), the launch shapes
-   against the sparse-ray gap (gpu_batch.py sparse), Nsight on the XR-4 frame's passes, the defaults.
-V: (after U) this tree, TAA's two passes against the fused one and Nsight on both, the kernel
-   variants, Nsight on the XR-4 inverse pass, the launch shapes, run 3's tree, the defaults.
-W: run 6's A/B of TAA's cuts. M: issue 11's motion sweeps at Quest 3 size (pyfvvdp, scipy staged).
-X: TAA's settings one at a time on that clip (taa_variants.py).
-Every step writes its results under OUT_DIR as it goes (at most 8 files per group: what the
-device tool brings back), and its output into OUT_DIR/session_<group>.log. A step that
-overruns its limit (or what is left of SECONDS, default 570) is stopped and the next one starts.
-On the GPU machine, after staging (.device/, see BENCHMARKS.md):
-    source .device/part1/setup.sh && WARP_CACHE_PATH=$PWD/.kcache python3 benchmarks/gpu_session.py .scenes $OUT A
+GROUP names what it measures (`--help` lists them: presets, variants, peers, scaling, taa-cuts,
+motion-quest3, ...); several, comma-separated, run in that order, each step once. The
+environment (card, driver, package versions) is logged first. Every step writes its results
+under OUT_DIR as it goes (at most 8 files per call: what the device tool brings back; PACK=FILE
+packs OUT_DIR into one tarball after every step), and its output into OUT_DIR/session_<GROUP>.log.
+A step that overruns its limit (or what is left of SECONDS, default 570) is stopped and the next
+one starts. On the GPU machine, after staging (.device/, see docs/runs/03-h200-defaults.md):
+    source .device/part1/setup.sh && WARP_CACHE_PATH=$PWD/.kcache python3 benchmarks/gpu_session.py .scenes $OUT lease
 (.kcache: the kernels prebuilt by kernel_cache.py, carried; without it every module compiles.)
-SIZE=64x64 FRAMES=2 rehearses it on the CPU (ncu is skipped where it is absent).
+SIZE=64x64 FRAMES=2 rehearses it on the CPU (ncu is skipped where it is absent). Runs 2 to 6
+named their groups by letters (A ... X); docs/runs/ gives each run's group by its name today.
 """
 
 from __future__ import annotations
 
+import argparse
+import difflib
 import os
 import shutil
 import signal
@@ -36,10 +30,6 @@ import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-scenes, out, group = sys.argv[1], Path(sys.argv[2]), sys.argv[3]
-deadline = time.monotonic() + (float(sys.argv[4]) if len(sys.argv) > 4 else 570.0)
-out.mkdir(parents=True, exist_ok=True)
-log = open(out / f"session_{group}.log", "a", buffering=1)
 py = sys.executable
 
 
@@ -130,69 +120,41 @@ def ncu(tag: str, which: str, kernels: str = "trace_gbuffer|shade_lambert", per_
                                            "--csv"], 40, stdout_file=out / f"ncu_{tag}_source.csv")
 
 
-say(f"# gpu_session {group} at {time.strftime('%H:%M:%S')}; SIZE={os.environ.get('SIZE')} FRAMES={os.environ.get('FRAMES')}")
 batch = str(HERE / "gpu_batch.py")
-A = [lambda: step("environment", [py, "-c", "import shutil, subprocess, warp as wp; wp.init(); import numpy, PIL, trimesh; "
-                                  "smi = shutil.which('nvidia-smi'); print(subprocess.run([smi], capture_output=True, text=True).stdout[-1500:] if smi else 'no nvidia-smi'); "
-                                  "print('numpy', numpy.__version__, 'pillow', PIL.__version__, 'trimesh', trimesh.__version__); "
-                                  "import drjit, mitsuba; print('mitsuba', mitsuba.__version__, 'drjit', drjit.__version__)"], 60),
-     lambda: step("(i) defaults", [py, batch, scenes, str(out / "gpu_batch_defaults.json"), "defaults"], 210),
-     lambda: step("(ii) kernel variants", [py, batch, scenes, str(out / "gpu_batch_variants.json"), "variants"], 140),
-     lambda: step("(iii) peers", [py, str(HERE / "gpu_peers.py"), scenes, str(out / "gpu_peers.json")], 130)]
-B = [lambda: ncu("r0.1", "0.1"),
-     lambda: step("(v) scaling: display", [py, str(HERE / "scaling.py"), scenes, str(out / "scaling_display.json"), "display"], 80),
-     lambda: step("(v) scaling: triangles", [py, str(HERE / "scaling.py"), scenes, str(out / "scaling_triangles.json"), "triangles"], 90),
-     lambda: ncu("full", "full"),
-     lambda: step("probe", [py, str(HERE / "gpu_probe.py"), scenes, str(out / "gpu_probe.json")], 120),
-     lambda: step("bvh", [py, batch, scenes, str(out / "gpu_batch_bvh.json"), "bvh"], 120)]
-# ALL: one call in priority order, for a lease that may allow only one (at most 8 files come back:
-# the log, three JSON of A, two ncu CSV, two scaling JSON; ncu full, probe and bvh are B's).
-Q = [lambda: step("(i) defaults, quick", [py, batch, scenes, str(out / "gpu_batch_quick.json"), "quick"], 600)]
-# S: a short lease (what is left of a session's device time): the defaults, then what Nsight shows
-# of the sparse trace, then the kernel variants and the display-size curve
-S = [A[0], A[1], B[0], A[2], B[1]]
-# T: a lease of a minute or two: Quest 3 at the defaults, with TAA, and the XR-4-class display
-T = [lambda: step("(i) defaults, tiny", [py, batch, scenes, str(out / "gpu_batch_tiny.json"), "tiny"], 600)]
-# U: A/B of source trees on one warm machine (each .ab/NAME/src, copied from a commit: see
-# BENCHMARKS.md, run 4), this tree first; then the launch shapes against the sparse-ray gap, Nsight
-# on the fixed passes at the XR-4-class display, and the defaults
+scenes = ""                 # set by main(): the scenes folder, the output folder, the session's end
+out = Path(".")
+deadline = 0.0
+log = None
+TAA_KERNELS = "temporal_aa|resolve_half"
+
+
+def env() -> None:
+    step("environment", [py, "-c", "import shutil, subprocess, warp as wp; wp.init(); import numpy, PIL, trimesh; "
+                         "smi = shutil.which('nvidia-smi'); print(subprocess.run([smi], capture_output=True, text=True).stdout[-1500:] if smi else 'no nvidia-smi'); "
+                         "print('numpy', numpy.__version__, 'pillow', PIL.__version__, 'trimesh', trimesh.__version__); "
+                         "import drjit, mitsuba; print('mitsuba', mitsuba.__version__, 'drjit', drjit.__version__)"], 60)
+
+
+def gpu_batch(part: str, name: str, limit: float, src: str | None = None) -> None:
+    """gpu_batch.py PART into OUT_DIR/NAME.json (src: another fovray tree's, an .ab/NAME/src)."""
+    prefix = [] if src is None else tree_env(src)
+    step(f"gpu_batch {part}" + (f" ({src})" if src else ""),
+         prefix + [py, batch, scenes, str(out / f"{name}.json"), part], limit)
+
+
 def tree_step(name: str, src: str) -> None:
+    """The A/B step of one source tree: gpu_batch.py tiny into ab_NAME.json."""
     step(f"A/B {name}", tree_env(src) + [py, batch, scenes, str(out / f"ab_{name}.json"), "tiny"], 100)
 
 
-trees = {t.parent.name: (lambda t=t: tree_step(t.parent.name, str(t)))
-         for t in sorted(Path(".ab").glob("*/src")) if t.is_dir()}
-
-
-def tree(name: str) -> list:
-    """The A/B step of .ab/NAME, taken out of `trees` (none where it is not staged)."""
-    return [trees.pop(name)] if name in trees else []
-
-
-# the trees in the order of what their figures decide (a short lease keeps the first): the fused
-# resolve + TAA as the default, run 3's code (base), then any others by name
-U = ([A[0], lambda: tree_step("this", str(HERE.parent / "src"))] + tree("resolve")
-     + [lambda: step("sparse-ray launch shapes", [py, batch, scenes, str(out / "gpu_batch_sparse.json"), "sparse"], 200)]
-     + tree("base") + [lambda: ncu("xr4_r0.25", "0.25", "trace_gbuffer|blur_along|resolve_display", 4, ("preset=varjo_xr4",))]
-     + list(trees.values()) + [A[1]])
-TAA_KERNELS = "temporal_aa|resolve_half"
-V = [A[0], lambda: tree_step("this", str(HERE.parent / "src")),
-     lambda: step("TAA's pass", [py, batch, scenes, str(out / "gpu_batch_taa.json"), "taa"], 100),
-     lambda: ncu("taa_r0.25", "0.25", TAA_KERNELS, 2, ("taa",), source=True),
-     A[2],
-     lambda: ncu("xr4_inverse_r0.25", "0.25", "resolve_display", 1, ("preset=varjo_xr4",), source=True),
-     lambda: step("sparse-ray launch shapes", [py, batch, scenes, str(out / "gpu_batch_sparse.json"), "sparse"], 200),
-     lambda: tree_step("base", ".ab/base/src"),
-     A[1]]
-# W: TAA's surface distance from the inverse pass (branch taa-depth-from-inverse: flat48 its head,
-# with TAA's arrays flat; depth48 its first commit; depth56 that without the inverse pass's cap of
-# 48 registers) and the clip box of five pixels (branch taa-cross-clip: cross48), between two runs
-# of this tree
-W = [A[0], lambda: tree_step("this", str(HERE.parent / "src")), lambda: tree_step("flat48", ".ab/flat48/src"),
-     lambda: tree_step("cross48", ".ab/cross48/src"),
-     lambda: tree_step("depth48", ".ab/depth48/src"), lambda: tree_step("depth56", ".ab/depth56/src"),
-     lambda: tree_step("this_again", str(HERE.parent / "src")),
-     lambda: ncu("taa_cross48_r0.25", "0.25", TAA_KERNELS, 2, ("taa",), source=True, src=".ab/cross48/src")]
+def trees() -> None:
+    """This tree, then every staged .ab/NAME/src (`git archive COMMIT src | tar -C .ab/NAME -x`),
+    then this tree again: an A/B on one warm machine, each gpu_batch.py tiny."""
+    tree_step("this", str(HERE.parent / "src"))
+    for t in sorted(Path(".ab").glob("*/src")):
+        if t.is_dir():
+            tree_step(t.parent.name, str(t))
+    tree_step("this_again", str(HERE.parent / "src"))
 
 
 def motion(tag: str, limit: float, *args: str) -> None:
@@ -206,21 +168,98 @@ def motion(tag: str, limit: float, *args: str) -> None:
     step(f"motion {tag}", cmd + (["--width", size.split("x")[0]] if size else []), limit)
 
 
-# M: issue 11's temporal targets at the size it names (Quest 3, 2064 x 2240 per eye), on the GPU:
-# the pan with fixation on the vase at three ratios, then the synthetic saccade trace at 0.25
-M = [lambda: step("environment", [py, "-c", "import torch, pyfvvdp, scipy, warp as wp; wp.init(); "
-                                  "print('torch', torch.__version__, 'cuda', torch.cuda.is_available(), 'scipy', scipy.__version__)"], 60),
-     lambda: motion("motion_pan", 330, "--fixate", "red_vase_top", "--ratios", "0.5,0.25,0.1"),
-     lambda: motion("motion_saccades", 200, "--saccades", "3", "--ratios", "0.25"),
-     lambda: step("(i) defaults, tiny", [py, batch, scenes, str(out / "gpu_batch_tiny.json"), "tiny"], 60)]
-# X: TAA's settings one at a time on the same clip at Quest 3 size (taa_variants.py: no FovVideoVDP)
-X = [lambda: step("TAA variants", [py, str(HERE / "taa_variants.py"), str(Path(scenes) / "modern_living_room_wig42"),
-                                   str(out / "taa_variants.json")]
-                  + (["--width", os.environ["SIZE"].split("x")[0], "--frames", os.environ.get("FRAMES", "24")]
-                     if os.environ.get("SIZE") else []), 540)]
-groups = {"A": A, "B": B, "ALL": A + B[:3], "Q": Q, "S": S, "T": T, "U": U, "V": V, "W": W, "M": M, "X": X}
-if group not in groups:
-    sys.exit(f"group {group!r} is unknown: allowed A, B, ALL, Q, S, T, U, V, W, M, X")
+def motion_env() -> None:
+    step("environment (motion)", [py, "-c", "import torch, pyfvvdp, scipy, warp as wp; wp.init(); "
+                                  "print('torch', torch.__version__, 'cuda', torch.cuda.is_available(), 'scipy', scipy.__version__)"], 60)
+
+
+def taa_settings() -> None:
+    size = os.environ.get("SIZE")
+    step("TAA variants", [py, str(HERE / "taa_variants.py"), str(Path(scenes) / "modern_living_room_wig42"),
+                          str(out / "taa_variants.json")]
+         + (["--width", size.split("x")[0], "--frames", os.environ.get("FRAMES", "24")] if size else []), 540)
+
+
+# name: (what it measures, its steps). Each step is a function; a comma-separated list of groups
+# runs each step once, in the order given.
+GROUPS: dict[str, tuple[str, list]] = {
+    "presets": ("the defaults at every preset and both rooms, full / 0.25 / 0.1 (gpu_batch.py defaults)",
+                [lambda: gpu_batch("defaults", "gpu_batch_defaults", 210)]),
+    "presets-quick": ("Quest 3, Quest 2, Index and Quest 3 on the grey room at the defaults (gpu_batch.py quick)",
+                      [lambda: gpu_batch("quick", "gpu_batch_quick", 600)]),
+    "quest3-taa-xr4": ("Quest 3 with and without TAA and the XR-4-class display, a minute (gpu_batch.py tiny)",
+                       [lambda: gpu_batch("tiny", "gpu_batch_tiny", 600)]),
+    "variants": ("register caps, fused or two-pass shading, paired eyes; inset and fused frames checked on the device",
+                 [lambda: gpu_batch("variants", "gpu_batch_variants", 140)]),
+    "peers": ("Warp's own query, Mitsuba 3 cuda_ad_rgb and Embree on the same rays (gpu_peers.py)",
+              [lambda: step("peers", [py, str(HERE / "gpu_peers.py"), scenes, str(out / "gpu_peers.json")], 130)]),
+    "trace-profile": ("Nsight Compute on the trace and shade kernels at ratio 0.1",
+                      [lambda: ncu("r0.1", "0.1")]),
+    "scaling": ("frame time against display size and triangle count (scaling.py display, triangles)",
+                [lambda: step("scaling: display", [py, str(HERE / "scaling.py"), scenes, str(out / "scaling_display.json"), "display"], 80),
+                 lambda: step("scaling: triangles", [py, str(HERE / "scaling.py"), scenes, str(out / "scaling_triangles.json"), "triangles"], 90)]),
+    "diagnostics": ("Nsight at full resolution, cost against ray count (gpu_probe.py), BVH builders",
+                    [lambda: ncu("full", "full"),
+                     lambda: step("probe", [py, str(HERE / "gpu_probe.py"), scenes, str(out / "gpu_probe.json")], 120),
+                     lambda: gpu_batch("bvh", "gpu_batch_bvh", 120)]),
+    "launch-shapes": ("tiles, block sizes and persistent threads against the sparse-ray gap (gpu_batch.py sparse)",
+                      [lambda: gpu_batch("sparse", "gpu_batch_sparse", 200)]),
+    "taa-pass": ("TAA's pass at Quest 3 and XR-4 class, and Nsight's source page of TAA and the inverse pass",
+                 [lambda: gpu_batch("taa", "gpu_batch_taa", 100),
+                  lambda: ncu("taa_r0.25", "0.25", TAA_KERNELS, 2, ("taa",), source=True)]),
+    "xr4-profile": ("Nsight on the XR-4-class frame's trace, blur and inverse kernels at ratio 0.25",
+                    [lambda: ncu("xr4_r0.25", "0.25", "trace_gbuffer|blur_along|resolve_display", 4, ("preset=varjo_xr4",)),
+                     lambda: ncu("xr4_inverse_r0.25", "0.25", "resolve_display", 1, ("preset=varjo_xr4",), source=True)]),
+    "trees": ("A/B of source trees on one machine: this tree, each staged .ab/NAME/src, this tree again",
+              [trees]),
+    "taa-cuts": ("run 6's A/B of TAA's cuts (.ab/flat48, cross48, depth48, depth56) and Nsight on cross48's TAA",
+                 [lambda: tree_step("this", str(HERE.parent / "src")), lambda: tree_step("flat48", ".ab/flat48/src"),
+                  lambda: tree_step("cross48", ".ab/cross48/src"), lambda: tree_step("depth48", ".ab/depth48/src"),
+                  lambda: tree_step("depth56", ".ab/depth56/src"), lambda: tree_step("this_again", str(HERE.parent / "src")),
+                  lambda: ncu("taa_cross48_r0.25", "0.25", TAA_KERNELS, 2, ("taa",), source=True, src=".ab/cross48/src")]),
+    "motion-quest3": ("issue 11's motion sweeps at Quest 3 size: pan at 0.5 / 0.25 / 0.1, saccades at 0.25 (pyfvvdp staged)",
+                      [motion_env, lambda: motion("motion_pan", 330, "--fixate", "red_vase_top", "--ratios", "0.5,0.25,0.1"),
+                       lambda: motion("motion_saccades", 200, "--saccades", "3", "--ratios", "0.25"),
+                       lambda: gpu_batch("tiny", "gpu_batch_tiny", 60)]),
+    "taa-settings": ("TAA's settings one at a time on issue 11's clip at Quest 3 size (taa_variants.py)",
+                     [taa_settings]),
+}
+# several groups for one lease, in priority order
+BUNDLES = {"lease": ("presets", "variants", "peers", "trace-profile", "scaling"),
+           "short-lease": ("presets", "trace-profile", "variants", "scaling")}
+# the letters runs 2 to 6 used, only to point at today's names (docs/runs/ says what each ran)
+LETTERS = {"A": "presets,variants,peers", "B": "trace-profile,scaling,diagnostics", "ALL": "lease",
+           "Q": "presets-quick", "S": "short-lease", "T": "quest3-taa-xr4",
+           "U": "trees,launch-shapes,xr4-profile,presets", "V": "trees,taa-pass,variants,xr4-profile,launch-shapes,presets",
+           "W": "taa-cuts", "M": "motion-quest3", "X": "taa-settings"}
+
+
+def parse(argv: list[str]) -> argparse.Namespace:
+    listing = "\n".join([f"  {n:<16}{d}" for n, (d, _) in GROUPS.items()]
+                        + [f"  {n:<16}{', '.join(g)}" for n, g in BUNDLES.items()])
+    ap = argparse.ArgumentParser(
+        prog="gpu_session.py", formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="One GPU lease's work in priority order, each step under its own time limit; results "
+                    "under OUT_DIR as each step ends. SIZE=64x64 FRAMES=2 rehearses it on the CPU.",
+        epilog="groups:\n" + listing + "\n\nexample: WARP_CACHE_PATH=$PWD/.kcache python3 benchmarks/gpu_session.py "
+               ".scenes $OUT presets,variants")
+    ap.add_argument("scenes", metavar="SCENES_DIR", help="the shared scenes (scene.json + scene.glb each)")
+    ap.add_argument("out", metavar="OUT_DIR", type=Path, help="where results and session_GROUP.log go")
+    ap.add_argument("groups", metavar="GROUP[,GROUP...]", help="what to measure (below)")
+    ap.add_argument("seconds", metavar="SECONDS", nargs="?", type=float, default=570.0,
+                    help="the whole session's limit (default 570)")
+    args = ap.parse_args(argv)
+    names = []
+    for g in args.groups.split(","):
+        if g in LETTERS:
+            ap.error(f"group {g!r} is not usable: the letters of runs 2 to 6 are named now ({g} is {LETTERS[g]})")
+        if g not in GROUPS and g not in BUNDLES:
+            near = difflib.get_close_matches(g, list(GROUPS) + list(BUNDLES), n=1)
+            ap.error(f"group {g!r} is not usable: allowed {', '.join(list(GROUPS) + list(BUNDLES))}"
+                     + (f" (did you mean {near[0]}?)" if near else ""))
+        names += BUNDLES.get(g, (g,))
+    args.names = list(dict.fromkeys(names))
+    return args
 
 
 def cached_modules() -> set[str]:
@@ -228,9 +267,24 @@ def cached_modules() -> set[str]:
     return {p.name for p in root.glob("*/wp_*")}
 
 
-before = cached_modules()
-for s in groups[group]:
-    s()
-built = cached_modules() - before
-say(f"# kernel cache: {len(before)} modules carried, {len(built)} compiled here{': ' if built else ''}{' '.join(sorted(built))}")
-say(f"# done at {time.strftime('%H:%M:%S')}")
+def main(argv: list[str]) -> None:
+    global scenes, out, deadline, log
+    args = parse(argv)
+    scenes, out = args.scenes, args.out
+    deadline = time.monotonic() + args.seconds
+    out.mkdir(parents=True, exist_ok=True)
+    log = open(out / f"session_{args.groups.replace(',', '+')}.log", "a", buffering=1)
+    say(f"# gpu_session {args.groups} ({' '.join(args.names)}) at {time.strftime('%H:%M:%S')}; "
+        f"SIZE={os.environ.get('SIZE')} FRAMES={os.environ.get('FRAMES')}")
+    before = cached_modules()
+    env()
+    for name in args.names:
+        for s in GROUPS[name][1]:
+            s()
+    built = cached_modules() - before
+    say(f"# kernel cache: {len(before)} modules carried, {len(built)} compiled here{': ' if built else ''}{' '.join(sorted(built))}")
+    say(f"# done at {time.strftime('%H:%M:%S')}")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])

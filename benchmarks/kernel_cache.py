@@ -11,7 +11,7 @@ hash differs there (another Warp, other options) is simply compiled as before.
 
 `--cpu` builds the same modules for this machine's CPU instead, to check that the modules and
 options listed here are the ones a session loads: a rehearsal with WARP_CACHE_PATH=DIR
-(`SIZE=64x64 FRAMES=2 python benchmarks/gpu_session.py .scenes OUT ALL`) then ends with
+(`SIZE=64x64 FRAMES=2 python benchmarks/gpu_session.py .scenes OUT lease`) then ends with
 "kernel cache: 18 modules carried, 0 compiled here". Rebuild after any kernel change.
 """
 
