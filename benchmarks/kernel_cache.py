@@ -3,7 +3,7 @@
     python benchmarks/kernel_cache.py DIR [--arch 90 | --cpu]
 
 Each GPU lease starts on a fresh machine, which compiles every kernel module with NVRTC on first
-launch (BENCHMARKS.md, run 3: seconds a module, most of a minute per batch of variants). Warp's
+launch (docs/runs/03-h200-defaults.md: seconds a module, most of a minute per batch of variants). Warp's
 public ahead-of-time API compiles the same modules here, for sm_90 (H100 and H200) as both PTX
 and CUBIN, since Warp picks one by the driver it finds; on the GPU machine
 `export WARP_CACHE_PATH=$PWD/DIR` makes its ordinary first launch find them. A module whose
