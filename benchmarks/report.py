@@ -3,12 +3,14 @@
     python benchmarks/report.py DIR > DIR/report.md
 
 DIR holds any of gpu_batch_defaults.json, gpu_batch_variants.json, gpu_peers.json,
-scaling_display.json, scaling_triangles.json, gpu_probe.json and ncu_<tag>_{details,raw}.csv.
+scaling_display.json, scaling_triangles.json, gpu_probe.json and ncu_<tag>_{details,raw}.csv
+(or .csv.gz: docs/runs/ keeps large profiler pages gzipped).
 """
 
 from __future__ import annotations
 
 import csv
+import gzip
 import json
 import sys
 from pathlib import Path
@@ -100,11 +102,24 @@ NCU_KEYS = ("Duration", "Registers Per Thread", "Theoretical Occupancy", "Achiev
             "Avg. Not Predicated Off Threads Per Warp", "Local Memory Spilling Requests", "Block Limit Registers")
 
 
+def _lines(path: Path) -> list[str]:
+    """A profiler page's lines, gzipped or not, without Nsight's "==" banner lines."""
+    with (gzip.open(path, "rt") if path.suffix == ".gz" else open(path)) as f:
+        return [ln for ln in f if not ln.startswith("==")]
+
+
+def _page(dirpath: Path, tag: str, page: str) -> Path | None:
+    for name in (f"ncu_{tag}_{page}.csv", f"ncu_{tag}_{page}.csv.gz"):
+        if (dirpath / name).exists():
+            return dirpath / name
+    return None
+
+
 def ncu(dirpath: Path) -> str:
     out = []
-    for det in sorted(dirpath.glob("ncu_*_details.csv")):
-        tag = det.name[4:-len("_details.csv")]
-        rows = [r for r in csv.DictReader(ln for ln in open(det) if not ln.startswith("=="))]
+    tags = sorted({p.name[4:p.name.index("_details.csv")] for p in dirpath.glob("ncu_*_details.csv*")})
+    for tag in tags:
+        rows = [r for r in csv.DictReader(_lines(_page(dirpath, tag, "details")))]
         kernels = list(dict.fromkeys(r["Kernel Name"] for r in rows))
         out.append(f"#### ncu {tag}\n")
         out.append("| metric | " + " | ".join(k.split("_")[0] + "_" + k.split("_")[1] if "_" in k else k for k in kernels) + " |")
@@ -116,9 +131,9 @@ def ncu(dirpath: Path) -> str:
                 vals.append(f"{m[0]['Metric Value']} {m[0]['Metric Unit']}".strip() if m else "-")
             if any(v != "-" for v in vals):
                 out.append(f"| {key} | " + " | ".join(vals) + " |")
-        raw = dirpath / f"ncu_{tag}_raw.csv"
-        if raw.exists():
-            lines = [ln for ln in open(raw) if not ln.startswith("==")]
+        raw = _page(dirpath, tag, "raw")
+        if raw is not None:
+            lines = _lines(raw)
             rr = list(csv.reader(lines))
             if len(rr) >= 3:
                 names = rr[0]
