@@ -164,13 +164,14 @@ def test_persistent_threads_drawing_texels_from_a_counter_give_the_same_frame(sc
 
     a = Renderer(scene, width=50, height=38, device="cpu", foveation=fov, fused=fused, notice=None)
     b = Renderer(scene, width=50, height=38, device="cpu", foveation=fov, fused=fused, persistent=True, notice=None)
-    walk = b.ctx.scratch["walk"]
+    walk = b.graph.passes[0].walk  # the trace pass's own
+    assert b.graph.passes[0].name.startswith("gbuffer")
     assert walk.n_resident < walk.n_items  # most texels are drawn from the counter
     for _ in range(2):  # the counter starts again each frame
         fa, fb = a.render(gaze=(0.4, 0.6)), b.render(gaze=(0.4, 0.6))
         assert np.array_equal(fa.image, fb.image) and fa.rays == fb.rays
         assert np.array_equal(fa.lp_aov("depth"), fb.lp_aov("depth"), equal_nan=True)
-    assert int(b.ctx.scratch["work"].numpy()[0]) >= walk.n_items - walk.n_resident
+    assert int(walk.work.numpy()[0]) >= walk.n_items - walk.n_resident
     # an H100 (132 SMs) at the default cap 80 keeps 6 blocks of 128 an SM; uncapped, a guessed 128
     assert resident_threads(LaunchSettings(), 132) == 132 * 768
     assert resident_threads(LaunchSettings(max_registers=None, block_dim=32), 2) == 2 * 16 * 32

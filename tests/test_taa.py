@@ -239,7 +239,7 @@ def test_taa_finds_each_pixels_surface_through_the_lens_once():
     r = renderer(s, 48, 32, taa=True, foveation=Foveation(ratio=0.5, lens="dk1"),
                  taa_settings=TaaSettings(jitter=False))
     f = r.render()
-    written = r._buffers[f"taa_depth_{1 - r.ctx.scratch['parity']}"].numpy().astype(np.float64)
+    written = r.graph.output("taa_depth").numpy().astype(np.float64)
     depth = f.aov("depth")[..., 0].astype(np.float64)
     hit = np.isfinite(depth) & (depth > 0) & np.isfinite(written)
     assert hit.mean() > 0.3
@@ -263,7 +263,7 @@ def test_taa_keeps_the_hidden_area_black_in_motion():
                                      np.array([0.0, 1.0, 0.0]))).image
         assert not img[hidden].any(), f"frame {i}: {np.count_nonzero(img[hidden].max(-1))} hidden pixels lit"
         # its history depth matches no surface (NaN), the visible pixels' do
-        depth = r._buffers[f"taa_depth_{1 - r.ctx.scratch['parity']}"].numpy().astype(np.float32)
+        depth = r.graph.output("taa_depth").numpy().astype(np.float32)
         assert np.isnan(depth[hidden]).all() and not np.isnan(depth[~hidden]).any()
 
 

@@ -43,7 +43,7 @@ def bench_settings(renderer: Renderer, settings: list[tuple[str, Foveation]], fr
         renderer.set_foveation(fov)
         frame = renderer.render(gaze=gaze, fixate=fixate)
         rays = frame.rays  # counted from what the frame wrote, after it: the frame pays nothing
-        fovj = renderer.foveation_json(frame)
+        fovj = frame.to_json()["foveation"]
         for _ in range(warmup):
             renderer.render(gaze=gaze, fixate=fixate)
         profiled = [renderer.render(gaze=gaze, fixate=fixate, profile=True) for _ in range(max(1, frames // 2))]

@@ -14,6 +14,7 @@ import numpy as np
 
 from . import pinhole
 from .errors import FovrayError
+from .foveation.logpolar import check_gaze
 from .pinhole import Intrinsics
 from .scene import CameraSpec
 
@@ -160,3 +161,44 @@ def headset_eyes(head: HeadPose, headset, width: int, height: int) -> list[Eye]:
         lens = None if v.lens_centre is None else v.lens_centre_px()
         eyes.append(Eye(v.name, position, f, u, r, v.intrinsics(), lens))
     return eyes
+
+
+def gaze_pixels(eyes, width: int, height: int, gaze=None, fixate=None) -> list[tuple[float, float]]:
+    """Per-eye gaze in display pixels (each eye width x height) from: None (each eye's optical
+    axis), (x, y) normalised for both eyes, ((xl, yl), (xr, yr)) normalised per eye, or `fixate`,
+    a world point both eyes look at."""
+    if not (isinstance(eyes, (list, tuple)) and len(eyes) == 2):
+        raise FovrayError(f"eyes {eyes!r:.60} is not usable: allowed the two eyes of Renderer.eyes_for(head)")
+    if fixate is not None:
+        if gaze is not None:
+            raise FovrayError("give either a gaze or a fixation point, not both")
+        try:
+            pt = np.asarray(fixate, dtype=np.float64)
+        except (TypeError, ValueError):
+            pt = np.array([np.nan])
+        if pt.shape != (3,) or not np.all(np.isfinite(pt)):
+            raise FovrayError(f"fixation point {fixate!r} is not usable: allowed three finite numbers (x, y, z)")
+        out = []
+        for e in eyes:
+            x, y, z = e.project(pt)
+            if not z > 0:
+                raise FovrayError(f"fixation point {pt.tolist()} is behind the {e.name} eye")
+            check_gaze((x, y), width, height, f"fixation point {pt.tolist()} seen by the {e.name} eye at")
+            out.append((x, y))
+        return out
+    if gaze is None:
+        return [e.centre_px for e in eyes]
+    try:
+        g = np.asarray(gaze, dtype=np.float64)
+    except (TypeError, ValueError):
+        g = np.zeros(0)
+    if g.shape == (2,):
+        g = np.stack([g, g])
+    if g.shape != (2, 2):
+        raise FovrayError(f"gaze {gaze!r} is not usable: allowed (x, y) or ((xl, yl), (xr, yr)), normalised 0..1")
+    out = []
+    for e, (gx, gy) in zip(eyes, g):
+        if not (np.isfinite(gx) and np.isfinite(gy) and 0.0 <= gx <= 1.0 and 0.0 <= gy <= 1.0):
+            raise FovrayError(f"{e.name} gaze ({gx:g}, {gy:g}) is off the display: allowed 0 <= x, y <= 1 (normalised)")
+        out.append((gx * width, gy * height))
+    return out

@@ -9,7 +9,7 @@ import warp as wp
 from ..foveation import wp_display_to_annulus
 from .graph import Context
 from .inverse import display_source, resolve_args, resolve_linear
-from .structs import GBUFFER_FIELDS, MAT_MISS, MAT_SKIPPED, MODE_LOGPOLAR, EyeParams, GBuffer, Target, gbuffer_of
+from .structs import GBUFFER_FIELDS, MAT_MISS, MAT_SKIPPED, MODE_LOGPOLAR, EyeParams, GBuffer, Target, gbuffer_of, target_of
 from .texels import copy_texel, eye_of, in_inset, inset_pixel_of, jitter_at, jittered_texel_at
 
 
@@ -117,12 +117,12 @@ def resample(ctx: Context) -> dict[str, np.ndarray]:
 def count_rays_into(ctx: Context, counts: wp.array) -> None:
     """Add the last pass's primary and shadow rays (what its G-buffer and shading wrote) to `counts`
     (2 int32, on the device): a frame of several samples counts each as it is traced."""
-    p, s = ctx.plan, ctx.scratch
+    p = ctx.plan
     wp.launch(count_rays, dim=(p.rows, 2 * p.cols), device=ctx.device,
-              inputs=[ctx.eyes, p.cols, int(p.logpolar), s["buffer"], counts])
+              inputs=[ctx.eyes, p.cols, int(p.logpolar), target_of(ctx.buffers), counts])
     if p.inset_side:
         wp.launch(count_rays, dim=(p.inset_side, 2 * p.inset_side), device=ctx.device,
-                  inputs=[ctx.eyes, p.cols, 0, s["inset"], counts])
+                  inputs=[ctx.eyes, p.cols, 0, target_of(ctx.buffers, "inset_"), counts])
 
 
 def rays_traced(ctx: Context, per_sample: wp.array | None = None) -> dict[str, int]:

@@ -51,8 +51,7 @@ class Frame:
     index: int
     eyes: list[Eye]
     gaze_px: list[tuple[float, float]]
-    L: list[float]
-    inset: list[tuple[float, int]]  # per eye: inset radius (px, 0 = none) and first traced column
+    layouts: list  # per eye: plan.EyeFrame, the map's layout this frame (L, r0, inset radius, ...)
     timings_ms: dict[str, float] = field(default_factory=dict)
     # TAA as this frame applied it (None without TAA): the samples' jitter (texels of the buffer,
     # pixels of the inset and of full resolution), whether it blended reprojected history (not on
@@ -63,6 +62,20 @@ class Frame:
     def __post_init__(self):
         # the renderer's settings when this frame was drawn: its sidecar and AOVs describe those
         self.settings_generation = self.renderer.settings_generation
+
+    @property
+    def L(self) -> list[float]:
+        """Per eye: ln of the largest gaze-to-corner distance (px)."""
+        return [e.L for e in self.layouts]
+
+    @property
+    def inset(self) -> list[tuple[float, int]]:
+        """Per eye: inset radius (px, 0 = none) and first traced column."""
+        return [(e.inset_r, e.inset_c0) for e in self.layouts]
+
+    @property
+    def hidden_pixels(self) -> int:
+        return self.renderer.hidden_pixels
 
     def _live(self):
         r = self.renderer
@@ -124,6 +137,12 @@ class Frame:
         return self._cache["aovs"][name]
 
     def sidecar(self) -> dict:
+        """The JSON sidecar (to_json)."""
+        return self.to_json()
+
+    def to_json(self) -> dict:
+        """What this frame was: the eyes, the scene, the rays and timings, and the foveation plan's
+        own account of it (FoveationPlan.to_json)."""
         r = self._live()
         return {
             "fovray": r.version,
@@ -138,7 +157,7 @@ class Frame:
             "timings_ms": self.timings_ms,
             "passes": list(r.pass_names),
             "display": [2 * r.width, r.height],
-            "foveation": r.foveation_json(self),
+            "foveation": r.plan.to_json(self),
             "aovs": AOV_DOCS,
         }
 

@@ -2,10 +2,13 @@
 in plain Python).
 
 A pass is a small class: a `name`, `enabled(plan)`, `reflect(plan)` naming what it reads and
-writes, and `execute(ctx)` that launches its kernels. The graph orders the enabled passes,
-checks that every input has a producer, allocates every declared buffer once (again only when a
-size changes), and runs the passes, marking each for the profiler. Adding a pass is writing its
-class and listing it in `FRAME_PASSES` (render/frame_passes.py).
+writes, `bind(ctx)` that builds its launch structs from the plan and the buffers (once per
+configuration), and `execute(ctx)` that launches its kernels, reading only `ctx.frame` of what
+changes between frames. The graph orders the enabled passes, checks that every input has a
+producer, allocates every declared buffer once from the plan (again only when a size changes),
+and runs the passes, marking each for the profiler. Whoever reads a result after the frame asks
+`graph.output(name)`, never a pass's buffer by its own name. Adding a pass is writing its class
+and listing it in `FRAME_PASSES` (render/frame_passes.py).
 """
 
 from __future__ import annotations
@@ -39,16 +42,30 @@ class Reflection:
 
 
 @dataclass
+class FrameState:
+    """What changes between the launches of one configuration that is not on the device: which
+    TAA history this frame reads, which sample of a supersampled frame this is. execute() reads
+    it; bind() never does (a captured CUDA graph is one per parity)."""
+
+    parity: int = 0  # TAA: the history read this frame (the other one is written)
+    sample: int = 0  # spp > 1: the sample being traced, 0 .. spp - 1
+
+
+@dataclass
 class Context:
-    """What a pass's execute() gets: the plan, the buffers by name, the scene and launch settings."""
+    """What a pass's bind() and execute() get: the plan, the buffers by name, the per-frame
+    device data, the scene and launch settings, and the frame state."""
 
     plan: Any  # FoveationPlan
     buffers: dict[str, wp.array]
-    eyes: wp.array  # (2,) EyeParams on the device
+    eyes: wp.array  # (2,) EyeParams on the device, uploaded each frame
     scene: Any  # DeviceScene
     launch: Any  # LaunchSettings
     device: str
-    scratch: dict = field(default_factory=dict)  # per-pass structs built from the buffers, cached
+    hidden: wp.array | None = None  # (H, 2W) uint8, 1 in the headset's hidden area ((1, 2) zeros: none)
+    has_hidden: bool = False
+    temporal: Any = None  # taa.TemporalState: the TAA settings and last frame's eyes on the device
+    frame: FrameState = field(default_factory=FrameState)
 
 
 class Pass:
@@ -67,6 +84,11 @@ class Pass:
 
     def execute(self, ctx: Context) -> None:
         raise NotImplementedError
+
+    def output(self, ctx: Context, name: str) -> wp.array | None:
+        """The array this pass stands for as `name` after the frame, where that is not simply its
+        buffer of that name (TAA: the history it wrote this frame); None: not this pass's."""
+        return None
 
 
 EXTERNAL_INPUTS = ("eyes", "eyes_prev", "scene")
@@ -98,6 +120,7 @@ class FrameGraph:
             raise FovrayError(f"passes ({', '.join(self.names) or 'none'}) write no {missing[0]!r}, which the frame "
                               "reads: allowed passes that do (render.FRAME_PASSES, or a superset)")
         self.buffers = self._allocate(plan, device, buffers or {})
+        self.ctx: Context | None = None  # bind()'s
 
     def _validate(self, plan) -> dict[str, Resource]:
         produced: dict[str, Resource] = {}
@@ -131,8 +154,26 @@ class FrameGraph:
         return tuple(p.name for p in self.passes)
 
     def bind(self, ctx: Context) -> None:
+        self.ctx = ctx
         for p in self.passes:
             p.bind(ctx)
+
+    def output(self, name: str) -> wp.array:
+        """The frame's result `name` as its last writer leaves it: what code outside the passes
+        reads (the Renderer, Frame, the viewer), so that none names another pass's buffer."""
+        for p in reversed(self.passes):
+            a = p.output(self.ctx, name)
+            if a is not None:
+                return a
+        if name not in self.buffers:
+            raise FovrayError(f"output {name!r} is not usable: allowed {', '.join(sorted(self.buffers))}")
+        return self.buffers[name]
+
+    def pass_named(self, name: str) -> Pass:
+        for p in self.passes:
+            if p.name == name:
+                return p
+        raise FovrayError(f"pass {name!r} is not in the graph: allowed {', '.join(self.names)}")
 
     def execute(self, ctx: Context, mark: Callable[[str], None] | None = None) -> None:
         for p in self.passes:

@@ -6,7 +6,7 @@ from __future__ import annotations
 import warp as wp
 
 from .graph import BUFFER, Context, Pass, Reflection, Resource
-from .structs import MAT_SKIPPED, EyeParams, Target
+from .structs import MAT_SKIPPED, EyeParams, Target, target_of
 from .texels import copy_texel, inset_pixel_of, logpolar_texel_needed, mark_untraced, raygen_logpolar
 
 
@@ -48,11 +48,14 @@ def fill_from_inset(a: FillArgs):
         a.buf.gb.material[row, c] = a.inset.gb.material[t[0], t[1]]
 
 
-def fill(ctx: Context, gbuffer_too: bool) -> None:
-    s = ctx.scratch
+def fill_args(ctx: Context, gbuffer_too: bool) -> FillArgs:
     args = FillArgs()
     args.eyes, args.cols, args.fill_cols, args.gbuffer_too = ctx.eyes, ctx.plan.cols, ctx.plan.fill_cols, int(gbuffer_too)
-    args.inset, args.buf = s["inset"], s["buffer"]
+    args.inset, args.buf = target_of(ctx.buffers, "inset_"), target_of(ctx.buffers)
+    return args
+
+
+def fill(ctx: Context, args: FillArgs) -> None:
     wp.launch(fill_from_inset, dim=(ctx.plan.rows, 2 * ctx.plan.fill_cols), device=ctx.device, inputs=[args])
 
 
@@ -66,5 +69,15 @@ class InsetFill(Pass):
         return Reflection(inputs=("eyes", "inset_color", "inset_material", "color", "material"),
                           outputs=(Resource("color", BUFFER, wp.vec3), Resource("material", BUFFER, wp.int32)))
 
+    def bind(self, ctx: Context) -> None:
+        self.args = fill_args(ctx, gbuffer_too=False)
+        # complete(): the G-buffer too, for a reader of the log-polar G-buffer after the frame
+        self.complete_args = fill_args(ctx, gbuffer_too=True)
+
     def execute(self, ctx: Context) -> None:
-        fill(ctx, gbuffer_too=False)
+        fill(ctx, self.args)
+
+    def complete(self, ctx: Context) -> None:
+        """Give the texels under the inset their G-buffer too (the frame fills only colour and
+        material): before anyone reads the last frame's log-polar G-buffer."""
+        fill(ctx, self.complete_args)

@@ -11,7 +11,7 @@ import warp as wp
 from ..foveation import wp_display_to_annulus, wp_filter_weights, wp_lens_panel, wp_lens_source
 from .graph import DISPLAY, Context, Pass, Reflection, Resource
 from .structs import MODE_CARTESIAN, OPAQUE, EyeParams, TexelWalk
-from .texels import eye_of, in_inset, inset_pixel_of, jitter_at, jittered_texel_at, shown_at, texel_depth
+from .texels import eye_of, in_inset, inset_pixel_of, jitter_at, jittered_texel_at, shown_at, texel_depth, texel_walk
 
 
 @wp.struct
@@ -221,7 +221,7 @@ def resolve_args(ctx: Context) -> ResolveArgs:
     a, p, b = ResolveArgs(), ctx.plan, ctx.buffers
     a.eyes, a.mode, a.cols, a.rows, a.width = ctx.eyes, p.mode, p.cols, p.rows, p.width
     a.color, a.inset_color = b["color"], b["inset_color"]
-    a.walk = ctx.scratch["walk"]
+    a.walk = texel_walk(ctx)
     a.filter = p.filter
     if p.taa:
         a.depth, a.material = b["depth"], b["material"]

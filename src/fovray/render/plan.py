@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from ..errors import FovrayError
 from ..foveation import (OVERLAP_PX, SHAPES, AcuityFit, annulus_capacity, check_alpha, check_ratio, eye_layout,
@@ -104,6 +104,7 @@ class FoveationPlan:
     budget: float | None = None  # requested rays / full_rays (None: an explicit buffer)
     planned_rays: int = 0  # primary rays per eye (the eyes' mean) at the planned gaze (budget plans)
     full_rays: int = 0  # the full-resolution frame's primary rays, both eyes: the visible pixels
+    foveation: Foveation | None = field(default=None, compare=False)  # the settings planned for (the sidecar's)
 
     @property
     def linear_out(self) -> bool:
@@ -126,7 +127,7 @@ class FoveationPlan:
         full = 2 * width * height if hidden is None else hidden.visible_pixels
         if not f.enabled:
             return cls(width, height, float(vfov_deg), MODE_CARTESIAN, width, height, 1.0, None, 0.0, k1, k2,
-                       0.0, 0, 0, bool(fused), taa=bool(taa), spp=int(spp), full_rays=full)
+                       0.0, 0, 0, bool(fused), taa=bool(taa), spp=int(spp), full_rays=full, foveation=f)
         annular, inset = f.annular, f.inset
         centre = (0.5 * width, 0.5 * height)
         mar_fit, planned = None, 0
@@ -159,7 +160,7 @@ class FoveationPlan:
         return cls(width, height, float(vfov_deg), MODE_LOGPOLAR, cols, rows, alpha, mar_fit, float(f.blur), k1, k2,
                    cap, fill_cols, side, bool(fused), taa=bool(taa), spp=int(spp), annular=annular and cap > 0, filter=filter_id(f.filter),
                    budget=float(f.ratio) if f.buffer is None else None, planned_rays=planned,
-                   full_rays=full)
+                   full_rays=full, foveation=f)
 
     @property
     def logpolar(self) -> bool:
@@ -199,9 +200,69 @@ class FoveationPlan:
 
     def s_fovea(self, focal_px: float, L: float) -> float:
         """u / w at the fovea's edge, where the periphery blur starts."""
+        return self._s_fovea(focal_px, L, self.log_r0_for(L))
+
+    def _s_fovea(self, focal_px: float, L: float, l0: float) -> float:
         r_f = focal_px * math.tan(math.radians(FOVEA_DEG))
-        l0 = self.log_r0_for(L)
         return min(1.0, max(0.0, (math.log(max(r_f, 1.0)) - l0) / (L - l0)) ** self.alpha)
+
+    def eye_frame(self, L: float, focal_px: float) -> "EyeFrame":
+        """One eye's layout this frame (its L: ln of the gaze's farthest display corner), the map
+        entered once: what the kernels get of this frame's map, and what the sidecar says of it."""
+        l0, r, c0 = self.layout_for(L)
+        return EyeFrame(L, l0, r, c0, self._s_fovea(focal_px, L, l0), self.overlap if r > 0 else 0.0)
+
+    def to_json(self, frame) -> dict:
+        """The sidecar's "foveation": these settings as planned, and what `frame` (a Frame) did
+        with them: its rays, gaze, L and inset."""
+        f, p = self.foveation, self
+        hidden = frame.hidden_pixels
+        d = {
+            "enabled": f.enabled,
+            "ratio": (p.budget if p.budget is not None else p.ratio) if f.enabled else 1.0,
+            "buffer_ratio": p.ratio if f.enabled else 1.0,
+            "requested_ratio": f.ratio if f.enabled and f.buffer is None else None,
+            "budget": p.budget,
+            # what `budget` is a fraction of: the full-resolution frame's primary rays, the display
+            # pixels less the hidden area's (equal to the display's pixels without a hidden area)
+            "budget_of": "full_frame_rays",
+            "full_frame_rays": p.full_rays,
+            "budget_rays": p.budget * p.full_rays if p.budget is not None and f.enabled else None,
+            "planned_rays": 2 * p.planned_rays if p.budget is not None and f.enabled else None,
+            "rays_per_display_pixel": frame.rays["primary"] / (2 * p.width * p.height),
+            "rays_over_full_frame": frame.rays["primary"] / p.full_rays,
+            "map": ("annular" if p.annular else "classic") if f.enabled else None,
+            "shape": f.shape if f.enabled and f.buffer is None else None,
+            "filter": f.filter if f.enabled else None,
+            "alpha": p.alpha if f.enabled else None,
+            "alpha_source": ("mar" if f.alpha == "mar" else "given") if f.enabled else None,
+            "buffer": [p.cols, p.rows],
+            "L": frame.L,
+            "gaze_px": [list(g) for g in frame.gaze_px],
+            "lens": {"name": f.lens if isinstance(f.lens, str) else "custom", "k1": p.k1, "k2": p.k2},
+            "blur": p.blur,
+            "inset": {"enabled": bool(f.enabled and f.inset), "side": p.inset_side,
+                      "radius_px": [e.inset_r for e in frame.layouts],
+                      "filled_columns": [e.inset_c0 for e in frame.layouts],
+                      "r0_px": [math.exp(e.log_r0) if p.annular and e.inset_r > 0 else None for e in frame.layouts],
+                      "overlap_px": p.overlap},
+        }
+        if p.mar_fit is not None:
+            d["mar"] = {"min_ratio": p.mar_fit.min_ratio, "violation": p.mar_fit.violation}
+        d["hidden_area"] = {"pixels": hidden, "fraction": hidden / (2 * p.width * p.height)}
+        return d
+
+
+@dataclass(frozen=True)
+class EyeFrame:
+    """One eye's map this frame, from FoveationPlan.eye_frame: what changes with the gaze."""
+
+    L: float  # ln of the largest gaze-to-corner distance (px)
+    log_r0: float  # ln r0 of the annular map (0: the classic map, from r = 1 px)
+    inset_r: float  # inset radius (px), 0: none
+    inset_c0: int  # first buffer column traced (those before it lie under the inset)
+    s_fovea: float  # u / w at the fovea's edge, where the periphery blur starts
+    overlap: float  # px inside inset_r where inset and buffer blend (0: none)
 
 
 @functools.lru_cache(maxsize=256)  # a still gaze (bench, fixed gaze) costs nothing per frame

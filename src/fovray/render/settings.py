@@ -107,3 +107,30 @@ def number(v, label: str, lo: float, hi: float) -> float:
             and math.isfinite(v) and lo <= v <= hi):
         raise FovrayError(f"{label} {v!r} is not usable: allowed a number {lo:g}..{hi:g}")
     return float(v)
+
+
+def hidden_mask(headset, width: int, height: int) -> np.ndarray | None:
+    """(H, 2W) uint8, 1 where the headset's hidden-area mesh covers the pixel centre; None if none."""
+    if headset is None or not any(len(v.hidden_area) for v in headset.eyes):
+        return None
+    from ..headset import hidden_area_mask
+
+    masks = [hidden_area_mask(v.with_size(width, height)) for v in headset.eyes]
+    for v, m in zip(headset.eyes, masks):
+        if m.all():  # nothing left to trace or to show
+            raise FovrayError(f"headset {headset.name!r}: a {v.name} hidden area covering the whole "
+                              f"{width}x{height} target is not usable: allowed one that leaves pixels to see")
+    return np.ascontiguousarray(np.concatenate(masks, axis=1).astype(np.uint8))
+
+
+def flag(v, label: str) -> bool:
+    if not isinstance(v, bool):
+        raise FovrayError(f"{label} {v!r} is not usable: allowed True or False")
+    return v
+
+
+def instance(v, cls, label: str, allowed: str, optional: bool = True):
+    """v if it is a `cls` (or None, when optional), else the one-line error naming it."""
+    if (v is None and optional) or isinstance(v, cls):
+        return v
+    raise FovrayError(f"{label} {v!r:.60} is not usable: allowed {allowed}")

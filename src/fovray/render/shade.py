@@ -8,8 +8,8 @@ import warp as wp
 
 from ..octahedral import wp_oct_decode
 from .graph import BUFFER, INSET, Context, Pass, Reflection, Resource
-from .structs import LIGHT_POINT, EyeParams, Lighting, Target, TexelWalk
-from .texels import launch_texel
+from .structs import LIGHT_POINT, EyeParams, Lighting, Target, TexelWalk, target_of
+from .texels import launch_texel, texel_walk
 
 
 @wp.func
@@ -90,8 +90,10 @@ class LambertianShadowPass(Pass):
                                   "inset_position", "inset_normal", "inset_albedo", "inset_depth",
                                   "inset_material", "inset_geo_normal"), outputs=out)
 
+    def bind(self, ctx: Context) -> None:
+        self.walk = texel_walk(ctx)
+        self.inputs = [ctx.scene.lighting, ctx.eyes, self.walk, target_of(ctx.buffers), target_of(ctx.buffers, "inset_")]
+
     def execute(self, ctx: Context) -> None:
-        s = ctx.scratch
-        wp.launch(shade_kernel(ctx.launch.max_registers), dim=s["threads"], device=ctx.device,
-                  block_dim=ctx.launch.block_dim,
-                  inputs=[ctx.scene.lighting, ctx.eyes, s["walk"], s["buffer"], s["inset"]])
+        wp.launch(shade_kernel(ctx.launch.max_registers), dim=self.walk.n_items, device=ctx.device,
+                  block_dim=ctx.launch.block_dim, inputs=self.inputs)

@@ -7,6 +7,8 @@ column = u). The foveal inset is a small Cartesian buffer (S x 2S) about each ey
 
 from __future__ import annotations
 
+import math
+
 import warp as wp
 
 MODE_CARTESIAN = wp.constant(0)
@@ -159,3 +161,27 @@ def target_of(arrays: dict, prefix: str = "") -> Target:
     t.color = arrays[prefix + "color"]
     t.shadow_rays = arrays[prefix + "shadow_rays"]
     return t
+
+
+def pack_eyes(host, eyes, gaze_px, layouts, plan, temporal) -> None:
+    """This frame's EyeParams of both eyes into `host` (the (2,) structured numpy view of an
+    upload slot): each eye's camera and map layout (plan.eye_frame), the plan's constants, and
+    the temporal data (taa.TemporalFrame)."""
+    side = plan.inset_side
+    for i, (e, g, lay) in enumerate(zip(eyes, gaze_px, layouts)):
+        h = host[i]
+        h["origin"], h["forward"], h["right"], h["up"] = e.position, e.forward, e.right, e.up
+        h["cx"], h["cy"], h["inv_fx"], h["inv_fy"] = e.k.cx, e.k.cy, 1.0 / e.k.fx, 1.0 / e.k.fy
+        h["width"], h["height"] = plan.width, plan.height
+        h["gaze"], h["L"] = g, lay.L
+        h["alpha"], h["inv_alpha"] = plan.alpha, 1.0 / plan.alpha
+        h["bw"], h["bh"] = plan.cols, plan.rows
+        h["s_fovea"] = lay.s_fovea
+        h["k1"], h["k2"], h["lens_norm"] = plan.k1, plan.k2, 0.5 * plan.width
+        h["lens_cx"], h["lens_cy"] = e.centre_px
+        h["inset_r"], h["inset_c0"] = lay.inset_r, lay.inset_c0
+        h["log_r0"], h["overlap"] = lay.log_r0, lay.overlap
+        h["extra_reach"] = plan.extra_reach
+        h["inset_x0"] = math.floor(g[0]) - side // 2
+        h["inset_y0"] = math.floor(g[1]) - side // 2
+        h["jitter"], h["history"], h["jitter_fade"] = temporal.jitter, int(temporal.history), temporal.fade

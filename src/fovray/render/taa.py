@@ -295,11 +295,11 @@ def taa_outputs() -> tuple[Resource, ...]:
 def taa_args(ctx: Context, current: wp.array | None) -> list[TaaArgs]:
     """The launch structs of the two parities (read one history, write the other, in turn); the
     history depths start as inf (no surface matches them)."""
-    p, b, s = ctx.plan, ctx.buffers, ctx.scratch["taa_settings"]
+    p, b, s = ctx.plan, ctx.buffers, ctx.temporal.settings
     out = []
     for parity in (0, 1):
         a = TaaArgs()
-        a.eyes, a.prev = ctx.eyes, ctx.scratch["eyes_prev"]
+        a.eyes, a.prev = ctx.eyes, ctx.temporal.prev
         a.width, a.height = p.width, p.height
         a.pitch = 2 * p.width
         a.depth = b["display_depth"].flatten()
@@ -330,7 +330,79 @@ class TemporalAA(Pass):
 
     def execute(self, ctx: Context) -> None:
         wp.launch(temporal_aa, dim=(ctx.plan.height, 2 * ctx.plan.width), device=ctx.device,
-                  inputs=[self.args[ctx.scratch["parity"]], ctx.buffers["display"]])
+                  inputs=[self.args[ctx.frame.parity], ctx.buffers["display"]])
+
+    def output(self, ctx: Context, name: str) -> wp.array | None:
+        """After the frame, "display_linear" is the accumulated colour the display shows (the
+        history this frame wrote), and "taa_depth" the distances written beside it."""
+        written = 1 - ctx.frame.parity
+        if name == "display_linear":
+            return ctx.buffers[f"taa_history_{written}"]
+        if name == "taa_depth":
+            return ctx.buffers[f"taa_depth_{written}"]
+        return None
+
+
+@dataclass(frozen=True)
+class TemporalFrame:
+    """What the temporal state decided for one frame: its jitter (texels), whether it blends
+    history, how much motion faded history and jitter (0..1), and which history it reads."""
+
+    jitter: tuple[float, float] = (0.0, 0.0)
+    history: bool = False
+    fade: float = 0.0
+    parity: int = 0
+
+    def to_json(self) -> dict:
+        return {"jitter": [float(self.jitter[0]), float(self.jitter[1])], "history": bool(self.history),
+                "motion_fade": float(self.fade)}
+
+
+class TemporalState:
+    """TAA's state between frames: the jitter sequence's phase, whether the history is usable
+    (not after a reset or a saccade), how far the image moved (the motion fade), last frame's
+    gaze and eyes, and last frame's eyes on the device for the reprojection."""
+
+    def __init__(self, settings: TaaSettings, device: str):
+        self.settings = settings
+        self.jitters = jitter_sequence(16)
+        self.prev = wp.zeros(2, dtype=EyeParams, device=device)  # last frame's, for TAA's reprojection
+        self.last_gaze = None  # the previous frame's gaze (px, per eye): a jump is a saccade
+        self.last_eyes = None  # and its eyes: how far the image moved
+        self.reset()
+
+    def reset(self) -> None:
+        """The history starts afresh with the next frame, and with it the jitter sequence and the
+        supersampling seeds, so a clip's frames do not depend on what was drawn before it."""
+        self.history, self.sequence = False, 0
+
+    def next_sequence(self) -> int:
+        """This frame's phase in the jitter sequence (and seed of its samples), advancing it."""
+        seq, self.sequence = self.sequence, self.sequence + 1
+        return seq
+
+    def begin(self, eyes, gaze_px, sequence: int, frame_index: int, width: int, height: int, taa: bool,
+              eye_params: wp.array) -> TemporalFrame:
+        """This frame's jitter, history and fade, for a frame of one sample. With TAA it copies
+        last frame's eyes on the device aside (queued before this frame's upload replaces them)."""
+        if not taa:
+            return TemporalFrame()
+        s, jitter, fade = self.settings, (0.0, 0.0), 0.0
+        if s.jitter:
+            jitter = tuple(self.jitters[sequence % len(self.jitters)])
+        history = self.history and not is_saccade(eyes, gaze_px, self.last_gaze, s)
+        if history and self.last_eyes is not None and s.motion_px > 0.0:
+            fade = min(edge_motion_px(eyes, self.last_eyes, gaze_px, width, height) / s.motion_px, 1.0)
+        wp.copy(self.prev, eye_params)
+        return TemporalFrame(jitter, history, fade, frame_index % 2)
+
+    def end(self, eyes, gaze_px, taa: bool | None) -> None:
+        """After the frame: its gaze (and, for a frame of one sample, taa not None, its eyes and
+        whether the next frame has a history)."""
+        if taa is not None:
+            self.last_eyes = eyes
+            self.history = taa
+        self.last_gaze = [tuple(g) for g in gaze_px]
 
 
 def halton(index: int, base: int) -> float:
@@ -391,7 +463,7 @@ class SupersampleResolve(Pass):
                                    Resource("spp_sum", DISPLAY, wp.vec3, "running sum of the samples")))
 
     def execute(self, ctx: Context) -> None:
-        b, dim, k = ctx.buffers, (ctx.plan.height, 2 * ctx.plan.width), ctx.scratch["sample"]
+        b, dim, k = ctx.buffers, (ctx.plan.height, 2 * ctx.plan.width), ctx.frame.sample
         wp.launch(accumulate, dim=dim, device=ctx.device, inputs=[b["display_linear"], b["spp_sum"], int(k == 0)])
         if k == ctx.plan.spp - 1:
             wp.launch(resolve_mean, dim=dim, device=ctx.device,

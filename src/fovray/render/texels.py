@@ -217,9 +217,11 @@ def launch_size(dim: tuple[int, int], tile: tuple[int, int]) -> int:
     return -(-dim[0] // th) * th * (-(-dim[1] // tw) * tw)
 
 
-def texel_walk(plan, launch, hidden: wp.array, has_hidden: bool, device) -> TexelWalk:
-    """The trace and shade launches' struct: which thread takes which texel (the buffer's tiles, then
-    the inset's), and for a persistent trace launch how many threads it holds and their counter."""
+def texel_walk(ctx) -> TexelWalk:
+    """The trace and shade launches' struct, from the plan and the launch settings: which thread
+    takes which texel (the buffer's tiles, then the inset's), and for a persistent trace launch how
+    many threads it holds and their counter. Each pass that walks texels binds its own."""
+    plan, launch, device = ctx.plan, ctx.launch, ctx.device
 
     def threads(rows: int, cols: int) -> int:
         if launch.pair_eyes:
@@ -230,7 +232,7 @@ def texel_walk(plan, launch, hidden: wp.array, has_hidden: bool, device) -> Texe
     w.mode, w.cols, w.n_buffer, w.pair_eyes = plan.mode, plan.cols, threads(plan.rows, plan.cols), int(launch.pair_eyes)
     w.tile_w, w.tile_h = launch.tile
     w.width, w.height = plan.width, plan.height
-    w.hidden, w.has_hidden = hidden, int(has_hidden)
+    w.hidden, w.has_hidden = ctx.hidden, int(ctx.has_hidden)
     w.n_items = w.n_buffer + (threads(plan.inset_side, plan.inset_side) if plan.inset_side else 0)
     w.n_resident = min(w.n_items, resident_threads(launch, wp.get_device(device).sm_count))
     w.work = wp.zeros(1, dtype=wp.int32, device=device)

@@ -11,9 +11,11 @@ from ..octahedral import wp_oct_encode
 from .graph import BUFFER, INSET, Context, Pass, Reflection, Resource
 from .shade import shade_texel
 from .textures import sample_texture, wp_texture_lod
-from .structs import MAT_MISS, MAT_SKIPPED, MODE_CARTESIAN, EyeParams, Geometry, GBuffer, Lighting, Target, TexelWalk
+from .structs import (MAT_MISS, MAT_SKIPPED, MODE_CARTESIAN, EyeParams, Geometry, GBuffer, Lighting, Target, TexelWalk,
+                      target_of)
 from .texels import (eye_of, eye_ray, inset_point, inset_texel_needed, launch_texel, logpolar_texel_needed,
-                     mark_untraced, raygen_cartesian, raygen_logpolar, texel_margin, visible_at, visible_near)
+                     mark_untraced, raygen_cartesian, raygen_logpolar, texel_margin, texel_walk, visible_at,
+                     visible_near)
 
 
 @wp.func
@@ -169,15 +171,18 @@ class RayTraceGBufferPass(Pass):
     def reflect(self, plan) -> Reflection:
         return Reflection(inputs=("eyes", "scene"), outputs=GBUFFER_OUTPUTS + INSET_OUTPUTS)
 
+    def bind(self, ctx: Context) -> None:
+        launch = ctx.launch
+        self.walk = texel_walk(ctx)
+        self.kernel = trace_kernel(self.fused, launch.max_registers, launch.persistent)
+        self.dim = self.walk.n_resident if launch.persistent else self.walk.n_items
+        self.inputs = [ctx.scene.geometry, ctx.eyes, self.walk, ctx.scene.max_t, ctx.scene.lighting,
+                       target_of(ctx.buffers), target_of(ctx.buffers, "inset_")]
+
     def execute(self, ctx: Context) -> None:
-        s, persistent = ctx.scratch, ctx.launch.persistent
-        if persistent:
-            s["work"].zero_()  # the texel counter the resident threads draw from
-        wp.launch(trace_kernel(self.fused, ctx.launch.max_registers, persistent),
-                  dim=s["walk"].n_resident if persistent else s["threads"], device=ctx.device,
-                  block_dim=ctx.launch.block_dim,
-                  inputs=[ctx.scene.geometry, ctx.eyes, s["walk"], ctx.scene.max_t, ctx.scene.lighting,
-                          s["buffer"], s["inset"]])
+        if ctx.launch.persistent:
+            self.walk.work.zero_()  # the texel counter the resident threads draw from
+        wp.launch(self.kernel, dim=self.dim, device=ctx.device, block_dim=ctx.launch.block_dim, inputs=self.inputs)
 
 
 class TraceAndShadePass(RayTraceGBufferPass):
