@@ -21,10 +21,8 @@ import numpy as np
 import warp as wp
 
 from .. import __version__
-from ..camera import DEFAULT_IPD, Eye, HeadPose, gaze_pixels, headset_eyes, stereo_eyes
-from ..errors import FovrayError
+from ..camera import Eye, HeadPose
 from ..foveation import log_max_radius
-from ..foveation.budget import HiddenArea
 from ..scene import Scene
 from . import aovs
 from .device import select_device
@@ -34,13 +32,13 @@ from .frame_passes import FRAME_PASSES
 from .graph import Context, FrameGraph, FrameState, Pass
 from .plan import Foveation, FoveationPlan
 from .runner import GraphRunner
-from .settings import (MAX_SPP, LaunchSettings, display_of, flag, headset_of, hidden_mask, instance, number,
-                       sampling, size)
+from .rig import EyeRig
+from .settings import (MAX_SPP, LaunchSettings, classes_of, flag, instance, launch_of, notice_of, sampling,
+                       shading_of)
 from .structs import GBUFFER_FIELDS, EyeParams, pack_eyes
 from .taa import TaaSettings, TemporalFrame, TemporalState, stratified_jitter
 from .upload import FrameUploader
 
-_ANY_HEAD = HeadPose(np.zeros(3), np.array([0, 0, -1.0]), np.array([0, 1.0, 0]))
 # what the renderer reads of the graph's buffers: the trace and shade targets, and the frame
 FRAME_READS = ("display", *(pre + n for pre in ("", "inset_") for n in (*GBUFFER_FIELDS, "color", "shadow_rays")))
 
@@ -60,36 +58,14 @@ class Renderer:
                  taa_settings: TaaSettings | None = None, texture_lod: bool = True, notice=sys.stderr):
         instance(scene, Scene, "scene", "a Scene (fovray.load_scene)", optional=False)
         instance(foveation, Foveation, "foveation", "a Foveation")
-        if notice is not None and not callable(getattr(notice, "write", None)):
-            raise FovrayError(f"notice {notice!r:.60} is not usable: allowed a text stream (sys.stderr) or None")
-        self.scene, self.notice = scene, notice
-        self.headset, cam = headset_of(preset), scene.camera
-        self._width, self._height, vfov_deg = display_of(self.headset, cam, size(width, "width"),
-                                                         size(height, "height"), vfov_deg)
-        self.preset = self.headset.name if self.headset is not None else None
-        self._vfov = number(vfov_deg if vfov_deg is not None else (cam.vfov_deg if cam else 45.0),
-                             "vertical field of view (deg)", 1.0, 170.0)
-        self._ipd = number(ipd if ipd is not None else (self.headset.ipd if self.headset else DEFAULT_IPD), "ipd (m)", 0.0, 0.5)
-        if self.headset is not None and self._ipd != self.headset.ipd:
-            self.headset = self.headset.with_ipd(self._ipd)
-        self._head = HeadPose.from_spec(cam) if cam else None
-        self._make_eyes(self._head or _ANY_HEAD)  # validates resolution, fov and ipd before device work
+        self.scene, self.notice = scene, notice_of(notice)
+        self.rig = EyeRig(scene, width, height, preset, vfov_deg, ipd, hidden_area)
         flag(texture_lod, "texture_lod")
-        self._hidden_np = hidden_mask(self.headset, self._width, self._height) if flag(hidden_area, "hidden_area") else None
-        # hashed once: the plan's ray budget counts what the kernels skip
-        self._hidden_area = None if self._hidden_np is None else HiddenArea.from_display(self._hidden_np, self._width)
-        ambient = number(ambient, "ambient", 0.0, 1e6)
-        if not (isinstance(background, (tuple, list)) and len(background) == 3):
-            raise FovrayError(f"background {background!r} is not usable: allowed three finite numbers >= 0")
-        background = tuple(number(c, "background", 0.0, 1e6) for c in background)
-        self.launch = LaunchSettings(tuple(tile) if isinstance(tile, list) else tile, block_dim, max_registers, fused,
-                                     pair_eyes, persistent)
-        self.launch.validate()
+        ambient, background = shading_of(ambient, background)
+        self.launch = launch_of(tile, block_dim, max_registers, fused, pair_eyes, persistent)
         self._foveation = foveation or Foveation()
         self._foveation.validate()
-        if not (isinstance(passes, (tuple, list)) and all(isinstance(p, type) and issubclass(p, Pass) for p in passes)):
-            raise FovrayError(f"passes {passes!r:.80} is not usable: allowed a tuple of Pass classes (render.FRAME_PASSES)")
-        self._pass_classes = tuple(passes)
+        self._pass_classes = classes_of(passes, Pass)
         self._taa, self._spp = sampling(taa, spp)
         self.taa_settings = instance(taa_settings, TaaSettings, "taa_settings", "a TaaSettings") or TaaSettings()
         check_scene_settings(scene, bvh, bvh_leaf)  # every setting is checked before the device is chosen
@@ -99,25 +75,28 @@ class Renderer:
         self.frame_index = 0
         self.settings_generation = 0  # counts settings changes: a Frame drawn before one is stale
         self._completed = -1  # frame whose buffer complete_buffers() has filled
-        self._eyes_key, self._eyes = None, None
         self._buffers: dict[str, wp.array] = {}
         with wp.ScopedDevice(self._device):
             self.dscene = DeviceScene(scene, self._device, bvh, bvh_leaf, ambient, background,
-                                      self._head.position if self._head else None, texture_lod)
+                                      self.rig.head.position if self.rig.head else None, texture_lod)
             self.uploads = FrameUploader(self._device, {"eyes": (EyeParams, 2)})
             self.temporal = TemporalState(self.taa_settings, self._device)
             self._sample_rays = wp.zeros((MAX_SPP, 2), dtype=wp.int32)  # a frame of spp > 1 samples: all their rays
-            self._hidden = wp.array(self._hidden_np if self._hidden_np is not None else np.zeros((1, 2), np.uint8),
-                                    dtype=wp.uint8)
+            hidden = self.rig.hidden_np
+            self._hidden = wp.array(hidden if hidden is not None else np.zeros((1, 2), np.uint8), dtype=wp.uint8)
         self._configure()
 
     # -- read-only state -----------------------------------------------------------------------
 
-    width = property(lambda self: self._width)
-    height = property(lambda self: self._height)
-    vfov_deg = property(lambda self: self._vfov)
-    ipd = property(lambda self: self._ipd)
-    head = property(lambda self: self._head)
+    width = property(lambda self: self.rig.width)
+    height = property(lambda self: self.rig.height)
+    vfov_deg = property(lambda self: self.rig.vfov_deg)
+    ipd = property(lambda self: self.rig.ipd)
+    head = property(lambda self: self.rig.head)
+    headset = property(lambda self: self.rig.headset)
+    preset = property(lambda self: self.rig.preset)
+    hidden_mask = property(lambda self: self.rig.hidden_mask)  # (H, 2W) bool, True in the hidden area; None: none
+    hidden_pixels = property(lambda self: self.rig.hidden_pixels)  # display pixels there (both eyes), never traced
     foveation = property(lambda self: self._foveation)
     device = property(lambda self: self._device)
     bvh = property(lambda self: self.dscene.bvh)
@@ -129,25 +108,16 @@ class Renderer:
     background = property(lambda self: self.dscene.background)
     pass_names = property(lambda self: self.graph.names)
     eye_params = property(lambda self: self.uploads["eyes"])  # (2,) EyeParams of the last frame, on the device
-    hidden_mask = property(lambda self: None if self._hidden_np is None else self._hidden_np.astype(bool),
-                           doc="(H, 2W) bool, True in the headset's hidden area (never traced, black); None if none")
-    hidden_pixels = property(lambda self: 0 if self._hidden_np is None else int(self._hidden_np.sum()),
-                             doc="Display pixels (both eyes) in the hidden area: never traced, black in the image")
 
     # -- settings ------------------------------------------------------------------------------
 
     def set_head(self, head: HeadPose) -> None:
         """The head pose used when render() is given none."""
-        instance(head, HeadPose, "head", "a HeadPose", optional=False).frame()  # validates the pose
-        self._head = head
+        self.rig.set_head(head)
 
     def set_ipd(self, ipd: float) -> None:
-        ipd = number(ipd, "ipd (m)", 0.0, 0.5)
-        if ipd != self._ipd:
+        if self.rig.set_ipd(ipd):
             self.settings_generation += 1
-        self._ipd = ipd
-        if self.headset is not None and self.headset.ipd != ipd:
-            self.headset = self.headset.with_ipd(ipd)
 
     def set_foveation(self, foveation: Foveation) -> None:
         """Change foveation settings; buffers are reallocated only when their size changes."""
@@ -159,7 +129,7 @@ class Renderer:
     def settings(self, *, foveation: Foveation | None = None, head: HeadPose | None = None,
                  ipd: float | None = None, taa: bool | None = None, spp: int | None = None):
         """Change settings for a block and restore the previous ones after it (bench, sweep, peers)."""
-        saved = (self._foveation, self._head, self._ipd, self._taa, self._spp)
+        saved = (self._foveation, self.rig.head, self.rig.ipd, self._taa, self._spp)
         try:
             if taa is not None or spp is not None:
                 self.setsampling(taa=taa, spp=spp)
@@ -177,8 +147,8 @@ class Renderer:
                 self._configure()
             elif self._foveation is not saved[0]:
                 self.set_foveation(saved[0])
-            self._head = saved[1]
-            if self._ipd != saved[2]:
+            self.rig.head = saved[1]
+            if self.rig.ipd != saved[2]:
                 self.set_ipd(saved[2])  # the headset's eyes too
 
     def setsampling(self, *, taa: bool | None = None, spp: int | None = None) -> None:
@@ -196,18 +166,14 @@ class Renderer:
 
     def _configure(self) -> None:
         self.settings_generation += 1
-        eyes = self._make_eyes(self._head or _ANY_HEAD)
-        k = eyes[0].k if self.headset is not None else None
-        # with a hidden area the budget is the full frame's visible pixels, planned at the gaze a
-        # headset frame defaults to (each eye's lens centre, which the hidden area surrounds)
-        gazes = None if self._hidden_area is None else tuple(e.centre_px for e in eyes)
-        self.plan = FoveationPlan.make(self._foveation, self._width, self._height, self._vfov, self.launch.fused,
-                                       self._taa, self._spp, intrinsics=k, hidden=self._hidden_area, gazes=gazes)
+        k, gazes = self.rig.plan_inputs()  # with a hidden area the budget is the visible pixels'
+        self.plan = FoveationPlan.make(self._foveation, self.width, self.height, self.vfov_deg, self.launch.fused,
+                                       self._taa, self._spp, intrinsics=k, hidden=self.rig.hidden_area, gazes=gazes)
         self.graph = FrameGraph([cls() for cls in self._pass_classes], self.plan, self._device, self._buffers,
                                 required=FRAME_READS)
         self._buffers = self.graph.buffers
         self.ctx = Context(self.plan, self._buffers, self.eye_params, self.dscene, self.launch, self._device,
-                           hidden=self._hidden, has_hidden=self._hidden_np is not None, temporal=self.temporal)
+                           hidden=self._hidden, has_hidden=self.rig.hidden_np is not None, temporal=self.temporal)
         self.graph.bind(self.ctx)
         self.runner = GraphRunner(self.graph, self.ctx, self.use_graph)
         self.reset_history()  # the TAA history starts empty
@@ -215,23 +181,11 @@ class Renderer:
     # -- per frame -----------------------------------------------------------------------------
 
     def eyes_for(self, head: HeadPose | None = None) -> list[Eye]:
-        head = head or self._head
-        if head is None:
-            raise FovrayError("no head pose: the scene has no camera; pass head=HeadPose(...)")
-        instance(head, HeadPose, "head", "a HeadPose", optional=False)
-        key = (*np.concatenate([head.position, head.target, head.up]).tolist(), self._ipd, self._vfov)
-        if self._eyes_key != key:  # a still head (bench, fixed camera) reuses its eyes
-            self._eyes, self._eyes_key = self._make_eyes(head), key
-        return self._eyes
-
-    def _make_eyes(self, head: HeadPose) -> list[Eye]:
-        if self.headset is not None:
-            return headset_eyes(head, self.headset, self._width, self._height)
-        return stereo_eyes(head, self._ipd, self._vfov, self._width, self._height)
+        return self.rig.eyes_for(head)
 
     def gaze_pixels(self, eyes: list[Eye], gaze=None, fixate=None) -> list[tuple[float, float]]:
         """Per-eye gaze in display pixels (camera.gaze_pixels)."""
-        return gaze_pixels(eyes, self._width, self._height, gaze, fixate)
+        return self.rig.gaze_pixels(eyes, gaze, fixate)
 
     def _upload(self, eyes, gaze_px, layouts, tf: TemporalFrame) -> None:
         with self.uploads.frame(self.frame_index) as host:
@@ -241,7 +195,7 @@ class Renderer:
         """Render one stereo frame. `profile=True` times each pass (synchronising between passes)."""
         eyes = self.eyes_for(head)
         gaze_px = self.gaze_pixels(eyes, gaze, fixate)
-        layouts = [self.plan.eye_frame(log_max_radius(self._width, self._height, g), e.focal_px)
+        layouts = [self.plan.eye_frame(log_max_radius(self.width, self.height, g), e.focal_px)
                    for e, g in zip(eyes, gaze_px)]
         timings: dict[str, float] = {}
         taa, sequence = None, self.temporal.next_sequence()
@@ -257,7 +211,7 @@ class Renderer:
                 aovs.count_rays_into(self.ctx, self._sample_rays[k])  # every sample's rays, not the last one's
             self.temporal.end(eyes, gaze_px, None)
         else:
-            tf = self.temporal.begin(eyes, gaze_px, sequence, self.frame_index, self._width, self._height,
+            tf = self.temporal.begin(eyes, gaze_px, sequence, self.frame_index, self.width, self.height,
                                      self._taa, self.eye_params)
             if self._taa:
                 self.ctx.frame = FrameState(tf.parity, 0)

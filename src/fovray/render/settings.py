@@ -134,3 +134,30 @@ def instance(v, cls, label: str, allowed: str, optional: bool = True):
     if (v is None and optional) or isinstance(v, cls):
         return v
     raise FovrayError(f"{label} {v!r:.60} is not usable: allowed {allowed}")
+
+
+def shading_of(ambient, background) -> tuple[float, tuple[float, float, float]]:
+    """(ambient, background), checked: the scene's light where no light reaches, and a miss's colour."""
+    ambient = number(ambient, "ambient", 0.0, 1e6)
+    if not (isinstance(background, (tuple, list)) and len(background) == 3):
+        raise FovrayError(f"background {background!r} is not usable: allowed three finite numbers >= 0")
+    return ambient, tuple(number(c, "background", 0.0, 1e6) for c in background)
+
+
+def launch_of(tile, block_dim, max_registers, fused, pair_eyes, persistent) -> LaunchSettings:
+    launch = LaunchSettings(tuple(tile) if isinstance(tile, list) else tile, block_dim, max_registers, fused,
+                            pair_eyes, persistent)
+    launch.validate()
+    return launch
+
+
+def classes_of(passes, base: type) -> tuple:
+    if not (isinstance(passes, (tuple, list)) and all(isinstance(p, type) and issubclass(p, base) for p in passes)):
+        raise FovrayError(f"passes {passes!r:.80} is not usable: allowed a tuple of Pass classes (render.FRAME_PASSES)")
+    return tuple(passes)
+
+
+def notice_of(notice):
+    if notice is not None and not callable(getattr(notice, "write", None)):
+        raise FovrayError(f"notice {notice!r:.60} is not usable: allowed a text stream (sys.stderr) or None")
+    return notice
