@@ -15,6 +15,7 @@ from fovray.render.structs import MAT_SKIPPED
 
 
 def blur_twin(color: np.ndarray, material: np.ndarray, eyes, strength: float) -> np.ndarray:
+    """eyes: the frame's EyeCamera values (s_fovea); the buffer's width is the colour's."""
     rows, cols2, _ = color.shape
     cols = cols2 // 2
     out = color.astype(np.float64)
@@ -24,7 +25,7 @@ def blur_twin(color: np.ndarray, material: np.ndarray, eyes, strength: float) ->
         for eye in range(2):
             e = eyes[eye]
             for col in range(cols):
-                s = (col + 0.5) / float(e["bw"])
+                s = (col + 0.5) / float(cols)
                 sigma = strength * min(max((s - e["s_fovea"]) / max(1.0 - e["s_fovea"], 1e-6), 0.0), 1.0)
                 c = eye * cols + col
                 if sigma < 0.25:

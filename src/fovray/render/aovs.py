@@ -9,44 +9,50 @@ import warp as wp
 from ..foveation import wp_display_to_annulus
 from .graph import Context
 from .inverse import display_source, resolve_args, resolve_linear
-from .structs import GBUFFER_FIELDS, MAT_MISS, MAT_SKIPPED, MODE_LOGPOLAR, EyeParams, GBuffer, Target, gbuffer_of, target_of
+from .structs import (GBUFFER_FIELDS, MAT_MISS, MAT_SKIPPED, MODE_LOGPOLAR, EyeCamera, GBuffer, MapParams, Target,
+                      TemporalParams, gbuffer_of, map_params, target_of)
 from .texels import copy_texel, eye_of, in_inset, inset_pixel_of, jitter_at, jittered_texel_at
 
 
 @wp.func
-def nearest_texel(mode: int, e: EyeParams, x: float, y: float, cols: int, rows: int):
-    return nearest_jittered_texel(mode, e, x, y, cols, rows, jitter_at(e, wp.vec2(x, y)))
+def nearest_texel(mode: int, e: EyeCamera, m: MapParams, tp: TemporalParams, x: float, y: float, cols: int, rows: int):
+    return nearest_jittered_texel(mode, e, m, x, y, cols, rows, jitter_at(e, m, tp, wp.vec2(x, y)))
 
 
 @wp.func
-def nearest_jittered_texel(mode: int, e: EyeParams, x: float, y: float, cols: int, rows: int, jit: wp.vec2):
+def nearest_jittered_texel(mode: int, e: EyeCamera, m: MapParams, x: float, y: float, cols: int, rows: int,
+                           jit: wp.vec2):
     """nearest_texel given the jitter of a sample at (x, y) (jitter_at)."""
     t = wp.vec2(x, y)
     if mode == MODE_LOGPOLAR:
-        t = wp_display_to_annulus(x, y, e.bw, e.bh, e.L, e.log_r0, e.alpha, e.gaze)
+        t = wp_display_to_annulus(x, y, m.bw, m.bh, e.L, e.log_r0, m.alpha, e.gaze)
     return jittered_texel_at(mode, t, jit, cols, rows)
 
 
 @wp.func
-def source_texel(mode: int, e: EyeParams, eye: int, q: wp.vec2, cols: int, rows: int):
+def source_texel(mode: int, e: EyeCamera, m: MapParams, tp: TemporalParams, eye: int, q: wp.vec2, cols: int,
+                 rows: int):
     """(row, column) of the buffer texel nearest to point q of the undistorted eye image (the
     lens already undone: display_source), or (-1, -1) outside the lens's field."""
-    if q[0] < 0.0 or q[0] > e.width or q[1] < 0.0 or q[1] > e.height:
+    if q[0] < 0.0 or q[0] > m.width or q[1] < 0.0 or q[1] > m.height:
         return wp.vec2i(-1, -1)
-    t = nearest_texel(mode, e, q[0], q[1], cols, rows)
+    t = nearest_texel(mode, e, m, tp, q[0], q[1], cols, rows)
     return wp.vec2i(t[1], eye * cols + t[0])
 
 
 @wp.func
-def display_texel(mode: int, e: EyeParams, eye: int, x: float, y: float, cols: int, rows: int):
+def display_texel(mode: int, e: EyeCamera, m: MapParams, tp: TemporalParams, eye: int, x: float, y: float, cols: int,
+                  rows: int):
     """(row, column) of the buffer texel nearest to what panel point (x, y) of `eye` shows (after
     the lens), or (-1, -1) outside the lens's field (black in the image)."""
-    return source_texel(mode, e, eye, display_source(x, y, e), cols, rows)
+    return source_texel(mode, e, m, tp, eye, display_source(x, y, e, m), cols, rows)
 
 
 @wp.struct
 class ResampleArgs:
-    eyes: wp.array(dtype=EyeParams)
+    eyes: wp.array(dtype=EyeCamera)
+    map: MapParams
+    temporal: wp.array(dtype=TemporalParams)
     mode: int
     cols: int
     rows: int
@@ -64,12 +70,12 @@ def resample_aovs(a: ResampleArgs, dst: GBuffer):
     eye = ex[0]
     x = float(c - ex[1]) + 0.5
     e = a.eyes[eye]
-    q = display_source(x, float(row) + 0.5, e)
+    q = display_source(x, float(row) + 0.5, e, a.map)
     if a.mode == MODE_LOGPOLAR and in_inset(e, q):
         i = inset_pixel_of(e, eye, q, a.inset.material.shape[0])
         copy_texel(a.inset, i[0], i[1], dst, row, c)
         return
-    t = display_texel(a.mode, e, eye, x, float(row) + 0.5, a.cols, a.rows)
+    t = display_texel(a.mode, e, a.map, a.temporal[0], eye, x, float(row) + 0.5, a.cols, a.rows)
     if t[0] < 0:
         dst.material[row, c] = MAT_MISS  # outside the lens's field: black in the image, a miss here
         return
@@ -77,7 +83,7 @@ def resample_aovs(a: ResampleArgs, dst: GBuffer):
 
 
 @wp.kernel
-def count_rays(eyes: wp.array(dtype=EyeParams), cols: int, logpolar: int, t: Target, counts: wp.array(dtype=wp.int32)):
+def count_rays(eyes: wp.array(dtype=EyeCamera), cols: int, logpolar: int, t: Target, counts: wp.array(dtype=wp.int32)):
     """Per row: [0] primary rays (texels traced), [1] shadow rays. A texel under the inset was
     filled, not traced."""
     row, c = wp.tid()
@@ -102,6 +108,7 @@ def resample(ctx: Context) -> dict[str, np.ndarray]:
     outs = {n: wp.zeros(shape, dtype=b[n].dtype, device=ctx.device) for n in GBUFFER_FIELDS}
     a = ResampleArgs()
     a.eyes, a.mode, a.cols, a.rows, a.width = ctx.eyes, p.mode, p.cols, p.rows, p.width
+    a.map, a.temporal = map_params(p), ctx.temporal_params
     a.src, a.inset = gbuffer_of(b), gbuffer_of(b, "inset_")
     wp.launch(resample_aovs, dim=shape, device=ctx.device, inputs=[a, gbuffer_of(outs)])
     res = {n: channels(x.numpy()) for n, x in outs.items()}

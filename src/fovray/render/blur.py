@@ -6,13 +6,14 @@ from __future__ import annotations
 import warp as wp
 
 from .graph import BUFFER, Context, Pass, Reflection, Resource
-from .structs import MAT_SKIPPED, EyeParams
+from .structs import MAT_SKIPPED, EyeCamera, MapParams, map_params
 from .texels import eye_of
 
 
 @wp.struct
 class BlurArgs:
-    eyes: wp.array(dtype=EyeParams)
+    eyes: wp.array(dtype=EyeCamera)
+    map: MapParams
     cols: int
     strength: float  # sigma in texels at the buffer's outer edge
     material: wp.array2d(dtype=wp.int32)
@@ -21,8 +22,8 @@ class BlurArgs:
 
 
 @wp.func
-def blur_sigma(col: int, e: EyeParams, strength: float):
-    s = (float(col) + 0.5) / e.bw
+def blur_sigma(col: int, e: EyeCamera, m: MapParams, strength: float):
+    s = (float(col) + 0.5) / m.bw
     return strength * wp.clamp((s - e.s_fovea) / wp.max(1.0 - e.s_fovea, 1.0e-6), 0.0, 1.0)
 
 
@@ -45,12 +46,12 @@ def blur_texel(a: BlurArgs, row: int, c: int, along_v: int):
     eye = ex[0]
     col = c - ex[1]
     e = a.eyes[eye]
-    sigma = blur_sigma(col, e, a.strength)
+    sigma = blur_sigma(col, e, a.map, a.strength)
     if sigma < 0.25 or a.material[row, c] == MAT_SKIPPED:
         a.dst[row, c] = a.src[row, c]
         return
     radius = wp.min(int(wp.ceil(3.0 * sigma)), 12)
-    rows = int(e.bh)
+    rows = int(a.map.bh)
     q = wp.exp(-0.5 / (sigma * sigma))
     w = float(1.0)
     step = q  # w_k / w_(k-1) = q^(2k - 1)
@@ -106,7 +107,7 @@ class PeripheryBlur(Pass):
         # along u (clamped), then along v (wrapping in angle)
         for kernel, src, dst in ((blur_along_u, "color", "color_tmp"), (blur_along_v, "color_tmp", "color")):
             a = BlurArgs()
-            a.eyes, a.cols, a.strength = ctx.eyes, ctx.plan.cols, float(ctx.plan.blur)
+            a.eyes, a.map, a.cols, a.strength = ctx.eyes, map_params(ctx.plan), ctx.plan.cols, float(ctx.plan.blur)
             a.material, a.src, a.dst = b["material"], b[src], b[dst]
             self.args.append((kernel, a))
 

@@ -94,7 +94,8 @@ class Frame:
 
     @property
     def eye_params(self) -> wp.array:
-        """(2,) EyeParams on the device: this frame's eyes as the kernels saw them."""
+        """(2,) EyeCamera on the device: this frame's eyes as the kernels saw them (the map's
+        constants are the plan's: structs.map_params)."""
         return self._live().eye_params
 
     @property

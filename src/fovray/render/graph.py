@@ -58,10 +58,11 @@ class Context:
 
     plan: Any  # FoveationPlan
     buffers: dict[str, wp.array]
-    eyes: wp.array  # (2,) EyeParams on the device, uploaded each frame
+    eyes: wp.array  # (2,) EyeCamera on the device, uploaded each frame
     scene: Any  # DeviceScene
     launch: Any  # LaunchSettings
     device: str
+    temporal_params: wp.array | None = None  # (1,) TemporalParams on the device, uploaded each frame
     hidden: wp.array | None = None  # (H, 2W) uint8, 1 in the headset's hidden area ((1, 2) zeros: none)
     has_hidden: bool = False
     temporal: Any = None  # taa.TemporalState: the TAA settings and last frame's eyes on the device

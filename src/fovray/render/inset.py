@@ -6,13 +6,15 @@ from __future__ import annotations
 import warp as wp
 
 from .graph import BUFFER, Context, Pass, Reflection, Resource
-from .structs import MAT_SKIPPED, EyeParams, Target, target_of
+from .structs import MAT_SKIPPED, EyeCamera, MapParams, Target, TemporalParams, map_params, target_of
 from .texels import copy_texel, inset_pixel_of, logpolar_texel_needed, mark_untraced, raygen_logpolar
 
 
 @wp.struct
 class FillArgs:
-    eyes: wp.array(dtype=EyeParams)
+    eyes: wp.array(dtype=EyeCamera)
+    map: MapParams
+    temporal: wp.array(dtype=TemporalParams)
     cols: int
     fill_cols: int
     gbuffer_too: int  # also position, normal, albedo, depth (only when someone reads the buffer)
@@ -33,8 +35,8 @@ def fill_from_inset(a: FillArgs):
     if col >= e.inset_c0:
         return
     c = eye * a.cols + col
-    p = raygen_logpolar(col, row, e)
-    if not logpolar_texel_needed(col, p, e):
+    p = raygen_logpolar(col, row, e, a.map, a.temporal[0])
+    if not logpolar_texel_needed(col, p, e, a.map):
         if a.gbuffer_too != 0:
             mark_untraced(a.buf.gb, row, c, MAT_SKIPPED)
         else:
@@ -52,6 +54,7 @@ def fill_args(ctx: Context, gbuffer_too: bool) -> FillArgs:
     args = FillArgs()
     args.eyes, args.cols, args.fill_cols, args.gbuffer_too = ctx.eyes, ctx.plan.cols, ctx.plan.fill_cols, int(gbuffer_too)
     args.inset, args.buf = target_of(ctx.buffers, "inset_"), target_of(ctx.buffers)
+    args.map, args.temporal = map_params(ctx.plan), ctx.temporal_params
     return args
 
 

@@ -10,13 +10,15 @@ import warp as wp
 
 from ..foveation import wp_display_to_annulus, wp_filter_weights, wp_lens_panel, wp_lens_source
 from .graph import DISPLAY, Context, Pass, Reflection, Resource
-from .structs import MODE_CARTESIAN, OPAQUE, EyeParams, TexelWalk
+from .structs import MODE_CARTESIAN, OPAQUE, EyeCamera, MapParams, TemporalParams, TexelWalk, map_params
 from .texels import eye_of, in_inset, inset_pixel_of, jitter_at, jittered_texel_at, shown_at, texel_depth, texel_walk
 
 
 @wp.struct
 class ResolveArgs:
-    eyes: wp.array(dtype=EyeParams)
+    eyes: wp.array(dtype=EyeCamera)
+    map: MapParams
+    temporal: wp.array(dtype=TemporalParams)
     mode: int
     cols: int
     rows: int
@@ -49,11 +51,11 @@ def pack_rgba8(c: wp.vec3):
 
 
 @wp.func
-def display_source(x: float, y: float, e: EyeParams):
+def display_source(x: float, y: float, e: EyeCamera, m: MapParams):
     """Panel pixel -> the point of the undistorted eye image it shows (identity without a lens)."""
-    if e.k1 == 0.0 and e.k2 == 0.0:
+    if m.k1 == 0.0 and m.k2 == 0.0:
         return wp.vec2(x, y)
-    return wp_lens_source(x, y, e.lens_cx, e.lens_cy, e.lens_norm, e.k1, e.k2)
+    return wp_lens_source(x, y, e.lens_cx, e.lens_cy, m.lens_norm, m.k1, m.k2)
 
 
 @wp.func
@@ -83,12 +85,12 @@ def sample_bilinear(src: wp.array2d(dtype=wp.vec3), eye: int, cols: int, rows: i
 
 
 @wp.func
-def panel_point(p: wp.vec2, e: EyeParams):
+def panel_point(p: wp.vec2, e: EyeCamera, m: MapParams):
     """display_source's inverse: the panel point that shows undistorted point p (where TAA's
     history, stored per panel pixel, holds a reprojected surface)."""
-    if e.k1 == 0.0 and e.k2 == 0.0:
+    if m.k1 == 0.0 and m.k2 == 0.0:
         return p
-    return wp_lens_panel(p[0], p[1], e.lens_cx, e.lens_cy, e.lens_norm, e.k1, e.k2)
+    return wp_lens_panel(p[0], p[1], e.lens_cx, e.lens_cy, m.lens_norm, m.k1, m.k2)
 
 
 @wp.func
@@ -112,11 +114,12 @@ def sample_filtered(src: wp.array2d(dtype=wp.vec3), eye: int, cols: int, rows: i
 
 
 @wp.func
-def buffer_color(a: ResolveArgs, e: EyeParams, eye: int, q: wp.vec2):
+def buffer_color(a: ResolveArgs, e: EyeCamera, tp: TemporalParams, eye: int, q: wp.vec2):
     """The log-polar buffer's colour at undistorted display point q, and (column, row) of the
     texel whose jittered sample is nearest to q."""
-    t = wp_display_to_annulus(q[0], q[1], e.bw, e.bh, e.L, e.log_r0, e.alpha, e.gaze)
-    j = jitter_at(e, q)
+    m = a.map
+    t = wp_display_to_annulus(q[0], q[1], m.bw, m.bh, e.L, e.log_r0, m.alpha, e.gaze)
+    j = jitter_at(e, m, tp, q)
     tx = t[0] - 0.5 - j[0]  # texel i holds the sample at i + 0.5 + jitter
     ty = t[1] - 0.5 - j[1]
     n = jittered_texel_at(a.mode, t, j, a.cols, a.rows)
@@ -134,25 +137,27 @@ def display_color(a: ResolveArgs, row: int, c: int, with_depth: int):
     ex = eye_of(c, a.width)
     eye = ex[0]
     e = a.eyes[eye]
+    m = a.map
+    tp = a.temporal[0]
     x = c - ex[1]
-    no_lens = e.k1 == 0.0 and e.k2 == 0.0
+    no_lens = m.k1 == 0.0 and m.k2 == 0.0
     # Jittered samples (TAA, supersampling) are always reconstructed at the pixel centre: each
     # frame then shows the same image, filtered, and the accumulation converges to it; unjittered
     # ones sit on the pixel centres and are read directly.
-    direct = no_lens and e.jitter[0] == 0.0 and e.jitter[1] == 0.0
+    direct = no_lens and tp.jitter[0] == 0.0 and tp.jitter[1] == 0.0
     if a.mode == MODE_CARTESIAN and direct and a.walk.has_hidden == 0:  # the pixel itself: no lookup
         d = float(1.0)
         if with_depth != 0:
             d = texel_depth(a.material, a.depth, row, c)
         return wp.vec4(a.color[row, c][0], a.color[row, c][1], a.color[row, c][2], d)
-    q = display_source(float(x) + 0.5, float(row) + 0.5, e)
-    if not shown_at(a.walk, e, eye, q):
+    q = display_source(float(x) + 0.5, float(row) + 0.5, e, m)
+    if not shown_at(a.walk, m, eye, q):
         return wp.vec4(0.0, 0.0, 0.0, -1.0)
     rgb = wp.vec3()
     inset = False
     n = wp.vec2i(0)  # the nearest texel: (column, row) in the eye's buffer, or the inset's (row, column)
     if a.mode == MODE_CARTESIAN:
-        jit = jitter_at(e, q)
+        jit = jitter_at(e, m, tp, q)
         n = jittered_texel_at(a.mode, q, jit, a.cols, a.rows)
         if direct:
             rgb = a.color[row, c]
@@ -167,7 +172,7 @@ def display_color(a: ResolveArgs, row: int, c: int, with_depth: int):
             j = wp.clamp(x - e.inset_x0, 0, side - 1)
             rgb = a.inset_color[i, eye * side + j]
         else:
-            jit = jitter_at(e, q)
+            jit = jitter_at(e, m, tp, q)
             rgb = sample_bilinear(a.inset_color, eye, side, side, q[0] - 0.5 - jit[0] - float(e.inset_x0),
                                   q[1] - 0.5 - jit[1] - float(e.inset_y0), 0)
         if e.overlap > 0.0:  # the annulus's band: towards the buffer, smoothly, as r reaches inset_r
@@ -175,10 +180,10 @@ def display_color(a: ResolveArgs, row: int, c: int, with_depth: int):
             s = (wp.sqrt(wp.dot(g, g)) - (e.inset_r - e.overlap)) / e.overlap
             if s > 0.0:
                 s = s * s * (3.0 - 2.0 * s)
-                band, unused = buffer_color(a, e, eye, q)
+                band, unused = buffer_color(a, e, tp, eye, q)
                 rgb = rgb * (1.0 - s) + band * s
     else:
-        rgb, n = buffer_color(a, e, eye, q)
+        rgb, n = buffer_color(a, e, tp, eye, q)
     d = float(1.0)
     if with_depth != 0:
         if inset:
@@ -220,6 +225,7 @@ def resolve_half(a: ResolveArgs, out: wp.array2d(dtype=wp.vec3h), depth: wp.arra
 def resolve_args(ctx: Context) -> ResolveArgs:
     a, p, b = ResolveArgs(), ctx.plan, ctx.buffers
     a.eyes, a.mode, a.cols, a.rows, a.width = ctx.eyes, p.mode, p.cols, p.rows, p.width
+    a.map, a.temporal = map_params(p), ctx.temporal_params
     a.color, a.inset_color = b["color"], b["inset_color"]
     a.walk = texel_walk(ctx)
     a.filter = p.filter

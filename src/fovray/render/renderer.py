@@ -35,7 +35,7 @@ from .runner import GraphRunner
 from .rig import EyeRig
 from .settings import (MAX_SPP, LaunchSettings, classes_of, flag, instance, launch_of, notice_of, sampling,
                        shading_of)
-from .structs import GBUFFER_FIELDS, EyeParams, pack_eyes
+from .structs import GBUFFER_FIELDS, EyeCamera, TemporalParams, pack_eyes, pack_temporal
 from .taa import TaaSettings, TemporalFrame, TemporalState, stratified_jitter
 from .upload import FrameUploader
 
@@ -79,7 +79,7 @@ class Renderer:
         with wp.ScopedDevice(self._device):
             self.dscene = DeviceScene(scene, self._device, bvh, bvh_leaf, ambient, background,
                                       self.rig.head.position if self.rig.head else None, texture_lod)
-            self.uploads = FrameUploader(self._device, {"eyes": (EyeParams, 2)})
+            self.uploads = FrameUploader(self._device, {"eyes": (EyeCamera, 2), "temporal": (TemporalParams, 1)})
             self.temporal = TemporalState(self.taa_settings, self._device)
             self._sample_rays = wp.zeros((MAX_SPP, 2), dtype=wp.int32)  # a frame of spp > 1 samples: all their rays
             hidden = self.rig.hidden_np
@@ -107,7 +107,8 @@ class Renderer:
     ambient = property(lambda self: self.dscene.ambient)
     background = property(lambda self: self.dscene.background)
     pass_names = property(lambda self: self.graph.names)
-    eye_params = property(lambda self: self.uploads["eyes"])  # (2,) EyeParams of the last frame, on the device
+    eye_params = property(lambda self: self.uploads["eyes"])  # (2,) EyeCamera of the last frame, on the device
+    temporal_params = property(lambda self: self.uploads["temporal"])  # (1,) TemporalParams of the last frame
 
     # -- settings ------------------------------------------------------------------------------
 
@@ -173,7 +174,7 @@ class Renderer:
                                 required=FRAME_READS)
         self._buffers = self.graph.buffers
         self.ctx = Context(self.plan, self._buffers, self.eye_params, self.dscene, self.launch, self._device,
-                           hidden=self._hidden, has_hidden=self.rig.hidden_np is not None, temporal=self.temporal)
+                           self.temporal_params, hidden=self._hidden, has_hidden=self.rig.hidden_np is not None, temporal=self.temporal)
         self.graph.bind(self.ctx)
         self.runner = GraphRunner(self.graph, self.ctx, self.use_graph)
         self.reset_history()  # the TAA history starts empty
@@ -189,7 +190,8 @@ class Renderer:
 
     def _upload(self, eyes, gaze_px, layouts, tf: TemporalFrame) -> None:
         with self.uploads.frame(self.frame_index) as host:
-            pack_eyes(host["eyes"], eyes, gaze_px, layouts, self.plan, tf)
+            pack_eyes(host["eyes"], eyes, gaze_px, layouts, self.plan)
+            pack_temporal(host["temporal"], tf)
 
     def render(self, head: HeadPose | None = None, gaze=None, fixate=None, profile: bool = False) -> Frame:
         """Render one stereo frame. `profile=True` times each pass (synchronising between passes)."""

@@ -8,7 +8,7 @@ import warp as wp
 
 from ..octahedral import wp_oct_decode
 from .graph import BUFFER, INSET, Context, Pass, Reflection, Resource
-from .structs import LIGHT_POINT, EyeParams, Lighting, Target, TexelWalk, target_of
+from .structs import LIGHT_POINT, EyeCamera, Lighting, Target, TexelWalk, target_of
 from .texels import launch_texel, texel_walk
 
 
@@ -57,7 +57,7 @@ def shade_kernel(max_registers: int | None = None):
     """The buffer and the inset in one launch. Texels under the inset are skipped (InsetFill gives
     them the inset's colour). A register cap is a compile-time choice: each variant is its own module."""
 
-    def shade_lambert(lit: Lighting, eyes: wp.array(dtype=EyeParams), walk: TexelWalk, buf: Target, inset: Target):
+    def shade_lambert(lit: Lighting, eyes: wp.array(dtype=EyeCamera), walk: TexelWalk, buf: Target, inset: Target):
         t = launch_texel(wp.tid(), walk, buf.gb, inset.gb)
         if t[0] < 0:
             return

@@ -24,8 +24,9 @@ LIGHT_DIRECTIONAL = wp.constant(1)
 
 
 @wp.struct
-class EyeParams:
-    """Everything a kernel needs to know about one eye for this frame."""
+class EyeCamera:
+    """One eye this frame: its pose and intrinsics, the gaze, and where the gaze puts the map
+    (L, r0, the inset). Uploaded every frame (upload.FrameUploader)."""
 
     origin: wp.vec3
     forward: wp.vec3
@@ -35,30 +36,43 @@ class EyeParams:
     cy: float
     inv_fx: float  # 1 / focal lengths in pixels
     inv_fy: float
-    width: float  # display, per eye
-    height: float
     gaze: wp.vec2  # display pixels
     L: float  # ln(max gaze-to-corner distance)
-    alpha: float
-    inv_alpha: float
-    bw: float  # log-polar buffer, per eye
-    bh: float
     s_fovea: float  # u / w at the fovea's edge: the periphery blur starts there
-    k1: float  # lens (k1 = k2 = 0: no lens)
-    k2: float
-    lens_norm: float  # pixels at normalised radius 1
     lens_cx: float  # the lens centre, display pixels (the optical axis unless the headset says)
     lens_cy: float
     inset_r: float  # foveal inset radius in display pixels (0: no inset this frame)
     inset_x0: int  # display pixel of the inset's texel (0, 0)
     inset_y0: int
     inset_c0: int  # first buffer column traced; the columns before it are filled from the inset
-    jitter: wp.vec2  # this frame's sample offset within a texel (and inset pixel), in texels: [-0.5, 0.5)
-    jitter_fade: float  # how much of the jitter is gone at the display's edge (texels.jitter_at)
-    history: int  # 1: the temporal history is usable this frame; 0: reset (first frame, saccade)
     log_r0: float  # ln r0 of the annular map: the buffer covers r0 <= r <= exp(L) (0: the classic map)
     overlap: float  # px inside inset_r where inset and buffer are blended (0: none, the classic map)
+
+
+@wp.struct
+class MapParams:
+    """The map's constants, fixed per configuration (FoveationPlan): bound once by each pass that
+    maps texels, by value, never uploaded per frame."""
+
+    width: float  # display, per eye
+    height: float
+    alpha: float
+    inv_alpha: float
+    bw: float  # log-polar buffer, per eye (the display with foveation off)
+    bh: float
+    k1: float  # lens (k1 = k2 = 0: no lens)
+    k2: float
+    lens_norm: float  # pixels at normalised radius 1
     extra_reach: float  # texels the inverse pass's taps reach beyond bilinear's (1 for the 4 x 4 filters)
+
+
+@wp.struct
+class TemporalParams:
+    """This frame's sampling, the same for both eyes (taa.TemporalFrame): uploaded every frame."""
+
+    jitter: wp.vec2  # sample offset within a texel (and inset pixel), in texels: [-0.5, 0.5)
+    jitter_fade: float  # how much of the jitter is gone at the display's edge (texels.jitter_at)
+    history: int  # 1: the temporal history is usable this frame; 0: reset (first frame, saccade)
 
 
 @wp.struct
@@ -163,25 +177,35 @@ def target_of(arrays: dict, prefix: str = "") -> Target:
     return t
 
 
-def pack_eyes(host, eyes, gaze_px, layouts, plan, temporal) -> None:
-    """This frame's EyeParams of both eyes into `host` (the (2,) structured numpy view of an
-    upload slot): each eye's camera and map layout (plan.eye_frame), the plan's constants, and
-    the temporal data (taa.TemporalFrame)."""
+def map_params(plan) -> MapParams:
+    """The plan's constants as the kernels read them: the one route of the buffer's size (and
+    alpha, the lens, the filter's reach) from the plan to a launch."""
+    m = MapParams()
+    m.width, m.height = float(plan.width), float(plan.height)
+    m.alpha, m.inv_alpha = plan.alpha, 1.0 / plan.alpha
+    m.bw, m.bh = float(plan.cols), float(plan.rows)
+    m.k1, m.k2, m.lens_norm = plan.k1, plan.k2, 0.5 * plan.width
+    m.extra_reach = plan.extra_reach
+    return m
+
+
+def pack_eyes(host, eyes, gaze_px, layouts, plan) -> None:
+    """This frame's EyeCamera of both eyes into `host` (the (2,) structured numpy view of an
+    upload slot): each eye's pose and intrinsics, and its map layout (plan.eye_frame)."""
     side = plan.inset_side
     for i, (e, g, lay) in enumerate(zip(eyes, gaze_px, layouts)):
         h = host[i]
         h["origin"], h["forward"], h["right"], h["up"] = e.position, e.forward, e.right, e.up
         h["cx"], h["cy"], h["inv_fx"], h["inv_fy"] = e.k.cx, e.k.cy, 1.0 / e.k.fx, 1.0 / e.k.fy
-        h["width"], h["height"] = plan.width, plan.height
         h["gaze"], h["L"] = g, lay.L
-        h["alpha"], h["inv_alpha"] = plan.alpha, 1.0 / plan.alpha
-        h["bw"], h["bh"] = plan.cols, plan.rows
         h["s_fovea"] = lay.s_fovea
-        h["k1"], h["k2"], h["lens_norm"] = plan.k1, plan.k2, 0.5 * plan.width
         h["lens_cx"], h["lens_cy"] = e.centre_px
         h["inset_r"], h["inset_c0"] = lay.inset_r, lay.inset_c0
         h["log_r0"], h["overlap"] = lay.log_r0, lay.overlap
-        h["extra_reach"] = plan.extra_reach
         h["inset_x0"] = math.floor(g[0]) - side // 2
         h["inset_y0"] = math.floor(g[1]) - side // 2
-        h["jitter"], h["history"], h["jitter_fade"] = temporal.jitter, int(temporal.history), temporal.fade
+
+
+def pack_temporal(host, temporal) -> None:
+    """This frame's TemporalParams (taa.TemporalFrame) into `host`, a (1,) structured view."""
+    host[0]["jitter"], host[0]["history"], host[0]["jitter_fade"] = temporal.jitter, int(temporal.history), temporal.fade

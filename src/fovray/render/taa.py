@@ -26,7 +26,7 @@ from ..pinhole import project, world_directions, wp_project
 from .graph import DISPLAY, Context, Pass, Reflection, Resource
 from .inverse import display_source, pack_rgba8, panel_point
 from .settings import number
-from .structs import OPAQUE, EyeParams
+from .structs import OPAQUE, EyeCamera, MapParams, TemporalParams, map_params
 from .texels import clamp_index, edge_eccentricity, eye_of, eye_ray
 
 
@@ -73,8 +73,10 @@ def edge_motion_px(eyes, last_eyes, gaze_px, width: int, height: int) -> float:
 
 @wp.struct
 class TaaArgs:
-    eyes: wp.array(dtype=EyeParams)
-    prev: wp.array(dtype=EyeParams)
+    eyes: wp.array(dtype=EyeCamera)
+    prev: wp.array(dtype=EyeCamera)  # last frame's (TemporalState.prev)
+    map: MapParams
+    temporal: wp.array(dtype=TemporalParams)
     width: int
     height: int
     depth: wp.array(dtype=float)  # the inverse pass's display_depth: each pixel's surface, NaN: not shown
@@ -118,7 +120,7 @@ def from_ycocg4(s: wp.vec3):
 
 
 @wp.func
-def surface_at(e: EyeParams, q: wp.vec2, depth: float):
+def surface_at(e: EyeCamera, q: wp.vec2, depth: float):
     """(World point, distance) the pixel at panel point q shows, given the distance its texel saw
     (the inverse pass's display_depth; 0: none, and the point is then a far point along its ray).
     The point is on the pixel's own ray at its texel's depth: a coarse periphery texel covers many
@@ -225,16 +227,16 @@ def write_outside(a: TaaArgs, row: int, c: int, out: wp.array2d(dtype=wp.uint32)
 
 
 @wp.func
-def reprojected_history(a: TaaArgs, e: EyeParams, eye: int, xo: int, x: int, row: int, ecc: float, hit: wp.vec4):
+def reprojected_history(a: TaaArgs, history: int, eye: int, xo: int, x: int, row: int, ecc: float, hit: wp.vec4):
     """(Last frame's colour where the pixel's surface point hit[0:3] was, unclipped; this frame's
     weight w): w = 1 where there is none to take (no history, off the display, another surface, or
     the moving edge, where this frame alone is shown whatever the history holds)."""
-    if e.history != 0:
+    if history != 0:
         world = wp.vec3(hit[0], hit[1], hit[2])
         pe = a.prev[eye]
         pu = wp_project(world, pe.origin, pe.forward, pe.right, pe.up, pe.cx, pe.cy, 1.0 / pe.inv_fx, 1.0 / pe.inv_fy)
         # the history is stored per panel pixel: under a lens, the panel point that showed it
-        pp = panel_point(wp.vec2(pu[0], pu[1]), pe)
+        pp = panel_point(wp.vec2(pu[0], pu[1]), pe, a.map)
         if pu[2] > 0.0 and pp[0] >= 0.0 and pp[0] < a.width and pp[1] >= 0.0 and pp[1] < a.height:
             moved = wp.length(wp.vec2(pp[0] - float(x) - 0.5, pp[1] - float(row) - 0.5))
             w_edge = a.w_periphery + (1.0 - a.w_periphery) * wp.min(moved * a.inv_motion_px, 1.0)
@@ -272,11 +274,12 @@ def temporal_aa(a: TaaArgs, out: wp.array2d(dtype=wp.uint32)):
     if depth != depth:  # NaN: outside the rendered field (the inverse pass's shown_at)
         write_outside(a, row, c, out)
         return
-    q = display_source(float(x) + 0.5, float(row) + 0.5, e)
+    q = display_source(float(x) + 0.5, float(row) + 0.5, e, a.map)
     cur = wp.vec3(a.current[row * a.pitch + c])
-    ecc = edge_eccentricity(e, q)
+    ecc = edge_eccentricity(e, a.map, q)
     hit = surface_at(e, q, depth)
-    hw = reprojected_history(a, e, eye, xo, x, row, ecc, hit)
+    tp = a.temporal[0]
+    hw = reprojected_history(a, tp.history, eye, xo, x, row, ecc, hit)
     result = cur
     if hw[3] < 1.0:
         h = clip_to_neighbourhood(a, xo, x, row, cur, wp.vec3(hw[0], hw[1], hw[2]))
@@ -300,6 +303,7 @@ def taa_args(ctx: Context, current: wp.array | None) -> list[TaaArgs]:
     for parity in (0, 1):
         a = TaaArgs()
         a.eyes, a.prev = ctx.eyes, ctx.temporal.prev
+        a.map, a.temporal = map_params(p), ctx.temporal_params
         a.width, a.height = p.width, p.height
         a.pitch = 2 * p.width
         a.depth = b["display_depth"].flatten()
@@ -366,7 +370,7 @@ class TemporalState:
     def __init__(self, settings: TaaSettings, device: str):
         self.settings = settings
         self.jitters = jitter_sequence(16)
-        self.prev = wp.zeros(2, dtype=EyeParams, device=device)  # last frame's, for TAA's reprojection
+        self.prev = wp.zeros(2, dtype=EyeCamera, device=device)  # last frame's, for TAA's reprojection
         self.last_gaze = None  # the previous frame's gaze (px, per eye): a jump is a saccade
         self.last_eyes = None  # and its eyes: how far the image moved
         self.reset()

@@ -8,7 +8,7 @@ import warp as wp
 from ..foveation import INSET_MARGIN, wp_annulus_spacing, wp_annulus_to_display
 from ..pinhole import wp_world_direction
 from .settings import resident_threads
-from .structs import MODE_LOGPOLAR, EyeParams, GBuffer, TexelWalk
+from .structs import MODE_LOGPOLAR, EyeCamera, GBuffer, MapParams, TemporalParams, TexelWalk
 
 
 @wp.func
@@ -27,59 +27,59 @@ def eye_of(c: int, width: int):
 
 
 @wp.func
-def edge_eccentricity(e: EyeParams, p: wp.vec2):
+def edge_eccentricity(e: EyeCamera, m: MapParams, p: wp.vec2):
     """0 at the gaze, 1 at half the display's width from it and beyond: where TAA's blend weight
     and the jitter's fade ramp, which must agree."""
-    return wp.clamp(wp.length(p - e.gaze) / (0.5 * e.width), 0.0, 1.0)
+    return wp.clamp(wp.length(p - e.gaze) / (0.5 * m.width), 0.0, 1.0)
 
 
 @wp.func
-def jitter_at(e: EyeParams, p: wp.vec2):
+def jitter_at(e: EyeCamera, m: MapParams, t: TemporalParams, p: wp.vec2):
     """This frame's jitter for a sample near display point p. It fades from the gaze to the
     display's edge as far as TAA's history does there (the image moving at the edge: TaaSettings.
     motion_px): jitter that no history averages is flicker."""
-    if e.jitter_fade == 0.0:  # every frame without TAA in motion: skip the distance (the display pass's per-pixel cost)
-        return e.jitter
-    return jitter_at_eccentricity(e, edge_eccentricity(e, p))
+    if t.jitter_fade == 0.0:  # every frame without TAA in motion: skip the distance (the display pass's per-pixel cost)
+        return t.jitter
+    return jitter_at_eccentricity(t, edge_eccentricity(e, m, p))
 
 
 @wp.func
-def jitter_at_eccentricity(e: EyeParams, ecc: float):
+def jitter_at_eccentricity(t: TemporalParams, ecc: float):
     """jitter_at for a point whose edge_eccentricity is known (TAA needs it for its weight too)."""
-    return e.jitter * (1.0 - ecc * e.jitter_fade)
+    return t.jitter * (1.0 - ecc * t.jitter_fade)
 
 
 @wp.func
-def raygen_cartesian(col: int, row: int, e: EyeParams):
+def raygen_cartesian(col: int, row: int, e: EyeCamera, m: MapParams, t: TemporalParams):
     p = wp.vec2(float(col) + 0.5, float(row) + 0.5)
-    return p + jitter_at(e, p)
+    return p + jitter_at(e, m, t, p)
 
 
 @wp.func
-def raygen_logpolar(col: int, row: int, e: EyeParams):
-    j = e.jitter
-    if e.jitter_fade != 0.0 and (j[0] != 0.0 or j[1] != 0.0):
+def raygen_logpolar(col: int, row: int, e: EyeCamera, m: MapParams, t: TemporalParams):
+    j = t.jitter
+    if t.jitter_fade != 0.0 and (j[0] != 0.0 or j[1] != 0.0):
         # the fade depends on where the texel's centre lands: one more mapping, only in motion
-        j = jitter_at(e, wp_annulus_to_display(float(col) + 0.5, float(row) + 0.5, e.bw, e.bh, e.L, e.log_r0,
-                                               e.inv_alpha, e.gaze))
-    return wp_annulus_to_display(float(col) + 0.5 + j[0], float(row) + 0.5 + j[1], e.bw, e.bh, e.L, e.log_r0,
-                                 e.inv_alpha, e.gaze)
+        j = jitter_at(e, m, t, wp_annulus_to_display(float(col) + 0.5, float(row) + 0.5, m.bw, m.bh, e.L, e.log_r0,
+                                                     m.inv_alpha, e.gaze))
+    return wp_annulus_to_display(float(col) + 0.5 + j[0], float(row) + 0.5 + j[1], m.bw, m.bh, e.L, e.log_r0,
+                                 m.inv_alpha, e.gaze)
 
 
 @wp.func
-def texel_margin(col: int, e: EyeParams):
+def texel_margin(col: int, e: EyeCamera, m: MapParams):
     """Two texel spacings (three for the 4 x 4 filters) and a pixel: how far the inverse pass's
     taps reach from a texel."""
-    spacing = wp_annulus_spacing(float(col) + 0.5, e.bw, e.bh, e.L, e.log_r0, e.inv_alpha)
-    return (2.0 + e.extra_reach) * wp.max(spacing[0], spacing[1]) + 1.0
+    spacing = wp_annulus_spacing(float(col) + 0.5, m.bw, m.bh, e.L, e.log_r0, m.inv_alpha)
+    return (2.0 + m.extra_reach) * wp.max(spacing[0], spacing[1]) + 1.0
 
 
 @wp.func
-def logpolar_texel_needed(col: int, p: wp.vec2, e: EyeParams):
+def logpolar_texel_needed(col: int, p: wp.vec2, e: EyeCamera, m: MapParams):
     """A texel is traced if its display point, grown by its margin, touches the display: the
     inverse pass's bilinear taps at the display's edge must all be traced."""
-    margin = texel_margin(col, e)
-    return p[0] > -margin and p[0] < e.width + margin and p[1] > -margin and p[1] < e.height + margin
+    margin = texel_margin(col, e, m)
+    return p[0] > -margin and p[0] < m.width + margin and p[1] > -margin and p[1] < m.height + margin
 
 
 @wp.func
@@ -93,10 +93,10 @@ def visible_at(w: TexelWalk, eye: int, p: wp.vec2):
 
 
 @wp.func
-def shown_at(w: TexelWalk, e: EyeParams, eye: int, q: wp.vec2):
+def shown_at(w: TexelWalk, m: MapParams, eye: int, q: wp.vec2):
     """Is undistorted point q in the rendered field: inside the lens's image and outside the hidden
     area? (What the inverse pass shows black, and TAA keeps black.)"""
-    if q[0] < 0.0 or q[0] > e.width or q[1] < 0.0 or q[1] > e.height:
+    if q[0] < 0.0 or q[0] > m.width or q[1] < 0.0 or q[1] > m.height:
         return False
     return visible_at(w, eye, q)
 
@@ -117,7 +117,7 @@ def visible_near(w: TexelWalk, eye: int, p: wp.vec2, r: float):
 
 
 @wp.func
-def eye_ray(e: EyeParams, p: wp.vec2):
+def eye_ray(e: EyeCamera, p: wp.vec2):
     return wp_world_direction(p[0], p[1], e.cx, e.cy, e.inv_fx, e.inv_fy, e.forward, e.right, e.up)
 
 
@@ -165,28 +165,28 @@ def launch_texel(tid: int, walk: TexelWalk, gb: GBuffer, inset: GBuffer):
 
 
 @wp.func
-def inset_point(e: EyeParams, row: int, col: int):
+def inset_point(e: EyeCamera, m: MapParams, t: TemporalParams, row: int, col: int):
     """Inset texel (row, col) of one eye -> the centre of the display pixel it holds."""
     p = wp.vec2(float(e.inset_x0 + col) + 0.5, float(e.inset_y0 + row) + 0.5)
-    return p + jitter_at(e, p)
+    return p + jitter_at(e, m, t, p)
 
 
 @wp.func
-def inset_texel_needed(e: EyeParams, p: wp.vec2):
+def inset_texel_needed(e: EyeCamera, m: MapParams, p: wp.vec2):
     """Traced if on the display and within the inset radius (+ the margin its bilinear taps need)."""
     d = p - e.gaze
     rr = e.inset_r + INSET_MARGIN
-    return e.inset_r > 0.0 and wp.dot(d, d) < rr * rr and p[0] > 0.0 and p[0] < e.width and p[1] > 0.0 and p[1] < e.height
+    return e.inset_r > 0.0 and wp.dot(d, d) < rr * rr and p[0] > 0.0 and p[0] < m.width and p[1] > 0.0 and p[1] < m.height
 
 
 @wp.func
-def in_inset(e: EyeParams, q: wp.vec2):
+def in_inset(e: EyeCamera, q: wp.vec2):
     d = q - e.gaze
     return e.inset_r > 0.0 and wp.dot(d, d) < e.inset_r * e.inset_r
 
 
 @wp.func
-def inset_pixel_of(e: EyeParams, eye: int, q: wp.vec2, side: int):
+def inset_pixel_of(e: EyeCamera, eye: int, q: wp.vec2, side: int):
     """(row, column) of the inset texel holding the display pixel that contains point q."""
     i = clamp_index(int(wp.floor(q[1])) - e.inset_y0, side)
     return wp.vec2i(i, eye * side + clamp_index(int(wp.floor(q[0])) - e.inset_x0, side))

@@ -11,15 +11,15 @@ from ..octahedral import wp_oct_encode
 from .graph import BUFFER, INSET, Context, Pass, Reflection, Resource
 from .shade import shade_texel
 from .textures import sample_texture, wp_texture_lod
-from .structs import (MAT_MISS, MAT_SKIPPED, MODE_CARTESIAN, EyeParams, Geometry, GBuffer, Lighting, Target, TexelWalk,
-                      target_of)
+from .structs import (MAT_MISS, MAT_SKIPPED, MODE_CARTESIAN, EyeCamera, Geometry, GBuffer, Lighting, MapParams, Target,
+                      TemporalParams, TexelWalk, map_params, target_of)
 from .texels import (eye_of, eye_ray, inset_point, inset_texel_needed, launch_texel, logpolar_texel_needed,
                      mark_untraced, raygen_cartesian, raygen_logpolar, texel_margin, texel_walk, visible_at,
                      visible_near)
 
 
 @wp.func
-def trace_texel(g: Geometry, e: EyeParams, p: wp.vec2, spread: float, max_t: float, gb: GBuffer, row: int, c: int):
+def trace_texel(g: Geometry, e: EyeCamera, p: wp.vec2, spread: float, max_t: float, gb: GBuffer, row: int, c: int):
     """The closest hit of the eye's ray through display point p, into G-buffer texel (row, c).
     `spread`: the angle between neighbouring samples (radians), the ray cone for texture LOD."""
     d = eye_ray(e, p)
@@ -64,8 +64,8 @@ def trace_texel(g: Geometry, e: EyeParams, p: wp.vec2, spread: float, max_t: flo
 
 
 @wp.func
-def trace_item(tid: int, g: Geometry, eyes: wp.array(dtype=EyeParams), walk: TexelWalk, max_t: float, buf: Target,
-               inset: Target):
+def trace_item(tid: int, g: Geometry, eyes: wp.array(dtype=EyeCamera), m: MapParams, tp: TemporalParams,
+               walk: TexelWalk, max_t: float, buf: Target, inset: Target):
     """Thread tid's texel traced into its G-buffer -> (row, column, 1 for the inset) for the shading
     to follow; row -1: nothing for this thread (past the last tile, or under the inset, which
     InsetFill writes)."""
@@ -79,8 +79,8 @@ def trace_item(tid: int, g: Geometry, eyes: wp.array(dtype=EyeParams), walk: Tex
         ex = eye_of(c, side)
         eye = ex[0]
         e = eyes[eye]
-        p = inset_point(e, row, c - ex[1])
-        if inset_texel_needed(e, p) and visible_at(walk, eye, p):
+        p = inset_point(e, m, tp, row, c - ex[1])
+        if inset_texel_needed(e, m, p) and visible_at(walk, eye, p):
             trace_texel(g, e, p, e.inv_fy, max_t, inset.gb, row, c)
         else:
             mark_untraced(inset.gb, row, c, MAT_SKIPPED)
@@ -93,17 +93,17 @@ def trace_item(tid: int, g: Geometry, eyes: wp.array(dtype=EyeParams), walk: Tex
     traced = bool(True)
     spread = e.inv_fy  # one pixel's angle on the axis
     if walk.mode == MODE_CARTESIAN:
-        p = raygen_cartesian(col, row, e)
+        p = raygen_cartesian(col, row, e, m, tp)
         traced = visible_at(walk, eye, p)
     else:
         if col < e.inset_c0:
             return wp.vec3i(-1, -1, 0)  # under the inset: InsetFill writes it
-        p = raygen_logpolar(col, row, e)
-        traced = logpolar_texel_needed(col, p, e)
-        sp = wp_annulus_spacing(float(col) + 0.5, e.bw, e.bh, e.L, e.log_r0, e.inv_alpha)
+        p = raygen_logpolar(col, row, e, m, tp)
+        traced = logpolar_texel_needed(col, p, e, m)
+        sp = wp_annulus_spacing(float(col) + 0.5, m.bw, m.bh, e.L, e.log_r0, m.inv_alpha)
         spread = wp.max(wp.max(sp[0], sp[1]), 1.0) * e.inv_fy
         if traced and walk.has_hidden != 0:
-            traced = visible_near(walk, eye, p, texel_margin(col, e))
+            traced = visible_near(walk, eye, p, texel_margin(col, e, m))
     if traced:
         trace_texel(g, e, p, spread, max_t, buf.gb, row, c)
     else:
@@ -126,11 +126,13 @@ def trace_kernel(fused: bool = False, max_registers: int | None = None, persiste
     when its last is done, so an SM's warp slots stay full while a few warps trace long rays (a
     block is replaced only when all its warps are done)."""
 
-    def trace_gbuffer(g: Geometry, eyes: wp.array(dtype=EyeParams), walk: TexelWalk, max_t: float,
+    def trace_gbuffer(g: Geometry, eyes: wp.array(dtype=EyeCamera), m: MapParams,
+                      temporal: wp.array(dtype=TemporalParams), walk: TexelWalk, max_t: float,
                       lit: Lighting, buf: Target, inset: Target):
         item = wp.tid()
+        tp = temporal[0]
         while item < walk.n_items:
-            t = trace_item(item, g, eyes, walk, max_t, buf, inset)
+            t = trace_item(item, g, eyes, m, tp, walk, max_t, buf, inset)
             if wp.static(fused):
                 if t[0] >= 0:
                     if t[2] != 0:
@@ -176,7 +178,8 @@ class RayTraceGBufferPass(Pass):
         self.walk = texel_walk(ctx)
         self.kernel = trace_kernel(self.fused, launch.max_registers, launch.persistent)
         self.dim = self.walk.n_resident if launch.persistent else self.walk.n_items
-        self.inputs = [ctx.scene.geometry, ctx.eyes, self.walk, ctx.scene.max_t, ctx.scene.lighting,
+        self.inputs = [ctx.scene.geometry, ctx.eyes, map_params(ctx.plan), ctx.temporal_params, self.walk,
+                       ctx.scene.max_t, ctx.scene.lighting,
                        target_of(ctx.buffers), target_of(ctx.buffers, "inset_")]
 
     def execute(self, ctx: Context) -> None:

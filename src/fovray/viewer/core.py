@@ -26,7 +26,7 @@ from ..outputs import png_bytes, write_atomic
 from ..pinhole import wp_pixel_to_tangent
 from ..render.aovs import display_texel
 from ..render.inverse import display_source, pack_rgba8
-from ..render.structs import OPAQUE, EyeParams
+from ..render.structs import OPAQUE, EyeCamera, MapParams, TemporalParams, map_params
 from ..pipeline import FOVEA_DEG
 from .state import VIEWS
 
@@ -39,7 +39,9 @@ class RendererView:
     """What the viewer needs of the renderer beyond its public API, in one place: the per-eye
     parameters on the device, the buffer layout, the fitted alpha and the G-buffer arrays."""
 
-    eye_params: wp.array  # (2,) EyeParams of the last frame
+    eye_params: wp.array  # (2,) EyeCamera of the last frame
+    map: MapParams  # the map's constants (the plan's)
+    temporal: wp.array  # (1,) TemporalParams of the last frame
     mode: int  # MODE_LOGPOLAR or MODE_CARTESIAN
     cols: int  # buffer texels per eye, across
     rows: int
@@ -54,7 +56,7 @@ def _renderer_view(r, complete: bool = False) -> RendererView:
         r.complete_buffers()
     names = ("display", "color", "depth", "normal", "material", "position")
     p = r.plan
-    return RendererView(r.eye_params, p.mode, p.cols, p.rows, p.alpha if p.mar_fit is not None else None,
+    return RendererView(r.eye_params, map_params(p), r.temporal_params, p.mode, p.cols, p.rows, p.alpha if p.mar_fit is not None else None,
                         {n: r.read_buffer(n) for n in names})
 
 
@@ -75,7 +77,7 @@ def pack_encoded(c: wp.vec3):
 
 
 @wp.func
-def view_dir(e: EyeParams, x: float, y: float):
+def view_dir(e: EyeCamera, x: float, y: float):
     """Camera-space unit direction through display point (x, y) (z forward)."""
     t = wp_pixel_to_tangent(x, y, e.cx, e.cy, e.inv_fx, e.inv_fy)
     return wp.normalize(wp.vec3(t[0], t[1], 1.0))
@@ -84,7 +86,9 @@ def view_dir(e: EyeParams, x: float, y: float):
 @wp.kernel(enable_backward=False)
 def present(
     view: int,
-    eyes: wp.array(dtype=EyeParams),
+    eyes: wp.array(dtype=EyeCamera),
+    m: MapParams,
+    temporal: wp.array(dtype=TemporalParams),
     mode: int,
     cols: int,
     rows: int,
@@ -113,7 +117,7 @@ def present(
         j = wp.min(int(y * float(rows) / float(height)), rows - 1)
         out[dst, c] = pack_rgba8(color[j, eye * cols + i])
         return
-    q = display_source(x, y, e)  # the lens: the point of the undistorted image this pixel shows
+    q = display_source(x, y, e, m)  # the lens: the point of the undistorted image this pixel shows
     if view == VIEW_ECC:
         base = unpack_rgb(display[row, c])
         ecc = wp.degrees(wp.acos(wp.clamp(wp.dot(view_dir(e, q[0], q[1]), view_dir(e, e.gaze[0], e.gaze[1])), -1.0, 1.0)))
@@ -128,7 +132,7 @@ def present(
             rgb = wp.vec3(1.0, 0.85, 0.1)
         out[dst, c] = pack_encoded(rgb)
         return
-    t = display_texel(mode, e, eye, x, y, cols, rows)
+    t = display_texel(mode, e, m, temporal[0], eye, x, y, cols, rows)
     if t[0] < 0:
         out[dst, c] = OPAQUE
         return
@@ -144,7 +148,9 @@ def present(
 
 @wp.kernel(enable_backward=False)
 def pick_point(
-    eyes: wp.array(dtype=EyeParams),
+    eyes: wp.array(dtype=EyeCamera),
+    m: MapParams,
+    temporal: wp.array(dtype=TemporalParams),
     mode: int,
     cols: int,
     rows: int,
@@ -156,7 +162,7 @@ def pick_point(
     out: wp.array(dtype=wp.vec4),
 ):
     """The world point seen at display point (x, y) of one eye (w = 1), or w = -1 for none."""
-    t = display_texel(mode, eyes[eye], eye, x, y, cols, rows)
+    t = display_texel(mode, eyes[eye], m, temporal[0], eye, x, y, cols, rows)
     out[0] = wp.vec4(0.0, 0.0, 0.0, -1.0)
     if t[0] >= 0 and material[t[0], t[1]] >= 0:
         p = position[t[0], t[1]]
@@ -226,7 +232,7 @@ class ViewerCore:
         v = _renderer_view(r, complete=self.state.view in ("depth", "normal"))  # they read the G-buffer
         b = v.buffers
         wp.launch(present, dim=(r.height, 2 * r.width), device=self.device,
-                  inputs=[VIEW_IDS[self.state.view], v.eye_params, v.mode, v.cols, v.rows, r.width, r.height,
+                  inputs=[VIEW_IDS[self.state.view], v.eye_params, v.map, v.temporal, v.mode, v.cols, v.rows, r.width, r.height,
                           b["display"], b["color"], b["depth"], b["normal"], b["material"], self.depth_ref,
                           FOVEA_DEG],
                   outputs=[out])
@@ -245,7 +251,7 @@ class ViewerCore:
             eye, x, y = st.mouse_px
             v = _renderer_view(r, complete=True)
             wp.launch(pick_point, dim=1, device=self.device,
-                      inputs=[v.eye_params, v.mode, v.cols, v.rows, int(eye), float(x), float(y),
+                      inputs=[v.eye_params, v.map, v.temporal, v.mode, v.cols, v.rows, int(eye), float(x), float(y),
                               v.buffers["position"], v.buffers["material"]],
                       outputs=[self._pick])
             p = self._pick.numpy()[0]
