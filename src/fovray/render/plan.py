@@ -9,7 +9,8 @@ from dataclasses import dataclass, field
 
 from ..errors import FovrayError
 from ..foveation import (OVERLAP_PX, SHAPES, AcuityFit, annulus_capacity, check_alpha, check_ratio, eye_layout,
-                         filter_id, fit_alpha_for_buffer, inset_capacity, inset_side, lens_coefficients, solve_buffer)
+                         filter_id, fit_alpha_for_buffer, inset_capacity, inset_side, lens_coefficients, log_max_radius,
+                         solve_buffer)
 from ..foveation.budget import HiddenArea
 
 FOVEA_DEG = 5.0  # the periphery blur starts outside this visual angle from the gaze
@@ -206,9 +207,10 @@ class FoveationPlan:
         r_f = focal_px * math.tan(math.radians(FOVEA_DEG))
         return min(1.0, max(0.0, (math.log(max(r_f, 1.0)) - l0) / (L - l0)) ** self.alpha)
 
-    def eye_frame(self, L: float, focal_px: float) -> "EyeFrame":
-        """One eye's layout this frame (its L: ln of the gaze's farthest display corner), the map
-        entered once: what the kernels get of this frame's map, and what the sidecar says of it."""
+    def eye_frame(self, gaze_px: tuple[float, float], focal_px: float) -> "EyeFrame":
+        """One eye's layout this frame for its gaze (display px), the map entered once: what the
+        kernels get of this frame's map, and what the sidecar says of it."""
+        L = log_max_radius(self.width, self.height, gaze_px)
         l0, r, c0 = self.layout_for(L)
         return EyeFrame(L, l0, r, c0, self._s_fovea(focal_px, L, l0), self.overlap if r > 0 else 0.0)
 

@@ -22,7 +22,6 @@ import warp as wp
 
 from .. import __version__
 from ..camera import Eye, HeadPose
-from ..foveation import log_max_radius
 from ..scene import Scene
 from . import aovs
 from .device import select_device
@@ -197,20 +196,12 @@ class Renderer:
         """Render one stereo frame. `profile=True` times each pass (synchronising between passes)."""
         eyes = self.eyes_for(head)
         gaze_px = self.gaze_pixels(eyes, gaze, fixate)
-        layouts = [self.plan.eye_frame(log_max_radius(self.width, self.height, g), e.focal_px)
-                   for e, g in zip(eyes, gaze_px)]
+        layouts = [self.plan.eye_frame(g, e.focal_px) for e, g in zip(eyes, gaze_px)]
         timings: dict[str, float] = {}
         taa, sequence = None, self.temporal.next_sequence()
         if self._spp > 1:
-            self._sample_rays.zero_()  # a row per sample: one sample's count fits in int32, MAX_SPP might not
-            for k, j in enumerate(stratified_jitter(self._spp, seed=sequence)):
-                self._upload(eyes, gaze_px, layouts, TemporalFrame(tuple(j)))
-                self.ctx.frame = FrameState(self.ctx.frame.parity, k)
-                sample: dict[str, float] = {}
-                self.runner.run(profile, sample, capture=False)
-                for name, ms in sample.items():  # each pass's time summed over the samples
-                    timings[name] = timings.get(name, 0.0) + ms
-                aovs.count_rays_into(self.ctx, self._sample_rays[k])  # every sample's rays, not the last one's
+            self.runner.run_samples(stratified_jitter(self._spp, seed=sequence), lambda j: self._upload(
+                eyes, gaze_px, layouts, TemporalFrame(j)), profile, timings, self._sample_rays)
             self.temporal.end(eyes, gaze_px, None)
         else:
             tf = self.temporal.begin(eyes, gaze_px, sequence, self.frame_index, self.width, self.height,
@@ -230,17 +221,13 @@ class Renderer:
         return self.graph.output(name)
 
     def complete_buffers(self) -> None:
-        """Give the texels under the inset their G-buffer too (the frame fills only colour and
-        material): before anyone reads the last frame's log-polar G-buffer. Once per frame."""
-        if "fill" in self.graph.names and self._completed != self.frame_index:
-            self.graph.pass_named("fill").complete(self.ctx)
+        """The log-polar G-buffer whole under the inset too (GraphRunner.complete), once a frame."""
+        if self._completed != self.frame_index:
+            self.runner.complete()
             self._completed = self.frame_index
 
     def resample_aovs(self) -> dict[str, np.ndarray]:
-        out = aovs.resample(self.ctx)
-        if self.plan.linear_out:  # the accumulated colour (TAA) or the samples' mean, as displayed
-            out["color"] = self.graph.output("display_linear").numpy().astype(np.float32)
-        return out
+        return self.runner.resample_aovs()
 
     def rays_traced(self) -> dict[str, int]:
         return aovs.rays_traced(self.ctx, self._sample_rays if self._spp > 1 else None)

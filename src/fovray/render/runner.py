@@ -5,9 +5,11 @@ from __future__ import annotations
 
 import time
 
+import numpy as np
 import warp as wp
 
-from .graph import Context, FrameGraph
+from . import aovs
+from .graph import Context, FrameGraph, FrameState
 
 
 class GraphRunner:
@@ -36,6 +38,34 @@ class GraphRunner:
             wp.capture_launch(self._captured[key])
         else:
             self.graph.execute(self.ctx)
+
+    def run_samples(self, jitters, upload, profile: bool, timings: dict, counts: wp.array) -> None:
+        """A supersampled frame: upload(jitter) then the passes, once per jitter (launched
+        directly: SupersampleResolve's launches differ by sample), each sample's rays into its
+        row of `counts`, and each pass's time summed over the samples."""
+        counts.zero_()  # a row per sample: one sample's count fits in int32, MAX_SPP might not
+        for k, j in enumerate(jitters):
+            upload(tuple(j))
+            self.ctx.frame = FrameState(self.ctx.frame.parity, k)
+            sample: dict[str, float] = {}
+            self.run(profile, sample, capture=False)
+            for name, ms in sample.items():
+                timings[name] = timings.get(name, 0.0) + ms
+            aovs.count_rays_into(self.ctx, counts[k])  # every sample's rays, not the last one's
+
+    # -- reading the last frame --------------------------------------------------------------
+
+    def complete(self) -> None:
+        """Give the texels under the inset their G-buffer too (the frame fills only colour and
+        material): before anyone reads the last frame's log-polar G-buffer."""
+        if "fill" in self.graph.names:
+            self.graph.pass_named("fill").complete(self.ctx)
+
+    def resample_aovs(self) -> dict[str, np.ndarray]:
+        out = aovs.resample(self.ctx)
+        if self.ctx.plan.linear_out:  # the accumulated colour (TAA) or the samples' mean, as displayed
+            out["color"] = self.graph.output("display_linear").numpy().astype(np.float32)
+        return out
 
     def profiled(self, timings: dict) -> None:
         """Each pass's time in ms into `timings`, and their sum as "frame": CUDA events between
