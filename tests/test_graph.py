@@ -92,9 +92,12 @@ class LumaPass(Pass):
     def reflect(self, plan):
         return Reflection(inputs=("color",), outputs=(Resource("luma", BUFFER, float, "linear luminance"),))
 
-    def execute(self, ctx: Context):
-        wp.launch(_luma, dim=ctx.buffers["color"].shape, device=ctx.device,
-                  inputs=[ctx.buffers["color"], ctx.buffers["luma"]])
+    def bind(self, ctx: Context):  # once per configuration: the launch's arguments, from the plan
+        self.dim = (ctx.plan.rows, 2 * ctx.plan.cols)
+        self.inputs = [ctx.buffers["color"], ctx.buffers["luma"]]
+
+    def execute(self, ctx: Context):  # every frame: launches only
+        wp.launch(_luma, dim=self.dim, device=ctx.device, inputs=self.inputs)
 
 
 def test_a_new_pass_is_a_class_and_a_line_in_the_list(scene):
@@ -105,7 +108,7 @@ def test_a_new_pass_is_a_class_and_a_line_in_the_list(scene):
     assert "luma" in f.timings_ms and r.pass_names[-2:] == ("luma", "inverse")
     c = f.lp_aov("color")
     expected = 0.2126 * c[..., 0] + 0.7152 * c[..., 1] + 0.0722 * c[..., 2]
-    assert np.allclose(r.read_buffer("luma").numpy(), expected, atol=1e-6)
+    assert np.allclose(r.graph.output("luma").numpy(), expected, atol=1e-6)
     # the frame itself is unchanged by a pass that only reads
     plain = Renderer(scene, width=48, height=32, device="cpu", notice=None).render()
     assert np.array_equal(plain.image, f.image)

@@ -13,8 +13,10 @@ sweep's columns and the sidecar's timings all come from.
   taa             display_linear, G-buffer, last eyes    display, its own history (taa=True)
   supersample     display_linear, once per sample        display: the samples' mean (spp > 1)
 
-To add a pass: write a class with name, enabled(plan), reflect(plan) and execute(ctx) (see
-graph.Pass) and put it in this list where it runs.
+To add a pass: write a class with name, enabled(plan), reflect(plan), bind(ctx) (its launch
+arguments, from ctx.plan and ctx.buffers, once per configuration) and execute(ctx) (launches
+only; what changes per frame is in ctx.frame or on the device) (see graph.Pass), and put it in
+this list where it runs.
 """
 
 from __future__ import annotations
