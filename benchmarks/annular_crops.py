@@ -21,7 +21,7 @@ SCENE = "../shared/scenes/modern_living_room_wig42"
 
 
 def render(scene_path, width, height, ratio, out_npy):
-    from fovray.pipeline import Foveation, Renderer
+    from fovray.render import Foveation, Renderer
     from fovray.scene import load_scene
 
     r = Renderer(load_scene(scene_path), preset="quest3", width=width, height=height, device="cpu", notice=None,

@@ -55,7 +55,7 @@ def measure(ref_img, img, gaze_px, width, height, vfov):
 
 
 def run(args, baseline: bool):
-    from fovray.pipeline import Foveation, Renderer
+    from fovray.render import Foveation, Renderer
     from fovray.scene import load_scene
 
     rows = []

@@ -36,7 +36,7 @@ import numpy as np
 
 from timing import HAS_COUNT_RAYS, gpu_name, line, make_renderer, measure, relate, settings, uniform_equivalent
 
-from fovray.pipeline import Foveation
+from fovray.render import Foveation
 from fovray.render.settings import LaunchSettings
 from fovray.scene import load_scene
 

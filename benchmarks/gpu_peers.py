@@ -18,7 +18,7 @@ from pathlib import Path
 from timing import gpu_name, make_renderer, measure
 
 from fovray.peers import make_peer, reference_hits, run_peer
-from fovray.pipeline import Foveation
+from fovray.render import Foveation
 from fovray.scene import load_scene
 
 scenes_dir, out = Path(sys.argv[1]), Path(sys.argv[2])

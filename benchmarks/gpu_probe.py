@@ -22,7 +22,7 @@ import warp as wp
 
 from timing import gpu_name, make_renderer
 
-from fovray.pipeline import Foveation
+from fovray.render import Foveation
 from fovray.scene import load_scene
 
 scenes_dir, out = Path(sys.argv[1]), Path(sys.argv[2])

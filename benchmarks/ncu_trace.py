@@ -16,7 +16,7 @@ import warp as wp
 
 from timing import make_renderer
 
-from fovray.pipeline import Foveation
+from fovray.render import Foveation
 from fovray.scene import load_scene
 
 scenes_dir, which, warmup = Path(sys.argv[1]), sys.argv[2], int(sys.argv[3])

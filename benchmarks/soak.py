@@ -18,10 +18,10 @@ import time
 import numpy as np
 import warp as wp
 
-from fovray.camera import HeadPose
+from fovray.display.camera import HeadPose
 from fovray.motion.gaze import saccade_trace
 from fovray.motion.paths import builtin_path
-from fovray.pipeline import Foveation, Renderer, init_warp
+from fovray.render import Foveation, Renderer, init_warp
 from fovray.scene import default_scene, load_scene
 
 SETTINGS = [Foveation(ratio=0.25), Foveation(ratio=0.1, alpha=2.0), Foveation(ratio=0.5, blur=0.0),

@@ -22,7 +22,7 @@ from dataclasses import replace
 
 import warp as wp
 
-from fovray.pipeline import Foveation, Renderer
+from fovray.render import Foveation, Renderer
 
 
 def gpu_name() -> str:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from fovray.pipeline import Foveation, Renderer
+from fovray.render import Foveation, Renderer
 from fovray.scene import CameraSpec, Light, Material, Scene
 
 # One head pose for most tests: at the origin, looking down -Z, +Y up (right = +X).

@@ -15,7 +15,7 @@ import warp as wp
 from analytic_scenes import make_scene, pixel_centres, point_light, quad, grey, ray_plane, renderer, srgb_encode
 from fovray import foveation as F
 from fovray.errors import FovrayError
-from fovray.pipeline import Foveation, Renderer
+from fovray.render import Foveation, Renderer
 from fovray.render.inverse import sample_bilinear, sample_filtered
 from fovray.render.plan import FoveationPlan
 from fovray.scene import default_scene

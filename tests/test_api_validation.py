@@ -8,9 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from fovray.camera import HeadPose
+from fovray.display.camera import HeadPose
 from fovray.errors import FovrayError
-from fovray.pipeline import Foveation, Renderer
+from fovray.render import Foveation, Renderer
 from fovray.scene import default_scene
 
 

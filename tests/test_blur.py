@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from analytic_scenes import renderer
-from fovray.pipeline import Foveation
+from fovray.render import Foveation
 from fovray.render.structs import MAT_SKIPPED
 
 

@@ -13,8 +13,8 @@ from fovray.errors import FovrayError
 from fovray.foveation import (INSET_MARGIN, buffer_to_display, log_max_radius, solve_buffer, texel_spacing,
                               traced_rays)
 from fovray.foveation.budget import HiddenArea, clear_radius, visible_at, visible_near
-from fovray.headset import hidden_area_mask
-from fovray.pipeline import Foveation, Renderer
+from fovray.display.headset import hidden_area_mask
+from fovray.render import Foveation, Renderer
 from fovray.render.plan import FoveationPlan
 from fovray.render.structs import TexelWalk
 from fovray.render import texels
@@ -214,7 +214,7 @@ def test_the_visibility_rules_agree_with_the_kernels():
 
 
 def _with_hidden(triangles):
-    from fovray.headset import headset_from_json, load_headset
+    from fovray.display.headset import headset_from_json, load_headset
 
     d = load_headset("quest3").to_json()
     for e in ("left", "right"):

@@ -99,7 +99,7 @@ def test_sidecar_has_the_documented_fields(default_render):
 
 
 def test_cli_image_equals_the_python_api_render(default_render):
-    from fovray.pipeline import Foveation, Renderer
+    from fovray.render import Foveation, Renderer
     from fovray.scene import default_scene
 
     out, _ = default_render

@@ -17,7 +17,7 @@ from analytic_scenes import (checker_texture, eye_half, make_scene, pixel_centre
                              srgb_encode)
 from fovray import foveation as F
 from fovray.errors import FovrayError
-from fovray.pipeline import Foveation
+from fovray.render import Foveation
 from fovray.scene import Material
 
 W = H = 96

@@ -26,7 +26,7 @@ from analytic_scenes import (
 )
 from fovray import foveation as F
 from fovray.errors import FovrayError
-from fovray.pipeline import Foveation
+from fovray.render import Foveation
 
 W = H = 96
 DIAG = math.hypot(W, H)

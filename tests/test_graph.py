@@ -10,7 +10,7 @@ import pytest
 import warp as wp
 
 from fovray.errors import FovrayError
-from fovray.pipeline import Foveation, Renderer
+from fovray.render import Foveation, Renderer
 from fovray.render import FRAME_PASSES, PASS_NAMES
 from fovray.render.graph import BUFFER, DISPLAY, Context, FrameGraph, Pass, Reflection, Resource
 from fovray.render.plan import FoveationPlan

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from fovray.errors import FovrayError
-from fovray.headset import (EyeView, Fov, Pose, eccentricity_deg, headset_from_json, hidden_area_mask,
+from fovray.display.headset import (EyeView, Fov, Pose, eccentricity_deg, headset_from_json, hidden_area_mask,
                             hidden_fraction, load_headset, mesh_area, outline_hidden_area, pixel_angle_deg,
                             pixels_per_degree, preset_names, triangle_mask)
 
@@ -423,7 +423,7 @@ def test_hidden_area_values_are_plain_numbers(tmp_path):
 
 
 def test_symmetric_headset_is_the_centred_display():
-    from fovray.headset import symmetric_headset
+    from fovray.display.headset import symmetric_headset
 
     h = symmetric_headset(90.0, 64, 48, ipd=0.06)
     e = h.left

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from analytic_scenes import grey, make_scene, quad, renderer
-from fovray.camera import HeadPose
-from fovray.headset import SCHEMA, headset_from_json, load_headset
-from fovray.pipeline import Foveation
+from fovray.display.camera import HeadPose
+from fovray.display.headset import SCHEMA, headset_from_json, load_headset
+from fovray.render import Foveation
 from fovray.scene import CameraSpec, Light
 
 L, R, U, D = (math.radians(a) for a in (-50.0, 40.0, 45.0, -35.0))
@@ -109,7 +109,7 @@ def test_a_canted_headset_turns_each_eye_outwards():
 
 def test_the_mar_fit_sees_a_headsets_own_pixel_angles():
     from fovray.foveation.acuity import sampling_violation
-    from fovray.pinhole import Intrinsics
+    from fovray.display.pinhole import Intrinsics
 
     # a centred frustum given as intrinsics is the vfov model exactly
     k = Intrinsics.symmetric(90.0, 96, 80)

@@ -18,9 +18,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from fovray.camera import HeadPose, headset_eyes
+from fovray.display.camera import HeadPose, headset_eyes
 from fovray.errors import FovrayError
-from fovray.headset import hidden_area_mask, load_headset
+from fovray.display.headset import hidden_area_mask, load_headset
 from fovray.motion import read_path, read_trace
 
 # an overflow on the way (a velocity over a vanishing time step, a radius over a vanishing extent)

@@ -13,7 +13,7 @@ import pytest
 from fovray.cli import main
 from fovray.errors import FovrayError
 from fovray.foveation import sampling_violation
-from fovray.headset import load_headset
+from fovray.display.headset import load_headset
 from fovray.motion import GazeTrace
 from fovray.motion.paths import HeadPath, Key
 from fovray.temporal.motion_sweep import check_clip_memory, clip_length
@@ -185,7 +185,7 @@ def test_ctrl_c_held_during_imports_arrives_after_them(sigint_restored):
 
 @pytest.mark.parametrize("position", [[0, 1, 3, 4], np.array(["a", "b", "c"]), [0, None, 3], [0, float("nan"), 3]])
 def test_head_pose_takes_three_finite_numbers(position):
-    from fovray.camera import HeadPose
+    from fovray.display.camera import HeadPose
 
     with pytest.raises(FovrayError, match="head pose position"):
         HeadPose(position, [0, 1, 0], [0, 1, 0])
@@ -259,7 +259,7 @@ def test_frame_save_refuses_odd_arguments(tmp_path, monkeypatch, args, kw):
 
 
 def test_a_frame_is_stale_once_its_renderer_changes_settings():
-    from fovray.pipeline import Foveation
+    from fovray.render import Foveation
     from fovray.render import Renderer
     from fovray.scene import load_scene
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from fovray import viewer
-from fovray.camera import HeadPose
+from fovray.display.camera import HeadPose
 from fovray.errors import FovrayError
 from fovray.motion import (BUILTIN_PATHS, Fixation, GazeTrace, HeadPath, Key, angular_speed_deg_s, builtin_path,
                            load_path, read_path, read_trace, saccade_trace)

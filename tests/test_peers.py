@@ -12,7 +12,7 @@ W, H = 24, 16
 
 @pytest.fixture(scope="module")
 def renderer():
-    from fovray.pipeline import Renderer
+    from fovray.render import Renderer
     from fovray.scene import load_scene
 
     return Renderer(load_scene(None), width=W, height=H, device="cpu", notice=None)
@@ -55,7 +55,7 @@ def test_unknown_peer_is_one_line():
 
 def test_peers_skip_the_pixels_under_the_hidden_area():
     from fovray.peers import run_peers
-    from fovray.pipeline import Foveation, Renderer
+    from fovray.render import Foveation, Renderer
     from fovray.scene import load_scene
 
     r = Renderer(load_scene(None), preset="quest3", width=32, height=32, device="cpu", notice=None,

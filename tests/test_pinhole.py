@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 import warp as wp
 
-from fovray import pinhole
+from fovray.display import pinhole
 from fovray.errors import FovrayError
-from fovray.pinhole import Intrinsics
+from fovray.display.pinhole import Intrinsics
 
 
 def test_symmetric_intrinsics_put_the_axis_at_the_centre_with_square_pixels():

@@ -25,7 +25,7 @@ from analytic_scenes import (
     signed_distance_inside,
     srgb_encode,
 )
-from fovray.pipeline import Foveation
+from fovray.render import Foveation
 from fovray.scene import CameraSpec, Light, Material
 
 W = H = 64

@@ -11,7 +11,7 @@ import numpy as np
 
 from analytic_scenes import grey, make_scene, point_light, quad, renderer
 from fovray.octahedral import oct_decode, oct_encode
-from fovray.pipeline import Foveation
+from fovray.render import Foveation
 from fovray.scene import Light
 
 

@@ -35,7 +35,7 @@ def _have(*modules) -> bool:
 
 @pytest.fixture(scope="module")
 def renderer():
-    from fovray.pipeline import Renderer
+    from fovray.render import Renderer
     from fovray.scene import load_scene
 
     return Renderer(load_scene(None), width=W, height=H, device="cpu", notice=None)

@@ -20,7 +20,7 @@ FAST = ["--width", str(W), "--height", str(H), "--device", "cpu", "--frames", "1
 
 @pytest.fixture(scope="module")
 def renderer():
-    from fovray.pipeline import Renderer
+    from fovray.render import Renderer
     from fovray.scene import load_scene
 
     return Renderer(load_scene(None), width=W, height=H, device="cpu", notice=None)
@@ -38,7 +38,7 @@ def result(renderer):
 
 
 def test_each_method_sets_its_foveation_fields():
-    from fovray.pipeline import Foveation
+    from fovray.render import Foveation
     from fovray.sweep import METHODS, sweep_settings
 
     base = Foveation(lens="dk1", inset=False, shape="display", filter="gaussian")
@@ -64,7 +64,7 @@ def test_each_method_sets_its_foveation_fields():
 
 def test_rows_are_what_the_renderer_traces_for_each_method(result, renderer):
     """Each row's buffer and rays are those of a frame rendered directly with the method's Foveation."""
-    from fovray.pipeline import Foveation
+    from fovray.render import Foveation
     from fovray.sweep import METHODS
 
     rows = [r for r in result["settings"] if r["foveated"]]

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from analytic_scenes import checker_texture, grey, make_scene, quad, renderer
-from fovray.camera import HeadPose
+from fovray.display.camera import HeadPose
 from fovray.errors import FovrayError
-from fovray.pinhole import Intrinsics, project
-from fovray.pipeline import Foveation
+from fovray.display.pinhole import Intrinsics, project
+from fovray.render import Foveation
 from fovray.render.taa import TaaSettings, jitter_sequence, stratified_jitter
 from fovray.scene import Light, Material
 

@@ -13,8 +13,8 @@ import pytest
 from analytic_scenes import box, grey, make_scene, quad, renderer
 from fovray.errors import FovrayError
 from fovray.motion import FixedGaze, builtin_path
-from fovray.pinhole import Intrinsics
-from fovray.pipeline import Foveation
+from fovray.display.pinhole import Intrinsics
+from fovray.render import Foveation
 from fovray.scene import Light
 from fovray.temporal import (BAND_NAMES, OUTPUT_NAMES, ClipErrors, eccentricity_map, run_motion_sweep,
                              write_motion_sweep)

@@ -9,7 +9,7 @@ import numpy as np
 import warp as wp
 
 from analytic_scenes import checker_texture, make_scene, quad, renderer
-from fovray.pipeline import Foveation
+from fovray.render import Foveation
 from fovray.render.textures import mip_chain, texture_lod, uv_density, wp_texture_lod
 from fovray.scene import CameraSpec, Light, Material
 

@@ -10,7 +10,7 @@ import pytest
 from PIL import Image
 
 from fovray import viewer
-from fovray.camera import HeadPose, stereo_eyes
+from fovray.display.camera import HeadPose, stereo_eyes
 from fovray.cli import main
 from fovray.motion import builtin_path, read_trace
 from fovray.render.taa import jitter_sequence
@@ -186,7 +186,7 @@ def test_out_that_is_a_folder_is_refused(tmp_path, capsys):
 
 @pytest.mark.parametrize("stop_at", [4, 10])  # in the foveated clip; in the reference, after the first is encoded
 def test_ctrl_c_exits_130_and_leaves_no_mp4(tmp_path, monkeypatch, capsys, stop_at):
-    from fovray.pipeline import Renderer
+    from fovray.render import Renderer
 
     real, calls = Renderer.render, []
 

@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from fovray.camera import HeadPose
+from fovray.display.camera import HeadPose
 from fovray.errors import FovrayError
 from fovray.viewer import (
     BINDINGS,
@@ -238,7 +238,7 @@ def test_fit_rect_keeps_aspect_and_integer_scale():
 
 
 def test_fixed_fixate_and_gaze_mode_cycle():
-    from fovray.camera import stereo_eyes
+    from fovray.display.camera import stereo_eyes
 
     st = state(gaze=(0.2, 0.3), gaze_targets=[("vase", (0.0, 1.0, 0.0))])
     assert st.gaze_mode == "mouse"
@@ -342,7 +342,7 @@ def scene():
 
 
 def make_core(scene, tmp_path, **kw):
-    from fovray.pipeline import Renderer
+    from fovray.render import Renderer
     from fovray.viewer.core import ViewerCore
 
     r = Renderer(scene, width=W, height=H, device="cpu", notice=None)
@@ -351,7 +351,7 @@ def make_core(scene, tmp_path, **kw):
 
 
 def reference_image(scene, st):
-    from fovray.pipeline import Renderer
+    from fovray.render import Renderer
 
     r = Renderer(scene, width=W, height=H, device="cpu", notice=None, foveation=st.foveation(), ipd=st.ipd)
     return r.render(head=st.head, gaze=(tuple(st.gaze[0]), tuple(st.gaze[1]))).image

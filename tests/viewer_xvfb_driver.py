@@ -27,7 +27,7 @@ def main(out_dir: Path, device: str = "cpu", egl: bool = False, size=(W, H), int
         import pyglet
 
         pyglet.options["headless"] = True
-    from fovray.pipeline import Renderer
+    from fovray.render import Renderer
     from fovray.scene import load_scene
     from fovray.viewer import ViewerState
     from fovray.viewer.core import ViewerCore
@@ -115,7 +115,7 @@ def time_frames(scene, device, size, interop, vw, n=30) -> dict:
     GPU's part counts too), compiled and warm, HUD on as a user has it."""
     from pyglet import gl
 
-    from fovray.pipeline import Renderer
+    from fovray.render import Renderer
     from fovray.viewer import ViewerState
     from fovray.viewer.core import ViewerCore
 

@@ -1,29 +1,34 @@
 """fovray: foveated stereo ray tracing for VR on NVIDIA Warp."""
 
-__version__ = "0.1.0"
+from ._version import __version__
+from .errors import FovrayError
 
-from .errors import FovrayError  # noqa: E402
+# The API, imported on first use: importing fovray (e.g. for the CLI's --help) must not initialise
+# Warp. Each name comes from the module that defines it; the imports stay literal so that the
+# import-layer test (tests/test_layers.py) sees these edges.
+__all__ = ["FovrayError", "Renderer", "Foveation", "Frame", "select_device", "load_scene", "Scene",
+           "HeadPose", "load_headset", "Headset", "__version__"]
 
 
 def __getattr__(name):
-    # Lazy: importing fovray (e.g. for the CLI's --help) must not initialise Warp.
     if name in ("Renderer", "Foveation", "Frame", "select_device"):
-        from . import pipeline
+        from . import render
 
-        return getattr(pipeline, name)
+        return getattr(render, name)
     if name in ("load_scene", "Scene"):
         from . import scene
 
         return getattr(scene, name)
     if name == "HeadPose":
-        from . import camera
+        from .display import camera
 
         return camera.HeadPose
     if name in ("load_headset", "Headset"):
-        from . import headset
+        from .display import headset
 
         return getattr(headset, name)
-    raise AttributeError(name)
+    raise AttributeError(f"module 'fovray' has no attribute {name!r}")
 
 
-__all__ = ["FovrayError", "Renderer", "Foveation", "Frame", "load_scene", "Scene", "HeadPose", "load_headset", "Headset"]
+def __dir__():
+    return sorted({*globals(), *__all__})

@@ -15,7 +15,7 @@ from dataclasses import replace
 
 import warp as wp
 
-from .pipeline import PASS_NAMES, Foveation, Renderer
+from .render import PASS_NAMES, Foveation, Renderer
 
 
 def _frame_ms(renderer: Renderer, frames: int, gaze, fixate=None) -> float:

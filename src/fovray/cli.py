@@ -426,7 +426,7 @@ def versions_line() -> str:
     """What a bug report needs first; read from the installed metadata, so Warp is not imported."""
     from importlib.metadata import PackageNotFoundError, version
 
-    from . import __version__
+    from ._version import __version__
 
     try:
         warp = version("warp-lang")

@@ -29,9 +29,9 @@ from collections.abc import Sequence
 import numpy as np
 
 from .color import linear_to_srgb
-from . import pinhole
+from .display import pinhole
 from .errors import FovrayError
-from .pinhole import Intrinsics
+from .display.pinhole import Intrinsics
 
 # Wang, Bovik, Sheikh & Simoncelli 2004: 11x11 Gaussian window, sigma 1.5, K1 0.01, K2 0.03, L 1.
 SSIM_SIGMA = 1.5
@@ -193,7 +193,7 @@ def eccentricity_deg(shape, gaze_px, fov_deg_h: float, fov_deg_v: float) -> np.n
 
 
 def eccentricity_map(k: Intrinsics, gaze_px) -> np.ndarray:
-    """Visual angle (degrees, (H, W)) from the gaze ray for an eye of intrinsics k (pinhole.py):
+    """Visual angle (degrees, (H, W)) from the gaze ray for an eye of intrinsics k (display/pinhole.py):
     symmetric or a headset's asymmetric frustum. atan2(|cross|, dot): exact at all angles."""
     gx, gy = _gaze(gaze_px)
     x, y = np.meshgrid(np.arange(k.width) + 0.5, np.arange(k.height) + 0.5)

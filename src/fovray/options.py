@@ -160,7 +160,7 @@ def display_size(args, notice=sys.stderr) -> tuple[int | None, int | None, float
     width, height, vfov = args.width, args.height, args.vfov
     if args.preset is None or (width is None and height is None):
         return width, height, vfov
-    from .headset import load_headset
+    from .display.headset import load_headset
 
     hs = load_headset(args.preset)
     w0, h0 = hs.left.width, hs.left.height
@@ -188,7 +188,7 @@ def display_size(args, notice=sys.stderr) -> tuple[int | None, int | None, float
 
 
 def foveation_from_options(args):
-    from .pipeline import Foveation
+    from .render import Foveation
 
     lens = args.lens
     if "," in lens:
@@ -219,7 +219,7 @@ def head_from_options(args, default_head):
     """The head pose of --camera (and --up), or `default_head` (the scene's camera) without one."""
     import numpy as np
 
-    from .camera import HeadPose
+    from .display.camera import HeadPose
 
     cam = camera_from_options(args)
     if cam is None:
@@ -258,7 +258,7 @@ def renderer_from_options(args, scene=None, notice=sys.stderr):
     """A Renderer from the frame options (`fovray render`'s), on `scene` (default: load args.scene).
     The Renderer resolves args.device after checking every other setting and before the upload, so
     a bad value is one line and a missing GPU fails early."""
-    from .pipeline import Renderer
+    from .render import Renderer
 
     camera_from_options(args)  # bad --camera / --up: fail before any device work
     scene = load_scene_from_options(args) if scene is None else scene

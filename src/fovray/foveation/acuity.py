@@ -29,11 +29,11 @@ def _rays(x, y, width: int, height: int, tan_half_v: float, k=None):
     """Unit camera-space directions through display points: the eye's own intrinsics `k`
     (pinhole.Intrinsics: a headset's asymmetric frustum) or a centred one with square pixels."""
     if k is None:
-        from ..pinhole import Intrinsics
+        from ..display.pinhole import Intrinsics
 
         f = 0.5 * height / tan_half_v
         k = Intrinsics(width, height, f, f, 0.5 * width, 0.5 * height)
-    from ..pinhole import camera_directions
+    from ..display.pinhole import camera_directions
 
     return camera_directions(np.asarray(x, float), np.asarray(y, float), k)
 

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..camera import HeadPose
+from ..display.camera import HeadPose
 from ..errors import FovrayError
 from .files import read_text
 

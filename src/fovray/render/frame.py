@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import warp as wp
 
-from ..camera import Eye
+from ..display.camera import Eye
 from ..errors import FovrayError
 from ..outputs import check_output_files, json_bytes, npy_bytes, png_bytes, write_atomic
 

@@ -20,8 +20,8 @@ import time
 import numpy as np
 import warp as wp
 
-from .. import __version__
-from ..camera import DEFAULT_IPD, Eye, HeadPose, headset_eyes, stereo_eyes
+from .._version import __version__
+from ..display.camera import DEFAULT_IPD, Eye, HeadPose, headset_eyes, stereo_eyes
 from ..errors import FovrayError
 from ..foveation import check_gaze, log_max_radius
 from ..foveation.budget import HiddenArea
@@ -260,7 +260,7 @@ class Renderer:
         """(H, 2W) uint8, 1 where the headset's hidden-area mesh covers the pixel centre; None if none."""
         if self.headset is None or not any(len(v.hidden_area) for v in self.headset.eyes):
             return None
-        from ..headset import hidden_area_mask
+        from ..display.headset import hidden_area_mask
 
         masks = [hidden_area_mask(v.with_size(self._width, self._height)) for v in self.headset.eyes]
         for v, m in zip(self.headset.eyes, masks):

@@ -58,7 +58,7 @@ def headset_of(preset):
     """A preset's name, a user's headset file, or a Headset -> the Headset (None: a symmetric display)."""
     if preset is None:
         return None
-    from ..headset import Headset, load_headset
+    from ..display.headset import Headset, load_headset
 
     if isinstance(preset, Headset):
         return preset

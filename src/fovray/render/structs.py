@@ -29,7 +29,7 @@ class EyeParams:
     forward: wp.vec3
     right: wp.vec3
     up: wp.vec3
-    cx: float  # principal point, display pixels (pinhole.py)
+    cx: float  # principal point, display pixels (display/pinhole.py)
     cy: float
     inv_fx: float  # 1 / focal lengths in pixels
     inv_fy: float

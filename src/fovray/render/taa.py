@@ -22,7 +22,7 @@ import numpy as np
 import warp as wp
 
 from ..errors import FovrayError
-from ..pinhole import project, world_directions, wp_project
+from ..display.pinhole import project, world_directions, wp_project
 from .graph import DISPLAY, Context, Pass, Reflection, Resource
 from .inverse import display_source, pack_rgba8, panel_point
 from .settings import number

@@ -1,12 +1,12 @@
 """Where each thread's texel is and which ray it takes: shared by the trace, shade, fill and
-resample kernels. A buffer texel -> a display point -> the eye's ray (pinhole.py)."""
+resample kernels. A buffer texel -> a display point -> the eye's ray (display/pinhole.py)."""
 
 from __future__ import annotations
 
 import warp as wp
 
 from ..foveation import INSET_MARGIN, wp_annulus_spacing, wp_annulus_to_display
-from ..pinhole import wp_world_direction
+from ..display.pinhole import wp_world_direction
 from .settings import resident_threads
 from .structs import MODE_LOGPOLAR, EyeParams, GBuffer, TexelWalk
 

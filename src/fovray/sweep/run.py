@@ -274,7 +274,7 @@ def run_sweep(target, settings, *, gaze=None, fixate=None, frames: int = 10, war
     psnr, ssim, flip, jod (None: every installed one). `scenes`: Scenes already loaded here, by
     spec scene name (the in-process run reuses them).
     """
-    from ..pipeline import Renderer
+    from ..render import Renderer
 
     targets = list(target) if isinstance(target, (list, tuple)) else [target]
     have = available_optional(notice, progress, metrics)

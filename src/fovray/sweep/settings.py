@@ -27,7 +27,7 @@ SETTING_COLUMNS = ("label", "method", "foveated", "inset", "map", "shape", "filt
 
 def pass_columns() -> tuple[str, ...]:
     """One `<pass>_ms` column per pipeline pass, in the pipeline's order: the one place that names them."""
-    from ..pipeline import PASS_NAMES
+    from ..render import PASS_NAMES
 
     return tuple(f"{p}_ms" for p in PASS_NAMES)
 

@@ -42,7 +42,7 @@ class RendererSpec:
     device: str = "auto"
     bvh: str = "auto"
     tile: tuple[int, int] = (16, 8)  # LaunchSettings.tile (tests/test_graph.py checks they agree)
-    foveation: object = None  # a pipeline.Foveation (the lens and inset every setting keeps); None: the default
+    foveation: object = None  # a render.Foveation (the lens and inset every setting keeps); None: the default
     head: tuple | None = None
 
     @property
@@ -56,8 +56,8 @@ class RendererSpec:
 
     def build(self, scene=None):
         """A Renderer for this spec; `scene`: the Scene already loaded from `self.scene`, if any."""
-        from ..camera import HeadPose
-        from ..pipeline import Renderer
+        from ..display.camera import HeadPose
+        from ..render import Renderer
         from ..scene import load_scene
 
         if scene is None:
@@ -116,7 +116,7 @@ def plan_tasks(groups, settings: list[SweepSetting], *, frames: int = 10, warmup
     """Tasks of a sweep, in run order. `groups`: (RendererSpec, gaze, fixate) per (scene, gaze); a
     spec that appears again is the same scene with another gaze. `local_keys`: per group, the cache
     key of an in-process Renderer (None for specs built from their description)."""
-    from ..pipeline import Foveation
+    from ..render import Foveation
 
     if not settings:
         raise FovrayError("the sweep has no settings: give at least one ratio and one alpha")
@@ -240,7 +240,7 @@ def _keys(task: Task, r, gaze_n) -> dict:
 
 
 def _run_reference(task: Task, r, base) -> dict:
-    from .. import __version__
+    from .._version import __version__
     from .. import metrics as M
 
     # one normalised gaze for every setting: a fixation point becomes the gaze it projects to

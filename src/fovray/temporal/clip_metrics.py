@@ -25,7 +25,7 @@ import warnings
 
 import numpy as np
 
-from .. import pinhole
+from ..display import pinhole
 from ..errors import FovrayError
 
 BAND_EDGES = (0.0, 5.0, 10.0, 20.0, 40.0, math.inf)

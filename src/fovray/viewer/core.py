@@ -23,11 +23,11 @@ import warp as wp
 
 from ..errors import FovrayError
 from ..outputs import png_bytes, write_atomic
-from ..pinhole import wp_pixel_to_tangent
+from ..display.pinhole import wp_pixel_to_tangent
 from ..render.aovs import display_texel
 from ..render.inverse import display_source, pack_rgba8
 from ..render.structs import OPAQUE, EyeParams
-from ..pipeline import FOVEA_DEG
+from ..render import FOVEA_DEG
 from .state import VIEWS
 
 VIEW_FINAL, VIEW_LOGPOLAR, VIEW_DEPTH, VIEW_NORMAL, VIEW_ECC = (wp.constant(i) for i in range(5))

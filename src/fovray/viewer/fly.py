@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from ..camera import HeadPose
+from ..display.camera import HeadPose
 
 PITCH_LIMIT_DEG = 89.0
 

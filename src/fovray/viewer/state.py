@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..camera import HeadPose
+from ..display.camera import HeadPose
 from ..errors import FovrayError
 from .fly import copy_head, fly, turn
 from .gaze import GazeFilter, GazeTrace
@@ -246,7 +246,7 @@ class ViewerState:
         self.ipd = min(IPD_MAX, max(IPD_MIN, round(self.ipd + direction * IPD_STEP, 6)))
 
     def foveation(self):
-        from ..pipeline import Foveation
+        from ..render import Foveation
 
         return Foveation(enabled=self.enabled, ratio=self.ratio, alpha=self.alpha, blur=self.blur,
                          lens=self.lens, buffer=self.buffer, inset=self.inset)

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
-from .errors import FovrayError
+from ..errors import FovrayError
 
 
 @dataclass(frozen=True)

@@ -41,7 +41,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import FovrayError
+from ..errors import FovrayError
 from .hidden_area import hidden_area_mask, hidden_fraction, mesh_area, outline_hidden_area, triangle_mask  # noqa: F401
 
 SCHEMA = "fovray.headset/1"

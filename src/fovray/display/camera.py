@@ -12,10 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import FovrayError
+from ..scene import CameraSpec
 from . import pinhole
-from .errors import FovrayError
 from .pinhole import Intrinsics
-from .scene import CameraSpec
 
 DEFAULT_IPD = 0.063  # metres
 

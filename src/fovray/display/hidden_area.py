@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from .errors import FovrayError
+from ..errors import FovrayError
 
 
 def triangle_mask(tri, width: int, height: int) -> np.ndarray:
