@@ -214,7 +214,7 @@ def test_the_visibility_rules_agree_with_the_kernels():
 
 
 def _with_hidden(triangles):
-    from fovray.display.headset import headset_from_json, load_headset
+    from fovray.display.headset_file import headset_from_json, load_headset
 
     d = load_headset("quest3").to_json()
     for e in ("left", "right"):

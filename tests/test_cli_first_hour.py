@@ -34,7 +34,7 @@ def plane(tmp_path):
 
 
 def test_preset_with_one_size_keeps_aspect_and_field_of_view():
-    from fovray.display.headset import load_headset
+    from fovray.display.headset_file import load_headset
     from fovray.options import display_size
 
     q = load_headset("quest3").left  # the runtime's render target, 2064 x 2240 per eye

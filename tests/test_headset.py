@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 
 from fovray.errors import FovrayError
-from fovray.display.headset import (EyeView, Fov, Pose, eccentricity_deg, headset_from_json, hidden_area_mask,
-                            hidden_fraction, load_headset, mesh_area, outline_hidden_area, pixel_angle_deg,
-                            pixels_per_degree, preset_names, triangle_mask)
+from fovray.display.headset import (EyeView, Fov, Pose, eccentricity_deg, hidden_area_mask, hidden_fraction, mesh_area,
+                                    outline_hidden_area, pixel_angle_deg, pixels_per_degree, triangle_mask)
+from fovray.display.headset_file import headset_from_json, load_headset, preset_names
 
 D = math.radians
 
@@ -60,7 +60,7 @@ def test_mirrored_eyes_mirror_pixels():
 
 
 def test_intrinsics_agree_with_pinhole():
-    pinhole = pytest.importorskip("fovray.pinhole")
+    pinhole = pytest.importorskip("fovray.display.pinhole")
     eye = _eye()
     k, p = eye.intrinsics(), eye.intrinsics_params()
     for name in ("width", "height", "fx", "fy", "cx", "cy"):
@@ -423,7 +423,7 @@ def test_hidden_area_values_are_plain_numbers(tmp_path):
 
 
 def test_symmetric_headset_is_the_centred_display():
-    from fovray.display.headset import symmetric_headset
+    from fovray.display.headset_file import symmetric_headset
 
     h = symmetric_headset(90.0, 64, 48, ipd=0.06)
     e = h.left

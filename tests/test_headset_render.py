@@ -11,7 +11,7 @@ import pytest
 
 from analytic_scenes import grey, make_scene, quad, renderer
 from fovray.display.camera import HeadPose
-from fovray.display.headset import SCHEMA, headset_from_json, load_headset
+from fovray.display.headset_file import SCHEMA, headset_from_json, load_headset
 from fovray.render import Foveation
 from fovray.scene import CameraSpec, Light
 

@@ -20,7 +20,8 @@ from hypothesis import strategies as st
 
 from fovray.display.camera import HeadPose, headset_eyes
 from fovray.errors import FovrayError
-from fovray.display.headset import hidden_area_mask, load_headset
+from fovray.display.headset import hidden_area_mask
+from fovray.display.headset_file import load_headset
 from fovray.motion import read_path, read_trace
 
 # an overflow on the way (a velocity over a vanishing time step, a radius over a vanishing extent)

@@ -13,7 +13,7 @@ import pytest
 from fovray.cli import main
 from fovray.errors import FovrayError
 from fovray.foveation import sampling_violation
-from fovray.display.headset import load_headset
+from fovray.display.headset_file import load_headset
 from fovray.motion import GazeTrace
 from fovray.motion.paths import HeadPath, Key
 from fovray.temporal.motion_sweep import check_clip_memory, clip_length

@@ -23,10 +23,14 @@ def __getattr__(name):
         from .display import camera
 
         return camera.HeadPose
-    if name in ("load_headset", "Headset"):
+    if name == "Headset":
         from .display import headset
 
-        return getattr(headset, name)
+        return headset.Headset
+    if name == "load_headset":
+        from .display import headset_file
+
+        return headset_file.load_headset
     raise AttributeError(f"module 'fovray' has no attribute {name!r}")
 
 

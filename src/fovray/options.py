@@ -160,7 +160,7 @@ def display_size(args, notice=sys.stderr) -> tuple[int | None, int | None, float
     width, height, vfov = args.width, args.height, args.vfov
     if args.preset is None or (width is None and height is None):
         return width, height, vfov
-    from .display.headset import load_headset
+    from .display.headset_file import load_headset
 
     hs = load_headset(args.preset)
     w0, h0 = hs.left.width, hs.left.height

@@ -149,7 +149,7 @@ def stereo_eyes(head: HeadPose, ipd: float, vfov_deg: float, width: int, height:
 
 
 def headset_eyes(head: HeadPose, headset, width: int, height: int) -> list[Eye]:
-    """The eyes of a headset model (fovray.headset): each its own asymmetric frustum, eye-to-head
+    """The eyes of a headset model (fovray.display.headset): each its own asymmetric frustum, eye-to-head
     pose (IPD offset, cant) and lens centre, on a width x height target (same angles)."""
     check_resolution(width, height)
     forward, up, right = head.frame()

@@ -58,7 +58,8 @@ def headset_of(preset):
     """A preset's name, a user's headset file, or a Headset -> the Headset (None: a symmetric display)."""
     if preset is None:
         return None
-    from ..display.headset import Headset, load_headset
+    from ..display.headset import Headset
+    from ..display.headset_file import load_headset
 
     if isinstance(preset, Headset):
         return preset
