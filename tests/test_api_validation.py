@@ -3,6 +3,7 @@ allowed: never a TypeError, AttributeError, numpy's own message, or a silent tru
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -40,15 +41,26 @@ def test_a_scene_that_is_not_a_scene_is_refused():
         Renderer(None)
 
 
-@pytest.mark.parametrize("fov, word", [
-    (Foveation(enabled="no"), "enabled"), (Foveation(inset=1), "inset"), (Foveation(lens=(1,)), "lens"),
-    (Foveation(lens=("a", "b")), "lens"), (Foveation(ratio=math.nan), "ratio"), (Foveation(alpha="2"), "alpha"),
-    (Foveation(alpha=True), "alpha"), (Foveation(blur=None), "blur"), (Foveation(buffer=(3.5, 4)), "buffer"),
-    (Foveation(buffer=(64,)), "buffer"),
+@pytest.mark.parametrize("kw, word", [
+    ({"enabled": "no"}, "enabled"), ({"inset": 1}, "inset"), ({"lens": (1,)}, "lens"),
+    ({"lens": ("a", "b")}, "lens"), ({"ratio": math.nan}, "ratio"), ({"alpha": "2"}, "alpha"),
+    ({"alpha": True}, "alpha"), ({"blur": None}, "blur"), ({"buffer": (3.5, 4)}, "buffer"),
+    ({"buffer": (64,)}, "buffer"),
 ])
-def test_bad_foveation_settings_name_themselves(fov, word):
+def test_bad_foveation_settings_name_themselves(kw, word):
+    # a Foveation checks itself when made, and again when replace() changes it
     with pytest.raises(FovrayError, match=word):
-        fov.validate()
+        Foveation(**kw)
+    with pytest.raises(FovrayError, match=word):
+        dataclasses.replace(Foveation(), **kw)
+
+
+def test_foveation_is_frozen():
+    f = Foveation()
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        f.ratio = 0.1
+    assert dataclasses.replace(f, ratio=0.1).ratio == 0.1 and f.ratio == 0.25
+    assert Foveation(buffer=[8, 6]).buffer == (8, 6)  # a list (JSON, argparse) is kept as a tuple
 
 
 def test_bad_per_frame_inputs_name_themselves(scene):

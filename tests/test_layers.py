@@ -1,6 +1,7 @@
 """The layers stay honest: no import cycles between fovray's modules (imports inside functions
-count too), no reaching into another module's _private names, nothing imports the CLI, and no
-module grows past the size a reader takes in at once."""
+count too, and so does a package importing its own modules), no reaching into another module's
+_private names, nothing imports the CLI, no module over 600 lines and no class over 250 (issue 29:
+a file or a class a reader takes in at once, cut by responsibility rather than sized to a cap)."""
 
 from __future__ import annotations
 
@@ -8,13 +9,17 @@ import ast
 from pathlib import Path
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "fovray"
-MAX_LINES = 520
+MAX_MODULE_LINES = 600
+MAX_CLASS_LINES = 250
+# Over the limit until the work named lands; an entry that has come under it fails the test, so the
+# list only shrinks (remove the line when that work merges).
+PENDING_CLASSES = {"fovray.render.renderer.Renderer": "issue 29 item 1: the thin Renderer (render refactor)"}
 
 
-def _modules() -> dict[str, Path]:
+def _modules(src: Path = SRC) -> dict[str, Path]:
     mods = {}
-    for p in sorted(SRC.rglob("*.py")):
-        parts = p.relative_to(SRC.parent).with_suffix("").parts
+    for p in sorted(src.rglob("*.py")):
+        parts = p.relative_to(src.parent).with_suffix("").parts
         name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
         mods[name] = p
     return mods
@@ -40,8 +45,9 @@ def _imports(mods: dict[str, Path]):
                 for n in names:  # `from . import x` imports the module x
                     if f"{target}.{n}" in mods:
                         out.append((name, f"{target}.{n}", []))
-                if target in mods:
-                    out.append((name, target, [n for n in names if f"{target}.{n}" not in mods]))
+                own = [n for n in names if f"{target}.{n}" not in mods]
+                if target in mods and (own or not names):  # names defined by the target itself
+                    out.append((name, target, own))
             elif isinstance(node, ast.Import):
                 for a in node.names:
                     if a.name in mods:
@@ -49,18 +55,20 @@ def _imports(mods: dict[str, Path]):
     return out
 
 
-def _package_of(mod: str, mods) -> set[str]:
-    """A package's __init__ runs whenever one of its modules is imported."""
-    parts = mod.split(".")
-    return {".".join(parts[:k]) for k in range(1, len(parts)) if ".".join(parts[:k]) in mods}
-
-
-def test_no_import_cycles():
-    mods = _modules()
+def _graph(mods) -> dict[str, set[str]]:
+    """Every explicit import is an edge, a package's imports of its own modules included: the root's
+    lazy `__getattr__` importing `pipeline` while `render.renderer` took `__version__` from the root
+    was a cycle that exempting those edges hid. A module's implicit import of its parent package is
+    no edge: Python runs a package's __init__ before its modules, which is how packages work; an
+    explicit import of a package's own names from below it is what closes a loop."""
     graph: dict[str, set[str]] = {m: set() for m in mods}
     for a, b, _ in _imports(mods):
-        if a != b and not b.startswith(a + "."):  # a package importing its own modules is how packages work
+        if a != b:
             graph[a].add(b)
+    return graph
+
+
+def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
     cycles, state, stack = [], {}, []
 
     def visit(m):
@@ -77,7 +85,41 @@ def test_no_import_cycles():
     for m in sorted(graph):
         if m not in state:
             visit(m)
+    return cycles
+
+
+def test_no_import_cycles():
+    cycles = _cycles(_graph(_modules()))
     assert not cycles, "import cycles: " + "; ".join(" -> ".join(c) for c in cycles)
+
+
+def _tree(root: Path, files: dict[str, str]) -> dict[str, Path]:
+    for rel, text in files.items():
+        (root / rel).parent.mkdir(parents=True, exist_ok=True)
+        (root / rel).write_text(text)
+    return _modules(root / "fovray")
+
+
+def test_a_cycle_through_the_package_root_is_caught(tmp_path):
+    # main before issue 29: render/renderer took __version__ from the root, whose lazy __getattr__
+    # imported pipeline, which imported render, whose __init__ imports renderer
+    old = {"fovray/__init__.py": "def __getattr__(name):\n    from . import pipeline\n    return pipeline.Renderer\n",
+           "fovray/pipeline.py": "from .render import Renderer\n",
+           "fovray/render/__init__.py": "from .renderer import Renderer\n",
+           "fovray/render/renderer.py": "from .. import __version__\n\nclass Renderer:\n    pass\n"}
+    cycles = _cycles(_graph(_tree(tmp_path / "old", old)))
+    assert ["fovray", "fovray.pipeline", "fovray.render", "fovray.render.renderer", "fovray"] in cycles
+    new = {**old, "fovray/_version.py": "__version__ = '0'\n",
+           "fovray/render/renderer.py": "from .._version import __version__\n\nclass Renderer:\n    pass\n"}
+    assert _cycles(_graph(_tree(tmp_path / "new", new))) == []
+
+
+def test_a_package_importing_its_modules_is_no_cycle_by_itself(tmp_path):
+    # viewer's __init__ imports its modules, which import each other with `from . import x`
+    mods = _tree(tmp_path, {"fovray/__init__.py": "", "fovray/viewer/__init__.py": "from .core import run\n",
+                            "fovray/viewer/core.py": "from . import state\n\ndef run():\n    pass\n",
+                            "fovray/viewer/state.py": "from .. import errors\n", "fovray/errors.py": ""})
+    assert _cycles(_graph(mods)) == []
 
 
 def test_no_module_reaches_into_another_modules_private_names():
@@ -92,6 +134,41 @@ def test_nothing_imports_the_cli():
     assert not bad, f"modules importing the CLI: {bad}"
 
 
+def _class_sizes(path: Path) -> dict[str, int]:
+    """Lines of every class, nested ones too (by qualified name), its decorators included."""
+    out = {}
+
+    def walk(node, prefix):
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, ast.ClassDef):
+                first = min([child.lineno] + [d.lineno for d in child.decorator_list])
+                out[prefix + child.name] = child.end_lineno - first + 1
+                walk(child, prefix + child.name + ".")
+            elif isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                walk(child, prefix + child.name + ".<locals>.")
+            else:
+                walk(child, prefix)
+
+    walk(ast.parse(path.read_text(), str(path)), "")
+    return out
+
+
 def test_modules_stay_small():
-    big = {m: n for m, p in _modules().items() if (n := len(p.read_text().splitlines())) > MAX_LINES}
-    assert not big, f"modules over {MAX_LINES} lines: {big}"
+    big = {m: n for m, p in _modules().items() if (n := len(p.read_text().splitlines())) > MAX_MODULE_LINES}
+    assert not big, f"modules over {MAX_MODULE_LINES} lines: {big}"
+
+
+def test_classes_stay_small():
+    sizes = {f"{m}.{c}": n for m, p in _modules().items() for c, n in _class_sizes(p).items()}
+    big = {c: n for c, n in sizes.items() if n > MAX_CLASS_LINES and c not in PENDING_CLASSES}
+    assert not big, f"classes over {MAX_CLASS_LINES} lines: {big}"
+    done = [c for c in PENDING_CLASSES if sizes.get(c, 0) <= MAX_CLASS_LINES]
+    assert not done, f"now at most {MAX_CLASS_LINES} lines (or gone): remove from PENDING_CLASSES: {done}"
+
+
+def test_class_sizes_are_measured_by_the_syntax_tree(tmp_path):
+    p = tmp_path / "m.py"
+    p.write_text('import dataclasses\n\n\n@dataclasses.dataclass\nclass A:\n    x: int = 0\n\n    class B:\n'
+                 '        pass\n\n\ndef f():\n    if True:\n        class C:\n            """doc"""\n\n'
+                 '            y = 1\n')
+    assert _class_sizes(p) == {"A": 6, "A.B": 2, "f.<locals>.C": 4}

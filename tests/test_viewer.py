@@ -12,6 +12,7 @@ import pytest
 
 from fovray.display.camera import HeadPose
 from fovray.errors import FovrayError
+from fovray.render import Foveation
 from fovray.viewer import (
     BINDINGS,
     IPD_MAX,
@@ -57,40 +58,41 @@ def test_every_binding_runs_a_state_method_and_is_documented():
 
 
 def test_ratio_keys_step_within_bounds():
-    st = state(ratio=0.25)
-    v0 = st.fov_version
+    st = state(foveation=Foveation(ratio=0.25))
+    f0 = st.foveation
     assert st.press("BRACKETLEFT") == "step_ratio"
-    assert st.ratio == pytest.approx(0.2) and st.fov_version == v0 + 1
+    # a new frozen Foveation (what tells the core to apply it), the old one untouched
+    assert st.foveation.ratio == pytest.approx(0.2) and f0.ratio == 0.25 and st.foveation is not f0
     for _ in range(40):
         st.press("BRACKETLEFT")
-    assert st.ratio == RATIO_MIN
+    assert st.foveation.ratio == RATIO_MIN
     for _ in range(40):
         st.press("BRACKETRIGHT")
-    assert st.ratio == RATIO_MAX
-    st.foveation().validate()
+    assert st.foveation.ratio == RATIO_MAX
+    st.foveation.validate()
 
 
 def test_ratio_key_drops_an_explicit_buffer():
-    st = state(buffer=(20, 16))
-    assert st.foveation().buffer == (20, 16)
+    st = state(foveation=Foveation(buffer=(20, 16)))
+    assert st.foveation.buffer == (20, 16)
     st.press("BRACKETRIGHT")
-    assert st.foveation().buffer is None
+    assert st.foveation.buffer is None
 
 
 def test_alpha_keys_start_from_the_fitted_alpha_and_clamp():
     st = state()
     st.fitted_alpha = 2.3
     st.press("APOSTROPHE")
-    assert st.alpha == pytest.approx(2.5)
+    assert st.foveation.alpha == pytest.approx(2.5)
     for _ in range(100):
         st.press("APOSTROPHE")
-    assert st.alpha == 16.0
+    assert st.foveation.alpha == 16.0
     for _ in range(100):
         st.press("SEMICOLON")
-    assert st.alpha == 1.0
+    assert st.foveation.alpha == 1.0
     st.press("M")
-    assert st.alpha == "mar"
-    st.foveation().validate()
+    assert st.foveation.alpha == "mar"
+    st.foveation.validate()
 
 
 def test_ipd_blur_lens_and_foveation_toggle():
@@ -105,20 +107,20 @@ def test_ipd_blur_lens_and_foveation_toggle():
     assert st.ipd == 0.0
     for _ in range(30):
         st.press("EQUAL")
-    assert st.blur == 8.0
+    assert st.foveation.blur == 8.0
     for _ in range(30):
         st.press("MINUS")
-    assert st.blur == 0.0
-    assert [st.press("L") and st.lens for _ in range(3)] == ["cardboard-v1", "dk1", "none"]
+    assert st.foveation.blur == 0.0
+    assert [st.press("L") and st.foveation.lens for _ in range(3)] == ["cardboard-v1", "dk1", "none"]
     st.press("SPACE")
-    f = st.foveation()
+    f = st.foveation
     assert f.enabled is False
     f.validate()
     st.press("SPACE")
-    assert st.foveation().enabled is True
-    assert st.foveation().inset is True and "inset on" in st.knobs_text()
+    assert st.foveation.enabled is True
+    assert st.foveation.inset is True and "inset on" in st.knobs_text()
     st.press("N")
-    assert st.foveation().inset is False and "inset off" in st.knobs_text()
+    assert st.foveation.inset is False and "inset off" in st.knobs_text()
 
 
 def test_view_layout_help_hud_screenshot_and_quit_keys():
@@ -353,7 +355,7 @@ def make_core(scene, tmp_path, **kw):
 def reference_image(scene, st):
     from fovray.render import Renderer
 
-    r = Renderer(scene, width=W, height=H, device="cpu", notice=None, foveation=st.foveation(), ipd=st.ipd)
+    r = Renderer(scene, width=W, height=H, device="cpu", notice=None, foveation=st.foveation, ipd=st.ipd)
     return r.render(head=st.head, gaze=(tuple(st.gaze[0]), tuple(st.gaze[1]))).image
 
 

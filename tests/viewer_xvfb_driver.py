@@ -61,7 +61,7 @@ def main(out_dir: Path, device: str = "cpu", egl: bool = False, size=(W, H), int
         return img
 
     def reference():
-        ref = Renderer(scene, width=W, height=H, device=device, notice=None, foveation=st.foveation(), ipd=st.ipd)
+        ref = Renderer(scene, width=W, height=H, device=device, notice=None, foveation=st.foveation, ipd=st.ipd)
         g = st.gaze
         return ref.render(head=st.head, gaze=(tuple(g[0]), tuple(g[1]))).image
 
@@ -76,7 +76,7 @@ def main(out_dir: Path, device: str = "cpu", egl: bool = False, size=(W, H), int
         diff = np.abs(px.astype(int) - ref.astype(int))
         result["checks"].append({"name": name, "shape": list(px.shape), "ref_shape": list(ref.shape),
                                  "max_abs": int(diff.max()) if px.shape == ref.shape else None,
-                                 "gaze": st.gaze.tolist(), "ratio": st.ratio, "enabled": st.enabled})
+                                 "gaze": st.gaze.tolist(), "ratio": st.foveation.ratio, "enabled": st.foveation.enabled})
 
     for _ in range(3):
         frame()

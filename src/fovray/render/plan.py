@@ -17,9 +17,11 @@ MODE_CARTESIAN, MODE_LOGPOLAR = 0, 1  # the kernels' MODE_* constants
 MAPS = ("annular", "classic")
 
 
-@dataclass
+@dataclass(frozen=True)
 class Foveation:
     """Log-polar foveation settings (DESIGN.md). enabled=False renders the full-resolution reference.
+    Frozen and checked when made (a bad value raises FovrayError here, not at the first frame);
+    change one with `dataclasses.replace(f, ratio=0.1)`, which checks the result again.
 
     Defaults are for a headset user: a quarter of the display's rays, alpha chosen from the MAR
     acuity model, a gentle periphery blur against aliasing, and no lens warp (headset runtimes
@@ -51,7 +53,14 @@ class Foveation:
     shape: str = "isotropic"  # "isotropic" or "display"
     filter: str = "bilinear"  # "bilinear", "catmull-rom" or "gaussian"
 
+    def __post_init__(self):
+        self.validate()
+        for name in ("buffer", "lens"):  # a list from JSON or argparse: a tuple, so the settings hash
+            if isinstance(getattr(self, name), list):
+                object.__setattr__(self, name, tuple(getattr(self, name)))
+
     def validate(self) -> None:
+        """The checks `__post_init__` runs (kept for callers that check a Foveation they were given)."""
         for name in ("enabled", "inset"):
             if not isinstance(getattr(self, name), bool):
                 raise FovrayError(f"{name} {getattr(self, name)!r} is not usable: allowed True or False")

@@ -1,6 +1,7 @@
 """`fovray view`: the interactive viewer, in layers so that all but the window test headless.
 
-  state   ViewerState: knobs, gaze modes, key -> method table (BINDINGS, keys_help)
+  state   ViewerState: knobs (one frozen Foveation), display, mouse, key -> method table (BINDINGS, keys_help)
+  gaze_modes  GazeModes, ViewerState's base: the gaze modes, gaze targets, tracker latency, recordings
   gaze    GazeFilter (latency + smoothing), GazeTrace, write_gaze_trace
   fly     the fly camera: fly, turn, head_angles
   core    ViewerCore: Renderer + state -> one frame per step, the present kernel (Warp)

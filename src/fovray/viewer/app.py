@@ -94,11 +94,8 @@ def state_from_args(args, scene, renderer) -> ViewerState:
     mode = args.gaze_mode or ("trace" if trace else "fixate" if fixate is not None
                               else "fixed" if gaze is not None else "mouse")
     lo, hi = scene.bounds
-    f = renderer.foveation
     st = ViewerState(renderer.width, renderer.height, renderer.head,
-                     scale=float(np.linalg.norm(hi - lo)) or 1.0, enabled=f.enabled, ratio=f.ratio,
-                     alpha=f.alpha, blur=f.blur, lens=f.lens, buffer=f.buffer, inset=f.inset,
-                     ipd=renderer.ipd,
+                     scale=float(np.linalg.norm(hi - lo)) or 1.0, foveation=renderer.foveation, ipd=renderer.ipd,
                      gaze_mode=mode, gaze=gaze, fixate=fixate, trace=trace,
                      gaze_targets=[(t.name, t.position) for t in scene.gaze_targets],
                      smoothing_ms=args.gaze_smoothing, latency_ms=args.gaze_latency, view=args.view,

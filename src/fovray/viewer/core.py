@@ -187,9 +187,9 @@ class ViewerCore:
     def apply(self) -> None:
         """Push the state's knobs into the renderer (buffers change only when their size does)."""
         st, r = self.state, self.r
-        if st.fov_version != self._fov_applied:
-            r.set_foveation(st.foveation())
-            self._fov_applied = st.fov_version
+        if st.foveation is not self._fov_applied:  # frozen: a changed knob is a new Foveation
+            r.set_foveation(st.foveation)
+            self._fov_applied = st.foveation
             st.fitted_alpha = _renderer_view(r).alpha
         if r.ipd != st.ipd:
             r.set_ipd(st.ipd)

@@ -7,26 +7,24 @@ Keys are named as pyglet names them (`pyglet.window.key.symbol_string`): 'W', 'B
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ..display.camera import HeadPose
 from ..errors import FovrayError
 from .fly import copy_head, fly, turn
-from .gaze import GazeFilter, GazeTrace
+from .gaze import GazeTrace
+from .gaze_modes import GAZE_MODES, LATENCY_STEPS_MS, SMOOTHING_STEPS_MS, GazeModes  # noqa: F401
 
 VIEWS = ("final", "logpolar", "depth", "normal", "eccentricity")
 LENSES = ("none", "cardboard-v1", "dk1")
-GAZE_MODES = ("mouse", "fixed", "fixate", "trace")
 LAYOUTS = ("stereo", "left", "right")
 
 RATIO_STEP, RATIO_MIN, RATIO_MAX = 1.25, 0.01, 1.0
 ALPHA_STEP, ALPHA_MIN, ALPHA_MAX = 0.25, 1.0, 16.0
 IPD_STEP, IPD_MIN, IPD_MAX = 0.002, 0.0, 0.5
 BLUR_STEP, BLUR_MIN, BLUR_MAX = 0.5, 0.0, 8.0
-SMOOTHING_STEPS_MS = (0, 10, 20, 50, 100, 200, 500)
-LATENCY_STEPS_MS = (0, 5, 10, 20, 35, 50, 75, 100, 150, 200, 300, 500)
 TURN_DEG_PER_PX = 0.2  # mouse drag
 FAST = 4.0  # Shift while flying
 
@@ -117,17 +115,17 @@ def fit_rect(win_w: int, win_h: int, img_w: int, img_h: int) -> tuple[int, int, 
     return (win_w - w) // 2, (win_h - h) // 2, w, h
 
 
-class ViewerState:
+class ViewerState(GazeModes):
     """Everything the viewer can change, and the key table's methods. No window, no renderer.
 
     `width`/`height` are the per-eye display size; `head` the starting head pose (R returns to it);
-    `scale` the scene's size in metres-ish (sets the fly speed: a fifth of it per second).
+    `scale` the scene's size in metres-ish (sets the fly speed: a fifth of it per second);
+    `foveation` the Foveation to start from (the keys change it with `dataclasses.replace`, and the
+    core applies it whenever it is no longer the one the renderer has).
     """
 
     def __init__(self, width: int, height: int, head: HeadPose, *, scale: float = 5.0,
-                 enabled: bool = True, ratio: float = 0.25, alpha: float | str = "mar", blur: float = 1.0,
-                 lens: str | tuple = "none", buffer: tuple[int, int] | None = None, inset: bool = True,
-                 ipd: float = 0.063,
+                 foveation=None, ipd: float = 0.063,
                  gaze_mode: str = "mouse", gaze=None, fixate=None, gaze_targets=(), trace: GazeTrace | None = None,
                  smoothing_ms: float = 0.0, latency_ms: float = 0.0, view: str = "final", layout: str = "stereo",
                  profile_every: int = 30, vfov_deg: float = 45.0):
@@ -136,32 +134,16 @@ class ViewerState:
         self.head = copy_head(head)
         self.speed = 0.2 * float(scale)  # per second
         self.vfov_deg = float(vfov_deg)
-        # foveation knobs (the applied Foveation is rebuilt when `fov_version` changes)
-        self.enabled, self.ratio, self.alpha, self.blur = bool(enabled), float(ratio), alpha, float(blur)
-        self.lens, self.buffer, self.inset = lens, buffer, bool(inset)
+        from ..render import Foveation  # here, not at the top: the state is testable without a renderer
+
+        if foveation is None:
+            foveation = Foveation()
+        if not isinstance(foveation, Foveation):
+            raise FovrayError(f"foveation {foveation!r:.60} is not usable: allowed a Foveation")
+        self.foveation = foveation  # frozen: a knob replaces it, so the core sees a new one
         self.fitted_alpha: float | None = None  # the renderer's alpha for 'mar' (set by the core)
-        self.fov_version = 0
         self.ipd = float(ipd)
-        # gaze
-        if gaze_mode not in GAZE_MODES:
-            raise FovrayError(f"gaze mode {gaze_mode!r} is unknown: allowed {', '.join(GAZE_MODES)}")
-        if gaze_mode == "trace" and trace is None:
-            raise FovrayError("gaze mode 'trace' needs a trace: pass --gaze-trace FILE")
-        self.gaze_mode = gaze_mode
-        g = np.full((2, 2), 0.5) if gaze is None else np.array(gaze, float)
-        self.fixed_gaze = np.stack([g, g]) if g.shape == (2,) else g.reshape(2, 2)
-        self.mouse_gaze = self.fixed_gaze.copy()
-        self.fixate_point = None if fixate is None else np.asarray(fixate, float)
-        if gaze_mode == "fixate" and self.fixate_point is None:
-            raise FovrayError("gaze mode 'fixate' needs a point: pass --fixate x,y,z or a gaze target name")
-        self.gaze_targets = list(gaze_targets)  # [(name, position)]
-        self.target_index = -1
-        self.trace, self.trace_t0 = trace, None
-        self.filter = GazeFilter(smoothing_ms, latency_ms)
-        self.raw = self.fixed_gaze.copy()  # last raw and filtered gaze, for the HUD markers
-        self.gaze = self.fixed_gaze.copy()
-        self.recording: list | None = None  # (t, raw gaze) per frame, for --record-gaze
-        self.path_recording: list | None = None  # (t, head pose) per frame, for --record-path
+        self.init_gaze(gaze_mode, gaze, fixate, gaze_targets, trace, smoothing_ms, latency_ms)
         # display
         self.view, self.layout = view, layout
         if view not in VIEWS:
@@ -206,50 +188,39 @@ class ViewerState:
 
     # -- foveation knobs -----------------------------------------------------------------------
 
-    def _changed(self) -> None:
-        self.fov_version += 1
+    def _change(self, **fields) -> None:
+        self.foveation = replace(self.foveation, **fields)
 
     def step_ratio(self, direction: int) -> None:
-        self.buffer = None  # an explicit --buffer gives way to the ratio knob
-        r = self.ratio * (RATIO_STEP if direction > 0 else 1.0 / RATIO_STEP)
-        self.ratio = round(min(RATIO_MAX, max(RATIO_MIN, r)), 6)
-        self._changed()
+        r = self.foveation.ratio * (RATIO_STEP if direction > 0 else 1.0 / RATIO_STEP)
+        # an explicit --buffer gives way to the ratio knob
+        self._change(ratio=round(min(RATIO_MAX, max(RATIO_MIN, r)), 6), buffer=None)
 
     def step_alpha(self, direction: int) -> None:
-        a = self.alpha if self.alpha != "mar" else (self.fitted_alpha or 1.0)
+        a = self.foveation.alpha
+        a = a if a != "mar" else (self.fitted_alpha or 1.0)
         a = round(float(a) / ALPHA_STEP) * ALPHA_STEP + direction * ALPHA_STEP
-        self.alpha = min(ALPHA_MAX, max(ALPHA_MIN, a))
-        self._changed()
+        self._change(alpha=min(ALPHA_MAX, max(ALPHA_MIN, a)))
 
     def set_alpha_mar(self) -> None:
-        self.alpha = "mar"
-        self._changed()
+        self._change(alpha="mar")
 
     def step_blur(self, direction: int) -> None:
-        self.blur = min(BLUR_MAX, max(BLUR_MIN, round(self.blur + direction * BLUR_STEP, 6)))
-        self._changed()
+        self._change(blur=min(BLUR_MAX, max(BLUR_MIN, round(self.foveation.blur + direction * BLUR_STEP, 6))))
 
     def cycle_lens(self) -> None:
-        i = LENSES.index(self.lens) if self.lens in LENSES else -1
-        self.lens = LENSES[(i + 1) % len(LENSES)]
-        self._changed()
+        lens = self.foveation.lens
+        i = LENSES.index(lens) if lens in LENSES else -1
+        self._change(lens=LENSES[(i + 1) % len(LENSES)])
 
     def toggle_foveation(self) -> None:
-        self.enabled = not self.enabled
-        self._changed()
+        self._change(enabled=not self.foveation.enabled)
 
     def toggle_inset(self) -> None:
-        self.inset = not self.inset
-        self._changed()
+        self._change(inset=not self.foveation.inset)
 
     def step_ipd(self, direction: int) -> None:
         self.ipd = min(IPD_MAX, max(IPD_MIN, round(self.ipd + direction * IPD_STEP, 6)))
-
-    def foveation(self):
-        from ..render import Foveation
-
-        return Foveation(enabled=self.enabled, ratio=self.ratio, alpha=self.alpha, blur=self.blur,
-                         lens=self.lens, buffer=self.buffer, inset=self.inset)
 
     # -- display -------------------------------------------------------------------------------
 
@@ -276,88 +247,6 @@ class ViewerState:
 
     def request_quit(self) -> None:
         self.quit = True
-
-    # -- gaze ----------------------------------------------------------------------------------
-
-    def cycle_gaze_mode(self) -> None:
-        modes = [m for m in GAZE_MODES if (m != "fixate" or self.fixate_point is not None)
-                 and (m != "trace" or self.trace is not None)]
-        i = modes.index(self.gaze_mode) if self.gaze_mode in modes else -1
-        self.set_gaze_mode(modes[(i + 1) % len(modes)])
-
-    def set_gaze_mode(self, mode: str) -> None:
-        if mode == "fixed" and self.gaze_mode != "fixed":
-            self.fixed_gaze = np.full((2, 2), 0.5)  # G pins the gaze to the centre
-        self.gaze_mode = mode
-        self.trace_t0 = None
-        self.say(f"gaze: {mode}")
-
-    def request_pick(self) -> None:
-        """F: the core looks up the world point under the mouse after this frame (needs its buffers)."""
-        if self.mouse_px is None:
-            self.fixate_first_target("the mouse is not over the image")
-            return
-        self.pick_pending = True
-
-    def picked(self, point) -> None:
-        """The core's answer to request_pick: a world point, or None (background under the mouse)."""
-        self.pick_pending = False
-        if point is None:
-            self.fixate_first_target("nothing under the mouse")
-            return
-        self.fixate_point = np.asarray(point, float)
-        self.gaze_mode = "fixate"
-        self.say("fixate " + ", ".join(f"{v:.2f}" for v in self.fixate_point))
-
-    def fixate_first_target(self, why: str) -> None:
-        if not self.gaze_targets:
-            self.say(f"{why} and the scene has no gaze targets")
-            return
-        self.target_index = -1
-        self.next_gaze_target(why + ": ")
-
-    def next_gaze_target(self, prefix: str = "") -> None:
-        if not self.gaze_targets:
-            self.say("the scene has no gaze targets")
-            return
-        self.target_index = (self.target_index + 1) % len(self.gaze_targets)
-        name, pos = self.gaze_targets[self.target_index]
-        self.fixate_point = np.asarray(pos, float)
-        self.gaze_mode = "fixate"
-        self.say(f"{prefix}fixate gaze target {name!r}")
-
-    def step_smoothing(self, direction: int) -> None:
-        self.filter.smoothing_ms = _step_list(SMOOTHING_STEPS_MS, self.filter.smoothing_ms, direction)
-
-    def step_latency(self, direction: int) -> None:
-        self.filter.latency_ms = _step_list(LATENCY_STEPS_MS, self.filter.latency_ms, direction)
-
-    def raw_gaze(self, now: float, eyes=None) -> np.ndarray:
-        """(2, 2) normalised gaze the 'eye tracker' measures now, before latency and smoothing."""
-        if self.gaze_mode == "mouse":
-            return self.mouse_gaze.copy()
-        if self.gaze_mode == "fixed":
-            return self.fixed_gaze.copy()
-        if self.gaze_mode == "trace":
-            if self.trace_t0 is None:
-                self.trace_t0 = now
-            return self.trace.at(now - self.trace_t0)
-        out = np.full((2, 2), 0.5)
-        for i, e in enumerate(eyes or ()):
-            x, y, z = e.project(self.fixate_point)
-            if z > 0 and math.isfinite(x) and math.isfinite(y):  # behind the eye: look ahead
-                out[i] = (min(1.0, max(0.0, x / e.width)), min(1.0, max(0.0, y / e.height)))
-        return out
-
-    def gaze_at(self, now: float, eyes=None) -> np.ndarray:
-        """The gaze to render with at time `now` (seconds): raw, then latency, then smoothing."""
-        self.raw = self.raw_gaze(now, eyes)
-        if self.recording is not None:
-            self.recording.append((now, self.raw.copy()))
-        if self.path_recording is not None:  # the same frames' times: gaze and path replay together
-            self.path_recording.append((now, copy_head(self.head)))
-        self.gaze = np.clip(self.filter.update(now, self.raw), 0.0, 1.0)
-        return self.gaze
 
     # -- mouse and camera ----------------------------------------------------------------------
 
@@ -425,25 +314,17 @@ class ViewerState:
 
     def knobs_text(self, buffer: tuple[int, int] | None = None) -> str:
         """The knobs, for the HUD; `buffer` (the renderer's log-polar size per eye) where known."""
-        if self.enabled:
-            alpha = f"{self.alpha:g}" if self.alpha != "mar" else (
+        f = self.foveation
+        if f.enabled:
+            alpha = f"{f.alpha:g}" if f.alpha != "mar" else (
                 f"mar={self.fitted_alpha:.2f}" if self.fitted_alpha else "mar")
             buf = f" buf {buffer[0]}x{buffer[1]}" if buffer is not None else ""
-            lens = self.lens if isinstance(self.lens, str) else "custom"
-            inset = "on" if self.inset else "off"
-            fov = f"foveated ratio {self.ratio:.3g}{buf} alpha {alpha} blur {self.blur:g} lens {lens} inset {inset}"
+            lens = f.lens if isinstance(f.lens, str) else "custom"
+            inset = "on" if f.inset else "off"
+            fov = f"foveated ratio {f.ratio:.3g}{buf} alpha {alpha} blur {f.blur:g} lens {lens} inset {inset}"
         else:
             fov = "FULL resolution (foveation off)"
         return (f"{fov} | ipd {self.ipd * 1e3:.0f} mm\n"
                 f"gaze {self.gaze_mode} (L {self.gaze[0, 0]:.2f},{self.gaze[0, 1]:.2f} R {self.gaze[1, 0]:.2f},"
                 f"{self.gaze[1, 1]:.2f}) smoothing {self.filter.smoothing_ms:g} ms latency "
                 f"{self.filter.latency_ms:g} ms | view {self.view} {self.layout}")
-
-
-def _step_list(steps, value: float, direction: int) -> float:
-    if direction > 0:
-        bigger = [s for s in steps if s > value + 1e-9]
-        return float(bigger[0] if bigger else steps[-1])
-    smaller = [s for s in steps if s < value - 1e-9]
-    return float(smaller[-1] if smaller else steps[0])
-
