@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ctypes
 import os
 import re
 import sys
@@ -19,11 +20,29 @@ MODULE_OPTIONS = {"enable_backward": False, "fast_math": True, "default_grid_str
 _configured = False
 
 
+def cuda_driver_present() -> bool:
+    """Whether the NVIDIA driver library loads, probed by the names Warp's native library tries
+    (warp/native/cuda_util.cpp, init_cuda_driver: libcuda.so then libcuda.so.1; nvcuda.dll)."""
+    if sys.platform == "darwin":
+        return False  # Warp's macOS build has no CUDA, and says nothing about it
+    for name in ("nvcuda.dll",) if os.name == "nt" else ("libcuda.so", "libcuda.so.1"):
+        try:
+            ctypes.CDLL(name)
+            return True
+        except OSError:
+            continue
+    return False
+
+
 def init_warp(silence_native: bool = False) -> None:
     """Initialise Warp once, quietly, and set fovray's kernel-module options. fovray prints its own
-    one-line device notice, so Warp's banner is off. `silence_native` also hides the warning that
-    Warp's native library prints on a machine without a CUDA driver (the CLI asks for it; a
-    library user keeps their stderr as it is)."""
+    one-line device notice, so Warp's banner is off.
+
+    Warp's native library prints "Warp CUDA warning: Could not find or load the NVIDIA CUDA driver"
+    from C (fprintf to stderr, in wp_init; no config setting turns it off). Where no driver loads,
+    that is all it can say and fovray's notice says it, so its stderr is hidden for the call. Where
+    a driver loads, what it prints is news (a driver too old) and stays, unless `silence_native`
+    (the CLI, whose errors are one line) hides it too."""
     global _configured
     if _configured:
         return
@@ -31,7 +50,7 @@ def init_warp(silence_native: bool = False) -> None:
     wp.config.log_level = wp.LOG_WARNING
     for name in KERNEL_MODULES:
         wp.set_module_options(MODULE_OPTIONS, module=name)
-    if silence_native:
+    if silence_native or not cuda_driver_present():
         sys.stderr.flush()
         saved, null = os.dup(2), os.open(os.devnull, os.O_WRONLY)
         try:
