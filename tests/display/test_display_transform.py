@@ -184,6 +184,10 @@ def test_device_auto_exposure_matches_numpy_and_feeds_encode_display():
     const = np.full((9, 11, 3), 0.72, np.float32)
     auto.measure(wp.array(const, dtype=wp.vec3, device=DEVICE))
     assert auto.scale.numpy()[0] == pytest.approx(0.25, rel=1e-5)  # key 0.18 over 0.72
+    # two buffers (the log-polar and the inset colour) measure as one image
+    auto.measure(wp.array(img, dtype=wp.vec3, device=DEVICE), wp.array(const, dtype=wp.vec3, device=DEVICE))
+    both = np.concatenate([img.reshape(-1, 3), const.reshape(-1, 3)])
+    assert auto.scale.numpy()[0] == pytest.approx(T.auto_exposure_scale(both), rel=1e-4)
 
 
 def test_cli_options_parse_and_refuse_in_one_line():

@@ -21,18 +21,23 @@ Tone mappers, each a numpy function with a `wp_` twin (agreement: tests/display/
                highlights.
   agx          Benjamin Wrensch's minimal AgX (the 6th-order fit of AgX's default contrast, log2
                encoding over -12.47 .. +4.03 EV, inset/outset matrices, 2.2 display EOTF back to
-               linear): the gentlest highlight roll-off, at the cost of a flatter, darker image.
+               linear): a log-domain sigmoid that lifts darks a little (0.18 -> 0.21), rolls whites
+               off early (1 -> 0.59) and desaturates highlights towards white. The default: of the
+               three that do not blow out the Cornell box, it moves the shared scenes' direct look
+               least (docs/display_transform.md); PBR Neutral's toe removes the 4 % Fresnel floor
+               of a PBR BSDF, which Lambertian direct shading lacks, so there it crushes the darks.
 
 Automatic exposure: L_avg = exp(mean(log(max(L, FLOOR)))) over the pixels with luminance L > 0
 (Rec. 709 weights; exactly-zero pixels are the hidden area or outside the rendered field, not
 scene), and scale = key / L_avg (key 0.18: mid grey), clamped to 2**+-AUTO_EV_LIMIT. On the device
-it is two launches (`AutoExposure.measure`): a strided reduction of `PARTIALS` partial sums, then
-one thread summing them in a fixed order (deterministic: no float atomics) and writing the scale
-into a device scalar that `encode_display` reads. No host round trip. The scalar holds the scale
-measured on the last frame measured: a frame encoded in the same launch that makes its colour (the
-fused inverse pass) is exposed for the frame before it (one frame of adaptation lag, 11 ms at
-90 Hz), and the first frame with scale 1 (EV 0). A still should measure a warm-up frame of the same
-view first, as `fovray render`'s warm-up frame does.
+it is two launches (`AutoExposure.measure`): a strided reduction into `PARTIALS` partial sums (over
+one or more colour buffers), then one thread summing them in a fixed order (deterministic: no
+float atomics) and writing the scale into a device scalar that `encode_display` reads. No host
+round trip. Which frame: the one whose linear colour it is given. Measured between the shade pass
+and the passes that encode (inverse, TAA, supersample), over the traced buffers (log-polar and
+inset colour), a frame is exposed for its own light. Those buffers' texels crowd towards the gaze,
+so the metering is centre-weighted, as a camera's is; with foveation off they are the display.
+Before any measurement the scalar is 1 (EV 0).
 """
 
 from __future__ import annotations
@@ -48,7 +53,7 @@ from ..errors import FovrayError
 
 TONEMAPPERS = ("clip", "pbr-neutral", "aces", "agx")
 TONEMAP_CLIP, TONEMAP_PBR_NEUTRAL, TONEMAP_ACES, TONEMAP_AGX = (wp.constant(i) for i in range(4))  # TONEMAPPERS
-DEFAULT_TONEMAP = "pbr-neutral"  # docs/display_transform.md: the shared scenes, clipped pixels per mapper
+DEFAULT_TONEMAP = "agx"  # docs/display_transform.md: clipped pixels and look per scene and mapper
 DEFAULT_KEY = 0.18  # automatic exposure maps the log-average luminance to mid grey
 EV_LIMIT = 20.0  # --exposure EV range
 AUTO_EV_LIMIT = 16.0  # automatic exposure's scale stays within 2**+-16
@@ -348,9 +353,10 @@ def encode_display(c: wp.vec3, xf: DisplayTransform) -> wp.uint32:
 # ------------------------------------------------------------------------- automatic exposure
 
 @wp.kernel
-def reduce_log_luminance(color: wp.array2d(dtype=wp.vec3), floor: float, partials: wp.array(dtype=wp.vec2)):
+def reduce_log_luminance(color: wp.array2d(dtype=wp.vec3), floor: float, first: int,
+                         partials: wp.array(dtype=wp.vec2)):
     """Thread t sums log(max(L, floor)) and counts over the pixels t, t + P, t + 2P ... with L > 0
-    (consecutive threads read consecutive pixels)."""
+    (consecutive threads read consecutive pixels); `first` == 0 adds to the sums already there."""
     t = wp.tid()
     p = partials.shape[0]
     w = color.shape[1]
@@ -364,7 +370,10 @@ def reduce_log_luminance(color: wp.array2d(dtype=wp.vec3), floor: float, partial
             s += wp.log(wp.max(lum, floor))
             k += 1.0
         i += p
-    partials[t] = wp.vec2(s, k)
+    if first != 0:
+        partials[t] = wp.vec2(s, k)
+    else:
+        partials[t] = partials[t] + wp.vec2(s, k)
 
 
 @wp.kernel
@@ -389,9 +398,14 @@ class AutoExposure:
         self.scale = wp.ones(1, dtype=float, device=device)  # EV 0 until the first measurement
         self.partials = wp.zeros(PARTIALS, dtype=wp.vec2, device=device)
 
-    def measure(self, color) -> None:
-        """Launch the two kernels over a linear colour buffer (any (h, w) vec3 array on the device)."""
-        wp.launch(reduce_log_luminance, dim=PARTIALS, inputs=[color, FLOOR, self.partials], device=self.device)
+    def measure(self, *colors) -> None:
+        """Launch the kernels over linear colour buffers ((h, w) vec3 arrays on the device: the
+        log-polar and the inset colour), as one image: len(colors) + 1 launches."""
+        if not colors:
+            raise FovrayError("auto exposure over no colour buffer is not usable: allowed one or more vec3 arrays")
+        for i, color in enumerate(colors):
+            wp.launch(reduce_log_luminance, dim=PARTIALS, inputs=[color, FLOOR, int(i == 0), self.partials],
+                      device=self.device)
         wp.launch(finish_auto_exposure, dim=1, inputs=[self.partials, self.key, 2.0 ** AUTO_EV_LIMIT, self.scale],
                   device=self.device)
 
