@@ -206,7 +206,8 @@ class DisplaySettings:
                 "applies_to": "the display image only; the colour AOV and EXR stay linear, before exposure"}
 
     def apply(self, linear) -> np.ndarray:
-        """The whole transform in numpy: linear (..., 3) -> uint8 (..., 3) sRGB (the kernels' twin)."""
+        """The whole transform in numpy: linear (..., 3) -> uint8 (..., 3) sRGB (the kernels' twin;
+        automatic exposure meters `linear` itself, where the device meters the traced buffers)."""
         c = np.maximum(_rgb(linear), 0.0) * self.scale
         if self.auto:
             c = c * auto_exposure_scale(linear, self.key)
