@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 import warp as wp
 
-from fovray.camera import HeadPose, gaze_pixels, stereo_eyes
+from fovray.display.camera import HeadPose, gaze_pixels, stereo_eyes
 from fovray.errors import FovrayError
 from fovray.foveation import log_max_radius
-from fovray.pipeline import Foveation, Renderer
+from fovray.render import Foveation, Renderer
 from fovray.render.plan import FoveationPlan
 from fovray.render.structs import EyeCamera, MapParams, TemporalParams, map_params
 from fovray.render.taa import TaaSettings, TemporalFrame, TemporalState, jitter_sequence

@@ -20,8 +20,8 @@ import sys
 import numpy as np
 import warp as wp
 
-from .. import __version__
-from ..camera import Eye, HeadPose
+from .._version import __version__
+from ..display.camera import Eye, HeadPose
 from ..scene import Scene
 from . import aovs
 from .device import select_device

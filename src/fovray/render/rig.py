@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..camera import DEFAULT_IPD, Eye, HeadPose, gaze_pixels, headset_eyes, stereo_eyes
+from ..display.camera import DEFAULT_IPD, Eye, HeadPose, gaze_pixels, headset_eyes, stereo_eyes
 from ..errors import FovrayError
 from ..foveation.budget import HiddenArea
 from .settings import display_of, flag, headset_of, hidden_mask, instance, number, size

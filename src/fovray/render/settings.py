@@ -58,7 +58,8 @@ def headset_of(preset):
     """A preset's name, a user's headset file, or a Headset -> the Headset (None: a symmetric display)."""
     if preset is None:
         return None
-    from ..headset import Headset, load_headset
+    from ..display.headset import Headset
+    from ..display.headset_file import load_headset
 
     if isinstance(preset, Headset):
         return preset
@@ -113,7 +114,7 @@ def hidden_mask(headset, width: int, height: int) -> np.ndarray | None:
     """(H, 2W) uint8, 1 where the headset's hidden-area mesh covers the pixel centre; None if none."""
     if headset is None or not any(len(v.hidden_area) for v in headset.eyes):
         return None
-    from ..headset import hidden_area_mask
+    from ..display.hidden_area import hidden_area_mask
 
     masks = [hidden_area_mask(v.with_size(width, height)) for v in headset.eyes]
     for v, m in zip(headset.eyes, masks):

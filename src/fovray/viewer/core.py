@@ -23,11 +23,11 @@ import warp as wp
 
 from ..errors import FovrayError
 from ..outputs import png_bytes, write_atomic
-from ..pinhole import wp_pixel_to_tangent
+from ..display.pinhole import wp_pixel_to_tangent
 from ..render.aovs import display_texel
 from ..render.inverse import display_source, pack_rgba8
 from ..render.structs import OPAQUE, EyeCamera, MapParams, TemporalParams, map_params
-from ..pipeline import FOVEA_DEG
+from ..render import FOVEA_DEG
 from .state import VIEWS
 
 VIEW_FINAL, VIEW_LOGPOLAR, VIEW_DEPTH, VIEW_NORMAL, VIEW_ECC = (wp.constant(i) for i in range(5))
@@ -193,9 +193,9 @@ class ViewerCore:
     def apply(self) -> None:
         """Push the state's knobs into the renderer (buffers change only when their size does)."""
         st, r = self.state, self.r
-        if st.fov_version != self._fov_applied:
-            r.set_foveation(st.foveation())
-            self._fov_applied = st.fov_version
+        if st.foveation is not self._fov_applied:  # frozen: a changed knob is a new Foveation
+            r.set_foveation(st.foveation)
+            self._fov_applied = st.foveation
             st.fitted_alpha = _renderer_view(r).alpha
         if r.ipd != st.ipd:
             r.set_ipd(st.ipd)

@@ -12,11 +12,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import FovrayError
+from ..scene import CameraSpec
 from . import pinhole
-from .errors import FovrayError
-from .foveation.logpolar import check_gaze
+from ..errors import FovrayError
+from ..foveation.logpolar import check_gaze
 from .pinhole import Intrinsics
-from .scene import CameraSpec
 
 DEFAULT_IPD = 0.063  # metres
 
@@ -150,7 +151,7 @@ def stereo_eyes(head: HeadPose, ipd: float, vfov_deg: float, width: int, height:
 
 
 def headset_eyes(head: HeadPose, headset, width: int, height: int) -> list[Eye]:
-    """The eyes of a headset model (fovray.headset): each its own asymmetric frustum, eye-to-head
+    """The eyes of a headset model (fovray.display.headset): each its own asymmetric frustum, eye-to-head
     pose (IPD offset, cant) and lens centre, on a width x height target (same angles)."""
     check_resolution(width, height)
     forward, up, right = head.frame()
