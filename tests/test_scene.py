@@ -310,12 +310,11 @@ def _set(path, value):
 
 
 @pytest.mark.parametrize("edit,needles", [
-    (_set(["extensionsRequired"], ["KHR_draco_mesh_compression"]), ["KHR_draco_mesh_compression", "not supported"]),
+    (_set(["extensionsRequired"], ["KHR_materials_transmission"]), ["KHR_materials_transmission", "not supported"]),
     (_set(["extensionsRequired"], ["EXT_meshopt_compression"]), ["EXT_meshopt_compression", "not supported"]),
-    (_set(["extensionsRequired"], ["KHR_texture_basisu"]), ["KHR_texture_basisu", "not supported"]),
+    (_set(["extensionsRequired"], ["KHR_texture_basisu"]), ["KHR_texture_basisu", "KTX2/BasisU", "not supported"]),
     (_set(["accessors", 1, "sparse"], {"count": 1, "indices": {"bufferView": 0, "componentType": 5125},
-                                       "values": {"bufferView": 1}}), ["sparse", "POSITION", "not supported"]),
-    (_set(["meshes", 0, "primitives", 0, "mode"], 6), ["TRIANGLE_FAN", "not supported"]),
+                                       "values": {"bufferView": 1, "byteOffset": 1 << 20}}), ["sparse", "accessors[1]", "not usable"]),
     (_set(["materials", 0, "pbrMetallicRoughness", "baseColorTexture"], {"index": 0, "texCoord": 1}), ["TEXCOORD_1", "TEXCOORD_0"]),
     (_set(["asset", "version"], "1.0"), ["version 1.0", "2.0"]),
 ])
@@ -333,7 +332,8 @@ def test_gltf_quantized_uvs_and_broken_image(tmp_path, capsys):
     j["accessors"].append({"bufferView": 0, "componentType": 5123, "normalized": True, "count": 3, "type": "VEC2"})
     j["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"] = len(j["accessors"]) - 1
     p.write_text(json.dumps(j))
-    _raises_one_line(p, "q.gltf", "TEXCOORD_0", "normalized", "not supported")
+    s = load_scene(p)  # KHR_mesh_quantization: unsigned shorts / 65535
+    assert s.uvs is not None and s.uvs.dtype == np.float32 and (0 <= s.uvs).all() and (s.uvs <= 1).all()
     j["meshes"][0]["primitives"][0]["attributes"].pop("TEXCOORD_0")
     j["images"] = [{"uri": "data:image/png;base64," + base64.b64encode(b"not a png").decode()}]
     j["textures"] = [{"source": 0}]

@@ -126,7 +126,10 @@ def uri_bytes(p: Path, uri, what: str, files: SceneFiles, limit: int) -> bytes:
             raise FovrayError(f"{what}.uri is not usable: bad base64 data ({e})") from None
     if uri.startswith("data:"):
         raise FovrayError(f"{what}.uri {short(uri)} is not usable: allowed base64 data URIs only")
-    return files.read(p.parent / uri, f"file {uri!r} referenced by {p}", limit)
+    from urllib.parse import unquote
+
+    name = unquote(uri)  # glTF URIs are percent-encoded: "Box%20With%20Spaces.bin"
+    return files.read(p.parent / name, f"file {name!r} referenced by {p}", limit)
 
 
 def check_gltf(p: Path, j: dict, buffers: list[bytes], files: SceneFiles) -> None:
@@ -199,18 +202,30 @@ def check_gltf(p: Path, j: dict, buffers: list[bytes], files: SceneFiles) -> Non
         pbr = _dict(m, "pbrMetallicRoughness", what)
         if "baseColorFactor" in pbr:
             _nums(pbr, "baseColorFactor", f"{what}.pbrMetallicRoughness", 4, 0.0, 1.0)
-        if "baseColorTexture" in pbr:
-            bt = _dict(pbr, "baseColorTexture", f"{what}.pbrMetallicRoughness")
-            ti = _ref(bt, "index", f"{what}.pbrMetallicRoughness.baseColorTexture", len(textures), required=True)
-            if "source" not in textures[ti]:
-                raise FovrayError(f"{where}: textures[{ti}] has no source image: extension-only textures are not supported")
-            _int(bt, "texCoord", f"{what}.pbrMetallicRoughness.baseColorTexture", 0, 1 << 16, 0)
+        for holder, key in ((pbr, "baseColorTexture"), (pbr, "metallicRoughnessTexture"), (m, "normalTexture"),
+                            (m, "occlusionTexture"), (m, "emissiveTexture")):
+            if key in holder:
+                ti = _dict(holder, key, what)
+                _ref(ti, "index", f"{what}.{key}", len(textures), required=True)
+                _int(ti, "texCoord", f"{what}.{key}", 0, 1 << 16, 0)
+        for key in ("metallicFactor", "roughnessFactor", "alphaCutoff"):
+            d = pbr if key != "alphaCutoff" else m
+            if key in d and not (is_number(d[key]) and d[key] >= 0 and (key == "alphaCutoff" or d[key] <= 1)):
+                raise FovrayError(f"{what}.{key} {short(d[key])} is not usable: allowed a number in 0..1" if key != "alphaCutoff"
+                                  else f"{what}.alphaCutoff {short(d[key])} is not usable: allowed a number >= 0")
+        if "emissiveFactor" in m:
+            _nums(m, "emissiveFactor", what, 3, 0.0, 1.0)
+        es = _dict(_dict(m, "extensions", what), "KHR_materials_emissive_strength", f"{what}.extensions")
+        if "emissiveStrength" in es and not (is_number(es["emissiveStrength"]) and 0 <= es["emissiveStrength"] <= MAX_INTENSITY):
+            raise FovrayError(f"{what}.extensions.KHR_materials_emissive_strength.emissiveStrength {short(es['emissiveStrength'])} "
+                              f"is not usable: allowed 0 .. {MAX_INTENSITY:g}")
     meshes = _list(j, "meshes", where)
     for mi, mesh in enumerate(meshes):
         prims = mesh.get("primitives")
         if not isinstance(prims, list) or not all(isinstance(x, dict) for x in prims):
             raise FovrayError(f"{where}: meshes[{mi}].primitives {short(prims)} is not usable: allowed a list of objects")
         for pi, prim in enumerate(prims):
+            _check_targets(j, f"{where}: meshes[{mi}].primitives[{pi}]", prim)
             _check_primitive(j, f"{where}: meshes[{mi}].primitives[{pi}]", prim, len(materials))
     _check_nodes(j, where, len(meshes))
 
@@ -235,25 +250,16 @@ def _check_image_size(data: bytes, what: str) -> None:
         raise FovrayError(f"{what} of {w}x{h} texels is not usable: allowed at most {MAX_TEXTURE_PIXELS} texels")
 
 
-_ATTRIBUTE_RULES = {  # attribute: (type, component types allowed)
-    "POSITION": ("VEC3", (FLOAT,)),
-    "NORMAL": ("VEC3", (FLOAT, 5120, 5122)),
-    "TEXCOORD_0": ("VEC2", (FLOAT,)),
+_ANY_INT = (5120, 5121, 5122, 5123)
+_ATTRIBUTE_RULES = {  # attribute: (types, component types allowed); integers: KHR_mesh_quantization
+    "POSITION": (("VEC3",), (FLOAT,) + _ANY_INT),
+    "NORMAL": (("VEC3",), (FLOAT, 5120, 5122)),
+    "TANGENT": (("VEC4",), (FLOAT, 5120, 5122)),
+    "TEXCOORD_0": (("VEC2",), (FLOAT,) + _ANY_INT),
+    "COLOR_0": (("VEC3", "VEC4"), (FLOAT, 5121, 5123)),
+    "JOINTS_0": (("VEC4",), (5121, 5123)),
+    "WEIGHTS_0": (("VEC4",), (FLOAT, 5121, 5123)),
 }
-
-
-def _unsupported(j: dict, what: str, prim: dict) -> str | None:
-    """Why trimesh cannot read this triangle primitive correctly, or None."""
-    acc = j.get("accessors", [])
-    for key in ("indices", "POSITION", "NORMAL", "TEXCOORD_0"):
-        ai = prim.get("indices") if key == "indices" else prim["attributes"].get(key)
-        if ai is None:
-            continue
-        if "sparse" in acc[ai]:  # trimesh ignores the sparse values
-            return f"{what} {key} is a sparse accessor, which is not supported"
-        if acc[ai].get("normalized") and key != "NORMAL":  # trimesh keeps the raw integers
-            return f"{what} {key} is a normalized integer (quantized) accessor, which is not supported"
-    return None
 
 
 def _check_primitive(j: dict, what: str, prim: dict, n_materials: int) -> None:
@@ -266,12 +272,8 @@ def _check_primitive(j: dict, what: str, prim: dict, n_materials: int) -> None:
         _ref(attrs, name, f"{what}.attributes", len(accessors))
     _ref(prim, "material", what, n_materials)
     _ref(prim, "indices", what, len(accessors))
-    if mode == 6:
-        raise FovrayError(f"{what} uses TRIANGLE_FAN (mode 6), which is not supported")
-    if mode not in (0, 1, 4, 5):  # trimesh skips line loops and strips
+    if mode not in (4, 5, 6):  # points and lines: no surface (the loader warns)
         return
-    if mode in (4, 5) and (why := _unsupported(j, what, prim)):
-        raise FovrayError(why)
     if "POSITION" not in attrs:
         raise FovrayError(f"{what} has no POSITION attribute: allowed primitives with positions")
     count = accessors[attrs["POSITION"]]["count"]
@@ -279,10 +281,10 @@ def _check_primitive(j: dict, what: str, prim: dict, n_materials: int) -> None:
         if name not in attrs:
             continue
         a = accessors[attrs[name]]
-        if a["type"] != typ or a["componentType"] not in comps:
+        if a["type"] not in typ or a["componentType"] not in comps:
             raise FovrayError(
                 f"{what}: {name} accessor {attrs[name]} ({a['type']}, componentType {a['componentType']}) is not usable: "
-                f"allowed {typ} of componentType {' or '.join(map(str, comps))}"
+                f"allowed {' or '.join(typ)} of componentType {' or '.join(map(str, comps))}"
             )
         if a["count"] != count:
             raise FovrayError(f"{what}: {name} has {a['count']} elements, POSITION {count}: they must match")
@@ -299,6 +301,21 @@ def _check_primitive(j: dict, what: str, prim: dict, n_materials: int) -> None:
         n = count
     if mode == 4 and n % 3:
         raise FovrayError(f"{what}: {n} triangle vertices is not usable: allowed a multiple of 3")
+
+
+def _check_targets(j: dict, what: str, prim: dict) -> None:
+    """Morph targets: objects of POSITION/NORMAL/TANGENT float VEC3 accessors of POSITION's count."""
+    targets = prim.get("targets", [])
+    if not isinstance(targets, list) or not all(isinstance(t, dict) for t in targets):
+        raise FovrayError(f"{what}.targets {short(targets)} is not usable: allowed a list of objects")
+    acc = j.get("accessors", [])
+    pos = prim.get("attributes", {}).get("POSITION") if isinstance(prim.get("attributes"), dict) else None
+    for ti, t in enumerate(targets):
+        for name, ai in t.items():
+            _ref(t, name, f"{what}.targets[{ti}]", len(acc))
+            a = acc[ai]
+            if a["type"] != "VEC3" or (is_index(pos, len(acc)) and a["count"] != acc[pos]["count"]):
+                raise FovrayError(f"{what}.targets[{ti}].{name} accessor {ai} is not usable: allowed VEC3 with POSITION's count")
 
 
 def _check_nodes(j: dict, where: str, n_meshes: int) -> None:

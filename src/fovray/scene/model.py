@@ -43,6 +43,7 @@ class Material:
     double_sided: bool = True  # False: back faces are culled, as glTF says
     wrap: tuple[int, int] = (10497, 10497)  # glTF sampler wrapS, wrapT (REPEAT, 33071 CLAMP, 33648 MIRROR)
     uv_transform: TextureTransform | None = None
+    filter: tuple[int, int] = (9729, 9987)  # glTF sampler magFilter, minFilter (LINEAR, LINEAR_MIPMAP_LINEAR)
 
     @property
     def emits(self) -> bool:

@@ -18,16 +18,16 @@ class MeshBuilder:
 
     def __init__(self, where: str = "scene"):
         self.where = where  # names the file in messages
-        self.parts = []  # (positions, indices, normals|None, uvs|None, material id)
+        self.parts = []  # (positions, indices, normals|None, uvs|None, material id, colours|None, tangents|None)
 
-    def add(self, pos, idx, nrm, uv, mat):
+    def add(self, pos, idx, nrm, uv, mat, col=None, tan=None):
         if idx.shape[0] == 0:
             return
         n = pos.shape[0]
         bad = idx[(idx < 0) | (idx >= n)]  # checked per part: offsets would hide it
         if bad.size:
             raise FovrayError(f"{self.where}: vertex index {int(bad[0])} is not usable: allowed 0..{n - 1} ({n} vertices)")
-        self.parts.append((pos, idx, nrm, uv, mat))
+        self.parts.append((pos, idx, nrm, uv, mat, col, tan))
 
     def build(self, name, materials, textures) -> Scene:
         if not self.parts:
@@ -35,13 +35,18 @@ class MeshBuilder:
         any_nrm = any(pt[2] is not None for pt in self.parts)
         all_nrm = all(pt[2] is not None for pt in self.parts)
         any_uv = any(pt[3] is not None for pt in self.parts)
-        verts, inds, nrms, uvs, mats = [], [], [], [], []
+        any_col = any(pt[5] is not None for pt in self.parts)
+        any_tan = any(pt[6] is not None for pt in self.parts)
+        verts, inds, nrms, uvs, mats, cols, tans = [], [], [], [], [], [], []
         off = 0
-        for pos, idx, nrm, uv, mat in self.parts:
+        for pos, idx, nrm, uv, mat, col, tan in self.parts:
             if any_nrm and not all_nrm and nrm is None:
                 # Mixed file: some primitives smooth, this one faceted. Unweld it so each triangle
                 # carries its own face normal as vertex normals (exactly what face shading gives).
+                flat = idx.reshape(-1)
                 pos, idx, uv = unweld(pos, idx, uv)
+                col = col[flat] if col is not None else None
+                tan = tan[flat] if tan is not None else None
                 nrm = np.repeat(face_normals(pos, idx), 3, axis=0)
             verts.append(pos)
             inds.append(idx + off)
@@ -49,6 +54,10 @@ class MeshBuilder:
                 nrms.append(nrm)
             if any_uv:
                 uvs.append(uv if uv is not None else np.zeros((pos.shape[0], 2), np.float32))
+            if any_col:  # white where a primitive has no COLOR_0: the base colour alone
+                cols.append(col if col is not None else np.ones((pos.shape[0], 4), np.float32))
+            if any_tan:  # 0: "no tangent" for that primitive's vertices
+                tans.append(tan if tan is not None else np.zeros((pos.shape[0], 4), np.float32))
             mats.append(np.full(idx.shape[0], mat, np.int32))
             off += pos.shape[0]
         if off > np.iinfo(np.int32).max:
@@ -64,6 +73,8 @@ class MeshBuilder:
             normals=normalize_rows(np.concatenate(nrms)).astype(np.float32) if any_nrm else None,
             uvs=np.ascontiguousarray(np.concatenate(uvs), dtype=np.float32) if any_uv else None,
             textures=textures,
+            colors=np.ascontiguousarray(np.concatenate(cols), dtype=np.float32) if any_col else None,
+            tangents=np.ascontiguousarray(np.concatenate(tans), dtype=np.float32) if any_tan else None,
         )
 
 

@@ -181,3 +181,10 @@ def parse_json(data: bytes, where: str):
         if "integer string conversion" in str(e):  # Python's digit limit; its advice is for programmers
             raise FovrayError(f"cannot parse {where}: an integer of more than {sys.get_int_max_str_digits()} digits is not usable") from None
         raise FovrayError(f"cannot parse {where}: {one_line(e)}") from None
+
+
+def scene_warning(msg: str) -> None:
+    """One line on stderr for a file feature fovray does not honour (never a silent wrong image)."""
+    import sys
+
+    print(f"fovray: warning: {msg}", file=sys.stderr)
