@@ -9,7 +9,7 @@ import warp as wp
 
 from ..errors import FovrayError
 from . import textures
-from .structs import LIGHT_DIRECTIONAL, LIGHT_POINT, Geometry, Light, Lighting
+from .structs import ALPHA_BLEND, ALPHA_MASK, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, Geometry, Light, Lighting
 
 BVH_CHOICES = ("auto", "sah", "median", "lbvh", "cubql")
 MAX_LIGHTS = 255  # a texel's shadow-ray count is one byte
@@ -48,6 +48,7 @@ class DeviceScene:
             lit.mesh, lit.lights, lit.num_lights = self.mesh.id, self.lights, len(scene.lights)
             lit.ambient, lit.background = float(ambient), wp.vec3(*background)
             lit.eps, lit.eps_floor = self.eps, self.eps_floor
+            lit.geometry = self.geometry
             self.lighting = lit
         self.set_reach(head_position)
 
@@ -85,15 +86,39 @@ class DeviceScene:
         g.tri_uv_density = wp.array(dens.astype(np.float32), dtype=float)
         g.lod_enabled = int(self.texture_lod)
         g.texels = wp.array(np.concatenate(texels) if texels else np.ones((1, 4)), dtype=wp.vec4)
+        self._surface(g)
         return g
+
+    def _surface(self, g: Geometry) -> None:
+        """Vertex colours, alpha modes, single-sidedness, samplers and UV transforms (surface.py)."""
+        s = self.scene
+        g.has_colors = int(s.colors is not None)
+        g.colors = wp.array(s.colors if s.colors is not None else np.ones((1, 4)), dtype=wp.vec4)
+        modes = {"MASK": ALPHA_MASK, "BLEND": ALPHA_BLEND}
+        g.mat_alpha = wp.array(np.array([(modes.get(m.alpha_mode, 0), m.alpha_cutoff) for m in s.materials], np.float32),
+                               dtype=wp.vec2)
+        single = np.array([0 if getattr(m, "double_sided", True) else 1 for m in s.materials], np.int32)
+        g.mat_single_sided = wp.array(single, dtype=wp.int32)
+        g.mat_sampler = wp.array(np.array([textures.sampler_code(m.wrap, m.filter) for m in s.materials], np.int32),
+                                 dtype=wp.vec4i)
+        g.mat_uv = wp.array(np.array([textures.uv_matrix(m.uv_transform) for m in s.materials], np.float32), dtype=wp.mat33)
+        g.has_cutouts = int(single.any() or any(m.alpha_mode in modes for m in s.materials))
+        g.eps, g.eps_floor = self.eps, self.eps_floor
 
     def _lights(self) -> wp.array:
         lights = []
         for lt in self.scene.lights:
             L = Light()
             L.intensity = wp.vec3(*lt.intensity)
+            L.inv_range = 1.0 / lt.range if getattr(lt, "range", None) else 0.0
             if lt.kind == "point":
                 L.kind, L.position = LIGHT_POINT, wp.vec3(*lt.position)
+            elif lt.kind == "spot":
+                ax = np.asarray(lt.direction, float)
+                L.kind, L.position, L.spot_dir = LIGHT_SPOT, wp.vec3(*lt.position), wp.vec3(*(ax / np.linalg.norm(ax)))
+                ci, co = np.cos(lt.inner_cone), np.cos(lt.outer_cone)
+                L.cone_scale = float(1.0 / max(1e-3, ci - co))  # the spec's guard against inner == outer
+                L.cone_offset = float(-co * L.cone_scale)
             else:
                 d = -np.asarray(lt.direction, float)
                 L.kind, L.to_light = LIGHT_DIRECTIONAL, wp.vec3(*(d / np.linalg.norm(d)))

@@ -8,8 +8,23 @@ import warp as wp
 
 from ..octahedral import wp_oct_decode
 from .graph import BUFFER, INSET, Context, Pass, Reflection, Resource
-from .structs import LIGHT_POINT, EyeParams, Lighting, Target, TexelWalk
+from .structs import LIGHT_DIRECTIONAL, LIGHT_SPOT, EyeParams, Light, Lighting, Target, TexelWalk
+from .surface import shadow_blocked
 from .texels import launch_texel
+
+
+@wp.func
+def punctual_falloff(lt: Light, to: wp.vec3, dist: float):
+    """1/d^2, times KHR_lights_punctual's range window max(0, min(1, 1 - (d/range)^4)) and, for
+    a spot, its cone: the spec's sample code, saturate(cos * scale + offset)^2."""
+    f = 1.0 / (dist * dist)
+    if lt.inv_range > 0.0:
+        r = dist * lt.inv_range
+        f *= wp.clamp(1.0 - r * r * r * r, 0.0, 1.0)
+    if lt.kind == LIGHT_SPOT:
+        s = wp.clamp(wp.dot(lt.spot_dir, -to) * lt.cone_scale + lt.cone_offset, 0.0, 1.0)
+        f *= s * s
+    return f
 
 
 @wp.func
@@ -36,17 +51,19 @@ def shade_texel(lit: Lighting, t: Target, row: int, c: int):
         to = lt.to_light
         dist = lit.max_t
         falloff = float(1.0)
-        if lt.kind == LIGHT_POINT:
+        if lt.kind != LIGHT_DIRECTIONAL:
             v = lt.position - origin
             dist = wp.length(v)
             if dist <= eps:  # a light on the surface itself lights nothing (and 1/d^2 is unbounded)
                 continue
             to = v / dist
-            falloff = 1.0 / (dist * dist)
+            falloff = punctual_falloff(lt, to, dist)
+            if falloff <= 0.0:
+                continue
         ndl = wp.dot(n, to)
         if ndl > 0.0:
             rays += 1
-            if not wp.mesh_query_ray_anyhit(lit.mesh, origin, to, dist - eps):
+            if not shadow_blocked(lit.geometry, origin, to, dist - eps, row, c, k):
                 radiance += (ndl * falloff) * wp.cw_mul(a, lt.intensity)
     t.color[row, c] = radiance
     t.shadow_rays[row, c] = wp.uint8(rays)

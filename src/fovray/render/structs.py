@@ -19,6 +19,11 @@ OPAQUE = wp.constant(wp.uint32(0xFF000000))  # alpha byte of RGBA8
 
 LIGHT_POINT = wp.constant(0)
 LIGHT_DIRECTIONAL = wp.constant(1)
+LIGHT_SPOT = wp.constant(2)  # a point light with glTF's cone
+
+ALPHA_OPAQUE = wp.constant(0)
+ALPHA_MASK = wp.constant(1)
+ALPHA_BLEND = wp.constant(2)
 
 
 @wp.struct
@@ -65,6 +70,10 @@ class Light:
     position: wp.vec3
     to_light: wp.vec3  # directional: unit vector towards the light
     intensity: wp.vec3
+    spot_dir: wp.vec3  # spot: unit axis, the way the light travels
+    cone_scale: float  # spot: glTF's 1 / (cos inner - cos outer)
+    cone_offset: float  # spot: -cos outer * cone_scale
+    inv_range: float  # point and spot: 1 / glTF range (0: unlimited)
 
 
 @wp.struct
@@ -86,6 +95,15 @@ class Geometry:
     lod_enabled: int
     has_normals: int
     has_uvs: int
+    colors: wp.array(dtype=wp.vec4)  # per vertex linear RGBA (glTF COLOR_0); used only if has_colors
+    has_colors: int
+    mat_alpha: wp.array(dtype=wp.vec2)  # per material: (ALPHA_* mode, alphaCutoff)
+    mat_single_sided: wp.array(dtype=wp.int32)  # per material: 1 = back faces culled (doubleSided false)
+    mat_sampler: wp.array(dtype=wp.vec4i)  # per material: textures.sampler_code
+    mat_uv: wp.array(dtype=wp.mat33)  # per material: KHR_texture_transform (identity if none)
+    has_cutouts: int  # 1 if any material is MASK, BLEND or single-sided: rays look past cut-out hits
+    eps: float  # how far past a cut-out hit a ray starts again: eps * (|p|_max + t) + eps_floor
+    eps_floor: float
 
 
 @wp.struct
@@ -100,6 +118,7 @@ class Lighting:
     eps: float  # shadow-ray offset along the geometric normal: eps * (|p|_max + t) + eps_floor
     eps_floor: float
     max_t: float
+    geometry: Geometry  # what shadow rays read to see through MASK and BLEND surfaces
 
 
 @wp.struct

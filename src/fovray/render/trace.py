@@ -10,7 +10,7 @@ from ..foveation import wp_annulus_spacing
 from ..octahedral import wp_oct_encode
 from .graph import BUFFER, INSET, Context, Pass, Reflection, Resource
 from .shade import shade_texel
-from .textures import sample_texture, wp_texture_lod
+from .surface import MAX_LAYERS, cut_out, hit_rgba, layer_random
 from .structs import MAT_MISS, MAT_SKIPPED, MODE_CARTESIAN, EyeParams, Geometry, GBuffer, Lighting, Target, TexelWalk
 from .texels import (eye_of, eye_ray, inset_point, inset_texel_needed, launch_texel, logpolar_texel_needed,
                      mark_untraced, raygen_cartesian, raygen_logpolar, texel_margin, visible_at, visible_near)
@@ -21,7 +21,23 @@ def trace_texel(g: Geometry, e: EyeParams, p: wp.vec2, spread: float, max_t: flo
     """The closest hit of the eye's ray through display point p, into G-buffer texel (row, c).
     `spread`: the angle between neighbouring samples (radians), the ray cone for texture LOD."""
     d = eye_ray(e, p)
-    hit = wp.mesh_query_ray(g.mesh, e.origin, d, max_t)
+    o = e.origin
+    hit = wp.mesh_query_ray(g.mesh, o, d, max_t)
+    t0 = float(0.0)  # how far o has moved past cut-out hits (surface.py)
+    c4 = wp.vec4(0.0)
+    layer = int(0)
+    while hit.result:
+        c4 = hit_rgba(g, hit.face, hit.u, hit.v, t0 + hit.t, spread, wp.dot(hit.normal, d))
+        if g.has_cutouts == 0 or layer >= MAX_LAYERS:
+            break
+        if not cut_out(g, hit.face, c4[3], wp.dot(hit.normal, d) > 0.0, True, layer_random(row, c, layer)):
+            break
+        q = o + hit.t * d
+        step = hit.t + g.eps * (wp.max(wp.max(wp.abs(q[0]), wp.abs(q[1])), wp.abs(q[2])) + t0 + hit.t) + g.eps_floor
+        o = o + step * d
+        t0 += step
+        layer += 1
+        hit = wp.mesh_query_ray(g.mesh, o, d, max_t - t0)
     if not hit.result:
         mark_untraced(gb, row, c, MAT_MISS)
         gb.normal[row, c] = wp.vec3(0.0)
@@ -46,18 +62,12 @@ def trace_texel(g: Geometry, e: EyeParams, p: wp.vec2, spread: float, max_t: flo
             if wp.dot(n, ng) < 0.0:
                 n = -n
     m = g.tri_material[f]
-    c4 = g.base_color[m]
-    tex = g.tex_id[m]
-    if tex >= 0 and g.has_uvs != 0:
-        uv = hit.u * g.uvs[i0] + hit.v * g.uvs[i1] + b0 * g.uvs[i2]
-        lv = g.tex_info[g.tex_level0[tex]]
-        lod = wp_texture_lod(hit.t, spread, wp.dot(ng, d), g.tri_uv_density[f], lv[1], lv[2])
-        c4 = wp.cw_mul(c4, sample_texture(g, tex, uv, lod))
-    gb.position[row, c] = e.origin + hit.t * d
+    tt = t0 + hit.t
+    gb.position[row, c] = e.origin + tt * d
     gb.normal[row, c] = n
     gb.geo_normal[row, c] = wp_oct_encode(ng)
     gb.albedo[row, c] = wp.vec3(c4[0], c4[1], c4[2])
-    gb.depth[row, c] = hit.t
+    gb.depth[row, c] = tt
     gb.material[row, c] = m
 
 
