@@ -30,10 +30,8 @@ _HARMLESS = ("KHR_materials_variants", "KHR_xmp_json_ld", "KHR_texture_basisu")
 
 def gltf_world_nodes(j: dict, every_root: bool = False):
     """(node dict, world matrix) for every node of the active scene (every_root: of the whole
-    forest, as skins' joints may lie outside it), parents first, in file order.
-
-    Walked here, not through trimesh's graph. trimesh 4.5.3 leaves the first camera node out of
-    its graph, which cuts off anything parented under it.
+    forest, as skins' joints may lie outside it), parents first, in file order (trimesh's
+    graph is not used: 4.5.3 leaves the first camera node out, cutting off its children).
     """
     from trimesh import transformations as tf
 
@@ -120,7 +118,7 @@ def load_gltf(p: Path, data: bytes, decode_srgb: bool, files: SceneFiles) -> Sce
                 mat = prim.get("material")
                 if mat is None:
                     if default_mat is None:
-                        materials.append(Material("default", DEFAULT_GREY, -1, metallic=1.0))  # glTF's default material
+                        materials.append(Material("default", DEFAULT_GREY, -1, metallic=1.0, double_sided=False))  # glTF's default material
                         default_mat = len(materials) - 1
                     mat = default_mat
                 for Mi in pr.instances(node, M):

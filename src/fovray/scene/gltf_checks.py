@@ -1,9 +1,8 @@
-"""glTF 2.0 checks made before trimesh decodes anything: the JSON's types, indices and ranges, and
+"""glTF 2.0 checks made before anything is decoded: the JSON's types, indices and ranges, and
 every buffer, bufferView and accessor against the bytes really there.
 
-trimesh 4.5.3 decodes every accessor and image of a file (used or not), trusts counts and
-offsets, and walks the node graph without a cycle check, so a hostile file could make it
-allocate without bound, read past a buffer, or loop. After `check_gltf` none of that can happen,
+The loader (gltf.py) decodes accessors and images as the JSON says, so a hostile file could make
+it allocate without bound, read past a buffer, or loop. After `check_gltf` none of that can happen,
 and each problem is reported as one line naming the file and the bad value.
 """
 
@@ -95,7 +94,7 @@ def _nums(d: dict, key: str, what: str, n: int, lo=None, hi=None):
 
 
 def buffer_bytes(p: Path, j: dict, binary: bytes | None, files: SceneFiles) -> list[bytes]:
-    """The bytes of each buffer, as trimesh will see them (files via SceneFiles, so recorded)."""
+    """The bytes of each buffer (files via SceneFiles, so recorded)."""
     where = f"glTF file {p}"
     out = []
     for i, b in enumerate(_list(j, "buffers", where)):
@@ -115,7 +114,7 @@ def buffer_bytes(p: Path, j: dict, binary: bytes | None, files: SceneFiles) -> l
 
 
 def uri_bytes(p: Path, uri, what: str, files: SceneFiles, limit: int) -> bytes:
-    """A buffer or image URI as trimesh resolves it: base64 data, else a file beside the glTF."""
+    """A buffer or image URI: base64 data, else a (percent-encoded) file name beside the glTF."""
     if not isinstance(uri, str) or not uri or "\0" in uri:
         raise FovrayError(f"{what}.uri {short(uri)} is not usable: allowed a file name or a base64 data URI")
     k = uri.find("base64,")
@@ -133,7 +132,7 @@ def uri_bytes(p: Path, uri, what: str, files: SceneFiles, limit: int) -> bytes:
 
 
 def check_gltf(p: Path, j: dict, buffers: list[bytes], files: SceneFiles) -> None:
-    """Everything trimesh and our loader read from the JSON, checked (see the module doc)."""
+    """Everything the loader reads from the JSON, checked (see the module doc)."""
     where = f"glTF file {p}"
     if not isinstance(j, dict):
         raise FovrayError(f"cannot parse scene file {p}: glTF JSON is not an object")
@@ -190,8 +189,12 @@ def check_gltf(p: Path, j: dict, buffers: list[bytes], files: SceneFiles) -> Non
             v = views[vi]
             off = v.get("byteOffset", 0)
             _check_image_size(buffers[v["buffer"]][off : off + v["byteLength"]], what)
-        elif "uri" in im:  # read now: recorded and size-capped before trimesh asks
-            _check_image_size(uri_bytes(p, im["uri"], what, files, MAX_IMAGE_BYTES), what)
+        elif "uri" in im:  # a file that cannot be read is reported (or warned about) where a material uses it
+            try:
+                data = uri_bytes(p, im["uri"], what, files, MAX_IMAGE_BYTES)
+            except FovrayError:
+                continue
+            _check_image_size(data, what)
     for i, t in enumerate(textures):
         _ref(t, "source", f"{where}: textures[{i}]", len(images))
     materials = _list(j, "materials", where)
@@ -231,7 +234,7 @@ def check_gltf(p: Path, j: dict, buffers: list[bytes], files: SceneFiles) -> Non
 
 
 def _check_image_size(data: bytes, what: str) -> None:
-    """Refuse an image too large to decode from its header alone (trimesh decodes every image)."""
+    """Refuse an image too large to decode from its header alone (images are decoded whole)."""
     import io
     import warnings
 

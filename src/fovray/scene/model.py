@@ -203,8 +203,17 @@ def check_geometry(scene: Scene, where: str):
             )
 
 
-def frame_bounds(lo, hi, up=(0.0, 1.0, 0.0), vfov_deg: float = 45.0) -> CameraSpec:
-    """A camera on the +Z side of the bounds' centre that sees the whole bounding sphere."""
+FRAMING_IPD = 0.063  # metres: camera.DEFAULT_IPD (camera imports scene, so it is not imported here)
+FLAT = 0.1  # bounds whose thinnest side is under this fraction of the longest are a flat model
+
+
+def frame_bounds(lo, hi, up=(0.0, 1.0, 0.0), vfov_deg: float = 45.0, ipd: float = FRAMING_IPD) -> CameraSpec:
+    """A camera on the +Z side of the bounds' centre (-Y for a Z-up scene) that sees the whole
+    bounding sphere with both eyes: each eye sits ipd/2 off the axis, so the distance is at least
+    (ipd/2 + r) / tan(vfov/2), which matters for a model smaller than the baseline (a 7 mm model
+    is seen from 9 cm, not 1.3 cm, where each eye looked past it). A flat model is never seen
+    edge-on: the camera looks along its thinnest side, or from 45 degrees above when that side is
+    the up axis (a floor plate)."""
     lo, hi = np.asarray(lo, np.float64), np.asarray(hi, np.float64)
     c = (lo + hi) / 2.0
     r = max(float(np.linalg.norm(hi - lo)) / 2.0, 1e-3)
@@ -212,7 +221,16 @@ def frame_bounds(lo, hi, up=(0.0, 1.0, 0.0), vfov_deg: float = 45.0) -> CameraSp
     back = np.array([0.0, 0.0, 1.0])
     if abs(float(np.dot(back, upv))) > 0.9:  # Z-up scene: look from -Y instead
         back = np.array([0.0, -1.0, 0.0])
-    dist = r / math.sin(math.radians(vfov_deg) / 2.0)
+    ext = hi - lo
+    thin = int(np.argmin(ext))
+    if ext[thin] <= FLAT * float(ext.max()) and abs(back[thin]) < 0.9:  # flat, and seen edge-on from `back`
+        axis = np.eye(3)[thin]
+        if abs(float(np.dot(axis, upv))) > 0.9:  # lying flat: look down on it from 45 degrees
+            back = normalize_rows((back + np.sign(np.dot(axis, upv)) * axis)[None])[0]
+        else:
+            back = axis
+    half = math.radians(vfov_deg) / 2.0
+    dist = max(r / math.sin(half), (0.5 * ipd + r) / math.tan(half))
     return CameraSpec(t3(c + back * dist), t3(c), t3(upv), float(vfov_deg), None)
 
 
