@@ -47,7 +47,7 @@ class PrimitiveReader:
         what = f"{self.where}: meshes[{mi}].primitives[{pi}]"
         mode = prim.get("mode", 4)
         if mode not in (4, 5, 6):
-            self.warn_once(f"mode{mode}", f"{self.where} has point or line primitives (mode {mode}), which have no surface: not drawn")
+            self.warn_once("lines", f"{self.where} has point or line primitives (modes 0-3), which have no surface: not drawn")
             return None
         attrs = prim["attributes"]
         draco = prim.get("extensions", {}).get("KHR_draco_mesh_compression") if isinstance(prim.get("extensions"), dict) else None
