@@ -25,7 +25,7 @@ from .values import MAX_COORD, short, t3, unit3
 _SUPPORTED = ("KHR_lights_punctual", "KHR_draco_mesh_compression", "KHR_mesh_quantization", "KHR_texture_transform",
               "KHR_materials_emissive_strength", "EXT_mesh_gpu_instancing", "EXT_texture_webp")
 # what they mean does not change the image fovray draws (or, for basisu, a PNG fallback is used)
-_HARMLESS = ("KHR_materials_variants", "KHR_xmp_json_ld", "KHR_texture_basisu")
+_HARMLESS = ("KHR_materials_variants", "KHR_xmp_json_ld", "KHR_texture_basisu", "FB_ngon_encoding")
 
 
 def gltf_world_nodes(j: dict, every_root: bool = False):

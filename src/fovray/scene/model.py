@@ -204,7 +204,7 @@ def check_geometry(scene: Scene, where: str):
 
 
 FRAMING_IPD = 0.063  # metres: camera.DEFAULT_IPD (camera imports scene, so it is not imported here)
-FLAT = 0.1  # bounds whose thinnest side is under this fraction of the longest are a flat model
+FLAT = 0.25  # bounds seen along the view with under this fraction of their broadest side's area: edge-on
 
 
 def frame_bounds(lo, hi, up=(0.0, 1.0, 0.0), vfov_deg: float = 45.0, ipd: float = FRAMING_IPD) -> CameraSpec:
@@ -212,8 +212,8 @@ def frame_bounds(lo, hi, up=(0.0, 1.0, 0.0), vfov_deg: float = 45.0, ipd: float 
     bounding sphere with both eyes: each eye sits ipd/2 off the axis, so the distance is at least
     (ipd/2 + r) / tan(vfov/2), which matters for a model smaller than the baseline (a 7 mm model
     is seen from 9 cm, not 1.3 cm, where each eye looked past it). A flat model is never seen
-    edge-on: the camera looks along its thinnest side, or from 45 degrees above when that side is
-    the up axis (a floor plate)."""
+    edge-on: when the bounds show the view under FLAT of their broadest side, the camera looks at
+    that side instead, from 45 degrees above when it faces up (a floor plate)."""
     lo, hi = np.asarray(lo, np.float64), np.asarray(hi, np.float64)
     c = (lo + hi) / 2.0
     r = max(float(np.linalg.norm(hi - lo)) / 2.0, 1e-3)
@@ -222,8 +222,10 @@ def frame_bounds(lo, hi, up=(0.0, 1.0, 0.0), vfov_deg: float = 45.0, ipd: float 
     if abs(float(np.dot(back, upv))) > 0.9:  # Z-up scene: look from -Y instead
         back = np.array([0.0, -1.0, 0.0])
     ext = hi - lo
-    thin = int(np.argmin(ext))
-    if ext[thin] <= FLAT * float(ext.max()) and abs(back[thin]) < 0.9:  # flat, and seen edge-on from `back`
+    area = np.array([ext[1] * ext[2], ext[0] * ext[2], ext[0] * ext[1]])  # the bounds seen along each axis
+    facing = int(np.argmax(np.abs(back)))
+    if area[facing] < FLAT * float(area.max()):  # nearly edge-on from `back`: turn to the broadest side
+        thin = int(np.argmax(area))
         axis = np.eye(3)[thin]
         if abs(float(np.dot(axis, upv))) > 0.9:  # lying flat: look down on it from 45 degrees
             back = normalize_rows((back + np.sign(np.dot(axis, upv)) * axis)[None])[0]
