@@ -409,3 +409,12 @@ def test_a_flat_model_is_not_framed_edge_on(tmp_path, plane):
     f = render(s, w=32)
     covered = float(np.mean(f.aov("material")[..., 0] == 0))
     assert covered > 0.1, f"{plane}: {covered:.3f} of the pixels see the model"
+
+
+def test_an_emissive_quad_glows_without_lights(tmp_path):
+    g = Gltf()
+    m = g.material(emissiveFactor=[0.5, 0.25, 0.0], extensions={"KHR_materials_emissive_strength": {"emissiveStrength": 2.0}})
+    g.node(mesh=g.mesh(*quad_xy(-2.0)[:2], material=m))
+    g.j["extensionsUsed"] = ["KHR_materials_emissive_strength"]
+    f = render(lit(load_scene(g.write(tmp_path / "glow.gltf"))))
+    np.testing.assert_allclose(at(f, "color", (0, 0, -2)), [1.0, 0.5, 0.0], atol=1e-6)

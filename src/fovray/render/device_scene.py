@@ -102,6 +102,14 @@ class DeviceScene:
         g.mat_sampler = wp.array(np.array([textures.sampler_code(m.wrap, m.filter) for m in s.materials], np.int32),
                                  dtype=wp.vec4i)
         g.mat_uv = wp.array(np.array([textures.uv_matrix(m.uv_transform) for m in s.materials], np.float32), dtype=wp.mat33)
+        emit = []
+        for m in s.materials:  # direct shading reads no UVs: an emissive texture counts as its mean colour
+            e = np.asarray(getattr(m, "emissive", (0.0, 0.0, 0.0)), np.float64)
+            tex = getattr(m, "emissive_texture", -1)
+            if tex >= 0:
+                e = e * np.asarray(s.textures[tex], np.float64)[..., :3].reshape(-1, 3).mean(axis=0)
+            emit.append(e)
+        g.mat_emissive = wp.array(np.array(emit, np.float32).reshape(-1, 3), dtype=wp.vec3)
         g.has_cutouts = int(single.any() or any(m.alpha_mode in modes for m in s.materials))
         g.eps, g.eps_floor = self.eps, self.eps_floor
 

@@ -1,4 +1,5 @@
-"""LambertianShadowPass: albedo x (ambient + visible lights' n.l), one shadow ray per light per texel."""
+"""LambertianShadowPass: albedo x (ambient + visible lights' n.l) + emission, one shadow ray per light per
+texel. Spot lights have glTF's cone, point and spot lights its range window."""
 
 from __future__ import annotations
 
@@ -44,7 +45,7 @@ def shade_texel(lit: Lighting, t: Target, row: int, c: int):
     # p = o + t d does.
     eps = lit.eps * (wp.max(wp.max(wp.abs(p[0]), wp.abs(p[1])), wp.abs(p[2])) + gb.depth[row, c]) + lit.eps_floor
     origin = p + eps * wp_oct_decode(gb.geo_normal[row, c])
-    radiance = lit.ambient * a
+    radiance = lit.ambient * a + lit.geometry.mat_emissive[gb.material[row, c]]  # emissive surfaces glow
     rays = int(0)
     for k in range(lit.num_lights):
         lt = lit.lights[k]

@@ -101,6 +101,7 @@ class Geometry:
     mat_single_sided: wp.array(dtype=wp.int32)  # per material: 1 = back faces culled (doubleSided false)
     mat_sampler: wp.array(dtype=wp.vec4i)  # per material: textures.sampler_code
     mat_uv: wp.array(dtype=wp.mat33)  # per material: KHR_texture_transform (identity if none)
+    mat_emissive: wp.array(dtype=wp.vec3)  # per material: emitted radiance direct shading adds (texture: its mean)
     has_cutouts: int  # 1 if any material is MASK, BLEND or single-sided: rays look past cut-out hits
     eps: float  # how far past a cut-out hit a ray starts again: eps * (|p|_max + t) + eps_floor
     eps_floor: float

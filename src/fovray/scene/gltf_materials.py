@@ -70,6 +70,9 @@ class MaterialReader:
             out.normal_scale = float(m["normalTexture"].get("scale", 1.0))
         if "emissiveTexture" in m:
             out.emissive_texture = self.texture(m["emissiveTexture"], True, f"the emissiveTexture image of {what}")
+            if out.emissive_texture >= 0 and any(out.emissive):
+                self.warn_once("emissiveTexture", f"glTF file {self.p} has emissive textures: direct shading draws each as its "
+                                                  f"mean colour (the path tracer samples them)")
         for name in ext:
             if name not in ("KHR_materials_emissive_strength", "KHR_texture_transform"):
                 self.warn_once(name, f"glTF file {self.p} uses {name}, which fovray does not honour: materials are drawn without it")
