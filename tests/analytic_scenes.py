@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from fovray.display.transform import DisplaySettings
 from fovray.render import Foveation, Renderer
 from fovray.scene import CameraSpec, Light, Material, Scene
 
@@ -66,9 +67,15 @@ def make_scene(parts, materials, lights, camera=HEAD, textures=(), normals=None,
     )
 
 
+CLIP = DisplaySettings("clip")  # tone mapping off: radiance in [0, 1] encodes as sRGB
+
+
 def renderer(scene, width, height, foveation=None, **kw):
+    """A CPU renderer whose image is the plain sRGB encode of its radiance (`clip` at EV 0), so
+    that closed forms of the radiance are closed forms of the pixels."""
     kw.setdefault("device", "cpu")
     kw.setdefault("notice", None)
+    kw.setdefault("display", CLIP)
     return Renderer(scene, width=width, height=height, foveation=foveation or Foveation(enabled=False), **kw)
 
 

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import warp as wp
 
-from analytic_scenes import make_scene, pixel_centres, point_light, quad, grey, ray_plane, renderer, srgb_encode
+from analytic_scenes import CLIP, make_scene, pixel_centres, point_light, quad, grey, ray_plane, renderer, srgb_encode
 from fovray import foveation as F
 from fovray.errors import FovrayError
 from fovray.render import Foveation, Renderer
@@ -127,7 +127,7 @@ def test_no_annulus_when_even_the_smallest_is_too_coarse():
 @pytest.fixture(scope="module")
 def living():
     scene = default_scene()
-    r = Renderer(scene, width=W, height=H, device="cpu", notice=None, foveation=Foveation(enabled=False))
+    r = Renderer(scene, width=W, height=H, device="cpu", notice=None, foveation=Foveation(enabled=False), display=CLIP)
     full = r.render(gaze=(0.45, 0.55)).image.astype(float)
     r.set_foveation(Foveation())
     return r, full
@@ -357,7 +357,7 @@ def test_every_tap_of_the_filter_is_a_traced_texel(filt):
     (two texel spacings for bilinear, three for the 4 x 4 filters), so no background leaks in.
     (With two spacings for Catmull-Rom, 104 taps at 192 x 144 landed on untraced texels.)"""
     W, H = 192, 144
-    r = Renderer(default_scene(), width=W, height=H, device="cpu", notice=None)
+    r = Renderer(default_scene(), width=W, height=H, device="cpu", notice=None, display=CLIP)
     x, y = pixel_centres(W, H)
     offsets = range(0, 2) if filt == "bilinear" else range(-1, 3)
     with r.settings(foveation=Foveation(alpha=1.0, filter=filt, ratio=0.15)):

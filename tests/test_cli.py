@@ -159,12 +159,14 @@ def test_aov_files_have_display_and_buffer_shapes(tmp_path, capsys, full):
         hk = hit[:, half]
         d = np.linalg.norm(aov["position"][:, half][hk] - np.asarray(e["position"]), axis=-1)
         np.testing.assert_allclose(aov["depth"][:, half][hk][:, 0], d, rtol=1e-4)
-    # colour is the linear radiance the PNG shows, unclipped: encoded and clipped, it is the PNG
+    # colour is the linear radiance the PNG shows, before exposure and tone mapping: through the
+    # display transform the sidecar records (its numpy twin), it is the PNG
     assert aov["color"].dtype == np.float32 and aov["color"].min() >= 0.0
-    from fovray.color import linear_to_srgb
+    from fovray.display.transform import DisplaySettings
 
     png = np.asarray(Image.open(out)).astype(np.float64)
-    assert np.abs(linear_to_srgb(np.clip(aov["color"], 0, 1)) * 255.0 - png).max() <= 1.0
+    shown = DisplaySettings(side["display_transform"]["tonemap"], side["display_transform"]["exposure"])
+    assert np.abs(shown.apply(aov["color"]).astype(np.float64) - png).max() <= 1.0
     assert side["foveation"]["alpha"] == (None if full else 2.0)
 
 

@@ -306,15 +306,13 @@ def test_exr_without_aovs_is_the_linear_colour(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["c.exr", "c.json", "c.png"]
     ch = _read_exr(tmp_path / "c.exr")
     assert set(ch) == {"R", "G", "B"}
-    from fovray.color import srgb_to_linear
     from PIL import Image
 
-    from fovray.color import linear_to_srgb
+    from fovray.display.transform import DisplaySettings
 
     png = np.asarray(Image.open(tmp_path / "c.png")).astype(float)
-    rgb = np.stack([ch["R"], ch["G"], ch["B"]], -1)  # linear and unclipped: what the PNG encodes and clips
-    assert rgb.min() >= 0 and np.abs(linear_to_srgb(np.clip(rgb, 0, 1)) * 255 - png).max() <= 1.0
-    assert np.abs(srgb_to_linear(png.astype(np.uint8)) - np.clip(rgb, 0, 1)).max() < 0.02
+    rgb = np.stack([ch["R"], ch["G"], ch["B"]], -1)  # linear, before the display transform the PNG went through
+    assert rgb.min() >= 0 and np.abs(DisplaySettings().apply(rgb).astype(float) - png).max() <= 1.0
 
 
 def test_sidecar_documents_every_aov_and_the_files_agree(plane, tmp_path):

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import warp as wp
 
+from fovray.display.transform import DisplaySettings
 from fovray.errors import FovrayError
 from fovray.render import Foveation, Renderer
 from fovray.render import FRAME_PASSES, PASS_NAMES
@@ -16,8 +17,11 @@ from fovray.render.graph import BUFFER, DISPLAY, Context, FrameGraph, Pass, Refl
 from fovray.render.plan import FoveationPlan
 from fovray.scene import default_scene
 
-# The default scene at 96 x 72 per eye, gaze (0.45, 0.55), on the CPU: image hash and rays traced.
-# A change here is a change of the picture: make it on purpose, and say why in the commit.
+# The default scene at 96 x 72 per eye, gaze (0.45, 0.55), on the CPU: image hash and rays traced,
+# under the display transform of the frames before it existed (clip at EV 0: the plain sRGB encode),
+# so these hashes date from before the render refactor: no pixel of it moved. A change here is a
+# change of the picture: make it on purpose, and say why in the commit.
+CLIP = DisplaySettings("clip")
 PINNED = {
     "foveated": (Foveation(), "00065644639d8814", {"primary": 3260, "shadow": 6158}),
     "full": (Foveation(enabled=False), "2111fad9ee70b46b", {"primary": 13824, "shadow": 25775}),
@@ -34,13 +38,25 @@ def scene():
 @pytest.mark.parametrize("name", PINNED)
 def test_the_default_frame_is_pinned(scene, name):
     fov, digest, rays = PINNED[name]
-    f = Renderer(scene, width=96, height=72, device="cpu", foveation=fov, notice=None).render(gaze=(0.45, 0.55))
+    f = Renderer(scene, width=96, height=72, device="cpu", foveation=fov, display=CLIP,
+                 notice=None).render(gaze=(0.45, 0.55))
     assert hashlib.sha256(f.image.tobytes()).hexdigest()[:16] == digest
     assert f.rays == rays
 
 
+# The same frames with the default display transform (agx at EV 0, docs/display_transform.md).
+PINNED_DEFAULT = {"foveated": "30da76cb7f195542", "full": "d4a157c06e4f9ffc"}
+
+
+@pytest.mark.parametrize("name", PINNED_DEFAULT)
+def test_the_default_display_transform_is_pinned(scene, name):
+    f = Renderer(scene, width=96, height=72, device="cpu", foveation=PINNED[name][0],
+                 notice=None).render(gaze=(0.45, 0.55))
+    assert hashlib.sha256(f.image.tobytes()).hexdigest()[:16] == PINNED_DEFAULT[name]
+
+
 def test_one_registry_names_the_passes_and_each_reflects_what_it_touches():
-    assert PASS_NAMES == ("gbuffer", "gbuffer+shade", "shade", "fill", "blur", "inverse", "taa",
+    assert PASS_NAMES == ("gbuffer", "gbuffer+shade", "shade", "fill", "blur", "exposure", "inverse", "taa",
                           "supersample")
     plan = FoveationPlan.make(Foveation(), 64, 48, 60.0)
     for cls in FRAME_PASSES:

@@ -12,10 +12,9 @@ import warp as wp
 
 from fovray.display import transform as T
 from fovray.display.transform import (DisplaySettings, DisplayTransform, encode_display, parse_display_options,
-                                      wp_tonemap)
+                                      wp_srgb_encode, wp_tonemap)
 from fovray.errors import FovrayError
 from fovray.render.device import init_warp
-from fovray.render.inverse import pack_rgba8
 
 init_warp()
 wp.set_module_options({"enable_backward": False})  # this module's test kernels: forward only, as fovray's
@@ -26,6 +25,16 @@ DEVICE = "cpu"
 def tonemap_kernel(c: wp.array(dtype=wp.vec3), tonemapper: int, out: wp.array(dtype=wp.vec3)):
     i = wp.tid()
     out[i] = wp_tonemap(c[i], tonemapper)
+
+
+@wp.func
+def pack_rgba8(c: wp.vec3):
+    """The renderer's encode before the display transform (render/inverse.py until it was wired):
+    clip at EV 0 must stay it bit for bit, so the frames pinned before still pin."""
+    r = wp.uint32(wp_srgb_encode(c[0]) * 255.0 + 0.5)
+    g = wp.uint32(wp_srgb_encode(c[1]) * 255.0 + 0.5)
+    b = wp.uint32(wp_srgb_encode(c[2]) * 255.0 + 0.5)
+    return r | (g << wp.uint32(8)) | (b << wp.uint32(16)) | wp.uint32(0xFF000000)
 
 
 @wp.kernel
@@ -166,15 +175,23 @@ def test_encode_display_with_clip_at_ev_0_is_the_renderers_encode_bit_for_bit():
     np.testing.assert_array_equal(got, old)
 
 
+def _layer(img, skipped=None):
+    """(colour, material) on the device; material -2 (no ray traced) where `skipped`."""
+    mat = np.zeros(img.shape[:2], np.int32)
+    if skipped is not None:
+        mat[skipped] = -2
+    return wp.array(img, dtype=wp.vec3, device=DEVICE), wp.array(mat, dtype=wp.int32, device=DEVICE)
+
+
 def test_device_auto_exposure_matches_numpy_and_feeds_encode_display():
     rng = np.random.default_rng(3)
     img = (np.exp(rng.normal(-2.0, 1.5, (37, 53, 3))) * (rng.uniform(size=(37, 53, 1)) > 0.1)).astype(np.float32)
     auto = T.AutoExposure(DEVICE)
     assert auto.scale.numpy()[0] == 1.0  # EV 0 before any measurement
-    auto.measure(wp.array(img, dtype=wp.vec3, device=DEVICE))
+    auto.measure(_layer(img))
     assert auto.scale.numpy()[0] == pytest.approx(T.auto_exposure_scale(img), rel=1e-4)
     first = auto.scale.numpy()[0]
-    auto.measure(wp.array(img, dtype=wp.vec3, device=DEVICE))
+    auto.measure(_layer(img))
     assert auto.scale.numpy()[0] == first  # a fixed summation order: the same scale every run
     s = DisplaySettings("pbr-neutral", ev=0.5, auto=True)
     flat = img.reshape(-1, 3)
@@ -182,12 +199,23 @@ def test_device_auto_exposure_matches_numpy_and_feeds_encode_display():
     diff = np.abs(_unpack(got)[0].astype(int) - s.apply(flat).astype(int))
     assert diff.max() <= 1
     const = np.full((9, 11, 3), 0.72, np.float32)
-    auto.measure(wp.array(const, dtype=wp.vec3, device=DEVICE))
+    auto.measure(_layer(const))
     assert auto.scale.numpy()[0] == pytest.approx(0.25, rel=1e-5)  # key 0.18 over 0.72
     # two buffers (the log-polar and the inset colour) measure as one image
-    auto.measure(wp.array(img, dtype=wp.vec3, device=DEVICE), wp.array(const, dtype=wp.vec3, device=DEVICE))
+    auto.measure(_layer(img), _layer(const))
     both = np.concatenate([img.reshape(-1, 3), const.reshape(-1, 3)])
     assert auto.scale.numpy()[0] == pytest.approx(T.auto_exposure_scale(both), rel=1e-4)
+
+
+def test_auto_exposure_leaves_out_texels_where_no_ray_was_traced():
+    """Untraced texels hold the background colour but show nothing: they must not meter."""
+    lit = np.full((8, 10, 3), 0.72, np.float32)
+    lit[:, :6] = 0.02  # background colour in the texels no ray was traced for
+    auto = T.AutoExposure(DEVICE)
+    skipped = np.zeros((8, 10), bool)
+    skipped[:, :6] = True
+    auto.measure(_layer(lit, skipped))
+    assert auto.scale.numpy()[0] == pytest.approx(0.25, rel=1e-5)
 
 
 def test_cli_options_parse_and_refuse_in_one_line():

@@ -354,10 +354,12 @@ def encode_display(c: wp.vec3, xf: DisplayTransform) -> wp.uint32:
 # ------------------------------------------------------------------------- automatic exposure
 
 @wp.kernel
-def reduce_log_luminance(color: wp.array2d(dtype=wp.vec3), floor: float, first: int,
-                         partials: wp.array(dtype=wp.vec2)):
+def reduce_log_luminance(color: wp.array2d(dtype=wp.vec3), material: wp.array2d(dtype=wp.int32), skipped: int,
+                         floor: float, first: int, partials: wp.array(dtype=wp.vec2)):
     """Thread t sums log(max(L, floor)) and counts over the pixels t, t + P, t + 2P ... with L > 0
-    (consecutive threads read consecutive pixels); `first` == 0 adds to the sums already there."""
+    whose material is not `skipped` (no ray was traced there: a texel off the display or in the
+    hidden area, an inset pixel beyond the inset, which hold the background colour but show
+    nothing); consecutive threads read consecutive pixels; `first` == 0 adds to the sums there."""
     t = wp.tid()
     p = partials.shape[0]
     w = color.shape[1]
@@ -367,7 +369,7 @@ def reduce_log_luminance(color: wp.array2d(dtype=wp.vec3), floor: float, first: 
     i = t
     while i < n:
         lum = wp_luminance(color[i // w, i % w])
-        if lum > 0.0:
+        if lum > 0.0 and material[i // w, i % w] != skipped:
             s += wp.log(wp.max(lum, floor))
             k += 1.0
         i += p
@@ -394,30 +396,37 @@ def finish_auto_exposure(partials: wp.array(dtype=wp.vec2), key: float, limit: f
 class AutoExposure:
     """The device scalar automatic exposure writes, and its reduction's partial sums (allocated once)."""
 
-    def __init__(self, device, key: float = DEFAULT_KEY):
+    def __init__(self, device, key: float = DEFAULT_KEY, scale: wp.array | None = None):
+        """scale: the (1,) float array to write (the frame graph's `exposure` buffer), else its own."""
         self.device, self.key = device, float(key)
-        self.scale = wp.ones(1, dtype=float, device=device)  # EV 0 until the first measurement
+        self.scale = wp.ones(1, dtype=float, device=device) if scale is None else scale
+        self.scale.fill_(1.0)  # EV 0 until the first measurement
         self.partials = wp.zeros(PARTIALS, dtype=wp.vec2, device=device)
 
-    def measure(self, *colors) -> None:
-        """Launch the kernels over linear colour buffers ((h, w) vec3 arrays on the device: the
-        log-polar and the inset colour), as one image: len(colors) + 1 launches."""
-        if not colors:
-            raise FovrayError("auto exposure over no colour buffer is not usable: allowed one or more vec3 arrays")
-        for i, color in enumerate(colors):
-            wp.launch(reduce_log_luminance, dim=PARTIALS, inputs=[color, FLOOR, int(i == 0), self.partials],
-                      device=self.device)
+    def measure(self, *layers, skipped: int = -2) -> None:
+        """Launch the kernels over (colour, material) pairs of buffers ((h, w) vec3 and int32 arrays
+        on the device: the log-polar buffer's and the inset's), as one image, leaving out the
+        texels whose material is `skipped` (render.structs.MAT_SKIPPED): len(layers) + 1 launches."""
+        if not layers or not all(isinstance(p, tuple) and len(p) == 2 for p in layers):
+            raise FovrayError("auto exposure over no (colour, material) pair is not usable: allowed one or more pairs")
+        for i, (color, material) in enumerate(layers):
+            wp.launch(reduce_log_luminance, dim=PARTIALS,
+                      inputs=[color, material, int(skipped), FLOOR, int(i == 0), self.partials], device=self.device)
         wp.launch(finish_auto_exposure, dim=1, inputs=[self.partials, self.key, 2.0 ** AUTO_EV_LIMIT, self.scale],
                   device=self.device)
 
 
-def display_transform(settings: DisplaySettings, auto: AutoExposure | None = None, device=None) -> DisplayTransform:
-    """The kernel argument for these settings (auto exposure needs the AutoExposure it reads)."""
+def display_transform(settings: DisplaySettings, auto: AutoExposure | wp.array | None = None,
+                      device=None) -> DisplayTransform:
+    """The kernel argument for these settings; automatic exposure reads the scale an AutoExposure
+    writes (the AutoExposure, or its (1,) scale array: the frame graph's `exposure` buffer)."""
     if settings.auto and auto is None:
         raise FovrayError("auto exposure is not usable without its AutoExposure: allowed display_transform(s, auto)")
+    if isinstance(auto, AutoExposure):
+        auto = auto.scale
     xf = DisplayTransform()
     xf.scale = float(settings.scale)
     xf.tonemapper = settings.tonemap_id
     xf.auto_exposure = int(settings.auto)
-    xf.auto_scale = auto.scale if auto is not None else wp.ones(1, dtype=float, device=device)
+    xf.auto_scale = auto if auto is not None else wp.ones(1, dtype=float, device=device)
     return xf

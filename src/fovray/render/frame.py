@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -158,9 +159,18 @@ class Frame:
             "timings_ms": self.timings_ms,
             "passes": list(r.pass_names),
             "display": [2 * r.width, r.height],
+            "display_transform": self._display_json(r),
             "foveation": r.plan.to_json(self),
             "aovs": AOV_DOCS,
         }
+
+    @staticmethod
+    def _display_json(r) -> dict:
+        d = r.display.to_json()
+        if r.display.auto:  # the scale this frame was shown with, read back once for the record
+            scale = float(r.graph.output("exposure").numpy()[0])
+            d["measured_ev"] = math.log2(scale) if scale > 0.0 else None
+        return d
 
     def save(self, path: str | os.PathLike, aovs: tuple[str, ...] = (), protect: tuple = ()) -> list[Path]:
         """Write PNG + JSON sidecar (+ AOV .npy files), each whole or not at all. Returns the paths."""

@@ -8,7 +8,8 @@ sweep's columns and the sidecar's timings all come from.
   gbuffer+shade   eyes, scene                            both of the above, one launch (the default)
   fill            inset_color, inset_material            color, material under the inset
   blur            color, material                        color (log-polar only)
-  inverse         color, inset_color                     display (RGBA8 sRGB), or display_linear
+  exposure        color, inset_color                     the automatic exposure scale (--exposure auto)
+  inverse         color, inset_color                     display (RGBA8: exposure, tone mapper, sRGB), or display_linear
                                                          when a later pass encodes (TAA, spp > 1)
   taa             display_linear, G-buffer, last eyes    display, its own history (taa=True)
   supersample     display_linear, once per sample        display: the samples' mean (spp > 1)
@@ -22,6 +23,7 @@ this list where it runs.
 from __future__ import annotations
 
 from .blur import PeripheryBlur
+from .exposure import ExposurePass
 from .inset import InsetFill
 from .inverse import InversePolarPass
 from .shade import LambertianShadowPass
@@ -29,5 +31,5 @@ from .taa import SupersampleResolve, TemporalAA
 from .trace import RayTraceGBufferPass, TraceAndShadePass
 
 FRAME_PASSES = (RayTraceGBufferPass, TraceAndShadePass, LambertianShadowPass, InsetFill, PeripheryBlur,
-                InversePolarPass, TemporalAA, SupersampleResolve)
+                ExposurePass, InversePolarPass, TemporalAA, SupersampleResolve)
 PASS_NAMES = tuple(p.name for p in FRAME_PASSES)

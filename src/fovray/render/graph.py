@@ -25,6 +25,7 @@ BUFFER = "buffer"  # (rows, 2 * cols): the log-polar buffer, or the display with
 INSET = "inset"  # (side, 2 * side): the foveal inset
 DISPLAY = "display"  # (H, 2 * W): the panel
 EXTERNAL = "external"  # given by the renderer (eye parameters, scene), not allocated by the graph
+SCALAR = "scalar"  # (1,): one number the frame computes on the device (the automatic exposure)
 
 
 @dataclass(frozen=True)
@@ -66,6 +67,7 @@ class Context:
     hidden: wp.array | None = None  # (H, 2W) uint8, 1 in the headset's hidden area ((1, 2) zeros: none)
     has_hidden: bool = False
     temporal: Any = None  # taa.TemporalState: the TAA settings and last frame's eyes on the device
+    display: Any = None  # display.transform.DisplayTransform: what the passes that encode RGBA8 apply
     frame: FrameState = field(default_factory=FrameState)
 
 
@@ -103,7 +105,9 @@ def shape_of(layout: str, plan) -> tuple[int, int]:
         return (side, 2 * side)
     if layout == DISPLAY:
         return (plan.height, 2 * plan.width)
-    raise FovrayError(f"layout {layout!r} is unknown: allowed {BUFFER}, {INSET}, {DISPLAY}")
+    if layout == SCALAR:
+        return (1,)
+    raise FovrayError(f"layout {layout!r} is unknown: allowed {BUFFER}, {INSET}, {DISPLAY}, {SCALAR}")
 
 
 class FrameGraph:
@@ -145,8 +149,10 @@ class FrameGraph:
         for r in self.resources.values():
             shape = shape_of(r.layout, plan)
             a = old.get(r.name)
-            if a is None or a.shape != shape or a.dtype != r.dtype:
-                a = wp.zeros(shape, dtype=r.dtype, device=device)
+            # Python's float and int name wp.float32 and wp.int32, which is what an array reports
+            dtype = {float: wp.float32, int: wp.int32}.get(r.dtype, r.dtype)
+            if a is None or a.shape != shape or a.dtype != dtype:
+                a = wp.zeros(shape, dtype=dtype, device=device)
             out[r.name] = a
         return out
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import warp as wp
 
+from ..display.transform import DisplayTransform, encode_display
 from ..foveation import wp_display_to_annulus, wp_filter_weights, wp_lens_panel, wp_lens_source
 from .graph import DISPLAY, Context, Pass, Reflection, Resource
 from .structs import MODE_CARTESIAN, OPAQUE, EyeCamera, MapParams, TemporalParams, TexelWalk, map_params
@@ -32,22 +33,7 @@ class ResolveArgs:
     material: wp.array2d(dtype=wp.int32)
     inset_depth: wp.array2d(dtype=float)
     inset_material: wp.array2d(dtype=wp.int32)
-
-
-@wp.func
-def srgb_encode(x: float):
-    x = wp.clamp(x, 0.0, 1.0)
-    if x <= 0.0031308:
-        return 12.92 * x
-    return 1.055 * wp.pow(x, 1.0 / 2.4) - 0.055
-
-
-@wp.func
-def pack_rgba8(c: wp.vec3):
-    r = wp.uint32(srgb_encode(c[0]) * 255.0 + 0.5)
-    g = wp.uint32(srgb_encode(c[1]) * 255.0 + 0.5)
-    b = wp.uint32(srgb_encode(c[2]) * 255.0 + 0.5)
-    return r | (g << wp.uint32(8)) | (b << wp.uint32(16)) | OPAQUE
+    display: DisplayTransform  # exposure and tone mapper of the RGBA8 image
 
 
 @wp.func
@@ -200,7 +186,7 @@ def resolve_display(a: ResolveArgs, out: wp.array2d(dtype=wp.uint32)):
     if rgbw[3] < 0.0:
         out[row, c] = OPAQUE  # outside the rendered field: black
         return
-    out[row, c] = pack_rgba8(wp.vec3(rgbw[0], rgbw[1], rgbw[2]))
+    out[row, c] = encode_display(wp.vec3(rgbw[0], rgbw[1], rgbw[2]), a.display)
 
 
 @wp.kernel
@@ -229,6 +215,7 @@ def resolve_args(ctx: Context) -> ResolveArgs:
     a.color, a.inset_color = b["color"], b["inset_color"]
     a.walk = texel_walk(ctx)
     a.filter = p.filter
+    a.display = ctx.display
     if p.taa:
         a.depth, a.material = b["depth"], b["material"]
         a.inset_depth, a.inset_material = b["inset_depth"], b["inset_material"]

@@ -7,6 +7,7 @@ import functools
 import math
 from dataclasses import dataclass, field
 
+from ..display.transform import DisplaySettings
 from ..errors import FovrayError
 from ..foveation import (OVERLAP_PX, SHAPES, AcuityFit, annulus_capacity, check_alpha, check_ratio, eye_layout,
                          filter_id, fit_alpha_for_buffer, inset_capacity, inset_side, lens_coefficients, log_max_radius,
@@ -115,6 +116,7 @@ class FoveationPlan:
     planned_rays: int = 0  # primary rays per eye (the eyes' mean) at the planned gaze (budget plans)
     full_rays: int = 0  # the full-resolution frame's primary rays, both eyes: the visible pixels
     foveation: Foveation | None = field(default=None, compare=False)  # the settings planned for (the sidecar's)
+    display: DisplaySettings = DisplaySettings()  # exposure and tone mapper of the display image
 
     @property
     def linear_out(self) -> bool:
@@ -123,13 +125,15 @@ class FoveationPlan:
 
     @classmethod
     def make(cls, f: Foveation, width: int, height: int, vfov_deg: float, fused: bool = False, taa: bool = False,
-             spp: int = 1, intrinsics=None, hidden: HiddenArea | None = None, gazes=None) -> "FoveationPlan":
+             spp: int = 1, intrinsics=None, hidden: HiddenArea | None = None, gazes=None,
+             display: DisplaySettings | None = None) -> "FoveationPlan":
         """intrinsics: the (left) eye's pinhole.Intrinsics where they are not a centred frustum of
         vfov_deg (a headset): the MAR fit then uses each pixel's real angle, about the optical axis.
         hidden: both eyes' hidden area (foveation.HiddenArea), which the budget and the ray count
         leave out as the kernels do; None: every display pixel counts. gazes: each eye's gaze (px)
         the budget is planned for, None: the display's centre."""
         f.validate()
+        display = DisplaySettings() if display is None else display
         if hidden is not None and not (isinstance(hidden, HiddenArea) and hidden.masks.shape == (2, height, width)):
             raise FovrayError(f"hidden area {hidden!r:.60} is not usable: allowed None or a HiddenArea of two "
                               f"{width} x {height} masks")
@@ -137,7 +141,8 @@ class FoveationPlan:
         full = 2 * width * height if hidden is None else hidden.visible_pixels
         if not f.enabled:
             return cls(width, height, float(vfov_deg), MODE_CARTESIAN, width, height, 1.0, None, 0.0, k1, k2,
-                       0.0, 0, 0, bool(fused), taa=bool(taa), spp=int(spp), full_rays=full, foveation=f)
+                       0.0, 0, 0, bool(fused), taa=bool(taa), spp=int(spp), full_rays=full, foveation=f,
+                       display=display)
         annular, inset = f.annular, f.inset
         centre = (0.5 * width, 0.5 * height)
         mar_fit, planned = None, 0
@@ -170,7 +175,7 @@ class FoveationPlan:
         return cls(width, height, float(vfov_deg), MODE_LOGPOLAR, cols, rows, alpha, mar_fit, float(f.blur), k1, k2,
                    cap, fill_cols, side, bool(fused), taa=bool(taa), spp=int(spp), annular=annular and cap > 0, filter=filter_id(f.filter),
                    budget=float(f.ratio) if f.buffer is None else None, planned_rays=planned,
-                   full_rays=full, foveation=f)
+                   full_rays=full, foveation=f, display=display)
 
     @property
     def logpolar(self) -> bool:

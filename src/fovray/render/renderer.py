@@ -22,10 +22,12 @@ import warp as wp
 
 from .._version import __version__
 from ..display.camera import Eye, HeadPose
+from ..display.transform import DisplaySettings
 from ..scene import Scene
 from . import aovs
 from .device import select_device
 from .device_scene import DeviceScene, check_scene_settings
+from .exposure import display_transform_of
 from .frame import Frame
 from .frame_passes import FRAME_PASSES
 from .graph import Context, FrameGraph, FrameState, Pass
@@ -54,7 +56,8 @@ class Renderer:
                  background: tuple[float, float, float] = (0.02, 0.02, 0.025), use_graph: bool = True,
                  tile: tuple[int, int] = LaunchSettings.tile, block_dim: int = 128, fused: bool = True,
                  max_registers: int | None = 80, pair_eyes: bool = False, persistent: bool = False, passes: tuple = FRAME_PASSES, taa: bool = False, spp: int = 1,
-                 taa_settings: TaaSettings | None = None, texture_lod: bool = True, notice=sys.stderr):
+                 taa_settings: TaaSettings | None = None, texture_lod: bool = True,
+                 display: DisplaySettings | None = None, notice=sys.stderr):
         instance(scene, Scene, "scene", "a Scene (fovray.load_scene)", optional=False)
         instance(foveation, Foveation, "foveation", "a Foveation")
         self.scene, self.notice = scene, notice_of(notice)
@@ -66,6 +69,8 @@ class Renderer:
         self._foveation.validate()
         self._pass_classes = classes_of(passes, Pass)
         self._taa, self._spp = sampling(taa, spp)
+        self._display = instance(display, DisplaySettings, "display", "a DisplaySettings (fovray.display.transform)") \
+            or DisplaySettings()
         self.taa_settings = instance(taa_settings, TaaSettings, "taa_settings", "a TaaSettings") or TaaSettings()
         check_scene_settings(scene, bvh, bvh_leaf)  # every setting is checked before the device is chosen
         self._device = select_device(device, notice)
@@ -97,6 +102,7 @@ class Renderer:
     hidden_mask = property(lambda self: self.rig.hidden_mask)  # (H, 2W) bool, True in the hidden area; None: none
     hidden_pixels = property(lambda self: self.rig.hidden_pixels)  # display pixels there (both eyes), never traced
     foveation = property(lambda self: self._foveation)
+    display = property(lambda self: self._display)  # DisplaySettings: exposure and tone mapper
     device = property(lambda self: self._device)
     bvh = property(lambda self: self.dscene.bvh)
     eps = property(lambda self: self.dscene.eps)  # shadow-ray offset: eps * (|p|_max + t) + eps_floor
@@ -123,6 +129,11 @@ class Renderer:
         """Change foveation settings; buffers are reallocated only when their size changes."""
         instance(foveation, Foveation, "foveation", "a Foveation", optional=False).validate()
         self._foveation = foveation
+        self._configure()
+
+    def set_display(self, display: DisplaySettings) -> None:
+        """Change the display transform (exposure, tone mapper); no buffer is reallocated."""
+        self._display = instance(display, DisplaySettings, "display", "a DisplaySettings", optional=False)
         self._configure()
 
     @contextlib.contextmanager
@@ -168,12 +179,15 @@ class Renderer:
         self.settings_generation += 1
         k, gazes = self.rig.plan_inputs()  # with a hidden area the budget is the visible pixels'
         self.plan = FoveationPlan.make(self._foveation, self.width, self.height, self.vfov_deg, self.launch.fused,
-                                       self._taa, self._spp, intrinsics=k, hidden=self.rig.hidden_area, gazes=gazes)
+                                       self._taa, self._spp, intrinsics=k, hidden=self.rig.hidden_area, gazes=gazes,
+                                       display=self._display)
         self.graph = FrameGraph([cls() for cls in self._pass_classes], self.plan, self._device, self._buffers,
                                 required=FRAME_READS)
         self._buffers = self.graph.buffers
+        xf = display_transform_of(self._display, self._buffers, self._device)
         self.ctx = Context(self.plan, self._buffers, self.eye_params, self.dscene, self.launch, self._device,
-                           self.temporal_params, hidden=self._hidden, has_hidden=self.rig.hidden_np is not None, temporal=self.temporal)
+                           self.temporal_params, hidden=self._hidden, has_hidden=self.rig.hidden_np is not None,
+                           temporal=self.temporal, display=xf)
         self.graph.bind(self.ctx)
         self.runner = GraphRunner(self.graph, self.ctx, self.use_graph)
         self.reset_history()  # the TAA history starts empty

@@ -23,8 +23,9 @@ import warp as wp
 
 from ..errors import FovrayError
 from ..display.pinhole import project, world_directions, wp_project
+from ..display.transform import DisplayTransform, encode_display
 from .graph import DISPLAY, Context, Pass, Reflection, Resource
-from .inverse import display_source, pack_rgba8, panel_point
+from .inverse import display_source, panel_point
 from .settings import number
 from .structs import OPAQUE, EyeCamera, MapParams, TemporalParams, map_params
 from .texels import clamp_index, edge_eccentricity, eye_of, eye_ray
@@ -95,6 +96,7 @@ class TaaArgs:
     gamma: float
     depth_tol: float
     inv_motion_px: float
+    display: DisplayTransform  # exposure and tone mapper of the RGBA8 image (the history stays linear)
 
 
 @wp.func
@@ -255,7 +257,7 @@ def write_pixel(a: TaaArgs, row: int, c: int, result: wp.vec3, hit: wp.vec4, out
     i = row * a.pitch + c
     a.next[i] = wp.vec3h(result)
     a.next_depth[i] = wp.float16(wp.where(hit[3] > 0.0, hit[3], wp.inf))
-    out[row, c] = pack_rgba8(result)
+    out[row, c] = encode_display(result, a.display)
 
 
 @wp.kernel
@@ -314,6 +316,7 @@ def taa_args(ctx: Context, current: wp.array | None) -> list[TaaArgs]:
         a.w_fovea, a.w_periphery, a.gamma, a.depth_tol = (s.current_fovea, s.current_periphery, s.gamma,
                                                           s.depth_tolerance)
         a.inv_motion_px = 1.0 / s.motion_px if s.motion_px > 0.0 else 0.0
+        a.display = ctx.display
         out.append(a)
     for k in (0, 1):
         b[f"taa_depth_{k}"].fill_(np.inf)
@@ -443,13 +446,13 @@ def accumulate(src: wp.array2d(dtype=wp.vec3), acc: wp.array2d(dtype=wp.vec3), f
 
 
 @wp.kernel
-def resolve_mean(acc: wp.array2d(dtype=wp.vec3), scale: float, linear: wp.array2d(dtype=wp.vec3),
+def resolve_mean(acc: wp.array2d(dtype=wp.vec3), scale: float, xf: DisplayTransform, linear: wp.array2d(dtype=wp.vec3),
                  out: wp.array2d(dtype=wp.uint32)):
     """The supersampled frame: the box-filtered mean of its jittered samples."""
     i, j = wp.tid()
     c = acc[i, j] * scale
     linear[i, j] = c
-    out[i, j] = pack_rgba8(c)
+    out[i, j] = encode_display(c, xf)
 
 
 class SupersampleResolve(Pass):
@@ -471,4 +474,4 @@ class SupersampleResolve(Pass):
         wp.launch(accumulate, dim=dim, device=ctx.device, inputs=[b["display_linear"], b["spp_sum"], int(k == 0)])
         if k == ctx.plan.spp - 1:
             wp.launch(resolve_mean, dim=dim, device=ctx.device,
-                      inputs=[b["spp_sum"], 1.0 / ctx.plan.spp, b["display_linear"], b["display"]])
+                      inputs=[b["spp_sum"], 1.0 / ctx.plan.spp, ctx.display, b["display_linear"], b["display"]])

@@ -25,7 +25,8 @@ from ..errors import FovrayError
 from ..outputs import png_bytes, write_atomic
 from ..display.pinhole import wp_pixel_to_tangent
 from ..render.aovs import display_texel
-from ..render.inverse import display_source, pack_rgba8
+from ..display.transform import DisplayTransform, encode_display
+from ..render.inverse import display_source
 from ..render.structs import OPAQUE, EyeCamera, MapParams, TemporalParams, map_params
 from ..render import FOVEA_DEG
 from .state import VIEWS
@@ -101,6 +102,7 @@ def present(
     material: wp.array2d(dtype=wp.int32),
     depth_ref: float,
     fovea_deg: float,
+    xf: DisplayTransform,
     out: wp.array2d(dtype=wp.uint32),
 ):
     row, c = wp.tid()
@@ -115,7 +117,7 @@ def present(
     if view == VIEW_LOGPOLAR:
         i = wp.min(int(x * float(cols) / float(width)), cols - 1)
         j = wp.min(int(y * float(rows) / float(height)), rows - 1)
-        out[dst, c] = pack_rgba8(color[j, eye * cols + i])
+        out[dst, c] = encode_display(color[j, eye * cols + i], xf)
         return
     q = display_source(x, y, e, m)  # the lens: the point of the undistorted image this pixel shows
     if view == VIEW_ECC:
@@ -234,7 +236,7 @@ class ViewerCore:
         wp.launch(present, dim=(r.height, 2 * r.width), device=self.device,
                   inputs=[VIEW_IDS[self.state.view], v.eye_params, v.map, v.temporal, v.mode, v.cols, v.rows, r.width, r.height,
                           b["display"], b["color"], b["depth"], b["normal"], b["material"], self.depth_ref,
-                          FOVEA_DEG],
+                          FOVEA_DEG, r.ctx.display],
                   outputs=[out])
         return out
 
