@@ -98,7 +98,10 @@ def test_a_disoccluded_background_takes_no_history_from_the_object_that_covered_
 
 def test_a_saccade_resets_the_history():
     s = _wall_scene()
-    r = renderer(s, 48, 32, foveation=Foveation(), taa=True, taa_settings=NO_JITTER)
+    # display-space TAA alone: the log-polar buffer's accumulation reprojects a saccade instead
+    # (tests/render/test_accumulate.py)
+    r = renderer(s, 48, 32, foveation=Foveation(), taa=True,
+                 taa_settings=TaaSettings(jitter=False, gamma=1e6, accumulate=False))
     plain = renderer(s, 48, 32, foveation=Foveation())
     r.render(gaze=(0.3, 0.5))
     r.render(gaze=(0.3, 0.5))

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import FovrayError
-from .inset import INSET_MARGIN, OVERLAP_PX, annulus_radius, inset_first_column, inset_radius
+from .inset import INSET_MARGIN, OVERLAP_PX, annulus_r0, fovea_radius, inset_first_column, inset_radius
 from .logpolar import TWO_PI, log_max_radius, texel_spacing
 
 SHAPES = ("isotropic", "display")
@@ -42,7 +42,7 @@ def texel_aspect(u, w: int, h: int, L: float, alpha: float, log_r0: float = 0.0)
 
 
 def eye_layout(w: int, h: int, L: float, alpha: float, annular: bool, inset: bool,
-               cap: float = math.inf) -> tuple[float, float, int]:
+               cap: float = math.inf, r_min: float = 0.0) -> tuple[float, float, int]:
     """One eye's (ln r0 of the map, inset radius in px, first traced buffer column) for a frame with
     this L. The inset radius is what the inset serves: the annulus's r0 plus the blend band; or, for
     the classic map, where its texels are at most 1 px apart (those before the first column are
@@ -50,7 +50,7 @@ def eye_layout(w: int, h: int, L: float, alpha: float, annular: bool, inset: boo
     if not inset:
         return 0.0, 0.0, 0
     if annular:
-        r0 = min(annulus_radius(w, h, L, alpha), cap)
+        r0 = min(annulus_r0(w, h, L, alpha, r_min), cap)  # r_min: the fovea (inset.fovea_radius)
         return (math.log(r0), r0 + OVERLAP_PX, 0) if r0 > 0 else (0.0, 0.0, 0)
     r = min(inset_radius(w, h, L, alpha), cap)
     c0 = inset_first_column(r, w, L, alpha)
@@ -215,9 +215,11 @@ def solve_buffer(width: int, height: int, ratio: float, shape: str, alpha: float
     budget = ratio * (width * height if hidden is None else hidden.visible_pixels / hidden.eyes)
 
     clear = [None if m is None else clear_radius(m, g) for m, g in zip(masks, gazes)]
+    fovea = fovea_radius(width, height)  # r0 never inside it: the budget pays for that inset
 
     def count(w: int, h: int) -> tuple[int, ...]:
-        return tuple(traced_rays(width, height, w, h, Li, alpha, g, *eye_layout(w, h, Li, alpha, annular, inset), reach,
+        return tuple(traced_rays(width, height, w, h, Li, alpha, g, *eye_layout(w, h, Li, alpha, annular, inset, r_min=fovea),
+                                 reach,
                                  m, cr) for m, g, Li, cr in zip(masks, gazes, Ls, clear))
 
     def mean(counts: tuple[int, ...]) -> float:
@@ -226,7 +228,7 @@ def solve_buffer(width: int, height: int, ratio: float, shape: str, alpha: float
     def shaped(w: int) -> tuple[int, tuple[float, float, int]]:
         if shape == "display":
             h = max(2, round(w * height / width))
-            return h, eye_layout(w, h, L, alpha, annular, inset)
+            return h, eye_layout(w, h, L, alpha, annular, inset, r_min=fovea)
         lay = (0.0, 0.0, 0)
         h = 2
         for _ in range(6):
@@ -234,7 +236,7 @@ def solve_buffer(width: int, height: int, ratio: float, shape: str, alpha: float
             if h_new == h and _ > 0:
                 break
             h = h_new
-            lay = eye_layout(w, h, L, alpha, annular, inset)
+            lay = eye_layout(w, h, L, alpha, annular, inset, r_min=fovea)
         return h, lay
 
     @functools.cache

@@ -65,6 +65,26 @@ def inset_side(radius: float) -> int:
 
 
 OVERLAP_PX = 3.0  # px beyond r0 where the inset and the annulus are blended (no seam)
+# The fovea the annulus never starts inside: 5 % of the display's diagonal about the gaze, as the
+# seed promises it full resolution ("indistinguishable at the center") for every alpha. r0 from
+# density alone shrinks fast with alpha (alpha 2, ratio 0.5, half a Quest 3: 9 px, the fovea then
+# 25.8 dB, issue 31), and vanishes from alpha 3 on.
+FOVEA_DIAGONAL = 0.05
+
+
+def fovea_radius(width: int, height: int) -> float:
+    """The radius (px) r0 is at least (FOVEA_DIAGONAL of the display's diagonal)."""
+    return FOVEA_DIAGONAL * math.hypot(width, height)
+
+
+def annulus_r0(w: int, h: int, L: float, alpha: float, r_min: float = 0.0) -> float:
+    """r0 of a frame: annulus_radius (the innermost column as dense as the display), but at least
+    r_min (the fovea: fovea_radius) and below half the largest radius (the annulus never empty).
+    Beyond r_min the innermost columns may be coarser than the display: alpha asked for it."""
+    r0 = annulus_radius(w, h, L, alpha)
+    if r_min > r0:
+        r0 = min(r_min, 0.5 * math.exp(L))
+    return r0 if r0 >= INSET_MIN_RADIUS else 0.0
 
 
 @functools.lru_cache(maxsize=1024)
@@ -97,5 +117,5 @@ def annulus_capacity(width: int, height: int, w: int, h: int, alpha: float) -> f
     """Largest r0 over every gaze on the display (smallest L, the centre, gives the largest), + 1 px
     for L between the samples: sizes the inset buffer once. 0: no annulus."""
     Ls = np.linspace(log_max_radius(width, height, (0.5 * width, 0.5 * height)), log_max_radius(width, height, (0, 0)), 17)
-    r = max(annulus_radius(w, h, float(L), alpha) for L in Ls)
+    r = max(annulus_r0(w, h, float(L), alpha, fovea_radius(width, height)) for L in Ls)
     return r + 1.0 if r > 0 else 0.0

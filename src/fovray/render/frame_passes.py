@@ -7,6 +7,9 @@ sweep's columns and the sidecar's timings all come from.
   shade           G-buffer, scene (lights, BVH)          color, shadow_rays (+ inset_)
   gbuffer+shade   eyes, scene                            both of the above, one launch (the default)
   fill            inset_color, inset_material            color, material under the inset
+  accumulate      color, G-buffer, last eyes             color: accumulated in the buffer, its own
+                                                         history (taa with foveation, or denoise)
+  denoise         accumulated history, G-buffer, inset   color, inset_color: a-trous filtered (denoise)
   blur            color, material                        color (log-polar only)
   exposure        color, inset_color                     the automatic exposure scale (--exposure auto)
   inverse         color, inset_color                     display (RGBA8: exposure, tone mapper, sRGB), or display_linear
@@ -22,7 +25,9 @@ this list where it runs.
 
 from __future__ import annotations
 
+from .accumulate import BufferAccumulation
 from .blur import PeripheryBlur
+from .denoise import Denoise
 from .exposure import ExposurePass
 from .inset import InsetFill
 from .inverse import InversePolarPass
@@ -30,6 +35,6 @@ from .shade import LambertianShadowPass
 from .taa import SupersampleResolve, TemporalAA
 from .trace import RayTraceGBufferPass, TraceAndShadePass
 
-FRAME_PASSES = (RayTraceGBufferPass, TraceAndShadePass, LambertianShadowPass, InsetFill, PeripheryBlur,
-                ExposurePass, InversePolarPass, TemporalAA, SupersampleResolve)
+FRAME_PASSES = (RayTraceGBufferPass, TraceAndShadePass, LambertianShadowPass, InsetFill, BufferAccumulation,
+                Denoise, PeripheryBlur, ExposurePass, InversePolarPass, TemporalAA, SupersampleResolve)
 PASS_NAMES = tuple(p.name for p in FRAME_PASSES)

@@ -34,6 +34,7 @@ class ResolveArgs:
     inset_depth: wp.array2d(dtype=float)
     inset_material: wp.array2d(dtype=wp.int32)
     display: DisplayTransform  # exposure and tone mapper of the RGBA8 image
+    accumulated: int  # 1: the buffer holds each texel's accumulated box average: read at the centres
 
 
 @wp.func
@@ -106,6 +107,8 @@ def buffer_color(a: ResolveArgs, e: EyeCamera, tp: TemporalParams, eye: int, q: 
     m = a.map
     t = wp_display_to_annulus(q[0], q[1], m.bw, m.bh, e.L, e.log_r0, m.alpha, e.gaze)
     j = jitter_at(e, m, tp, q)
+    if a.accumulated != 0:
+        j = wp.vec2(0.0)
     tx = t[0] - 0.5 - j[0]  # texel i holds the sample at i + 0.5 + jitter
     ty = t[1] - 0.5 - j[1]
     n = jittered_texel_at(a.mode, t, j, a.cols, a.rows)
@@ -216,6 +219,7 @@ def resolve_args(ctx: Context) -> ResolveArgs:
     a.walk = texel_walk(ctx)
     a.filter = p.filter
     a.display = ctx.display
+    a.accumulated = int(p.accumulate)
     if p.taa:
         a.depth, a.material = b["depth"], b["material"]
         a.inset_depth, a.inset_material = b["inset_depth"], b["inset_material"]

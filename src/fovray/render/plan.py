@@ -13,6 +13,7 @@ from ..foveation import (OVERLAP_PX, SHAPES, AcuityFit, annulus_capacity, check_
                          filter_id, fit_alpha_for_buffer, inset_capacity, inset_side, lens_coefficients, log_max_radius,
                          solve_buffer)
 from ..foveation.budget import HiddenArea
+from ..foveation.inset import fovea_radius
 
 FOVEA_DEG = 5.0  # the periphery blur starts outside this visual angle from the gaze
 MODE_CARTESIAN, MODE_LOGPOLAR = 0, 1  # the kernels' MODE_* constants
@@ -117,6 +118,9 @@ class FoveationPlan:
     full_rays: int = 0  # the full-resolution frame's primary rays, both eyes: the visible pixels
     foveation: Foveation | None = field(default=None, compare=False)  # the settings planned for (the sidecar's)
     display: DisplaySettings = DisplaySettings()  # exposure and tone mapper of the display image
+    # temporal accumulation in the log-polar buffer (render/accumulate.py): with TAA, foveated
+    accumulate: bool = False
+    denoise: bool = False  # the edge-aware a-trous denoiser after the accumulation (render/denoise.py)
 
     @property
     def linear_out(self) -> bool:
@@ -126,12 +130,14 @@ class FoveationPlan:
     @classmethod
     def make(cls, f: Foveation, width: int, height: int, vfov_deg: float, fused: bool = False, taa: bool = False,
              spp: int = 1, intrinsics=None, hidden: HiddenArea | None = None, gazes=None,
-             display: DisplaySettings | None = None) -> "FoveationPlan":
+             display: DisplaySettings | None = None, accumulate: bool = False,
+             denoise: bool = False) -> "FoveationPlan":
         """intrinsics: the (left) eye's pinhole.Intrinsics where they are not a centred frustum of
         vfov_deg (a headset): the MAR fit then uses each pixel's real angle, about the optical axis.
         hidden: both eyes' hidden area (foveation.HiddenArea), which the budget and the ray count
         leave out as the kernels do; None: every display pixel counts. gazes: each eye's gaze (px)
-        the budget is planned for, None: the display's centre."""
+        the budget is planned for, None: the display's centre. accumulate: the buffer-space
+        accumulation with TAA (foveated only); denoise: the denoiser (and its accumulation)."""
         f.validate()
         display = DisplaySettings() if display is None else display
         if hidden is not None and not (isinstance(hidden, HiddenArea) and hidden.masks.shape == (2, height, width)):
@@ -142,7 +148,7 @@ class FoveationPlan:
         if not f.enabled:
             return cls(width, height, float(vfov_deg), MODE_CARTESIAN, width, height, 1.0, None, 0.0, k1, k2,
                        0.0, 0, 0, bool(fused), taa=bool(taa), spp=int(spp), full_rays=full, foveation=f,
-                       display=display)
+                       display=display, denoise=bool(denoise))
         annular, inset = f.annular, f.inset
         centre = (0.5 * width, 0.5 * height)
         mar_fit, planned = None, 0
@@ -175,7 +181,8 @@ class FoveationPlan:
         return cls(width, height, float(vfov_deg), MODE_LOGPOLAR, cols, rows, alpha, mar_fit, float(f.blur), k1, k2,
                    cap, fill_cols, side, bool(fused), taa=bool(taa), spp=int(spp), annular=annular and cap > 0, filter=filter_id(f.filter),
                    budget=float(f.ratio) if f.buffer is None else None, planned_rays=planned,
-                   full_rays=full, foveation=f, display=display)
+                   full_rays=full, foveation=f, display=display, accumulate=bool(accumulate and taa),
+                   denoise=bool(denoise))
 
     @property
     def logpolar(self) -> bool:
@@ -201,7 +208,8 @@ class FoveationPlan:
         this L; (0, 0, 0) without an inset."""
         if self.inset_side == 0:
             return 0.0, 0.0, 0
-        return _layout_for(self.cols, self.rows, L, self.alpha, self.annular, self.inset_cap, self.fill_cols)
+        return _layout_for(self.cols, self.rows, L, self.alpha, self.annular, self.inset_cap, self.fill_cols,
+                           fovea_radius(self.width, self.height))
 
     def inset_for(self, L: float) -> tuple[float, int]:
         """This frame's inset radius (px, 0 = none) and first traced column, for an eye with this L.
@@ -283,6 +291,6 @@ class EyeFrame:
 
 @functools.lru_cache(maxsize=256)  # a still gaze (bench, fixed gaze) costs nothing per frame
 def _layout_for(cols: int, rows: int, L: float, alpha: float, annular: bool, cap: float,
-                fill_cols: int) -> tuple[float, float, int]:
-    l0, r, c0 = eye_layout(cols, rows, L, alpha, annular, True, cap)
+                fill_cols: int, r_min: float = 0.0) -> tuple[float, float, int]:
+    l0, r, c0 = eye_layout(cols, rows, L, alpha, annular, True, cap, r_min)
     return l0, r, min(c0, fill_cols)

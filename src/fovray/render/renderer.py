@@ -57,7 +57,7 @@ class Renderer:
                  tile: tuple[int, int] = LaunchSettings.tile, block_dim: int = 128, fused: bool = True,
                  max_registers: int | None = 80, pair_eyes: bool = False, persistent: bool = False, passes: tuple = FRAME_PASSES, taa: bool = False, spp: int = 1,
                  taa_settings: TaaSettings | None = None, texture_lod: bool = True,
-                 display: DisplaySettings | None = None, notice=sys.stderr):
+                 display: DisplaySettings | None = None, notice=sys.stderr, denoise: bool = False):
         instance(scene, Scene, "scene", "a Scene (fovray.load_scene)", optional=False)
         instance(foveation, Foveation, "foveation", "a Foveation")
         self.scene, self.notice = scene, notice_of(notice)
@@ -72,6 +72,7 @@ class Renderer:
         self._display = instance(display, DisplaySettings, "display", "a DisplaySettings (fovray.display.transform)") \
             or DisplaySettings()
         self.taa_settings = instance(taa_settings, TaaSettings, "taa_settings", "a TaaSettings") or TaaSettings()
+        self._denoise = flag(denoise, "denoise")  # the a-trous denoiser and its accumulation (render/denoise.py)
         check_scene_settings(scene, bvh, bvh_leaf)  # every setting is checked before the device is chosen
         self._device = select_device(device, notice)
         self.is_cuda = self._device.startswith("cuda")
@@ -180,7 +181,8 @@ class Renderer:
         k, gazes = self.rig.plan_inputs()  # with a hidden area the budget is the visible pixels'
         self.plan = FoveationPlan.make(self._foveation, self.width, self.height, self.vfov_deg, self.launch.fused,
                                        self._taa, self._spp, intrinsics=k, hidden=self.rig.hidden_area, gazes=gazes,
-                                       display=self._display)
+                                       display=self._display, accumulate=self.taa_settings.accumulate,
+                                       denoise=self._denoise)
         self.graph = FrameGraph([cls() for cls in self._pass_classes], self.plan, self._device, self._buffers,
                                 required=FRAME_READS)
         self._buffers = self.graph.buffers
@@ -219,13 +221,13 @@ class Renderer:
             self.temporal.end(eyes, gaze_px, None)
         else:
             tf = self.temporal.begin(eyes, gaze_px, sequence, self.frame_index, self.width, self.height,
-                                     self._taa, self.eye_params)
-            if self._taa:
+                                     self._taa, self.eye_params, self.plan.accumulate, self.plan.denoise)
+            if self._taa or self.plan.denoise:
                 self.ctx.frame = FrameState(tf.parity, 0)
                 taa = tf.to_json()
             self._upload(eyes, gaze_px, layouts, tf)
             self.runner.run(profile, timings)
-            self.temporal.end(eyes, gaze_px, self._taa)
+            self.temporal.end(eyes, gaze_px, self._taa or self.plan.denoise)
         self.frame_index += 1
         return Frame(self, self.frame_index, eyes, gaze_px, layouts, timings, taa)
 

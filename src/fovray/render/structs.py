@@ -78,6 +78,10 @@ class TemporalParams:
     jitter: wp.vec2  # sample offset within a texel (and inset pixel), in texels: [-0.5, 0.5)
     jitter_fade: float  # how much of the jitter is gone at the display's edge (texels.jitter_at)
     history: int  # 1: the temporal history is usable this frame; 0: reset (first frame, saccade)
+    # buffer-space accumulation (accumulate.py): 1 where last frame's buffer can be reprojected,
+    # a saccade included (the grid moved with the gaze, the previous map places the point); 0 on
+    # the first frame after a reset
+    reproject: int
 
 
 @wp.struct
@@ -229,3 +233,4 @@ def pack_eyes(host, eyes, gaze_px, layouts, plan) -> None:
 def pack_temporal(host, temporal) -> None:
     """This frame's TemporalParams (taa.TemporalFrame) into `host`, a (1,) structured view."""
     host[0]["jitter"], host[0]["history"], host[0]["jitter_fade"] = temporal.jitter, int(temporal.history), temporal.fade
+    host[0]["reproject"] = int(temporal.reproject)

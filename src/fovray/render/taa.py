@@ -28,7 +28,7 @@ from .graph import DISPLAY, Context, Pass, Reflection, Resource
 from .inverse import display_source, panel_point
 from .settings import number
 from .structs import OPAQUE, EyeCamera, MapParams, TemporalParams, map_params
-from .texels import clamp_index, edge_eccentricity, eye_of, eye_ray
+from .texels import clamp_index, edge_eccentricity, eye_of, eye_ray, in_inset
 
 
 @dataclass(frozen=True)
@@ -40,6 +40,9 @@ class TaaSettings:
     depth_tolerance: float = 0.05  # relative: history from a surface this much nearer/farther is rejected
     saccade_deg: float = 2.0  # a gaze jump larger than this resets the history
     jitter: bool = True  # off: every frame samples the texel centres (for tests of the reprojection)
+    # foveated: accumulate in the log-polar buffer (render/accumulate.py), jitter its grid unfaded
+    # and leave the display history to the inset and its blend band; off: display space alone
+    accumulate: bool = True
 
     def __post_init__(self):
         for name, lo, hi in (("current_fovea", 1e-3, 1.0), ("current_periphery", 1e-3, 1.0), ("motion_px", 0.0, 1e4),
@@ -47,6 +50,8 @@ class TaaSettings:
             number(getattr(self, name), f"TaaSettings.{name}", lo, hi)
         if not isinstance(self.jitter, bool):
             raise FovrayError(f"TaaSettings.jitter {self.jitter!r} is not usable: allowed True or False")
+        if not isinstance(self.accumulate, bool):
+            raise FovrayError(f"TaaSettings.accumulate {self.accumulate!r} is not usable: allowed True or False")
 
 
 def is_saccade(eyes, gaze_px, last_gaze, settings: TaaSettings) -> bool:
@@ -97,6 +102,7 @@ class TaaArgs:
     depth_tol: float
     inv_motion_px: float
     display: DisplayTransform  # exposure and tone mapper of the RGBA8 image (the history stays linear)
+    accumulated: int  # 1: the log-polar buffer was accumulated (accumulate.py): beyond the inset, no display history
 
 
 @wp.func
@@ -281,7 +287,9 @@ def temporal_aa(a: TaaArgs, out: wp.array2d(dtype=wp.uint32)):
     ecc = edge_eccentricity(e, a.map, q)
     hit = surface_at(e, q, depth)
     tp = a.temporal[0]
-    hw = reprojected_history(a, tp.history, eye, xo, x, row, ecc, hit)
+    hw = wp.vec4(0.0, 0.0, 0.0, 1.0)
+    if a.accumulated == 0 or in_inset(e, q):  # else the buffer's history serves
+        hw = reprojected_history(a, tp.history, eye, xo, x, row, ecc, hit)
     result = cur
     if hw[3] < 1.0:
         h = clip_to_neighbourhood(a, xo, x, row, cur, wp.vec3(hw[0], hw[1], hw[2]))
@@ -317,6 +325,7 @@ def taa_args(ctx: Context, current: wp.array | None) -> list[TaaArgs]:
                                                           s.depth_tolerance)
         a.inv_motion_px = 1.0 / s.motion_px if s.motion_px > 0.0 else 0.0
         a.display = ctx.display
+        a.accumulated = int(p.accumulate)
         out.append(a)
     for k in (0, 1):
         b[f"taa_depth_{k}"].fill_(np.inf)
@@ -359,6 +368,7 @@ class TemporalFrame:
     history: bool = False
     fade: float = 0.0
     parity: int = 0
+    reproject: bool = False  # the buffer's accumulation reprojects last frame (a saccade too)
 
     def to_json(self) -> dict:
         return {"jitter": [float(self.jitter[0]), float(self.jitter[1])], "history": bool(self.history),
@@ -389,18 +399,22 @@ class TemporalState:
         return seq
 
     def begin(self, eyes, gaze_px, sequence: int, frame_index: int, width: int, height: int, taa: bool,
-              eye_params: wp.array) -> TemporalFrame:
+              eye_params: wp.array, accumulate: bool = False, denoise: bool = False) -> TemporalFrame:
         """This frame's jitter, history and fade, for a frame of one sample. With TAA it copies
-        last frame's eyes on the device aside (queued before this frame's upload replaces them)."""
-        if not taa:
+        last frame's eyes on the device aside (queued before this frame's upload replaces them).
+        accumulate (plan.accumulate) or denoise (plan.denoise): the log-polar buffer accumulates,
+        so the jitter does not fade and the buffer's history survives a saccade (reproject)."""
+        if not (taa or denoise):
             return TemporalFrame()
         s, jitter, fade = self.settings, (0.0, 0.0), 0.0
-        if s.jitter:
+        if s.jitter and taa:
             jitter = tuple(self.jitters[sequence % len(self.jitters)])
         history = self.history and not is_saccade(eyes, gaze_px, self.last_gaze, s)
         if history and self.last_eyes is not None and s.motion_px > 0.0:
             fade = min(edge_motion_px(eyes, self.last_eyes, gaze_px, width, height) / s.motion_px, 1.0)
         wp.copy(self.prev, eye_params)
+        if accumulate or denoise:  # no fade: the buffer's history averages the jitter
+            return TemporalFrame(jitter, history, 0.0, frame_index % 2, self.history)
         return TemporalFrame(jitter, history, fade, frame_index % 2)
 
     def end(self, eyes, gaze_px, taa: bool | None) -> None:

@@ -1,0 +1,117 @@
+"""Issue 31's table: added flicker per band for the periphery's clips, display-space TAA against
+the log-polar buffer's accumulation (render/accumulate.py).
+
+    PYTHONPATH=src python benchmarks/periphery_flicker.py OUT.json SCENE_DIR[:TARGET] ...
+        [--width W] [--frames 24] [--path pan] [--ratio 0.25] [--gt-spp 16] [--device cuda]
+
+Per scene (a scene folder, optionally with the gaze target to fixate; else the lens centres):
+the ground truth (full resolution, gt-spp stratified samples) of the `--path` clip at Quest 3's
+field of view, then ratio R without TAA, ratio R + display TAA alone (TaaSettings(accumulate=
+False): today's TAA), ratio R + the buffer's accumulation (the default), and full + TAA. Per clip:
+added flicker and temporal error per eccentricity band, static error beyond 10 deg, fovea PSNR
+(as `fovray sweep --motion`, no FovVideoVDP) and the accumulation pass's mean ms. Rows go to
+OUT.json as they come; the table is printed as markdown.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import time
+
+import numpy as np
+
+from fovray.motion import FixedGaze, Fixation, load_path
+from fovray.render import Renderer, init_warp
+from fovray.render.taa import TaaSettings
+from fovray.scene import load_scene
+from fovray.temporal import ClipErrors, frame_eccentricity, render_clip_frames
+
+BANDS = ("0_5", "5_10", "10_20", "20_40", "40_plus")
+
+
+def clips(ratio: float):
+    """(label, ratio or None for full, taa, accumulate)."""
+    return ((f"ratio {ratio:g}, no TAA", ratio, False, True), (f"ratio {ratio:g} + old TAA", ratio, True, False),
+            (f"ratio {ratio:g} + accumulation", ratio, True, True), ("full + TAA", None, True, True))
+
+
+def run_scene(spec: str, a, write) -> None:
+    folder, _, target = spec.partition(":")
+    scene = load_scene(folder)
+    r = Renderer(scene, preset="quest3", width=a.width, device=a.device, notice=None)
+    path = load_path(a.path, r.head, scene.diagonal)
+    gaze = Fixation.on_target(scene, target) if target else FixedGaze(None)
+    times = np.arange(a.frames) / 90.0
+    valid = None if r.hidden_mask is None else ~r.hidden_mask
+    base = r.foveation
+    full = dataclasses.replace(base, enabled=False)
+    truth, zones, zoner = [], [], ClipErrors(5.0)
+
+    def keep_truth(i, frame, image, ms):
+        truth.append(np.array(image, copy=True))
+        zones.append(zoner.zones(frame_eccentricity(frame.eyes, frame.gaze_px), valid))
+
+    t0 = time.monotonic()
+    render_clip_frames(r, path, gaze, times, {"foveation": full, "taa": False, "spp": a.gt_spp}, keep_truth)
+    gt_s = time.monotonic() - t0
+    for label, ratio, taa, accumulate in clips(a.ratio):
+        r.taa_settings = TaaSettings(accumulate=accumulate)  # bound when the block below configures
+        fov = full if ratio is None else dataclasses.replace(base, enabled=True, ratio=ratio)
+        e, ms = ClipErrors(5.0), []
+
+        def measure(i, frame, image, t_ms):
+            e.add(image, truth[i], zones[i])
+            ms.append(frame.timings_ms.get("accumulate", 0.0))
+
+        # a no-TAA clip first, so that the TAA clip's block reconfigures with its settings
+        with r.settings(taa=not taa):
+            render_clip_frames(r, path, gaze, times, {"foveation": fov, "taa": taa, "spp": 1}, measure)
+        q = e.result()
+        write({"scene": os.path.basename(folder.rstrip("/")), "clip": label, "width": r.plan.width,
+               "height": r.plan.height, "frames": a.frames, "device": str(r.device), "gt_seconds": gt_s,
+               **{f"added_flicker_{b}": q["added_flicker"][b] for b in BANDS},
+               **{f"temporal_{b}": q["temporal"][b] for b in BANDS},
+               "static_beyond_10": q["static"]["beyond_10"], "fovea_psnr": q["fovea_psnr"],
+               "accumulate_ms": float(np.mean(ms[1:])) if len(ms) > 1 else 0.0})
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("out")
+    p.add_argument("scenes", nargs="+")
+    p.add_argument("--width", type=int)
+    p.add_argument("--frames", type=int, default=24)
+    p.add_argument("--path", default="pan")
+    p.add_argument("--ratio", type=float, default=0.25)
+    p.add_argument("--gt-spp", type=int, default=16)
+    p.add_argument("--device", default="auto")
+    a = p.parse_args()
+    init_warp(silence_native=True)
+    doc = {"rows": []}
+    print("| scene | clip | flicker 20-40 | flicker 40+ | temporal 20-40 | temporal 40+ | static >10 | "
+          "fovea dB | accumulate ms |")
+    print("|---|---|---|---|---|---|---|---|---|", flush=True)
+
+    def write(row: dict) -> None:
+        doc["rows"].append(row)
+        tmp = a.out + ".tmp"
+        with open(tmp, "w") as f:
+            json.dump(doc, f, indent=1)
+        os.replace(tmp, a.out)
+
+        def f(k):
+            v = row[k]
+            return "-" if v is None else f"{v:.3f}"
+        print(f"| {row['scene']} | {row['clip']} | {f('added_flicker_20_40')} | {f('added_flicker_40_plus')} | "
+              f"{f('temporal_20_40')} | {f('temporal_40_plus')} | {f('static_beyond_10')} | {f('fovea_psnr')} | "
+              f"{row['accumulate_ms']:.2f} |", flush=True)
+
+    for spec in a.scenes:
+        run_scene(spec, a, write)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,435 @@
+"""BufferAccumulation: temporal accumulation in the log-polar buffer, where the periphery's samples
+live (Koskela et al. 2019), after shading and the inset fill, before the blur and the inverse pass.
+
+Each texel's surface point (the G-buffer's hit; a far point along its ray for a miss) is
+reprojected into last frame's buffer with last frame's eye and gaze (reproject.py): the grid
+moves with the gaze, so a saccade reprojects instead of resetting. The history there is fetched
+bilinearly (theta wraps) from the taps that show the same surface (disocclusion: the plane through
+the hit, its normal), clipped in YCoCg to mean +- gamma sigma of this frame's 3 x 3 texels (theta
+wraps), and blended with this frame's jittered sample. This frame's weight falls with the texel's
+size (a large texel aliases most, and moves least in texels), rises with the motion in texels (a
+resampled history blurs), and never reaches 1 beyond the inset: the history is never dropped
+there. 1 / (frames of history + 1) bounds it from below, so a restarted texel converges fast.
+
+The pass owns ping-pong histories: colour, luminance moments (mean, mean square, frames; the
+denoiser's variance, denoise.py), and the surface each texel showed. With `demodulate` (the
+denoiser on) the colour history is illumination (colour / albedo) and the denoiser remodulates.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import warp as wp
+
+from ..errors import FovrayError
+from .graph import BUFFER, Context, Pass, Reflection, Resource
+from .reproject import FAR, wp_reproject, wp_texel_size, wrap_dv
+from .settings import number
+from .structs import MAT_SKIPPED, MODE_LOGPOLAR, EyeCamera, MapParams, TemporalParams, map_params
+from .taa import from_ycocg4, ycocg4
+from .texels import clamp_index, eye_of, eye_ray, raygen_cartesian, raygen_logpolar
+
+MAX_FRAMES = 64.0  # the history length counted: 1 / (n + 1) stops mattering long before
+
+
+@dataclass(frozen=True)
+class AccumulationSettings:
+    current: float = 0.25  # this frame's weight at a texel one pixel wide (less for larger ones)
+    current_floor: float = 0.04  # and never below this, however large the texel
+    current_motion: float = 0.5  # in motion, the weight rises to this (< 1: the history stays)
+    motion_texels: float = 1.0  # ...where the surface moved this many texels since last frame
+    gamma: float = 1.25  # variance clip: history within mean +- gamma sigma of the 3 x 3 texels
+    depth_tolerance: float = 0.05  # relative: a tap nearer or farther than the 3 x 3 texels' surfaces by more is gone
+    normal_cos: float = 0.8  # a tap whose normal is further than this from the hit's is another surface
+    moments_current: float = 0.2  # the moments' own weight floor (SVGF's alpha)
+    # this frame's value at the texel centre (the bilinear mean of the jittered samples about it)
+    # rather than its own jittered sample: smooth shading then reads the same whatever the jitter
+    # (pan, CPU 128 px: added flicker 20-40 deg 0.43 against 0.54)
+    resample: bool = True
+    # 1: the weight is at least 1 / (frames + 1), a running mean while the history is young (SVGF's
+    # warm-up, for path-traced noise); 0: the weights above alone (a young history then flickers
+    # less: the still clip's added flicker 20-40 deg 0.11 against 0.17). None: 1 with the
+    # denoiser, else 0
+    warmup: float | None = None
+
+    def __post_init__(self):
+        for name, lo, hi in (("current", 1e-3, 1.0), ("current_floor", 1e-3, 1.0), ("current_motion", 1e-3, 0.999),
+                             ("motion_texels", 1e-3, 1e4), ("gamma", 1e-3, 1e9), ("depth_tolerance", 1e-6, 10.0),
+                             ("normal_cos", -1.0, 1.0), ("moments_current", 1e-3, 1.0),
+                             *((("warmup", 0.0, 1.0),) if self.warmup is not None else ())):
+            number(getattr(self, name), f"AccumulationSettings.{name}", lo, hi)
+        if not isinstance(self.resample, bool):
+            raise FovrayError(f"AccumulationSettings.resample {self.resample!r} is not usable: allowed True or False")
+        if self.current_floor > self.current:
+            raise FovrayError(f"AccumulationSettings.current_floor {self.current_floor!r} is not usable: allowed "
+                              f"at most current ({self.current!r})")
+
+
+@wp.struct
+class AccumArgs:
+    eyes: wp.array(dtype=EyeCamera)
+    prev: wp.array(dtype=EyeCamera)  # last frame's (taa.TemporalState.prev)
+    map: MapParams
+    temporal: wp.array(dtype=TemporalParams)
+    mode: int
+    cols: int
+    rows: int
+    demodulate: int
+    color: wp.array2d(dtype=wp.vec3)  # this frame's shaded buffer (read)
+    position: wp.array2d(dtype=wp.vec3)
+    normal: wp.array2d(dtype=wp.vec3)
+    albedo: wp.array2d(dtype=wp.vec3)
+    material: wp.array2d(dtype=wp.int32)
+    history: wp.array2d(dtype=wp.vec3)
+    moments: wp.array2d(dtype=wp.vec3)  # luminance mean, mean square, frames of history
+    surface: wp.array2d(dtype=wp.vec4)  # the point each texel showed; w: 1 hit, 0 miss, -1 none
+    surface_normal: wp.array2d(dtype=wp.vec3)
+    next: wp.array2d(dtype=wp.vec3)
+    next_moments: wp.array2d(dtype=wp.vec3)
+    next_surface: wp.array2d(dtype=wp.vec4)
+    next_normal: wp.array2d(dtype=wp.vec3)
+    w_current: float
+    w_floor: float
+    w_motion: float
+    inv_motion_texels: float
+    gamma: float
+    depth_tol: float
+    normal_cos: float
+    w_moments: float
+    resample: int
+    warmup: float
+
+
+@wp.func
+def luminance(c: wp.vec3):
+    return 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
+
+
+@wp.func
+def demodulated(a: AccumArgs, row: int, c: int):
+    """The texel's colour, divided by its albedo with `demodulate` (a miss or black keeps it)."""
+    col = a.color[row, c]
+    if a.demodulate == 0 or a.material[row, c] < 0:
+        return col
+    al = a.albedo[row, c]
+    return wp.vec3(col[0] / wp.max(al[0], 1.0e-3), col[1] / wp.max(al[1], 1.0e-3), col[2] / wp.max(al[2], 1.0e-3))
+
+
+@wp.func
+def at_centre(a: AccumArgs, eye: int, col: int, row: int, jitter: wp.vec2):
+    """This frame's colour at the texel's centre: the bilinear mean of the jittered samples about
+    it (texel i holds the sample at i + 0.5 + jitter). Smooth shading then reads the same every
+    frame whatever the jitter, and only what a texel cannot resolve (edges, texture) varies, which
+    the history averages."""
+    tx = wp.clamp(float(col) - jitter[0], 0.0, float(a.cols - 1))
+    ty = float(row) - jitter[1]
+    fx0 = wp.floor(tx)
+    fy0 = wp.floor(ty)
+    fx = tx - fx0
+    fy = ty - fy0
+    x0 = int(fx0)
+    y0 = int(fy0)
+    o = eye * a.cols
+    acc = wp.vec3(0.0)
+    wsum = float(0.0)
+    for k in range(4):
+        dx = k % 2
+        dy = k / 2
+        w = wp.where(dx == 1, fx, 1.0 - fx) * wp.where(dy == 1, fy, 1.0 - fy)
+        x = o + wp.min(x0 + dx, a.cols - 1)
+        y = wrap_row(y0 + dy, a.rows, a.mode)
+        if w > 0.0 and a.material[y, x] != MAT_SKIPPED:
+            acc += w * demodulated(a, y, x)
+            wsum += w
+    if wsum <= 0.0:
+        return demodulated(a, row, o + col)
+    return acc / wsum
+
+
+@wp.func
+def wrap_row(y: int, rows: int, mode: int):
+    if mode == MODE_LOGPOLAR:
+        if y < 0:
+            return y + rows
+        if y >= rows:
+            return y - rows
+        return y
+    return clamp_index(y, rows)
+
+
+@wp.func
+def neighbourhood_surfaces(a: AccumArgs, eye: int, col: int, row: int, origin: wp.vec3):
+    """The distances from last frame's eye `origin` that this frame's 3 x 3 texels about (row,
+    col) see (min, max; a miss counts as FAR): what the texel may legitimately have shown last
+    frame. A texel across an edge sees either side as its jitter moves; history from either is
+    its anti-aliased mean, not a disocclusion."""
+    lo = float(1.0e30)
+    hi = float(-1.0e30)
+    o = eye * a.cols
+    for k in range(9):
+        x = o + clamp_index(col + k % 3 - 1, a.cols)
+        y = wrap_row(row + k / 3 - 1, a.rows, a.mode)
+        m = a.material[y, x]
+        if m >= 0:
+            d = wp.length(a.position[y, x] - origin)
+            lo = wp.min(lo, d)
+            hi = wp.max(hi, d)
+        elif m != MAT_SKIPPED:
+            lo = wp.min(lo, FAR)
+            hi = wp.max(hi, FAR)
+    return wp.vec2(lo, hi)
+
+
+@wp.func
+def normal_seen(a: AccumArgs, eye: int, col: int, row: int, n: wp.vec3):
+    """Does any of this frame's 3 x 3 texels face about the way normal n does?"""
+    o = eye * a.cols
+    best = float(-1.0)
+    for k in range(9):
+        x = o + clamp_index(col + k % 3 - 1, a.cols)
+        y = wrap_row(row + k / 3 - 1, a.rows, a.mode)
+        if a.material[y, x] >= 0:
+            best = wp.max(best, wp.dot(a.normal[y, x], n))
+    return best >= a.normal_cos
+
+
+@wp.func
+def same_surface(a: AccumArgs, y: int, x: int, eye: int, col: int, row: int, origin: wp.vec3, span: wp.vec2):
+    """Did history tap (y, x) show a surface this texel's neighbourhood still sees (its distance
+    within the neighbourhood's, its normal one of theirs)? If not it was disoccluded."""
+    s = a.surface[y, x]
+    if s[3] < -0.5:  # no surface: untraced
+        return False
+    d = FAR
+    if s[3] > 0.5:
+        d = wp.length(wp.vec3(s[0], s[1], s[2]) - origin)
+    if d < span[0] * (1.0 - a.depth_tol) or d > span[1] * (1.0 + a.depth_tol):
+        return False
+    if s[3] > 0.5:
+        return normal_seen(a, eye, col, row, a.surface_normal[y, x])
+    return True
+
+
+@wp.func
+def history_fetch(a: AccumArgs, eye: int, col: int, row: int, u: float, v: float, origin: wp.vec3):
+    """Bilinear history (colour, luminance moments, weight) at continuous (u, v) of one eye, from
+    the taps whose surface the texel still sees: a tap of a surface now gone would ghost."""
+    span = neighbourhood_surfaces(a, eye, col, row, origin)
+    tx = wp.clamp(u - 0.5, 0.0, float(a.cols - 1))
+    ty = v - 0.5
+    fx0 = wp.floor(tx)
+    fy0 = wp.floor(ty)
+    fx = tx - fx0
+    fy = ty - fy0
+    x0 = int(fx0)
+    y0 = int(fy0)
+    o = eye * a.cols
+    rgb = wp.vec3(0.0)
+    mom = wp.vec3(0.0)
+    wsum = float(0.0)
+    for k in range(4):
+        dx = k % 2
+        dy = k / 2
+        w = wp.where(dx == 1, fx, 1.0 - fx) * wp.where(dy == 1, fy, 1.0 - fy)
+        x = o + wp.min(x0 + dx, a.cols - 1)
+        y = wrap_row(y0 + dy, a.rows, a.mode)
+        if w > 0.0 and same_surface(a, y, x, eye, col, row, origin, span):
+            rgb += w * a.history[y, x]
+            mom += w * a.moments[y, x]
+            wsum += w
+    return rgb, mom, wsum
+
+
+@wp.func
+def clip_3x3(a: AccumArgs, eye: int, col: int, row: int, cur: wp.vec3, h: wp.vec3):
+    """h clipped to this frame's 3 x 3 texels about (row, col) in YCoCg; rows wrap in theta,
+    untraced texels do not count."""
+    m1 = wp.vec3(0.0)
+    m2 = wp.vec3(0.0)
+    n = float(0.0)
+    o = eye * a.cols
+    for k in range(9):
+        x = o + clamp_index(col + k % 3 - 1, a.cols)
+        y = wrap_row(row + k / 3 - 1, a.rows, a.mode)
+        if a.material[y, x] != MAT_SKIPPED:
+            t = ycocg4(demodulated(a, y, x))
+            m1 += t
+            m2 += wp.cw_mul(t, t)
+            n += 1.0
+    if n < 1.0:
+        return cur
+    mean = m1 / n
+    var = m2 / n - wp.cw_mul(mean, mean)
+    r = a.gamma * wp.vec3(wp.sqrt(wp.max(var[0], 0.0)), wp.sqrt(wp.max(var[1], 0.0)), wp.sqrt(wp.max(var[2], 0.0)))
+    # the box always holds this texel's own value: a texel unlike its neighbours (a lamp, a thin
+    # line: common where texels are large) would otherwise be pulled to their mean every frame
+    cy = ycocg4(cur)
+    lo = wp.vec3(wp.min(mean[0] - r[0], cy[0]), wp.min(mean[1] - r[1], cy[1]), wp.min(mean[2] - r[2], cy[2]))
+    hi = wp.vec3(wp.max(mean[0] + r[0], cy[0]), wp.max(mean[1] + r[1], cy[1]), wp.max(mean[2] + r[2], cy[2]))
+    hy = ycocg4(h)
+    return from_ycocg4(wp.vec3(wp.clamp(hy[0], lo[0], hi[0]), wp.clamp(hy[1], lo[1], hi[1]),
+                               wp.clamp(hy[2], lo[2], hi[2])))
+
+
+@wp.func
+def write_restart(a: AccumArgs, row: int, c: int, cur: wp.vec3, p: wp.vec4, n: wp.vec3):
+    lum = luminance(cur)
+    a.next[row, c] = cur
+    a.next_moments[row, c] = wp.vec3(lum, lum * lum, 1.0)
+    a.next_surface[row, c] = p
+    a.next_normal[row, c] = n
+
+
+@wp.kernel
+def accumulate_buffer(a: AccumArgs):
+    row, c = wp.tid()
+    ex = eye_of(c, a.cols)
+    eye = ex[0]
+    col = c - ex[1]
+    e = a.eyes[eye]
+    tp = a.temporal[0]
+    mat = a.material[row, c]
+    cur = demodulated(a, row, c)
+    if a.resample != 0:
+        cur = at_centre(a, eye, col, row, tp.jitter)
+    if mat == MAT_SKIPPED or col < e.inset_c0:  # no ray, or a texel the inset fills: no history
+        write_restart(a, row, c, cur, wp.vec4(0.0, 0.0, 0.0, -1.0), wp.vec3(0.0))
+        return
+    n = wp.vec3(0.0)
+    p = wp.vec4(0.0)
+    if mat >= 0:
+        q = a.position[row, c]
+        n = a.normal[row, c]
+        p = wp.vec4(q[0], q[1], q[2], 1.0)
+    else:  # a miss: the far point along this frame's ray (the jittered sample's)
+        s = wp.vec2(0.0)
+        if a.mode == MODE_LOGPOLAR:
+            s = raygen_logpolar(col, row, e, a.map, tp)
+        else:
+            s = raygen_cartesian(col, row, e, a.map, tp)
+        q = e.origin + FAR * eye_ray(e, s)
+        p = wp.vec4(q[0], q[1], q[2], 0.0)
+    if tp.reproject == 0:
+        write_restart(a, row, c, cur, p, n)
+        return
+    pe = a.prev[eye]
+    world = wp.vec3(p[0], p[1], p[2])
+    uvok = wp_reproject(world, pe, a.map, a.mode)
+    if uvok[2] < 0.5 or uvok[0] >= a.map.bw:
+        write_restart(a, row, c, cur, p, n)
+        return
+    # the point is this frame's jittered sample, at the texel centre + jitter: the history of the
+    # texel centre lies as far from where the point was (fetching at the point itself would
+    # resample the history by the jitter every frame, a blur even when nothing moves)
+    hu = uvok[0] - tp.jitter[0]
+    hv = uvok[1] - tp.jitter[1]
+    if a.mode == MODE_LOGPOLAR:
+        if hv < 0.0:
+            hv = hv + a.map.bh
+        elif hv >= a.map.bh:
+            hv = hv - a.map.bh
+    rgb, mom, wsum = history_fetch(a, eye, col, row, hu, hv, pe.origin)
+    if wsum < 0.5:  # most of the footprint shows another surface: disoccluded
+        write_restart(a, row, c, cur, p, n)
+        return
+    h = rgb / wsum
+    m = mom / wsum
+    # how far the surface moved, in texels (this frame's sample sits at the texel centre + jitter)
+    du = uvok[0] - (float(col) + 0.5 + tp.jitter[0])
+    dv = uvok[1] - (float(row) + 0.5 + tp.jitter[1])
+    if a.mode == MODE_LOGPOLAR:
+        dv = wrap_dv(dv, a.map.bh)
+    moved = wp.sqrt(du * du + dv * dv)
+    size = float(1.0)
+    if a.mode == MODE_LOGPOLAR:
+        size = wp_texel_size(col, e, a.map)
+    w = wp.clamp(a.w_current / size, a.w_floor, a.w_current)
+    w = w + (a.w_motion - w) * wp.min(moved * a.inv_motion_texels, 1.0)
+    frames = m[2]
+    w = wp.max(w, a.warmup / (frames + 1.0))
+    h = clip_3x3(a, eye, col, row, cur, h)
+    acc = h + w * (cur - h)
+    acc = wp.vec3(wp.max(acc[0], 0.0), wp.max(acc[1], 0.0), wp.max(acc[2], 0.0))
+    lum = luminance(cur)
+    wm = wp.max(a.w_moments, 1.0 / (frames + 1.0))
+    a.next[row, c] = acc
+    a.next_moments[row, c] = wp.vec3(m[0] + wm * (lum - m[0]), m[1] + wm * (lum * lum - m[1]),
+                                     wp.min(frames + 1.0, MAX_FRAMES))
+    a.next_surface[row, c] = p
+    a.next_normal[row, c] = n
+
+
+@wp.kernel
+def remodulate(src: wp.array2d(dtype=wp.vec3), albedo: wp.array2d(dtype=wp.vec3),
+               material: wp.array2d(dtype=wp.int32), demodulate: int, dst: wp.array2d(dtype=wp.vec3)):
+    """The accumulated buffer into `color` for the blur and the inverse pass (times the albedo
+    again where the history is illumination)."""
+    row, c = wp.tid()
+    v = src[row, c]
+    if demodulate != 0 and material[row, c] >= 0:
+        v = wp.cw_mul(v, albedo[row, c])
+    dst[row, c] = v
+
+
+HISTORY_NAMES = ("accum_color", "accum_moments", "accum_surface", "accum_normal")
+
+
+def accumulation_outputs() -> tuple[Resource, ...]:
+    docs = {"accum_color": (wp.vec3, "accumulated linear colour (illumination with the denoiser)"),
+            "accum_moments": (wp.vec3, "luminance mean, mean square, frames of history"),
+            "accum_surface": (wp.vec4, "the point each texel showed (w: 1 hit, 0 miss, -1 none)"),
+            "accum_normal": (wp.vec3, "the normal each texel showed")}
+    out = [Resource("color", BUFFER, wp.vec3)]
+    for name in HISTORY_NAMES:
+        dtype, doc = docs[name]
+        out += [Resource(f"{name}_0", BUFFER, dtype, doc), Resource(f"{name}_1", BUFFER, dtype)]
+    return tuple(out)
+
+
+def accumulation_args(ctx: Context, settings: AccumulationSettings) -> list[AccumArgs]:
+    """The launch structs of the two parities (read one history, write the other, in turn)."""
+    p, b, s = ctx.plan, ctx.buffers, settings
+    out = []
+    for parity in (0, 1):
+        a = AccumArgs()
+        a.eyes, a.prev = ctx.eyes, ctx.temporal.prev
+        a.map, a.temporal = map_params(p), ctx.temporal_params
+        a.mode, a.cols, a.rows, a.demodulate = p.mode, p.cols, p.rows, int(p.denoise)
+        a.color, a.position, a.normal, a.albedo, a.material = (b[n] for n in ("color", "position", "normal", "albedo",
+                                                                              "material"))
+        a.history, a.moments, a.surface, a.surface_normal = (b[f"{n}_{parity}"] for n in HISTORY_NAMES)
+        a.next, a.next_moments, a.next_surface, a.next_normal = (b[f"{n}_{1 - parity}"] for n in HISTORY_NAMES)
+        a.w_current, a.w_floor, a.w_motion = s.current, s.current_floor, s.current_motion
+        a.inv_motion_texels, a.gamma = 1.0 / s.motion_texels, s.gamma
+        a.depth_tol, a.normal_cos, a.w_moments = s.depth_tolerance, s.normal_cos, s.moments_current
+        a.resample = int(s.resample)
+        a.warmup = float(s.warmup) if s.warmup is not None else float(p.denoise)
+        out.append(a)
+    for k in (0, 1):
+        b[f"accum_surface_{k}"].fill_(wp.vec4(0.0, 0.0, 0.0, -1.0))  # no texel has a history yet
+    return out
+
+
+class BufferAccumulation(Pass):
+    name = "accumulate"
+
+    def enabled(self, plan) -> bool:
+        return plan.accumulate or plan.denoise
+
+    def reflect(self, plan) -> Reflection:
+        return Reflection(inputs=("eyes", "eyes_prev", "color", "position", "normal", "albedo", "material"),
+                          outputs=accumulation_outputs())
+
+    def bind(self, ctx: Context) -> None:
+        self.settings = AccumulationSettings()
+        self.args = accumulation_args(ctx, self.settings)
+
+    def execute(self, ctx: Context) -> None:
+        parity, p, b = ctx.frame.parity, ctx.plan, ctx.buffers
+        dim = (p.rows, 2 * p.cols)
+        wp.launch(accumulate_buffer, dim=dim, device=ctx.device, inputs=[self.args[parity]])
+        if not p.denoise:  # else the denoiser writes `color` from the history
+            wp.launch(remodulate, dim=dim, device=ctx.device,
+                      inputs=[b[f"accum_color_{1 - parity}"], b["albedo"], b["material"], 0, b["color"]])
+

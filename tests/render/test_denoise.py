@@ -1,0 +1,123 @@
+"""The a-trous denoiser (render/denoise.py): one pass against its numpy twin on a real frame's
+G-buffer (log-polar, theta wrapped; and the inset's Cartesian grid), and direct shading with
+injected noise, which it removes without blurring the texture (albedo is demodulated)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import warp as wp
+
+from analytic_scenes import checker_texture, make_scene, quad, renderer
+from fovray.foveation import texel_spacing
+from fovray.render import Foveation
+from fovray.render import FRAME_PASSES
+from fovray.render.denoise import AtrousArgs, DenoiseSettings, atrous_np, atrous_step
+from fovray.render.graph import BUFFER, INSET, Pass, Reflection, Resource
+from fovray.render.structs import map_params
+from fovray.scene import Light, Material, default_scene
+from fovray.errors import FovrayError
+
+
+@wp.kernel
+def _multiply_noise(color: wp.array2d(dtype=wp.vec3), seed: int, amount: float):
+    i, j = wp.tid()
+    s = wp.rand_init(seed, i * color.shape[1] + j)
+    color[i, j] = color[i, j] * (1.0 + amount * (2.0 * wp.randf(s) - 1.0))
+
+
+class InjectNoise(Pass):
+    """Zero-mean multiplicative noise on the shaded colour (buffer and inset), new every frame:
+    a stand-in for a path tracer's 1-spp radiance."""
+
+    name = "noise"
+    amount = 0.6
+
+    def __init__(self):
+        self.frame = 0
+
+    def reflect(self, plan):
+        return Reflection(inputs=("color", "inset_color"),
+                          outputs=(Resource("color", BUFFER, wp.vec3), Resource("inset_color", INSET, wp.vec3)))
+
+    def execute(self, ctx):
+        self.frame += 1
+        for name in ("color", "inset_color"):
+            a = ctx.buffers[name]
+            wp.launch(_multiply_noise, dim=a.shape, device=ctx.device, inputs=[a, self.frame * 7919, self.amount])
+
+
+NOISY = FRAME_PASSES[:3] + (InjectNoise,) + FRAME_PASSES[3:]
+
+
+def _checker_room():
+    v, i, uv = quad((0.0, 0.0, -3.0), (3.0, 0, 0), (0, 3.0, 0))
+    fv, fi, fuv = quad((0.0, -1.0, -2.0), (3.0, 0, 0), (0, 0, 2.0))
+    return make_scene([(v, i, uv * 3.0, 0), (fv, fi, fuv, 1)],
+                      [Material("checker", (1, 1, 1, 1), texture=0), Material("floor", (0.6, 0.6, 0.6, 1))],
+                      [Light("point", (8.0, 8.0, 8.0), position=(0.5, 1.0, -1.0))], textures=[checker_texture(8)])
+
+
+def test_denoise_is_a_plan_flag_off_by_default():
+    s = _checker_room()
+    assert "denoise" not in renderer(s, 48, 32, foveation=Foveation()).pass_names
+    r = renderer(s, 48, 32, foveation=Foveation(), denoise=True)
+    assert r.plan.denoise and ("accumulate", "denoise") == tuple(n for n in r.pass_names if n in ("accumulate", "denoise"))
+    with pytest.raises(FovrayError, match="denoise"):
+        renderer(s, 48, 32, denoise="on")
+    with pytest.raises(FovrayError, match="iterations"):
+        DenoiseSettings(iterations=0)
+
+
+@pytest.mark.parametrize("stride", [1, 4, 16])
+def test_one_atrous_pass_agrees_with_its_numpy_twin(stride):
+    r = renderer(default_scene(), 96, 72, foveation=Foveation(ratio=0.5))
+    f = r.render(gaze=(0.4, 0.55))
+    b = {n: r.read_buffer(n).numpy().copy() for n in ("position", "normal", "material")}
+    rows, cols2 = b["material"].shape
+    cols = cols2 // 2
+    rng = np.random.default_rng(stride)
+    src = np.concatenate([rng.uniform(0.0, 1.0, (rows, cols2, 3)), rng.uniform(0.0, 0.05, (rows, cols2, 1))],
+                         axis=-1).astype(np.float32)
+    dst = wp.zeros((rows, cols2), dtype=wp.vec4, device="cpu")
+    a = AtrousArgs()
+    a.eyes, a.map, a.mode, a.cols, a.rows, a.stride = r.eye_params, map_params(r.plan), 1, cols, rows, stride
+    a.src, a.dst = wp.array(src, dtype=wp.vec4, device="cpu"), dst
+    a.position, a.normal, a.material = (r.read_buffer(n) for n in ("position", "normal", "material"))
+    s = DenoiseSettings()
+    a.sigma_l, a.sigma_n, a.sigma_z = s.sigma_l, s.sigma_n, s.sigma_z
+    wp.launch(atrous_step, dim=(rows, cols2), inputs=[a], device="cpu")
+    got = dst.numpy()
+    recs = f.eye_params.numpy()
+    for eye in (0, 1):
+        e = recs[eye]
+        sl = np.s_[:, eye * cols:(eye + 1) * cols]
+        du, dv = texel_spacing(np.arange(cols) + 0.5, cols, rows, e["L"], r.plan.alpha, e["log_r0"])
+        want = atrous_np(src[sl], b["position"][sl], b["normal"][sl], b["material"][sl], e["origin"],
+                         np.maximum(du, dv) * e["inv_fx"], stride, wrap=True)
+        hit = b["material"][sl] >= 0
+        assert hit.sum() > 100
+        np.testing.assert_allclose(got[sl][hit], want[hit], rtol=2e-3, atol=2e-4)
+        moved = np.abs(want[hit] - src[sl][hit]).max(-1)
+        assert np.mean(moved > 1e-3) > 0.5  # it did filter
+
+
+def _error(img, ref, mask):
+    return np.abs(img.astype(float) - ref.astype(float)).mean(-1)[mask].mean()
+
+
+@pytest.mark.parametrize("fov", [Foveation(ratio=0.5), Foveation(enabled=False)])
+def test_injected_noise_is_removed_without_blurring_the_texture(fov):
+    s = _checker_room()
+    clean = renderer(s, 64, 48, foveation=fov).render().image
+    noisy = renderer(s, 64, 48, foveation=fov, passes=NOISY)
+    den = renderer(s, 64, 48, foveation=fov, passes=NOISY, denoise=True)
+    for _ in range(6):
+        a = noisy.render().image
+        d = den.render().image
+    mask = clean.sum(-1) > 30  # lit, not the background
+    assert _error(d, clean, mask) < 0.35 * _error(a, clean, mask)
+    # the checker's edges survive: the denoised image's own contrast at them is the clean one's
+    gx = lambda im: np.abs(np.diff(im.astype(float).mean(-1), axis=1))  # noqa: E731
+    edges = gx(clean) > 40
+    assert gx(d)[edges].mean() > 0.8 * gx(clean)[edges].mean()
