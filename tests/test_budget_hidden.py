@@ -110,8 +110,10 @@ SOLVED = [((96, 72, 0.25, "isotropic", 1.0, True, True, 2.0), (18, 64, 1732)),
           ((64, 70, 0.5, "display", 2.0, False, False, 2.0), (45, 50, 2238)),
           ((516, 560, 0.25, "isotropic", 1.0, True, True, 2.0), (126, 474, 72230)),
           ((516, 560, 0.1, "display", 2.0, False, True, 2.0), (194, 212, 28920))]
+# ("shaped", 0.25) was (18, 48, 1.25, 1106) before r0 covered the fovea at alpha > 1 (issue 31 item 5:
+# foveation/inset.annulus_r0), which costs the inset rays the buffer then gives up
 QUEST3_PLANS = {("classic", 0.25): (37, 41, 1.0, 1114), ("classic", 0.1): (20, 22, 1.5, 440),
-                ("shaped", 0.25): (18, 48, 1.25, 1106), ("shaped", 0.1): (10, 23, 1.0, 442),
+                ("shaped", 0.25): (17, 48, 1.25, 1112), ("shaped", 0.1): (10, 23, 1.0, 442),
                 ("kfr", 0.25): (32, 34, 1.25, 1088)}
 
 
