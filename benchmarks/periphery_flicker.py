@@ -58,7 +58,8 @@ def run_scene(spec: str, a, write) -> None:
     render_clip_frames(r, path, gaze, times, {"foveation": full, "taa": False, "spp": a.gt_spp}, keep_truth)
     gt_s = time.monotonic() - t0
     for label, ratio, taa, accumulate in clips(a.ratio):
-        r.taa_settings = TaaSettings(accumulate=accumulate)  # bound when the block below configures
+        # bound when the block below configures (the plan reads taa_settings, the TAA pass its state)
+        r.taa_settings = r.temporal.settings = TaaSettings(accumulate=accumulate)
         fov = full if ratio is None else dataclasses.replace(base, enabled=True, ratio=ratio)
         e, ms = ClipErrors(5.0), []
 

@@ -95,7 +95,11 @@ class PeripheryBlur(Pass):
     name = "blur"
 
     def enabled(self, plan) -> bool:
-        return plan.logpolar and plan.blur > 0
+        # an accumulated buffer (accumulate.py) holds each texel's mean over its jittered samples,
+        # a box filter already: blurring it again costs detail (pan, CPU 128 px, static error beyond
+        # 10 deg 8.78 against 9.80 on the grey room) and flickers no less (living room 0.33 / 0.20
+        # at 20-40 / 40+ deg against 0.34 / 0.23)
+        return plan.logpolar and plan.blur > 0 and not plan.accumulate
 
     def reflect(self, plan) -> Reflection:
         return Reflection(inputs=("eyes", "color", "material"),
