@@ -46,7 +46,8 @@ def _history(r):
 
 def test_accumulation_runs_with_taa_when_foveated_and_only_then():
     s = _wall_scene()
-    assert "accumulate" in renderer(s, 48, 32, foveation=Foveation(), taa=True).pass_names
+    names = renderer(s, 48, 32, foveation=Foveation(), taa=True).pass_names
+    assert "accumulate" in names and "blur" not in names  # the accumulated texels are box-filtered already
     assert "accumulate" not in renderer(s, 48, 32, foveation=Foveation()).pass_names
     assert "accumulate" not in renderer(s, 48, 32, taa=True).pass_names  # full resolution: display TAA
     old = renderer(s, 48, 32, foveation=Foveation(), taa=True, taa_settings=TaaSettings(accumulate=False))
@@ -57,7 +58,7 @@ def test_accumulation_runs_with_taa_when_foveated_and_only_then():
 
 def test_a_still_unjittered_view_keeps_its_buffer():
     s = _wall_scene()
-    plain = renderer(s, 64, 48, foveation=Foveation())
+    plain = renderer(s, 64, 48, foveation=Foveation(blur=0))  # an accumulated buffer is not blurred
     plain.render(gaze=(0.4, 0.5))
     want = plain.read_buffer("color").numpy().copy()
     traced = plain.read_buffer("material").numpy() != -2
