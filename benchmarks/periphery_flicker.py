@@ -3,6 +3,7 @@ the log-polar buffer's accumulation (render/accumulate.py).
 
     PYTHONPATH=src python benchmarks/periphery_flicker.py OUT.json SCENE_DIR[:TARGET] ...
         [--width W] [--frames 24] [--path pan] [--ratio 0.25] [--gt-spp 16] [--device cuda]
+        [--saccades SEED]
 
 Per scene (a scene folder, optionally with the gaze target to fixate; else the lens centres):
 the ground truth (full resolution, gt-spp stratified samples) of the `--path` clip at Quest 3's
@@ -23,7 +24,7 @@ import time
 
 import numpy as np
 
-from fovray.motion import FixedGaze, Fixation, load_path
+from fovray.motion import FixedGaze, Fixation, load_path, saccade_trace
 from fovray.render import Renderer, init_warp
 from fovray.render.taa import TaaSettings
 from fovray.scene import load_scene
@@ -43,8 +44,11 @@ def run_scene(spec: str, a, write) -> None:
     scene = load_scene(folder)
     r = Renderer(scene, preset="quest3", width=a.width, device=a.device, notice=None)
     path = load_path(a.path, r.head, scene.diagonal)
-    gaze = Fixation.on_target(scene, target) if target else FixedGaze(None)
     times = np.arange(a.frames) / 90.0
+    if a.saccades is not None:  # the issue's saccade trace: the grid jumps with the gaze
+        gaze = saccade_trace(a.saccades, a.frames / 90.0 + 0.1, vfov_deg=r.vfov_deg, width=r.width, height=r.height)
+    else:
+        gaze = Fixation.on_target(scene, target) if target else FixedGaze(None)
     valid = None if r.hidden_mask is None else ~r.hidden_mask
     base = r.foveation
     full = dataclasses.replace(base, enabled=False)
@@ -89,6 +93,7 @@ def main() -> None:
     p.add_argument("--ratio", type=float, default=0.25)
     p.add_argument("--gt-spp", type=int, default=16)
     p.add_argument("--device", default="auto")
+    p.add_argument("--saccades", type=int, metavar="SEED", help="gaze from a synthetic saccade trace (else the target)")
     a = p.parse_args()
     init_warp(silence_native=True)
     doc = {"rows": []}
