@@ -4,8 +4,6 @@ and a still, jittered periphery converges with less flicker than display-space T
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 

@@ -9,6 +9,7 @@ import pytest
 import warp as wp
 
 from analytic_scenes import checker_texture, make_scene, quad, renderer
+from fovray.errors import FovrayError
 from fovray.foveation import texel_spacing
 from fovray.render import Foveation
 from fovray.render import FRAME_PASSES
@@ -16,7 +17,6 @@ from fovray.render.denoise import AtrousArgs, DenoiseSettings, atrous_np, atrous
 from fovray.render.graph import BUFFER, INSET, Pass, Reflection, Resource
 from fovray.render.structs import map_params
 from fovray.scene import Light, Material, default_scene
-from fovray.errors import FovrayError
 
 
 @wp.kernel
@@ -62,7 +62,8 @@ def test_denoise_is_a_plan_flag_off_by_default():
     s = _checker_room()
     assert "denoise" not in renderer(s, 48, 32, foveation=Foveation()).pass_names
     r = renderer(s, 48, 32, foveation=Foveation(), denoise=True)
-    assert r.plan.denoise and ("accumulate", "denoise") == tuple(n for n in r.pass_names if n in ("accumulate", "denoise"))
+    ours = ("accumulate", "denoise")
+    assert r.plan.denoise and ours == tuple(n for n in r.pass_names if n in ours)
     with pytest.raises(FovrayError, match="denoise"):
         renderer(s, 48, 32, denoise="on")
     with pytest.raises(FovrayError, match="iterations"):

@@ -3,13 +3,16 @@ live (Koskela et al. 2019), after shading and the inset fill, before the blur an
 
 Each texel's surface point (the G-buffer's hit; a far point along its ray for a miss) is
 reprojected into last frame's buffer with last frame's eye and gaze (reproject.py): the grid
-moves with the gaze, so a saccade reprojects instead of resetting. The history there is fetched
-bilinearly (theta wraps) from the taps that show the same surface (disocclusion: the plane through
-the hit, its normal), clipped in YCoCg to mean +- gamma sigma of this frame's 3 x 3 texels (theta
-wraps), and blended with this frame's jittered sample. This frame's weight falls with the texel's
-size (a large texel aliases most, and moves least in texels), rises with the motion in texels (a
-resampled history blurs), and never reaches 1 beyond the inset: the history is never dropped
-there. 1 / (frames of history + 1) bounds it from below, so a restarted texel converges fast.
+moves with the gaze, so a saccade reprojects instead of resetting. The history of the texel's
+centre (the point's reprojection less this frame's jitter: fetching at the jittered point itself
+would resample the history every frame) is fetched bilinearly (theta wraps) from the taps whose
+surface the texel's 3 x 3 neighbourhood still sees (disocclusion: distance and normal; a texel
+across an edge legitimately saw either side as its jitter moved), clipped in YCoCg to mean +-
+gamma sigma of this frame's 3 x 3 texels (theta wraps; the box always holds the texel's own
+value), and blended with this frame's value at the texel centre. This frame's weight falls with
+the texel's size (a large texel aliases most, and moves least in texels), rises with the motion
+in texels (a resampled history blurs), and never reaches 1 beyond the inset: the history is never
+dropped there. With `warmup` 1 / (frames of history + 1) bounds it from below (SVGF's).
 
 The pass owns ping-pong histories: colour, luminance moments (mean, mean square, frames; the
 denoiser's variance, denoise.py), and the surface each texel showed. With `demodulate` (the

@@ -41,7 +41,8 @@ class DenoiseSettings:
     sigma_z: float = 1.0  # depth: texel footprints a tap may lie off the centre's plane, per texel of reach
 
     def __post_init__(self):
-        if not (isinstance(self.iterations, int) and not isinstance(self.iterations, bool) and 1 <= self.iterations <= 8):
+        n = self.iterations
+        if not (isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= 8):
             raise FovrayError(f"DenoiseSettings.iterations {self.iterations!r} is not usable: allowed an integer 1..8")
         for name, lo, hi in (("sigma_l", 1e-3, 1e6), ("sigma_n", 0.0, 1e4), ("sigma_z", 1e-3, 1e6)):
             number(getattr(self, name), f"DenoiseSettings.{name}", lo, hi)
