@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import FovrayError
-from .inset import INSET_MARGIN, OVERLAP_PX, annulus_r0, fovea_radius, inset_first_column, inset_radius
+from .inset import INSET_MARGIN, OVERLAP_PX, annulus_r0, fovea_floor, inset_first_column, inset_radius
 from .logpolar import TWO_PI, log_max_radius, texel_spacing
 
 SHAPES = ("isotropic", "display")
@@ -215,7 +215,7 @@ def solve_buffer(width: int, height: int, ratio: float, shape: str, alpha: float
     budget = ratio * (width * height if hidden is None else hidden.visible_pixels / hidden.eyes)
 
     clear = [None if m is None else clear_radius(m, g) for m, g in zip(masks, gazes)]
-    fovea = fovea_radius(width, height)  # r0 never inside it: the budget pays for that inset
+    fovea = fovea_floor(width, height, ratio)  # r0 never inside it: the budget pays for that inset
 
     def count(w: int, h: int) -> tuple[int, ...]:
         return tuple(traced_rays(width, height, w, h, Li, alpha, g, *eye_layout(w, h, Li, alpha, annular, inset, r_min=fovea),

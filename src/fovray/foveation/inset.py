@@ -77,6 +77,16 @@ def fovea_radius(width: int, height: int) -> float:
     return FOVEA_DIAGONAL * math.hypot(width, height)
 
 
+def fovea_floor(width: int, height: int, ratio: float | None = None) -> float:
+    """The r_min plans use: fovea_radius, or 0 where the inset it asks for (with its blend band
+    and margin) would take more than half of a `ratio` budget's rays (displays of a few dozen
+    pixels, where no budget pays for it). ratio None: an explicit buffer, no budget to keep."""
+    r = fovea_radius(width, height)
+    if ratio is not None and math.pi * (r + OVERLAP_PX + INSET_MARGIN) ** 2 > 0.5 * ratio * width * height:
+        return 0.0
+    return r
+
+
 def annulus_r0(w: int, h: int, L: float, alpha: float, r_min: float = 0.0) -> float:
     """r0 of a frame: annulus_radius (the innermost column as dense as the display), but for
     alpha > 1 at least r_min (the fovea: fovea_radius) and below half the largest radius (the
@@ -115,9 +125,9 @@ def annulus_radius(w: int, h: int, L: float, alpha: float) -> float:
     return float(math.exp(a))
 
 
-def annulus_capacity(width: int, height: int, w: int, h: int, alpha: float) -> float:
+def annulus_capacity(width: int, height: int, w: int, h: int, alpha: float, r_min: float = 0.0) -> float:
     """Largest r0 over every gaze on the display (smallest L, the centre, gives the largest), + 1 px
     for L between the samples: sizes the inset buffer once. 0: no annulus."""
     Ls = np.linspace(log_max_radius(width, height, (0.5 * width, 0.5 * height)), log_max_radius(width, height, (0, 0)), 17)
-    r = max(annulus_r0(w, h, float(L), alpha, fovea_radius(width, height)) for L in Ls)
+    r = max(annulus_r0(w, h, float(L), alpha, r_min) for L in Ls)
     return r + 1.0 if r > 0 else 0.0

@@ -13,7 +13,7 @@ from ..foveation import (OVERLAP_PX, SHAPES, AcuityFit, annulus_capacity, check_
                          filter_id, fit_alpha_for_buffer, inset_capacity, inset_side, lens_coefficients, log_max_radius,
                          solve_buffer)
 from ..foveation.budget import HiddenArea
-from ..foveation.inset import fovea_radius
+from ..foveation.inset import fovea_floor
 
 FOVEA_DEG = 5.0  # the periphery blur starts outside this visual angle from the gaze
 MODE_CARTESIAN, MODE_LOGPOLAR = 0, 1  # the kernels' MODE_* constants
@@ -171,7 +171,8 @@ class FoveationPlan:
                 b = solve_buffer(width, height, float(f.ratio), f.shape, alpha, annular, inset, reach, hidden, gazes)
                 cols, rows, planned = b.w, b.h, b.rays
         if annular:
-            cap, fill_cols = annulus_capacity(width, height, cols, rows, alpha), 0
+            r_min = fovea_floor(width, height, float(f.ratio) if f.buffer is None else None)
+            cap, fill_cols = annulus_capacity(width, height, cols, rows, alpha, r_min), 0
             side = inset_side(cap + OVERLAP_PX) if cap > 0 else 0
         elif inset:
             cap, fill_cols = inset_capacity(width, height, cols, rows, alpha)
@@ -209,7 +210,7 @@ class FoveationPlan:
         if self.inset_side == 0:
             return 0.0, 0.0, 0
         return _layout_for(self.cols, self.rows, L, self.alpha, self.annular, self.inset_cap, self.fill_cols,
-                           fovea_radius(self.width, self.height))
+                           fovea_floor(self.width, self.height, self.budget))
 
     def inset_for(self, L: float) -> tuple[float, int]:
         """This frame's inset radius (px, 0 = none) and first traced column, for an eye with this L.
