@@ -132,3 +132,25 @@ def test_a_still_jittered_periphery_flickers_less_than_with_display_taa():
     far = np.hypot(xx % 64 + 0.5 - 32, yy + 0.5 - 24) > 14  # beyond the inset
     assert _flicker(clips["new"][8:], far) < 0.7 * _flicker(clips["old"][8:], far)
 
+
+
+def test_the_eyes_take_different_jitters_with_the_accumulation_only():
+    s = _wall_scene()
+    r = renderer(s, 48, 32, foveation=Foveation(), taa=True)
+    r.render()
+    shift = r.render().eye_params.numpy()["jitter_shift"]
+    np.testing.assert_array_equal(shift, [[0.0, 0.0], [0.5, 0.5]])
+    old = renderer(s, 48, 32, foveation=Foveation(), taa=True, taa_settings=TaaSettings(accumulate=False))
+    assert np.all(old.render().eye_params.numpy()["jitter_shift"] == 0.0)
+    # the right eye's G-buffer sees other points than the left's: the same texel, another offset
+    pos = r.read_buffer("position").numpy()
+    cols = r.plan.cols
+    hit = np.isfinite(pos[:, :cols, 0]) & np.isfinite(pos[:, cols:, 0])
+    moved = np.linalg.norm(pos[:, :cols][hit] - pos[:, cols:][hit], axis=-1)
+    ipd_only = renderer(s, 48, 32, foveation=Foveation(), taa=True, taa_settings=TaaSettings(accumulate=False))
+    ipd_only.render()
+    ipd_only.render()
+    p2 = ipd_only.read_buffer("position").numpy()
+    hit2 = np.isfinite(p2[:, :cols, 0]) & np.isfinite(p2[:, cols:, 0])
+    same = np.linalg.norm(p2[:, :cols][hit2] - p2[:, cols:][hit2], axis=-1)
+    assert np.median(moved) > 1.5 * np.median(same)

@@ -31,7 +31,7 @@ from .reproject import FAR, wp_reproject, wp_texel_size, wrap_dv
 from .settings import number
 from .structs import MAT_SKIPPED, MODE_LOGPOLAR, EyeCamera, MapParams, TemporalParams, map_params
 from .taa import from_ycocg4, ycocg4
-from .texels import clamp_index, eye_of, eye_ray, raygen_cartesian, raygen_logpolar
+from .texels import clamp_index, eye_jitter, eye_of, eye_ray, raygen_cartesian, raygen_logpolar
 
 MAX_FRAMES = 64.0  # the history length counted: 1 / (n + 1) stops mattering long before
 
@@ -292,10 +292,11 @@ def accumulate_buffer(a: AccumArgs):
     col = c - ex[1]
     e = a.eyes[eye]
     tp = a.temporal[0]
+    jit = eye_jitter(e, tp)
     mat = a.material[row, c]
     cur = demodulated(a, row, c)
     if a.resample != 0:
-        cur = at_centre(a, eye, col, row, tp.jitter)
+        cur = at_centre(a, eye, col, row, jit)
     if mat == MAT_SKIPPED or col < e.inset_c0:  # no ray, or a texel the inset fills: no history
         write_restart(a, row, c, cur, wp.vec4(0.0, 0.0, 0.0, -1.0), wp.vec3(0.0))
         return
@@ -325,8 +326,8 @@ def accumulate_buffer(a: AccumArgs):
     # the point is this frame's jittered sample, at the texel centre + jitter: the history of the
     # texel centre lies as far from where the point was (fetching at the point itself would
     # resample the history by the jitter every frame, a blur even when nothing moves)
-    hu = uvok[0] - tp.jitter[0]
-    hv = uvok[1] - tp.jitter[1]
+    hu = uvok[0] - jit[0]
+    hv = uvok[1] - jit[1]
     if a.mode == MODE_LOGPOLAR:
         if hv < 0.0:
             hv = hv + a.map.bh
@@ -339,8 +340,8 @@ def accumulate_buffer(a: AccumArgs):
     h = rgb / wsum
     m = mom / wsum
     # how far the surface moved, in texels (this frame's sample sits at the texel centre + jitter)
-    du = uvok[0] - (float(col) + 0.5 + tp.jitter[0])
-    dv = uvok[1] - (float(row) + 0.5 + tp.jitter[1])
+    du = uvok[0] - (float(col) + 0.5 + jit[0])
+    dv = uvok[1] - (float(row) + 0.5 + jit[1])
     if a.mode == MODE_LOGPOLAR:
         dv = wrap_dv(dv, a.map.bh)
     moved = wp.sqrt(du * du + dv * dv)

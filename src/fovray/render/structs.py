@@ -52,6 +52,9 @@ class EyeCamera:
     inset_c0: int  # first buffer column traced; the columns before it are filled from the inset
     log_r0: float  # ln r0 of the annular map: the buffer covers r0 <= r <= exp(L) (0: the classic map)
     overlap: float  # px inside inset_r where inset and buffer are blended (0: none, the classic map)
+    # added to the frame's jitter, wrapped within the texel (texels.eye_jitter): with the buffer's
+    # accumulation the right eye's is (0.5, 0.5), so the eyes sample different offsets (0: the frame's)
+    jitter_shift: wp.vec2
 
 
 @wp.struct
@@ -228,6 +231,7 @@ def pack_eyes(host, eyes, gaze_px, layouts, plan) -> None:
         h["log_r0"], h["overlap"] = lay.log_r0, lay.overlap
         h["inset_x0"] = math.floor(g[0]) - side // 2
         h["inset_y0"] = math.floor(g[1]) - side // 2
+        h["jitter_shift"] = (0.5, 0.5) if i == 1 and plan.accumulate else (0.0, 0.0)
 
 
 def pack_temporal(host, temporal) -> None:

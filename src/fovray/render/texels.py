@@ -34,13 +34,31 @@ def edge_eccentricity(e: EyeCamera, m: MapParams, p: wp.vec2):
 
 
 @wp.func
+def eye_jitter(e: EyeCamera, t: TemporalParams):
+    """This eye's jitter: the frame's, shifted by the eye's jitter_shift and wrapped into
+    [-0.5, 0.5) (a Cranley-Patterson rotation: each eye still runs through a low-discrepancy
+    sequence). No jitter stays none."""
+    j = t.jitter
+    if (e.jitter_shift[0] == 0.0 and e.jitter_shift[1] == 0.0) or (j[0] == 0.0 and j[1] == 0.0):
+        return j
+    x = j[0] + e.jitter_shift[0]
+    y = j[1] + e.jitter_shift[1]
+    if x >= 0.5:
+        x = x - 1.0
+    if y >= 0.5:
+        y = y - 1.0
+    return wp.vec2(x, y)
+
+
+@wp.func
 def jitter_at(e: EyeCamera, m: MapParams, t: TemporalParams, p: wp.vec2):
     """This frame's jitter for a sample near display point p. It fades from the gaze to the
     display's edge as far as TAA's history does there (the image moving at the edge: TaaSettings.
     motion_px): jitter that no history averages is flicker."""
+    j = eye_jitter(e, t)
     if t.jitter_fade == 0.0:  # every frame without TAA in motion: skip the distance (the display pass's per-pixel cost)
-        return t.jitter
-    return jitter_at_eccentricity(t, edge_eccentricity(e, m, p))
+        return j
+    return j * (1.0 - edge_eccentricity(e, m, p) * t.jitter_fade)
 
 
 @wp.func
@@ -57,7 +75,7 @@ def raygen_cartesian(col: int, row: int, e: EyeCamera, m: MapParams, t: Temporal
 
 @wp.func
 def raygen_logpolar(col: int, row: int, e: EyeCamera, m: MapParams, t: TemporalParams):
-    j = t.jitter
+    j = eye_jitter(e, t)
     if t.jitter_fade != 0.0 and (j[0] != 0.0 or j[1] != 0.0):
         # the fade depends on where the texel's centre lands: one more mapping, only in motion
         j = jitter_at(e, m, t, wp_annulus_to_display(float(col) + 0.5, float(row) + 0.5, m.bw, m.bh, e.L, e.log_r0,
