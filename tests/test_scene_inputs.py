@@ -148,7 +148,9 @@ def test_non_regular_files_are_refused_unopened(tmp_path, no_hang):
     os.mkfifo(tmp_path / "g.bin")
     _one_line_error(p, "g.bin", "FIFO")
     j, data = gltf_doc()
-    j["images"] = [{"uri": "fifo.glb"}]
+    j["images"] = [{"uri": "fifo.glb"}]  # read where a material's texture uses it (an unused image is not read)
+    j["textures"] = [{"source": 0}]
+    j["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"] = {"index": 0}
     _one_line_error(write_gltf(tmp_path / "h.gltf", j, data), "fifo.glb", "FIFO")
 
 
