@@ -22,7 +22,7 @@ from scipy.ndimage import gaussian_filter
 from fovray.motion import Fixation, load_path
 from fovray.render import Renderer, init_warp
 from fovray.scene import load_scene
-from fovray.temporal import ClipErrors, frame_eccentricity, render_clip_frames
+from fovray.temporal import ClipErrors, frame_eccentricity, render_clip
 
 
 def main() -> None:
@@ -48,7 +48,7 @@ def main() -> None:
         def keep(i, frame, image, ms):
             images.append(image)
             eccs.append(frame_eccentricity(frame.eyes, frame.gaze_px))
-        render_clip_frames(r, path, gaze, times, {"foveation": fov, "taa": taa, "spp": spp}, keep)
+        render_clip(r, path, gaze, times, {"foveation": fov, "taa": taa, "spp": spp}, keep)
         return images, eccs
 
     full = dataclasses.replace(base, enabled=False)

@@ -26,7 +26,7 @@ from fovray.motion import Fixation, load_path
 from fovray.render import Renderer, init_warp
 from fovray.render.taa import TaaSettings
 from fovray.scene import load_scene
-from fovray.temporal import ClipErrors, frame_eccentricity, render_clip_frames
+from fovray.temporal import ClipErrors, frame_eccentricity, render_clip
 
 DEFAULT_VARIANTS = ("default:;fovea 0.15:current_fovea=0.15;fovea 0.4:current_fovea=0.4;"
                     "periphery 0.04:current_periphery=0.04;motion off:motion_px=0;motion 6 px:motion_px=6;"
@@ -75,7 +75,7 @@ def main() -> None:
         truth.append(np.array(image, copy=True))
         zones.append(zoner.zones(frame_eccentricity(frame.eyes, frame.gaze_px), valid))
     t0 = time.monotonic()
-    render_clip_frames(r, path, gaze, times, {"foveation": full, "taa": False, "spp": 16}, keep_truth)
+    render_clip(r, path, gaze, times, {"foveation": full, "taa": False, "spp": 16}, keep_truth)
     print(f"ground truth: {a.frames} frames at {r.plan.width} x {r.plan.height} per eye in "
           f"{time.monotonic() - t0:.1f} s", flush=True)
     print("| variant | clip | T 0-5 | T 5-10 | T 10-20 | T 20-40 | T 40+ | F 10-20 | S >10 | PSNR fovea |")
@@ -106,7 +106,7 @@ def main() -> None:
     with ThreadPoolExecutor(max_workers=max(1, min(8, (os.cpu_count() or 2) - 1))) as pool:
         def clip(name: str, label: str, fov, taa: bool) -> None:
             images = []
-            render_clip_frames(r, path, gaze, times, {"foveation": fov, "taa": taa, "spp": 1},
+            render_clip(r, path, gaze, times, {"foveation": fov, "taa": taa, "spp": 1},
                                lambda i, frame, image, ms: images.append(np.array(image, copy=True)))
             jobs.append(pool.submit(score, name, label, taa, images))
             while jobs and jobs[0].done():

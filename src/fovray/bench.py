@@ -59,6 +59,7 @@ def bench_settings(renderer: Renderer, settings: list[tuple[str, Foveation]], fr
             "blur": fovj["blur"],
             "inset_px": fovj["inset"]["radius_px"] if fov.enabled else None,
             "passes_ms": passes,
+            "passes_sum_ms": sum(passes.values()),  # the profiled frame's, pass by pass
             "frame_ms": ms,
             "fps": 1e3 / ms,
             "rays": rays,
@@ -103,31 +104,3 @@ def default_settings(fov: Foveation, ratios: list[float] | None) -> list[tuple[s
     for ratio in ratios or [fov.ratio]:
         settings.append((f"ratio {ratio:g}", replace(fov, enabled=True, ratio=ratio, buffer=None)))
     return settings
-
-
-def format_table(rows: list[dict], header: dict) -> str:
-    shown = [p for p in PASS_NAMES if any(p in r["passes_ms"] for r in rows)]  # fused or two passes
-
-    def cells(passes):
-        return " ".join(f"{passes[p]:{max(8, len(p))}.3f}" if p in passes else f"{'-':>{max(8, len(p))}}" for p in shown)
-
-    lines = [
-        f"scene {header['scene']} | {header['triangles']} triangles | {header['display']} "
-        f"| device {header['device']} | bvh {header['bvh']} | {header['frames']} frames",
-        f"{'setting':<12} {'buffer':>11} {'alpha':>5} " + " ".join(f"{p:>8}" for p in shown)
-        + f" {'frame ms':>9} {'fps':>7} {'Mrays/s':>8} {'rays':>6} {'speedup':>8} {'ideal':>6} {'share':>6}"
-        + (f" {'budget':>7} {'headroom':>8}" if any(r.get("budget_ms") for r in rows) else ""),
-    ]
-    for r in rows:
-        alpha = "-" if r["alpha"] is None else f"{r['alpha']:.2f}"
-        lines.append(
-            f"{r['label']:<12} {r['buffer'][0]:>5}x{r['buffer'][1]:<5} {alpha:>5} {cells(r['passes_ms'])} {r['frame_ms']:9.3f} "
-            f"{r['fps']:7.1f} {r['mrays_per_s']:8.1f} {r.get('ray_fraction', 1):6.3f} {r.get('speedup', 1):7.2f}x {r.get('ideal', 1):6.2f} "
-            f"{r.get('share_of_ideal', 1):6.2f}"
-            + (f" {r['budget_ms']:7.2f} {r['headroom_ms']:8.2f}" if r.get("budget_ms") else "")
-        )
-        if "uniform_equivalent" in r:
-            u = r["uniform_equivalent"]
-            lines.append(f"{'  uniform':<12} {u['size'][0]:>5}x{u['size'][1]:<5} {'':>5} {cells(u['passes_ms'])}"
-                         f" {u['frame_ms']:9.3f}   (same primary rays, spread uniformly)")
-    return "\n".join(lines)

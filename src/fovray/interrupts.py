@@ -2,28 +2,63 @@
 be, and some places swallow it: a library's `except BaseException` around an optional import
 (trimesh's), or an object's `__del__` ("Exception ignored in ..."). Then the run went on and
 wrote its outputs. So the CLI records every SIGINT (`install`), and every output checks the
-record before it lands (`check`, called by outputs.write_atomic and the video's commits)."""
+record before it lands (`check`, called by outputs.write_atomic and the video's commits).
+
+A record is not enough where the run goes on for minutes before its next output (a sweep whose
+Ctrl-C an optional import swallowed). So a SIGINT also starts a watchdog that raises it again in
+the main thread every REPEAT_S until the command says it has it (`handled`): a Ctrl-C at any
+moment ends the run within about a second."""
 
 from __future__ import annotations
 
+import _thread
 import contextlib
 import signal
 import threading
+import time
 
+REPEAT_S = 1.0  # how long a swallowed Ctrl-C may go unnoticed
 _seen = False
+_handled = False  # the command caught its KeyboardInterrupt: no more repeats
 _kept = 0  # inside keep_on_interrupt(): outputs that are written after a Ctrl-C on purpose
+_watchdog: threading.Thread | None = None
 
 
 def _on_sigint(signum, frame):
     global _seen
     _seen = True
+    if not _handled:
+        _start_watchdog()
     raise KeyboardInterrupt
+
+
+def _repeat() -> None:
+    while True:
+        time.sleep(REPEAT_S)
+        if _handled or not _seen:
+            return
+        if not _kept:  # an output kept on purpose (the viewer's recordings) finishes first
+            _thread.interrupt_main(signal.SIGINT)
+
+
+def _start_watchdog() -> None:
+    global _watchdog
+    if _watchdog is None or not _watchdog.is_alive():
+        _watchdog = threading.Thread(target=_repeat, name="fovray-interrupt", daemon=True)
+        _watchdog.start()
+
+
+def handled() -> None:
+    """The command has the KeyboardInterrupt in hand (it is cleaning up and saying so): the
+    watchdog stops repeating it."""
+    global _handled
+    _handled = True
 
 
 def install() -> None:
     """Record SIGINT as well as raising it (the CLI, once, from the main thread)."""
-    global _seen
-    _seen = False
+    global _seen, _handled
+    _seen = _handled = False
     # a process started with SIGINT ignored (a background job, nohup) keeps ignoring it
     if threading.current_thread() is threading.main_thread() and signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
         signal.signal(signal.SIGINT, _on_sigint)

@@ -12,7 +12,7 @@ import os
 import sys
 from pathlib import Path
 
-from .errors import FovrayError
+from .errors import FovrayError, did_you_mean
 
 SCENE_SUFFIXES = (".json", ".glb", ".gltf", ".obj", ".mtl", ".ply", ".bin", ".png", ".jpg", ".jpeg")
 SHARED_SCENES = Path(__file__).resolve().parents[3] / "shared" / "scenes"  # ../shared/scenes beside the repo
@@ -153,11 +153,24 @@ def load_scene_from_options(args):
     return load_scene(args.scene)
 
 
+def check_preset(preset) -> None:
+    """A preset name that is not one names the nearest that is (a path is the loader's to check)."""
+    if not isinstance(preset, str) or os.sep in preset or preset.endswith(".json") or os.path.exists(preset):
+        return
+    from .headset import preset_names
+
+    names = preset_names()
+    if preset not in names:
+        raise FovrayError(f"headset {preset!r} is not usable: allowed a preset ({', '.join(names)}) or a .json "
+                          f"file{did_you_mean(preset, names)}")
+
+
 def display_size(args, notice=sys.stderr) -> tuple[int | None, int | None, float | None]:
     """(width, height, vfov) for the Renderer. With a preset (a headset), one size option scales its
     render target keeping the aspect and every eye's field of view (and says so); both must match
     its aspect within a pixel."""
     width, height, vfov = args.width, args.height, args.vfov
+    check_preset(args.preset)
     if args.preset is None or (width is None and height is None):
         return width, height, vfov
     from .headset import load_headset
@@ -233,7 +246,7 @@ def head_from_options(args, default_head):
 def gaze_from_options(args, scene):
     """-> (gaze, fixate) for Renderer.render; --fixate excludes the --gaze options."""
     if args.fixate:
-        given = [f"--{n.replace('_', '-')}" for n in ("gaze", "gaze_left", "gaze_right") if getattr(args, n)]
+        given = [f"--{n.replace('_', '-')}" for n in ("gaze", "gaze_left", "gaze_right") if getattr(args, n, None)]
         if given:
             raise FovrayError(f"fixate {args.fixate!r} is not usable with {', '.join(given)}: allowed one of "
                               "--fixate or the --gaze options")
@@ -242,16 +255,52 @@ def gaze_from_options(args, scene):
             return None, names[args.fixate]
         if not any(c.isdigit() for c in args.fixate):
             allowed = ", ".join(names) or "none in this scene"
-            raise FovrayError(f"fixate target {args.fixate!r} is unknown: allowed 'x,y,z' or a gaze target ({allowed})")
+            raise FovrayError(f"fixate target {args.fixate!r} is unknown: allowed 'x,y,z' or a gaze target ({allowed})"
+                              + did_you_mean(args.fixate, names))
         return None, parse_floats(args.fixate, 3, "fixate")
-    if args.gaze_left or args.gaze_right:
+    left, right = getattr(args, "gaze_left", None), getattr(args, "gaze_right", None)
+    if left or right:
         both = parse_floats(args.gaze, 2, "gaze") if args.gaze else (0.5, 0.5)
-        left = parse_floats(args.gaze_left, 2, "gaze-left") if args.gaze_left else both
-        right = parse_floats(args.gaze_right, 2, "gaze-right") if args.gaze_right else both
+        left = parse_floats(left, 2, "gaze-left") if left else both
+        right = parse_floats(right, 2, "gaze-right") if right else both
         return (left, right), None
     if args.gaze:
         return parse_floats(args.gaze, 2, "gaze"), None
     return None, None
+
+
+def check_gaze_sources(args) -> None:
+    """A clip's gaze has one source: --gaze-trace, --saccades, --fixate or --gaze (with
+    --gaze-left/--gaze-right). Checked before the scene loads."""
+    given = [flag for flag, on in (("--gaze-trace", getattr(args, "gaze_trace", None)),
+                                   ("--saccades", getattr(args, "saccades", None) is not None),
+                                   ("--fixate", getattr(args, "fixate", None)),
+                                   ("--gaze", any(getattr(args, k, None) for k in ("gaze", "gaze_left", "gaze_right"))))
+             if on]
+    if len(given) > 1:
+        raise FovrayError(f"gaze sources {' and '.join(given)} are not usable together: allowed one of "
+                          "--gaze-trace, --saccades, --fixate or --gaze (with --gaze-left/--gaze-right)")
+    seed = getattr(args, "saccades", None)
+    if seed is not None and not 0 <= seed < 2**63:
+        raise FovrayError(f"saccades seed {seed} is out of range: allowed 0..2**63-1")
+
+
+def gaze_source(args, scene, renderer, seconds: float, trace=None):
+    """The gaze over a clip of `seconds` (what `fovray video` and `fovray sweep --motion` render):
+    --gaze-trace (`trace` when already read), --saccades, --fixate (a gaze-target name or x,y,z) or
+    --gaze (--gaze-left/--gaze-right); the eyes' lens centres when none is given."""
+    from .motion import FixedGaze, Fixation, read_trace, saccade_trace
+
+    check_gaze_sources(args)
+    if trace is None and getattr(args, "gaze_trace", None):
+        trace = read_trace(args.gaze_trace)
+    if trace is not None:
+        return trace
+    if getattr(args, "saccades", None) is not None:
+        return saccade_trace(args.saccades, seconds, vfov_deg=renderer.vfov_deg, width=renderer.width,
+                             height=renderer.height)
+    gaze, fixate = gaze_from_options(args, scene)
+    return Fixation(fixate, args.fixate) if fixate is not None else FixedGaze(gaze)
 
 
 def renderer_from_options(args, scene=None, notice=sys.stderr):

@@ -1,7 +1,9 @@
 """Progress of long CLI work on stderr, with an estimate of the time left.
 
 On a terminal: a tqdm bar (when tqdm is installed). Elsewhere (a log file, CI, a pipe): plain
-lines, at most one every `every_s` seconds and one at the end, so logs stay short.
+lines, at most one every `every_s` seconds and one at the end, so logs stay short (`plain=False`:
+none, for commands whose output is a table a log reader wants alone). The one progress bar of
+every command (bench, sweep, sweep --motion, video).
 """
 
 from __future__ import annotations
@@ -19,26 +21,29 @@ class Progress:
     taken (the previous one is then done)."""
 
     def __init__(self, total: int, desc: str, unit: str, *, file=None, enabled: bool = True,
-                 every_s: float = 10.0, clock=time.monotonic):
+                 every_s: float = 10.0, clock=time.monotonic, initial: int = 0, plain: bool = True):
         self.total, self.desc, self.unit = int(total), desc, unit
         self.file = sys.stderr if file is None else file
         self.enabled = enabled and self.file is not None
         self.every_s, self.clock = float(every_s), clock
-        self.done = 0
+        self.done = self.initial = int(initial)  # steps done before this run (a resumed sweep)
         self.t0 = self.last = clock()
         self.bar = None
-        if self.enabled and _isatty(self.file):
+        tty = self.enabled and _isatty(self.file)
+        self.plain = plain and not tty
+        if tty:
             try:
                 from tqdm import tqdm
             except ImportError:
                 tqdm = None
             if tqdm is not None:
-                self.bar = tqdm(total=self.total, desc=desc, unit=unit, file=self.file, leave=False)
+                self.bar = tqdm(total=self.total, initial=self.done, desc=f"fovray {desc}", unit=unit, file=self.file,
+                                leave=False)
 
     def estimate_left(self) -> float | None:
-        if self.done == 0:
+        if self.done <= self.initial:
             return None
-        return (self.clock() - self.t0) / self.done * (self.total - self.done)
+        return (self.clock() - self.t0) / (self.done - self.initial) * (self.total - self.done)
 
     def line(self) -> str:
         elapsed = self.clock() - self.t0
@@ -47,6 +52,9 @@ class Progress:
         return f"fovray: {self.desc}: {self.done}/{self.total} {self.unit}s, {_duration(elapsed)}{tail}"
 
     def step(self, label: str = "") -> None:
+        from .interrupts import check
+
+        check()  # a Ctrl-C that a library swallowed ends the run at the next step
         self.done += 1
         if not self.enabled:
             return
@@ -54,6 +62,8 @@ class Progress:
             if label:
                 self.bar.set_postfix_str(label, refresh=False)
             self.bar.update(1)
+            return
+        if not self.plain:
             return
         now = self.clock()
         if now - self.last >= self.every_s or self.done >= self.total:

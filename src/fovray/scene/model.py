@@ -63,15 +63,6 @@ class Light:
     outer_cone: float = math.pi / 4  # spot: radians from the axis where it reaches 0 (glTF's smoothstep)
     range: float | None = None  # glTF range: the light reaches no farther (None: unlimited)
 
-
-@dataclass
-class Environment:
-    """Light from infinitely far away: a uniform radiance, or an equirectangular map (rows top to
-    bottom from +up to -up, columns from -Z round through +X; linear RGB) scaled by it."""
-
-    radiance: tuple[float, float, float] = (1.0, 1.0, 1.0)
-    map: np.ndarray | None = None  # (h, w, 3) float32 linear radiance
-
     def to_json(self) -> dict:
         d = {"type": self.kind, "intensity": list(map(float, self.intensity))}
         if self.position is not None:
@@ -83,6 +74,15 @@ class Environment:
         if self.range is not None:
             d["range"] = float(self.range)
         return d
+
+
+@dataclass
+class Environment:
+    """Light from infinitely far away: a uniform radiance, or an equirectangular map (rows top to
+    bottom from +up to -up, columns from -Z round through +X; linear RGB) scaled by it."""
+
+    radiance: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    map: np.ndarray | None = None  # (h, w, 3) float32 linear radiance
 
 
 @dataclass

@@ -16,32 +16,13 @@ import warnings
 from pathlib import Path
 
 from ..errors import FovrayError
+from ..progress import Progress
 from . import parts as P
 from .settings import DEFAULT_BINS, DEFAULT_FOVEA_DEG, BUILTIN, available_optional, chosen_metrics
-from .tasks import RendererCache, RendererSpec, Task, plan_tasks, remote_task, run_task
+from .tasks import RendererCache, RendererSpec, Task, check_task_numbers, plan_tasks, remote_task, run_task
 
 CLUSTER_INSTALL = "pip install 'fovray[cluster]'"
 WORKER_HELP = "dask worker tcp://SCHEDULER:8786 --nthreads 1 --resources GPU=1"
-
-
-class _Progress:
-    """tqdm over tasks on stderr when installed, else nothing (the notice already said so)."""
-
-    def __init__(self, total: int, done: int, enabled: bool):
-        self.bar = None
-        if enabled:
-            from tqdm import tqdm
-
-            self.bar = tqdm(total=total, initial=done, desc="fovray sweep", unit="task", file=sys.stderr, leave=False)
-
-    def step(self, label: str) -> None:
-        if self.bar is not None:
-            self.bar.set_postfix_str(label, refresh=False)
-            self.bar.update(1)
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
 
 
 def _one_line(exc: BaseException) -> str:
@@ -150,7 +131,8 @@ def run_tasks(tasks: list[Task], *, client=None, cache: RendererCache | None = N
         if not t.is_reference:
             waiting[t.ref_key] = waiting.get(t.ref_key, 0) + 1
     refs = {k: ref for k, ref in refs.items() if waiting.get(k)}
-    bar = _Progress(len(tasks), len(tasks) - len(todo), progress and have.get("progress", False))
+    bar = Progress(len(tasks), "sweep", "task", initial=len(tasks) - len(todo),
+                   enabled=progress and have.get("progress", False), plain=False)
 
     def finish(res: dict) -> None:
         if "error" in res:
@@ -263,6 +245,7 @@ def run_sweep(target, settings, *, gaze=None, fixate=None, frames: int = 10, war
     from ..pipeline import Renderer
 
     targets = list(target) if isinstance(target, (list, tuple)) else [target]
+    check_task_numbers(frames, warmup, fovea_deg, bins)  # before the notices of what is not installed
     have = available_optional(notice, progress, metrics)
     groups, local_keys, local = [], [], {}
     for i, x in enumerate(targets):

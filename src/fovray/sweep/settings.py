@@ -9,6 +9,7 @@ from dataclasses import dataclass, replace
 
 from ..errors import FovrayError
 from ..foveation import check_alpha, check_ratio
+from ..interrupts import held
 
 DEFAULT_FOVEA_DEG = 5.0
 DEFAULT_BINS = 20
@@ -213,7 +214,8 @@ def available_optional(notice="stderr", progress: bool = True, metrics: tuple[st
                 break
             try:
                 if mod not in ("torch", "pyfvvdp"):
-                    importlib.import_module(mod)
+                    with held():  # a Ctrl-C meanwhile arrives after the import, not inside its handlers
+                        importlib.import_module(mod)
             except ImportError:
                 reason = hint
                 break

@@ -110,6 +110,18 @@ def _digest(*parts) -> str:
     return hashlib.sha1(text.encode()).hexdigest()[:10]
 
 
+def check_task_numbers(frames, warmup, fovea_deg, bins) -> None:
+    """A sweep's counts, checked before anything else it does (its notices come after)."""
+    if not (isinstance(frames, int) and 1 <= frames <= 10000):
+        raise FovrayError(f"frames {frames!r} is out of range: allowed 1..10000")
+    if not (isinstance(warmup, int) and 0 <= warmup <= 1000):
+        raise FovrayError(f"warmup {warmup!r} is out of range: allowed 0..1000")
+    if not (isinstance(fovea_deg, (int, float)) and math.isfinite(fovea_deg) and 0 < fovea_deg < 90):
+        raise FovrayError(f"fovea radius {fovea_deg!r} deg is out of range: allowed 0 < deg < 90")
+    if not (isinstance(bins, int) and 1 <= bins <= 1000):
+        raise FovrayError(f"bins {bins!r} is out of range: allowed 1..1000 eccentricity bins")
+
+
 def plan_tasks(groups, settings: list[SweepSetting], *, frames: int = 10, warmup: int = 2,
                fovea_deg: float = 5.0, bins: int = 20, metrics: tuple[str, ...] = ("psnr", "ssim"),
                local_keys=None) -> list[Task]:
@@ -122,14 +134,7 @@ def plan_tasks(groups, settings: list[SweepSetting], *, frames: int = 10, warmup
         raise FovrayError("the sweep has no settings: give at least one ratio and one alpha")
     if not groups:
         raise FovrayError("the sweep has no scenes: give at least one scene")
-    if not (isinstance(frames, int) and 1 <= frames <= 10000):
-        raise FovrayError(f"frames {frames!r} is out of range: allowed 1..10000")
-    if not (isinstance(warmup, int) and 0 <= warmup <= 1000):
-        raise FovrayError(f"warmup {warmup!r} is out of range: allowed 0..1000")
-    if not (isinstance(fovea_deg, (int, float)) and math.isfinite(fovea_deg) and 0 < fovea_deg < 90):
-        raise FovrayError(f"fovea radius {fovea_deg!r} deg is out of range: allowed 0 < deg < 90")
-    if not (isinstance(bins, int) and 1 <= bins <= 1000):
-        raise FovrayError(f"bins {bins!r} is out of range: allowed 1..1000 eccentricity bins")
+    check_task_numbers(frames, warmup, fovea_deg, bins)
     bad = [m for m in metrics if m not in METRICS]
     if bad:
         raise FovrayError(f"metric {bad[0]!r} is unknown: allowed {', '.join(METRICS)}")

@@ -13,13 +13,12 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
-import sys
-import time
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import FovrayError
+from ..motion.clip import render_clip
 from .clip_metrics import BAND_NAMES, ClipErrors, frame_eccentricity, jod_available, video_jod
 
 EYES = ("left", "right")
@@ -49,26 +48,6 @@ def _int(v, label: str, lo: int, hi: int) -> int:
     if not (isinstance(v, (int, np.integer)) and not isinstance(v, bool) and lo <= v <= hi):
         raise FovrayError(f"{label} {v!r} is not usable: allowed an integer {lo}..{hi}")
     return int(v)
-
-
-def _render(renderer, path, gaze, t: float):
-    start = time.perf_counter()
-    frame = renderer.render(head=path.at(t), profile=True, **gaze.render_kwargs(t))
-    image = frame.image
-    wall = (time.perf_counter() - start) * 1e3
-    return frame, image, float(frame.timings_ms.get("frame", wall))
-
-
-def render_clip_frames(renderer, path, gaze, times, settings: dict, each):
-    """Render one clip along `path` with `gaze` at `times` (seconds) under `settings` (what
-    Renderer.settings takes); `each(i, frame, image, ms)` sees every frame. A first frame at
-    times[0], in a block of its own, loads the kernels; the clip's own block then starts its TAA
-    history, jitter sequence and sample seeds afresh, so no clip depends on the one before it."""
-    with renderer.settings(**settings):
-        _render(renderer, path, gaze, float(times[0]))  # compiles; its history goes with the block
-    with renderer.settings(**settings):
-        for i, t in enumerate(times):
-            each(i, *_render(renderer, path, gaze, float(t)))
 
 
 MAX_CLIP_FRAMES = 100000
@@ -159,7 +138,7 @@ def run_motion_sweep(renderer, path, gaze, *, ratios=(0.5, 0.25, 0.1), frames: i
         gt_rays.append(frame.rays)
         tick(f"ground truth ({gt_spp} spp)")
 
-    render_clip_frames(renderer, path, gaze, times, {"foveation": full, "taa": False, "spp": gt_spp}, keep_truth)
+    render_clip(renderer, path, gaze, times, {"foveation": full, "taa": False, "spp": gt_spp}, keep_truth)
     hfov = [e.hfov_deg for e in renderer.eyes_for(path.at(0.0))]
 
     rows = []
@@ -179,7 +158,7 @@ def run_motion_sweep(renderer, path, gaze, *, ratios=(0.5, 0.25, 0.1), frames: i
             tick(s.label)
 
         fov = full if s.ratio is None else dataclasses.replace(base, enabled=True, ratio=s.ratio)
-        render_clip_frames(renderer, path, gaze, times, {"foveation": fov, "taa": s.taa, "spp": 1}, measure)
+        render_clip(renderer, path, gaze, times, {"foveation": fov, "taa": s.taa, "spp": 1}, measure)
         jods = {}
         if jod_skip is None:
             clip, gt = np.stack(images), np.stack(truth)
@@ -243,19 +222,3 @@ def format_table(result: dict) -> str:
     if result["header"].get("jod_skipped"):
         lines.append(f"JOD skipped: {result['header']['jod_skipped']}")
     return "\n".join(lines)
-
-
-def progress_bar(total: int, enabled: bool):
-    """A tqdm bar's update (labelled by setting) or, without tqdm or when disabled, None."""
-    if not enabled:
-        return None, lambda: None
-    try:
-        from tqdm import tqdm
-    except ImportError:
-        return None, lambda: None
-    bar = tqdm(total=total, file=sys.stderr, unit="frame", desc="motion sweep", leave=False)
-
-    def step(label):
-        bar.set_postfix_str(label, refresh=False)
-        bar.update(1)
-    return step, bar.close

@@ -7,6 +7,7 @@ from __future__ import annotations
 import argparse
 
 from ..errors import FovrayError
+from ..options import gaze_source
 from .motion_sweep import EYES
 
 
@@ -67,43 +68,6 @@ def parse_jod_eyes(text: str) -> tuple[str, ...]:
     return eyes
 
 
-def _floats(text: str, n: int, label: str) -> tuple[float, ...]:
-    try:
-        vals = tuple(float(v) for v in text.split(","))
-    except ValueError:
-        vals = ()
-    if len(vals) != n:
-        raise FovrayError(f"{label} {text!r} is not usable: allowed {n} comma-separated numbers")
-    return vals
-
-
-def gaze_source(args, scene, renderer, seconds: float):
-    """The gaze over the clip from --gaze-trace, --saccades, --fixate (a gaze-target name or x,y,z)
-    or --gaze x,y (both eyes); the eyes' lens centres when none is given."""
-    from ..motion import FixedGaze, Fixation, read_trace, saccade_trace
-
-    given = [f for f, on in (("--gaze-trace", getattr(args, "gaze_trace", None)),
-                             ("--saccades", getattr(args, "saccades", None) is not None),
-                             ("--fixate", getattr(args, "fixate", None)), ("--gaze", getattr(args, "gaze", None))) if on]
-    if len(given) > 1:
-        raise FovrayError(f"gaze sources {' and '.join(given)} are not usable together: allowed one of "
-                          "--gaze-trace, --saccades, --fixate or --gaze")
-    if getattr(args, "gaze_trace", None):
-        return read_trace(args.gaze_trace)
-    if getattr(args, "saccades", None) is not None:
-        if not 0 <= args.saccades < 2**63:
-            raise FovrayError(f"saccades seed {args.saccades} is out of range: allowed 0..2**63-1")
-        return saccade_trace(args.saccades, seconds, vfov_deg=renderer.vfov_deg, width=renderer.width,
-                             height=renderer.height)
-    if getattr(args, "fixate", None):
-        if any(t.name == args.fixate for t in scene.gaze_targets):
-            return Fixation.on_target(scene, args.fixate)
-        return Fixation(_floats(args.fixate, 3, "--fixate"), args.fixate)
-    if getattr(args, "gaze", None):
-        return FixedGaze(_floats(args.gaze, 2, "--gaze"))
-    return FixedGaze(None)
-
-
 def gaze_label(args) -> str:
     for flag, attr in (("trace", "gaze_trace"), ("saccades", "saccades"), ("fixate", "fixate"), ("gaze", "gaze")):
         v = getattr(args, attr, None)
@@ -143,13 +107,15 @@ def motion_sweep_from_args(args, scene, renderer, ratios, progress: bool = False
     n = args.motion_frames
     seconds = (n / fps) if n else path.duration
     gaze = gaze_source(args, scene, renderer, seconds)
-    from .motion_sweep import motion_settings, progress_bar, run_motion_sweep
+    from ..progress import Progress
+    from .motion_sweep import motion_settings, run_motion_sweep
 
-    step, close = progress_bar(clip_frames(args, path) * (1 + len(motion_settings(ratios))), bool(progress))
+    bar = Progress(clip_frames(args, path) * (1 + len(motion_settings(ratios))), "motion sweep", "frame",
+                   enabled=bool(progress), plain=False)
     try:
         return run_motion_sweep(renderer, path, gaze, ratios=ratios, frames=n, fps=fps, gt_spp=args.gt_spp,
                                 fovea_deg=float(getattr(args, "fovea_deg", 5.0)),
-                                jod_eyes=parse_jod_eyes(args.jod_eyes), progress=step,
+                                jod_eyes=parse_jod_eyes(args.jod_eyes), progress=bar.step,
                                 header={"scene": scene.name, "path": args.motion, "gaze": gaze_label(args)})
     finally:
-        close()
+        bar.close()

@@ -15,9 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import FovrayError
-from .outputs import json_bytes, npy_bytes, png_bytes, write_atomic
-from .render.frame import AOV_DOCS
+from ..errors import FovrayError
+from ..outputs import json_bytes, npy_bytes, png_bytes, write_atomic
+from ..render.frame import AOV_DOCS
 
 AOV_FORMATS = ("npy", "exr")
 
@@ -91,7 +91,7 @@ def aovs_sidecar(aovs, fmt: str) -> dict:
 
 def write_frame(frame, out, aovs=(), fmt: str = "npy", protect=(), sidecar_extra: dict | None = None) -> list[Path]:
     """Write the frame's files (see frame_paths); returns their paths."""
-    from .options import check_not_input
+    from ..options import check_not_input
 
     aovs = check_aovs(aovs)
     foveated = frame.renderer.foveation.enabled

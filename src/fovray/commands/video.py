@@ -25,15 +25,15 @@ from pathlib import Path
 
 import numpy as np
 
-from . import options
-from .errors import FovrayError
+from .. import options
+from ..errors import FovrayError
 
 MAX_FRAMES = 100000
 VIDEO_EXTRA = "pip install 'fovray[video]'"
 
 
-def add_video_parser(subparsers) -> argparse.ArgumentParser:
-    v = subparsers.add_parser(
+def add_parser(sub) -> argparse.ArgumentParser:
+    v = sub.add_parser(
         "video", help="render a clip along a head path with a gaze over time (H.264 MP4 + JSONL sidecar)",
         description="Render frames at t = i / fps along a head path (built-in, relative to the scene camera, "
                     "or a JSON keyframe file) with a gaze trace, synthetic saccades, a fixed gaze or a fixation "
@@ -57,7 +57,6 @@ def add_video_parser(subparsers) -> argparse.ArgumentParser:
                    help="also render the full-resolution clip with the same path and gaze (clip.full.mp4)")
     g.add_argument("--crf", type=int, default=18, help="H.264 constant rate factor, 0 (lossless) .. 51 (default 18)")
     g.add_argument("--no-progress", action="store_true", help="no progress bar")
-    v.set_defaults(func=cmd_video)
     return v
 
 
@@ -121,25 +120,7 @@ def _check_numbers(args) -> None:
         raise FovrayError(f"frames {args.frames} is out of range: allowed 1..{MAX_FRAMES}")
     if not 0 <= args.crf <= 51:
         raise FovrayError(f"crf {args.crf} is out of range: allowed 0 (lossless)..51")
-    if args.saccades is not None and not 0 <= args.saccades < 2**63:
-        raise FovrayError(f"saccades seed {args.saccades} is out of range: allowed 0..2**63-1")
-    given = [name for name, on in (("--gaze-trace", args.gaze_trace), ("--saccades", args.saccades is not None),
-                                   ("--gaze", args.gaze or args.gaze_left or args.gaze_right),
-                                   ("--fixate", args.fixate)) if on]
-    if len(given) > 1:
-        raise FovrayError(f"gaze sources {' and '.join(given)} are not usable together: allowed one of "
-                          "--gaze-trace, --saccades, --gaze (with --gaze-left/--gaze-right) or --fixate")
-
-
-def gaze_source(args, scene, renderer, clip_seconds: float):
-    """--saccades, --gaze or --fixate as a gaze source (a --gaze-trace is read before the scene)."""
-    from .motion import FixedGaze, Fixation, saccade_trace
-
-    if args.saccades is not None:
-        return saccade_trace(args.saccades, clip_seconds, vfov_deg=renderer.vfov_deg, width=renderer.width,
-                             height=renderer.height)
-    gaze, fixate = options.gaze_from_options(args, scene)
-    return Fixation(fixate) if fixate is not None else FixedGaze(gaze)
+    options.check_gaze_sources(args)
 
 
 def frame_count(args, path, trace_seconds: float) -> int:
@@ -162,7 +143,7 @@ class Encoder:
     def __init__(self, target: Path, fps: float, crf: int):
         import imageio.v2 as iio
 
-        from .outputs import TEMP_STEM
+        from ..outputs import TEMP_STEM
 
         # A fresh random name, created by ffmpeg itself, so the file gets the usual umask mode.
         self.tmp = target.parent / f".{target.name[:TEMP_STEM]}.{os.getpid()}.{secrets.token_hex(4)}.tmp.mp4"
@@ -205,7 +186,7 @@ class Encoder:
             raise self._failed(f"ffmpeg wrote {n} of {self.frames} frames")
 
     def commit(self) -> None:
-        from .interrupts import check
+        from ..interrupts import check
 
         self.close()
         check()
@@ -237,7 +218,7 @@ class FrameFiles:
             f.write(data)
 
     def commit(self) -> None:
-        from .interrupts import check
+        from ..interrupts import check
 
         if self.tmp is None:
             return
@@ -274,41 +255,14 @@ def frame_record(i: int, t: float, head, kwargs: dict, frame, foveated: bool) ->
             "timings_ms": {k: float(v) for k, v in frame.timings_ms.items()}, "taa": frame.taa}
 
 
-def render_clip(renderer, path, source, times, encoder: Encoder, pngs: FrameFiles, foveated: bool,
-                bar=None) -> list[dict]:
-    from .outputs import png_bytes
-
-    records = []
-    head0 = path.at(times[0])
-    renderer.render(head=head0, **source.render_kwargs(times[0]))  # compiles: not part of the first frame's ms
-    renderer.reset_history()  # the clip's first frame starts TAA afresh, as a user's would
-    for i, t in enumerate(times):
-        head = path.at(t)
-        kwargs = source.render_kwargs(t)
-        frame = renderer.render(head=head, profile=True, **kwargs)
-        image = frame.image
-        encoder.append(image)
-        if pngs.targets:
-            pngs.write(i, png_bytes(image))
-        records.append(frame_record(i, float(t), head, kwargs, frame, foveated))
-        if bar is not None:
-            bar.update(1)
-    return records
-
-
-def _progress(total: int, disable: bool):
-    try:
-        from tqdm import tqdm
-    except ImportError:
-        return None
-    return tqdm(total=total, file=sys.stderr, unit="frame", desc="fovray video", disable=disable, leave=False)
-
-
-def cmd_video(args) -> int:
+def run(args) -> int:
     encoders: list = []  # Encoders and FrameFiles not yet committed
     try:
         return _video(args, encoders)
     except KeyboardInterrupt:
+        from ..interrupts import handled
+
+        handled()
         for e in encoders:
             e.discard()
         print("fovray: interrupted: no video written", file=sys.stderr)
@@ -323,7 +277,7 @@ def _video(args, encoders: list) -> int:
     _check_numbers(args)
     clips = plan_outputs(args.out, args.reference, args.frames_dir)
     require_encoder()
-    from .motion import BUILTIN_PATHS, load_path, read_trace
+    from ..motion import BUILTIN_PATHS, load_path, read_trace
 
     # Input files first: a bad path or trace fails before the scene loads.
     path = None if args.path in BUILTIN_PATHS else load_path(args.path, None)
@@ -336,7 +290,7 @@ def _video(args, encoders: list) -> int:
         path = load_path(args.path, r.head, scene.diagonal)
     n = frame_count(args, path, trace.duration if trace is not None else 0.0)
     times = np.arange(n) / args.fps
-    source = trace if trace is not None else gaze_source(args, scene, r, n / args.fps)
+    source = options.gaze_source(args, scene, r, n / args.fps, trace)
     protect = list(options.protected_inputs(scene, args))
     pngs = {c.mp4: frame_pngs(c, args.frames_dir, n) for c in clips}
     options.check_not_input([f for c in clips for f in (c.mp4, c.jsonl, *pngs[c.mp4])], protect,
@@ -344,23 +298,33 @@ def _video(args, encoders: list) -> int:
     for t in times:  # every frame's head and gaze, before the first frame is rendered
         r.gaze_pixels(r.eyes_for(path.at(t)), **source.render_kwargs(t))
 
-    bar = _progress(n * len(clips), args.no_progress)
+    from ..motion.clip import render_clip
+    from ..outputs import png_bytes
+    from ..progress import Progress
+
+    bar = Progress(n * len(clips), "video", "frame", enabled=not (args.no_progress or args.quiet), plain=False)
     try:
         records, encs = {}, {}
         for c in clips:
             enc = encs[c.mp4] = Encoder(c.mp4, args.fps, args.crf)
-            pngs[c.mp4] = FrameFiles(pngs[c.mp4])
-            encoders += [enc, pngs[c.mp4]]  # staged outputs: cmd_video discards them if the run ends early
-            if c.foveated:
-                records[c.mp4] = render_clip(r, path, source, times, enc, pngs[c.mp4], True, bar)
-            else:
-                with r.settings(foveation=dataclasses.replace(r.foveation, enabled=False)):
-                    records[c.mp4] = render_clip(r, path, source, times, enc, pngs[c.mp4], False, bar)
+            files = pngs[c.mp4] = FrameFiles(pngs[c.mp4])
+            encoders += [enc, files]  # staged outputs: run() discards them if the run ends early
+            rec = records[c.mp4] = []
+
+            def each(i, frame, image, ms, enc=enc, files=files, rec=rec, foveated=c.foveated):
+                enc.append(image)
+                if files.targets:
+                    files.write(i, png_bytes(image))
+                t = float(times[i])
+                rec.append(frame_record(i, t, path.at(t), source.render_kwargs(t), frame, foveated))
+                bar.step()
+
+            full = None if c.foveated else {"foveation": dataclasses.replace(r.foveation, enabled=False)}
+            render_clip(r, path, source, times, full, each)
             enc.close()
     finally:
-        if bar is not None:
-            bar.close()
-    from .outputs import write_atomic
+        bar.close()
+    from ..outputs import write_atomic
 
     for c in clips:
         encs[c.mp4].commit()
