@@ -22,7 +22,7 @@ from fovray.motion import FixedGaze, Fixation, load_path
 from fovray.render.plan import Foveation
 from fovray.render.renderer import Renderer
 from fovray.scene import load_scene
-from fovray.video import Encoder, require_encoder
+from fovray.commands.video import Encoder, require_encoder
 
 
 def _label(image: np.ndarray, text: str) -> np.ndarray:

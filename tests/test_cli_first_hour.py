@@ -11,7 +11,8 @@ import math
 import numpy as np
 import pytest
 
-from fovray.cli import build_parser, main, mar_message
+from fovray.cli import build_parser, main
+from fovray.commands.render import mar_message
 from cli_checks import one_error as _one_error
 
 PLANE_OBJ = "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nf 1 2 3\nf 1 3 4\n"
@@ -78,10 +79,10 @@ def test_preset_with_both_sizes_must_keep_its_aspect(tmp_path, capsys):
 
 
 def test_bench_on_the_cpu_picks_size_and_frames_and_says_so(capsys, monkeypatch):
-    import fovray.cli as cli
+    import fovray.commands.bench as bench
 
-    monkeypatch.setattr(cli, "CPU_BENCH_WIDTH", 24)
-    monkeypatch.setattr(cli, "BENCH_BUDGET_S", 0.5)
+    monkeypatch.setattr(bench, "CPU_BENCH_WIDTH", 24)
+    monkeypatch.setattr(bench, "BENCH_BUDGET_S", 0.5)
     assert main(["bench", "--device", "cpu", "--warmup", "0", "--json"]) == 0
     cap = capsys.readouterr()
     doc = json.loads(cap.out)
@@ -248,10 +249,11 @@ def test_scenes_lists_name_triangles_targets_and_licence(plane, capsys):
     rows = {r["name"]: r for r in json.loads(capsys.readouterr().out)}
     assert set(rows) == {"plane", "loose"}
     assert rows["plane"]["triangles"] == 2 and rows["plane"]["gaze_targets"] == ["centre"]
-    assert rows["plane"]["licence"] == "LICENSE.txt" and rows["loose"]["licence"] is None
+    assert rows["plane"]["licence"] == "CC0" and rows["loose"]["licence"] is None
+    assert rows["plane"]["licence_file"] == "LICENSE.txt"
     assert main(["scenes", str(plane.parent)]) == 0
     table = capsys.readouterr().out
-    assert "plane" in table and "centre" in table and "LICENSE.txt" in table
+    assert "plane" in table and "centre" in table and "CC0" in table
 
 
 def test_scenes_of_a_missing_folder(tmp_path, capsys):
@@ -341,12 +343,12 @@ def test_sidecar_documents_every_aov_and_the_files_agree(plane, tmp_path):
 
 
 def test_a_slow_first_frame_says_what_follows(tmp_path, capsys, monkeypatch):
-    import fovray.cli as cli
+    import fovray.commands.render as render
 
-    monkeypatch.setattr(cli, "SLOW_FRAME_MS", 0.0)  # every frame is "slow"
+    monkeypatch.setattr(render, "SLOW_FRAME_MS", 0.0)  # every frame is "slow"
     assert main(["render", "--width", "16", "--device", "cpu", "--out", str(tmp_path / "o.png")]) == 0
     lines = [ln for ln in capsys.readouterr().err.splitlines() if "the first frame took" in ln]
-    assert len(lines) == 1 and "timed frame takes about as long again" in lines[0]
+    assert len(lines) == 1 and "compiled its kernels" in lines[0] and "cached" in lines[0]
 
 
 def test_version_is_one_line_with_fovray_warp_and_python(capsys):

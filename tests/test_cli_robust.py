@@ -16,7 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fovray.cli import join_negative_values, main
+from fovray.cli import main
+from fovray.commands.parsing import join_negative_values
 from cli_checks import interruptible
 from cli_checks import one_error as _one_error
 
@@ -125,7 +126,7 @@ def test_out_in_an_unwritable_folder(tmp_path, capsys):
 
 
 def test_a_late_output_failure_is_one_line(tmp_path, capsys, monkeypatch):
-    import fovray.aov_files as af
+    import fovray.commands.aov_files as af
 
     def full_disk(path, data):
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))

@@ -7,7 +7,7 @@ import ast
 from pathlib import Path
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "fovray"
-OURS = ("fovray.cli", "fovray.options", "fovray.aov_files", "fovray.progress", "fovray.scenes_list")
+OURS = ("fovray.cli", "fovray.options", "fovray.progress")
 
 
 def _module_name(path: Path) -> str:
@@ -51,7 +51,7 @@ def _graph() -> dict[str, set[str]]:
 
 
 def _ours(name: str) -> bool:
-    return name in OURS or name == "fovray.viewer" or name.startswith("fovray.viewer.")
+    return name in OURS or name.split(".")[:2] in (["fovray", "viewer"], ["fovray", "commands"])
 
 
 def test_no_cycles_through_the_cli_options_or_viewer():

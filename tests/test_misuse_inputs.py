@@ -17,7 +17,7 @@ from fovray.headset import load_headset
 from fovray.motion import GazeTrace
 from fovray.motion.paths import HeadPath, Key
 from fovray.temporal.motion_sweep import check_clip_memory, clip_length
-from fovray.video import FrameFiles
+from fovray.commands.video import FrameFiles
 from cli_checks import one_error
 
 TINY = ["--width", "24", "--device", "cpu"]
