@@ -190,9 +190,21 @@ def display_size(args, notice=sys.stderr) -> tuple[int | None, int | None, float
     else:
         height = max(8, round(width * h0 / w0))
     if notice is not None:
-        print(f"fovray: preset {hs.name} at {width}x{height} per eye: its aspect and each eye's field of view "
-              "kept", file=notice)
+        print(preset_size_message(hs.name, width, height), file=notice)
     return width, height, vfov
+
+
+def preset_size_message(name: str, width: int, height: int) -> str:
+    return f"fovray: preset {name} at {width}x{height} per eye: its aspect and each eye's field of view kept"
+
+
+def preset_size_notice(args, notice=sys.stderr) -> None:
+    """display_size's notice, said once every setting is checked (a bad one is the only line)."""
+    if notice is not None and args.preset is not None and (args.width is None) != (args.height is None):
+        width, height, _ = display_size(args, None)
+        from .headset import load_headset
+
+        print(preset_size_message(load_headset(args.preset).name, width, height), file=notice)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -311,7 +323,7 @@ def renderer_from_options(args, scene=None, notice=sys.stderr):
 
     camera_from_options(args)  # bad --camera / --up: fail before any device work
     scene = load_scene_from_options(args) if scene is None else scene
-    width, height, vfov = display_size(args, notice)
+    width, height, vfov = display_size(args, None)  # its notice after the Renderer has checked the rest
     taa, spp = getattr(args, "taa", "off") == "on", getattr(args, "spp", 1)
     if taa and spp != 1:  # the Renderer refuses the pair too; here the message can name the flags
         raise FovrayError(f"spp {spp} is not usable with TAA (on by default in `fovray video`): allowed --spp 1, "
@@ -319,6 +331,7 @@ def renderer_from_options(args, scene=None, notice=sys.stderr):
     r = Renderer(scene, width=width, height=height, preset=args.preset, vfov_deg=vfov, ipd=args.ipd,
                  device=args.device, bvh=args.bvh, foveation=foveation_from_options(args), tile=parse_tile(args.tile),
                  taa=taa, spp=spp, notice=notice)
+    preset_size_notice(args, notice)
     head = head_from_options(args, r.head)
     if head is not r.head:
         r.set_head(head)
@@ -404,7 +417,22 @@ def check_writable_file(path, flag: str = "--out") -> Path:
         raise FovrayError(f"output folder {str(parent)!r} does not exist")
     if not os.access(parent, os.W_OK | os.X_OK):
         raise FovrayError(f"output folder {str(parent)!r} is not writable")
+    probe_folder(parent, p, flag)
     return p
+
+
+def probe_folder(folder: Path, path, flag: str = "--out") -> None:
+    """Create and remove a file in `folder`: what access() cannot see (a read-only or virtual file
+    system such as /sys, seen by root) fails here, naming the user's path, before any work."""
+    import tempfile
+
+    try:
+        fd, tmp = tempfile.mkstemp(dir=folder, prefix=".fovray-probe.", suffix=".tmp")
+    except OSError as exc:
+        raise FovrayError(f"{flag} {str(path)!r} is not usable: its folder {str(folder)!r} cannot be written "
+                          f"({exc.strerror or exc}): allowed a writable folder") from None
+    os.close(fd)
+    os.unlink(tmp)
 
 
 def import_libraries() -> None:

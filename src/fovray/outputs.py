@@ -40,15 +40,20 @@ def write_atomic(path: Path, data: bytes) -> None:
     check()  # a Ctrl-C swallowed on the way still stops every output
     path = Path(path)
     # the temp name is the output's, cut short: an output name near the 255-byte limit stays legal
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name[:TEMP_STEM]}.", suffix=".tmp")
+    try:
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name[:TEMP_STEM]}.", suffix=".tmp")
+    except OSError as exc:  # named by the user's path: the temporary name is ours, not theirs
+        raise OSError(exc.errno, exc.strerror, str(path)) from None
     try:
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes a private 0600 file: give the output the usual mode
         with os.fdopen(fd, "wb") as f:
             f.write(data)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         if os.path.exists(tmp):
             os.unlink(tmp)
+        if isinstance(exc, OSError) and exc.filename == tmp:
+            raise OSError(exc.errno, exc.strerror, str(path)) from None
         raise
 
 

@@ -3,7 +3,9 @@ with --motion, clips along a head path against a supersampled ground-truth clip.
 
 from __future__ import annotations
 
+import re
 import sys
+from pathlib import Path
 
 from ..errors import FovrayError
 from ..options import add_frame_arguments
@@ -48,8 +50,6 @@ def run(args) -> int:
 def run_motion(args) -> int:
     """`fovray sweep --motion PATH`: each ratio, TAA on and off, as a clip against a supersampled
     ground-truth clip of the same head path and gaze (one scene, in this process)."""
-    from pathlib import Path
-
     from ..options import check_not_input, load_scene_from_options, protected_inputs, renderer_from_options
     from ..sweep import parse_ratios
     from ..temporal import format_table, write_motion_sweep
@@ -78,7 +78,8 @@ def run_still(args) -> int:
     from .. import sweep
     from ..interrupts import handled
     from ..options import camera_from_options, check_not_input, display_size, foveation_from_options
-    from ..options import gaze_from_options, parse_tile, protected_inputs
+    from ..options import gaze_from_options, parse_tile, preset_size_notice, probe_folder, protected_inputs
+    from ..render.device_scene import check_scene_settings
     from ..scene import load_scene
     from ..sweep.tasks import check_task_numbers
     from ..temporal.options import check_no_motion_options
@@ -89,11 +90,13 @@ def run_still(args) -> int:
     methods, alphas, targets = sweep.method_axis_from_args(args, metrics)  # targets None: no iso table
     fov, tile = foveation_from_options(args), parse_tile(args.tile)
     fov.validate()
-    width, height, vfov = display_size(args, notice(args))
+    check_renderer_options(args)
+    width, height, vfov = display_size(args, None)  # its notice once every option is checked
     head = camera_from_options(args)  # kept as data (position, target, up) so that workers rebuild the pose
     specs, gazes, fixates, scenes, protect = [], [], [], {}, []
     for name in sweep.parse_scenes(args.scene):
         scene = scenes[name] = load_scene(None if name == sweep.BUILTIN else name)
+        check_scene_settings(scene, args.bvh, None)  # the workers' Renderers would say it after the notices
         gaze, fixate = gaze_from_options(args, scene)
         specs.append(sweep.RendererSpec(scene=name, width=width, height=height, preset=args.preset,
                                         vfov_deg=vfov, ipd=args.ipd, device=args.device, bvh=args.bvh,
@@ -104,6 +107,9 @@ def run_still(args) -> int:
     settings = sweep.sweep_settings(ratios, alphas, blur=args.blur, blur_off_too=args.blur_off_too, methods=methods)
     check_not_input(sweep.output_paths(args.out, iso=targets is not None), protect)
     sweep.check_out_dir(args.out, protect=protect)  # before any rendering
+    if Path(args.out).parent.is_dir():
+        probe_folder(Path(args.out).parent, args.out)  # named by --out, not by its .partial sibling
+    preset_size_notice(args, notice(args))
     done, parts = [0], None
     try:
         with sweep.connect(args.scheduler, args.workers, timeout=args.connect_timeout,
@@ -125,3 +131,19 @@ def run_still(args) -> int:
     print(sweep.format_table(result) + ("" if targets is None else "\n\n" + sweep.format_iso(result["iso"])))
     say(args, f"fovray: wrote {', '.join(str(p) for p in written)}")
     return 0
+
+
+def check_renderer_options(args) -> None:
+    """What each task's Renderer would refuse, said here: before any notice and any task."""
+    from ..camera import check_resolution
+    from ..render.settings import number
+
+    if args.spp != 1:
+        raise FovrayError(f"spp {args.spp} is not usable in a sweep: allowed 1 (each setting is measured against "
+                          "the full-resolution frame)")
+    if args.ipd is not None:
+        number(args.ipd, "ipd (m)", 0.0, 0.5)
+    check_resolution(8 if args.width is None else args.width, 8)
+    check_resolution(8, 8 if args.height is None else args.height)
+    if not re.fullmatch(r"auto|cpu|cuda(:\d+)?", args.device):  # whether it exists: where the tasks run
+        raise FovrayError(f"device {args.device!r} is unknown: allowed auto, cpu, cuda, cuda:N")

@@ -89,6 +89,9 @@ def plan_outputs(out: str, reference: bool, frames_dir: str | None) -> list[Clip
                 raise FovrayError(f"output {str(f)!r} is a folder: allowed a file name")
     if frames_dir is not None and not Path(frames_dir).is_dir():
         raise FovrayError(f"frames folder {frames_dir!r} does not exist: allowed an existing folder")
+    options.probe_folder(p.parent, out)
+    if frames_dir is not None:
+        options.probe_folder(Path(frames_dir), frames_dir, "--frames-dir")
     return clips
 
 
@@ -283,6 +286,9 @@ def _video(args, encoders: list) -> int:
     path = None if args.path in BUILTIN_PATHS else load_path(args.path, None)
     trace = read_trace(args.gaze_trace) if args.gaze_trace else None
     scene = options.load_scene_from_options(args)
+    height = options.display_size(args, None)[1]
+    if height is not None and height % 2:  # before the Renderer's notices; a scene's aspect is checked below
+        raise FovrayError(f"height {height} per eye is odd: allowed an even height (H.264 in yuv420p halves it)")
     r = options.renderer_from_options(args, scene)
     if r.height % 2:
         raise FovrayError(f"height {r.height} per eye is odd: allowed an even height (H.264 in yuv420p halves it)")

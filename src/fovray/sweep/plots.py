@@ -88,6 +88,24 @@ def iso_png(iso: dict, header: dict) -> bytes:
     return _png(fig)
 
 
+INF_NOTE = "^ at the top: identical to full resolution there (PSNR inf, e.g. alpha 1), drawn capped"
+
+
+def quality_points(rows, key) -> tuple[list[tuple[float, float]], list[float]]:
+    """(ratio, value) of the finite values, and the ratios whose value is +inf (an image identical
+    to the reference where it is measured: PSNR's inf), which a plot draws capped, with a note."""
+    pts, identical = [], []
+    for r in rows:
+        v = r[key]
+        if v is None:
+            continue
+        if math.isfinite(v):
+            pts.append((r["ratio"], v))
+        elif v > 0:
+            identical.append(r["ratio"])
+    return pts, identical
+
+
 def plot_pngs(result: dict) -> list[tuple[str, bytes]]:
     """(file name, PNG bytes) of: quality vs ratio, time vs ratio, error vs eccentricity."""
     from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
@@ -129,11 +147,21 @@ def plot_pngs(result: dict) -> list[tuple[str, bytes]]:
                     transform=ax.transAxes, color="grey")
             continue
         ratio_axis(ax)
+        capped, finite = [], False
         for name, blur, rs in series:
-            pts = [(r["ratio"], r[key]) for r in rs if r[key] is not None and math.isfinite(r[key])]
+            pts, identical = quality_points(rs, key)
             if pts:
+                finite = True
                 x, y = zip(*pts)
-                ax.plot(x, y, style(blur), marker="o", label=name)
+                line = ax.plot(x, y, style(blur), marker="o", label=name)[0]
+            else:
+                line = ax.plot([], [], style(blur), marker="o", label=name)[0]
+            capped += [(x, line.get_color()) for x in identical]
+        if capped:  # an image identical to the reference has an infinite PSNR: shown at the top, said so
+            top = ax.get_ylim()[1] if finite else 60.0
+            ax.plot([x for x, _ in capped], [top] * len(capped), ls="none", marker="^", ms=9, clip_on=False,
+                    markeredgecolor="k", color=capped[0][1])
+            ax.text(0.02, 0.02, INF_NOTE, transform=ax.transAxes, fontsize=7, color="dimgrey", va="bottom")
         if key == "jod":
             ax.axhline(10.0, color="grey", lw=0.8, ls=":")
         ax.grid(True, alpha=0.3)
