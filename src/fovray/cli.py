@@ -101,6 +101,8 @@ def main(argv=None) -> int:
         handled()
         print("fovray: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    finally:
+        handled()  # the command is over: a Ctrl-C still repeating has nothing left to end
 
 
 if __name__ == "__main__":

@@ -117,7 +117,8 @@ def run_still(args) -> int:
             parts = sweep.prepare_out(args.out, protect=protect, resume=args.resume)
             result = sweep.run_sweep(specs, settings, gaze=gazes, fixate=fixates, frames=args.frames,
                                      warmup=args.warmup, fovea_deg=args.fovea_deg, bins=args.bins, metrics=metrics,
-                                     progress=not (args.no_progress or args.quiet), client=client, parts=parts,
+                                     progress=not (args.no_progress or args.quiet), notice=notice(args) or None,
+                                     client=client, parts=parts,
                                      resume=args.resume, retries=args.retries,
                                      scenes=scenes if client is None else None,
                                      on_done=lambda task: done.__setitem__(0, done[0] + 1))
