@@ -225,7 +225,7 @@ def test_a_bad_sweep_option_is_the_only_line(tmp_path, capsys, bad):
 
 @pytest.mark.parametrize("cmd,out", [("render", "o.png"), ("bench", None), ("video", "o.mp4")])
 def test_a_bad_setting_comes_before_the_preset_notice(tmp_path, capsys, cmd, out):
-    argv = [cmd, "--preset", "quest3", "--width", "30", "--device", "cpu", "--blur", "-1"]  # 30x32: even
+    argv = [cmd, "--preset", "quest3", "--width", "24", "--device", "cpu", "--blur", "-1"]  # 24x26: even
     argv += ["--out", str(tmp_path / out)] if out else []
     if cmd == "video":
         argv += ["--frames", "2"]
