@@ -25,7 +25,7 @@ EPILOG = """columns:
   speedup    full-resolution frame ms over this row's
   ideal      1 / ratio: the speedup if time followed the buffer's texel count
   share      speedup / ideal"""
-SOURCES = ("passes: median of {n} profiled frames, synchronised after every pass (= passes: their sum); "
+SOURCES = ("passes: median of {n} profiled frame(s), synchronised after every pass (= passes: their sum); "
            "frame ms: {frames} frames back to back")
 
 
