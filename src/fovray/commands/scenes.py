@@ -76,7 +76,8 @@ def licence_file(p: Path) -> str | None:
 
 
 def licence_name(p: Path) -> str | None:
-    """The licence's name: scene.json's `license` (its words before any parenthesis), else a known
+    """The licence's name: scene.json's `license` (its first clause, before any parenthesis or
+    semicolon: the rest is in the licence file), else a known
     name in the first lines of the licence file, else 'see FILE'; None without either."""
     doc = p / "scene.json" if p.is_dir() else None
     if doc is not None and doc.is_file():
@@ -85,7 +86,7 @@ def licence_name(p: Path) -> str | None:
         except (OSError, ValueError, AttributeError):
             text = None
         if isinstance(text, str) and text.strip():
-            return short(text.split(" (")[0].strip())
+            return short(re.split(r" \(|;", text, maxsplit=1)[0].strip())
     name = licence_file(p)
     if name is None:
         return None
