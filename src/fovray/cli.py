@@ -72,10 +72,11 @@ def parse_args(argv=None) -> argparse.Namespace:
 
 def main(argv=None) -> int:
     from .interrupts import handled, install
-    from .options import import_libraries
 
-    install()
+    install()  # first: a Ctrl-C from here on is one line, even one during the imports below
     try:
+        from .options import import_libraries
+
         args = parse_args(argv)
         import_libraries()
         if args.command != "view":  # the viewer starts Warp itself, after its display check

@@ -152,3 +152,43 @@ def test_a_ctrl_c_during_the_sweeps_optional_imports_is_not_lost(tmp_path, capsy
     assert code == 130 and err.strip().splitlines()[-1] == "fovray: interrupted", err
     # held() kept the signal out of the import's handlers: it landed right after, before the repeat
     assert time.monotonic() - t0 < 30.0
+
+
+# Moments inside the imports, which the in-process runs above have behind them: a child run with
+# `python -X importtime` prints a line as each module finishes importing; SIGINT is sent on the
+# line of one module, so it lands while the next ones import (the option parsers, trimesh under
+# held(), the sweep's optional packages).
+IMPORT_MOMENTS = ("fovray.sweep", "trimesh.creation", "fovray.render.device", "pyarrow.lib", "matplotlib._api")
+
+
+@pytest.mark.parametrize("module", IMPORT_MOMENTS)
+def test_ctrl_c_during_the_imports_is_one_line_and_130(tmp_path, module):
+    import os
+    import subprocess
+    from pathlib import Path
+
+    import fovray
+    from cli_checks import interruptible
+
+    env = dict(os.environ, PYTHONPATH=str(Path(fovray.__file__).resolve().parents[1]))
+    argv = [sys.executable, "-X", "importtime", "-m", "fovray.cli", "sweep", *TINY, "--frames", "1", "--warmup",
+            "0", "--ratios", "0.5", "--alphas", "1", "--no-progress", "--out", str(tmp_path / "s")]
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path, env=env,
+                            preexec_fn=interruptible)
+    try:
+        sent = False
+        for line in proc.stderr:
+            if line.startswith("import time:") and line.rsplit("|", 1)[-1].strip() == module:
+                proc.send_signal(signal.SIGINT)
+                sent = True
+                break
+        _, rest = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    if not sent:
+        pytest.skip(f"{module} is not imported here (an optional package not installed)")
+    said = [ln for ln in rest.splitlines() if not ln.startswith("import time:")]
+    assert "Traceback" not in rest
+    assert said[-1:] == ["fovray: interrupted"] and proc.returncode == 130, (module, proc.returncode, said)
+    assert not (tmp_path / "s").exists()
