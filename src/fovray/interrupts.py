@@ -15,13 +15,13 @@ import _thread
 import contextlib
 import signal
 import threading
-import time
 
 REPEAT_S = 1.0  # how long a swallowed Ctrl-C may go unnoticed
 _seen = False
 _handled = False  # the command caught its KeyboardInterrupt: no more repeats
 _kept = 0  # inside keep_on_interrupt(): outputs that are written after a Ctrl-C on purpose
 _watchdog: threading.Thread | None = None
+_done = threading.Event()  # set by handled(): the watchdog ends at once
 
 
 def _on_sigint(signum, frame):
@@ -34,7 +34,7 @@ def _on_sigint(signum, frame):
 
 def _repeat() -> None:
     while True:
-        time.sleep(REPEAT_S)
+        _done.wait(REPEAT_S)
         if _handled or not _seen:
             return
         if not _kept:  # an output kept on purpose (the viewer's recordings) finishes first
@@ -53,12 +53,14 @@ def handled() -> None:
     watchdog stops repeating it."""
     global _handled
     _handled = True
+    _done.set()
 
 
 def install() -> None:
     """Record SIGINT as well as raising it (the CLI, once, from the main thread)."""
     global _seen, _handled
     _seen = _handled = False
+    _done.clear()
     # a process started with SIGINT ignored (a background job, nohup) keeps ignoring it
     if threading.current_thread() is threading.main_thread() and signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
         signal.signal(signal.SIGINT, _on_sigint)

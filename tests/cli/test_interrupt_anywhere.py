@@ -37,6 +37,11 @@ def _restore_sigint():
     yield
     interrupts.handled()
     signal.signal(signal.SIGINT, signal.default_int_handler)
+    import threading
+
+    t0 = time.monotonic()  # no repeating Ctrl-C left to land in the next test
+    while any(t.name == "fovray-interrupt" for t in threading.enumerate()) and time.monotonic() - t0 < 5:
+        time.sleep(0.01)
 
 
 class _At:
@@ -145,6 +150,9 @@ def test_a_ctrl_c_during_the_sweeps_optional_imports_is_not_lost(tmp_path, capsy
 
     swallow = _swallowing(importlib.import_module)
     monkeypatch.setattr(settings.importlib, "import_module", swallow)
+    # neither the repeat nor the outputs' check may save it: only held() around the imports
+    monkeypatch.setattr(interrupts, "REPEAT_S", 1000.0)
+    monkeypatch.setattr(interrupts, "check", lambda: None)
     t0 = time.monotonic()
     code = main(["sweep", *TINY, "--frames", "10000", "--ratios", "0.5", "--alphas", "1", "--no-progress",
                  "--out", str(tmp_path / "s")])
