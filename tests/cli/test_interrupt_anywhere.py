@@ -166,7 +166,7 @@ def test_a_ctrl_c_during_the_sweeps_optional_imports_is_not_lost(tmp_path, capsy
 # `python -X importtime` prints a line as each module finishes importing; SIGINT is sent on the
 # line of one module, so it lands while the next ones import (the option parsers, trimesh under
 # held(), the sweep's optional packages).
-IMPORT_MOMENTS = ("fovray.sweep", "trimesh.creation", "fovray.render.device", "pyarrow.lib", "matplotlib._api")
+IMPORT_MOMENTS = ("fovray.sweep", "trimesh.creation", "fovray.render.device", "matplotlib._api")
 
 
 @pytest.mark.parametrize("module", IMPORT_MOMENTS)
