@@ -37,7 +37,7 @@ class _Recorder:
     def add_mutually_exclusive_group(self, **kw):
         return _Recorder(self._group.add_mutually_exclusive_group(**kw), self._parser)
 
-    def __getattr__(self, name):  # argparse's own use of its groups (help formatting, conflicts)
+    def __getattr__(self, name):  # the rest of a group's API (title, set_defaults, ...)
         return getattr(self._group, name)
 
 
@@ -49,7 +49,9 @@ class Parser(argparse.ArgumentParser):
         kw.setdefault("allow_abbrev", False)
         self.option_names: list[str] = []  # before argparse adds --help
         self.value_options: set[str] = set()
+        self.ready = False  # argparse's own groups (positionals, options) stay its own objects
         super().__init__(*a, **kw)
+        self.ready = True
 
     def record(self, names, kw) -> None:
         flags = [n for n in names if n.startswith("-")]
@@ -63,7 +65,8 @@ class Parser(argparse.ArgumentParser):
         return action
 
     def add_argument_group(self, *a, **kw):
-        return _Recorder(super().add_argument_group(*a, **kw), self)
+        group = super().add_argument_group(*a, **kw)
+        return _Recorder(group, self) if self.ready else group
 
     def add_mutually_exclusive_group(self, **kw):
         return _Recorder(super().add_mutually_exclusive_group(**kw), self)
