@@ -9,15 +9,19 @@ import numpy as np
 import pytest
 import warp as wp
 
+from fovray.display.transform import DisplaySettings
 from fovray.errors import FovrayError
-from fovray.pipeline import Foveation, Renderer
+from fovray.render import Foveation, Renderer
 from fovray.render import FRAME_PASSES, PASS_NAMES
 from fovray.render.graph import BUFFER, DISPLAY, Context, FrameGraph, Pass, Reflection, Resource
 from fovray.render.plan import FoveationPlan
 from fovray.scene import default_scene
 
-# The default scene at 96 x 72 per eye, gaze (0.45, 0.55), on the CPU: image hash and rays traced.
-# A change here is a change of the picture: make it on purpose, and say why in the commit.
+# The default scene at 96 x 72 per eye, gaze (0.45, 0.55), on the CPU: image hash and rays traced,
+# under the display transform of the frames before it existed (clip at EV 0: the plain sRGB encode),
+# so these hashes date from before the render refactor: no pixel of it moved. A change here is a
+# change of the picture: make it on purpose, and say why in the commit.
+CLIP = DisplaySettings("clip")
 PINNED = {
     "foveated": (Foveation(), "00065644639d8814", {"primary": 3260, "shadow": 6158}),
     "full": (Foveation(enabled=False), "2111fad9ee70b46b", {"primary": 13824, "shadow": 25775}),
@@ -34,13 +38,25 @@ def scene():
 @pytest.mark.parametrize("name", PINNED)
 def test_the_default_frame_is_pinned(scene, name):
     fov, digest, rays = PINNED[name]
-    f = Renderer(scene, width=96, height=72, device="cpu", foveation=fov, notice=None).render(gaze=(0.45, 0.55))
+    f = Renderer(scene, width=96, height=72, device="cpu", foveation=fov, display=CLIP,
+                 notice=None).render(gaze=(0.45, 0.55))
     assert hashlib.sha256(f.image.tobytes()).hexdigest()[:16] == digest
     assert f.rays == rays
 
 
+# The same frames with the default display transform (agx at EV 0, docs/display_transform.md).
+PINNED_DEFAULT = {"foveated": "30da76cb7f195542", "full": "d4a157c06e4f9ffc"}
+
+
+@pytest.mark.parametrize("name", PINNED_DEFAULT)
+def test_the_default_display_transform_is_pinned(scene, name):
+    f = Renderer(scene, width=96, height=72, device="cpu", foveation=PINNED[name][0],
+                 notice=None).render(gaze=(0.45, 0.55))
+    assert hashlib.sha256(f.image.tobytes()).hexdigest()[:16] == PINNED_DEFAULT[name]
+
+
 def test_one_registry_names_the_passes_and_each_reflects_what_it_touches():
-    assert PASS_NAMES == ("gbuffer", "gbuffer+shade", "shade", "fill", "blur", "inverse", "taa",
+    assert PASS_NAMES == ("gbuffer", "gbuffer+shade", "shade", "fill", "blur", "exposure", "inverse", "taa",
                           "supersample")
     plan = FoveationPlan.make(Foveation(), 64, 48, 60.0)
     for cls in FRAME_PASSES:
@@ -92,9 +108,12 @@ class LumaPass(Pass):
     def reflect(self, plan):
         return Reflection(inputs=("color",), outputs=(Resource("luma", BUFFER, float, "linear luminance"),))
 
-    def execute(self, ctx: Context):
-        wp.launch(_luma, dim=ctx.buffers["color"].shape, device=ctx.device,
-                  inputs=[ctx.buffers["color"], ctx.buffers["luma"]])
+    def bind(self, ctx: Context):  # once per configuration: the launch's arguments, from the plan
+        self.dim = (ctx.plan.rows, 2 * ctx.plan.cols)
+        self.inputs = [ctx.buffers["color"], ctx.buffers["luma"]]
+
+    def execute(self, ctx: Context):  # every frame: launches only
+        wp.launch(_luma, dim=self.dim, device=ctx.device, inputs=self.inputs)
 
 
 def test_a_new_pass_is_a_class_and_a_line_in_the_list(scene):
@@ -105,7 +124,7 @@ def test_a_new_pass_is_a_class_and_a_line_in_the_list(scene):
     assert "luma" in f.timings_ms and r.pass_names[-2:] == ("luma", "inverse")
     c = f.lp_aov("color")
     expected = 0.2126 * c[..., 0] + 0.7152 * c[..., 1] + 0.0722 * c[..., 2]
-    assert np.allclose(r.read_buffer("luma").numpy(), expected, atol=1e-6)
+    assert np.allclose(r.graph.output("luma").numpy(), expected, atol=1e-6)
     # the frame itself is unchanged by a pass that only reads
     plain = Renderer(scene, width=48, height=32, device="cpu", notice=None).render()
     assert np.array_equal(plain.image, f.image)
@@ -164,13 +183,14 @@ def test_persistent_threads_drawing_texels_from_a_counter_give_the_same_frame(sc
 
     a = Renderer(scene, width=50, height=38, device="cpu", foveation=fov, fused=fused, notice=None)
     b = Renderer(scene, width=50, height=38, device="cpu", foveation=fov, fused=fused, persistent=True, notice=None)
-    walk = b.ctx.scratch["walk"]
+    walk = b.graph.passes[0].walk  # the trace pass's own
+    assert b.graph.passes[0].name.startswith("gbuffer")
     assert walk.n_resident < walk.n_items  # most texels are drawn from the counter
     for _ in range(2):  # the counter starts again each frame
         fa, fb = a.render(gaze=(0.4, 0.6)), b.render(gaze=(0.4, 0.6))
         assert np.array_equal(fa.image, fb.image) and fa.rays == fb.rays
         assert np.array_equal(fa.lp_aov("depth"), fb.lp_aov("depth"), equal_nan=True)
-    assert int(b.ctx.scratch["work"].numpy()[0]) >= walk.n_items - walk.n_resident
+    assert int(walk.work.numpy()[0]) >= walk.n_items - walk.n_resident
     # an H100 (132 SMs) at the default cap 80 keeps 6 blocks of 128 an SM; uncapped, a guessed 128
     assert resident_threads(LaunchSettings(), 132) == 132 * 768
     assert resident_threads(LaunchSettings(max_registers=None, block_dim=32), 2) == 2 * 16 * 32

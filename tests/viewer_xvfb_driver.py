@@ -27,7 +27,7 @@ def main(out_dir: Path, device: str = "cpu", egl: bool = False, size=(W, H), int
         import pyglet
 
         pyglet.options["headless"] = True
-    from fovray.pipeline import Renderer
+    from fovray.render import Renderer
     from fovray.scene import load_scene
     from fovray.viewer import ViewerState
     from fovray.viewer.core import ViewerCore
@@ -61,7 +61,7 @@ def main(out_dir: Path, device: str = "cpu", egl: bool = False, size=(W, H), int
         return img
 
     def reference():
-        ref = Renderer(scene, width=W, height=H, device=device, notice=None, foveation=st.foveation(), ipd=st.ipd)
+        ref = Renderer(scene, width=W, height=H, device=device, notice=None, foveation=st.foveation, ipd=st.ipd)
         g = st.gaze
         return ref.render(head=st.head, gaze=(tuple(g[0]), tuple(g[1]))).image
 
@@ -76,7 +76,7 @@ def main(out_dir: Path, device: str = "cpu", egl: bool = False, size=(W, H), int
         diff = np.abs(px.astype(int) - ref.astype(int))
         result["checks"].append({"name": name, "shape": list(px.shape), "ref_shape": list(ref.shape),
                                  "max_abs": int(diff.max()) if px.shape == ref.shape else None,
-                                 "gaze": st.gaze.tolist(), "ratio": st.ratio, "enabled": st.enabled})
+                                 "gaze": st.gaze.tolist(), "ratio": st.foveation.ratio, "enabled": st.foveation.enabled})
 
     for _ in range(3):
         frame()
@@ -115,7 +115,7 @@ def time_frames(scene, device, size, interop, vw, n=30) -> dict:
     GPU's part counts too), compiled and warm, HUD on as a user has it."""
     from pyglet import gl
 
-    from fovray.pipeline import Renderer
+    from fovray.render import Renderer
     from fovray.viewer import ViewerState
     from fovray.viewer.core import ViewerCore
 

@@ -15,7 +15,7 @@ from dataclasses import replace
 
 import warp as wp
 
-from .pipeline import PASS_NAMES, Foveation, Renderer
+from .render import PASS_NAMES, Foveation, Renderer
 
 
 def _frame_ms(renderer: Renderer, frames: int, gaze, fixate=None) -> float:
@@ -43,7 +43,7 @@ def bench_settings(renderer: Renderer, settings: list[tuple[str, Foveation]], fr
         renderer.set_foveation(fov)
         frame = renderer.render(gaze=gaze, fixate=fixate)
         rays = frame.rays  # counted from what the frame wrote, after it: the frame pays nothing
-        fovj = renderer.foveation_json(frame)
+        fovj = frame.to_json()["foveation"]
         for _ in range(warmup):
             renderer.render(gaze=gaze, fixate=fixate)
         profiled = [renderer.render(gaze=gaze, fixate=fixate, profile=True) for _ in range(max(1, frames // 2))]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -9,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import warp as wp
 
-from ..camera import Eye
+from ..display.camera import Eye
 from ..errors import FovrayError
 from ..outputs import check_output_files, json_bytes, npy_bytes, png_bytes, write_atomic
 
@@ -51,8 +52,7 @@ class Frame:
     index: int
     eyes: list[Eye]
     gaze_px: list[tuple[float, float]]
-    L: list[float]
-    inset: list[tuple[float, int]]  # per eye: inset radius (px, 0 = none) and first traced column
+    layouts: list  # per eye: plan.EyeFrame, the map's layout this frame (L, r0, inset radius, ...)
     timings_ms: dict[str, float] = field(default_factory=dict)
     # TAA as this frame applied it (None without TAA): the samples' jitter (texels of the buffer,
     # pixels of the inset and of full resolution), whether it blended reprojected history (not on
@@ -63,6 +63,20 @@ class Frame:
     def __post_init__(self):
         # the renderer's settings when this frame was drawn: its sidecar and AOVs describe those
         self.settings_generation = self.renderer.settings_generation
+
+    @property
+    def L(self) -> list[float]:
+        """Per eye: ln of the largest gaze-to-corner distance (px)."""
+        return [e.L for e in self.layouts]
+
+    @property
+    def inset(self) -> list[tuple[float, int]]:
+        """Per eye: inset radius (px, 0 = none) and first traced column."""
+        return [(e.inset_r, e.inset_c0) for e in self.layouts]
+
+    @property
+    def hidden_pixels(self) -> int:
+        return self.renderer.hidden_pixels
 
     def _live(self):
         r = self.renderer
@@ -81,7 +95,8 @@ class Frame:
 
     @property
     def eye_params(self) -> wp.array:
-        """(2,) EyeParams on the device: this frame's eyes as the kernels saw them."""
+        """(2,) EyeCamera on the device: this frame's eyes as the kernels saw them (the map's
+        constants are the plan's: structs.map_params)."""
         return self._live().eye_params
 
     @property
@@ -124,6 +139,12 @@ class Frame:
         return self._cache["aovs"][name]
 
     def sidecar(self) -> dict:
+        """The JSON sidecar (to_json)."""
+        return self.to_json()
+
+    def to_json(self) -> dict:
+        """What this frame was: the eyes, the scene, the rays and timings, and the foveation plan's
+        own account of it (FoveationPlan.to_json)."""
         r = self._live()
         return {
             "fovray": r.version,
@@ -138,9 +159,18 @@ class Frame:
             "timings_ms": self.timings_ms,
             "passes": list(r.pass_names),
             "display": [2 * r.width, r.height],
-            "foveation": r.foveation_json(self),
+            "display_transform": self._display_json(r),
+            "foveation": r.plan.to_json(self),
             "aovs": AOV_DOCS,
         }
+
+    @staticmethod
+    def _display_json(r) -> dict:
+        d = r.display.to_json()
+        if r.display.auto:  # the scale this frame was shown with, read back once for the record
+            scale = float(r.graph.output("exposure").numpy()[0])
+            d["measured_ev"] = math.log2(scale) if scale > 0.0 else None
+        return d
 
     def save(self, path: str | os.PathLike, aovs: tuple[str, ...] = (), protect: tuple = ()) -> list[Path]:
         """Write PNG + JSON sidecar (+ AOV .npy files), each whole or not at all. Returns the paths."""

@@ -8,18 +8,22 @@ sweep's columns and the sidecar's timings all come from.
   gbuffer+shade   eyes, scene                            both of the above, one launch (the default)
   fill            inset_color, inset_material            color, material under the inset
   blur            color, material                        color (log-polar only)
-  inverse         color, inset_color                     display (RGBA8 sRGB), or display_linear
+  exposure        color, inset_color                     the automatic exposure scale (--exposure auto)
+  inverse         color, inset_color                     display (RGBA8: exposure, tone mapper, sRGB), or display_linear
                                                          when a later pass encodes (TAA, spp > 1)
   taa             display_linear, G-buffer, last eyes    display, its own history (taa=True)
   supersample     display_linear, once per sample        display: the samples' mean (spp > 1)
 
-To add a pass: write a class with name, enabled(plan), reflect(plan) and execute(ctx) (see
-graph.Pass) and put it in this list where it runs.
+To add a pass: write a class with name, enabled(plan), reflect(plan), bind(ctx) (its launch
+arguments, from ctx.plan and ctx.buffers, once per configuration) and execute(ctx) (launches
+only; what changes per frame is in ctx.frame or on the device) (see graph.Pass), and put it in
+this list where it runs.
 """
 
 from __future__ import annotations
 
 from .blur import PeripheryBlur
+from .exposure import ExposurePass
 from .inset import InsetFill
 from .inverse import InversePolarPass
 from .shade import LambertianShadowPass
@@ -27,5 +31,5 @@ from .taa import SupersampleResolve, TemporalAA
 from .trace import RayTraceGBufferPass, TraceAndShadePass
 
 FRAME_PASSES = (RayTraceGBufferPass, TraceAndShadePass, LambertianShadowPass, InsetFill, PeripheryBlur,
-                InversePolarPass, TemporalAA, SupersampleResolve)
+                ExposurePass, InversePolarPass, TemporalAA, SupersampleResolve)
 PASS_NAMES = tuple(p.name for p in FRAME_PASSES)

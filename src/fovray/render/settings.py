@@ -58,7 +58,8 @@ def headset_of(preset):
     """A preset's name, a user's headset file, or a Headset -> the Headset (None: a symmetric display)."""
     if preset is None:
         return None
-    from ..headset import Headset, load_headset
+    from ..display.headset import Headset
+    from ..display.headset_file import load_headset
 
     if isinstance(preset, Headset):
         return preset
@@ -107,3 +108,57 @@ def number(v, label: str, lo: float, hi: float) -> float:
             and math.isfinite(v) and lo <= v <= hi):
         raise FovrayError(f"{label} {v!r} is not usable: allowed a number {lo:g}..{hi:g}")
     return float(v)
+
+
+def hidden_mask(headset, width: int, height: int) -> np.ndarray | None:
+    """(H, 2W) uint8, 1 where the headset's hidden-area mesh covers the pixel centre; None if none."""
+    if headset is None or not any(len(v.hidden_area) for v in headset.eyes):
+        return None
+    from ..display.hidden_area import hidden_area_mask
+
+    masks = [hidden_area_mask(v.with_size(width, height)) for v in headset.eyes]
+    for v, m in zip(headset.eyes, masks):
+        if m.all():  # nothing left to trace or to show
+            raise FovrayError(f"headset {headset.name!r}: a {v.name} hidden area covering the whole "
+                              f"{width}x{height} target is not usable: allowed one that leaves pixels to see")
+    return np.ascontiguousarray(np.concatenate(masks, axis=1).astype(np.uint8))
+
+
+def flag(v, label: str) -> bool:
+    if not isinstance(v, bool):
+        raise FovrayError(f"{label} {v!r} is not usable: allowed True or False")
+    return v
+
+
+def instance(v, cls, label: str, allowed: str, optional: bool = True):
+    """v if it is a `cls` (or None, when optional), else the one-line error naming it."""
+    if (v is None and optional) or isinstance(v, cls):
+        return v
+    raise FovrayError(f"{label} {v!r:.60} is not usable: allowed {allowed}")
+
+
+def shading_of(ambient, background) -> tuple[float, tuple[float, float, float]]:
+    """(ambient, background), checked: the scene's light where no light reaches, and a miss's colour."""
+    ambient = number(ambient, "ambient", 0.0, 1e6)
+    if not (isinstance(background, (tuple, list)) and len(background) == 3):
+        raise FovrayError(f"background {background!r} is not usable: allowed three finite numbers >= 0")
+    return ambient, tuple(number(c, "background", 0.0, 1e6) for c in background)
+
+
+def launch_of(tile, block_dim, max_registers, fused, pair_eyes, persistent) -> LaunchSettings:
+    launch = LaunchSettings(tuple(tile) if isinstance(tile, list) else tile, block_dim, max_registers, fused,
+                            pair_eyes, persistent)
+    launch.validate()
+    return launch
+
+
+def classes_of(passes, base: type) -> tuple:
+    if not (isinstance(passes, (tuple, list)) and all(isinstance(p, type) and issubclass(p, base) for p in passes)):
+        raise FovrayError(f"passes {passes!r:.80} is not usable: allowed a tuple of Pass classes (render.FRAME_PASSES)")
+    return tuple(passes)
+
+
+def notice_of(notice):
+    if notice is not None and not callable(getattr(notice, "write", None)):
+        raise FovrayError(f"notice {notice!r:.60} is not usable: allowed a text stream (sys.stderr) or None")
+    return notice

@@ -22,11 +22,12 @@ import numpy as np
 import warp as wp
 
 from ..errors import FovrayError
-from ..pinhole import project, world_directions, wp_project
+from ..display.pinhole import project, world_directions, wp_project
+from ..display.transform import DisplayTransform, encode_display
 from .graph import DISPLAY, Context, Pass, Reflection, Resource
-from .inverse import display_source, pack_rgba8, panel_point
+from .inverse import display_source, panel_point
 from .settings import number
-from .structs import OPAQUE, EyeParams
+from .structs import OPAQUE, EyeCamera, MapParams, TemporalParams, map_params
 from .texels import clamp_index, edge_eccentricity, eye_of, eye_ray
 
 
@@ -73,8 +74,10 @@ def edge_motion_px(eyes, last_eyes, gaze_px, width: int, height: int) -> float:
 
 @wp.struct
 class TaaArgs:
-    eyes: wp.array(dtype=EyeParams)
-    prev: wp.array(dtype=EyeParams)
+    eyes: wp.array(dtype=EyeCamera)
+    prev: wp.array(dtype=EyeCamera)  # last frame's (TemporalState.prev)
+    map: MapParams
+    temporal: wp.array(dtype=TemporalParams)
     width: int
     height: int
     depth: wp.array(dtype=float)  # the inverse pass's display_depth: each pixel's surface, NaN: not shown
@@ -93,6 +96,7 @@ class TaaArgs:
     gamma: float
     depth_tol: float
     inv_motion_px: float
+    display: DisplayTransform  # exposure and tone mapper of the RGBA8 image (the history stays linear)
 
 
 @wp.func
@@ -118,7 +122,7 @@ def from_ycocg4(s: wp.vec3):
 
 
 @wp.func
-def surface_at(e: EyeParams, q: wp.vec2, depth: float):
+def surface_at(e: EyeCamera, q: wp.vec2, depth: float):
     """(World point, distance) the pixel at panel point q shows, given the distance its texel saw
     (the inverse pass's display_depth; 0: none, and the point is then a far point along its ray).
     The point is on the pixel's own ray at its texel's depth: a coarse periphery texel covers many
@@ -225,16 +229,16 @@ def write_outside(a: TaaArgs, row: int, c: int, out: wp.array2d(dtype=wp.uint32)
 
 
 @wp.func
-def reprojected_history(a: TaaArgs, e: EyeParams, eye: int, xo: int, x: int, row: int, ecc: float, hit: wp.vec4):
+def reprojected_history(a: TaaArgs, history: int, eye: int, xo: int, x: int, row: int, ecc: float, hit: wp.vec4):
     """(Last frame's colour where the pixel's surface point hit[0:3] was, unclipped; this frame's
     weight w): w = 1 where there is none to take (no history, off the display, another surface, or
     the moving edge, where this frame alone is shown whatever the history holds)."""
-    if e.history != 0:
+    if history != 0:
         world = wp.vec3(hit[0], hit[1], hit[2])
         pe = a.prev[eye]
         pu = wp_project(world, pe.origin, pe.forward, pe.right, pe.up, pe.cx, pe.cy, 1.0 / pe.inv_fx, 1.0 / pe.inv_fy)
         # the history is stored per panel pixel: under a lens, the panel point that showed it
-        pp = panel_point(wp.vec2(pu[0], pu[1]), pe)
+        pp = panel_point(wp.vec2(pu[0], pu[1]), pe, a.map)
         if pu[2] > 0.0 and pp[0] >= 0.0 and pp[0] < a.width and pp[1] >= 0.0 and pp[1] < a.height:
             moved = wp.length(wp.vec2(pp[0] - float(x) - 0.5, pp[1] - float(row) - 0.5))
             w_edge = a.w_periphery + (1.0 - a.w_periphery) * wp.min(moved * a.inv_motion_px, 1.0)
@@ -253,7 +257,7 @@ def write_pixel(a: TaaArgs, row: int, c: int, result: wp.vec3, hit: wp.vec4, out
     i = row * a.pitch + c
     a.next[i] = wp.vec3h(result)
     a.next_depth[i] = wp.float16(wp.where(hit[3] > 0.0, hit[3], wp.inf))
-    out[row, c] = pack_rgba8(result)
+    out[row, c] = encode_display(result, a.display)
 
 
 @wp.kernel
@@ -272,11 +276,12 @@ def temporal_aa(a: TaaArgs, out: wp.array2d(dtype=wp.uint32)):
     if depth != depth:  # NaN: outside the rendered field (the inverse pass's shown_at)
         write_outside(a, row, c, out)
         return
-    q = display_source(float(x) + 0.5, float(row) + 0.5, e)
+    q = display_source(float(x) + 0.5, float(row) + 0.5, e, a.map)
     cur = wp.vec3(a.current[row * a.pitch + c])
-    ecc = edge_eccentricity(e, q)
+    ecc = edge_eccentricity(e, a.map, q)
     hit = surface_at(e, q, depth)
-    hw = reprojected_history(a, e, eye, xo, x, row, ecc, hit)
+    tp = a.temporal[0]
+    hw = reprojected_history(a, tp.history, eye, xo, x, row, ecc, hit)
     result = cur
     if hw[3] < 1.0:
         h = clip_to_neighbourhood(a, xo, x, row, cur, wp.vec3(hw[0], hw[1], hw[2]))
@@ -295,11 +300,12 @@ def taa_outputs() -> tuple[Resource, ...]:
 def taa_args(ctx: Context, current: wp.array | None) -> list[TaaArgs]:
     """The launch structs of the two parities (read one history, write the other, in turn); the
     history depths start as inf (no surface matches them)."""
-    p, b, s = ctx.plan, ctx.buffers, ctx.scratch["taa_settings"]
+    p, b, s = ctx.plan, ctx.buffers, ctx.temporal.settings
     out = []
     for parity in (0, 1):
         a = TaaArgs()
-        a.eyes, a.prev = ctx.eyes, ctx.scratch["eyes_prev"]
+        a.eyes, a.prev = ctx.eyes, ctx.temporal.prev
+        a.map, a.temporal = map_params(p), ctx.temporal_params
         a.width, a.height = p.width, p.height
         a.pitch = 2 * p.width
         a.depth = b["display_depth"].flatten()
@@ -310,6 +316,7 @@ def taa_args(ctx: Context, current: wp.array | None) -> list[TaaArgs]:
         a.w_fovea, a.w_periphery, a.gamma, a.depth_tol = (s.current_fovea, s.current_periphery, s.gamma,
                                                           s.depth_tolerance)
         a.inv_motion_px = 1.0 / s.motion_px if s.motion_px > 0.0 else 0.0
+        a.display = ctx.display
         out.append(a)
     for k in (0, 1):
         b[f"taa_depth_{k}"].fill_(np.inf)
@@ -330,7 +337,79 @@ class TemporalAA(Pass):
 
     def execute(self, ctx: Context) -> None:
         wp.launch(temporal_aa, dim=(ctx.plan.height, 2 * ctx.plan.width), device=ctx.device,
-                  inputs=[self.args[ctx.scratch["parity"]], ctx.buffers["display"]])
+                  inputs=[self.args[ctx.frame.parity], ctx.buffers["display"]])
+
+    def output(self, ctx: Context, name: str) -> wp.array | None:
+        """After the frame, "display_linear" is the accumulated colour the display shows (the
+        history this frame wrote), and "taa_depth" the distances written beside it."""
+        written = 1 - ctx.frame.parity
+        if name == "display_linear":
+            return ctx.buffers[f"taa_history_{written}"]
+        if name == "taa_depth":
+            return ctx.buffers[f"taa_depth_{written}"]
+        return None
+
+
+@dataclass(frozen=True)
+class TemporalFrame:
+    """What the temporal state decided for one frame: its jitter (texels), whether it blends
+    history, how much motion faded history and jitter (0..1), and which history it reads."""
+
+    jitter: tuple[float, float] = (0.0, 0.0)
+    history: bool = False
+    fade: float = 0.0
+    parity: int = 0
+
+    def to_json(self) -> dict:
+        return {"jitter": [float(self.jitter[0]), float(self.jitter[1])], "history": bool(self.history),
+                "motion_fade": float(self.fade)}
+
+
+class TemporalState:
+    """TAA's state between frames: the jitter sequence's phase, whether the history is usable
+    (not after a reset or a saccade), how far the image moved (the motion fade), last frame's
+    gaze and eyes, and last frame's eyes on the device for the reprojection."""
+
+    def __init__(self, settings: TaaSettings, device: str):
+        self.settings = settings
+        self.jitters = jitter_sequence(16)
+        self.prev = wp.zeros(2, dtype=EyeCamera, device=device)  # last frame's, for TAA's reprojection
+        self.last_gaze = None  # the previous frame's gaze (px, per eye): a jump is a saccade
+        self.last_eyes = None  # and its eyes: how far the image moved
+        self.reset()
+
+    def reset(self) -> None:
+        """The history starts afresh with the next frame, and with it the jitter sequence and the
+        supersampling seeds, so a clip's frames do not depend on what was drawn before it."""
+        self.history, self.sequence = False, 0
+
+    def next_sequence(self) -> int:
+        """This frame's phase in the jitter sequence (and seed of its samples), advancing it."""
+        seq, self.sequence = self.sequence, self.sequence + 1
+        return seq
+
+    def begin(self, eyes, gaze_px, sequence: int, frame_index: int, width: int, height: int, taa: bool,
+              eye_params: wp.array) -> TemporalFrame:
+        """This frame's jitter, history and fade, for a frame of one sample. With TAA it copies
+        last frame's eyes on the device aside (queued before this frame's upload replaces them)."""
+        if not taa:
+            return TemporalFrame()
+        s, jitter, fade = self.settings, (0.0, 0.0), 0.0
+        if s.jitter:
+            jitter = tuple(self.jitters[sequence % len(self.jitters)])
+        history = self.history and not is_saccade(eyes, gaze_px, self.last_gaze, s)
+        if history and self.last_eyes is not None and s.motion_px > 0.0:
+            fade = min(edge_motion_px(eyes, self.last_eyes, gaze_px, width, height) / s.motion_px, 1.0)
+        wp.copy(self.prev, eye_params)
+        return TemporalFrame(jitter, history, fade, frame_index % 2)
+
+    def end(self, eyes, gaze_px, taa: bool | None) -> None:
+        """After the frame: its gaze (and, for a frame of one sample, taa not None, its eyes and
+        whether the next frame has a history)."""
+        if taa is not None:
+            self.last_eyes = eyes
+            self.history = taa
+        self.last_gaze = [tuple(g) for g in gaze_px]
 
 
 def halton(index: int, base: int) -> float:
@@ -367,13 +446,13 @@ def accumulate(src: wp.array2d(dtype=wp.vec3), acc: wp.array2d(dtype=wp.vec3), f
 
 
 @wp.kernel
-def resolve_mean(acc: wp.array2d(dtype=wp.vec3), scale: float, linear: wp.array2d(dtype=wp.vec3),
+def resolve_mean(acc: wp.array2d(dtype=wp.vec3), scale: float, xf: DisplayTransform, linear: wp.array2d(dtype=wp.vec3),
                  out: wp.array2d(dtype=wp.uint32)):
     """The supersampled frame: the box-filtered mean of its jittered samples."""
     i, j = wp.tid()
     c = acc[i, j] * scale
     linear[i, j] = c
-    out[i, j] = pack_rgba8(c)
+    out[i, j] = encode_display(c, xf)
 
 
 class SupersampleResolve(Pass):
@@ -391,8 +470,8 @@ class SupersampleResolve(Pass):
                                    Resource("spp_sum", DISPLAY, wp.vec3, "running sum of the samples")))
 
     def execute(self, ctx: Context) -> None:
-        b, dim, k = ctx.buffers, (ctx.plan.height, 2 * ctx.plan.width), ctx.scratch["sample"]
+        b, dim, k = ctx.buffers, (ctx.plan.height, 2 * ctx.plan.width), ctx.frame.sample
         wp.launch(accumulate, dim=dim, device=ctx.device, inputs=[b["display_linear"], b["spp_sum"], int(k == 0)])
         if k == ctx.plan.spp - 1:
             wp.launch(resolve_mean, dim=dim, device=ctx.device,
-                      inputs=[b["spp_sum"], 1.0 / ctx.plan.spp, b["display_linear"], b["display"]])
+                      inputs=[b["spp_sum"], 1.0 / ctx.plan.spp, ctx.display, b["display_linear"], b["display"]])

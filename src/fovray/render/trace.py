@@ -10,18 +10,36 @@ from ..foveation import wp_annulus_spacing
 from ..octahedral import wp_oct_encode
 from .graph import BUFFER, INSET, Context, Pass, Reflection, Resource
 from .shade import shade_texel
-from .textures import sample_texture, wp_texture_lod
-from .structs import MAT_MISS, MAT_SKIPPED, MODE_CARTESIAN, EyeParams, Geometry, GBuffer, Lighting, Target, TexelWalk
+from .surface import MAX_LAYERS, cut_out, hit_rgba, layer_random
+from .structs import (MAT_MISS, MAT_SKIPPED, MODE_CARTESIAN, EyeCamera, Geometry, GBuffer, Lighting, MapParams, Target,
+                      TemporalParams, TexelWalk, map_params, target_of)
 from .texels import (eye_of, eye_ray, inset_point, inset_texel_needed, launch_texel, logpolar_texel_needed,
-                     mark_untraced, raygen_cartesian, raygen_logpolar, texel_margin, visible_at, visible_near)
+                     mark_untraced, raygen_cartesian, raygen_logpolar, texel_margin, texel_walk, visible_at,
+                     visible_near)
 
 
 @wp.func
-def trace_texel(g: Geometry, e: EyeParams, p: wp.vec2, spread: float, max_t: float, gb: GBuffer, row: int, c: int):
+def trace_texel(g: Geometry, e: EyeCamera, p: wp.vec2, spread: float, max_t: float, gb: GBuffer, row: int, c: int):
     """The closest hit of the eye's ray through display point p, into G-buffer texel (row, c).
     `spread`: the angle between neighbouring samples (radians), the ray cone for texture LOD."""
     d = eye_ray(e, p)
-    hit = wp.mesh_query_ray(g.mesh, e.origin, d, max_t)
+    o = e.origin
+    hit = wp.mesh_query_ray(g.mesh, o, d, max_t)
+    t0 = float(0.0)  # how far o has moved past cut-out hits (surface.py)
+    c4 = wp.vec4(0.0)
+    layer = int(0)
+    while hit.result:
+        c4 = hit_rgba(g, hit.face, hit.u, hit.v, t0 + hit.t, spread, wp.dot(hit.normal, d))
+        if g.has_cutouts == 0 or layer >= MAX_LAYERS:
+            break
+        if not cut_out(g, hit.face, c4[3], wp.dot(hit.normal, d) > 0.0, True, layer_random(row, c, layer)):
+            break
+        q = o + hit.t * d
+        step = hit.t + g.eps * (wp.max(wp.max(wp.abs(q[0]), wp.abs(q[1])), wp.abs(q[2])) + t0 + hit.t) + g.eps_floor
+        o = o + step * d
+        t0 += step
+        layer += 1
+        hit = wp.mesh_query_ray(g.mesh, o, d, max_t - t0)
     if not hit.result:
         mark_untraced(gb, row, c, MAT_MISS)
         gb.normal[row, c] = wp.vec3(0.0)
@@ -46,24 +64,18 @@ def trace_texel(g: Geometry, e: EyeParams, p: wp.vec2, spread: float, max_t: flo
             if wp.dot(n, ng) < 0.0:
                 n = -n
     m = g.tri_material[f]
-    c4 = g.base_color[m]
-    tex = g.tex_id[m]
-    if tex >= 0 and g.has_uvs != 0:
-        uv = hit.u * g.uvs[i0] + hit.v * g.uvs[i1] + b0 * g.uvs[i2]
-        lv = g.tex_info[g.tex_level0[tex]]
-        lod = wp_texture_lod(hit.t, spread, wp.dot(ng, d), g.tri_uv_density[f], lv[1], lv[2])
-        c4 = wp.cw_mul(c4, sample_texture(g, tex, uv, lod))
-    gb.position[row, c] = e.origin + hit.t * d
+    tt = t0 + hit.t
+    gb.position[row, c] = e.origin + tt * d
     gb.normal[row, c] = n
     gb.geo_normal[row, c] = wp_oct_encode(ng)
     gb.albedo[row, c] = wp.vec3(c4[0], c4[1], c4[2])
-    gb.depth[row, c] = hit.t
+    gb.depth[row, c] = tt
     gb.material[row, c] = m
 
 
 @wp.func
-def trace_item(tid: int, g: Geometry, eyes: wp.array(dtype=EyeParams), walk: TexelWalk, max_t: float, buf: Target,
-               inset: Target):
+def trace_item(tid: int, g: Geometry, eyes: wp.array(dtype=EyeCamera), m: MapParams, tp: TemporalParams,
+               walk: TexelWalk, max_t: float, buf: Target, inset: Target):
     """Thread tid's texel traced into its G-buffer -> (row, column, 1 for the inset) for the shading
     to follow; row -1: nothing for this thread (past the last tile, or under the inset, which
     InsetFill writes)."""
@@ -77,8 +89,8 @@ def trace_item(tid: int, g: Geometry, eyes: wp.array(dtype=EyeParams), walk: Tex
         ex = eye_of(c, side)
         eye = ex[0]
         e = eyes[eye]
-        p = inset_point(e, row, c - ex[1])
-        if inset_texel_needed(e, p) and visible_at(walk, eye, p):
+        p = inset_point(e, m, tp, row, c - ex[1])
+        if inset_texel_needed(e, m, p) and visible_at(walk, eye, p):
             trace_texel(g, e, p, e.inv_fy, max_t, inset.gb, row, c)
         else:
             mark_untraced(inset.gb, row, c, MAT_SKIPPED)
@@ -91,17 +103,17 @@ def trace_item(tid: int, g: Geometry, eyes: wp.array(dtype=EyeParams), walk: Tex
     traced = bool(True)
     spread = e.inv_fy  # one pixel's angle on the axis
     if walk.mode == MODE_CARTESIAN:
-        p = raygen_cartesian(col, row, e)
+        p = raygen_cartesian(col, row, e, m, tp)
         traced = visible_at(walk, eye, p)
     else:
         if col < e.inset_c0:
             return wp.vec3i(-1, -1, 0)  # under the inset: InsetFill writes it
-        p = raygen_logpolar(col, row, e)
-        traced = logpolar_texel_needed(col, p, e)
-        sp = wp_annulus_spacing(float(col) + 0.5, e.bw, e.bh, e.L, e.log_r0, e.inv_alpha)
+        p = raygen_logpolar(col, row, e, m, tp)
+        traced = logpolar_texel_needed(col, p, e, m)
+        sp = wp_annulus_spacing(float(col) + 0.5, m.bw, m.bh, e.L, e.log_r0, m.inv_alpha)
         spread = wp.max(wp.max(sp[0], sp[1]), 1.0) * e.inv_fy
         if traced and walk.has_hidden != 0:
-            traced = visible_near(walk, eye, p, texel_margin(col, e))
+            traced = visible_near(walk, eye, p, texel_margin(col, e, m))
     if traced:
         trace_texel(g, e, p, spread, max_t, buf.gb, row, c)
     else:
@@ -124,11 +136,13 @@ def trace_kernel(fused: bool = False, max_registers: int | None = None, persiste
     when its last is done, so an SM's warp slots stay full while a few warps trace long rays (a
     block is replaced only when all its warps are done)."""
 
-    def trace_gbuffer(g: Geometry, eyes: wp.array(dtype=EyeParams), walk: TexelWalk, max_t: float,
+    def trace_gbuffer(g: Geometry, eyes: wp.array(dtype=EyeCamera), m: MapParams,
+                      temporal: wp.array(dtype=TemporalParams), walk: TexelWalk, max_t: float,
                       lit: Lighting, buf: Target, inset: Target):
         item = wp.tid()
+        tp = temporal[0]
         while item < walk.n_items:
-            t = trace_item(item, g, eyes, walk, max_t, buf, inset)
+            t = trace_item(item, g, eyes, m, tp, walk, max_t, buf, inset)
             if wp.static(fused):
                 if t[0] >= 0:
                     if t[2] != 0:
@@ -169,15 +183,19 @@ class RayTraceGBufferPass(Pass):
     def reflect(self, plan) -> Reflection:
         return Reflection(inputs=("eyes", "scene"), outputs=GBUFFER_OUTPUTS + INSET_OUTPUTS)
 
+    def bind(self, ctx: Context) -> None:
+        launch = ctx.launch
+        self.walk = texel_walk(ctx)
+        self.kernel = trace_kernel(self.fused, launch.max_registers, launch.persistent)
+        self.dim = self.walk.n_resident if launch.persistent else self.walk.n_items
+        self.inputs = [ctx.scene.geometry, ctx.eyes, map_params(ctx.plan), ctx.temporal_params, self.walk,
+                       ctx.scene.max_t, ctx.scene.lighting,
+                       target_of(ctx.buffers), target_of(ctx.buffers, "inset_")]
+
     def execute(self, ctx: Context) -> None:
-        s, persistent = ctx.scratch, ctx.launch.persistent
-        if persistent:
-            s["work"].zero_()  # the texel counter the resident threads draw from
-        wp.launch(trace_kernel(self.fused, ctx.launch.max_registers, persistent),
-                  dim=s["walk"].n_resident if persistent else s["threads"], device=ctx.device,
-                  block_dim=ctx.launch.block_dim,
-                  inputs=[ctx.scene.geometry, ctx.eyes, s["walk"], ctx.scene.max_t, ctx.scene.lighting,
-                          s["buffer"], s["inset"]])
+        if ctx.launch.persistent:
+            self.walk.work.zero_()  # the texel counter the resident threads draw from
+        wp.launch(self.kernel, dim=self.dim, device=ctx.device, block_dim=ctx.launch.block_dim, inputs=self.inputs)
 
 
 class TraceAndShadePass(RayTraceGBufferPass):
