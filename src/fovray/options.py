@@ -157,7 +157,7 @@ def check_preset(preset) -> None:
     """A preset name that is not one names the nearest that is (a path is the loader's to check)."""
     if not isinstance(preset, str) or os.sep in preset or preset.endswith(".json") or os.path.exists(preset):
         return
-    from .headset import preset_names
+    from .display.headset_file import preset_names
 
     names = preset_names()
     if preset not in names:
@@ -202,7 +202,7 @@ def preset_size_notice(args, notice=sys.stderr) -> None:
     """display_size's notice, said once every setting is checked (a bad one is the only line)."""
     if notice is not None and args.preset is not None and (args.width is None) != (args.height is None):
         width, height, _ = display_size(args, None)
-        from .headset import load_headset
+        from .display.headset_file import load_headset
 
         print(preset_size_message(load_headset(args.preset).name, width, height), file=notice)
 

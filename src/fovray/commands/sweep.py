@@ -136,7 +136,7 @@ def run_still(args) -> int:
 
 def check_renderer_options(args) -> None:
     """What each task's Renderer would refuse, said here: before any notice and any task."""
-    from ..camera import check_resolution
+    from ..display.camera import check_resolution
     from ..render.settings import number
 
     if args.spp != 1:
