@@ -346,7 +346,7 @@ def test_a_slow_first_frame_says_what_follows(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(render, "SLOW_FRAME_MS", 0.0)  # every frame is "slow"
     assert main(["render", "--width", "16", "--device", "cpu", "--out", str(tmp_path / "o.png")]) == 0
     lines = [ln for ln in capsys.readouterr().err.splitlines() if "the first frame took" in ln]
-    assert len(lines) == 1 and "compiled its kernels" in lines[0] and "cached" in lines[0]
+    assert len(lines) == 1 and "a frame itself takes" in lines[0] and "cached" in lines[0]
 
 
 def test_version_is_one_line_with_fovray_warp_and_python(capsys):

@@ -20,18 +20,40 @@ PLANE_OBJ = "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nf 1 2 3\nf 1 3 4\n"
 # ---------------------------------------------------------------- 3. the first frame's message
 
 
-def test_a_slow_first_frame_is_said_to_be_compilation_and_cached(tmp_path, capsys, monkeypatch):
+@pytest.mark.parametrize("compiled", [True, False])
+def test_a_slow_first_frame_is_said_to_be_compilation_and_cached(tmp_path, capsys, monkeypatch, compiled):
     import fovray.commands.render as render
 
+    real = render.timed_first_frame
     monkeypatch.setattr(render, "SLOW_FRAME_MS", 0.0)
+    monkeypatch.setattr(render, "timed_first_frame", lambda *a: (real(*a)[0], compiled))
     assert main(["render", *TINY, "--out", str(tmp_path / "o.png")]) == 0
     err = capsys.readouterr().err
     lines = [ln for ln in err.splitlines() if "first frame took" in ln]
     assert len(lines) == 1, err
-    assert "compiled its kernels" in lines[0] and "cached" in lines[0] and "next run" in lines[0]
+    if compiled:
+        assert "compiled its kernels" in lines[0] and "cached" in lines[0] and "next run" in lines[0]
+    else:  # nothing new in the cache: not called compilation
+        assert "compiled" not in lines[0] and "cached kernels" in lines[0]
     assert "about as long again" not in err  # the old claim: the timed frame took a fraction of it
     side = json.loads((tmp_path / "o.json").read_text())
     assert f"{side['frame_ms']:.3g} ms" in lines[0]  # the frame's own time, measured, beside it
+
+
+def test_compilation_is_seen_in_warps_cache(monkeypatch):
+    from fovray.commands import render
+
+    counts = iter([5, 9])
+    monkeypatch.setattr(render, "cache_entries", lambda: ("/cache", next(counts)))
+
+    class R:
+        device = "cpu"
+
+        def render(self, **kw):
+            pass
+
+    ms, compiled = render.timed_first_frame(R(), None, None)
+    assert compiled and ms >= 0
 
 
 def test_a_fast_first_frame_says_nothing(tmp_path, capsys):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 
@@ -49,27 +50,40 @@ def mar_message(fov: dict, ratio_chosen: bool = True, size_chosen: bool = True) 
             f"--ratio {mar['min_ratio']:.2g} or more meets the acuity model at this size")
 
 
-def compile_message(first_ms: float, frame_ms: float, is_cuda: bool) -> str:
-    """What a slow first frame was: Warp compiling the kernels, once; they are cached on disk."""
-    try:
-        import warp as wp
-
-        where = f" in {wp.config.kernel_cache_dir}" if wp.config.kernel_cache_dir else ""
-    except (ImportError, AttributeError):
-        where = ""
-    return (f"fovray: the first frame took {first_ms / 1e3:.0f} s: Warp compiled its kernels, which are now cached"
-            f"{where}, so the next run starts in seconds; a frame itself takes {frame_ms:.3g} ms"
-            + ("" if is_cuda else " (a smaller --width is faster on the CPU)"))
-
-
-def timed_first_frame(r, gaze, fixate) -> float:
-    """Wall time of the first frame: kernel compilation (or cache loads) and first-use costs."""
+def cache_entries() -> tuple[str | None, int]:
+    """Warp's kernel cache folder and how many modules it holds (compiled kernels land there)."""
     import warp as wp
 
+    where = getattr(wp.config, "kernel_cache_dir", None)
+    try:
+        return where, len(os.listdir(where)) if where else 0
+    except OSError:
+        return where, 0
+
+
+def first_frame_message(first_ms: float, frame_ms: float, compiled: bool, where: str | None, is_cuda: bool) -> str:
+    """What a slow first frame was: Warp compiling the kernels (once: they are cached on disk), or,
+    where nothing was compiled, the first use of what is cached."""
+    tail = "" if is_cuda else " (a smaller --width is faster on the CPU)"
+    if compiled:
+        return (f"fovray: the first frame took {first_ms / 1e3:.0f} s: Warp compiled its kernels, which are now "
+                f"cached{f' in {where}' if where else ''}, so the next run starts in seconds; a frame itself takes "
+                f"{frame_ms:.3g} ms{tail}")
+    return (f"fovray: the first frame took {first_ms / 1e3:.0f} s (loading the cached kernels and first-use costs); "
+            f"a frame itself takes {frame_ms:.3g} ms{tail}")
+
+
+def timed_first_frame(r, gaze, fixate) -> tuple[float, bool]:
+    """Wall time of the first frame (kernel compilation or cache loads, first-use costs), and
+    whether it compiled kernels (new modules in Warp's cache)."""
+    import warp as wp
+
+    where, before = cache_entries()
     t0 = time.perf_counter()
     r.render(gaze=gaze, fixate=fixate)
     wp.synchronize_device(r.device)
-    return (time.perf_counter() - t0) * 1e3
+    ms = (time.perf_counter() - t0) * 1e3
+    return ms, cache_entries()[1] > before
 
 
 def run(args) -> int:
@@ -89,11 +103,11 @@ def run(args) -> int:
     check_not_input(frame_paths(args.out, aovs, not args.full, fmt), protect)
     gaze, fixate = gaze_from_options(args, scene)
     r = renderer_from_options(args, scene, notice(args))
-    first_ms = timed_first_frame(r, gaze, fixate)
+    first_ms, compiled = timed_first_frame(r, gaze, fixate)
     frame = r.render(gaze=gaze, fixate=fixate, profile=True)  # warm: the steady frame time
     frame_ms = frame.timings_ms["frame"]
     if first_ms > SLOW_FRAME_MS:
-        say(args, compile_message(first_ms, frame_ms, r.is_cuda))
+        say(args, first_frame_message(first_ms, frame_ms, compiled, cache_entries()[0], r.is_cuda))
     fov = frame.sidecar()["foveation"]
     message = mar_message(fov, chosen(args, RATIO_OPTIONS), chosen(args, SIZE_OPTIONS))
     if message:
