@@ -82,6 +82,10 @@ def add_frame_arguments(p, foveation=FOVEATION_OPTIONS) -> None:
     g.add_argument("--gaze-left", help="left eye's gaze 'x,y' normalised")
     g.add_argument("--gaze-right", help="right eye's gaze 'x,y' normalised")
     g.add_argument("--fixate", help="world point 'x,y,z' (or a scene gaze-target name) both eyes fixate")
+    d = p.add_argument_group("display transform (the image only: AOVs and EXR stay linear)")
+    d.add_argument("--tonemap", help="tone mapper: agx (default), pbr-neutral, aces, clip (none: the plain sRGB encode)")
+    d.add_argument("--exposure", help="EV: a number (2**EV scales the linear colour; default 0), 'auto' (key 0.18 "
+                   "over the frame's log-average luminance), auto+EV or auto-EV")
     add_common_arguments(p)
 
 
@@ -315,6 +319,13 @@ def gaze_source(args, scene, renderer, seconds: float, trace=None):
     return Fixation(fixate, args.fixate) if fixate is not None else FixedGaze(gaze)
 
 
+def display_from_options(args):
+    """--tonemap and --exposure -> a DisplaySettings (one line naming a bad value)."""
+    from .display.transform import parse_display_options
+
+    return parse_display_options(getattr(args, "tonemap", None), getattr(args, "exposure", None))
+
+
 def renderer_from_options(args, scene=None, notice=sys.stderr):
     """A Renderer from the frame options (`fovray render`'s), on `scene` (default: load args.scene).
     The Renderer resolves args.device after checking every other setting and before the upload, so
@@ -330,7 +341,7 @@ def renderer_from_options(args, scene=None, notice=sys.stderr):
                           "or --taa off for a supersampled clip")
     r = Renderer(scene, width=width, height=height, preset=args.preset, vfov_deg=vfov, ipd=args.ipd,
                  device=args.device, bvh=args.bvh, foveation=foveation_from_options(args), tile=parse_tile(args.tile),
-                 taa=taa, spp=spp, notice=notice)
+                 taa=taa, spp=spp, display=display_from_options(args), notice=notice)
     preset_size_notice(args, notice)
     head = head_from_options(args, r.head)
     if head is not r.head:

@@ -37,6 +37,8 @@ def add_parser(sub):
     c = s.add_argument_group("cluster (pip install 'fovray[cluster]')")
     c.add_argument("--scheduler", help="run the tasks on the Dask cluster at this address, tcp://HOST:PORT")
     c.add_argument("--workers", type=int, help="run the tasks on a local Dask cluster of N processes")
+    c.add_argument("--gpus", help="run the tasks on a local Dask cluster of one worker per GPU: 'all' or N "
+                   "(the first N of CUDA_VISIBLE_DEVICES or the driver's list), each pinned to its own")
     c.add_argument("--resume", action="store_true", help="skip the tasks an interrupted run of this sweep finished")
     c.add_argument("--retries", type=int, default=2, help="reruns of a task that fails on a worker (default 2)")
     c.add_argument("--connect-timeout", type=float, default=10.0, help="seconds to reach the scheduler (default 10)")
@@ -55,8 +57,9 @@ def run_motion(args) -> int:
     from ..temporal import format_table, write_motion_sweep
     from ..temporal.options import check_motion_args, motion_sweep_from_args
 
-    if args.scheduler is not None or args.workers is not None or args.resume or args.methods or args.iso_targets:
-        raise FovrayError("--motion is not usable with --scheduler, --workers, --resume, --methods or --iso-targets: "
+    if (args.scheduler is not None or args.workers is not None or args.gpus is not None or args.resume
+            or args.methods or args.iso_targets):
+        raise FovrayError("--motion is not usable with --scheduler, --workers, --gpus, --resume, --methods or --iso-targets: "
                           "allowed in-process, over --ratios")
     ratios = parse_ratios(args.ratios)
     check_motion_args(args)
@@ -77,7 +80,7 @@ def run_motion(args) -> int:
 def run_still(args) -> int:
     from .. import sweep
     from ..interrupts import handled
-    from ..options import camera_from_options, check_not_input, display_size, foveation_from_options
+    from ..options import camera_from_options, check_not_input, display_from_options, display_size, foveation_from_options
     from ..options import gaze_from_options, parse_tile, preset_size_notice, probe_folder, protected_inputs
     from ..render.device_scene import check_scene_settings
     from ..scene import load_scene
@@ -93,6 +96,7 @@ def run_still(args) -> int:
     check_renderer_options(args)
     width, height, vfov = display_size(args, None)  # its notice once every option is checked
     head = camera_from_options(args)  # kept as data (position, target, up) so that workers rebuild the pose
+    display = display_from_options(args)
     specs, gazes, fixates, scenes, protect = [], [], [], {}, []
     for name in sweep.parse_scenes(args.scene):
         scene = scenes[name] = load_scene(None if name == sweep.BUILTIN else name)
@@ -100,7 +104,7 @@ def run_still(args) -> int:
         gaze, fixate = gaze_from_options(args, scene)
         specs.append(sweep.RendererSpec(scene=name, width=width, height=height, preset=args.preset,
                                         vfov_deg=vfov, ipd=args.ipd, device=args.device, bvh=args.bvh,
-                                        tile=tile, foveation=fov, head=head))
+                                        tile=tile, foveation=fov, head=head, display=display))
         gazes.append(gaze)
         fixates.append(fixate)
         protect += list(protected_inputs(scene, args))
@@ -113,7 +117,7 @@ def run_still(args) -> int:
     done, parts = [0], None
     try:
         with sweep.connect(args.scheduler, args.workers, timeout=args.connect_timeout,
-                           gpu=any(s.wants_gpu for s in specs)) as client:
+                           gpu=any(s.wants_gpu for s in specs), gpus=args.gpus) as client:
             parts = sweep.prepare_out(args.out, protect=protect, resume=args.resume)
             result = sweep.run_sweep(specs, settings, gaze=gazes, fixate=fixates, frames=args.frames,
                                      warmup=args.warmup, fovea_deg=args.fovea_deg, bins=args.bins, metrics=metrics,
