@@ -50,6 +50,16 @@ class DeviceScene:
             lit.eps, lit.eps_floor = self.eps, self.eps_floor
             self.lighting = lit
         self.set_reach(head_position)
+        self._path_scene = None  # the path tracer's, built on first use
+
+    def path_scene(self):
+        """The path tracer's materials, emitters, environment (render/path_scene.py), built once."""
+        if self._path_scene is None:
+            from .path_scene import build_path_scene
+
+            with wp.ScopedDevice(self.device):
+                self._path_scene = build_path_scene(self.scene, self.background)
+        return self._path_scene
 
     def _build_mesh(self, bvh: str, leaf: int | None) -> None:
         s = self.scene

@@ -6,6 +6,8 @@ sweep's columns and the sidecar's timings all come from.
                                                          material), the same for the inset
   shade           G-buffer, scene (lights, BVH)          color, shadow_rays (+ inset_)
   gbuffer+shade   eyes, scene                            both of the above, one launch (the default)
+  path            G-buffer, scene                        color, shadow_rays (+ inset_), path traced
+                                                         (shading="path", instead of shade)
   fill            inset_color, inset_material            color, material under the inset
   blur            color, material                        color (log-polar only)
   inverse         color, inset_color                     display (RGBA8 sRGB), or display_linear
@@ -22,10 +24,11 @@ from __future__ import annotations
 from .blur import PeripheryBlur
 from .inset import InsetFill
 from .inverse import InversePolarPass
+from .path import PathTracePass
 from .shade import LambertianShadowPass
 from .taa import SupersampleResolve, TemporalAA
 from .trace import RayTraceGBufferPass, TraceAndShadePass
 
-FRAME_PASSES = (RayTraceGBufferPass, TraceAndShadePass, LambertianShadowPass, InsetFill, PeripheryBlur,
+FRAME_PASSES = (RayTraceGBufferPass, TraceAndShadePass, LambertianShadowPass, PathTracePass, InsetFill, PeripheryBlur,
                 InversePolarPass, TemporalAA, SupersampleResolve)
 PASS_NAMES = tuple(p.name for p in FRAME_PASSES)

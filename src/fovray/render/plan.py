@@ -104,6 +104,8 @@ class FoveationPlan:
     budget: float | None = None  # requested rays / full_rays (None: an explicit buffer)
     planned_rays: int = 0  # primary rays per eye (the eyes' mean) at the planned gaze (budget plans)
     full_rays: int = 0  # the full-resolution frame's primary rays, both eyes: the visible pixels
+    shading: str = "direct"  # "direct" (LambertianShadowPass) or "path" (PathTracePass; never fused)
+    bounces: int = 2  # path: indirect bounces after the primary hit
 
     @property
     def linear_out(self) -> bool:

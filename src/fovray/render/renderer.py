@@ -13,6 +13,7 @@ CUDA graph on the GPU) plus one small host-to-device copy of the two eyes' param
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
 import sys
 import time
@@ -33,7 +34,7 @@ from .frame import Frame
 from .frame_passes import FRAME_PASSES
 from .graph import Context, FrameGraph, Pass
 from .plan import Foveation, FoveationPlan
-from .settings import MAX_SPP, LaunchSettings, display_of, headset_of, number, sampling, size
+from .settings import MAX_SPP, LaunchSettings, display_of, headset_of, number, sampling, shading_of, size
 from .structs import GBUFFER_FIELDS, EyeParams, target_of
 from .taa import TaaSettings, edge_motion_px, is_saccade, jitter_sequence, stratified_jitter
 from .texels import texel_walk
@@ -55,7 +56,8 @@ class Renderer:
                  background: tuple[float, float, float] = (0.02, 0.02, 0.025), use_graph: bool = True,
                  tile: tuple[int, int] = LaunchSettings.tile, block_dim: int = 128, fused: bool = True,
                  max_registers: int | None = 80, pair_eyes: bool = False, persistent: bool = False, passes: tuple = FRAME_PASSES, taa: bool = False, spp: int = 1,
-                 taa_settings: TaaSettings | None = None, texture_lod: bool = True, notice=sys.stderr):
+                 taa_settings: TaaSettings | None = None, texture_lod: bool = True, notice=sys.stderr,
+                 shading: str = "direct", bounces: int = 2):
         if not isinstance(scene, Scene):
             raise FovrayError(f"scene {scene!r:.60} is not usable: allowed a Scene (fovray.load_scene)")
         if foveation is not None and not isinstance(foveation, Foveation):
@@ -97,6 +99,7 @@ class Renderer:
             raise FovrayError(f"passes {passes!r:.80} is not usable: allowed a tuple of Pass classes (render.FRAME_PASSES)")
         self._pass_classes = tuple(passes)
         self._taa, self._spp = sampling(taa, spp)
+        self._shading, self._bounces = shading_of(shading, bounces)  # path tracing: render/path.py
         if taa_settings is not None and not isinstance(taa_settings, TaaSettings):
             raise FovrayError(f"taa_settings {taa_settings!r:.60} is not usable: allowed a TaaSettings")
         self.taa_settings = taa_settings or TaaSettings()
@@ -146,6 +149,8 @@ class Renderer:
     ambient = property(lambda self: self.dscene.ambient)
     background = property(lambda self: self.dscene.background)
     pass_names = property(lambda self: self.graph.names)
+    shading = property(lambda self: self._shading)
+    bounces = property(lambda self: self._bounces)
 
     # -- settings ------------------------------------------------------------------------------
 
@@ -220,6 +225,9 @@ class Renderer:
         gazes = None if self._hidden_area is None else tuple(e.centre_px for e in eyes)
         self.plan = FoveationPlan.make(self._foveation, self._width, self._height, self._vfov, self.launch.fused,
                                        self._taa, self._spp, intrinsics=k, hidden=self._hidden_area, gazes=gazes)
+        # path tracing shades in its own pass, after the unfused trace pass
+        self.plan = dataclasses.replace(self.plan, shading=self._shading, bounces=self._bounces,
+                                        fused=self.plan.fused and self._shading == "direct")
         self.graph = FrameGraph([cls() for cls in self._pass_classes], self.plan, self._device, self._buffers,
                                 required=FRAME_READS)
         self._buffers = self.graph.buffers
@@ -320,7 +328,7 @@ class Renderer:
         return out
 
     def _fill_params(self, eyes: list[Eye], gaze_px, Ls, insets, jitter=(0.0, 0.0), history: bool = False,
-                     fade: float = 0.0) -> None:
+                     fade: float = 0.0, sample: int = 0) -> None:
         slot, copied = self._slots[self.frame_index % 2]
         if copied is not None:
             wp.synchronize_event(copied)  # the copy that last read this slot is done
@@ -343,12 +351,15 @@ class Renderer:
             h["inset_x0"] = math.floor(g[0]) - side // 2
             h["inset_y0"] = math.floor(g[1]) - side // 2
             h["jitter"], h["history"], h["jitter_fade"] = jitter, int(history), fade
+            h["sample_index"] = sample % (1 << 31)  # the path tracer's sampler index
         wp.copy(self.eye_params, slot)
         if copied is not None:
             wp.record_event(copied)
 
-    def render(self, head: HeadPose | None = None, gaze=None, fixate=None, profile: bool = False) -> Frame:
-        """Render one stereo frame. `profile=True` times each pass (synchronising between passes)."""
+    def render(self, head: HeadPose | None = None, gaze=None, fixate=None, profile: bool = False,
+               on_sample=None) -> Frame:
+        """Render one stereo frame. `profile=True` times each pass (synchronising between passes).
+        on_sample: with spp > 1, called after each sample is launched (a progress bar)."""
         eyes = self.eyes_for(head)
         gaze_px = self.gaze_pixels(eyes, gaze, fixate)
         Ls = [log_max_radius(self._width, self._height, g) for g in gaze_px]
@@ -359,7 +370,7 @@ class Renderer:
         if self._spp > 1:
             self._sample_rays.zero_()  # a row per sample: one sample's count fits in int32, MAX_SPP might not
             for k, j in enumerate(stratified_jitter(self._spp, seed=sequence)):
-                self._fill_params(eyes, gaze_px, Ls, insets, tuple(j))
+                self._fill_params(eyes, gaze_px, Ls, insets, tuple(j), sample=sequence * self._spp + k)
                 self.ctx.scratch["sample"] = k
                 if profile:  # each pass's time summed over the samples
                     sample: dict[str, float] = {}
@@ -369,6 +380,8 @@ class Renderer:
                 else:
                     self.graph.execute(self.ctx)
                 aovs.count_rays_into(self.ctx, self._sample_rays[k])  # every sample's rays, not the last one's
+                if on_sample is not None:
+                    on_sample()
         else:
             jitter, history, fade = (0.0, 0.0), False, 0.0
             if self._taa:
@@ -381,7 +394,7 @@ class Renderer:
                 wp.copy(self.eyes_prev, self.eye_params)  # last frame's eyes, before this frame's land
                 self.ctx.scratch["parity"] = self.frame_index % 2
                 taa = {"jitter": [float(jitter[0]), float(jitter[1])], "history": bool(history), "motion_fade": float(fade)}
-            self._fill_params(eyes, gaze_px, Ls, insets, jitter, history, fade)
+            self._fill_params(eyes, gaze_px, Ls, insets, jitter, history, fade, sample=sequence)
             self._last_eyes = eyes
             self._launch(profile, timings)
             self._history = self._taa

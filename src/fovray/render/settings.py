@@ -102,6 +102,20 @@ def sampling(taa, spp) -> tuple[bool, int]:
     return taa, int(spp)
 
 
+SHADINGS = ("direct", "path")
+MAX_BOUNCES = 64
+
+
+def shading_of(shading, bounces) -> tuple[str, int]:
+    """The shading ("direct": one Lambert term and shadow ray per light; "path": the path tracer)
+    and the path's indirect bounces after the primary hit (0: direct light only)."""
+    if not (isinstance(shading, str) and shading in SHADINGS):
+        raise FovrayError(f"shading {shading!r} is not usable: allowed {', '.join(SHADINGS)}")
+    if not (isinstance(bounces, (int, np.integer)) and not isinstance(bounces, bool) and 0 <= bounces <= MAX_BOUNCES):
+        raise FovrayError(f"bounces {bounces!r} is not usable: allowed an integer 0..{MAX_BOUNCES}")
+    return shading, int(bounces)
+
+
 def number(v, label: str, lo: float, hi: float) -> float:
     if not (isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool)
             and math.isfinite(v) and lo <= v <= hi):

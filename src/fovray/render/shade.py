@@ -80,7 +80,7 @@ class LambertianShadowPass(Pass):
     name = "shade"
 
     def enabled(self, plan) -> bool:
-        return not plan.fused
+        return not plan.fused and plan.shading == "direct"
 
     def reflect(self, plan) -> Reflection:
         out = (Resource("color", BUFFER, wp.vec3, "linear radiance"),

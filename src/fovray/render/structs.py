@@ -57,6 +57,7 @@ class EyeParams:
     log_r0: float  # ln r0 of the annular map: the buffer covers r0 <= r <= exp(L) (0: the classic map)
     overlap: float  # px inside inset_r where inset and buffer are blended (0: none, the classic map)
     extra_reach: float  # texels the inverse pass's taps reach beyond bilinear's (1 for the 4 x 4 filters)
+    sample_index: int  # path tracing: the sampler's index (frame, and sample of a frame with spp > 1)
 
 
 @wp.struct
@@ -112,6 +113,8 @@ class GBuffer:
     depth: wp.array2d(dtype=float)  # distance along the ray (inf for misses)
     material: wp.array2d(dtype=wp.int32)  # material id, MAT_MISS or MAT_SKIPPED
     geo_normal: wp.array2d(dtype=wp.uint32)  # geometric normal facing the ray, octahedral (octahedral.py)
+    face: wp.array2d(dtype=wp.int32)  # path tracing: the hit triangle (valid where material >= 0)
+    bary: wp.array2d(dtype=wp.vec2)  # and Warp's barycentrics there (u weights vertex 0, v vertex 1)
 
 
 @wp.struct
@@ -144,12 +147,16 @@ class TexelWalk:
 
 
 GBUFFER_FIELDS = ("position", "normal", "albedo", "depth", "material", "geo_normal")
+HIT_FIELDS = ("face", "bary")
 
 
 def gbuffer_of(arrays: dict, prefix: str = "") -> GBuffer:
     gb = GBuffer()
     for name in GBUFFER_FIELDS:
         setattr(gb, name, arrays[prefix + name])
+    for name in HIT_FIELDS:  # the path tracer's, written by the trace pass (not display-layout AOVs)
+        if prefix + name in arrays:
+            setattr(gb, name, arrays[prefix + name])
     return gb
 
 

@@ -26,6 +26,7 @@ def trace_texel(g: Geometry, e: EyeParams, p: wp.vec2, spread: float, max_t: flo
         mark_untraced(gb, row, c, MAT_MISS)
         gb.normal[row, c] = wp.vec3(0.0)
         gb.albedo[row, c] = wp.vec3(0.0)
+        gb.geo_normal[row, c] = wp_oct_encode(d)  # a miss: the ray's direction (the path tracer's environment)
         return
     f = hit.face
     i0 = g.indices[3 * f]
@@ -59,6 +60,8 @@ def trace_texel(g: Geometry, e: EyeParams, p: wp.vec2, spread: float, max_t: flo
     gb.albedo[row, c] = wp.vec3(c4[0], c4[1], c4[2])
     gb.depth[row, c] = hit.t
     gb.material[row, c] = m
+    gb.face[row, c] = f  # the path tracer's hit record
+    gb.bary[row, c] = wp.vec2(hit.u, hit.v)
 
 
 @wp.func
@@ -154,7 +157,9 @@ GBUFFER_OUTPUTS = (
     Resource("albedo", BUFFER, wp.vec3, "linear base colour x texture"),
     Resource("depth", BUFFER, float, "distance along the ray, inf for misses"),
     Resource("material", BUFFER, wp.int32, "material id; -1 miss, -2 not traced"),
-    Resource("geo_normal", BUFFER, wp.uint32, "geometric normal facing the ray, octahedral"),
+    Resource("geo_normal", BUFFER, wp.uint32, "geometric normal facing the ray (a miss: the ray), octahedral"),
+    Resource("face", BUFFER, wp.int32, "hit triangle (path tracing)"),
+    Resource("bary", BUFFER, wp.vec2, "hit barycentrics, Warp's u, v (path tracing)"),
 )
 INSET_OUTPUTS = tuple(Resource("inset_" + r.name, INSET, r.dtype, r.doc) for r in GBUFFER_OUTPUTS)
 

@@ -33,6 +33,7 @@ class Material:
     texture: int = -1  # base colour texture (sRGB decoded to linear on load)
     metallic: float = 0.0
     roughness: float = 1.0  # perceptual roughness; GGX alpha = roughness ** 2
+    specular: float = 1.0  # KHR_materials_specular specularFactor: scales the dielectric Fresnel (0: Lambertian)
     metallic_roughness_texture: int = -1  # linear: G = roughness, B = metallic (glTF)
     normal_texture: int = -1  # tangent-space, linear
     normal_scale: float = 1.0

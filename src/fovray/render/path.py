@@ -1,0 +1,217 @@
+"""PathTracePass: unidirectional path tracing from the G-buffer's hits (`Renderer(shading="path")`).
+
+The trace pass (RayTraceGBufferPass, unfused) writes each log-polar texel's and inset pixel's
+primary hit; this pass continues the path from there and writes `color` (+ `inset_color`) as
+linear HDR radiance, so the foveation, the inset fill, the periphery blur and the inverse map
+downstream are unchanged. At every vertex: next-event estimation to every punctual light (delta:
+NEE only), one emissive triangle picked by power and one environment direction, each weighted
+against BSDF sampling by the power heuristic; then one BSDF-sampled bounce, whose hit's emission
+(or the environment, on a miss) takes the complementary weight. `bounces` counts the indirect
+bounces after the primary hit (0: direct light only); Russian roulette from the third on.
+Conventions and the relation to direct mode: docs/path_tracing.md.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import warp as wp
+
+from ..octahedral import wp_oct_decode
+from .bsdf import bsdf_eval, bsdf_pdf, bsdf_sample
+from .graph import BUFFER, INSET, Context, Pass, Reflection, Resource
+from .path_lights import (emission_at, emitter_pdf, emitter_pick, env_pdf, env_radiance, env_sample, power_heuristic,
+                          punctual_falloff, triangle_normal, triangle_point, triangle_position)
+from .path_scene import ENV_NONE, LIGHT_DIRECTIONAL, PathScene
+from .path_surface import Surface, surface_at
+from .sampler import sample_1d, sample_3d, texel_seed
+from .structs import MAT_MISS, EyeParams, Geometry, Lighting, Target, TexelWalk
+from .texels import eye_of, launch_texel
+
+DIMS_PER_VERTEX = 9  # sampler dimensions a vertex draws: emitter 3, environment 2, BSDF 3, roulette 1
+RR_FROM_DEPTH = 2  # Russian roulette before the third indirect bounce and later ones
+
+
+@wp.func
+def offset_origin(lit: Lighting, p: wp.vec3, ng: wp.vec3, t: float):
+    """Off the surface along the geometric normal, on the ray's side, as the direct pass does."""
+    eps = lit.eps * (wp.max(wp.max(wp.abs(p[0]), wp.abs(p[1])), wp.abs(p[2])) + t) + lit.eps_floor
+    return p + eps * ng
+
+
+@wp.func
+def direct_light(g: Geometry, ps: PathScene, lit: Lighting, s: Surface, wo: wp.vec3, origin: wp.vec3,
+                 seed: wp.uint32, index: wp.uint32, k: int):
+    """NEE at surface s seen from wo: (radiance reflected towards wo, rays traced) -> vec4."""
+    out = wp.vec3(0.0)
+    rays = float(0.0)
+    eps = wp.length(origin - s.p)
+    for li in range(ps.num_lights):
+        lt = ps.lights[li]
+        to = lt.to_light
+        dist = lit.max_t
+        if lt.kind != LIGHT_DIRECTIONAL:
+            v = lt.position - origin
+            dist = wp.length(v)
+            if dist <= eps:
+                continue
+            to = v / dist
+        nl = wp.dot(s.n, to)
+        if nl <= 0.0 or wp.dot(s.ng, to) <= 0.0:
+            continue
+        fall = punctual_falloff(lt, to, dist)
+        if fall <= 0.0:
+            continue
+        rays += 1.0
+        if not wp.mesh_query_ray_anyhit(lit.mesh, origin, to, dist - eps):
+            fl = bsdf_eval(s.n, wo, to, s.base, s.metallic, s.roughness, s.specular)
+            out += (nl * fall) * wp.cw_mul(fl, lt.intensity)
+    if ps.num_emit > 0:
+        u = sample_3d(seed, index, k, ps.alphas)
+        tri = emitter_pick(ps, u[0])
+        b = triangle_point(g, tri, u[1], u[2])
+        v = triangle_position(g, tri, b) - origin
+        dist = wp.length(v)
+        if dist > eps:
+            l = v / dist
+            nl = wp.dot(s.n, l)
+            cos_l = wp.dot(triangle_normal(g, tri), l)
+            if nl > 0.0 and wp.dot(s.ng, l) > 0.0 and wp.abs(cos_l) > 1.0e-7:
+                le = emission_at(g, ps, tri, b[0], b[1])
+                if le[0] + le[1] + le[2] > 0.0:
+                    rays += 1.0
+                    if not wp.mesh_query_ray_anyhit(lit.mesh, origin, l, dist * (1.0 - 1.0e-4) - eps):
+                        pl = emitter_pdf(ps, tri, dist, cos_l)
+                        pb = bsdf_pdf(s.n, wo, l, s.base, s.metallic, s.roughness, s.specular)
+                        fb = bsdf_eval(s.n, wo, l, s.base, s.metallic, s.roughness, s.specular)
+                        out += (nl * power_heuristic(pl, pb) / pl) * wp.cw_mul(fb, le)
+    if ps.env != ENV_NONE:
+        l = env_sample(ps, sample_1d(seed, index, k + 3, ps.alphas), sample_1d(seed, index, k + 4, ps.alphas))
+        nl = wp.dot(s.n, l)
+        pl = env_pdf(ps, l)
+        if nl > 0.0 and wp.dot(s.ng, l) > 0.0 and pl > 0.0:
+            rays += 1.0
+            if not wp.mesh_query_ray_anyhit(lit.mesh, origin, l, lit.max_t):
+                pb = bsdf_pdf(s.n, wo, l, s.base, s.metallic, s.roughness, s.specular)
+                fb = bsdf_eval(s.n, wo, l, s.base, s.metallic, s.roughness, s.specular)
+                out += (nl * power_heuristic(pl, pb) / pl) * wp.cw_mul(fb, env_radiance(ps, l))
+    return wp.vec4(out[0], out[1], out[2], rays)
+
+
+@wp.func
+def trace_path(g: Geometry, ps: PathScene, lit: Lighting, s0: Surface, d: wp.vec3, t0: float, seed: wp.uint32,
+               index: wp.uint32):
+    """Radiance towards -d from primary surface s0 hit at distance t0: (r, g, b, rays traced)."""
+    s = s0
+    wo = -d
+    t = t0
+    radiance = s.emission  # seen directly: no light sampler competes for the camera ray
+    beta = wp.vec3(1.0)
+    rays = float(0.0)
+    for depth in range(ps.bounces + 1):
+        k = depth * DIMS_PER_VERTEX
+        origin = offset_origin(lit, s.p, s.ng, t)
+        nee = direct_light(g, ps, lit, s, wo, origin, seed, index, k)
+        radiance += wp.cw_mul(beta, wp.vec3(nee[0], nee[1], nee[2]))
+        rays += nee[3]
+        l = bsdf_sample(s.n, wo, s.base, s.metallic, s.roughness, s.specular, sample_3d(seed, index, k + 5, ps.alphas))
+        nl = wp.dot(s.n, l)
+        if nl <= 0.0 or wp.dot(s.ng, l) <= 0.0:
+            break
+        pb = bsdf_pdf(s.n, wo, l, s.base, s.metallic, s.roughness, s.specular)
+        if pb <= 0.0:
+            break
+        beta = wp.cw_mul(beta, bsdf_eval(s.n, wo, l, s.base, s.metallic, s.roughness, s.specular)) * (nl / pb)
+        rays += 1.0
+        hit = wp.mesh_query_ray(g.mesh, origin, l, lit.max_t)
+        if not hit.result:
+            if ps.env != ENV_NONE:
+                radiance += wp.cw_mul(beta, env_radiance(ps, l)) * power_heuristic(pb, env_pdf(ps, l))
+            break
+        p = origin + hit.t * l
+        s = surface_at(g, ps, hit.face, hit.u, hit.v, p, l)
+        e = s.emission
+        if e[0] + e[1] + e[2] > 0.0:
+            pl = emitter_pdf(ps, hit.face, hit.t, wp.dot(s.ng, l))
+            radiance += wp.cw_mul(beta, e) * power_heuristic(pb, pl)
+        if depth == ps.bounces:
+            break
+        if depth >= RR_FROM_DEPTH:
+            q = wp.min(wp.max(wp.max(beta[0], beta[1]), beta[2]), 0.95)
+            if sample_1d(seed, index, k + 8, ps.alphas) >= q:
+                break
+            beta = beta / q
+        wo = -l
+        t = hit.t
+    return wp.vec4(radiance[0], radiance[1], radiance[2], rays)
+
+
+@wp.func
+def path_texel(g: Geometry, ps: PathScene, lit: Lighting, e: EyeParams, tg: Target, row: int, c: int, salt: int):
+    gb = tg.gb
+    m = gb.material[row, c]
+    if m < 0:
+        col = ps.background
+        if m == MAT_MISS and ps.env != ENV_NONE:
+            col = env_radiance(ps, wp_oct_decode(gb.geo_normal[row, c]))  # a miss keeps its ray's direction
+        tg.color[row, c] = col
+        tg.shadow_rays[row, c] = wp.uint8(0)
+        return
+    p = gb.position[row, c]
+    d = wp.normalize(p - e.origin)
+    bary = gb.bary[row, c]
+    s = surface_at(g, ps, gb.face[row, c], bary[0], bary[1], p, d)
+    # the trace pass's albedo: base colour x texture at the ray cone's level of detail
+    s.base = wp.cw_mul(gb.albedo[row, c], s.tint)
+    seed = texel_seed(row * gb.material.shape[1] + c, salt)
+    r = trace_path(g, ps, lit, s, d, gb.depth[row, c], seed, wp.uint32(e.sample_index))
+    tg.color[row, c] = wp.vec3(r[0], r[1], r[2])
+    tg.shadow_rays[row, c] = wp.uint8(int(wp.min(r[3], 255.0)))
+
+
+@functools.cache
+def path_kernel(max_registers: int | None = None):
+    def path_trace(g: Geometry, ps: PathScene, lit: Lighting, eyes: wp.array(dtype=EyeParams), walk: TexelWalk,
+                   buf: Target, inset: Target):
+        t = launch_texel(wp.tid(), walk, buf.gb, inset.gb)
+        if t[0] < 0:
+            return
+        if t[2] != 0:
+            ex = eye_of(t[1], inset.gb.material.shape[0])
+            path_texel(g, ps, lit, eyes[ex[0]], inset, t[0], t[1], 1)
+            return
+        ex = eye_of(t[1], walk.cols)
+        e = eyes[ex[0]]
+        if t[1] - ex[1] < e.inset_c0:  # under the inset: InsetFill writes it
+            return
+        path_texel(g, ps, lit, e, buf, t[0], t[1], 0)
+
+    from .device import MODULE_OPTIONS
+
+    name = "path_trace" + (f"_r{max_registers}" if max_registers else "")
+    return wp.kernel(path_trace, name=name, module="unique", module_options=MODULE_OPTIONS,
+                     cuda_max_registers=max_registers)
+
+
+class PathTracePass(Pass):
+    name = "path"
+
+    def enabled(self, plan) -> bool:
+        return getattr(plan, "shading", "direct") == "path"
+
+    def reflect(self, plan) -> Reflection:
+        out = (Resource("color", BUFFER, wp.vec3, "linear radiance"),
+               Resource("shadow_rays", BUFFER, wp.uint8, "rays traced after the primary (NEE and bounces), capped at 255"),
+               Resource("inset_color", INSET, wp.vec3), Resource("inset_shadow_rays", INSET, wp.uint8))
+        names = ("position", "normal", "albedo", "depth", "material", "geo_normal", "face", "bary")
+        return Reflection(inputs=("eyes", "scene", *names, *("inset_" + n for n in names)), outputs=out)
+
+    def bind(self, ctx: Context) -> None:
+        self.ps = ctx.scene.path_scene()
+        self.ps.bounces = ctx.plan.bounces  # a launch copies the struct: this pass's value
+
+    def execute(self, ctx: Context) -> None:
+        s = ctx.scratch
+        # no register cap: a path's state does not fit the trace kernel's 80 without spilling
+        wp.launch(path_kernel(None), dim=s["threads"], device=ctx.device, block_dim=ctx.launch.block_dim,
+                  inputs=[ctx.scene.geometry, self.ps, ctx.scene.lighting, ctx.eyes, s["walk"], s["buffer"], s["inset"]])
