@@ -20,7 +20,7 @@ import warp as wp
 from ..octahedral import wp_oct_decode
 from .bsdf import bsdf_eval, bsdf_pdf, bsdf_sample
 from .graph import BUFFER, INSET, Context, Pass, Reflection, Resource
-from .path_lights import (emission_at, emitter_pdf, emitter_pick, env_pdf, env_radiance, env_sample, power_heuristic,
+from .path_lights import (emission_at, emitter_pdf, emitter_pick, env_pdf, env_radiance, env_sample, mis_weight,
                           punctual_falloff, triangle_normal, triangle_point, triangle_position)
 from .path_scene import ENV_NONE, LIGHT_DIRECTIONAL, PathScene
 from .path_surface import Surface, surface_at
@@ -84,7 +84,7 @@ def direct_light(g: Geometry, ps: PathScene, lit: Lighting, s: Surface, wo: wp.v
                         pl = emitter_pdf(ps, tri, dist, cos_l)
                         pb = bsdf_pdf(s.n, wo, l, s.base, s.metallic, s.roughness, s.specular)
                         fb = bsdf_eval(s.n, wo, l, s.base, s.metallic, s.roughness, s.specular)
-                        out += (nl * power_heuristic(pl, pb) / pl) * wp.cw_mul(fb, le)
+                        out += (nl * mis_weight(ps.strategy, pl, pb, True) / pl) * wp.cw_mul(fb, le)
     if ps.env != ENV_NONE:
         l = env_sample(ps, sample_1d(seed, index, k + 3, ps.alphas), sample_1d(seed, index, k + 4, ps.alphas))
         nl = wp.dot(s.n, l)
@@ -94,7 +94,7 @@ def direct_light(g: Geometry, ps: PathScene, lit: Lighting, s: Surface, wo: wp.v
             if not wp.mesh_query_ray_anyhit(lit.mesh, origin, l, lit.max_t):
                 pb = bsdf_pdf(s.n, wo, l, s.base, s.metallic, s.roughness, s.specular)
                 fb = bsdf_eval(s.n, wo, l, s.base, s.metallic, s.roughness, s.specular)
-                out += (nl * power_heuristic(pl, pb) / pl) * wp.cw_mul(fb, env_radiance(ps, l))
+                out += (nl * mis_weight(ps.strategy, pl, pb, True) / pl) * wp.cw_mul(fb, env_radiance(ps, l))
     return wp.vec4(out[0], out[1], out[2], rays)
 
 
@@ -126,14 +126,14 @@ def trace_path(g: Geometry, ps: PathScene, lit: Lighting, s0: Surface, d: wp.vec
         hit = wp.mesh_query_ray(g.mesh, origin, l, lit.max_t)
         if not hit.result:
             if ps.env != ENV_NONE:
-                radiance += wp.cw_mul(beta, env_radiance(ps, l)) * power_heuristic(pb, env_pdf(ps, l))
+                radiance += wp.cw_mul(beta, env_radiance(ps, l)) * mis_weight(ps.strategy, pb, env_pdf(ps, l), False)
             break
         p = origin + hit.t * l
         s = surface_at(g, ps, hit.face, hit.u, hit.v, p, l)
         e = s.emission
         if e[0] + e[1] + e[2] > 0.0:
             pl = emitter_pdf(ps, hit.face, hit.t, wp.dot(s.ng, l))
-            radiance += wp.cw_mul(beta, e) * power_heuristic(pb, pl)
+            radiance += wp.cw_mul(beta, e) * mis_weight(ps.strategy, pb, pl, False)
         if depth == ps.bounces:
             break
         if depth >= RR_FROM_DEPTH:

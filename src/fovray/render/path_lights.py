@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import warp as wp
 
-from .path_scene import ENV_MAP, ENV_UNIFORM, LIGHT_DIRECTIONAL, LIGHT_SPOT, PathLight, PathScene
+from .path_scene import ENV_MAP, ENV_UNIFORM, LIGHT_DIRECTIONAL, LIGHT_SPOT, MIS_BSDF, MIS_LIGHT, PathLight, PathScene
 from .structs import Geometry
 from .textures import sample_texture
 
@@ -31,6 +31,17 @@ def cdf_search(cdf: wp.array(dtype=float), first: int, n: int, u: float):
 def power_heuristic(a: float, b: float):
     a2 = a * a
     return a2 / wp.max(a2 + b * b, 1.0e-30)
+
+
+@wp.func
+def mis_weight(strategy: int, p_this: float, p_other: float, light_sampled: bool):
+    """The weight of a sample drawn by light sampling (light_sampled) or BSDF sampling, each with
+    its density p_this and the other strategy's p_other for the same direction."""
+    if strategy == MIS_LIGHT:
+        return wp.where(light_sampled, 1.0, 0.0)
+    if strategy == MIS_BSDF:
+        return wp.where(light_sampled, 0.0, 1.0)
+    return power_heuristic(p_this, p_other)
 
 
 # -- punctual lights ----------------------------------------------------------------------------

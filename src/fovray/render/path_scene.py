@@ -21,6 +21,12 @@ LIGHT_POINT = wp.constant(0)
 LIGHT_DIRECTIONAL = wp.constant(1)
 LIGHT_SPOT = wp.constant(2)
 
+# how light sampling and BSDF sampling share the emitters and the environment (tests compare them)
+MIS_POWER = wp.constant(0)  # both, weighted by the power heuristic (the renderer's)
+MIS_LIGHT = wp.constant(1)  # light sampling only (next-event estimation)
+MIS_BSDF = wp.constant(2)  # BSDF sampling only
+STRATEGIES = {"mis": 0, "nee": 1, "bsdf": 2}
+
 ENV_NONE = wp.constant(0)
 ENV_UNIFORM = wp.constant(1)
 ENV_MAP = wp.constant(2)
@@ -73,6 +79,7 @@ class PathScene:
     env_mz: wp.vec3
     env_x: wp.vec3
     bounces: int
+    strategy: int  # MIS_POWER, MIS_LIGHT or MIS_BSDF
     background: wp.vec3  # what a primary ray that leaves the scene sees without an environment
     alphas: wp.array(dtype=wp.uint32)  # the sampler's R_d generators (sampler.py)
 
@@ -220,6 +227,7 @@ def build_path_scene(scene, background) -> PathScene:
     ps.tri_emit_pdf = wp.array(per_tri, dtype=float)
     _environment(ps, scene)
     ps.bounces = 2  # PathTracePass sets the plan's
+    ps.strategy = 0
     ps.background = wp.vec3(*background)
     ps.alphas = wp.array(rd_alphas(), dtype=wp.uint32)
     return ps
