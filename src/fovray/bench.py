@@ -89,7 +89,7 @@ def uniform_equivalent(renderer: Renderer, rows: list[dict], frames: int, warmup
         other = Renderer(renderer.scene, width=w, height=h, vfov_deg=renderer.vfov_deg, ipd=renderer.ipd,
                          device=renderer.device, bvh=renderer.bvh["builder"], bvh_leaf=renderer.bvh["leaf_size"],
                          fused=renderer.launch.fused, max_registers=renderer.launch.max_registers, notice=None,
-                         foveation=Foveation(enabled=False))
+                         foveation=Foveation(enabled=False), shading=renderer.shading, bounces=renderer.bounces)
         other.set_head(renderer.head)
         for _ in range(warmup):
             other.render()

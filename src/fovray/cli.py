@@ -110,6 +110,26 @@ def _timed_first_frame(r, gaze, fixate) -> float:
     return (time.perf_counter() - t0) * 1e3
 
 
+def _render_with_progress(r, args, gaze, fixate):
+    """The timed frame; a converged path-traced reference (--spp N) shows its samples' progress."""
+    if r.shading != "path" or args.spp <= 1:
+        return r.render(gaze=gaze, fixate=fixate, profile=True)
+    import warp as wp
+
+    from .progress import Progress
+
+    progress = Progress(args.spp, "render", "sample", enabled=not args.quiet)
+
+    def step():
+        wp.synchronize_device(r.device)  # a launched sample is not a finished one
+        progress.step()
+
+    try:
+        return r.render(gaze=gaze, fixate=fixate, profile=True, on_sample=step)
+    finally:
+        progress.close()
+
+
 def cmd_render(args) -> int:
     from .aov_files import aovs_sidecar, check_aovs, check_format, frame_paths, write_frame
     from .options import (
@@ -137,7 +157,7 @@ def cmd_render(args) -> int:
     if first_ms > SLOW_FRAME_MS:  # long work says what is left
         _say(args, f"fovray: the first frame took {first_ms / 1e3:.0f} s; the timed frame takes about as long "
                    "again" + (" (a smaller --width is faster on the CPU)" if not r.is_cuda else ""))
-    frame = r.render(gaze=gaze, fixate=fixate, profile=True)  # warm: the steady frame time
+    frame = _render_with_progress(r, args, gaze, fixate)  # warm: the steady frame time
     frame_ms = frame.timings_ms["frame"]
     fov = frame.sidecar()["foveation"]
     message = mar_message(fov)
@@ -311,7 +331,8 @@ def cmd_sweep(args) -> int:
         gaze, fixate = gaze_from_options(args, scene)
         specs.append(sweep.RendererSpec(scene=name, width=width, height=height, preset=args.preset,
                                         vfov_deg=vfov, ipd=args.ipd, device=args.device, bvh=args.bvh,
-                                        tile=tile, foveation=fov, head=head))
+                                        tile=tile, foveation=fov, head=head, shading=args.shading,
+                                        bounces=args.bounces))
         gazes.append(gaze)
         fixates.append(fixate)
         protect += list(protected_inputs(scene, args))

@@ -49,6 +49,11 @@ def add_frame_arguments(p, foveation=FOVEATION_OPTIONS) -> None:
     p.add_argument("--up", help="head up vector 'x,y,z' (with --camera)")
     p.add_argument("--spp", type=int, default=1,
                    help="samples per pixel, stratified and box-filtered: a supersampled ground truth (default 1)")
+    p.add_argument("--shading", default="direct", choices=("direct", "path"),
+                   help="direct: one Lambert term and shadow ray per light; path: the path tracer, linear HDR "
+                        "radiance (docs/path_tracing.md) (default direct)")
+    p.add_argument("--bounces", type=int, default=2,
+                   help="path: indirect bounces after the primary hit, 0 = direct light only (default 2)")
     f = p.add_argument_group("foveation")
     opts = {
         "full": lambda: f.add_argument("--full", action="store_true",
@@ -269,7 +274,8 @@ def renderer_from_options(args, scene=None, notice=sys.stderr):
                           "or --taa off for a supersampled clip")
     r = Renderer(scene, width=width, height=height, preset=args.preset, vfov_deg=vfov, ipd=args.ipd,
                  device=args.device, bvh=args.bvh, foveation=foveation_from_options(args), tile=parse_tile(args.tile),
-                 taa=taa, spp=spp, notice=notice)
+                 taa=taa, spp=spp, notice=notice,
+                 shading=getattr(args, "shading", "direct"), bounces=getattr(args, "bounces", 2))
     head = head_from_options(args, r.head)
     if head is not r.head:
         r.set_head(head)

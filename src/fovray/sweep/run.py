@@ -273,7 +273,7 @@ def run_sweep(target, settings, *, gaze=None, fixate=None, frames: int = 10, war
             local[key] = x
             spec = RendererSpec(scene=x.scene.path or BUILTIN, width=x.width, height=x.height, preset=x.preset,
                                 vfov_deg=x.vfov_deg, ipd=x.ipd, device=x.device, bvh=x.bvh["builder"],
-                                foveation=x.foveation)
+                                foveation=x.foveation, shading=x.shading, bounces=x.bounces)
             groups.append((spec, g, fx))
             local_keys.append(key)
         elif isinstance(x, RendererSpec):

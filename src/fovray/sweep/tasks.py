@@ -44,6 +44,8 @@ class RendererSpec:
     tile: tuple[int, int] = (16, 8)  # LaunchSettings.tile (tests/test_graph.py checks they agree)
     foveation: object = None  # a pipeline.Foveation (the lens and inset every setting keeps); None: the default
     head: tuple | None = None
+    shading: str = "direct"  # Renderer(shading=...): "direct" or "path"
+    bounces: int = 2
 
     @property
     def key(self) -> str:
@@ -64,7 +66,7 @@ class RendererSpec:
             scene = load_scene(None if self.scene == BUILTIN else self.scene)
         r = Renderer(scene, width=self.width, height=self.height, preset=self.preset, vfov_deg=self.vfov_deg,
                      ipd=self.ipd, device=self.device, bvh=self.bvh, tile=tuple(self.tile),
-                     foveation=self.foveation, notice=None)
+                     foveation=self.foveation, notice=None, shading=self.shading, bounces=self.bounces)
         if self.head is not None:
             pos, tgt, up = self.head
             if up is None:
