@@ -80,6 +80,8 @@ def _from_json(p: Path, decode_srgb: bool, files: SceneFiles) -> Scene:
         scene.lights = desc.lights
     if desc.gaze_targets is not None:
         scene.gaze_targets = desc.gaze_targets
+    if desc.environment is not None:
+        scene.environment = desc.environment
     add_missing_camera_and_lights(scene)
     scene.input_files = files.paths
     return scene

@@ -15,11 +15,12 @@ import numpy as np
 
 from ..errors import FovrayError
 from .files import MAX_JSON_BYTES, SceneFiles
-from .model import CameraSpec, GazeTarget, Light
+from .environment import parse_environment
+from .model import CameraSpec, Environment, GazeTarget, Light
 from .values import aspect, check_keys, intensity3, parse_json, position3, short, unit3, vec3, vfov_deg
 
 MESH_EXTENSIONS = (".glb", ".gltf", ".obj", ".ply")
-READ_KEYS = ("name", "mesh", "up", "camera", "lights", "gaze_targets")
+READ_KEYS = ("name", "mesh", "up", "camera", "lights", "gaze_targets", "environment")
 DESCRIPTIVE_KEYS = ("title", "author", "license", "attribution", "source", "units", "triangles", "bounds", "missing", "notes")
 CAMERA_KEYS = ("position", "target", "up", "vfov_deg", "aspect")
 LIGHT_KEYS = ("type", "position", "direction", "intensity")
@@ -37,6 +38,7 @@ class SceneDescription:
     camera: CameraSpec | None
     lights: list[Light] | None
     gaze_targets: list[GazeTarget] | None
+    environment: Environment | None = None  # the path tracer's light from far away (scene/environment.py)
 
 
 def read_scene_json(p: Path, files: SceneFiles) -> SceneDescription:
@@ -62,7 +64,8 @@ def read_scene_json(p: Path, files: SceneFiles) -> SceneDescription:
     camera = _parse_camera(data["camera"], where, up) if data.get("camera") is not None else None
     lights = _parse_lights(data["lights"], where) if "lights" in data else None
     gaze = _parse_gaze(data["gaze_targets"], where) if "gaze_targets" in data else None
-    return SceneDescription(p, mesh_path, name, up, camera, lights, gaze)
+    env = parse_environment(data["environment"], where, p.parent, files) if data.get("environment") is not None else None
+    return SceneDescription(p, mesh_path, name, up, camera, lights, gaze, env)
 
 
 def _parse_camera(c, where: str, up) -> CameraSpec:
