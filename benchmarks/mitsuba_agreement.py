@@ -88,8 +88,10 @@ def compare(f, m, bounce_lit) -> dict:
     every = np.ones(f.shape[:2], bool)
     out = {}
     for name, mask in (("all", every), ("bounce_lit", bounce_lit)):
+        ok = mask[..., None] & (m > 1e-6)
         out[name] = {"pixels": int(mask.sum()), "rel_rmse": rel_rmse(f, m, mask),
-                     "mean_ratio": float(f[mask].mean() / m[mask].mean()) if mask.any() else None}
+                     "mean_ratio": float(f[mask].mean() / m[mask].mean()) if mask.any() else None,
+                     "median_ratio": float(np.median(f[ok] / m[ok])) if ok.any() else None}
     out["scale"] = float(np.sum(f * m) / np.sum(f * f))  # Mitsuba ~= scale x fovray
     return out
 
@@ -100,30 +102,35 @@ def main(argv=None) -> int:
     ap.add_argument("--spp", type=int, default=256)
     ap.add_argument("--bounces", type=int, default=2)
     ap.add_argument("--scene", default=str(SCENE))
+    ap.add_argument("--light-drop", type=float, default=0.0,
+                    help="move the point lights this far (m) down from where the scene puts them (default 0: "
+                         "1.5 mm under the ceiling, where half their power lands in a hot spot of a few cm^2 and "
+                         "both estimators converge slowly)")
     ap.add_argument("--json")
     a = ap.parse_args(argv)
     from fovray.scene import load_scene
 
     scene = lambertian(load_scene(a.scene))
+    for lt in scene.lights:
+        if lt.position is not None:
+            lt.position = tuple(np.asarray(lt.position) - a.light_drop * np.asarray(scene.up) / np.linalg.norm(scene.up))
     t0 = time.perf_counter()
     f = fovray_render(scene, a.size, a.spp, a.bounces)
     t1 = time.perf_counter()
     direct = fovray_render(scene, a.size, 16, 0)
     m = mitsuba_render(scene, a.size, a.spp, a.bounces)
     t2 = time.perf_counter()
-    # Mitsuba's film and fovray's display may be mirrored: take the orientation that matches
-    flipped = rel_rmse(f, m[:, ::-1], np.ones(f.shape[:2], bool)) < rel_rmse(f, m, np.ones(f.shape[:2], bool))
-    if flipped:
-        m = m[:, ::-1]
     res = compare(f, m, direct.max(axis=2) <= 0.0)
-    res.update(size=a.size, spp=a.spp, bounces=a.bounces, mitsuba_max_depth=a.bounces + 2, mirrored=bool(flipped),
+    res.update(size=a.size, spp=a.spp, bounces=a.bounces, mitsuba_max_depth=a.bounces + 2, light_drop=a.light_drop,
                fovray_s=round(t1 - t0, 2), mitsuba_s=round(t2 - t1, 2))
-    print(f"Cornell box, {a.size}x{a.size}, {a.spp} spp, bounces {a.bounces} (Mitsuba max_depth {a.bounces + 2}), CPU")
-    print(f"{'region':<12} {'pixels':>7} {'rel. RMSE':>10} {'mean ratio':>11}")
+    print(f"Cornell box, {a.size}x{a.size}, {a.spp} spp, bounces {a.bounces} (Mitsuba max_depth {a.bounces + 2}), "
+          f"light {a.light_drop:g} m below the scene's, CPU (Mitsuba scalar_rgb)")
+    print(f"{'region':<12} {'pixels':>7} {'rel. RMSE':>10} {'mean ratio':>11} {'median ratio':>13}")
     for k in ("all", "bounce_lit"):
         r = res[k]
-        ratio = f"{r['mean_ratio']:.4f}" if r["mean_ratio"] is not None else "-"
-        print(f"{k:<12} {r['pixels']:>7} {r['rel_rmse']:>10.4f} {ratio:>11}")
+        mean = f"{r['mean_ratio']:.4f}" if r["mean_ratio"] is not None else "-"
+        med = f"{r['median_ratio']:.4f}" if r["median_ratio"] is not None else "-"
+        print(f"{k:<12} {r['pixels']:>7} {r['rel_rmse']:>10.4f} {mean:>11} {med:>13}")
     print(f"least-squares scale Mitsuba / fovray: {res['scale']:.4f}; fovray {res['fovray_s']} s, Mitsuba {res['mitsuba_s']} s")
     if a.json:
         Path(a.json).write_text(json.dumps(res, indent=1))
