@@ -40,7 +40,7 @@ def test_the_default_frame_is_pinned(scene, name):
 
 
 def test_one_registry_names_the_passes_and_each_reflects_what_it_touches():
-    assert PASS_NAMES == ("gbuffer", "gbuffer+shade", "shade", "fill", "blur", "inverse", "taa",
+    assert PASS_NAMES == ("gbuffer", "gbuffer+shade", "shade", "path", "fill", "blur", "inverse", "taa",
                           "supersample")
     plan = FoveationPlan.make(Foveation(), 64, 48, 60.0)
     for cls in FRAME_PASSES:

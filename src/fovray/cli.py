@@ -119,13 +119,9 @@ def _render_with_progress(r, args, gaze, fixate):
     from .progress import Progress
 
     progress = Progress(args.spp, "render", "sample", enabled=not args.quiet)
-
-    def step():
-        wp.synchronize_device(r.device)  # a launched sample is not a finished one
-        progress.step()
-
-    try:
-        return r.render(gaze=gaze, fixate=fixate, profile=True, on_sample=step)
+    try:  # a launched sample is not a finished one: each step waits for its sample
+        return r.render(gaze=gaze, fixate=fixate, profile=True,
+                        on_sample=lambda: (wp.synchronize_device(r.device), progress.step()))
     finally:
         progress.close()
 

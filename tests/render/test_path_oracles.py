@@ -107,3 +107,18 @@ def test_light_sampling_bsdf_sampling_and_mis_agree():
     assert means["mis"] > 0.05
     for name in ("nee", "bsdf"):
         assert abs(means[name] / means["mis"] - 1.0) < 0.04, means
+
+
+def test_path_mode_replaces_the_shade_pass_and_direct_mode_is_unchanged():
+    from analytic_scenes import renderer
+
+    s = _plane_scene(-2.0, (0.3, 0.2, 0.0), 5.0, 0.6)
+    s.materials[0].specular = 1.0
+    path = path_renderer(s, 12, bounces=0)
+    assert path.pass_names == ("gbuffer", "path", "inverse")
+    direct = renderer(s, 12, 12)
+    assert direct.pass_names == ("gbuffer+shade", "inverse")
+    unfused = renderer(s, 12, 12, fused=False)
+    a, b = direct.render(), unfused.render()
+    np.testing.assert_array_equal(a.image, b.image)
+    assert path.render().rays["shadow"] > 0
