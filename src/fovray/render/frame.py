@@ -137,6 +137,7 @@ class Frame:
             "rays": self.rays,
             "timings_ms": self.timings_ms,
             "passes": list(r.pass_names),
+            "shading": {"mode": r.shading, "bounces": r.bounces if r.shading == "path" else None},
             "display": [2 * r.width, r.height],
             "foveation": r.foveation_json(self),
             "aovs": AOV_DOCS,
