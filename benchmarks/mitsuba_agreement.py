@@ -26,7 +26,7 @@ SCENE = Path(__file__).resolve().parents[1].parent / "shared" / "scenes" / "corn
 
 
 def fovray_render(scene, size: int, spp: int, bounces: int) -> np.ndarray:
-    from fovray.pipeline import Foveation, Renderer
+    from fovray.render import Foveation, Renderer
 
     r = Renderer(scene, width=size, height=size, ipd=0.0, device="cpu", foveation=Foveation(enabled=False),
                  shading="path", bounces=bounces, spp=spp, notice=None)

@@ -10,7 +10,7 @@ import pytest
 import warp as wp
 
 from fovray.errors import FovrayError
-from fovray.pipeline import Foveation, Renderer
+from fovray.render import Foveation, Renderer
 from fovray.render import FRAME_PASSES, PASS_NAMES
 from fovray.render.graph import BUFFER, DISPLAY, Context, FrameGraph, Pass, Reflection, Resource
 from fovray.render.plan import FoveationPlan
@@ -92,9 +92,12 @@ class LumaPass(Pass):
     def reflect(self, plan):
         return Reflection(inputs=("color",), outputs=(Resource("luma", BUFFER, float, "linear luminance"),))
 
-    def execute(self, ctx: Context):
-        wp.launch(_luma, dim=ctx.buffers["color"].shape, device=ctx.device,
-                  inputs=[ctx.buffers["color"], ctx.buffers["luma"]])
+    def bind(self, ctx: Context):  # once per configuration: the launch's arguments, from the plan
+        self.dim = (ctx.plan.rows, 2 * ctx.plan.cols)
+        self.inputs = [ctx.buffers["color"], ctx.buffers["luma"]]
+
+    def execute(self, ctx: Context):  # every frame: launches only
+        wp.launch(_luma, dim=self.dim, device=ctx.device, inputs=self.inputs)
 
 
 def test_a_new_pass_is_a_class_and_a_line_in_the_list(scene):
@@ -105,7 +108,7 @@ def test_a_new_pass_is_a_class_and_a_line_in_the_list(scene):
     assert "luma" in f.timings_ms and r.pass_names[-2:] == ("luma", "inverse")
     c = f.lp_aov("color")
     expected = 0.2126 * c[..., 0] + 0.7152 * c[..., 1] + 0.0722 * c[..., 2]
-    assert np.allclose(r.read_buffer("luma").numpy(), expected, atol=1e-6)
+    assert np.allclose(r.graph.output("luma").numpy(), expected, atol=1e-6)
     # the frame itself is unchanged by a pass that only reads
     plain = Renderer(scene, width=48, height=32, device="cpu", notice=None).render()
     assert np.array_equal(plain.image, f.image)
@@ -164,13 +167,14 @@ def test_persistent_threads_drawing_texels_from_a_counter_give_the_same_frame(sc
 
     a = Renderer(scene, width=50, height=38, device="cpu", foveation=fov, fused=fused, notice=None)
     b = Renderer(scene, width=50, height=38, device="cpu", foveation=fov, fused=fused, persistent=True, notice=None)
-    walk = b.ctx.scratch["walk"]
+    walk = b.graph.passes[0].walk  # the trace pass's own
+    assert b.graph.passes[0].name.startswith("gbuffer")
     assert walk.n_resident < walk.n_items  # most texels are drawn from the counter
     for _ in range(2):  # the counter starts again each frame
         fa, fb = a.render(gaze=(0.4, 0.6)), b.render(gaze=(0.4, 0.6))
         assert np.array_equal(fa.image, fb.image) and fa.rays == fb.rays
         assert np.array_equal(fa.lp_aov("depth"), fb.lp_aov("depth"), equal_nan=True)
-    assert int(b.ctx.scratch["work"].numpy()[0]) >= walk.n_items - walk.n_resident
+    assert int(walk.work.numpy()[0]) >= walk.n_items - walk.n_resident
     # an H100 (132 SMs) at the default cap 80 keeps 6 blocks of 128 an SM; uncapped, a guessed 128
     assert resident_threads(LaunchSettings(), 132) == 132 * 768
     assert resident_threads(LaunchSettings(max_registers=None, block_dim=32), 2) == 2 * 16 * 32

@@ -23,7 +23,8 @@ def _frame(scene, size=12, **kw):
     return path_renderer(scene, size, ipd=0.0, bounces=0, **kw).render()
 
 
-def test_spot_light_cone_is_glTF_smoothstep():
+def test_spot_light_cone_is_direct_modes_glTF_falloff():
+    """KHR_lights_punctual's sample falloff, saturate(cos * scale + offset)^2, as the direct pass."""
     inner, outer = math.radians(10.0), math.radians(25.0)
     pos, axis = np.array([0.0, 0.0, 0.0]), np.array([0.0, 0.0, -1.0])
     s = _plane([Light("spot", (3.0, 3.0, 3.0), position=tuple(pos), direction=tuple(axis), inner_cone=inner,
@@ -37,7 +38,7 @@ def test_spot_light_cone_is_glTF_smoothstep():
     d = np.linalg.norm(to, axis=1)
     cd = np.sum(-to / d[:, None] * axis, 1)
     t = np.clip((cd - math.cos(outer)) / (math.cos(inner) - math.cos(outer)), 0.0, 1.0)
-    expected = 0.5 / np.pi * 3.0 * (t * t * (3 - 2 * t)) * (to[:, 2] / d) / d**2
+    expected = 0.5 / np.pi * 3.0 * (t * t) * (to[:, 2] / d) / d**2
     got = f.aov("color").reshape(-1, 3)[:, 0]
     np.testing.assert_allclose(got, expected, rtol=2e-4, atol=1e-7)
     assert (expected == 0).any() and (t == 1).any()  # the view spans the cone's edge and its core

@@ -1,6 +1,6 @@
-"""The path tracer's light sampling, on the device: punctual lights (point, spot with glTF's cone,
-directional), emissive triangles picked by power, and the environment (uniform: the sphere;
-a map: its luminance CDFs). Each sampler has the density of the direction it draws, in solid
+"""The path tracer's light sampling, on the device: emissive triangles picked by power, and the
+environment (uniform: the sphere; a map: its luminance CDFs). Punctual lights are direct mode's
+(shade.punctual_falloff: 1/d^2, glTF's range window and spot cone). Each sampler has the density of the direction it draws, in solid
 angle, for multiple importance sampling against the BSDF (path.py).
 """
 
@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import warp as wp
 
-from .path_scene import ENV_MAP, ENV_UNIFORM, LIGHT_DIRECTIONAL, LIGHT_SPOT, MIS_BSDF, MIS_LIGHT, PathLight, PathScene
+from .path_scene import ENV_MAP, ENV_UNIFORM, MIS_BSDF, MIS_LIGHT, PathScene
 from .structs import Geometry
-from .textures import sample_texture
+from .textures import sample_material_texture
 
 
 @wp.func
@@ -42,25 +42,6 @@ def mis_weight(strategy: int, p_this: float, p_other: float, light_sampled: bool
     if strategy == MIS_BSDF:
         return wp.where(light_sampled, 0.0, 1.0)
     return power_heuristic(p_this, p_other)
-
-
-# -- punctual lights ----------------------------------------------------------------------------
-
-
-@wp.func
-def punctual_falloff(lt: PathLight, to: wp.vec3, dist: float):
-    """What reaches a point at `dist` along -to from the light, per unit intensity: 1 / d^2, the
-    spot's cone (glTF: smoothstep from the outer cone's cosine to the inner's) and glTF's range
-    window clamp(1 - (d / range)^4, 0, 1); 1 for a directional light."""
-    if lt.kind == LIGHT_DIRECTIONAL:
-        return 1.0
-    f = 1.0 / (dist * dist)
-    if lt.kind == LIGHT_SPOT:
-        f *= wp.smoothstep(lt.cos_outer, lt.cos_inner, wp.dot(-to, lt.axis))
-    if lt.range > 0.0:
-        q = dist / lt.range
-        f *= wp.clamp(1.0 - q * q * q * q, 0.0, 1.0)
-    return f
 
 
 # -- the environment ----------------------------------------------------------------------------
@@ -141,7 +122,8 @@ def emission_at(g: Geometry, ps: PathScene, f: int, bu: float, bv: float):
     tex = ps.emissive_tex[m]
     if tex >= 0 and g.has_uvs != 0:
         uv = bu * g.uvs[g.indices[3 * f]] + bv * g.uvs[g.indices[3 * f + 1]] + (1.0 - bu - bv) * g.uvs[g.indices[3 * f + 2]]
-        t = sample_texture(g, tex, uv, 0.0)
+        uvt = g.mat_uv[m] * wp.vec3(uv[0], uv[1], 1.0)
+        t = sample_material_texture(g, tex, wp.vec2(uvt[0], uvt[1]), 0.0, g.mat_sampler[m])
         e = wp.cw_mul(e, wp.vec3(t[0], t[1], t[2]))
     return e
 

@@ -1,7 +1,7 @@
 """What the path tracer needs of the scene besides DeviceScene's Geometry, built once on the host:
-the materials' metallic-roughness, normal-map and emission parameters, vertex colours and
-tangents, the punctual lights with their cones, the emissive triangles' power CDF, and the
-environment with its luminance CDFs. DeviceScene.path_scene() builds it on first use.
+the materials' metallic-roughness, normal-map and emission parameters, the vertex tangents, the
+emissive triangles' power CDF, and the environment with its luminance CDFs (base colours, vertex
+colours, samplers and the punctual lights are Geometry's and Lighting's). DeviceScene.path_scene() builds it on first use.
 
 Conventions (docs/path_tracing.md): radiance in linear RGB; a point or spot light's intensity in
 W/sr and a directional light's irradiance in W/m^2, as in pbrt and Mitsuba 3; emission is
@@ -10,16 +10,10 @@ Material.emissive (x its texture) in W/(m^2 sr), from both sides of a triangle.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import warp as wp
 
 from .sampler import rd_alphas
-
-LIGHT_POINT = wp.constant(0)
-LIGHT_DIRECTIONAL = wp.constant(1)
-LIGHT_SPOT = wp.constant(2)
 
 # how light sampling and BSDF sampling share the emitters and the environment (tests compare them)
 MIS_POWER = wp.constant(0)  # both, weighted by the power heuristic (the renderer's)
@@ -30,18 +24,6 @@ STRATEGIES = {"mis": 0, "nee": 1, "bsdf": 2}
 ENV_NONE = wp.constant(0)
 ENV_UNIFORM = wp.constant(1)
 ENV_MAP = wp.constant(2)
-
-
-@wp.struct
-class PathLight:
-    kind: int  # LIGHT_POINT, LIGHT_DIRECTIONAL or LIGHT_SPOT
-    position: wp.vec3
-    to_light: wp.vec3  # directional: unit vector towards the light
-    axis: wp.vec3  # spot: unit direction the light travels
-    intensity: wp.vec3  # W/sr (point, spot), W/m^2 (directional)
-    cos_outer: float  # spot: 0 at and beyond the outer cone
-    cos_inner: float  # spot: full intensity inside the inner cone
-    range: float  # glTF range (0: unlimited)
 
 
 @wp.struct
@@ -56,13 +38,9 @@ class PathScene:
     normal_scale: wp.array(dtype=float)
     emissive: wp.array(dtype=wp.vec3)
     emissive_tex: wp.array(dtype=wp.int32)
-    colors: wp.array(dtype=wp.vec4)  # per vertex; used only if has_colors
-    has_colors: int
     tangents: wp.array(dtype=wp.vec4)  # per vertex (glTF TANGENT); used only if has_tangents
     has_tangents: int
     tri_tangent: wp.array(dtype=wp.vec4)  # per triangle, from its UVs (normal maps without TANGENT)
-    lights: wp.array(dtype=PathLight)
-    num_lights: int
     emit_tri: wp.array(dtype=wp.int32)  # the emissive triangles
     emit_cdf: wp.array(dtype=float)  # their power CDF (num_emit + 1 entries, 0 .. 1)
     num_emit: int
@@ -175,25 +153,6 @@ def emitter_table(scene) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return ids, cdf_of(power[ids]).astype(np.float32), per_tri
 
 
-def _lights(scene) -> list:
-    out = []
-    for lt in scene.lights:
-        L = PathLight()
-        L.intensity = wp.vec3(*lt.intensity)
-        L.range = float(lt.range) if lt.range else 0.0
-        if lt.kind == "directional":
-            d = -np.asarray(lt.direction, float)
-            L.kind, L.to_light = LIGHT_DIRECTIONAL, wp.vec3(*(d / np.linalg.norm(d)))
-        else:
-            L.kind, L.position = (LIGHT_SPOT if lt.kind == "spot" else LIGHT_POINT), wp.vec3(*lt.position)
-            if lt.kind == "spot":
-                a = np.asarray(lt.direction, float)
-                L.axis = wp.vec3(*(a / np.linalg.norm(a)))
-                L.cos_outer, L.cos_inner = math.cos(lt.outer_cone), math.cos(min(lt.inner_cone, lt.outer_cone))
-        out.append(L)
-    return out
-
-
 def _arr(values, dtype, empty):
     a = np.asarray(values)
     return wp.array(a if len(a) else np.asarray(empty), dtype=dtype)
@@ -210,16 +169,11 @@ def build_path_scene(scene, background) -> PathScene:
     ps.normal_scale = _arr([m.normal_scale for m in mats], float, [1.0])
     ps.emissive = _arr(np.array([m.emissive for m in mats], np.float32), wp.vec3, [[0.0] * 3])
     ps.emissive_tex = _arr(np.array([m.emissive_texture for m in mats], np.int32), wp.int32, [-1])
-    ps.has_colors = int(scene.colors is not None)
-    ps.colors = wp.array(scene.colors if scene.colors is not None else np.ones((1, 4)), dtype=wp.vec4)
     ps.has_tangents = int(scene.tangents is not None)
     ps.tangents = wp.array(scene.tangents if scene.tangents is not None else np.zeros((1, 4)), dtype=wp.vec4)
     needs = scene.uvs is not None and scene.tangents is None and any(m.normal_texture >= 0 for m in mats)
     ps.tri_tangent = wp.array(tri_tangents(scene.vertices, scene.indices, scene.uvs) if needs
                               else np.array([[1.0, 0.0, 0.0, 1.0]]), dtype=wp.vec4)
-    lights = _lights(scene)
-    ps.lights = wp.array(lights or [PathLight()], dtype=PathLight)
-    ps.num_lights = len(lights)
     ids, cdf, per_tri = emitter_table(scene)
     ps.emit_tri = _arr(ids, wp.int32, np.zeros(1, np.int32))
     ps.emit_cdf = wp.array(cdf, dtype=float)

@@ -2,7 +2,8 @@
 triangle and Warp's barycentrics (u weights vertex 0, v vertex 1), as the trace pass reads them
 (double-sided: the geometric normal faces the ray, the shading normal its side).
 
-Material inputs (glTF 2.0): base = baseColorFactor x baseColorTexture x COLOR_0; metallic and
+Material inputs (glTF 2.0), each texture under its material's sampler and KHR_texture_transform:
+base = baseColorFactor x baseColorTexture x COLOR_0 (surface.hit_rgba); metallic and
 roughness = their factors x the metallic-roughness texture's B and G; the normal texture
 perturbs the shading normal in the tangent frame of TANGENT (or of the UVs: path_scene.
 tri_tangents); emission = emissiveFactor (x strength) x emissiveTexture. Secondary hits sample
@@ -16,7 +17,8 @@ import warp as wp
 from .path_lights import emission_at
 from .path_scene import PathScene
 from .structs import Geometry
-from .textures import sample_texture
+from .surface import hit_rgba
+from .textures import sample_material_texture
 
 
 @wp.struct
@@ -25,7 +27,6 @@ class Surface:
     ng: wp.vec3  # geometric normal, facing the incoming ray
     n: wp.vec3  # shading normal, on ng's side
     base: wp.vec3  # linear base colour (x texture x vertex colour)
-    tint: wp.vec3  # the vertex colour alone (the primary hit multiplies the G-buffer's albedo by it)
     metallic: float
     roughness: float  # perceptual (GGX alpha = roughness^2)
     specular: float  # KHR_materials_specular's factor: 0 makes a dielectric Lambertian
@@ -59,22 +60,17 @@ def surface_at(g: Geometry, ps: PathScene, f: int, bu: float, bv: float, p: wp.v
             if wp.dot(n, ng) < 0.0:
                 n = -n
     m = g.tri_material[f]
-    c4 = g.base_color[m]
+    c4 = hit_rgba(g, f, bu, bv, 0.0, 0.0, 1.0)  # base colour x texture (level 0) x COLOR_0
     uv = wp.vec2(0.0)
     if g.has_uvs != 0:
         uv = bu * g.uvs[i0] + bv * g.uvs[i1] + b0 * g.uvs[i2]
-    tex = g.tex_id[m]
-    if tex >= 0 and g.has_uvs != 0:
-        c4 = wp.cw_mul(c4, sample_texture(g, tex, uv, 0.0))
-    tint = wp.vec3(1.0)
-    if ps.has_colors != 0:
-        vc = bu * ps.colors[i0] + bv * ps.colors[i1] + b0 * ps.colors[i2]
-        tint = wp.vec3(vc[0], vc[1], vc[2])
+        uvt = g.mat_uv[m] * wp.vec3(uv[0], uv[1], 1.0)
+        uv = wp.vec2(uvt[0], uvt[1])
     metallic = ps.metallic[m]
     roughness = ps.roughness[m]
     mr = ps.mr_tex[m]
     if mr >= 0 and g.has_uvs != 0:
-        t = sample_texture(g, mr, uv, 0.0)
+        t = sample_material_texture(g, mr, uv, 0.0, g.mat_sampler[m])
         roughness *= t[1]
         metallic *= t[2]
     nt = ps.normal_tex[m]
@@ -85,7 +81,7 @@ def surface_at(g: Geometry, ps: PathScene, f: int, bu: float, bv: float, p: wp.v
         if wp.length(tan) > 1.0e-8:
             tan = wp.normalize(tan)
             bit = wp.cross(n, tan) * wp.where(t4[3] < 0.0, -1.0, 1.0)
-            tx = sample_texture(g, nt, uv, 0.0)
+            tx = sample_material_texture(g, nt, uv, 0.0, g.mat_sampler[m])
             sc = ps.normal_scale[m]
             q = (2.0 * tx[0] - 1.0) * sc * tan + (2.0 * tx[1] - 1.0) * sc * bit + (2.0 * tx[2] - 1.0) * n
             if wp.length(q) > 1.0e-8:
@@ -95,8 +91,7 @@ def surface_at(g: Geometry, ps: PathScene, f: int, bu: float, bv: float, p: wp.v
     s.p = p
     s.ng = ng
     s.n = n
-    s.tint = tint
-    s.base = wp.cw_mul(wp.vec3(c4[0], c4[1], c4[2]), tint)
+    s.base = wp.vec3(c4[0], c4[1], c4[2])
     s.metallic = wp.clamp(metallic, 0.0, 1.0)
     s.roughness = wp.clamp(roughness, 0.0, 1.0)
     s.specular = ps.specular[m]

@@ -1,4 +1,5 @@
-"""LambertianShadowPass: albedo x (ambient + visible lights' n.l), one shadow ray per light per texel."""
+"""LambertianShadowPass: albedo x (ambient + visible lights' n.l) + emission, one shadow ray per light per
+texel. Spot lights have glTF's cone, point and spot lights its range window."""
 
 from __future__ import annotations
 
@@ -8,8 +9,23 @@ import warp as wp
 
 from ..octahedral import wp_oct_decode
 from .graph import BUFFER, INSET, Context, Pass, Reflection, Resource
-from .structs import LIGHT_POINT, EyeParams, Lighting, Target, TexelWalk
-from .texels import launch_texel
+from .structs import LIGHT_DIRECTIONAL, LIGHT_SPOT, EyeCamera, Light, Lighting, Target, TexelWalk, target_of
+from .surface import shadow_blocked
+from .texels import launch_texel, texel_walk
+
+
+@wp.func
+def punctual_falloff(lt: Light, to: wp.vec3, dist: float):
+    """1/d^2, times KHR_lights_punctual's range window max(0, min(1, 1 - (d/range)^4)) and, for
+    a spot, its cone: the spec's sample code, saturate(cos * scale + offset)^2."""
+    f = 1.0 / (dist * dist)
+    if lt.inv_range > 0.0:
+        r = dist * lt.inv_range
+        f *= wp.clamp(1.0 - r * r * r * r, 0.0, 1.0)
+    if lt.kind == LIGHT_SPOT:
+        s = wp.clamp(wp.dot(lt.spot_dir, -to) * lt.cone_scale + lt.cone_offset, 0.0, 1.0)
+        f *= s * s
+    return f
 
 
 @wp.func
@@ -29,24 +45,26 @@ def shade_texel(lit: Lighting, t: Target, row: int, c: int):
     # p = o + t d does.
     eps = lit.eps * (wp.max(wp.max(wp.abs(p[0]), wp.abs(p[1])), wp.abs(p[2])) + gb.depth[row, c]) + lit.eps_floor
     origin = p + eps * wp_oct_decode(gb.geo_normal[row, c])
-    radiance = lit.ambient * a
+    radiance = lit.ambient * a + lit.geometry.mat_emissive[gb.material[row, c]]  # emissive surfaces glow
     rays = int(0)
     for k in range(lit.num_lights):
         lt = lit.lights[k]
         to = lt.to_light
         dist = lit.max_t
         falloff = float(1.0)
-        if lt.kind == LIGHT_POINT:
+        if lt.kind != LIGHT_DIRECTIONAL:
             v = lt.position - origin
             dist = wp.length(v)
             if dist <= eps:  # a light on the surface itself lights nothing (and 1/d^2 is unbounded)
                 continue
             to = v / dist
-            falloff = 1.0 / (dist * dist)
+            falloff = punctual_falloff(lt, to, dist)
+            if falloff <= 0.0:
+                continue
         ndl = wp.dot(n, to)
         if ndl > 0.0:
             rays += 1
-            if not wp.mesh_query_ray_anyhit(lit.mesh, origin, to, dist - eps):
+            if not shadow_blocked(lit.geometry, origin, to, dist - eps, row, c, k):
                 radiance += (ndl * falloff) * wp.cw_mul(a, lt.intensity)
     t.color[row, c] = radiance
     t.shadow_rays[row, c] = wp.uint8(rays)
@@ -57,7 +75,7 @@ def shade_kernel(max_registers: int | None = None):
     """The buffer and the inset in one launch. Texels under the inset are skipped (InsetFill gives
     them the inset's colour). A register cap is a compile-time choice: each variant is its own module."""
 
-    def shade_lambert(lit: Lighting, eyes: wp.array(dtype=EyeParams), walk: TexelWalk, buf: Target, inset: Target):
+    def shade_lambert(lit: Lighting, eyes: wp.array(dtype=EyeCamera), walk: TexelWalk, buf: Target, inset: Target):
         t = launch_texel(wp.tid(), walk, buf.gb, inset.gb)
         if t[0] < 0:
             return
@@ -90,8 +108,10 @@ class LambertianShadowPass(Pass):
                                   "inset_position", "inset_normal", "inset_albedo", "inset_depth",
                                   "inset_material", "inset_geo_normal"), outputs=out)
 
+    def bind(self, ctx: Context) -> None:
+        self.walk = texel_walk(ctx)
+        self.inputs = [ctx.scene.lighting, ctx.eyes, self.walk, target_of(ctx.buffers), target_of(ctx.buffers, "inset_")]
+
     def execute(self, ctx: Context) -> None:
-        s = ctx.scratch
-        wp.launch(shade_kernel(ctx.launch.max_registers), dim=s["threads"], device=ctx.device,
-                  block_dim=ctx.launch.block_dim,
-                  inputs=[ctx.scene.lighting, ctx.eyes, s["walk"], s["buffer"], s["inset"]])
+        wp.launch(shade_kernel(ctx.launch.max_registers), dim=self.walk.n_items, device=ctx.device,
+                  block_dim=ctx.launch.block_dim, inputs=self.inputs)

@@ -7,6 +7,8 @@ column = u). The foveal inset is a small Cartesian buffer (S x 2S) about each ey
 
 from __future__ import annotations
 
+import math
+
 import warp as wp
 
 MODE_CARTESIAN = wp.constant(0)
@@ -19,45 +21,64 @@ OPAQUE = wp.constant(wp.uint32(0xFF000000))  # alpha byte of RGBA8
 
 LIGHT_POINT = wp.constant(0)
 LIGHT_DIRECTIONAL = wp.constant(1)
+LIGHT_SPOT = wp.constant(2)  # a point light with glTF's cone
+
+ALPHA_OPAQUE = wp.constant(0)
+ALPHA_MASK = wp.constant(1)
+ALPHA_BLEND = wp.constant(2)
 
 
 @wp.struct
-class EyeParams:
-    """Everything a kernel needs to know about one eye for this frame."""
+class EyeCamera:
+    """One eye this frame: its pose and intrinsics, the gaze, and where the gaze puts the map
+    (L, r0, the inset). Uploaded every frame (upload.FrameUploader)."""
 
     origin: wp.vec3
     forward: wp.vec3
     right: wp.vec3
     up: wp.vec3
-    cx: float  # principal point, display pixels (pinhole.py)
+    cx: float  # principal point, display pixels (display/pinhole.py)
     cy: float
     inv_fx: float  # 1 / focal lengths in pixels
     inv_fy: float
-    width: float  # display, per eye
-    height: float
     gaze: wp.vec2  # display pixels
     L: float  # ln(max gaze-to-corner distance)
-    alpha: float
-    inv_alpha: float
-    bw: float  # log-polar buffer, per eye
-    bh: float
     s_fovea: float  # u / w at the fovea's edge: the periphery blur starts there
-    k1: float  # lens (k1 = k2 = 0: no lens)
-    k2: float
-    lens_norm: float  # pixels at normalised radius 1
     lens_cx: float  # the lens centre, display pixels (the optical axis unless the headset says)
     lens_cy: float
     inset_r: float  # foveal inset radius in display pixels (0: no inset this frame)
     inset_x0: int  # display pixel of the inset's texel (0, 0)
     inset_y0: int
     inset_c0: int  # first buffer column traced; the columns before it are filled from the inset
-    jitter: wp.vec2  # this frame's sample offset within a texel (and inset pixel), in texels: [-0.5, 0.5)
-    jitter_fade: float  # how much of the jitter is gone at the display's edge (texels.jitter_at)
-    history: int  # 1: the temporal history is usable this frame; 0: reset (first frame, saccade)
     log_r0: float  # ln r0 of the annular map: the buffer covers r0 <= r <= exp(L) (0: the classic map)
     overlap: float  # px inside inset_r where inset and buffer are blended (0: none, the classic map)
+
+
+@wp.struct
+class MapParams:
+    """The map's constants, fixed per configuration (FoveationPlan): bound once by each pass that
+    maps texels, by value, never uploaded per frame."""
+
+    width: float  # display, per eye
+    height: float
+    alpha: float
+    inv_alpha: float
+    bw: float  # log-polar buffer, per eye (the display with foveation off)
+    bh: float
+    k1: float  # lens (k1 = k2 = 0: no lens)
+    k2: float
+    lens_norm: float  # pixels at normalised radius 1
     extra_reach: float  # texels the inverse pass's taps reach beyond bilinear's (1 for the 4 x 4 filters)
-    sample_index: int  # path tracing: the sampler's index (frame, and sample of a frame with spp > 1)
+
+
+@wp.struct
+class TemporalParams:
+    """This frame's sampling, the same for both eyes (taa.TemporalFrame): uploaded every frame."""
+
+    jitter: wp.vec2  # sample offset within a texel (and inset pixel), in texels: [-0.5, 0.5)
+    jitter_fade: float  # how much of the jitter is gone at the display's edge (texels.jitter_at)
+    history: int  # 1: the temporal history is usable this frame; 0: reset (first frame, saccade)
+    sample_index: int  # path tracing: the sampler's index (the frame, or frame x spp + sample)
 
 
 @wp.struct
@@ -66,6 +87,10 @@ class Light:
     position: wp.vec3
     to_light: wp.vec3  # directional: unit vector towards the light
     intensity: wp.vec3
+    spot_dir: wp.vec3  # spot: unit axis, the way the light travels
+    cone_scale: float  # spot: glTF's 1 / (cos inner - cos outer)
+    cone_offset: float  # spot: -cos outer * cone_scale
+    inv_range: float  # point and spot: 1 / glTF range (0: unlimited)
 
 
 @wp.struct
@@ -87,6 +112,16 @@ class Geometry:
     lod_enabled: int
     has_normals: int
     has_uvs: int
+    colors: wp.array(dtype=wp.vec4)  # per vertex linear RGBA (glTF COLOR_0); used only if has_colors
+    has_colors: int
+    mat_alpha: wp.array(dtype=wp.vec2)  # per material: (ALPHA_* mode, alphaCutoff)
+    mat_single_sided: wp.array(dtype=wp.int32)  # per material: 1 = back faces culled (doubleSided false)
+    mat_sampler: wp.array(dtype=wp.vec4i)  # per material: textures.sampler_code
+    mat_uv: wp.array(dtype=wp.mat33)  # per material: KHR_texture_transform (identity if none)
+    mat_emissive: wp.array(dtype=wp.vec3)  # per material: emitted radiance direct shading adds (texture: its mean)
+    has_cutouts: int  # 1 if any material is MASK, BLEND or single-sided: rays look past cut-out hits
+    eps: float  # how far past a cut-out hit a ray starts again: eps * (|p|_max + t) + eps_floor
+    eps_floor: float
 
 
 @wp.struct
@@ -101,6 +136,7 @@ class Lighting:
     eps: float  # shadow-ray offset along the geometric normal: eps * (|p|_max + t) + eps_floor
     eps_floor: float
     max_t: float
+    geometry: Geometry  # what shadow rays read to see through MASK and BLEND surfaces
 
 
 @wp.struct
@@ -166,3 +202,39 @@ def target_of(arrays: dict, prefix: str = "") -> Target:
     t.color = arrays[prefix + "color"]
     t.shadow_rays = arrays[prefix + "shadow_rays"]
     return t
+
+
+def map_params(plan) -> MapParams:
+    """The plan's constants as the kernels read them: the one route of the buffer's size (and
+    alpha, the lens, the filter's reach) from the plan to a launch."""
+    m = MapParams()
+    m.width, m.height = float(plan.width), float(plan.height)
+    m.alpha, m.inv_alpha = plan.alpha, 1.0 / plan.alpha
+    m.bw, m.bh = float(plan.cols), float(plan.rows)
+    m.k1, m.k2, m.lens_norm = plan.k1, plan.k2, 0.5 * plan.width
+    m.extra_reach = plan.extra_reach
+    return m
+
+
+def pack_eyes(host, eyes, gaze_px, layouts, plan) -> None:
+    """This frame's EyeCamera of both eyes into `host` (the (2,) structured numpy view of an
+    upload slot): each eye's pose and intrinsics, and its map layout (plan.eye_frame)."""
+    side = plan.inset_side
+    for i, (e, g, lay) in enumerate(zip(eyes, gaze_px, layouts)):
+        h = host[i]
+        h["origin"], h["forward"], h["right"], h["up"] = e.position, e.forward, e.right, e.up
+        h["cx"], h["cy"], h["inv_fx"], h["inv_fy"] = e.k.cx, e.k.cy, 1.0 / e.k.fx, 1.0 / e.k.fy
+        h["gaze"], h["L"] = g, lay.L
+        h["s_fovea"] = lay.s_fovea
+        h["lens_cx"], h["lens_cy"] = e.centre_px
+        h["inset_r"], h["inset_c0"] = lay.inset_r, lay.inset_c0
+        h["log_r0"], h["overlap"] = lay.log_r0, lay.overlap
+        h["inset_x0"] = math.floor(g[0]) - side // 2
+        h["inset_y0"] = math.floor(g[1]) - side // 2
+
+
+def pack_temporal(host, temporal, sample: int = 0) -> None:
+    """This frame's TemporalParams (taa.TemporalFrame) into `host`, a (1,) structured view;
+    `sample`: the path tracer's sampler index."""
+    host[0]["jitter"], host[0]["history"], host[0]["jitter_fade"] = temporal.jitter, int(temporal.history), temporal.fade
+    host[0]["sample_index"] = sample % (1 << 31)
