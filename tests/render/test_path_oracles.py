@@ -122,3 +122,20 @@ def test_path_mode_replaces_the_shade_pass_and_direct_mode_is_unchanged():
     a, b = direct.render(), unfused.render()
     np.testing.assert_array_equal(a.image, b.image)
     assert path.render().rays["shadow"] > 0
+
+
+@pytest.mark.parametrize("bounces", [0, 2, 8])
+def test_inside_a_glowing_sphere_every_bounce_adds_rho_to_the_power(bounces):
+    """Inside a closed sphere whose wall emits Le and reflects rho, a path of N bounces sees
+    Le (1 + rho + ... + rho^(N + 1)): emitter sampling, MIS and (past two bounces) Russian
+    roulette, against the geometric series."""
+    from path_scenes import icosphere
+
+    rho, le = 0.6, 0.5
+    v, i, uv = icosphere((0.0, 0.0, 0.0), 1.0, 1)
+    mat = Material("wall", (rho, rho, rho, 1.0), specular=0.0, emissive=(le, le, le))
+    s = make_scene([(v, i, uv, 0)], [mat], [], camera=HEAD)
+    c, on, _ = _render(s, size=8, frames=48, bounces=bounces)
+    assert on.all()
+    expected = le * sum(rho**k for k in range(bounces + 2))
+    assert abs(c.mean() / expected - 1.0) < 0.02, (c.mean(), expected)
