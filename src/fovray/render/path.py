@@ -24,7 +24,7 @@ from .path_lights import (emission_at, emitter_pdf, emitter_pick, env_pdf, env_r
                           triangle_normal, triangle_point, triangle_position)
 from .path_scene import ENV_NONE, PathScene
 from .path_surface import Surface, surface_at
-from .sampler import sample_1d, sample_3d, texel_seed
+from .path_sampler import sample_1d, sample_3d, texel_seed
 from .shade import punctual_falloff
 from .structs import LIGHT_DIRECTIONAL, MAT_MISS, EyeCamera, Geometry, Lighting, Target, TemporalParams, TexelWalk, target_of
 from .surface import MAX_LAYERS, cut_out, hit_rgba, layer_random, shadow_blocked

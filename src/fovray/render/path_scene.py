@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import warp as wp
 
-from .sampler import rd_alphas
+from .path_sampler import rd_alphas
 
 # how light sampling and BSDF sampling share the emitters and the environment (tests compare them)
 MIS_POWER = wp.constant(0)  # both, weighted by the power heuristic (the renderer's)
@@ -59,7 +59,7 @@ class PathScene:
     bounces: int
     strategy: int  # MIS_POWER, MIS_LIGHT or MIS_BSDF
     background: wp.vec3  # what a primary ray that leaves the scene sees without an environment
-    alphas: wp.array(dtype=wp.uint32)  # the sampler's R_d generators (sampler.py)
+    alphas: wp.array(dtype=wp.uint32)  # the sampler's R_d generators (path_sampler.py)
 
 
 def luminance(c: np.ndarray) -> np.ndarray:

@@ -4,7 +4,7 @@ sequence of the generalised golden ratio) rotated per texel and dimension (Cranl
 Sample n of dimension k in texel t is frac(n alpha_k + r_{t,k}): over a pixel's samples
 n = 0, 1, 2, ... each dimension is stratified (the sequence fills [0, 1)^D evenly for any run of
 consecutive n), and the rotations r, hashed from the texel, its eye and layout, decorrelate
-neighbouring texels. n is the frame's sample index (EyeParams.sample_index: the frame number, and
+neighbouring texels. n is the frame's sample index (TemporalParams.sample_index: the frame number, and
 with --spp N the N samples of a frame), so each sample is independent of the last. Arithmetic
 is in 32-bit fixed point: the index grows without bound and a float would lose its low bits.
 """
