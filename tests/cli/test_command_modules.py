@@ -44,24 +44,25 @@ def test_no_argparse_internals_anywhere():
 
 
 def test_an_option_added_in_one_place_is_refused_suggested_and_joined_everywhere(monkeypatch, capsys):
-    """What the engineer adding --shading does: one add_argument in the command's module."""
+    """What the engineer adding an option does: one add_argument in the command's module
+    (--sparkle: hypothetical; --shading, the example here first, has since become real)."""
     import fovray.commands.render as render
 
     real = render.add_parser
 
     def with_shading(sub):
         p = real(sub)
-        p.add_argument_group("shading").add_argument("--shading", help="a new option")
+        p.add_argument_group("sparkle").add_argument("--sparkle", help="a new option")
         p.add_argument("--exposure", type=float, help="a value that may be negative")
         return p
 
     monkeypatch.setattr(render, "add_parser", with_shading)
-    one_error(main(["render", "--shadng", "x"]), capsys.readouterr().err, "did you mean --shading?")
-    one_error(main(["bench", "--shading", "x"]), capsys.readouterr().err, "bench does not use '--shading' (render does)")
+    one_error(main(["render", "--sparkel", "x"]), capsys.readouterr().err, "did you mean --sparkle?")
+    one_error(main(["bench", "--sparkle", "x"]), capsys.readouterr().err, "bench does not use '--sparkle' (render does)")
     from fovray.cli import parse_args
 
     assert parse_args(["render", "--exposure", "-1.5"]).exposure == -1.5
-    assert parse_args(["render", "--shading", "pbr"]).shading == "pbr"
+    assert parse_args(["render", "--sparkle", "pbr"]).sparkle == "pbr"
 
 
 def test_one_clip_loop_one_gaze_source_one_progress_bar():

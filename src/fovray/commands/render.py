@@ -86,6 +86,22 @@ def timed_first_frame(r, gaze, fixate) -> tuple[float, bool]:
     return ms, cache_entries()[1] > before
 
 
+def _render_with_progress(r, args, gaze, fixate):
+    """The timed frame; a converged path-traced reference (--spp N) shows its samples' progress."""
+    if r.shading != "path" or args.spp <= 1:
+        return r.render(gaze=gaze, fixate=fixate, profile=True)
+    import warp as wp
+
+    from ..progress import Progress
+
+    progress = Progress(args.spp, "render", "sample", enabled=not args.quiet)
+    try:  # a launched sample is not a finished one: each step waits for its sample
+        return r.render(gaze=gaze, fixate=fixate, profile=True,
+                        on_sample=lambda: (wp.synchronize_device(r.device), progress.step()))
+    finally:
+        progress.close()
+
+
 def run(args) -> int:
     from ..options import (check_not_input, check_writable_file, gaze_from_options, load_scene_from_options,
                            protected_inputs, renderer_from_options)
@@ -104,7 +120,7 @@ def run(args) -> int:
     gaze, fixate = gaze_from_options(args, scene)
     r = renderer_from_options(args, scene, notice(args))
     first_ms, compiled = timed_first_frame(r, gaze, fixate)
-    frame = r.render(gaze=gaze, fixate=fixate, profile=True)  # warm: the steady frame time
+    frame = _render_with_progress(r, args, gaze, fixate)  # warm: the steady frame time
     frame_ms = frame.timings_ms["frame"]
     if first_ms > SLOW_FRAME_MS:
         say(args, first_frame_message(first_ms, frame_ms, compiled, cache_entries()[0], r.is_cuda))

@@ -104,7 +104,8 @@ def run_still(args) -> int:
         gaze, fixate = gaze_from_options(args, scene)
         specs.append(sweep.RendererSpec(scene=name, width=width, height=height, preset=args.preset,
                                         vfov_deg=vfov, ipd=args.ipd, device=args.device, bvh=args.bvh,
-                                        tile=tile, foveation=fov, head=head, display=display))
+                                        tile=tile, foveation=fov, head=head, display=display,
+                                        shading=args.shading, bounces=args.bounces))
         gazes.append(gaze)
         fixates.append(fixate)
         protect += list(protected_inputs(scene, args))

@@ -117,6 +117,8 @@ class FoveationPlan:
     full_rays: int = 0  # the full-resolution frame's primary rays, both eyes: the visible pixels
     foveation: Foveation | None = field(default=None, compare=False)  # the settings planned for (the sidecar's)
     display: DisplaySettings = DisplaySettings()  # exposure and tone mapper of the display image
+    shading: str = "direct"  # "direct" (LambertianShadowPass) or "path" (PathTracePass; never fused)
+    bounces: int = 2  # path: indirect bounces after the primary hit
 
     @property
     def linear_out(self) -> bool:

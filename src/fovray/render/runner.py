@@ -39,7 +39,7 @@ class GraphRunner:
         else:
             self.graph.execute(self.ctx)
 
-    def run_samples(self, jitters, upload, profile: bool, timings: dict, counts: wp.array) -> None:
+    def run_samples(self, jitters, upload, profile: bool, timings: dict, counts: wp.array, on_sample=None) -> None:
         """A supersampled frame: upload(jitter) then the passes, once per jitter (launched
         directly: SupersampleResolve's launches differ by sample), each sample's rays into its
         row of `counts`, and each pass's time summed over the samples."""
@@ -52,6 +52,8 @@ class GraphRunner:
             for name, ms in sample.items():
                 timings[name] = timings.get(name, 0.0) + ms
             aovs.count_rays_into(self.ctx, counts[k])  # every sample's rays, not the last one's
+            if on_sample is not None:
+                on_sample()
 
     # -- reading the last frame --------------------------------------------------------------
 

@@ -45,6 +45,8 @@ class RendererSpec:
     foveation: object = None  # a render.Foveation (the lens and inset every setting keeps); None: the default
     head: tuple | None = None
     display: object = None  # a display.transform.DisplaySettings; None: the default
+    shading: str = "direct"  # Renderer(shading=...): "direct" or "path"
+    bounces: int = 2
 
     @property
     def key(self) -> str:
@@ -65,7 +67,8 @@ class RendererSpec:
             scene = load_scene(None if self.scene == BUILTIN else self.scene)
         r = Renderer(scene, width=self.width, height=self.height, preset=self.preset, vfov_deg=self.vfov_deg,
                      ipd=self.ipd, device=self.device, bvh=self.bvh, tile=tuple(self.tile),
-                     foveation=self.foveation, display=self.display, notice=None)
+                     foveation=self.foveation, display=self.display, notice=None, shading=self.shading,
+                     bounces=self.bounces)
         if self.head is not None:
             pos, tgt, up = self.head
             if up is None:
