@@ -24,7 +24,12 @@ EPILOG = """columns:
              off the display or under the foveal inset)
   speedup    full-resolution frame ms over this row's
   ideal      1 / ratio: the speedup if time followed the buffer's texel count
-  share      speedup / ideal"""
+  share      speedup / ideal
+  uniform    (--uniform) the row's uniform twin: a full-resolution frame of the display scaled to the
+             rays the row traced, same field of view, hidden area and settings; its frame ms
+  overhead   (--uniform) the row's frame ms over its twin's (1.00: foveation costs only its rays)
+  diagnosis  (--diagnose, implies --uniform) the gap to the twin by cause: (a) sparse rays, (b)
+             display-sized passes, (c) latency floor (docs/bench.md)"""
 SOURCES = ("passes: median of {n} profiled frame(s), synchronised after every pass (= passes: their sum); "
            "frame ms: {frames} frames back to back")
 
@@ -38,8 +43,11 @@ def add_parser(sub):
     b.add_argument("--warmup", type=int, default=5, help="warm-up frames per setting (default 5)")
     b.add_argument("--ratios", help="comma-separated foveated ratios to time (default: --ratio, else 0.25)")
     b.add_argument("--json", action="store_true", help="machine-readable output")
+    b.add_argument("--uniform", action="store_true",
+                   help="also time each foveated row's uniform twin: the display scaled to the same primary rays")
     b.add_argument("--diagnose", action="store_true",
-                   help="also time uniform full-resolution frames with each foveated setting's ray count")
+                   help="--uniform, and say which cause takes the gap to the twin (sparse rays, display-sized "
+                        "passes, latency floor)")
     b.add_argument("--peers", action="store_true",
                    help="also trace the full-resolution rays with Embree (embreex) and Mitsuba 3, if installed")
     return b
@@ -62,10 +70,10 @@ def bench_frames(r, n_settings: int, warmup: int, gaze, fixate) -> tuple[int, fl
 
 
 def run(args) -> int:
-    from ..bench import bench_settings, default_settings, uniform_equivalent
+    from ..bench import add_uniform_twins, bench_settings, default_settings
     from ..options import gaze_from_options, load_scene_from_options, renderer_from_options
     from ..progress import Progress
-    from ..render.device import select_device
+    from ..render.device import device_info, select_device
     from ..sweep import parse_ratios
 
     if args.frames is not None and not 1 <= args.frames <= 10000:
@@ -75,6 +83,13 @@ def run(args) -> int:
     if args.ratios and args.ratio is not None:
         raise FovrayError(f"ratio {args.ratio:g} is not usable with --ratios: allowed one of the two")
     ratios = parse_ratios(args.ratios) if args.ratios else None
+    twins = args.uniform or args.diagnose
+    if twins and args.spp != 1:
+        raise FovrayError(f"spp {args.spp} is not usable with --{'diagnose' if args.diagnose else 'uniform'}: "
+                          "allowed --spp 1 (a twin is timed against a headset's frame)")
+    if twins and args.peers:
+        raise FovrayError("--peers is not usable with --uniform or --diagnose: allowed one of the two per run "
+                          "(each builds its own renderers)")
     scene = load_scene_from_options(args)
     gaze, fixate = gaze_from_options(args, scene)
     device = select_device(args.device, notice=None)  # the size a CPU bench picks; the Renderer says it
@@ -97,10 +112,19 @@ def run(args) -> int:
                               fixate=fixate)
     finally:
         progress.close()
+    if twins:
+        progress = Progress(len(settings), "uniform twins", "setting", enabled=not args.quiet)
+        try:
+            add_uniform_twins(r, rows, progress.wrap(settings), frames, args.warmup, gaze, fixate)
+        finally:
+            progress.close()
     if args.diagnose:
-        uniform_equivalent(r, rows, frames, args.warmup)
+        from ..bench_diagnosis import diagnose
+
+        diagnose(r, rows, settings, frames, args.warmup, gaze, fixate)
     header = {"scene": scene.name, "triangles": scene.triangle_count, "display": f"2x{r.width}x{r.height}",
-              "device": r.device, "bvh": r.bvh["builder"], "frames": frames}
+              "preset": r.preset, "vfov_deg": r.vfov_deg, "device": r.device, **device_info(r.device),
+              "bvh": r.bvh["builder"], "frames": frames}
     peers = None
     if args.peers:
         from ..peers import run_peers
@@ -113,6 +137,11 @@ def run(args) -> int:
         print(json.dumps(doc, indent=1))
     else:
         print(format_table(rows, header))
+        if args.diagnose:
+            from ..bench_diagnosis import format_diagnosis
+
+            print()
+            print(format_diagnosis(rows))
         if peers is not None:
             from ..peers import format_peers
 
@@ -130,25 +159,32 @@ def format_table(rows: list[dict], header: dict) -> str:
     def cells(passes):
         return " ".join(f"{passes[p]:{max(8, len(p))}.3f}" if p in passes else f"{'-':>{max(8, len(p))}}" for p in shown)
 
+    twins = any("uniform_ms" in r for r in rows)
+    name = f" ({header['device_name']})" if header.get("device_name") else ""
     lines = [
         f"scene {header['scene']} | {header['triangles']} triangles | {header['display']} "
-        f"| device {header['device']} | bvh {header['bvh']} | {header['frames']} frames",
+        f"| device {header['device']}{name} | bvh {header['bvh']} | {header['frames']} frames",
         f"{'setting':<12} {'buffer':>11} {'alpha':>5} " + " ".join(f"{p:>8}" for p in shown)
         + f" {'= passes':>9} {'frame ms':>9} {'fps':>7} {'Mrays/s':>8} {'rays':>6} {'speedup':>8} {'ideal':>6} {'share':>6}"
+        + (f" {'uniform':>8} {'overhead':>8}" if twins else "")
         + (f" {'budget':>7} {'headroom':>8}" if any(r.get("budget_ms") for r in rows) else ""),
     ]
     for r in rows:
         alpha = "-" if r["alpha"] is None else f"{r['alpha']:.2f}"
+        twin = ""
+        if twins:
+            twin = (f" {r['uniform_ms']:8.3f} {r['overhead']:7.2f}x" if "uniform_ms" in r else f" {'-':>8} {'-':>8}")
         lines.append(
             f"{r['label']:<12} {r['buffer'][0]:>5}x{r['buffer'][1]:<5} {alpha:>5} {cells(r['passes_ms'])} "
             f"{sum(r['passes_ms'].values()):9.3f} {r['frame_ms']:9.3f} "
             f"{r['fps']:7.1f} {r['mrays_per_s']:8.1f} {r.get('ray_fraction', 1):6.3f} {r.get('speedup', 1):7.2f}x {r.get('ideal', 1):6.2f} "
-            f"{r.get('share_of_ideal', 1):6.2f}"
+            f"{r.get('share_of_ideal', 1):6.2f}" + twin
             + (f" {r['budget_ms']:7.2f} {r['headroom_ms']:8.2f}" if r.get("budget_ms") else "")
         )
-        if "uniform_equivalent" in r:
-            u = r["uniform_equivalent"]
+        if "uniform" in r:
+            u = r["uniform"]
             lines.append(f"{'  uniform':<12} {u['size'][0]:>5}x{u['size'][1]:<5} {'':>5} {cells(u['passes_ms'])}"
-                         f" {sum(v for k, v in u['passes_ms'].items() if k in shown):9.3f} {u['frame_ms']:9.3f}   (same primary rays, spread uniformly)")
+                         f" {u['passes_sum_ms']:9.3f} {u['frame_ms']:9.3f}   its twin: {u['rays']['primary']} primary "
+                         f"rays ({u['ray_match']:.3f} of the row's), same field of view and settings")
     lines.append(SOURCES.format(n=max(1, header["frames"] // 2), frames=header["frames"]))
     return "\n".join(lines)

@@ -91,3 +91,36 @@ def select_device(name: str = "auto", notice=sys.stderr) -> str:
     if index >= count:
         raise FovrayError(f"device {name!r} does not exist: allowed cuda:0..cuda:{count - 1}, cpu or auto")
     return name
+
+
+def cpu_model() -> str:
+    """The CPU's model as the kernel reports it (/proc/cpuinfo), else platform's guess."""
+    import platform
+
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.lower().startswith(("model name", "hardware", "cpu model")):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine() or "unknown CPU"
+
+
+def device_info(device: str) -> dict:
+    """What a benchmark's header names: the device as its driver reports it ("NVIDIA H100 80GB
+    HBM3"; on the CPU its model), Warp's version, and on CUDA the driver's and toolkit's versions
+    and the card's memory."""
+    init_warp()
+    info = {"device_name": cpu_model() if device == "cpu" else wp.get_device(device).name,
+            "warp_version": wp.__version__}
+    if device.startswith("cuda"):
+        d = wp.get_device(device)
+
+        def version(v):
+            return None if v is None else ".".join(str(x) for x in v)
+
+        info.update(cuda_driver_version=version(wp.get_cuda_driver_version()),
+                    cuda_toolkit_version=version(wp.get_cuda_toolkit_version()),
+                    device_memory_gib=round(d.total_memory / 2**30, 1), sm_count=d.sm_count, arch=d.arch)
+    return info

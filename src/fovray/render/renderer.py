@@ -62,6 +62,11 @@ class Renderer:
         instance(scene, Scene, "scene", "a Scene (fovray.load_scene)", optional=False)
         instance(foveation, Foveation, "foveation", "a Foveation")
         self.scene, self.notice = scene, notice_of(notice)
+        # what resized() copies that no setter changes (the rest is read back from the state)
+        self._build = dict(hidden_area=hidden_area, ambient=ambient, background=background, use_graph=use_graph,
+                           tile=tile, block_dim=block_dim, fused=fused, max_registers=max_registers,
+                           pair_eyes=pair_eyes, persistent=persistent, passes=passes, taa_settings=taa_settings,
+                           texture_lod=texture_lod, shading=shading, bounces=bounces)
         self.rig = EyeRig(scene, width, height, preset, vfov_deg, ipd, hidden_area)
         flag(texture_lod, "texture_lod")
         ambient, background = shading_of(ambient, background)
@@ -165,6 +170,19 @@ class Renderer:
             self.rig.head = saved[1]
             if self.rig.ipd != saved[2]:
                 self.set_ipd(saved[2])  # the headset's eyes too
+
+    def resized(self, width: int, height: int, foveation: Foveation | None = None) -> "Renderer":
+        """A renderer of the same scene with every setting of this one but the size per eye (and
+        `foveation`, default this one's): a headset keeps its field of view and its hidden area,
+        rasterised at the new size; the BVH is the builder this one resolved. Bench's uniform twin."""
+        r = Renderer(self.scene, width=width, height=height, preset=self.headset,
+                     vfov_deg=None if self.headset is not None else self.vfov_deg, ipd=self.ipd,
+                     device=self._device, bvh=self.bvh["builder"], bvh_leaf=self.bvh["leaf_size"],
+                     foveation=foveation or self._foveation, taa=self._taa, spp=self._spp, display=self._display,
+                     notice=None, **self._build)
+        if self.head is not None:
+            r.set_head(self.head)
+        return r
 
     def setsampling(self, *, taa: bool | None = None, spp: int | None = None) -> None:
         """Temporal anti-aliasing on or off; samples per pixel (a supersampled ground truth)."""
