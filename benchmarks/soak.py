@@ -1,6 +1,12 @@
 """Soak: the frame loop for many frames with a moving head and gaze and a foveation change every few
-hundred frames. Prints host RSS and device memory at the start and end, frame-time percentiles,
-and whether a frame rendered again at the end is bit-identical to the same frame at the start.
+hundred frames. Prints host RSS and device memory at the start, after the first cycle through the foveation
+settings (every configuration's buffers and CUDA graph made once) and at the end, frame-time
+percentiles, whether a frame rendered again at the end is bit-identical to the same frame at the
+start, and whether memory stayed flat: from the first cycle's end to the run's, host RSS grew by at
+most --rss-slack-mb and device memory by at most --device-slack-mb. Exit 1 if not, or not identical.
+
+Device memory is Warp's own accounting, no NVML or torch: the memory pool's bytes in use (where the
+pool is on) and the card's total less its free memory (every allocation, Warp's or the driver's).
 
     python benchmarks/soak.py                          # CPU: 20,000 frames of 32 x 24 per eye
     python benchmarks/soak.py --frames 100000 --preset quest3 --device cuda --json soak.json
@@ -22,6 +28,7 @@ from fovray.display.camera import HeadPose
 from fovray.motion.gaze import saccade_trace
 from fovray.motion.paths import builtin_path
 from fovray.render import Foveation, Renderer, init_warp
+from fovray.render.device import device_info
 from fovray.scene import default_scene, load_scene
 
 SETTINGS = [Foveation(ratio=0.25), Foveation(ratio=0.1, alpha=2.0), Foveation(ratio=0.5, blur=0.0),
@@ -33,10 +40,33 @@ def rss_mb() -> float:
         return int(f.read().split()[1]) * 4096 / 2**20
 
 
-def device_mb(device: str) -> float | None:
+def device_mb(device: str) -> dict | None:
+    """Device memory in MB: Warp's memory pool in use (None where the pool is off) and the card's
+    used memory (total - free)."""
     if not device.startswith("cuda"):
         return None
-    return wp.get_mempool_used_mem_current(device) / 2**20
+    d = wp.get_device(device)
+    pool = wp.get_mempool_used_mem_current(d) / 2**20 if wp.is_mempool_enabled(d) else None
+    return {"pool_mb": pool, "used_mb": (d.total_memory - d.free_memory) / 2**20}
+
+
+def sample(device: str) -> dict:
+    wp.synchronize_device(device)
+    return {"rss_mb": rss_mb(), "device_mb": device_mb(device)}
+
+
+def growth(a: dict, b: dict) -> dict:
+    """How much each figure grew from sample a to sample b (MB)."""
+    out = {"rss_mb": b["rss_mb"] - a["rss_mb"]}
+    if a["device_mb"] is not None:
+        out.update({k: None if a["device_mb"][k] is None else b["device_mb"][k] - a["device_mb"][k]
+                    for k in a["device_mb"]})
+    return out
+
+
+def is_flat(grew: dict, rss_slack_mb: float, device_slack_mb: float) -> bool:
+    return grew["rss_mb"] <= rss_slack_mb and all(
+        v is None or v <= device_slack_mb for k, v in grew.items() if k != "rss_mb")
 
 
 def main(argv=None) -> int:
@@ -48,12 +78,21 @@ def main(argv=None) -> int:
     ap.add_argument("--preset")
     ap.add_argument("--device", default="auto")
     ap.add_argument("--every", type=int, default=300, help="frames between foveation changes")
+    ap.add_argument("--rss-slack-mb", type=float, default=16.0, help="host RSS growth still called flat")
+    ap.add_argument("--device-slack-mb", type=float, default=8.0, help="device memory growth still called flat")
     ap.add_argument("--json")
     a = ap.parse_args(argv)
+    if a.frames < 1 or a.every < 1:
+        ap.error(f"--frames {a.frames} / --every {a.every} is not usable: allowed 1 or more each")
     init_warp(silence_native=True)
     scene = load_scene(a.scene) if a.scene else default_scene()
-    size = {} if a.preset else {"width": a.width or 32, "height": a.height or 24}
+    if a.preset:  # the headset's own size, or one option scaling it at its aspect (a CPU rehearsal)
+        size = {k: v for k, v in (("width", a.width), ("height", a.height)) if v is not None}
+    else:
+        size = {"width": a.width or 32, "height": a.height or 24}
     r = Renderer(scene, preset=a.preset, device=a.device, notice=None, **size)
+    name = device_info(r.device)["device_name"]
+    print(f"soak: {a.frames} frames of {r.width}x{r.height} per eye on {r.device} ({name})", file=sys.stderr, flush=True)
     base = r.head or HeadPose(np.zeros(3), np.array([0, 0, -1.0]), np.array([0, 1.0, 0]))
     path = builtin_path("pan", base)
     trace = saccade_trace(seed=1, duration=path.duration, vfov_deg=r.vfov_deg, width=r.width, height=r.height)
@@ -67,8 +106,9 @@ def main(argv=None) -> int:
 
     r.set_foveation(SETTINGS[0])
     first = digest(frame_at(7))
-    wp.synchronize()
-    start = {"rss_mb": rss_mb(), "device_mb": device_mb(r.device)}
+    start = sample(r.device)
+    cycle = len(SETTINGS) * a.every  # every configuration made once by then
+    settled = None
     times = np.empty(a.frames)
     t_all = time.perf_counter()
     for i in range(a.frames):
@@ -78,15 +118,23 @@ def main(argv=None) -> int:
         frame_at(i)
         wp.synchronize_device(r.device)
         times[i] = (time.perf_counter() - t0) * 1e3
+        if i + 1 == cycle:
+            settled = sample(r.device)
         if i and i % max(1, a.frames // 10) == 0:
-            print(f"soak: {i}/{a.frames} frames, rss {rss_mb():.1f} MB", file=sys.stderr, flush=True)
+            dev = device_mb(r.device)
+            print(f"soak: {i}/{a.frames} frames, rss {rss_mb():.1f} MB"
+                  + ("" if dev is None else f", device used {dev['used_mb']:.1f} MB"), file=sys.stderr, flush=True)
     wall = time.perf_counter() - t_all
-    wp.synchronize()
-    end = {"rss_mb": rss_mb(), "device_mb": device_mb(r.device)}
+    end = sample(r.device)
+    base = settled or start  # a run shorter than one cycle compares with its start
+    grew = growth(base, end)
+    flat = is_flat(grew, a.rss_slack_mb, a.device_slack_mb)
     r.set_foveation(SETTINGS[0])
     again = digest(frame_at(7))
-    out = {"frames": a.frames, "device": r.device, "display": [2 * r.width, r.height], "scene": scene.name,
-           "start": start, "end": end, "wall_s": wall,
+    out = {"frames": a.frames, "device": r.device, **device_info(r.device),
+           "display": [2 * r.width, r.height], "scene": scene.name, "preset": r.preset,
+           "start": start, "after_first_cycle": settled, "end": end, "growth_since_first_cycle": grew,
+           "memory_flat": flat, "wall_s": wall,
            "frame_ms": {"p50": float(np.percentile(times, 50)), "p99": float(np.percentile(times, 99)),
                         "max": float(times.max()), "mean": float(times.mean())},
            "repeat_identical": first == again}
@@ -94,7 +142,7 @@ def main(argv=None) -> int:
     if a.json:
         with open(a.json, "w") as f:
             json.dump(out, f, indent=1)
-    return 0 if out["repeat_identical"] and math.isfinite(out["frame_ms"]["max"]) else 1
+    return 0 if out["repeat_identical"] and flat and math.isfinite(out["frame_ms"]["max"]) else 1
 
 
 if __name__ == "__main__":
