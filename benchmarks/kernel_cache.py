@@ -36,6 +36,9 @@ def main() -> None:
     ap.add_argument("dir")
     ap.add_argument("--arch", type=int, default=90)
     ap.add_argument("--cpu", action="store_true")
+    ap.add_argument("--defaults", action="store_true",
+                    help="only the modules the default launch settings load (cap 80; no variants or launch shapes): "
+                         "what fovray render / bench / sweep use, in a fraction of the time")
     a = ap.parse_args()
     os.makedirs(a.dir, exist_ok=True)
     os.environ["WARP_CACHE_PATH"] = os.path.abspath(a.dir)
@@ -45,6 +48,7 @@ def main() -> None:
     import warp as wp
 
     from fovray.render.device import KERNEL_MODULES, init_warp
+    from fovray.render.path import path_kernel
     from fovray.render.settings import LaunchSettings
     from fovray.render.shade import shade_kernel
     from fovray.render.trace import trace_kernel
@@ -55,10 +59,13 @@ def main() -> None:
     t0 = time.perf_counter()
     named = [m for m in KERNEL_MODULES if m not in FACTORY_MODULES] + list(EXTRA_MODULES)
     jobs = [(name, importlib.import_module(name), None) for name in named]
-    for cap in TRACE_CAPS:
+    for cap in TRACE_CAPS[:1] if a.defaults else TRACE_CAPS:
         jobs += [(f"trace fused={f} cap={cap}", trace_kernel(f, cap).module, block) for f in (False, True)]
         jobs.append((f"shade cap={cap}", shade_kernel(cap).module, block))
-    jobs += [(f"trace fused={f} persistent={p} block={b}", trace_kernel(f, 80, p).module, b) for f, p, b in LAUNCH_SHAPES]
+    if not a.defaults:
+        jobs += [(f"trace fused={f} persistent={p} block={b}", trace_kernel(f, 80, p).module, b)
+                 for f, p, b in LAUNCH_SHAPES]
+    jobs.append(("path (no register cap)", path_kernel(None).module, block))
     for label, module, block_dim in jobs:
         if a.cpu:
             block_dim = 1  # Warp launches every CPU kernel one thread to a block, whatever it is asked

@@ -214,7 +214,7 @@ class PathTracePass(Pass):
     name = "path"
 
     def enabled(self, plan) -> bool:
-        return getattr(plan, "shading", "direct") == "path"
+        return plan.shading == "path"
 
     def reflect(self, plan) -> Reflection:
         out = (Resource("color", BUFFER, wp.vec3, "linear radiance"),
