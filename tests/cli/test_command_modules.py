@@ -45,7 +45,8 @@ def test_no_argparse_internals_anywhere():
 
 def test_an_option_added_in_one_place_is_refused_suggested_and_joined_everywhere(monkeypatch, capsys):
     """What the engineer adding an option does: one add_argument in the command's module
-    (--sparkle: hypothetical; --shading, the example here first, has since become real)."""
+    (--sparkle and --glow: hypothetical; --shading and --exposure, the examples here first, have since
+    become real)."""
     import fovray.commands.render as render
 
     real = render.add_parser
@@ -53,7 +54,7 @@ def test_an_option_added_in_one_place_is_refused_suggested_and_joined_everywhere
     def with_shading(sub):
         p = real(sub)
         p.add_argument_group("sparkle").add_argument("--sparkle", help="a new option")
-        p.add_argument("--exposure", type=float, help="a value that may be negative")
+        p.add_argument("--glow", type=float, help="a value that may be negative")
         return p
 
     monkeypatch.setattr(render, "add_parser", with_shading)
@@ -61,7 +62,7 @@ def test_an_option_added_in_one_place_is_refused_suggested_and_joined_everywhere
     one_error(main(["bench", "--sparkle", "x"]), capsys.readouterr().err, "bench does not use '--sparkle' (render does)")
     from fovray.cli import parse_args
 
-    assert parse_args(["render", "--exposure", "-1.5"]).exposure == -1.5
+    assert parse_args(["render", "--glow", "-1.5"]).glow == -1.5
     assert parse_args(["render", "--sparkle", "pbr"]).sparkle == "pbr"
 
 
