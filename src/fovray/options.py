@@ -12,7 +12,7 @@ import os
 import sys
 from pathlib import Path
 
-from .errors import FovrayError
+from .errors import FovrayError, did_you_mean
 
 SCENE_SUFFIXES = (".json", ".glb", ".gltf", ".obj", ".mtl", ".ply", ".bin", ".png", ".jpg", ".jpeg")
 SHARED_SCENES = Path(__file__).resolve().parents[3] / "shared" / "scenes"  # ../shared/scenes beside the repo
@@ -49,6 +49,11 @@ def add_frame_arguments(p, foveation=FOVEATION_OPTIONS) -> None:
     p.add_argument("--up", help="head up vector 'x,y,z' (with --camera)")
     p.add_argument("--spp", type=int, default=1,
                    help="samples per pixel, stratified and box-filtered: a supersampled ground truth (default 1)")
+    p.add_argument("--shading", default="direct", choices=("direct", "path"),
+                   help="direct: one Lambert term and shadow ray per light; path: the path tracer, linear HDR "
+                        "radiance (docs/path_tracing.md) (default direct)")
+    p.add_argument("--bounces", type=int, default=2,
+                   help="path: indirect bounces after the primary hit, 0 = direct light only (default 2)")
     f = p.add_argument_group("foveation")
     opts = {
         "full": lambda: f.add_argument("--full", action="store_true",
@@ -82,6 +87,10 @@ def add_frame_arguments(p, foveation=FOVEATION_OPTIONS) -> None:
     g.add_argument("--gaze-left", help="left eye's gaze 'x,y' normalised")
     g.add_argument("--gaze-right", help="right eye's gaze 'x,y' normalised")
     g.add_argument("--fixate", help="world point 'x,y,z' (or a scene gaze-target name) both eyes fixate")
+    d = p.add_argument_group("display transform (the image only: AOVs and EXR stay linear)")
+    d.add_argument("--tonemap", help="tone mapper: agx (default), pbr-neutral, aces, clip (none: the plain sRGB encode)")
+    d.add_argument("--exposure", help="EV: a number (2**EV scales the linear colour; default 0), 'auto' (key 0.18 "
+                   "over the frame's log-average luminance), auto+EV or auto-EV")
     add_common_arguments(p)
 
 
@@ -153,11 +162,24 @@ def load_scene_from_options(args):
     return load_scene(args.scene)
 
 
+def check_preset(preset) -> None:
+    """A preset name that is not one names the nearest that is (a path is the loader's to check)."""
+    if not isinstance(preset, str) or os.sep in preset or preset.endswith(".json") or os.path.exists(preset):
+        return
+    from .display.headset_file import preset_names
+
+    names = preset_names()
+    if preset not in names:
+        raise FovrayError(f"headset {preset!r} is not usable: allowed a preset ({', '.join(names)}) or a .json "
+                          f"file{did_you_mean(preset, names)}")
+
+
 def display_size(args, notice=sys.stderr) -> tuple[int | None, int | None, float | None]:
     """(width, height, vfov) for the Renderer. With a preset (a headset), one size option scales its
     render target keeping the aspect and every eye's field of view (and says so); both must match
     its aspect within a pixel."""
     width, height, vfov = args.width, args.height, args.vfov
+    check_preset(args.preset)
     if args.preset is None or (width is None and height is None):
         return width, height, vfov
     from .display.headset_file import load_headset
@@ -177,9 +199,21 @@ def display_size(args, notice=sys.stderr) -> tuple[int | None, int | None, float
     else:
         height = max(8, round(width * h0 / w0))
     if notice is not None:
-        print(f"fovray: preset {hs.name} at {width}x{height} per eye: its aspect and each eye's field of view "
-              "kept", file=notice)
+        print(preset_size_message(hs.name, width, height), file=notice)
     return width, height, vfov
+
+
+def preset_size_message(name: str, width: int, height: int) -> str:
+    return f"fovray: preset {name} at {width}x{height} per eye: its aspect and each eye's field of view kept"
+
+
+def preset_size_notice(args, notice=sys.stderr) -> None:
+    """display_size's notice, said once every setting is checked (a bad one is the only line)."""
+    if notice is not None and args.preset is not None and (args.width is None) != (args.height is None):
+        width, height, _ = display_size(args, None)
+        from .display.headset_file import load_headset
+
+        print(preset_size_message(load_headset(args.preset).name, width, height), file=notice)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -233,7 +267,7 @@ def head_from_options(args, default_head):
 def gaze_from_options(args, scene):
     """-> (gaze, fixate) for Renderer.render; --fixate excludes the --gaze options."""
     if args.fixate:
-        given = [f"--{n.replace('_', '-')}" for n in ("gaze", "gaze_left", "gaze_right") if getattr(args, n)]
+        given = [f"--{n.replace('_', '-')}" for n in ("gaze", "gaze_left", "gaze_right") if getattr(args, n, None)]
         if given:
             raise FovrayError(f"fixate {args.fixate!r} is not usable with {', '.join(given)}: allowed one of "
                               "--fixate or the --gaze options")
@@ -242,16 +276,59 @@ def gaze_from_options(args, scene):
             return None, names[args.fixate]
         if not any(c.isdigit() for c in args.fixate):
             allowed = ", ".join(names) or "none in this scene"
-            raise FovrayError(f"fixate target {args.fixate!r} is unknown: allowed 'x,y,z' or a gaze target ({allowed})")
+            raise FovrayError(f"fixate target {args.fixate!r} is unknown: allowed 'x,y,z' or a gaze target ({allowed})"
+                              + did_you_mean(args.fixate, names))
         return None, parse_floats(args.fixate, 3, "fixate")
-    if args.gaze_left or args.gaze_right:
+    left, right = getattr(args, "gaze_left", None), getattr(args, "gaze_right", None)
+    if left or right:
         both = parse_floats(args.gaze, 2, "gaze") if args.gaze else (0.5, 0.5)
-        left = parse_floats(args.gaze_left, 2, "gaze-left") if args.gaze_left else both
-        right = parse_floats(args.gaze_right, 2, "gaze-right") if args.gaze_right else both
+        left = parse_floats(left, 2, "gaze-left") if left else both
+        right = parse_floats(right, 2, "gaze-right") if right else both
         return (left, right), None
     if args.gaze:
         return parse_floats(args.gaze, 2, "gaze"), None
     return None, None
+
+
+def check_gaze_sources(args) -> None:
+    """A clip's gaze has one source: --gaze-trace, --saccades, --fixate or --gaze (with
+    --gaze-left/--gaze-right). Checked before the scene loads."""
+    given = [flag for flag, on in (("--gaze-trace", getattr(args, "gaze_trace", None)),
+                                   ("--saccades", getattr(args, "saccades", None) is not None),
+                                   ("--fixate", getattr(args, "fixate", None)),
+                                   ("--gaze", any(getattr(args, k, None) for k in ("gaze", "gaze_left", "gaze_right"))))
+             if on]
+    if len(given) > 1:
+        raise FovrayError(f"gaze sources {' and '.join(given)} are not usable together: allowed one of "
+                          "--gaze-trace, --saccades, --fixate or --gaze (with --gaze-left/--gaze-right)")
+    seed = getattr(args, "saccades", None)
+    if seed is not None and not 0 <= seed < 2**63:
+        raise FovrayError(f"saccades seed {seed} is out of range: allowed 0..2**63-1")
+
+
+def gaze_source(args, scene, renderer, seconds: float, trace=None):
+    """The gaze over a clip of `seconds` (what `fovray video` and `fovray sweep --motion` render):
+    --gaze-trace (`trace` when already read), --saccades, --fixate (a gaze-target name or x,y,z) or
+    --gaze (--gaze-left/--gaze-right); the eyes' lens centres when none is given."""
+    from .motion import FixedGaze, Fixation, read_trace, saccade_trace
+
+    check_gaze_sources(args)
+    if trace is None and getattr(args, "gaze_trace", None):
+        trace = read_trace(args.gaze_trace)
+    if trace is not None:
+        return trace
+    if getattr(args, "saccades", None) is not None:
+        return saccade_trace(args.saccades, seconds, vfov_deg=renderer.vfov_deg, width=renderer.width,
+                             height=renderer.height)
+    gaze, fixate = gaze_from_options(args, scene)
+    return Fixation(fixate, args.fixate) if fixate is not None else FixedGaze(gaze)
+
+
+def display_from_options(args):
+    """--tonemap and --exposure -> a DisplaySettings (one line naming a bad value)."""
+    from .display.transform import parse_display_options
+
+    return parse_display_options(getattr(args, "tonemap", None), getattr(args, "exposure", None))
 
 
 def renderer_from_options(args, scene=None, notice=sys.stderr):
@@ -262,14 +339,16 @@ def renderer_from_options(args, scene=None, notice=sys.stderr):
 
     camera_from_options(args)  # bad --camera / --up: fail before any device work
     scene = load_scene_from_options(args) if scene is None else scene
-    width, height, vfov = display_size(args, notice)
+    width, height, vfov = display_size(args, None)  # its notice after the Renderer has checked the rest
     taa, spp = getattr(args, "taa", "off") == "on", getattr(args, "spp", 1)
     if taa and spp != 1:  # the Renderer refuses the pair too; here the message can name the flags
         raise FovrayError(f"spp {spp} is not usable with TAA (on by default in `fovray video`): allowed --spp 1, "
                           "or --taa off for a supersampled clip")
     r = Renderer(scene, width=width, height=height, preset=args.preset, vfov_deg=vfov, ipd=args.ipd,
                  device=args.device, bvh=args.bvh, foveation=foveation_from_options(args), tile=parse_tile(args.tile),
-                 taa=taa, spp=spp, notice=notice)
+                 taa=taa, spp=spp, display=display_from_options(args), notice=notice,
+                 shading=getattr(args, "shading", "direct"), bounces=getattr(args, "bounces", 2))
+    preset_size_notice(args, notice)
     head = head_from_options(args, r.head)
     if head is not r.head:
         r.set_head(head)
@@ -355,7 +434,22 @@ def check_writable_file(path, flag: str = "--out") -> Path:
         raise FovrayError(f"output folder {str(parent)!r} does not exist")
     if not os.access(parent, os.W_OK | os.X_OK):
         raise FovrayError(f"output folder {str(parent)!r} is not writable")
+    probe_folder(parent, p, flag)
     return p
+
+
+def probe_folder(folder: Path, path, flag: str = "--out") -> None:
+    """Create and remove a file in `folder`: what access() cannot see (a read-only or virtual file
+    system such as /sys, seen by root) fails here, naming the user's path, before any work."""
+    import tempfile
+
+    try:
+        fd, tmp = tempfile.mkstemp(dir=folder, prefix=".fovray-probe.", suffix=".tmp")
+    except OSError as exc:
+        raise FovrayError(f"{flag} {str(path)!r} is not usable: its folder {str(folder)!r} cannot be written "
+                          f"({exc.strerror or exc}): allowed a writable folder") from None
+    os.close(fd)
+    os.unlink(tmp)
 
 
 def import_libraries() -> None:

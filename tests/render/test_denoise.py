@@ -64,6 +64,9 @@ def test_denoise_is_a_plan_flag_off_by_default():
     r = renderer(s, 48, 32, foveation=Foveation(), denoise=True)
     ours = ("accumulate", "denoise")
     assert r.plan.denoise and ours == tuple(n for n in r.pass_names if n in ours)
+    assert renderer(s, 48, 32, foveation=Foveation(), shading="path").plan.denoise  # on by default when path traced
+    assert not renderer(s, 48, 32, shading="path", spp=4).plan.denoise  # never on the converged reference
+    assert not renderer(s, 48, 32, shading="path", denoise=False).plan.denoise
     with pytest.raises(FovrayError, match="denoise"):
         renderer(s, 48, 32, denoise="on")
     with pytest.raises(FovrayError, match="iterations"):

@@ -158,6 +158,7 @@ class Frame:
             "rays": self.rays,
             "timings_ms": self.timings_ms,
             "passes": list(r.pass_names),
+            "shading": {"mode": r.shading, "bounces": r.bounces if r.shading == "path" else None},
             "display": [2 * r.width, r.height],
             "display_transform": self._display_json(r),
             "foveation": r.plan.to_json(self),

@@ -118,6 +118,8 @@ class FoveationPlan:
     full_rays: int = 0  # the full-resolution frame's primary rays, both eyes: the visible pixels
     foveation: Foveation | None = field(default=None, compare=False)  # the settings planned for (the sidecar's)
     display: DisplaySettings = DisplaySettings()  # exposure and tone mapper of the display image
+    shading: str = "direct"  # "direct" (LambertianShadowPass) or "path" (PathTracePass; never fused)
+    bounces: int = 2  # path: indirect bounces after the primary hit
     # temporal accumulation in the log-polar buffer (render/accumulate.py): with TAA, foveated
     accumulate: bool = False
     denoise: bool = False  # the edge-aware a-trous denoiser after the accumulation (render/denoise.py)
@@ -137,7 +139,8 @@ class FoveationPlan:
         hidden: both eyes' hidden area (foveation.HiddenArea), which the budget and the ray count
         leave out as the kernels do; None: every display pixel counts. gazes: each eye's gaze (px)
         the budget is planned for, None: the display's centre. accumulate: the buffer-space
-        accumulation with TAA (foveated only); denoise: the denoiser (and its accumulation)."""
+        accumulation with TAA (foveated only); denoise: the denoiser (and its accumulation), never
+        for a supersampled frame (spp > 1: the converged reference)."""
         f.validate()
         display = DisplaySettings() if display is None else display
         if hidden is not None and not (isinstance(hidden, HiddenArea) and hidden.masks.shape == (2, height, width)):
@@ -148,7 +151,7 @@ class FoveationPlan:
         if not f.enabled:
             return cls(width, height, float(vfov_deg), MODE_CARTESIAN, width, height, 1.0, None, 0.0, k1, k2,
                        0.0, 0, 0, bool(fused), taa=bool(taa), spp=int(spp), full_rays=full, foveation=f,
-                       display=display, denoise=bool(denoise))
+                       display=display, denoise=bool(denoise and spp == 1))
         annular, inset = f.annular, f.inset
         centre = (0.5 * width, 0.5 * height)
         mar_fit, planned = None, 0
@@ -183,7 +186,7 @@ class FoveationPlan:
                    cap, fill_cols, side, bool(fused), taa=bool(taa), spp=int(spp), annular=annular and cap > 0, filter=filter_id(f.filter),
                    budget=float(f.ratio) if f.buffer is None else None, planned_rays=planned,
                    full_rays=full, foveation=f, display=display, accumulate=bool(accumulate and taa),
-                   denoise=bool(denoise))
+                   denoise=bool(denoise and spp == 1))
 
     @property
     def logpolar(self) -> bool:

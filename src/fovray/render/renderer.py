@@ -15,6 +15,7 @@ captures, replays and profiles.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import sys
 
 import numpy as np
@@ -34,8 +35,8 @@ from .graph import Context, FrameGraph, FrameState, Pass
 from .plan import Foveation, FoveationPlan
 from .runner import GraphRunner
 from .rig import EyeRig
-from .settings import (MAX_SPP, LaunchSettings, classes_of, flag, instance, launch_of, notice_of, sampling,
-                       shading_of)
+from .settings import (MAX_SPP, LaunchSettings, classes_of, flag, instance, launch_of, notice_of, path_settings_of,
+                       sampling, shading_of)
 from .structs import GBUFFER_FIELDS, EyeCamera, TemporalParams, pack_eyes, pack_temporal
 from .taa import TaaSettings, TemporalFrame, TemporalState, stratified_jitter
 from .upload import FrameUploader
@@ -57,10 +58,16 @@ class Renderer:
                  tile: tuple[int, int] = LaunchSettings.tile, block_dim: int = 128, fused: bool = True,
                  max_registers: int | None = 80, pair_eyes: bool = False, persistent: bool = False, passes: tuple = FRAME_PASSES, taa: bool = False, spp: int = 1,
                  taa_settings: TaaSettings | None = None, texture_lod: bool = True,
-                 display: DisplaySettings | None = None, notice=sys.stderr, denoise: bool = False):
+                 display: DisplaySettings | None = None, notice=sys.stderr, shading: str = "direct", bounces: int = 2,
+                 denoise: bool | None = None):
         instance(scene, Scene, "scene", "a Scene (fovray.load_scene)", optional=False)
         instance(foveation, Foveation, "foveation", "a Foveation")
         self.scene, self.notice = scene, notice_of(notice)
+        # what resized() copies that no setter changes (the rest is read back from the state)
+        self._build = dict(hidden_area=hidden_area, ambient=ambient, background=background, use_graph=use_graph,
+                           tile=tile, block_dim=block_dim, fused=fused, max_registers=max_registers,
+                           pair_eyes=pair_eyes, persistent=persistent, passes=passes, taa_settings=taa_settings,
+                           texture_lod=texture_lod, shading=shading, bounces=bounces)
         self.rig = EyeRig(scene, width, height, preset, vfov_deg, ipd, hidden_area)
         flag(texture_lod, "texture_lod")
         ambient, background = shading_of(ambient, background)
@@ -69,10 +76,12 @@ class Renderer:
         self._foveation.validate()
         self._pass_classes = classes_of(passes, Pass)
         self._taa, self._spp = sampling(taa, spp)
+        self._shading, self._bounces = path_settings_of(shading, bounces)  # path tracing: render/path.py
         self._display = instance(display, DisplaySettings, "display", "a DisplaySettings (fovray.display.transform)") \
             or DisplaySettings()
         self.taa_settings = instance(taa_settings, TaaSettings, "taa_settings", "a TaaSettings") or TaaSettings()
-        self._denoise = flag(denoise, "denoise")  # the a-trous denoiser and its accumulation (render/denoise.py)
+        # the a-trous denoiser and its accumulation (render/denoise.py): on by default for path tracing
+        self._denoise = self._shading == "path" if denoise is None else flag(denoise, "denoise")
         check_scene_settings(scene, bvh, bvh_leaf)  # every setting is checked before the device is chosen
         self._device = select_device(device, notice)
         self.is_cuda = self._device.startswith("cuda")
@@ -113,6 +122,8 @@ class Renderer:
     ambient = property(lambda self: self.dscene.ambient)
     background = property(lambda self: self.dscene.background)
     pass_names = property(lambda self: self.graph.names)
+    shading = property(lambda self: self._shading)  # "direct" or "path"
+    bounces = property(lambda self: self._bounces)
     eye_params = property(lambda self: self.uploads["eyes"])  # (2,) EyeCamera of the last frame, on the device
     temporal_params = property(lambda self: self.uploads["temporal"])  # (1,) TemporalParams of the last frame
 
@@ -163,6 +174,19 @@ class Renderer:
             if self.rig.ipd != saved[2]:
                 self.set_ipd(saved[2])  # the headset's eyes too
 
+    def resized(self, width: int, height: int, foveation: Foveation | None = None) -> "Renderer":
+        """A renderer of the same scene with every setting of this one but the size per eye (and
+        `foveation`, default this one's): a headset keeps its field of view and its hidden area,
+        rasterised at the new size; the BVH is the builder this one resolved. Bench's uniform twin."""
+        r = Renderer(self.scene, width=width, height=height, preset=self.headset,
+                     vfov_deg=None if self.headset is not None else self.vfov_deg, ipd=self.ipd,
+                     device=self._device, bvh=self.bvh["builder"], bvh_leaf=self.bvh["leaf_size"],
+                     foveation=foveation or self._foveation, taa=self._taa, spp=self._spp, display=self._display,
+                     notice=None, **self._build)
+        if self.head is not None:
+            r.set_head(self.head)
+        return r
+
     def setsampling(self, *, taa: bool | None = None, spp: int | None = None) -> None:
         """Temporal anti-aliasing on or off; samples per pixel (a supersampled ground truth)."""
         taa, spp = sampling(self._taa if taa is None else taa, self._spp if spp is None else spp)
@@ -183,6 +207,9 @@ class Renderer:
                                        self._taa, self._spp, intrinsics=k, hidden=self.rig.hidden_area, gazes=gazes,
                                        display=self._display, accumulate=self.taa_settings.accumulate,
                                        denoise=self._denoise)
+        # path tracing shades in its own pass, after the unfused trace pass
+        self.plan = dataclasses.replace(self.plan, shading=self._shading, bounces=self._bounces,
+                                        fused=self.plan.fused and self._shading == "direct")
         self.graph = FrameGraph([cls() for cls in self._pass_classes], self.plan, self._device, self._buffers,
                                 required=FRAME_READS)
         self._buffers = self.graph.buffers
@@ -203,21 +230,24 @@ class Renderer:
         """Per-eye gaze in display pixels (camera.gaze_pixels)."""
         return self.rig.gaze_pixels(eyes, gaze, fixate)
 
-    def _upload(self, eyes, gaze_px, layouts, tf: TemporalFrame) -> None:
+    def _upload(self, eyes, gaze_px, layouts, tf: TemporalFrame, sample: int = 0) -> None:
         with self.uploads.frame(self.frame_index) as host:
             pack_eyes(host["eyes"], eyes, gaze_px, layouts, self.plan)
-            pack_temporal(host["temporal"], tf)
+            pack_temporal(host["temporal"], tf, sample)
 
-    def render(self, head: HeadPose | None = None, gaze=None, fixate=None, profile: bool = False) -> Frame:
-        """Render one stereo frame. `profile=True` times each pass (synchronising between passes)."""
+    def render(self, head: HeadPose | None = None, gaze=None, fixate=None, profile: bool = False,
+               on_sample=None) -> Frame:
+        """Render one stereo frame. `profile=True` times each pass (synchronising between passes).
+        on_sample: with spp > 1, called after each sample is launched (a progress bar)."""
         eyes = self.eyes_for(head)
         gaze_px = self.gaze_pixels(eyes, gaze, fixate)
         layouts = [self.plan.eye_frame(g, e.focal_px) for e, g in zip(eyes, gaze_px)]
         timings: dict[str, float] = {}
         taa, sequence = None, self.temporal.next_sequence()
         if self._spp > 1:
+            index = iter(range(sequence * self._spp, (sequence + 1) * self._spp))  # the path sampler's
             self.runner.run_samples(stratified_jitter(self._spp, seed=sequence), lambda j: self._upload(
-                eyes, gaze_px, layouts, TemporalFrame(j)), profile, timings, self._sample_rays)
+                eyes, gaze_px, layouts, TemporalFrame(j), next(index)), profile, timings, self._sample_rays, on_sample)
             self.temporal.end(eyes, gaze_px, None)
         else:
             tf = self.temporal.begin(eyes, gaze_px, sequence, self.frame_index, self.width, self.height,
@@ -225,7 +255,7 @@ class Renderer:
             if self._taa or self.plan.denoise:
                 self.ctx.frame = FrameState(tf.parity, 0)
                 taa = tf.to_json()
-            self._upload(eyes, gaze_px, layouts, tf)
+            self._upload(eyes, gaze_px, layouts, tf, sequence)
             self.runner.run(profile, timings)
             self.temporal.end(eyes, gaze_px, self._taa or self.plan.denoise)
         self.frame_index += 1

@@ -85,6 +85,7 @@ class TemporalParams:
     # a saccade included (the grid moved with the gaze, the previous map places the point); 0 on
     # the first frame after a reset
     reproject: int
+    sample_index: int  # path tracing: the sampler's index (the frame, or frame x spp + sample)
 
 
 @wp.struct
@@ -155,6 +156,8 @@ class GBuffer:
     depth: wp.array2d(dtype=float)  # distance along the ray (inf for misses)
     material: wp.array2d(dtype=wp.int32)  # material id, MAT_MISS or MAT_SKIPPED
     geo_normal: wp.array2d(dtype=wp.uint32)  # geometric normal facing the ray, octahedral (octahedral.py)
+    face: wp.array2d(dtype=wp.int32)  # path tracing: the hit triangle (valid where material >= 0)
+    bary: wp.array2d(dtype=wp.vec2)  # and Warp's barycentrics there (u weights vertex 0, v vertex 1)
 
 
 @wp.struct
@@ -187,12 +190,16 @@ class TexelWalk:
 
 
 GBUFFER_FIELDS = ("position", "normal", "albedo", "depth", "material", "geo_normal")
+HIT_FIELDS = ("face", "bary")
 
 
 def gbuffer_of(arrays: dict, prefix: str = "") -> GBuffer:
     gb = GBuffer()
     for name in GBUFFER_FIELDS:
         setattr(gb, name, arrays[prefix + name])
+    for name in HIT_FIELDS:  # the path tracer's, written by the trace pass (not display-layout AOVs)
+        if prefix + name in arrays:
+            setattr(gb, name, arrays[prefix + name])
     return gb
 
 
@@ -234,7 +241,9 @@ def pack_eyes(host, eyes, gaze_px, layouts, plan) -> None:
         h["jitter_shift"] = (0.5, 0.5) if i == 1 and plan.accumulate else (0.0, 0.0)
 
 
-def pack_temporal(host, temporal) -> None:
-    """This frame's TemporalParams (taa.TemporalFrame) into `host`, a (1,) structured view."""
+def pack_temporal(host, temporal, sample: int = 0) -> None:
+    """This frame's TemporalParams (taa.TemporalFrame) into `host`, a (1,) structured view;
+    `sample`: the path tracer's sampler index."""
     host[0]["jitter"], host[0]["history"], host[0]["jitter_fade"] = temporal.jitter, int(temporal.history), temporal.fade
     host[0]["reproject"] = int(temporal.reproject)
+    host[0]["sample_index"] = sample % (1 << 31)

@@ -44,6 +44,9 @@ class RendererSpec:
     tile: tuple[int, int] = (16, 8)  # LaunchSettings.tile (tests/test_graph.py checks they agree)
     foveation: object = None  # a render.Foveation (the lens and inset every setting keeps); None: the default
     head: tuple | None = None
+    display: object = None  # a display.transform.DisplaySettings; None: the default
+    shading: str = "direct"  # Renderer(shading=...): "direct" or "path"
+    bounces: int = 2
 
     @property
     def key(self) -> str:
@@ -64,7 +67,8 @@ class RendererSpec:
             scene = load_scene(None if self.scene == BUILTIN else self.scene)
         r = Renderer(scene, width=self.width, height=self.height, preset=self.preset, vfov_deg=self.vfov_deg,
                      ipd=self.ipd, device=self.device, bvh=self.bvh, tile=tuple(self.tile),
-                     foveation=self.foveation, notice=None)
+                     foveation=self.foveation, display=self.display, notice=None, shading=self.shading,
+                     bounces=self.bounces)
         if self.head is not None:
             pos, tgt, up = self.head
             if up is None:
@@ -110,6 +114,18 @@ def _digest(*parts) -> str:
     return hashlib.sha1(text.encode()).hexdigest()[:10]
 
 
+def check_task_numbers(frames, warmup, fovea_deg, bins) -> None:
+    """A sweep's counts, checked before anything else it does (its notices come after)."""
+    if not (isinstance(frames, int) and 1 <= frames <= 10000):
+        raise FovrayError(f"frames {frames!r} is out of range: allowed 1..10000")
+    if not (isinstance(warmup, int) and 0 <= warmup <= 1000):
+        raise FovrayError(f"warmup {warmup!r} is out of range: allowed 0..1000")
+    if not (isinstance(fovea_deg, (int, float)) and math.isfinite(fovea_deg) and 0 < fovea_deg < 90):
+        raise FovrayError(f"fovea radius {fovea_deg!r} deg is out of range: allowed 0 < deg < 90")
+    if not (isinstance(bins, int) and 1 <= bins <= 1000):
+        raise FovrayError(f"bins {bins!r} is out of range: allowed 1..1000 eccentricity bins")
+
+
 def plan_tasks(groups, settings: list[SweepSetting], *, frames: int = 10, warmup: int = 2,
                fovea_deg: float = 5.0, bins: int = 20, metrics: tuple[str, ...] = ("psnr", "ssim"),
                local_keys=None) -> list[Task]:
@@ -122,14 +138,7 @@ def plan_tasks(groups, settings: list[SweepSetting], *, frames: int = 10, warmup
         raise FovrayError("the sweep has no settings: give at least one ratio and one alpha")
     if not groups:
         raise FovrayError("the sweep has no scenes: give at least one scene")
-    if not (isinstance(frames, int) and 1 <= frames <= 10000):
-        raise FovrayError(f"frames {frames!r} is out of range: allowed 1..10000")
-    if not (isinstance(warmup, int) and 0 <= warmup <= 1000):
-        raise FovrayError(f"warmup {warmup!r} is out of range: allowed 0..1000")
-    if not (isinstance(fovea_deg, (int, float)) and math.isfinite(fovea_deg) and 0 < fovea_deg < 90):
-        raise FovrayError(f"fovea radius {fovea_deg!r} deg is out of range: allowed 0 < deg < 90")
-    if not (isinstance(bins, int) and 1 <= bins <= 1000):
-        raise FovrayError(f"bins {bins!r} is out of range: allowed 1..1000 eccentricity bins")
+    check_task_numbers(frames, warmup, fovea_deg, bins)
     bad = [m for m in metrics if m not in METRICS]
     if bad:
         raise FovrayError(f"metric {bad[0]!r} is unknown: allowed {', '.join(METRICS)}")
