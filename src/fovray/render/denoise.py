@@ -7,7 +7,7 @@ radius, so a stride is in texels there, and rows wrap in theta. The inset is fil
 space (its pixels). Each of `iterations` passes is a 5 x 5 B3-spline kernel with taps 2^i texels
 apart, whose weights stop at edges: depth (the distance of a tap from the centre's tangent
 plane, against the centre's texel footprint times the tap's reach), normals (cos^sigma_n) and
-luminance (against sigma_l standard deviations of the centre's variance, from the accumulated
+luminance (against sigma_l standard deviations of the larger of the two texels' variances, from the accumulated
 moments; spatial over 3 x 3 where the history is young, and in the inset, whose history is the
 display TAA's). Albedo is demodulated: the filter sees illumination (colour / albedo, which the
 accumulation already holds with the denoiser on), and the albedo multiplies it back after, so
@@ -105,7 +105,7 @@ def atrous_step(a: AtrousArgs):
     depth = wp.length(p - e.origin)
     reach = a.sigma_z * depth * footprint(a, e, col)
     lp = lum(centre)
-    sl = a.sigma_l * wp.sqrt(wp.max(centre[3], 0.0)) + 1.0e-6
+    vp = wp.max(centre[3], 0.0)
     acc = wp.vec3(0.0)
     var = float(0.0)
     wsum = float(0.0)
@@ -130,6 +130,9 @@ def atrous_step(a: AtrousArgs):
             taps = float(wp.max(wp.abs(dx), wp.abs(dy)) * a.stride)
             w = w * wp.exp(-dist / (reach * taps + 1.0e-6))
             w = w * wp.pow(wp.max(wp.dot(a.normal[y, q], n), 0.0), a.sigma_n)
+            # the larger of the two variances: symmetric weights, so a bright outlier (a path's
+            # firefly) spreads as much as it takes in and the filter keeps the image's energy
+            sl = a.sigma_l * wp.sqrt(wp.max(vp, s[3])) + 1.0e-6
             w = w * wp.exp(-wp.abs(lum(s) - lp) / sl)
         acc += w * wp.vec3(s[0], s[1], s[2])
         var += w * w * s[3]
@@ -290,7 +293,7 @@ def atrous_np(src, position, normal, material, origin, footprint, stride: int, w
     hit = material >= 0
     depth = np.linalg.norm(position - np.asarray(origin), axis=-1)
     reach = settings.sigma_z * depth * np.asarray(footprint)[None, :]
-    sl = settings.sigma_l * np.sqrt(np.maximum(src[..., 3], 0.0)) + 1e-6
+    vp = np.maximum(src[..., 3], 0.0)
     acc = np.zeros((rows, cols, 3))
     var = np.zeros((rows, cols))
     wsum = np.zeros((rows, cols))
@@ -312,6 +315,7 @@ def atrous_np(src, position, normal, material, origin, footprint, stride: int, w
                     dist = np.abs(np.sum((position[yc, xc] - position) * normal, axis=-1))
                     w = w * np.exp(-dist / (reach * max(abs(dx), abs(dy)) * stride + 1e-6))
                     w = w * np.maximum(np.sum(normal[yc, xc] * normal, axis=-1), 0.0) ** settings.sigma_n
+                    sl = settings.sigma_l * np.sqrt(np.maximum(vp, src[yc, xc, 3])) + 1e-6
                     w = w * np.exp(-np.abs(lp[yc, xc] - lp) / sl)
             w = np.where(ok, np.nan_to_num(w), 0.0)
             acc += w[..., None] * src[yc, xc, :3]
