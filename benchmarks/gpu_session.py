@@ -173,6 +173,38 @@ def motion_env() -> None:
                                   "print('torch', torch.__version__, 'cuda', torch.cuda.is_available(), 'scipy', scipy.__version__)"], 60)
 
 
+def fovray(tag: str, args: list[str], limit: float, stdout: str | None = None) -> None:
+    """The fovray command line as a user runs it (`python -m fovray ...`), on a shared scene by its
+    folder name; SIZE=WxH shrinks it (--width W) for a rehearsal, FRAMES=N its frame count. Its
+    stdout (a --json summary) goes to OUT_DIR/stdout."""
+    a = [str(Path(scenes) / x) if x in SCENE_NAMES else x for x in args]
+    size, frames = os.environ.get("SIZE"), os.environ.get("FRAMES")
+    if size:
+        a += ["--width", size.split("x")[0]]
+    if frames and a[0] == "bench":
+        a += ["--frames", frames, "--warmup", "1"]
+    step(f"fovray {tag}", [py, "-m", "fovray", *a], limit, stdout_file=out / stdout if stdout else None)
+
+
+SCENE_NAMES = ("modern_living_room_wig42", "grey_white_room_wig42", "cornell_box", "spot_cow", "stanford_bunny",
+               "utah_teapot")
+PRESETS = ("quest3", "quest2", "index", "pico4", "varjo_xr4", "visionpro_class")
+
+
+def presets_direct() -> None:
+    """Every preset at the defaults (direct shading, ratio 0.25) with the uniform twin: one JSON each."""
+    for p in PRESETS:
+        fovray(f"bench {p}", ["bench", "modern_living_room_wig42", "--preset", p, "--ratios", "0.25,0.1", "--uniform",
+                              "--json", "-q"], 90, f"presets_{p}.json")
+
+
+def soak_cuda() -> None:
+    frames = os.environ.get("FRAMES")
+    step("soak", [py, str(HERE / "soak.py"), "--frames", "200" if frames else "100000", "--preset", "quest3",
+                  "--device", "cuda" if not frames else "cpu", "--json", str(out / "soak.json")]
+         + (["--width", os.environ["SIZE"].split("x")[0]] if os.environ.get("SIZE") else []), 560)
+
+
 def taa_settings() -> None:
     size = os.environ.get("SIZE")
     step("TAA variants", [py, str(HERE / "taa_variants.py"), str(Path(scenes) / "modern_living_room_wig42"),
@@ -223,6 +255,25 @@ GROUPS: dict[str, tuple[str, list]] = {
                        lambda: gpu_batch("tiny", "gpu_batch_tiny", 60)]),
     "taa-settings": ("TAA's settings one at a time on issue 11's clip at Quest 3 size (taa_variants.py)",
                      [taa_settings]),
+    "foveation-pays": ("issue 32: Quest 3 on the living room, direct, 0.5 / 0.25 / 0.1 beside full and each "
+                       "row's uniform twin, with the diagnosis of the gap (fovray bench --uniform --diagnose)",
+                       [lambda: fovray("bench quest3 living", ["bench", "modern_living_room_wig42", "--preset", "quest3",
+                                                               "--ratios", "0.5,0.25,0.1", "--uniform", "--json", "-q"],
+                                       120, "quest3_living.json"),
+                        lambda: fovray("bench quest3 living diagnose", ["bench", "modern_living_room_wig42", "--preset",
+                                                                        "quest3", "--ratios", "0.5,0.25,0.1", "--diagnose",
+                                                                        "--json", "-q"], 150, "quest3_living_diagnose.json")]),
+    "path-pays": ("issue 30: the path tracer (2 bounces) on Quest 3 / living room at 0.25 / 0.1 beside full and "
+                  "the uniform twins, and the XR-4-class display on the grey room at 0.1",
+                  [lambda: fovray("bench quest3 living path", ["bench", "modern_living_room_wig42", "--preset", "quest3",
+                                                               "--shading", "path", "--ratios", "0.25,0.1", "--uniform",
+                                                               "--json", "-q"], 150, "quest3_living_path.json"),
+                   lambda: fovray("bench xr4 grey path", ["bench", "grey_white_room_wig42", "--preset", "varjo_xr4",
+                                                          "--shading", "path", "--ratios", "0.1", "--json", "-q"],
+                                  120, "xr4_grey_path.json")]),
+    "presets-direct": ("the VR bar: every preset at the defaults, direct, 0.25 / 0.1 beside full and the twins",
+                       [presets_direct]),
+    "soak-cuda": ("issue 32 item 4: 100,000 frames on the GPU, memory flat (benchmarks/soak.py)", [soak_cuda]),
 }
 # several groups for one lease, in priority order
 BUNDLES = {"lease": ("presets", "variants", "peers", "trace-profile", "scaling"),
