@@ -28,6 +28,12 @@ def add_parser(sub):
                    help="output folder (default ./sweep): sweep.csv, sweep.json, rows.parquet, plots; replaced whole")
     s.add_argument("--frames", type=int, default=10, help="timed frames per setting (default 10)")
     s.add_argument("--warmup", type=int, default=2, help="warm-up frames per setting (default 2)")
+    s.add_argument("--ref-spp", type=int, default=None,
+                   help="--shading path: samples per pixel of the converged full-resolution reference every frame "
+                        "is scored against (default 256; 1: the 1-spp full frame itself); the motion sweep's is --gt-spp")
+    s.add_argument("--history", type=int, default=0,
+                   help="frames drawn at the gaze, from an empty history, before each scored frame: the warm-up "
+                        "of what accumulates over frames, e.g. a temporal denoiser (default 0: a single frame)")
     s.add_argument("--fovea-deg", type=float, default=5.0, help="fovea radius in degrees for the fovea PSNR/SSIM (default 5)")
     s.add_argument("--bins", type=int, default=20, help="eccentricity bins for error vs eccentricity (default 20)")
     s.add_argument("--metrics", help="comma-separated psnr,ssim,flip,jod (default: every installed one; psnr, ssim always)")
@@ -61,6 +67,10 @@ def run_motion(args) -> int:
             or args.methods or args.iso_targets):
         raise FovrayError("--motion is not usable with --scheduler, --workers, --gpus, --resume, --methods or --iso-targets: "
                           "allowed in-process, over --ratios")
+    if args.ref_spp is not None or args.history:
+        flag = f"--ref-spp {args.ref_spp}" if args.ref_spp is not None else f"--history {args.history}"
+        raise FovrayError(f"{flag} is not usable with --motion: allowed without it (the motion sweep's reference "
+                          "is --gt-spp samples per pixel, and every clip starts from an empty history)")
     ratios = parse_ratios(args.ratios)
     check_motion_args(args)
     out = Path(args.motion_out) if args.motion_out else Path(args.out) / "motion"
@@ -84,7 +94,7 @@ def run_still(args) -> int:
     from ..options import gaze_from_options, parse_tile, preset_size_notice, probe_folder, protected_inputs
     from ..render.device_scene import check_scene_settings
     from ..scene import load_scene
-    from ..sweep.tasks import check_task_numbers
+    from ..sweep.tasks import check_sampling, check_task_numbers
     from ..temporal.options import check_no_motion_options
 
     check_no_motion_options(args)
@@ -94,6 +104,7 @@ def run_still(args) -> int:
     fov, tile = foveation_from_options(args), parse_tile(args.tile)
     fov.validate()
     check_renderer_options(args)
+    check_sampling(args.ref_spp, args.history, args.shading)
     width, height, vfov = display_size(args, None)  # its notice once every option is checked
     head = camera_from_options(args)  # kept as data (position, target, up) so that workers rebuild the pose
     display = display_from_options(args)
@@ -126,6 +137,7 @@ def run_still(args) -> int:
                                      client=client, parts=parts,
                                      resume=args.resume, retries=args.retries,
                                      scenes=scenes if client is None else None,
+                                     ref_spp=args.ref_spp, history=args.history,
                                      on_done=lambda task: done.__setitem__(0, done[0] + 1))
         result["iso"] = None if targets is None else sweep.iso_table(result, targets)
         written = sweep.write_sweep(result, args.out, protect=protect, parts=parts)
@@ -146,7 +158,7 @@ def check_renderer_options(args) -> None:
 
     if args.spp != 1:
         raise FovrayError(f"spp {args.spp} is not usable in a sweep: allowed 1 (each setting is measured against "
-                          "the full-resolution frame)")
+                          "the full-resolution frame; in path mode --ref-spp sets the reference's samples)")
     if args.ipd is not None:
         number(args.ipd, "ipd (m)", 0.0, 0.5)
     check_resolution(8 if args.width is None else args.width, 8)

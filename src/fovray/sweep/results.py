@@ -224,7 +224,7 @@ def format_table(result: dict) -> str:
         lines += [
             f"scene {h['scene']['name']} | display 2x{h['display']['per_eye'][0]}x{h['display']['per_eye'][1]} "
             f"| fov {h['fov_deg']['horizontal']:.1f}x{h['fov_deg']['vertical']:.1f} deg | device {h['device']} "
-            f"| fovea {h['fovea_deg']:g} deg",
+            f"| fovea {h['fovea_deg']:g} deg" + _shading_text(h),
             f"{'setting':<{wide}} {'buffer':>11} {'rays':>5} {'alpha':>5} {'ms':>9} {'speedup':>8} {'ideal':>6} "
             f"{'PSNRfov':>8} {'PSNR':>7} {'SSIMfov':>7} {'SSIM':>6} {'FLIP':>6} {'JOD':>5}",
         ]
@@ -239,3 +239,14 @@ def format_table(result: dict) -> str:
                 f"{f(r['flip'], '6.4f')} {f(r['jod'], '5.2f')}"
             )
     return "\n".join(lines)
+
+
+def _shading_text(h: dict) -> str:
+    """Path mode: what the frames are scored against (an older sweep.json has no shading)."""
+    if h.get("shading") != "path":
+        return ""
+    ref = h.get("reference") or {}
+    spp = ref.get("spp", 1)
+    against = "itself (1 spp)" if spp == 1 else f"{spp} spp"
+    history = f" | history {h['history']}" if h.get("history") else ""
+    return f"\n  path, {h.get('bounces')} bounces | frames 1 spp | reference: full resolution, {against}{history}"

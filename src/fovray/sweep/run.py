@@ -19,7 +19,8 @@ from ..errors import FovrayError
 from ..progress import Progress
 from . import parts as P
 from .settings import DEFAULT_BINS, DEFAULT_FOVEA_DEG, BUILTIN, available_optional, chosen_metrics
-from .tasks import RendererCache, RendererSpec, Task, check_task_numbers, plan_tasks, remote_task, run_task
+from .tasks import (RendererCache, RendererSpec, Task, check_sampling, check_task_numbers, plan_tasks, remote_task,
+                    run_task)
 
 CLUSTER_INSTALL = "pip install 'fovray[cluster]'"
 WORKER_HELP = "dask worker tcp://SCHEDULER:8786 --nthreads 1 --resources GPU=1"
@@ -243,7 +244,7 @@ def _gather(tasks: list[Task], rows: dict, headers: dict, have: dict) -> dict:
 def run_sweep(target, settings, *, gaze=None, fixate=None, frames: int = 10, warmup: int = 2,
               fovea_deg: float = DEFAULT_FOVEA_DEG, bins: int = DEFAULT_BINS, metrics: tuple[str, ...] | None = None,
               progress: bool = True, notice="stderr", client=None, parts=None, resume: bool = False,
-              retries: int = 2, scenes=None, on_done=None) -> dict:
+              retries: int = 2, scenes=None, on_done=None, ref_spp: int | None = None, history: int = 0) -> dict:
     """Time and compare the full-resolution frame and every setting, per scene. Returns
     {"header" (the first scene's), "groups" (a header per scene and gaze), "settings" (every row,
     sorted by task key), "plots_available"}.
@@ -255,11 +256,17 @@ def run_sweep(target, settings, *, gaze=None, fixate=None, frames: int = 10, war
     blur come from each setting. The iso-quality table is `iso_table(result, targets)`. `metrics`: a subset of
     psnr, ssim, flip, jod (None: every installed one). `scenes`: Scenes already loaded here, by
     spec scene name (the in-process run reuses them).
+
+    Path shading: every frame is compared with a converged full-resolution reference of `ref_spp`
+    path samples per pixel (None: DEFAULT_REF_SPP), rendered once per (scene, gaze); the "full"
+    row is then the full-resolution 1-spp frame against it. `history`: frames drawn at the gaze,
+    from an empty history, before each compared frame (what a temporal accumulator needs).
     """
     from ..render import Renderer
 
     targets = list(target) if isinstance(target, (list, tuple)) else [target]
     check_task_numbers(frames, warmup, fovea_deg, bins)  # before the notices of what is not installed
+    check_sampling(ref_spp, history, "path")
     have = available_optional(notice, progress, metrics)
     groups, local_keys, local = [], [], {}
     for i, x in enumerate(targets):
@@ -279,7 +286,8 @@ def run_sweep(target, settings, *, gaze=None, fixate=None, frames: int = 10, war
         else:
             raise FovrayError(f"sweep target {type(x).__name__} is not usable: allowed a Renderer or a RendererSpec")
     tasks = plan_tasks(groups, settings, frames=frames, warmup=warmup, fovea_deg=fovea_deg, bins=bins,
-                       metrics=chosen_metrics(have, metrics), local_keys=local_keys if local else None)
+                       metrics=chosen_metrics(have, metrics), local_keys=local_keys if local else None,
+                       ref_spp=ref_spp, history=history)
     cache = RendererCache(preloaded=scenes, local=local)
     try:
         return run_tasks(tasks, client=client, cache=cache, parts=parts, resume=resume, progress=progress,

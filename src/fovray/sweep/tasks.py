@@ -22,9 +22,11 @@ from ..errors import FovrayError
 from .measure import Reference, make_row, timing
 from .settings import BUILTIN, METRICS, SweepSetting
 
-TASK_FORMAT = 2  # part of every task's hash: bump when a row's meaning changes, so --resume recomputes
+TASK_FORMAT = 3  # part of every task's hash: bump when a row's meaning changes, so --resume recomputes
 CACHE_SIZE = 4  # renderers a process keeps (one per scene and renderer options), least recently used out
 REFERENCE_CACHE_SIZE = 8
+DEFAULT_REF_SPP = 256  # path mode: samples per pixel of the converged full-resolution reference
+MAX_HISTORY = 1000
 
 
 @dataclass(frozen=True)
@@ -102,6 +104,8 @@ class Task:
     fovea_deg: float
     bins: int
     metrics: tuple[str, ...]
+    ref_spp: int = 1  # the reference's samples per pixel; 1: the timed full-resolution frame itself
+    history: int = 0  # frames drawn from an empty history before the compared one (temporal accumulation)
     local: str | None = field(default=None, compare=False)  # cache key of an in-process Renderer
 
     @property
@@ -126,12 +130,37 @@ def check_task_numbers(frames, warmup, fovea_deg, bins) -> None:
         raise FovrayError(f"bins {bins!r} is out of range: allowed 1..1000 eccentricity bins")
 
 
+def check_sampling(ref_spp, history, shading: str = "path") -> None:
+    """The reference's samples per pixel and the compared frame's history, one line if unusable.
+    ref_spp None is the default (DEFAULT_REF_SPP in path mode, 1 in direct mode)."""
+    from ..render.settings import MAX_SPP
+
+    if ref_spp is not None:
+        if not (isinstance(ref_spp, (int, np.integer)) and not isinstance(ref_spp, bool) and 1 <= ref_spp <= MAX_SPP):
+            raise FovrayError(f"reference spp {ref_spp!r} is not usable: allowed an integer 1..{MAX_SPP} samples "
+                              "per pixel")
+        if shading != "path" and ref_spp != 1:
+            raise FovrayError(f"reference spp {ref_spp} is not usable with shading {shading!r}: allowed with shading "
+                              "'path' (direct shading has no samples to converge: its reference is the full frame)")
+    if not (isinstance(history, (int, np.integer)) and not isinstance(history, bool) and 0 <= history <= MAX_HISTORY):
+        raise FovrayError(f"history {history!r} is not usable: allowed an integer 0..{MAX_HISTORY} frames")
+
+
+def reference_spp(spec: RendererSpec, ref_spp) -> int:
+    """The reference's samples per pixel for this spec: `ref_spp`, else the shading's default."""
+    if ref_spp is None:
+        return DEFAULT_REF_SPP if spec.shading == "path" else 1
+    return int(ref_spp)
+
+
 def plan_tasks(groups, settings: list[SweepSetting], *, frames: int = 10, warmup: int = 2,
                fovea_deg: float = 5.0, bins: int = 20, metrics: tuple[str, ...] = ("psnr", "ssim"),
-               local_keys=None) -> list[Task]:
+               local_keys=None, ref_spp: int | None = None, history: int = 0) -> list[Task]:
     """Tasks of a sweep, in run order. `groups`: (RendererSpec, gaze, fixate) per (scene, gaze); a
     spec that appears again is the same scene with another gaze. `local_keys`: per group, the cache
-    key of an in-process Renderer (None for specs built from their description)."""
+    key of an in-process Renderer (None for specs built from their description). `ref_spp`: the
+    path-traced reference's samples per pixel (None: DEFAULT_REF_SPP in path mode, 1 in direct
+    mode); `history`: frames drawn at the gaze, from an empty history, before each compared frame."""
     from ..render import Foveation
 
     if not settings:
@@ -139,6 +168,8 @@ def plan_tasks(groups, settings: list[SweepSetting], *, frames: int = 10, warmup
     if not groups:
         raise FovrayError("the sweep has no scenes: give at least one scene")
     check_task_numbers(frames, warmup, fovea_deg, bins)
+    for spec, _, _ in groups:
+        check_sampling(ref_spp, history, spec.shading)
     bad = [m for m in metrics if m not in METRICS]
     if bad:
         raise FovrayError(f"metric {bad[0]!r} is unknown: allowed {', '.join(METRICS)}")
@@ -155,9 +186,10 @@ def plan_tasks(groups, settings: list[SweepSetting], *, frames: int = 10, warmup
         gi = gaze_count.get(si, 0)
         gaze_count[si] = gi + 1
         group = f"s{si:03d}-g{gi:03d}"
+        spp = reference_spp(spec, ref_spp)
         common = dict(group=group, spec=spec, gaze=gaze, fixate=fixate, frames=frames, warmup=warmup,
-                      fovea_deg=fovea_deg, bins=bins, metrics=metrics, local=local)
-        what = (TASK_FORMAT, ident, gaze, fixate, frames, warmup, fovea_deg, bins, metrics)
+                      fovea_deg=fovea_deg, bins=bins, metrics=metrics, ref_spp=spp, history=int(history), local=local)
+        what = (TASK_FORMAT, ident, gaze, fixate, frames, warmup, fovea_deg, bins, metrics, spp, int(history))
         ref = Task(key=f"{group}-0000-{_digest(*what)}", setting=None, ref_key=None, **common)
         tasks.append(ref)
         for k, s in enumerate(settings, 1):
@@ -257,11 +289,12 @@ def _run_reference(task: Task, r, base) -> dict:
     gaze_n = [(float(x) / r.width, float(y) / r.height) for x, y in gaze_px]
     full = replace(base, enabled=False)
     t = timing(r, "full", full, task.frames, task.warmup, gaze_n)  # leaves `full` set
-    frame = r.render(gaze=gaze_n)
+    frame = compared_frame(r, task, gaze_n)
     image = np.array(frame.image)
     fov = [(e.hfov_deg, e.vfov_deg) for e in frame.eyes]
     gaze_px = [tuple(map(float, g)) for g in frame.gaze_px]
-    ref = Reference(image, gaze_px, fov, task.fovea_deg, task.bins)
+    converged, ref_ms = converged_image(r, task, gaze_n, image)
+    ref = Reference(converged, gaze_px, fov, task.fovea_deg, task.bins)
     q, curve = ref.compare(image, task.metrics)
     row = {**_keys(task, r, gaze_n), **make_row("full", None, t, q, curve, full_ms=t["frame_ms"], fov=full,
                                                    display_px=2 * r.width * r.height)}
@@ -274,6 +307,14 @@ def _run_reference(task: Task, r, base) -> dict:
                   "bounds": [np.asarray(lo).tolist(), np.asarray(hi).tolist()], "spec": task.spec.scene},
         "device": r.device,
         "bvh": r.bvh["builder"],
+        "shading": r.shading,
+        "bounces": r.bounces if r.shading == "path" else None,
+        "tonemap": r.display.tonemap,
+        "exposure": "auto" if r.display.auto else r.display.ev,
+        "reference": {"spp": task.ref_spp, "ms": ref_ms,
+                      "what": ("the full-resolution frame itself" if task.ref_spp == 1 else
+                               f"full resolution, {task.ref_spp} path samples per pixel (jittered in the pixel)")},
+        "history": task.history,
         "display": {"per_eye": [r.width, r.height], "image": [2 * r.width, r.height], "preset": r.preset},
         "fov_deg": {"horizontal": fov[0][0], "vertical": fov[0][1]},
         "pixels_per_degree": M.pixels_per_degree(r.width, fov[0][0]),
@@ -289,7 +330,7 @@ def _run_reference(task: Task, r, base) -> dict:
         "eccentricity_bins_deg": ref.eccentricity_bins(),
         "nonfinite": "in sweep.json, null stands for inf (PSNR of identical images) or NaN (an empty bin)",
     }
-    payload = {"image": image, "gaze_n": gaze_n, "gaze_px": gaze_px, "fov": fov, "full_ms": t["frame_ms"],
+    payload = {"image": converged, "gaze_n": gaze_n, "gaze_px": gaze_px, "fov": fov, "full_ms": t["frame_ms"],
                "header": header}
     return {"key": task.key, "row": row, "ref": payload}
 
@@ -302,8 +343,36 @@ def _run_setting(task: Task, r, base, ref: dict, cache: RendererCache) -> dict:
     gaze_n = [tuple(g) for g in ref["gaze_n"]]
     fov = s.foveation(base)
     t = timing(r, s.label, fov, task.frames, task.warmup, gaze_n)  # leaves `fov` set
-    frame = r.render(gaze=gaze_n)
+    frame = compared_frame(r, task, gaze_n)
     q, curve = reference.compare(frame.image, task.metrics)
     row = {**_keys(task, r, gaze_n), **make_row(s.label, s, t, q, curve, full_ms=ref["full_ms"], fov=fov,
                                                 display_px=2 * r.width * r.height)}
     return {"key": task.key, "row": row}
+
+
+def compared_frame(r, task: Task, gaze_n):
+    """The frame a setting (or the full resolution) is scored by: from an empty history, after
+    `task.history` frames at the same head and gaze, so that what accumulates over frames (TAA,
+    a temporal denoiser) has had the same frames in every setting, whatever the timing drew. In
+    path mode it is the sampler's frame `history` (its samples are independent of the reference's)."""
+    r.reset_history()
+    for _ in range(task.history):
+        r.render(gaze=gaze_n)
+    return r.render(gaze=gaze_n)
+
+
+def converged_image(r, task: Task, gaze_n, image: np.ndarray) -> tuple[np.ndarray, float | None]:
+    """-> (the reference image, ms it took or None): `image` itself with ref_spp 1, else the
+    full-resolution frame of ref_spp samples, rendered right after the compared frames (the
+    foveation is still the full one). Changing spp starts the sampler's sequence afresh; the
+    reference is moved to its frame history + 1, whose sample indices (history + 1) x ref_spp ..
+    are past every index a compared frame used (0 .. history): it shares no sample with them."""
+    import time
+
+    if task.ref_spp == 1:
+        return image, None
+    t0 = time.perf_counter()
+    with r.settings(spp=task.ref_spp):
+        r.temporal.sequence = task.history + 1
+        out = np.array(r.render(gaze=gaze_n).image)
+    return out, (time.perf_counter() - t0) * 1e3
