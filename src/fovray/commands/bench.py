@@ -100,7 +100,8 @@ def run(args) -> int:
     if args.diagnose:
         uniform_equivalent(r, rows, frames, args.warmup)
     header = {"scene": scene.name, "triangles": scene.triangle_count, "display": f"2x{r.width}x{r.height}",
-              "device": r.device, "bvh": r.bvh["builder"], "frames": frames}
+              "device": r.device, "bvh": r.bvh["builder"], "frames": frames, "shading": r.shading,
+              "bounces": r.bounces if r.shading == "path" else None, "spp": 1}
     peers = None
     if args.peers:
         from ..peers import run_peers
@@ -132,7 +133,7 @@ def format_table(rows: list[dict], header: dict) -> str:
 
     lines = [
         f"scene {header['scene']} | {header['triangles']} triangles | {header['display']} "
-        f"| device {header['device']} | bvh {header['bvh']} | {header['frames']} frames",
+        f"| device {header['device']} | bvh {header['bvh']} | {header['frames']} frames" + _shading_text(header),
         f"{'setting':<12} {'buffer':>11} {'alpha':>5} " + " ".join(f"{p:>8}" for p in shown)
         + f" {'= passes':>9} {'frame ms':>9} {'fps':>7} {'Mrays/s':>8} {'rays':>6} {'speedup':>8} {'ideal':>6} {'share':>6}"
         + (f" {'budget':>7} {'headroom':>8}" if any(r.get("budget_ms") for r in rows) else ""),
@@ -152,3 +153,9 @@ def format_table(rows: list[dict], header: dict) -> str:
                          f" {sum(v for k, v in u['passes_ms'].items() if k in shown):9.3f} {u['frame_ms']:9.3f}   (same primary rays, spread uniformly)")
     lines.append(SOURCES.format(n=max(1, header["frames"] // 2), frames=header["frames"]))
     return "\n".join(lines)
+
+
+def _shading_text(header: dict) -> str:
+    if header.get("shading") == "path":
+        return f" | shading path, {header['bounces']} bounces, 1 spp"
+    return " | shading direct" if "shading" in header else ""

@@ -170,13 +170,15 @@ def run_motion_sweep(renderer, path, gaze, *, ratios=(0.5, 0.25, 0.1), frames: i
         # frames after the first whose history TAA dropped (saccades): what the clip's TAA did
         row["history_resets"] = sum(not t["history"] for t in taa[1:]) if s.taa else None
         rows.append(row)
-    gt_row = {"spp": gt_spp, "frames": n, "ms_per_frame": float(np.mean(gt_ms)),
+    # path shading: the ground truth's samples are path samples (Renderer spp), so it is converged light
+    gt_row = {"spp": gt_spp, "shading": renderer.shading, "frames": n, "ms_per_frame": float(np.mean(gt_ms)),
               "rays_primary": float(np.mean([r.get("primary", 0) for r in gt_rays]))}
     head = {"frames": n, "fps": float(fps), "seconds": n / float(fps), "width": w, "height": renderer.height,
             "preset": renderer.preset, "device": renderer.device, "fovea_deg": float(fovea_deg),
             "bands_deg": list(BAND_NAMES), "hidden_pixels": renderer.hidden_pixels,
             "skipped_frames": 0, "jod_eyes": list(jod_eyes), "jod_skipped": jod_skip,
-            "foveation": {"alpha": base.alpha, "blur": base.blur}, **(header or {})}
+            "foveation": {"alpha": base.alpha, "blur": base.blur}, "shading": renderer.shading,
+            "bounces": renderer.bounces if renderer.shading == "path" else None, **(header or {})}
     return {"header": head, "ground_truth": gt_row, "rows": rows}
 
 
@@ -218,7 +220,8 @@ def format_table(result: dict) -> str:
             cells.append(f"{'-' if v is None else format(v, spec):>{w}}")
         lines.append(" ".join(cells))
     g = result["ground_truth"]
-    lines.append(f"ground truth: {g['spp']} spp, {g['frames']} frames, {g['ms_per_frame']:.1f} ms per frame")
+    path = f" (path, {result['header'].get('bounces')} bounces)" if g.get("shading") == "path" else ""
+    lines.append(f"ground truth: {g['spp']} spp{path}, {g['frames']} frames, {g['ms_per_frame']:.1f} ms per frame")
     if result["header"].get("jod_skipped"):
         lines.append(f"JOD skipped: {result['header']['jod_skipped']}")
     return "\n".join(lines)
