@@ -56,6 +56,7 @@ def test_path_reference_has_ref_spp_samples_once_per_scene_and_gaze(path_rendere
     # the full row is the 1-spp frame against the 4-spp reference: noisy, not identical
     assert all(math.isfinite(r["psnr"]) and 10 < r["psnr"] < 60 for r in full)
     assert all(math.isfinite(r["psnr"]) for r in result["settings"])
+    assert "path, 1 bounces | frames 1 spp | reference: full resolution, 4 spp" in sweep.format_table(result)
     assert path_renderer.foveation.enabled  # its own foveation back, spp 1 again
     assert path_renderer.render().rays["primary"] <= 2 * W * W
 
