@@ -124,7 +124,8 @@ def run(args) -> int:
         diagnose(r, rows, settings, frames, args.warmup, gaze, fixate)
     header = {"scene": scene.name, "triangles": scene.triangle_count, "display": f"2x{r.width}x{r.height}",
               "preset": r.preset, "vfov_deg": r.vfov_deg, "device": r.device, **device_info(r.device),
-              "bvh": r.bvh["builder"], "frames": frames}
+              "bvh": r.bvh["builder"], "frames": frames, "shading": r.shading,
+              "bounces": r.bounces if r.shading == "path" else None, "spp": 1}
     peers = None
     if args.peers:
         from ..peers import run_peers
@@ -163,7 +164,7 @@ def format_table(rows: list[dict], header: dict) -> str:
     name = f" ({header['device_name']})" if header.get("device_name") else ""
     lines = [
         f"scene {header['scene']} | {header['triangles']} triangles | {header['display']} "
-        f"| device {header['device']}{name} | bvh {header['bvh']} | {header['frames']} frames",
+        f"| device {header['device']}{name} | bvh {header['bvh']} | {header['frames']} frames" + _shading_text(header),
         f"{'setting':<12} {'buffer':>11} {'alpha':>5} " + " ".join(f"{p:>8}" for p in shown)
         + f" {'= passes':>9} {'frame ms':>9} {'fps':>7} {'Mrays/s':>8} {'rays':>6} {'speedup':>8} {'ideal':>6} {'share':>6}"
         + (f" {'uniform':>8} {'overhead':>8}" if twins else "")
@@ -188,3 +189,9 @@ def format_table(rows: list[dict], header: dict) -> str:
                          f"rays ({u['ray_match']:.3f} of the row's), same field of view and settings")
     lines.append(SOURCES.format(n=max(1, header["frames"] // 2), frames=header["frames"]))
     return "\n".join(lines)
+
+
+def _shading_text(header: dict) -> str:
+    if header.get("shading") == "path":
+        return f" | shading path, {header['bounces']} bounces, 1 spp"
+    return " | shading direct" if "shading" in header else ""
