@@ -91,8 +91,9 @@ def test_the_samples_of_a_frame_are_independent():
     from fovray.scene import load_scene
     from fovray.display.transform import DisplaySettings
 
+    # the estimator's own samples: the denoiser (on by default when path traced) would average frames
     r = Renderer(load_scene(None), width=16, height=16, device="cpu", notice=None, shading="path", bounces=1,
-                 display=DisplaySettings(tonemap="clip"))
+                 display=DisplaySettings(tonemap="clip"), denoise=False)
     from fovray.render import Foveation
 
     r.set_foveation(Foveation(enabled=False))
