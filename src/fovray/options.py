@@ -54,6 +54,9 @@ def add_frame_arguments(p, foveation=FOVEATION_OPTIONS) -> None:
                         "radiance (docs/path_tracing.md) (default direct)")
     p.add_argument("--bounces", type=int, default=2,
                    help="path: indirect bounces after the primary hit, 0 = direct light only (default 2)")
+    p.add_argument("--denoise", choices=("on", "off"),
+                   help="path: temporal accumulation + a-trous denoiser in log-polar space (default on with "
+                        "--shading path; off gives the raw samples)")
     f = p.add_argument_group("foveation")
     opts = {
         "full": lambda: f.add_argument("--full", action="store_true",
@@ -324,6 +327,15 @@ def gaze_source(args, scene, renderer, seconds: float, trace=None):
     return Fixation(fixate, args.fixate) if fixate is not None else FixedGaze(gaze)
 
 
+def denoise_from_options(args) -> bool | None:
+    """--denoise on|off -> the Renderer's denoise (None: its default, on with path shading only)."""
+    d = getattr(args, "denoise", None)
+    if d == "on" and getattr(args, "shading", "direct") != "path":
+        raise FovrayError("--denoise on is not usable with --shading direct: allowed with --shading path "
+                          "(direct shading has no noise to remove)")
+    return None if d is None else d == "on"
+
+
 def display_from_options(args):
     """--tonemap and --exposure -> a DisplaySettings (one line naming a bad value)."""
     from .display.transform import parse_display_options
@@ -347,7 +359,8 @@ def renderer_from_options(args, scene=None, notice=sys.stderr):
     r = Renderer(scene, width=width, height=height, preset=args.preset, vfov_deg=vfov, ipd=args.ipd,
                  device=args.device, bvh=args.bvh, foveation=foveation_from_options(args), tile=parse_tile(args.tile),
                  taa=taa, spp=spp, display=display_from_options(args), notice=notice,
-                 shading=getattr(args, "shading", "direct"), bounces=getattr(args, "bounces", 2))
+                 shading=getattr(args, "shading", "direct"), bounces=getattr(args, "bounces", 2),
+                 denoise=denoise_from_options(args))
     preset_size_notice(args, notice)
     head = head_from_options(args, r.head)
     if head is not r.head:

@@ -90,7 +90,8 @@ def run_motion(args) -> int:
 def run_still(args) -> int:
     from .. import sweep
     from ..interrupts import handled
-    from ..options import camera_from_options, check_not_input, display_from_options, display_size, foveation_from_options
+    from ..options import (camera_from_options, check_not_input, denoise_from_options, display_from_options,
+                           display_size, foveation_from_options)
     from ..options import gaze_from_options, parse_tile, preset_size_notice, probe_folder, protected_inputs
     from ..render.device_scene import check_scene_settings
     from ..scene import load_scene
@@ -107,7 +108,7 @@ def run_still(args) -> int:
     check_sampling(args.ref_spp, args.history, args.shading)
     width, height, vfov = display_size(args, None)  # its notice once every option is checked
     head = camera_from_options(args)  # kept as data (position, target, up) so that workers rebuild the pose
-    display = display_from_options(args)
+    display, denoise = display_from_options(args), denoise_from_options(args)
     specs, gazes, fixates, scenes, protect = [], [], [], {}, []
     for name in sweep.parse_scenes(args.scene):
         scene = scenes[name] = load_scene(None if name == sweep.BUILTIN else name)
@@ -116,7 +117,7 @@ def run_still(args) -> int:
         specs.append(sweep.RendererSpec(scene=name, width=width, height=height, preset=args.preset,
                                         vfov_deg=vfov, ipd=args.ipd, device=args.device, bvh=args.bvh,
                                         tile=tile, foveation=fov, head=head, display=display,
-                                        shading=args.shading, bounces=args.bounces))
+                                        shading=args.shading, bounces=args.bounces, denoise=denoise))
         gazes.append(gaze)
         fixates.append(fixate)
         protect += list(protected_inputs(scene, args))

@@ -49,6 +49,7 @@ class RendererSpec:
     display: object = None  # a display.transform.DisplaySettings; None: the default
     shading: str = "direct"  # Renderer(shading=...): "direct" or "path"
     bounces: int = 2
+    denoise: bool | None = None  # Renderer(denoise=...): None, on with path shading only
 
     @property
     def key(self) -> str:
@@ -70,7 +71,7 @@ class RendererSpec:
         r = Renderer(scene, width=self.width, height=self.height, preset=self.preset, vfov_deg=self.vfov_deg,
                      ipd=self.ipd, device=self.device, bvh=self.bvh, tile=tuple(self.tile),
                      foveation=self.foveation, display=self.display, notice=None, shading=self.shading,
-                     bounces=self.bounces)
+                     bounces=self.bounces, denoise=self.denoise)
         if self.head is not None:
             pos, tgt, up = self.head
             if up is None:
