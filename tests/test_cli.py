@@ -92,7 +92,11 @@ def test_sidecar_has_the_documented_fields(default_render):
 
     rays = side["rays"]
     assert set(rays) >= {"primary", "shadow"}
-    assert 0 < rays["primary"] <= 2 * (w * h + math.pi * (max(fov["inset"]["radius_px"]) + 2) ** 2)  # buffer + inset
+    # buffer + inset: at most every texel and every pixel centre within two pixels of the inset's radius
+    ys, xs = np.mgrid[0:48, 0:64] + 0.5
+    gx, gy = fov["gaze_px"][0]
+    near = int(((xs - gx) ** 2 + (ys - gy) ** 2 < (max(fov["inset"]["radius_px"]) + 2) ** 2).sum())
+    assert 0 < rays["primary"] <= 2 * (w * h + near)
     assert 0 <= rays["shadow"] <= 2 * rays["primary"]  # two lights: at most two shadow rays per hit
     assert side["timings_ms"]["frame"] > 0
     assert all(v >= 0 for v in side["timings_ms"].values())

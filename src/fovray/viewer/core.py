@@ -27,7 +27,8 @@ from ..display.pinhole import wp_pixel_to_tangent
 from ..render.aovs import display_texel
 from ..display.transform import DisplayTransform, encode_display
 from ..render.inverse import display_source
-from ..render.structs import OPAQUE, EyeCamera, MapParams, TemporalParams, map_params
+from ..render.structs import MODE_LOGPOLAR, OPAQUE, EyeCamera, MapParams, TemporalParams, map_params
+from ..render.texels import in_inset, inset_pixel_of
 from ..render import FOVEA_DEG
 from .state import VIEWS
 
@@ -55,7 +56,7 @@ def _renderer_view(r, complete: bool = False) -> RendererView:
     `complete`: the log-polar G-buffer is read, so the texels under the inset get theirs first."""
     if complete:
         r.complete_buffers()
-    names = ("display", "color", "depth", "normal", "material", "position")
+    names = ("display", "color", "depth", "normal", "material", "position", "inset_position", "inset_material")
     p = r.plan
     return RendererView(r.eye_params, map_params(p), r.temporal_params, p.mode, p.cols, p.rows, p.alpha if p.mar_fit is not None else None,
                         {n: r.read_buffer(n) for n in names})
@@ -161,11 +162,23 @@ def pick_point(
     y: float,
     position: wp.array2d(dtype=wp.vec3),
     material: wp.array2d(dtype=wp.int32),
+    inset_position: wp.array2d(dtype=wp.vec3),
+    inset_material: wp.array2d(dtype=wp.int32),
     out: wp.array(dtype=wp.vec4),
 ):
-    """The world point seen at display point (x, y) of one eye (w = 1), or w = -1 for none."""
-    t = display_texel(mode, eyes[eye], m, temporal[0], eye, x, y, cols, rows)
+    """The world point seen at display point (x, y) of one eye (w = 1), or w = -1 for none: inside
+    the inset radius the inset's own pixel, as the image and the AOVs show it (the annular buffer's
+    nearest texel there lies at r0, a few pixels off)."""
+    e = eyes[eye]
     out[0] = wp.vec4(0.0, 0.0, 0.0, -1.0)
+    q = display_source(x, y, e, m)
+    if mode == MODE_LOGPOLAR and in_inset(e, q):
+        i = inset_pixel_of(e, eye, q, inset_material.shape[0])
+        if inset_material[i[0], i[1]] >= 0:
+            p = inset_position[i[0], i[1]]
+            out[0] = wp.vec4(p[0], p[1], p[2], 1.0)
+        return
+    t = display_texel(mode, e, m, temporal[0], eye, x, y, cols, rows)
     if t[0] >= 0 and material[t[0], t[1]] >= 0:
         p = position[t[0], t[1]]
         out[0] = wp.vec4(p[0], p[1], p[2], 1.0)
@@ -254,7 +267,8 @@ class ViewerCore:
             v = _renderer_view(r, complete=True)
             wp.launch(pick_point, dim=1, device=self.device,
                       inputs=[v.eye_params, v.map, v.temporal, v.mode, v.cols, v.rows, int(eye), float(x), float(y),
-                              v.buffers["position"], v.buffers["material"]],
+                              v.buffers["position"], v.buffers["material"], v.buffers["inset_position"],
+                              v.buffers["inset_material"]],
                       outputs=[self._pick])
             p = self._pick.numpy()[0]
             hit = p[:3].astype(float) if p[3] > 0 else None
