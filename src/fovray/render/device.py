@@ -14,7 +14,8 @@ from ..errors import FovrayError
 # Warp modules holding fovray's kernels: forward rendering only (no adjoints halves compile time
 # on the CPU); fast math on CUDA, since the map's log/pow/atan2 and the sRGB curve run per texel.
 KERNEL_MODULES = ("fovray.render.trace", "fovray.render.shade", "fovray.render.inset", "fovray.render.blur",
-                  "fovray.render.inverse", "fovray.render.aovs", "fovray.render.taa", "fovray.display.transform")
+                  "fovray.render.inverse", "fovray.render.aovs", "fovray.render.taa", "fovray.render.accumulate",
+                  "fovray.render.denoise", "fovray.display.transform")
 MODULE_OPTIONS = {"enable_backward": False, "fast_math": True, "default_grid_stride": False}
 
 _configured = False
