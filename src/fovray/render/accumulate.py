@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import warp as wp
 
+from ..display.transform import wp_luminance
 from ..errors import FovrayError
 from .graph import BUFFER, Context, Pass, Reflection, Resource
 from .reproject import FAR, wp_reproject, wp_texel_size, wrap_dv
@@ -102,11 +103,6 @@ class AccumArgs:
     w_moments: float
     resample: int
     warmup: float
-
-
-@wp.func
-def luminance(c: wp.vec3):
-    return 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
 
 
 @wp.func
@@ -277,7 +273,7 @@ def clip_3x3(a: AccumArgs, eye: int, col: int, row: int, cur: wp.vec3, h: wp.vec
 
 @wp.func
 def write_restart(a: AccumArgs, row: int, c: int, cur: wp.vec3, p: wp.vec4, n: wp.vec3):
-    lum = luminance(cur)
+    lum = wp_luminance(cur)
     a.next[row, c] = cur
     a.next_moments[row, c] = wp.vec3(lum, lum * lum, 1.0)
     a.next_surface[row, c] = p
@@ -355,7 +351,7 @@ def accumulate_buffer(a: AccumArgs):
     h = clip_3x3(a, eye, col, row, cur, h)
     acc = h + w * (cur - h)
     acc = wp.vec3(wp.max(acc[0], 0.0), wp.max(acc[1], 0.0), wp.max(acc[2], 0.0))
-    lum = luminance(cur)
+    lum = wp_luminance(cur)
     wm = wp.max(a.w_moments, 1.0 / (frames + 1.0))
     a.next[row, c] = acc
     a.next_moments[row, c] = wp.vec3(m[0] + wm * (lum - m[0]), m[1] + wm * (lum * lum - m[1]),

@@ -24,13 +24,10 @@ from __future__ import annotations
 
 import warp as wp
 
+from ..display.transform import wp_luminance
+
 MIN_ALPHA = 2.0e-3  # GGX alpha floor: a mirror's D is a delta the sampler cannot evaluate
 DIELECTRIC_F0 = 0.04  # glTF's ior 1.5
-
-
-@wp.func
-def luminance(c: wp.vec3):
-    return 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
 
 
 @wp.func
@@ -87,8 +84,8 @@ def fresnel(base: wp.vec3, metallic: float, specular: float, vh: float):
 def specular_probability(n: wp.vec3, v: wp.vec3, base: wp.vec3, metallic: float, specular: float):
     """The chance of drawing the GGX lobe: its Fresnel weight at n.v over both lobes' weights."""
     f = fresnel(base, metallic, specular, wp.max(wp.dot(n, v), 0.0))
-    ls = luminance(f)
-    ld = luminance(wp.cw_mul(wp.vec3(1.0) - f, base)) * (1.0 - metallic)
+    ls = wp_luminance(f)
+    ld = wp_luminance(wp.cw_mul(wp.vec3(1.0) - f, base)) * (1.0 - metallic)
     if ls + ld <= 0.0:
         return 1.0
     return ls / (ls + ld)

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..display.transform import luminance
+
 MIN_ALPHA = 2.0e-3
 DIELECTRIC_F0 = 0.04
 
@@ -15,10 +17,6 @@ def _dot(a, b):
 
 def _normalize(a):
     return a / np.linalg.norm(a, axis=-1, keepdims=True)
-
-
-def luminance(c):
-    return c[..., 0] * 0.2126 + c[..., 1] * 0.7152 + c[..., 2] * 0.0722
 
 
 def onb(n):

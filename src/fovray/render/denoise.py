@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
+from ..display.transform import wp_luminance
 from ..errors import FovrayError
 from .graph import BUFFER, INSET, Context, Pass, Reflection, Resource
 from .reproject import wp_texel_size
@@ -68,7 +69,7 @@ class AtrousArgs:
 
 @wp.func
 def lum(c: wp.vec4):
-    return 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
+    return wp_luminance(wp.vec3(c[0], c[1], c[2]))
 
 
 @wp.func

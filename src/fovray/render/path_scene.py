@@ -13,6 +13,8 @@ from __future__ import annotations
 import numpy as np
 import warp as wp
 
+from ..display.transform import luminance
+
 from .path_sampler import rd_alphas
 
 # how light sampling and BSDF sampling share the emitters and the environment (tests compare them)
@@ -60,10 +62,6 @@ class PathScene:
     strategy: int  # MIS_POWER, MIS_LIGHT or MIS_BSDF
     background: wp.vec3  # what a primary ray that leaves the scene sees without an environment
     alphas: wp.array(dtype=wp.uint32)  # the sampler's R_d generators (path_sampler.py)
-
-
-def luminance(c: np.ndarray) -> np.ndarray:
-    return 0.2126 * c[..., 0] + 0.7152 * c[..., 1] + 0.0722 * c[..., 2]
 
 
 def cdf_of(weights: np.ndarray) -> np.ndarray:
