@@ -4,7 +4,7 @@ scene.json), valid and corrupted, and the property every load must satisfy.
 The property (`check_load`): load_scene returns a valid Scene (finite float32 bounds, indices,
 materials and textures in range, finite lights and camera) or raises FovrayError with one
 non-empty line; never another exception, never longer than a per-case time limit, and every file
-in the case's folder byte-for-byte unchanged. Used by tests/test_scene_fuzz.py (a small fixed
+in the case's folder byte-for-byte unchanged. Used by tests/scene/test_scene_fuzz.py (a small fixed
 budget) and benchmarks/fuzz_loaders.py (long runs).
 """
 

@@ -1,4 +1,4 @@
-"""Drives the real pyglet viewer window on a display (Xvfb in tests/test_viewer_window.py), in its own
+"""Drives the real pyglet viewer window on a display (Xvfb in tests/viewer/test_viewer_window.py), in its own
 process so that pyglet's display connection never outlives the X server.
 
     python tests/viewer_xvfb_driver.py OUT_DIR                      (DISPLAY set; CPU, 64x48 per eye)

@@ -5,7 +5,7 @@ from .errors import FovrayError
 
 # The API, imported on first use: importing fovray (e.g. for the CLI's --help) must not initialise
 # Warp. Each name comes from the module that defines it; the imports stay literal so that the
-# import-layer test (tests/test_layers.py) sees these edges.
+# import-layer test (tests/package/test_layers.py) sees these edges.
 __all__ = ["FovrayError", "Renderer", "Foveation", "Frame", "select_device", "load_scene", "Scene",
            "HeadPose", "load_headset", "Headset", "__version__"]
 

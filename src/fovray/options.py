@@ -43,7 +43,7 @@ def add_frame_arguments(p, foveation=FOVEATION_OPTIONS) -> None:
     p.add_argument("--device", default="auto",
                    help="auto, cpu, cuda or cuda:N (default auto: the GPU if there is one, else the CPU)")
     p.add_argument("--bvh", default="auto", help="BVH builder: auto, sah, median, lbvh, cubql")
-    p.add_argument("--tile", default="16x8",  # LaunchSettings.tile (tests/test_graph.py checks they agree)
+    p.add_argument("--tile", default="16x8",  # LaunchSettings.tile (tests/render/test_graph.py checks they agree)
                    help="thread tile WxH for tracing and shading, or 'none' for row order")
     p.add_argument("--camera", help="head pose 'x,y,z:x,y,z' (position:target); default the scene's camera")
     p.add_argument("--up", help="head up vector 'x,y,z' (with --camera)")

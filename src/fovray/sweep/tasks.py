@@ -41,7 +41,7 @@ class RendererSpec:
     ipd: float = 0.063
     device: str = "auto"
     bvh: str = "auto"
-    tile: tuple[int, int] = (16, 8)  # LaunchSettings.tile (tests/test_graph.py checks they agree)
+    tile: tuple[int, int] = (16, 8)  # LaunchSettings.tile (tests/render/test_graph.py checks they agree)
     foveation: object = None  # a render.Foveation (the lens and inset every setting keeps); None: the default
     head: tuple | None = None
     display: object = None  # a display.transform.DisplaySettings; None: the default

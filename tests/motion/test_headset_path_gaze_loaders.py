@@ -91,7 +91,7 @@ def _loads_or_one_line(load, path, data: bytes):
     return obj
 
 
-with open(os.path.join(os.path.dirname(__file__), "..", "src", "fovray", "data", "headsets.json")) as _f:
+with open(os.path.join(os.path.dirname(__file__), "..", "..", "src", "fovray", "data", "headsets.json")) as _f:
     HEADSET = json.load(_f)["headsets"]["quest3"]
 HEADSET_MESH = copy.deepcopy(HEADSET)
 for _side in ("left", "right"):  # an explicit mesh, as a runtime reports it

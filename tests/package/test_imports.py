@@ -6,7 +6,7 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
-SRC = Path(__file__).resolve().parents[1] / "src" / "fovray"
+SRC = Path(__file__).resolve().parents[2] / "src" / "fovray"
 OURS = ("fovray.cli", "fovray.options", "fovray.progress")
 
 

@@ -395,7 +395,7 @@ def test_bad_files_give_one_line(tmp_path):
 def test_readme_example_loads(tmp_path):
     from pathlib import Path
 
-    text = (Path(__file__).resolve().parents[1] / "docs/headsets.md").read_text()
+    text = (Path(__file__).resolve().parents[2] / "docs/headsets.md").read_text()
     block = text.split("```json\n", 1)[1].split("```", 1)[0]
     h = load_headset(_write(tmp_path, json.loads(block), "readme.json"))
     assert h.name == "my-headset" and len(h.left.hidden_area) == 1 and len(h.right.hidden_area) == 0

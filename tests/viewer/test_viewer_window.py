@@ -19,7 +19,7 @@ import pytest
 from cli_checks import interruptible
 from fovray.viewer import GazeTrace
 
-HERE = Path(__file__).resolve().parent
+HERE = Path(__file__).resolve().parents[1]  # tests/, where viewer_xvfb_driver.py lives
 
 # ---------------------------------------------------------------------------------------------
 # the command line

@@ -8,7 +8,7 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
-SRC = Path(__file__).resolve().parents[1] / "src" / "fovray"
+SRC = Path(__file__).resolve().parents[2] / "src" / "fovray"
 MAX_MODULE_LINES = 600
 MAX_CLASS_LINES = 250
 # Over the limit until the work named lands; an entry that has come under it fails the test, so the

@@ -15,7 +15,7 @@ from PIL import Image
 from fovray.errors import FovrayError
 from fovray.scene import load_scene, srgb_to_linear
 
-SHARED_DIR = Path(__file__).resolve().parents[1].parent / "shared"
+SHARED_DIR = Path(__file__).resolve().parents[2].parent / "shared"
 
 # ---------------------------------------------------------------------------------------------
 # helpers
