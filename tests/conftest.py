@@ -1,7 +1,9 @@
 """Shared pytest fixtures.
 
 `shared_dir` is the `../shared` folder beside the repository (real scenes, design notes). A fresh
-clone does not have it, so tests that need it skip instead of failing.
+clone does not have it, so tests that need it skip instead of failing. `default_scene` is the
+built-in room and `cpu_renderer(width, height, ...)` a Renderer of it on the CPU, the setup many
+test modules share.
 """
 
 from __future__ import annotations
@@ -35,3 +37,24 @@ def shared_scenes_dir(shared_dir: Path) -> Path:
     if not d.is_dir():
         pytest.skip(SHARED_SKIP_REASON)
     return d
+
+
+@pytest.fixture(scope="session")
+def default_scene():
+    """The built-in room (`load_scene(None)`), loaded once; tests must not modify it."""
+    from fovray.scene import load_scene
+
+    return load_scene(None)
+
+
+@pytest.fixture(scope="session")
+def cpu_renderer(default_scene):
+    """A factory: `cpu_renderer(width, height, scene=None, **kw)` is a Renderer on the CPU with no
+    notices, of `scene` or else the built-in room. Each call builds a new one."""
+    from fovray.render import Renderer
+
+    def make(width: int, height: int, scene=None, **kw):
+        kw.setdefault("notice", None)
+        return Renderer(default_scene if scene is None else scene, width=width, height=height, device="cpu", **kw)
+
+    return make

@@ -11,11 +11,8 @@ W, H = 24, 16
 
 
 @pytest.fixture(scope="module")
-def renderer():
-    from fovray.render import Renderer
-    from fovray.scene import load_scene
-
-    return Renderer(load_scene(None), width=W, height=H, device="cpu", notice=None)
+def renderer(cpu_renderer):
+    return cpu_renderer(W, H)
 
 
 def test_compare_hits_counts_mask_and_depth_disagreements():

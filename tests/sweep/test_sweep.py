@@ -34,11 +34,8 @@ def _have(*modules) -> bool:
 
 
 @pytest.fixture(scope="module")
-def renderer():
-    from fovray.render import Renderer
-    from fovray.scene import load_scene
-
-    return Renderer(load_scene(None), width=W, height=H, device="cpu", notice=None)
+def renderer(cpu_renderer):
+    return cpu_renderer(W, H)
 
 
 @pytest.fixture(scope="module")

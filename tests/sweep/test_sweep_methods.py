@@ -19,11 +19,8 @@ FAST = ["--width", str(W), "--height", str(H), "--device", "cpu", "--frames", "1
 
 
 @pytest.fixture(scope="module")
-def renderer():
-    from fovray.render import Renderer
-    from fovray.scene import load_scene
-
-    return Renderer(load_scene(None), width=W, height=H, device="cpu", notice=None)
+def renderer(cpu_renderer):
+    return cpu_renderer(W, H)
 
 
 @pytest.fixture(scope="module")

@@ -337,10 +337,8 @@ def test_turn_yaws_about_up_pitches_and_stops_short_of_vertical():
 
 
 @pytest.fixture(scope="module")
-def scene():
-    from fovray.scene import load_scene
-
-    return load_scene(None)
+def scene(default_scene):
+    return default_scene
 
 
 def make_core(scene, tmp_path, **kw):
