@@ -360,6 +360,7 @@ def test_version_is_one_line_with_fovray_warp_and_python(capsys):
     assert out[0].startswith(f"fovray {fovray.__version__} (warp-lang ") and sys.version.split()[0] in out[0]
 
 
+@pytest.mark.slow
 def test_python_dash_m_fovray_is_the_command_line():
     import subprocess
     import sys

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import os
 
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -70,6 +71,7 @@ VIDEO_OPTIONS = {
 VIDEO_FLAGS = ["--full", "--reference", "--quiet", "--no-progress"]
 
 
+@pytest.mark.slow
 @settings(max_examples=int(os.environ.get("FOVRAY_CLI_FUZZ_EXAMPLES", "25")), deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(argv=command_lines("video", ["16", "24", "7", "x"], VIDEO_OPTIONS, VIDEO_FLAGS, fixed=("--frames", "2")))
 def test_any_video_command_line_succeeds_or_is_one_line(argv, tmp_path_factory, capsys):

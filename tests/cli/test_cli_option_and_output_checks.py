@@ -215,6 +215,7 @@ def _interrupt(argv, ready: str, cwd):
     ["sweep", "--preset", "quest3", "--width", "64", "--frames", "10000", "--warmup", "0", "--ratios", "0.5",
      "--alphas", "1", "--no-progress"],
 ], ids=["render", "bench", "sweep"])
+@pytest.mark.slow
 def test_ctrl_c_is_one_line_and_exit_130(tmp_path, argv):
     code, err = _interrupt(argv + ["--device", "cpu"], "preset quest3 at", tmp_path)
     assert "Traceback" not in err

@@ -295,6 +295,7 @@ def test_gaze_target_names_are_unique_printable_and_not_points(tmp_path, targets
         load_scene(str(tmp_path))
 
 
+@pytest.mark.slow
 def test_a_hand_edited_part_or_reference_is_run_again(tmp_path, capsys):
     pa = pytest.importorskip("pyarrow")
     import pyarrow.parquet as pq

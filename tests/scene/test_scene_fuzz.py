@@ -25,6 +25,7 @@ def _run(case) -> None:
         check_load(case(root), root)
 
 
+@pytest.mark.slow
 @CI
 @given(gltf_case())
 def test_fuzz_gltf(case):

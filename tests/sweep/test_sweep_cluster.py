@@ -98,6 +98,7 @@ def test_in_process_run_writes_every_output(in_process, scenes):
     assert table[1]["psnr"] == rows[1]["psnr"] and table[1]["rays_primary"] == rows[1]["rays_primary"]
 
 
+@pytest.mark.slow
 def test_cluster_rows_equal_in_process_rows(cluster, in_process, scenes, tmp_path):
     out = tmp_path / "out"
     assert main(["sweep", scenes, *FAST, *GRID, "--scheduler", cluster, "--out", str(out)]) == 0
@@ -152,6 +153,7 @@ def test_a_killed_worker_does_not_stop_the_sweep(cluster, in_process, tmp_path):
     assert _untimed(got, drop=("task",)) == _untimed(local, drop=("task",))
 
 
+@pytest.mark.slow
 def test_resume_runs_only_the_missing_tasks(scenes, in_process, tmp_path, monkeypatch, capsys):
     import fovray.sweep.run as run
 
@@ -190,6 +192,7 @@ def test_resume_runs_only_the_missing_tasks(scenes, in_process, tmp_path, monkey
     assert not (tmp_path / "out.partial").exists()
 
 
+@pytest.mark.slow
 def test_an_interrupted_run_resumes_on_the_cluster(cluster, scenes, in_process, tmp_path):
     """Interrupted here after 3 tasks, resumed on the cluster: the finished reference's image is
     handed to its remaining settings there; only the missing tasks run."""
@@ -248,6 +251,7 @@ def test_output_folder_holding_other_files_is_refused(scenes, tmp_path, capsys):
     assert (out / "notes.txt").read_text() == "keep me"
 
 
+@pytest.mark.slow
 def test_workers_flag_starts_a_local_cluster_and_prints_its_dashboard(tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["sweep", "builtin", *FAST, "--ratios", "0.5", "--alphas", "1", "--workers", "1",

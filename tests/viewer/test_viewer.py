@@ -357,6 +357,7 @@ def reference_image(scene, st):
     return r.render(head=st.head, gaze=(tuple(st.gaze[0]), tuple(st.gaze[1]))).image
 
 
+@pytest.mark.slow
 def test_core_frames_match_renderer_render_after_knob_changes(scene, tmp_path):
     core, st = make_core(scene, tmp_path)
     st.resize(2 * W, H)
