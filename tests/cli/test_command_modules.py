@@ -53,7 +53,7 @@ def test_an_option_added_in_one_place_is_refused_suggested_and_joined_everywhere
     def with_shading(sub):
         p = real(sub)
         p.add_argument_group("sparkle").add_argument("--sparkle", help="a new option")
-        p.add_argument("--exposure", type=float, help="a value that may be negative")
+        p.add_argument("--lift", type=float, help="a value that may be negative")
         return p
 
     monkeypatch.setattr(render, "add_parser", with_shading)
@@ -61,7 +61,7 @@ def test_an_option_added_in_one_place_is_refused_suggested_and_joined_everywhere
     one_error(main(["bench", "--sparkle", "x"]), capsys.readouterr().err, "bench does not use '--sparkle' (render does)")
     from fovray.cli import parse_args
 
-    assert parse_args(["render", "--exposure", "-1.5"]).exposure == -1.5
+    assert parse_args(["render", "--lift", "-1.5"]).lift == -1.5
     assert parse_args(["render", "--sparkle", "pbr"]).sparkle == "pbr"
 
 
