@@ -46,6 +46,7 @@ def sphere_scene(material: Material, environment=None, lights=(), subdivisions: 
 
 def path_renderer(scene, size: int = 16, **kw):
     kw.setdefault("shading", "path")
+    kw.setdefault("denoise", False)  # the oracles are the estimator's own radiance (the denoiser: test_denoise.py)
     return renderer(scene, size, size, **kw)
 
 

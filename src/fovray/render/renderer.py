@@ -58,10 +58,16 @@ class Renderer:
                  tile: tuple[int, int] = LaunchSettings.tile, block_dim: int = 128, fused: bool = True,
                  max_registers: int | None = 80, pair_eyes: bool = False, persistent: bool = False, passes: tuple = FRAME_PASSES, taa: bool = False, spp: int = 1,
                  taa_settings: TaaSettings | None = None, texture_lod: bool = True,
-                 display: DisplaySettings | None = None, notice=sys.stderr, shading: str = "direct", bounces: int = 2):
+                 display: DisplaySettings | None = None, notice=sys.stderr, shading: str = "direct", bounces: int = 2,
+                 denoise: bool | None = None):
         instance(scene, Scene, "scene", "a Scene (fovray.load_scene)", optional=False)
         instance(foveation, Foveation, "foveation", "a Foveation")
         self.scene, self.notice = scene, notice_of(notice)
+        # what resized() copies that no setter changes (the rest is read back from the state)
+        self._build = dict(hidden_area=hidden_area, ambient=ambient, background=background, use_graph=use_graph,
+                           tile=tile, block_dim=block_dim, fused=fused, max_registers=max_registers,
+                           pair_eyes=pair_eyes, persistent=persistent, passes=passes, taa_settings=taa_settings,
+                           texture_lod=texture_lod, shading=shading, bounces=bounces)
         self.rig = EyeRig(scene, width, height, preset, vfov_deg, ipd, hidden_area)
         flag(texture_lod, "texture_lod")
         ambient, background = shading_of(ambient, background)
@@ -74,6 +80,8 @@ class Renderer:
         self._display = instance(display, DisplaySettings, "display", "a DisplaySettings (fovray.display.transform)") \
             or DisplaySettings()
         self.taa_settings = instance(taa_settings, TaaSettings, "taa_settings", "a TaaSettings") or TaaSettings()
+        # the a-trous denoiser and its accumulation (render/denoise.py): on by default for path tracing
+        self._denoise = self._shading == "path" if denoise is None else flag(denoise, "denoise")
         check_scene_settings(scene, bvh, bvh_leaf)  # every setting is checked before the device is chosen
         self._device = select_device(device, notice)
         self.is_cuda = self._device.startswith("cuda")
@@ -166,6 +174,19 @@ class Renderer:
             if self.rig.ipd != saved[2]:
                 self.set_ipd(saved[2])  # the headset's eyes too
 
+    def resized(self, width: int, height: int, foveation: Foveation | None = None) -> "Renderer":
+        """A renderer of the same scene with every setting of this one but the size per eye (and
+        `foveation`, default this one's): a headset keeps its field of view and its hidden area,
+        rasterised at the new size; the BVH is the builder this one resolved. Bench's uniform twin."""
+        r = Renderer(self.scene, width=width, height=height, preset=self.headset,
+                     vfov_deg=None if self.headset is not None else self.vfov_deg, ipd=self.ipd,
+                     device=self._device, bvh=self.bvh["builder"], bvh_leaf=self.bvh["leaf_size"],
+                     foveation=foveation or self._foveation, taa=self._taa, spp=self._spp, display=self._display,
+                     notice=None, **self._build)
+        if self.head is not None:
+            r.set_head(self.head)
+        return r
+
     def setsampling(self, *, taa: bool | None = None, spp: int | None = None) -> None:
         """Temporal anti-aliasing on or off; samples per pixel (a supersampled ground truth)."""
         taa, spp = sampling(self._taa if taa is None else taa, self._spp if spp is None else spp)
@@ -184,7 +205,8 @@ class Renderer:
         k, gazes = self.rig.plan_inputs()  # with a hidden area the budget is the visible pixels'
         self.plan = FoveationPlan.make(self._foveation, self.width, self.height, self.vfov_deg, self.launch.fused,
                                        self._taa, self._spp, intrinsics=k, hidden=self.rig.hidden_area, gazes=gazes,
-                                       display=self._display)
+                                       display=self._display, accumulate=self.taa_settings.accumulate,
+                                       denoise=self._denoise)
         # path tracing shades in its own pass, after the unfused trace pass
         self.plan = dataclasses.replace(self.plan, shading=self._shading, bounces=self._bounces,
                                         fused=self.plan.fused and self._shading == "direct")
@@ -229,13 +251,13 @@ class Renderer:
             self.temporal.end(eyes, gaze_px, None)
         else:
             tf = self.temporal.begin(eyes, gaze_px, sequence, self.frame_index, self.width, self.height,
-                                     self._taa, self.eye_params)
-            if self._taa:
+                                     self._taa, self.eye_params, self.plan.accumulate, self.plan.denoise)
+            if self._taa or self.plan.denoise:
                 self.ctx.frame = FrameState(tf.parity, 0)
                 taa = tf.to_json()
             self._upload(eyes, gaze_px, layouts, tf, sequence)
             self.runner.run(profile, timings)
-            self.temporal.end(eyes, gaze_px, self._taa)
+            self.temporal.end(eyes, gaze_px, self._taa or self.plan.denoise)
         self.frame_index += 1
         return Frame(self, self.frame_index, eyes, gaze_px, layouts, timings, taa)
 

@@ -52,6 +52,9 @@ class EyeCamera:
     inset_c0: int  # first buffer column traced; the columns before it are filled from the inset
     log_r0: float  # ln r0 of the annular map: the buffer covers r0 <= r <= exp(L) (0: the classic map)
     overlap: float  # px inside inset_r where inset and buffer are blended (0: none, the classic map)
+    # added to the frame's jitter, wrapped within the texel (texels.eye_jitter): with the buffer's
+    # accumulation the right eye's is (0.5, 0.5), so the eyes sample different offsets (0: the frame's)
+    jitter_shift: wp.vec2
 
 
 @wp.struct
@@ -78,6 +81,10 @@ class TemporalParams:
     jitter: wp.vec2  # sample offset within a texel (and inset pixel), in texels: [-0.5, 0.5)
     jitter_fade: float  # how much of the jitter is gone at the display's edge (texels.jitter_at)
     history: int  # 1: the temporal history is usable this frame; 0: reset (first frame, saccade)
+    # buffer-space accumulation (accumulate.py): 1 where last frame's buffer can be reprojected,
+    # a saccade included (the grid moved with the gaze, the previous map places the point); 0 on
+    # the first frame after a reset
+    reproject: int
     sample_index: int  # path tracing: the sampler's index (the frame, or frame x spp + sample)
 
 
@@ -231,10 +238,12 @@ def pack_eyes(host, eyes, gaze_px, layouts, plan) -> None:
         h["log_r0"], h["overlap"] = lay.log_r0, lay.overlap
         h["inset_x0"] = math.floor(g[0]) - side // 2
         h["inset_y0"] = math.floor(g[1]) - side // 2
+        h["jitter_shift"] = (0.5, 0.5) if i == 1 and plan.accumulate else (0.0, 0.0)
 
 
 def pack_temporal(host, temporal, sample: int = 0) -> None:
     """This frame's TemporalParams (taa.TemporalFrame) into `host`, a (1,) structured view;
     `sample`: the path tracer's sampler index."""
     host[0]["jitter"], host[0]["history"], host[0]["jitter_fade"] = temporal.jitter, int(temporal.history), temporal.fade
+    host[0]["reproject"] = int(temporal.reproject)
     host[0]["sample_index"] = sample % (1 << 31)
