@@ -92,7 +92,7 @@ def annulus_r0(w: int, h: int, L: float, alpha: float, r_min: float = 0.0) -> fl
     alpha > 1 at least r_min (the fovea: fovea_radius) and below half the largest radius (the
     annulus never empty). Beyond r_min the innermost columns may then be coarser than the display:
     alpha asked for it. At alpha 1 the density's r0 is left alone (it covers the fovea at the
-    budgets the solver reaches, and the plans pinned in tests/test_budget_hidden.py stay)."""
+    budgets the solver reaches, and the plans pinned in tests/foveation/test_budget_hidden.py stay)."""
     r0 = annulus_radius(w, h, L, alpha)
     if alpha > 1.0 and r_min > r0:
         r0 = min(r_min, 0.5 * math.exp(L))
