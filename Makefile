@@ -15,10 +15,8 @@ $(STAMP): pyproject.toml
 render: $(STAMP)  ## render the built-in default scene to fovray.png
 	$(BIN)/fovray render --out fovray.png
 
-# Two processes (pytest-xdist), a file each at a time: module fixtures are built once. Warp's
-# kernel cache takes concurrent compiles (each builds in its own folder, then renames it in).
 test: $(STAMP)  ## run the CPU test suite
-	$(BIN)/python -m pytest -q -n 2 --dist loadfile
+	$(BIN)/python -m pytest -q
 
 clean:
 	rm -rf $(VENV) fovray.png fovray.json
