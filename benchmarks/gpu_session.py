@@ -255,6 +255,9 @@ GROUPS: dict[str, tuple[str, list]] = {
                        lambda: gpu_batch("tiny", "gpu_batch_tiny", 60)]),
     "taa-settings": ("TAA's settings one at a time on issue 11's clip at Quest 3 size (taa_variants.py)",
                      [taa_settings]),
+    "smoke": ("a minute's check that every frame configuration runs and captures on the GPU (gpu_smoke.py)",
+              [lambda: step("smoke", [py, str(HERE / "gpu_smoke.py")] + (["--device", "cpu", "--width", "32"]
+                                                                          if os.environ.get("SIZE") else []), 120)]),
     "foveation-pays": ("issue 32: Quest 3 on the living room, direct, 0.5 / 0.25 / 0.1 beside full and each "
                        "row's uniform twin, with the diagnosis of the gap (fovray bench --uniform --diagnose)",
                        [lambda: fovray("bench quest3 living", ["bench", "modern_living_room_wig42", "--preset", "quest3",
