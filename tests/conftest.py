@@ -58,3 +58,13 @@ def cpu_renderer(default_scene):
         return Renderer(default_scene if scene is None else scene, width=width, height=height, device="cpu", **kw)
 
     return make
+
+
+@pytest.fixture(autouse=True)
+def _no_ctrl_c_repeats_into_the_next_test():
+    """A test that raises SIGINT (the CLI's Ctrl-C tests) leaves fovray.interrupts' watchdog
+    repeating it until a command says it has it: stop it after every test, so that no repeat lands
+    in the next one."""
+    yield
+    if "fovray.interrupts" in sys.modules:
+        sys.modules["fovray.interrupts"].handled()

@@ -50,15 +50,21 @@ def _start_watchdog() -> None:
 
 def handled() -> None:
     """The command has the KeyboardInterrupt in hand (it is cleaning up and saying so): the
-    watchdog stops repeating it."""
+    watchdog stops repeating it, and has stopped when this returns, so no repeat lands later in
+    whatever the process does next (another command, in a test run or a notebook)."""
     global _handled
     _handled = True
     _done.set()
+    w = _watchdog
+    if w is not None and w is not threading.current_thread():
+        w.join(timeout=4 * REPEAT_S)
 
 
 def install() -> None:
-    """Record SIGINT as well as raising it (the CLI, once, from the main thread)."""
+    """Record SIGINT as well as raising it (the CLI, once, from the main thread). A watchdog left
+    from an earlier command in this process is stopped first."""
     global _seen, _handled
+    handled()
     _seen = _handled = False
     _done.clear()
     # a process started with SIGINT ignored (a background job, nohup) keeps ignoring it
