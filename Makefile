@@ -15,8 +15,8 @@ $(STAMP): pyproject.toml
 render: $(STAMP)  ## render the built-in default scene to fovray.png
 	$(BIN)/fovray render --out fovray.png
 
-test: $(STAMP)  ## run the CPU test suite
-	$(BIN)/python -m pytest -q
+test: $(STAMP)  ## run the CPU test suite, one worker per core of two (docs/tests.md)
+	$(BIN)/python -m pytest -q -n 2
 
 clean:
 	rm -rf $(VENV) fovray.png fovray.json
