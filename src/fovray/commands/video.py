@@ -289,7 +289,7 @@ def _video(args, encoders: list) -> int:
     height = options.display_size(args, None)[1]
     if height is not None and height % 2:  # before the Renderer's notices; a scene's aspect is checked below
         raise FovrayError(f"height {height} per eye is odd: allowed an even height (H.264 in yuv420p halves it)")
-    r = options.renderer_from_options(args, scene)
+    r = options.renderer_from_options(args, scene, None if args.quiet else sys.stderr)
     if r.height % 2:
         raise FovrayError(f"height {r.height} per eye is odd: allowed an even height (H.264 in yuv420p halves it)")
     if path is None:
