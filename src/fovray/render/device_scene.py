@@ -143,6 +143,21 @@ class DeviceScene:
             lights.append(L)
         return wp.array(lights or [Light()], dtype=Light)
 
+    def set_vertices(self, vertices) -> None:
+        """Move the scene's vertices (same count, same triangles) and refit the BVH in place: a
+        rigid animation, one frame at a time (tests/moving_box.py). The mesh id, the launches and a
+        captured CUDA graph stay valid. What was built from the first vertices stays: texture LOD's
+        UV density (exact for rigid motion), single-sidedness, and the rays' reach (max_t, from the
+        first bounds: keep the motion within them)."""
+        v = np.asarray(vertices, dtype=np.float32)
+        if v.shape != (self._points.shape[0], 3):
+            raise FovrayError(f"vertices of shape {v.shape} are not usable: allowed ({self._points.shape[0]}, 3), "
+                              "the scene's own count")
+        if not np.all(np.isfinite(v)):
+            raise FovrayError("vertices with a NaN or infinity are not usable: allowed finite coordinates")
+        self._points.assign(wp.array(v, dtype=wp.vec3, device=self.device))
+        self.mesh.refit()
+
     def set_reach(self, head_position) -> None:
         """Rays need reach only from the head to the far side of the scene: max_t follows the head."""
         lo, hi = self.scene.bounds
