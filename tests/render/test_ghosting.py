@@ -1,0 +1,56 @@
+"""No ghosting in the periphery (issue 31): a bright box sweeps across a dark wall at 18-42 deg
+eccentricity with a still head and gaze (tests/moving_box.py). Where it has been and gone, the
+TAA frame must fall back to the wall (a 1-spp no-TAA frame of the same pose) within k frames.
+
+The closed form of k: a texel keeps a history the box left while its 3 x 3 neighbourhood still
+sees the box (the disocclusion test's span, accumulate.py), i.e. while the trailing edge is within
+about 1.5 texels; beyond that the depth test drops it at once. The edge moves s px a frame over
+texels T px wide, so k = ceil(1.5 T / s) (3 here, T / s at most 2 at 40 deg). A history kept any
+longer decays as (1 - w)^frames with w <= current_motion (0.5): at least 1/8 of the box's contrast
+(> 15 levels) three frames on, far above the threshold."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import moving_box as mb
+from fovray.render import Foveation
+
+FRAMES = 16
+
+
+def _k(width=80):
+    """ceil(1.5 T / s) over the sweep: T the texel's larger spacing (radial, for alpha 1), s the
+    box's speed on the display (its front face at a fixed depth)."""
+    r = mb._renderer(mb.scene(), width, Foveation(ratio=0.25), True, mb.TaaSettings())
+    r.render()
+    e, cols = r.eye_params.numpy()[0], r.plan.cols
+    f = 1.0 / float(e["inv_fx"])
+    worst = 0.0
+    for i in range(FRAMES - 1):
+        x = mb.box_centre_x(i, FRAMES)
+        radius = f * x / -mb.BOX_Z
+        texel = max(radius * (float(e["L"]) - float(e["log_r0"])) / cols, radius * 2 * math.pi / r.plan.rows)
+        speed = f * (mb.box_centre_x(i + 1, FRAMES) - x) / -mb.BOX_Z
+        worst = max(worst, texel / speed)
+    return math.ceil(1.5 * worst)
+
+
+@pytest.mark.parametrize("clip", ["accumulate", "display"])
+def test_the_box_leaves_no_trail_after_k_frames(clip):
+    k = _k()
+    assert k == 3
+    got, truth, wall = mb.render(clip, frames=FRAMES)
+    rows = mb.trails(got, truth, wall, k)
+    late = [after for _, after, _, _, n in rows if n > 0]
+    assert len(late) >= FRAMES - k - 2  # the box left pixels behind in almost every frame
+    assert max(late) < 2.5, [round(x, 2) for x in late]
+    # the measurement sees a trail where there is one: a frame after it left, the history has
+    # not yet been dropped everywhere (the box is still within the neighbourhood)
+    fresh = [exact for exact, _, _, n, _ in mb.trails(got, truth, wall, 1) if n > 0]
+    assert max(fresh) > 8.0
+    # and the wall the box never touched matches the truth
+    assert max(never for _, _, never, _, _ in rows) < 0.5
