@@ -54,3 +54,22 @@ def test_the_box_leaves_no_trail_after_k_frames(clip):
     assert max(fresh) > 8.0
     # and the wall the box never touched matches the truth
     assert max(never for _, _, never, _, _ in rows) < 0.5
+
+
+def test_set_vertices_refits_the_bvh_as_a_scene_built_there():
+    from fovray.errors import FovrayError
+
+    s = mb.scene()
+    there = s.vertices.copy()
+    there[4:, 0] += 0.7  # the box (the wall's quad comes first)
+    moved = mb._renderer(s, 48, Foveation(enabled=False), False, mb.TaaSettings())
+    before = moved.render().image.copy()
+    moved.dscene.set_vertices(there)
+    built = mb.scene()
+    built.vertices[:] = there
+    want = mb._renderer(built, 48, Foveation(enabled=False), False, mb.TaaSettings()).render().image
+    got = moved.render().image
+    assert np.abs(got.astype(int) - before.astype(int)).max() > 100  # the box moved
+    np.testing.assert_array_equal(got, want)
+    with pytest.raises(FovrayError, match="shape"):
+        moved.dscene.set_vertices(there[:-1])
