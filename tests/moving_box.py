@@ -17,12 +17,13 @@ import math
 
 import numpy as np
 
-from analytic_scenes import box, grey, make_scene, point_light, quad, renderer
+from analytic_scenes import box, checker_texture, grey, make_scene, point_light, quad, renderer
 from fovray.display.camera import HeadPose
 from fovray.motion.clip import render_clip
 from fovray.motion.gaze import FixedGaze
 from fovray.render import Foveation
 from fovray.render.taa import TaaSettings
+from fovray.scene import Material
 
 WALL_Z, BOX_Z, BOX_DEPTH, BOX_SIZE = -4.0, -3.0, 0.4, 0.4
 VFOV = 90.0  # so that 40 deg is on the display horizontally
@@ -41,16 +42,22 @@ def box_centre_x(i: int, frames: int) -> float:
     return -BOX_Z * math.tan(math.radians(ecc))
 
 
-def scene(with_box: bool = True):
-    """The wall (albedo 0.1) lit by a point light at the head, so the box casts no visible shadow,
-    and the white box (albedo 1.0) at eccentricity ECC[0]."""
+def scene(with_box: bool = True, checker: int = 0):
+    """The wall (albedo 0.1; with `checker` n, an n x n checker of 0.03 and 0.2) lit by a point
+    light at the head, so the box casts no visible shadow, and the white box (albedo 1.0) at
+    eccentricity ECC[0]."""
     v, i, uv = quad((0.0, 0.0, WALL_Z), (7.0, 0, 0), (0, 7.0, 0))
     parts = [(v, i, uv, 0)]
+    wall = grey("wall", 0.1)
+    textures = ()
+    if checker:
+        wall = Material("checker", (1, 1, 1, 1), texture=0)
+        textures = [checker_texture(checker, 0.03, 0.2)]
     if with_box:
         x = box_centre_x(0, 2)
         h = BOX_SIZE / 2
         parts.append((*box((x - h, -h, BOX_Z - BOX_DEPTH), (x + h, h, BOX_Z)), 1))
-    return make_scene(parts, [grey("wall", 0.1), grey("box", 1.0)], [point_light((0.0, 0.0, 0.0), 60.0)])
+    return make_scene(parts, [wall, grey("box", 1.0)], [point_light((0.0, 0.0, 0.0), 60.0)], textures=textures)
 
 
 def luminance(image) -> np.ndarray:
@@ -62,14 +69,15 @@ def _renderer(s, width, fov, taa, ts):
     return renderer(s, width, width, foveation=fov, taa=taa, taa_settings=ts, vfov_deg=VFOV, ipd=0.0)
 
 
-def render(clip: str, frames: int = 16, width: int = 80, ratio: float = 0.25):
+def render(clip: str, frames: int = 16, width: int = 80, ratio: float = 0.25, probe=None, checker: int = 0):
     """(luminance per frame, truth per frame, wall alone) for clip 'accumulate' (foveated, the
     buffer accumulation), 'display' (foveated, TaaSettings(accumulate=False)), 'full' (full
-    resolution + TAA) or 'none' (foveated, no TAA: the truth itself)."""
+    resolution + TAA) or 'none' (foveated, no TAA: the truth itself). probe(renderer, i), if
+    given, sees the TAA clip's renderer after each frame (its buffers: `kept_history`)."""
     fov = Foveation(enabled=False) if clip == "full" else Foveation(ratio=ratio)
     taa, ts = {"accumulate": (True, TaaSettings()), "display": (True, TaaSettings(accumulate=False)),
                "full": (True, TaaSettings()), "none": (False, TaaSettings())}[clip]
-    s = scene()
+    s = scene(checker=checker)
     wall_v = s.vertices.copy()
     box_rows = slice(4, None)  # the wall's quad comes first
     times = np.arange(frames) / 90.0
@@ -79,15 +87,21 @@ def render(clip: str, frames: int = 16, width: int = 80, ratio: float = 0.25):
         v[box_rows, 0] += box_centre_x(max(i, 0), frames) - box_centre_x(0, frames)
         return v
 
-    def run(r):
+    def run(r, look=None):
         out = []
-        render_clip(r, StillHead(), FixedGaze(None), times, None, lambda i, f, img, ms: out.append(luminance(img)),
+
+        def each(i, f, img, ms):
+            out.append(luminance(img))
+            if look is not None:
+                look(r, i)
+
+        render_clip(r, StillHead(), FixedGaze(None), times, None, each,
                     before=lambda i, t: r.dscene.set_vertices(moved(i)))
         return out
 
-    got = run(_renderer(s, width, fov, taa, ts))
+    got = run(_renderer(s, width, fov, taa, ts), probe)
     truth = got if clip == "none" else run(_renderer(s, width, fov, False, TaaSettings()))
-    wall = luminance(_renderer(scene(False), width, fov, False, TaaSettings()).render(head=StillHead().at(0)).image)
+    wall = luminance(_renderer(scene(False, checker), width, fov, False, TaaSettings()).render(head=StillHead().at(0)).image)
     return got, truth, wall
 
 
@@ -106,3 +120,25 @@ def trails(got, truth, wall, lag: int, touched_levels: float = 1.0):
                      float(err[after].mean()) if after.any() else float("nan"),
                      float(err[never].mean()), int(exact.sum()), int(after.sum())))
     return rows
+
+
+class KeptHistory:
+    """A probe for render(): per frame, in the log-polar buffer (fixed: head and gaze are still),
+    the share of wall texels the box left exactly `lag` frames before whose accumulated history
+    still holds the box (more than `lag` frames long), not restarted by the disocclusion test
+    since."""
+
+    def __init__(self, lags=(1, 2, 3)):
+        self.lags, self.last, self.rows = tuple(lags), None, []
+
+    def __call__(self, r, i):
+        mat = r.read_buffer("material").numpy()
+        frames = r.read_buffer(f"accum_moments_{1 - r.ctx.frame.parity}").numpy()[..., 2]
+        if self.last is None:
+            self.last = np.full(mat.shape, -10**6)
+        self.last = np.where(mat == 1, i, self.last)
+        row = {}
+        for lag in self.lags:
+            left = (i - self.last == lag) & (mat == 0)
+            row[lag] = (float(np.mean(frames[left] > lag + 0.5)), int(left.sum())) if left.any() else (float("nan"), 0)
+        self.rows.append(row)
