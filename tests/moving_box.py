@@ -70,7 +70,8 @@ def _renderer(s, width, fov, taa, ts):
 
 
 def render(clip: str, frames: int = 16, width: int = 80, ratio: float = 0.25, probe=None, checker: int = 0):
-    """(luminance per frame, truth per frame, wall alone) for clip 'accumulate' (foveated, the
+    """(luminance per frame, truth per frame, the wall alone's truth, the wall alone's clip) for
+    clip 'accumulate' (foveated, the
     buffer accumulation), 'display' (foveated, TaaSettings(accumulate=False)), 'full' (full
     resolution + TAA) or 'none' (foveated, no TAA: the truth itself). probe(renderer, i), if
     given, sees the TAA clip's renderer after each frame (its buffers: `kept_history`)."""
@@ -87,7 +88,7 @@ def render(clip: str, frames: int = 16, width: int = 80, ratio: float = 0.25, pr
         v[box_rows, 0] += box_centre_x(max(i, 0), frames) - box_centre_x(0, frames)
         return v
 
-    def run(r, look=None):
+    def run(r, look=None, move=True):
         out = []
 
         def each(i, f, img, ms):
@@ -96,18 +97,22 @@ def render(clip: str, frames: int = 16, width: int = 80, ratio: float = 0.25, pr
                 look(r, i)
 
         render_clip(r, StillHead(), FixedGaze(None), times, None, each,
-                    before=lambda i, t: r.dscene.set_vertices(moved(i)))
+                    before=lambda i, t: r.dscene.set_vertices(moved(i)) if move else None)
         return out
 
     got = run(_renderer(s, width, fov, taa, ts), probe)
     truth = got if clip == "none" else run(_renderer(s, width, fov, False, TaaSettings()))
-    wall = luminance(_renderer(scene(False, checker), width, fov, False, TaaSettings()).render(head=StillHead().at(0)).image)
-    return got, truth, wall
+    bare = scene(False, checker)
+    wall = luminance(_renderer(bare, width, fov, False, TaaSettings()).render(head=StillHead().at(0)).image)
+    still = [wall] * frames if clip == "none" else run(_renderer(bare, width, fov, taa, ts), move=False)
+    return got, truth, wall, still
 
 
-def trails(got, truth, wall, lag: int, touched_levels: float = 1.0):
-    """Per frame: (trail at exactly `lag` frames after the box left, at `lag` or more, the error
-    over the wall the box never touched; pixel counts of the first two)."""
+def trails(got, truth, wall, still, lag: int, touched_levels: float = 1.0):
+    """Per frame: (trail at exactly `lag` frames after the box left, at `lag` or more, and the
+    floor: the same clip of the wall alone (`still`) against its truth over those `lag` or more
+    pixels, what a textured wall's aliasing and jitter leave without any box; pixel counts of
+    the first two)."""
     touched = np.array([np.abs(t - wall) > touched_levels for t in truth])
     last = np.full(wall.shape, -10**6)
     rows = []
@@ -115,12 +120,12 @@ def trails(got, truth, wall, lag: int, touched_levels: float = 1.0):
         last = np.where(touched[i], i, last)
         err = np.abs(g - t)
         since = i - last
-        exact, after, never = since == lag, (since >= lag) & (since < 10**5), since > 10**5
+        exact, after = since == lag, (since >= lag) & (since < 10**5)
+        floor = np.abs(still[i] - wall)
         rows.append((float(err[exact].mean()) if exact.any() else float("nan"),
                      float(err[after].mean()) if after.any() else float("nan"),
-                     float(err[never].mean()), int(exact.sum()), int(after.sum())))
+                     float(floor[after].mean()) if after.any() else float("nan"), int(exact.sum()), int(after.sum())))
     return rows
-
 
 class KeptHistory:
     """A probe for render(): per frame, in the log-polar buffer (fixed: head and gaze are still),

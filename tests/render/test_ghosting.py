@@ -43,17 +43,30 @@ def _k(width=80):
 def test_the_box_leaves_no_trail_after_k_frames(clip):
     k = _k()
     assert k == 3
-    got, truth, wall = mb.render(clip, frames=FRAMES)
-    rows = mb.trails(got, truth, wall, k)
+    got, truth, wall, still = mb.render(clip, frames=FRAMES)
+    rows = mb.trails(got, truth, wall, still, k)
     late = [after for _, after, _, _, n in rows if n > 0]
     assert len(late) >= FRAMES - k - 2  # the box left pixels behind in almost every frame
     assert max(late) < 2.5, [round(x, 2) for x in late]
     # the measurement sees a trail where there is one: a frame after it left, the history has
     # not yet been dropped everywhere (the box is still within the neighbourhood)
-    fresh = [exact for exact, _, _, n, _ in mb.trails(got, truth, wall, 1) if n > 0]
+    fresh = [exact for exact, _, _, n, _ in mb.trails(got, truth, wall, still, 1) if n > 0]
     assert max(fresh) > 8.0
-    # and the wall the box never touched matches the truth
-    assert max(never for _, _, never, _, _ in rows) < 0.5
+    # and without the box, the clip of the wall matches the truth there
+    assert max(floor for _, _, floor, _, n in rows if n > 0) < 0.1
+
+
+@pytest.mark.parametrize("clip", ["accumulate", "display"])
+def test_a_textured_wall_keeps_no_ghost_either(clip):
+    """On a textured wall the variance clip is wide and cannot remove a ghost alone: the history
+    record must be the surface the colour shows, so that the depth test drops the box's history
+    once the neighbourhood no longer sees it (accumulate.py, `other_surface`). The trail from k
+    frames on, above what the same clip leaves on the wall alone: 2.5 levels (accumulation; it
+    was 4.2 when the record took this frame's surface), 2.2 (display TAA)."""
+    got, truth, wall, still = mb.render(clip, frames=24, checker=24)
+    rows = [r for r in mb.trails(got, truth, wall, still, 3) if r[4] > 0]
+    excess = np.mean([after - floor for _, after, floor, _, _ in rows])
+    assert excess < 3.2, excess
 
 
 def test_set_vertices_refits_the_bvh_as_a_scene_built_there():

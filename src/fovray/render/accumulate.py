@@ -213,7 +213,8 @@ def same_surface(a: AccumArgs, y: int, x: int, eye: int, col: int, row: int, ori
 @wp.func
 def history_fetch(a: AccumArgs, eye: int, col: int, row: int, u: float, v: float, origin: wp.vec3):
     """Bilinear history (colour, luminance moments, weight) at continuous (u, v) of one eye, from
-    the taps whose surface the texel still sees: a tap of a surface now gone would ghost."""
+    the taps whose surface the texel still sees: a tap of a surface now gone would ghost. Also
+    the heaviest of those taps (row, column): whose surface the history mostly shows."""
     span = neighbourhood_surfaces(a, eye, col, row, origin)
     tx = wp.clamp(u - 0.5, 0.0, float(a.cols - 1))
     ty = v - 0.5
@@ -227,6 +228,9 @@ def history_fetch(a: AccumArgs, eye: int, col: int, row: int, u: float, v: float
     rgb = wp.vec3(0.0)
     mom = wp.vec3(0.0)
     wsum = float(0.0)
+    best = float(0.0)
+    by = int(0)
+    bx = int(0)
     for k in range(4):
         dx = k % 2
         dy = k / 2
@@ -237,7 +241,24 @@ def history_fetch(a: AccumArgs, eye: int, col: int, row: int, u: float, v: float
             rgb += w * a.history[y, x]
             mom += w * a.moments[y, x]
             wsum += w
-    return rgb, mom, wsum
+            if w > best:
+                best = w
+                by = y
+                bx = x
+    return rgb, mom, wsum, by, bx
+
+
+@wp.func
+def other_surface(a: AccumArgs, s: wp.vec4, p: wp.vec4, origin: wp.vec3):
+    """Is history record s another surface than this frame's point p (hit or miss, or distance
+    from last frame's eye beyond depth_tol)?"""
+    if (s[3] > 0.5) != (p[3] > 0.5):
+        return True
+    if p[3] < 0.5:
+        return False
+    ds = wp.length(wp.vec3(s[0], s[1], s[2]) - origin)
+    dp = wp.length(wp.vec3(p[0], p[1], p[2]) - origin)
+    return wp.abs(ds - dp) > a.depth_tol * dp
 
 
 @wp.func
@@ -329,7 +350,7 @@ def accumulate_buffer(a: AccumArgs):
             hv = hv + a.map.bh
         elif hv >= a.map.bh:
             hv = hv - a.map.bh
-    rgb, mom, wsum = history_fetch(a, eye, col, row, hu, hv, pe.origin)
+    rgb, mom, wsum, by, bx = history_fetch(a, eye, col, row, hu, hv, pe.origin)
     if wsum < 0.5:  # most of the footprint shows another surface: disoccluded
         write_restart(a, row, c, cur, p, n)
         return
@@ -356,8 +377,19 @@ def accumulate_buffer(a: AccumArgs):
     a.next[row, c] = acc
     a.next_moments[row, c] = wp.vec3(m[0] + wm * (lum - m[0]), m[1] + wm * (lum * lum - m[1]),
                                      wp.min(frames + 1.0, MAX_FRAMES))
-    a.next_surface[row, c] = p
-    a.next_normal[row, c] = n
+    # The record is what the disocclusion test checks next frame, so it must be the surface the
+    # colour shows. A history kept across an edge (the 3 x 3 span still sees its surface) shows
+    # the tap's surface, not this texel's new one: recording the new one let a moving object's
+    # history pass as the wall's ever after, left to the variance clip alone, which a textured
+    # wall keeps wide (tests/render/test_ghosting.py). A static edge keeps a surface its
+    # neighbourhood always sees: nothing changes there.
+    hs = a.surface[by, bx]
+    if other_surface(a, hs, p, pe.origin):
+        a.next_surface[row, c] = hs
+        a.next_normal[row, c] = a.surface_normal[by, bx]
+    else:
+        a.next_surface[row, c] = p
+        a.next_normal[row, c] = n
 
 
 @wp.kernel
