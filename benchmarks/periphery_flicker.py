@@ -28,7 +28,8 @@ from fovray.motion import FixedGaze, Fixation, load_path, saccade_trace
 from fovray.render import Renderer, init_warp
 from fovray.render.taa import TaaSettings
 from fovray.scene import load_scene
-from fovray.temporal import ClipErrors, frame_eccentricity, render_clip_frames
+from fovray.motion import render_clip
+from fovray.temporal import ClipErrors, frame_eccentricity
 
 BANDS = ("0_5", "5_10", "10_20", "20_40", "40_plus")
 
@@ -59,7 +60,7 @@ def run_scene(spec: str, a, write) -> None:
         zones.append(zoner.zones(frame_eccentricity(frame.eyes, frame.gaze_px), valid))
 
     t0 = time.monotonic()
-    render_clip_frames(r, path, gaze, times, {"foveation": full, "taa": False, "spp": a.gt_spp}, keep_truth)
+    render_clip(r, path, gaze, times, {"foveation": full, "taa": False, "spp": a.gt_spp}, keep_truth)
     gt_s = time.monotonic() - t0
     for label, ratio, taa, accumulate in clips(a.ratio):
         # bound when the block below configures (the plan reads taa_settings, the TAA pass its state)
@@ -73,7 +74,7 @@ def run_scene(spec: str, a, write) -> None:
 
         # a no-TAA clip first, so that the TAA clip's block reconfigures with its settings
         with r.settings(taa=not taa):
-            render_clip_frames(r, path, gaze, times, {"foveation": fov, "taa": taa, "spp": 1}, measure)
+            render_clip(r, path, gaze, times, {"foveation": fov, "taa": taa, "spp": 1}, measure)
         q = e.result()
         write({"scene": os.path.basename(folder.rstrip("/")), "clip": label, "width": r.plan.width,
                "height": r.plan.height, "frames": a.frames, "device": str(r.device), "gt_seconds": gt_s,
