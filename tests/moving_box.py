@@ -74,7 +74,7 @@ def render(clip: str, frames: int = 16, width: int = 80, ratio: float = 0.25, pr
     clip 'accumulate' (foveated, the
     buffer accumulation), 'display' (foveated, TaaSettings(accumulate=False)), 'full' (full
     resolution + TAA) or 'none' (foveated, no TAA: the truth itself). probe(renderer, i), if
-    given, sees the TAA clip's renderer after each frame (its buffers: `kept_history`)."""
+    given, sees the TAA clip's renderer after each frame (its buffers)."""
     fov = Foveation(enabled=False) if clip == "full" else Foveation(ratio=ratio)
     taa, ts = {"accumulate": (True, TaaSettings()), "display": (True, TaaSettings(accumulate=False)),
                "full": (True, TaaSettings()), "none": (False, TaaSettings())}[clip]
@@ -126,24 +126,3 @@ def trails(got, truth, wall, still, lag: int, touched_levels: float = 1.0):
                      float(err[after].mean()) if after.any() else float("nan"),
                      float(floor[after].mean()) if after.any() else float("nan"), int(exact.sum()), int(after.sum())))
     return rows
-
-class KeptHistory:
-    """A probe for render(): per frame, in the log-polar buffer (fixed: head and gaze are still),
-    the share of wall texels the box left exactly `lag` frames before whose accumulated history
-    still holds the box (more than `lag` frames long), not restarted by the disocclusion test
-    since."""
-
-    def __init__(self, lags=(1, 2, 3)):
-        self.lags, self.last, self.rows = tuple(lags), None, []
-
-    def __call__(self, r, i):
-        mat = r.read_buffer("material").numpy()
-        frames = r.read_buffer(f"accum_moments_{1 - r.ctx.frame.parity}").numpy()[..., 2]
-        if self.last is None:
-            self.last = np.full(mat.shape, -10**6)
-        self.last = np.where(mat == 1, i, self.last)
-        row = {}
-        for lag in self.lags:
-            left = (i - self.last == lag) & (mat == 0)
-            row[lag] = (float(np.mean(frames[left] > lag + 0.5)), int(left.sum())) if left.any() else (float("nan"), 0)
-        self.rows.append(row)
