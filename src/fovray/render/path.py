@@ -27,7 +27,7 @@ from .path_surface import Surface, surface_at
 from .path_sampler import sample_1d, sample_3d, texel_seed
 from .shade import punctual_falloff
 from .structs import LIGHT_DIRECTIONAL, MAT_MISS, EyeCamera, Geometry, Lighting, Target, TemporalParams, TexelWalk, target_of
-from .surface import MAX_LAYERS, cut_out, hit_rgba, layer_random, shadow_blocked
+from .surface import MAX_LAYERS, cut_out, float_offset, hit_rgba, layer_random, shadow_blocked
 from .texels import eye_of, launch_texel, texel_walk
 
 DIMS_PER_VERTEX = 9  # sampler dimensions a vertex draws: emitter 3, environment 2, BSDF 3, roulette 1
@@ -37,8 +37,7 @@ RR_FROM_DEPTH = 2  # Russian roulette before the third indirect bounce and later
 @wp.func
 def offset_origin(lit: Lighting, p: wp.vec3, ng: wp.vec3, t: float):
     """Off the surface along the geometric normal, on the ray's side, as the direct pass does."""
-    eps = lit.eps * (wp.max(wp.max(wp.abs(p[0]), wp.abs(p[1])), wp.abs(p[2])) + t) + lit.eps_floor
-    return p + eps * ng
+    return p + float_offset(p, t, lit.eps, lit.eps_floor) * ng
 
 
 @wp.func
@@ -134,7 +133,7 @@ def trace_path(g: Geometry, ps: PathScene, lit: Lighting, s0: Surface, d: wp.vec
             if not cut_out(g, hit.face, a[3], False, False, layer_random(row, c, k + 3000 + layer)):
                 break
             cut = o + hit.t * l
-            step = hit.t + g.eps * (wp.max(wp.max(wp.abs(cut[0]), wp.abs(cut[1])), wp.abs(cut[2])) + skipped + hit.t) + g.eps_floor
+            step = hit.t + float_offset(cut, skipped + hit.t, g.eps, g.eps_floor)
             o = o + step * l
             skipped += step
             layer += 1

@@ -10,7 +10,7 @@ import warp as wp
 from ..octahedral import wp_oct_decode
 from .graph import BUFFER, INSET, Context, Pass, Reflection, Resource
 from .structs import LIGHT_DIRECTIONAL, LIGHT_SPOT, EyeCamera, Light, Lighting, Target, TexelWalk, target_of
-from .surface import shadow_blocked
+from .surface import float_offset, shadow_blocked
 from .texels import launch_texel, texel_walk
 
 
@@ -43,7 +43,7 @@ def shade_texel(lit: Lighting, t: Target, row: int, c: int):
     # Off the surface along the geometric normal, on the ray's side (as pbrt and Mitsuba do), by
     # an amount that grows with the hit point's magnitude and distance: the float error of
     # p = o + t d does.
-    eps = lit.eps * (wp.max(wp.max(wp.abs(p[0]), wp.abs(p[1])), wp.abs(p[2])) + gb.depth[row, c]) + lit.eps_floor
+    eps = float_offset(p, gb.depth[row, c], lit.eps, lit.eps_floor)
     origin = p + eps * wp_oct_decode(gb.geo_normal[row, c])
     radiance = lit.ambient * a + lit.geometry.mat_emissive[gb.material[row, c]]  # emissive surfaces glow
     rays = int(0)

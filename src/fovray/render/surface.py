@@ -18,6 +18,13 @@ MAX_LAYERS = wp.constant(32)  # cut-out hits a ray looks past before it takes th
 
 
 @wp.func
+def float_offset(p: wp.vec3, t: float, eps: float, eps_floor: float):
+    """How far off a hit point p, t along its ray, a ray starts again: eps (|p|_max + t) + eps_floor,
+    proportional to the float error of p = o + t d (README, "Decisions")."""
+    return eps * (wp.max(wp.max(wp.abs(p[0]), wp.abs(p[1])), wp.abs(p[2])) + t) + eps_floor
+
+
+@wp.func
 def hit_rgba(g: Geometry, f: int, u: float, v: float, t: float, spread: float, cos_theta: float):
     """Linear RGBA of face f at Warp barycentrics (u, v), seen at distance t by a cone of `spread`
     radians (spread 0: level 0)."""
@@ -82,7 +89,7 @@ def shadow_blocked(g: Geometry, origin: wp.vec3, to: wp.vec3, dist: float, row: 
         if not cut_out(g, hit.face, c4[3], False, False, xi):
             return True
         p = o + hit.t * to
-        step = hit.t + g.eps * (wp.max(wp.max(wp.abs(p[0]), wp.abs(p[1])), wp.abs(p[2])) + hit.t) + g.eps_floor
+        step = hit.t + float_offset(p, hit.t, g.eps, g.eps_floor)
         o = o + step * to
         left = left - step
         if left <= 0.0:
