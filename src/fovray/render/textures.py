@@ -153,7 +153,8 @@ def sample_level_wrapped(g: Geometry, level: int, uv: wp.vec2, wrap_s: int, wrap
 
 @wp.func
 def sample_material_texture(g: Geometry, tex: int, uv: wp.vec2, lod: float, sampler: wp.vec4i):
-    """sample_texture under a material's sampler (sampler_code): wrap modes, mag and min filters."""
+    """A material's texture under its sampler (sampler_code): wrap modes, mag and min filters, and
+trilinear between the two levels about `lod` (level 0 below 0: magnification is one level)."""
     first = g.tex_level0[tex]
     if lod <= 0.0:
         return sample_level_wrapped(g, first, uv, sampler[0], sampler[1], sampler[2])
@@ -171,46 +172,6 @@ def sample_material_texture(g: Geometry, tex: int, uv: wp.vec2, lod: float, samp
     if f <= 0.0:
         return a
     return a * (1.0 - f) + sample_level_wrapped(g, first + wp.min(l0 + 1, int(top)), uv, sampler[0], sampler[1], near) * f
-
-
-@wp.func
-def sample_level(g: Geometry, level: int, uv: wp.vec2):
-    """Bilinear, repeating, in one level; uv in glTF convention (v down, row 0 = top of the image)."""
-    info = g.tex_info[level]
-    tw = info[1]
-    th = info[2]
-    x = (uv[0] - wp.floor(uv[0])) * float(tw) - 0.5
-    y = (uv[1] - wp.floor(uv[1])) * float(th) - 0.5
-    x0 = int(wp.floor(x))
-    y0 = int(wp.floor(y))
-    fx = x - float(x0)
-    fy = y - float(y0)
-    x0 = (x0 % tw + tw) % tw
-    y0 = (y0 % th + th) % th
-    x1 = (x0 + 1) % tw
-    y1 = (y0 + 1) % th
-    o = info[0]
-    c00 = g.texels[o + y0 * tw + x0]
-    c10 = g.texels[o + y0 * tw + x1]
-    c01 = g.texels[o + y1 * tw + x0]
-    c11 = g.texels[o + y1 * tw + x1]
-    return (c00 * (1.0 - fx) + c10 * fx) * (1.0 - fy) + (c01 * (1.0 - fx) + c11 * fx) * fy
-
-
-@wp.func
-def sample_texture(g: Geometry, tex: int, uv: wp.vec2, lod: float):
-    """Trilinear between the two levels around `lod` (level 0 below 0: magnification is bilinear)."""
-    first = g.tex_level0[tex]
-    if lod <= 0.0 or g.lod_enabled == 0:
-        return sample_level(g, first, uv)
-    top = float(g.tex_levels[tex] - 1)
-    lod = wp.min(lod, top)
-    l0 = int(wp.floor(lod))
-    f = lod - float(l0)
-    a = sample_level(g, first + l0, uv)
-    if f <= 0.0:
-        return a
-    return a * (1.0 - f) + sample_level(g, first + wp.min(l0 + 1, int(top)), uv) * f
 
 
 @wp.func
