@@ -18,9 +18,9 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import os
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -29,6 +29,7 @@ from fovray.render import Renderer, init_warp
 from fovray.render.taa import TaaSettings
 from fovray.scene import load_scene
 from fovray.motion import render_clip
+from fovray.outputs import json_bytes, write_atomic
 from fovray.temporal import ClipErrors, frame_eccentricity
 
 BANDS = ("0_5", "5_10", "10_20", "20_40", "40_plus")
@@ -104,10 +105,7 @@ def main() -> None:
 
     def write(row: dict) -> None:
         doc["rows"].append(row)
-        tmp = a.out + ".tmp"
-        with open(tmp, "w") as f:
-            json.dump(doc, f, indent=1)
-        os.replace(tmp, a.out)
+        write_atomic(Path(a.out), json_bytes(doc))
 
         def f(k):
             v = row[k]
