@@ -198,6 +198,33 @@ def presets_direct() -> None:
                               "--json", "-q"], 90, f"presets_{p}.json")
 
 
+ALL_SCENES = ("cornell_box", "grey_white_room_wig42", "modern_living_room_wig42", "spot_cow", "stanford_bunny",
+              "utah_teapot")
+
+
+def path_quality() -> None:
+    """Issue 30's quality targets: every shared scene at Quest 3 size, foveated + denoised against
+    the 256-spp full-resolution reference (JOD, PSNR, FLIP), after 8 frames of history."""
+    scenes_arg = ",".join(str(Path(scenes) / s) for s in ALL_SCENES)
+    size = os.environ.get("SIZE")
+    step("path quality", [py, "-m", "fovray", "sweep", scenes_arg, "--preset", "quest3", "--shading", "path",
+                          "--bounces", "2", "--ref-spp", "256" if not size else "4", "--ratios", "0.25,0.1",
+                          "--alphas", "mar", "--metrics", "psnr,flip,jod", "--frames", "4", "--warmup", "1",
+                          "--history", "8" if not size else "1", "--device", "cuda" if not size else "cpu",
+                          "--out", str(out / "path_quality"), "--no-progress"]
+         + (["--width", size.split("x")[0]] if size else []), 300)
+
+
+def periphery_flicker() -> None:
+    """Issue 31's table on every shared scene at Quest 3 size: added flicker per band, no TAA / old
+    TAA / the buffer's accumulation / full + TAA (benchmarks/periphery_flicker.py)."""
+    size = os.environ.get("SIZE")
+    step("periphery flicker", [py, str(HERE / "periphery_flicker.py"), str(out / "periphery_flicker.json"),
+                               *[str(Path(scenes) / s) for s in ALL_SCENES],
+                               "--device", "cuda" if not size else "cpu"]
+         + (["--width", size.split("x")[0], "--frames", os.environ.get("FRAMES", "3")] if size else []), 300)
+
+
 def soak_cuda() -> None:
     frames = os.environ.get("FRAMES")
     step("soak", [py, str(HERE / "soak.py"), "--frames", "200" if frames else "100000", "--preset", "quest3",
@@ -276,6 +303,16 @@ GROUPS: dict[str, tuple[str, list]] = {
                                   120, "xr4_grey_path.json")]),
     "presets-direct": ("the VR bar: every preset at the defaults, direct, 0.25 / 0.1 beside full and the twins",
                        [presets_direct]),
+    "taa-cost": ("issue 31: the accumulation's cost with TAA, Quest 3 and the XR-4 class (gpu_batch.py taa)",
+                 [lambda: gpu_batch("taa", "gpu_batch_taa", 90)]),
+    "path-profile": ("Nsight on the path frame's path tracer, accumulation, a-trous and inverse kernels at 0.25",
+                     [lambda: ncu("path_r0.25", "0.25", "path_trace|accumulate_buffer|resolve_display", 3, ("path",),
+                                  source=True),
+                      lambda: ncu("atrous_r0.25", "0.25", "atrous_step", 10, ("path",))]),
+    "path-quality": ("issue 30: every shared scene at Quest 3, foveated + denoised against 256 spp (JOD)",
+                     [path_quality]),
+    "periphery-flicker": ("issue 31: flicker per band on every shared scene at Quest 3 (periphery_flicker.py)",
+                          [periphery_flicker]),
     "soak-cuda": ("issue 32 item 4: 100,000 frames on the GPU, memory flat (benchmarks/soak.py)", [soak_cuda]),
 }
 # several groups for one lease, in priority order
