@@ -19,7 +19,13 @@ defaults (alpha from MAR, blur 1, the inset) at ratios 0.25 (the default) and 0.
 - taa: TAA's pass (issue 11's cost target) at Quest 3 and the XR-4-class display (the fused
   resolve + TAA it was timed against lost by 25 to 45 % on the H100 and is gone: BENCHMARKS.md,
   run 5);
-- bvh: BVH builders and leaf sizes (default kernel variant).
+- bvh: BVH builders and leaf sizes (default kernel variant);
+- path: one source tree's per-pass ms where issues 30 to 32 look: the direct frame at 0.5 / 0.25 /
+  0.1 (the inverse pass), direct + TAA (the buffer's accumulation), the path frame (path tracer,
+  accumulation, denoiser); run on each tree of an A/B;
+- path-caps: the path tracer's register caps (LaunchSettings.path_max_registers) at Quest 3;
+- moving: a still head and gaze against a moving head (the pan path) and gaze (a saccade trace),
+  at full resolution and every ratio (issue 32's moving-gaze target).
 Timing: benchmarks/timing.py. Results are written after every run, so a cut-off batch keeps what
 it measured. SIZE=64x64 FRAMES=2 rehearses it on the CPU. benchmarks/gpu_session.py runs it on the
 GPU machine.
@@ -177,6 +183,36 @@ elif part == "taa":  # issue 11: TAA's pass
 elif part == "bvh":  # BVH builders and leaf sizes, with the default kernel variant
     for bvh, leaf in (("cubql", 2), ("cubql", 4), ("sah", None), ("lbvh", None)):
         run(f"quest3_room_bvh_{bvh}_leaf{leaf or 'default'}", room, preset="quest3", bvh=bvh, bvh_leaf=leaf)
+elif part == "path":
+    run("quest3_room", room, ratios=(0.5, 0.25, 0.1), preset="quest3")
+    run("quest3_room_taa", room, preset="quest3", taa=True)
+    run("quest3_room_path", room, preset="quest3", shading="path")
+
+elif part == "path-caps":
+    for cap in (None, 128, 96, 80):
+        run(f"quest3_room_path_r{cap or 'none'}", room, preset="quest3", shading="path",
+            **({} if cap is None else {"path_max_registers": cap}))
+
+elif part == "moving":
+    from timing import measure_moving
+
+    for shading in ("direct", "path"):
+        r = make_renderer(room, preset="quest3", shading=shading)
+        rows = []
+        for label, f in settings((0.5, 0.25, 0.1)):
+            still = measure(r, label, f, frames, WARMUP)
+            moving = measure_moving(r, label, f, frames, WARMUP)
+            rows.append({"label": label, "still_ms": still["frame_ms"], "moving_ms": moving["frame_ms"],
+                         "moving_over_still": moving["frame_ms"] / still["frame_ms"],
+                         "still_passes_ms": still["passes_ms"], "moving_passes_ms": moving["passes_ms"]})
+            print(f"  {shading:<6} {label:<10} still {still['frame_ms']:.3f} ms, moving {moving['frame_ms']:.3f} ms "
+                  f"({rows[-1]['moving_over_still']:.2f}x)", flush=True)
+        results["runs"].append({"header": {"name": f"quest3_room_moving_{shading}", "display": f"2x{r.width}x{r.height}"},
+                                "rows": rows})
+        save()
+        del r
+
 else:
-    sys.exit(f"part {part!r} is unknown: allowed defaults, quick, tiny, variants, sparse, taa, bvh")
+    sys.exit(f"part {part!r} is unknown: allowed defaults, quick, tiny, variants, sparse, taa, bvh, path, path-caps, "
+             "moving")
 print(f"done in {time.perf_counter() - t_start:.0f} s", flush=True)

@@ -22,6 +22,7 @@ import os
 import time
 
 TRACE_CAPS = (80, None, 72, 64)  # gpu_batch.py's variants; 80 is the default
+PATH_CAPS = (None, 128, 96, 80)  # gpu_batch.py path: the path tracer's register caps; None is the default
 # gpu_batch.py sparse: (fused, persistent, block_dim) of the trace launch at cap 80 (tiles are not
 # compiled in)
 LAUNCH_SHAPES = ((True, True, 128), (True, False, 32), (True, False, 64), (True, True, 64), (False, True, 128))
@@ -39,6 +40,8 @@ def main() -> None:
     ap.add_argument("--defaults", action="store_true",
                     help="only the modules the default launch settings load (cap 80; no variants or launch shapes): "
                          "what fovray render / bench / sweep use, in a fraction of the time")
+    ap.add_argument("--path-caps", action="store_true",
+                    help="with --defaults, also the path tracer's register caps gpu_batch.py path times")
     a = ap.parse_args()
     os.makedirs(a.dir, exist_ok=True)
     os.environ["WARP_CACHE_PATH"] = os.path.abspath(a.dir)
@@ -65,7 +68,8 @@ def main() -> None:
     if not a.defaults:
         jobs += [(f"trace fused={f} persistent={p} block={b}", trace_kernel(f, 80, p).module, b)
                  for f, p, b in LAUNCH_SHAPES]
-    jobs.append(("path (no register cap)", path_kernel(None).module, block))
+    for cap in PATH_CAPS if (a.path_caps or not a.defaults) else PATH_CAPS[:1]:
+        jobs.append((f"path cap={cap}", path_kernel(cap).module, block))
     for label, module, block_dim in jobs:
         if a.cpu:
             block_dim = 1  # Warp launches every CPU kernel one thread to a block, whatever it is asked

@@ -2,8 +2,15 @@
 hundred frames. Prints host RSS and device memory at the start, after the first cycle through the foveation
 settings (every configuration's buffers and CUDA graph made once) and at the end, frame-time
 percentiles, whether a frame rendered again at the end is bit-identical to the same frame at the
-start, and whether memory stayed flat: from the first cycle's end to the run's, host RSS grew by at
-most --rss-slack-mb and device memory by at most --device-slack-mb. Exit 1 if not, or not identical.
+start, and whether memory stayed flat. Exit 1 if not, or not identical.
+
+Every memory figure after the start is taken at the end of a whole cycle, so each compares the same
+configuration's buffers (run 15's first soak compared the end of one setting with the full frame's,
+whose buffers are larger, and read that as growth). Flat means, from the first cycle's end to the
+last whole cycle's end: host RSS grew by at most --rss-slack-mb and the memory pool's bytes in use
+(live allocations) by at most --device-slack-mb; and the card's used memory (the pool's reserve
+included, which grows with fragmentation until it covers every configuration's pattern) by at most
+--device-slack-mb over the second half of the run.
 
 Device memory is Warp's own accounting, no NVML or torch: the memory pool's bytes in use (where the
 pool is on) and the card's total less its free memory (every allocation, Warp's or the driver's).
@@ -64,9 +71,10 @@ def growth(a: dict, b: dict) -> dict:
     return out
 
 
-def is_flat(grew: dict, rss_slack_mb: float, device_slack_mb: float) -> bool:
-    return grew["rss_mb"] <= rss_slack_mb and all(
-        v is None or v <= device_slack_mb for k, v in grew.items() if k != "rss_mb")
+def is_flat(grew: dict, late: dict, rss_slack_mb: float, device_slack_mb: float) -> bool:
+    """grew: from the first cycle's end to the last's; late: over the second half of the run."""
+    return (grew["rss_mb"] <= rss_slack_mb and (grew.get("pool_mb") is None or grew["pool_mb"] <= device_slack_mb)
+            and (late.get("used_mb") is None or late["used_mb"] <= device_slack_mb))
 
 
 def main(argv=None) -> int:
@@ -108,7 +116,7 @@ def main(argv=None) -> int:
     first = digest(frame_at(7))
     start = sample(r.device)
     cycle = len(SETTINGS) * a.every  # every configuration made once by then
-    settled = None
+    cycles = []  # (frame, sample) at the end of each whole cycle: the same configuration each time
     times = np.empty(a.frames)
     t_all = time.perf_counter()
     for i in range(a.frames):
@@ -118,22 +126,30 @@ def main(argv=None) -> int:
         frame_at(i)
         wp.synchronize_device(r.device)
         times[i] = (time.perf_counter() - t0) * 1e3
-        if i + 1 == cycle:
-            settled = sample(r.device)
+        if (i + 1) % cycle == 0:
+            cycles.append((i + 1, sample(r.device)))
         if i and i % max(1, a.frames // 10) == 0:
-            dev = device_mb(r.device)
-            print(f"soak: {i}/{a.frames} frames, rss {rss_mb():.1f} MB"
-                  + ("" if dev is None else f", device used {dev['used_mb']:.1f} MB"), file=sys.stderr, flush=True)
+            dev, msg = device_mb(r.device), f"soak: {i}/{a.frames} frames, rss {rss_mb():.1f} MB"
+            if dev is not None:
+                msg += f", device used {dev['used_mb']:.1f} MB"
+                if dev["pool_mb"] is not None:
+                    msg += f", pool in use {dev['pool_mb']:.1f} MB"
+            print(msg, file=sys.stderr, flush=True)
     wall = time.perf_counter() - t_all
     end = sample(r.device)
-    base = settled or start  # a run shorter than one cycle compares with its start
-    grew = growth(base, end)
-    flat = is_flat(grew, a.rss_slack_mb, a.device_slack_mb)
+    # a run shorter than one cycle compares its start with its end
+    settled = cycles[0][1] if cycles else start
+    last = cycles[-1][1] if cycles else end
+    middle = min(cycles, key=lambda c: abs(c[0] - a.frames / 2))[1] if cycles else start
+    grew, late = growth(settled, last), growth(middle, last)
+    flat = is_flat(grew, late, a.rss_slack_mb, a.device_slack_mb)
     r.set_foveation(SETTINGS[0])
     again = digest(frame_at(7))
     out = {"frames": a.frames, "device": r.device, **device_info(r.device),
            "display": [2 * r.width, r.height], "scene": scene.name, "preset": r.preset,
-           "start": start, "after_first_cycle": settled, "end": end, "growth_since_first_cycle": grew,
+           "start": start, "after_first_cycle": settled, "after_last_cycle": last, "end": end,
+           "growth_since_first_cycle": grew, "growth_second_half": late,
+           "cycle_ends": [{"frame": f, **x} for f, x in cycles[:: max(1, len(cycles) // 20)]],
            "memory_flat": flat, "wall_s": wall,
            "frame_ms": {"p50": float(np.percentile(times, 50)), "p99": float(np.percentile(times, 99)),
                         "max": float(times.max()), "mean": float(times.mean())},

@@ -20,6 +20,7 @@ import subprocess
 import time
 from dataclasses import replace
 
+import numpy as np
 import warp as wp
 
 from fovray.render import Foveation, Renderer
@@ -103,6 +104,44 @@ def measure(r: Renderer, label: str, fov: Foveation, frames: int = 30, warmup: i
     row.update(_timed(r, frames, gaze, fixate))
     row["fps"] = 1e3 / row["frame_ms"]
     return row
+
+
+def motion_inputs(r: Renderer, frames: int):
+    """(heads, gazes) for `frames` frames at 90 Hz: the pan path around the renderer's head and a
+    saccade trace (fixations, saccades and smooth pursuit), precomputed so that timing sees only
+    the frames."""
+    from fovray.display.camera import HeadPose
+    from fovray.motion.gaze import saccade_trace
+    from fovray.motion.paths import builtin_path
+
+    base = r.head or HeadPose(np.zeros(3), np.array([0, 0, -1.0]), np.array([0, 1.0, 0]))
+    path = builtin_path("pan", base)
+    trace = saccade_trace(seed=1, duration=path.duration, vfov_deg=r.vfov_deg, width=r.width, height=r.height)
+    ts = [(i / 90.0) % path.duration for i in range(frames)]
+    return [path.at(t) for t in ts], [trace.at(t) for t in ts]
+
+
+def measure_moving(r: Renderer, label: str, fov: Foveation, frames: int = 30, warmup: int = 5) -> dict:
+    """measure()'s frame time with the head and the gaze moving every frame (motion_inputs)."""
+    r.set_foveation(fov)
+    heads, gazes = motion_inputs(r, warmup + frames)
+    for i in range(warmup):
+        r.render(head=heads[i], gaze=gazes[i])
+    prof = [r.render(head=heads[i], gaze=gazes[i], profile=True).timings_ms for i in range(max(3, frames // 2))]
+    passes = {k: statistics.median(t[k] for t in prof) for k in prof[0]}
+    wp.synchronize_device(r.device)
+    if r.is_cuda:
+        a, b = wp.Event(r.device, enable_timing=True), wp.Event(r.device, enable_timing=True)
+        wp.record_event(a)
+    t0 = time.perf_counter()
+    for i in range(warmup, warmup + frames):
+        r.render(head=heads[i], gaze=gazes[i])
+    if r.is_cuda:
+        wp.record_event(b)
+    wp.synchronize_device(r.device)
+    wall = (time.perf_counter() - t0) * 1e3 / frames
+    return {"label": label, "passes_ms": passes, "frame_wall_ms": wall,
+            "frame_ms": wp.get_event_elapsed_time(a, b) / frames if r.is_cuda else wall}
 
 
 def relate(rows: list[dict]) -> list[dict]:

@@ -1,6 +1,6 @@
 """benchmarks/soak.py (issue 32 item 4) rehearsed on the CPU at a few frames: it runs through every
-foveation setting, reports memory after the first cycle and at the end, calls flat what is flat and
-refuses to call flat what grew."""
+foveation setting, reports memory at the end of each whole cycle (the same configuration each
+time), calls flat what is flat and refuses to call flat what grew."""
 
 from __future__ import annotations
 
@@ -27,7 +27,9 @@ def test_soak_rehearses_on_the_cpu_with_a_headset(tmp_path, capsys):
     d = json.loads(out.read_text())
     assert d["frames"] == frames and d["preset"] == "quest3" and d["device_name"] not in ("", "cpu")
     assert d["after_first_cycle"] is not None and d["memory_flat"] and d["repeat_identical"]
-    assert d["growth_since_first_cycle"]["rss_mb"] == d["end"]["rss_mb"] - d["after_first_cycle"]["rss_mb"]
+    # both at the end of a whole cycle: the same configuration's buffers
+    assert d["growth_since_first_cycle"]["rss_mb"] == d["after_last_cycle"]["rss_mb"] - d["after_first_cycle"]["rss_mb"]
+    assert [c["frame"] for c in d["cycle_ends"]] == [len(soak.SETTINGS) * 6, 2 * len(soak.SETTINGS) * 6]
     assert "soak: " in capsys.readouterr().err
 
 
@@ -35,8 +37,14 @@ def test_growth_beyond_the_slack_is_not_flat():
     soak = _soak()
     a = {"rss_mb": 100.0, "device_mb": {"pool_mb": 10.0, "used_mb": 500.0}}
     b = {"rss_mb": 101.0, "device_mb": {"pool_mb": 10.0, "used_mb": 540.0}}
-    assert soak.growth(a, b) == {"rss_mb": 1.0, "pool_mb": 0.0, "used_mb": 40.0}
-    assert not soak.is_flat(soak.growth(a, b), 16.0, 8.0) and soak.is_flat(soak.growth(a, b), 16.0, 64.0)
-    assert not soak.is_flat({"rss_mb": 20.0}, 16.0, 8.0) and soak.is_flat({"rss_mb": 2.0}, 16.0, 8.0)
+    grew = soak.growth(a, b)
+    assert grew == {"rss_mb": 1.0, "pool_mb": 0.0, "used_mb": 40.0}
+    # the card's used memory (the pool's reserve) counts over the second half only; live
+    # allocations (the pool in use) from the first cycle on
+    assert not soak.is_flat(grew, grew, 16.0, 8.0) and soak.is_flat(grew, grew, 16.0, 64.0)
+    assert soak.is_flat(grew, {"rss_mb": 0.0, "pool_mb": 0.0, "used_mb": 0.0}, 16.0, 8.0)
+    leak = {"rss_mb": 0.0, "pool_mb": 40.0, "used_mb": 0.0}
+    assert not soak.is_flat(leak, {"rss_mb": 0.0, "pool_mb": 0.0, "used_mb": 0.0}, 16.0, 8.0)
+    assert not soak.is_flat({"rss_mb": 20.0}, {"rss_mb": 0.0}, 16.0, 8.0) and soak.is_flat({"rss_mb": 2.0}, {}, 16.0, 8.0)
     no_pool = {"rss_mb": 1.0, "device_mb": {"pool_mb": None, "used_mb": 1.0}}
     assert soak.growth(no_pool, no_pool)["pool_mb"] is None

@@ -393,7 +393,8 @@ def test_bad_settings_are_rejected_before_any_device_work():
 
 
 @pytest.mark.parametrize("kw,token", [({"max_registers": 7}, "7"), ({"max_registers": 64.5}, "64.5"),
-                                      ({"bvh_leaf": 0}, "0"), ({"block_dim": 100}, "100")])
+                                      ({"bvh_leaf": 0}, "0"), ({"block_dim": 100}, "100"),
+                                      ({"path_max_registers": 300}, "path_max_registers 300")])
 def test_bad_kernel_settings(kw, token):
     with pytest.raises(FovrayError) as e:
         renderer(lit_plane_scene(), 16, 16, **kw)

@@ -230,6 +230,5 @@ class PathTracePass(Pass):
                        target_of(ctx.buffers), target_of(ctx.buffers, "inset_")]
 
     def execute(self, ctx: Context) -> None:
-        # no register cap: a path's state does not fit the trace kernel's 80 without spilling
-        wp.launch(path_kernel(None), dim=self.walk.n_items, device=ctx.device, block_dim=ctx.launch.block_dim,
+        wp.launch(path_kernel(ctx.launch.path_max_registers), dim=self.walk.n_items, device=ctx.device, block_dim=ctx.launch.block_dim,
                   inputs=self.inputs)

@@ -59,7 +59,7 @@ class Renderer:
                  max_registers: int | None = 80, pair_eyes: bool = False, persistent: bool = False, passes: tuple = FRAME_PASSES, taa: bool = False, spp: int = 1,
                  taa_settings: TaaSettings | None = None, texture_lod: bool = True,
                  display: DisplaySettings | None = None, notice=sys.stderr, shading: str = "direct", bounces: int = 2,
-                 denoise: bool | None = None):
+                 denoise: bool | None = None, path_max_registers: int | None = LaunchSettings.path_max_registers):
         instance(scene, Scene, "scene", "a Scene (fovray.load_scene)", optional=False)
         instance(foveation, Foveation, "foveation", "a Foveation")
         self.scene, self.notice = scene, notice_of(notice)
@@ -67,11 +67,12 @@ class Renderer:
         self._build = dict(hidden_area=hidden_area, ambient=ambient, background=background, use_graph=use_graph,
                            tile=tile, block_dim=block_dim, fused=fused, max_registers=max_registers,
                            pair_eyes=pair_eyes, persistent=persistent, passes=passes, taa_settings=taa_settings,
-                           texture_lod=texture_lod, shading=shading, bounces=bounces)
+                           texture_lod=texture_lod, shading=shading, bounces=bounces,
+                           path_max_registers=path_max_registers)
         self.rig = EyeRig(scene, width, height, preset, vfov_deg, ipd, hidden_area)
         flag(texture_lod, "texture_lod")
         ambient, background = shading_of(ambient, background)
-        self.launch = launch_of(tile, block_dim, max_registers, fused, pair_eyes, persistent)
+        self.launch = launch_of(tile, block_dim, max_registers, fused, pair_eyes, persistent, path_max_registers)
         self._foveation = foveation or Foveation()
         self._foveation.validate()
         self._pass_classes = classes_of(passes, Pass)

@@ -21,6 +21,9 @@ class LaunchSettings:
     fused: bool = True  # shading in the trace launch (4 to 7 % faster on the GPU: BENCHMARKS.md, run 3)
     pair_eyes: bool = False  # the two eyes' rays for a texel in neighbouring threads
     persistent: bool = False  # the trace launch as resident threads drawing texels from a counter
+    # The path tracer's cap, apart: a path's state (throughput, MIS pdfs, the sampler) needs more
+    # registers than a trace, so the trace's cap would spill it; None leaves it to the compiler.
+    path_max_registers: int | None = None
 
     def validate(self) -> None:
         t = self.tile
@@ -30,9 +33,10 @@ class LaunchSettings:
             raise FovrayError(f"tile {t!r} is not usable: allowed (w, h) with 1..64 each, or (0, 0) for row order")
         if self.block_dim not in (32, 64, 128, 256, 512, 1024) or isinstance(self.block_dim, bool):
             raise FovrayError(f"block_dim {self.block_dim!r} is not usable: allowed 32, 64, 128, 256, 512 or 1024")
-        m = self.max_registers
-        if m is not None and not (isinstance(m, int) and not isinstance(m, bool) and 32 <= m <= 255):
-            raise FovrayError(f"max_registers {m!r} is not usable: allowed 32..255 per thread, or None")
+        for name in ("max_registers", "path_max_registers"):
+            m = getattr(self, name)
+            if m is not None and not (isinstance(m, int) and not isinstance(m, bool) and 32 <= m <= 255):
+                raise FovrayError(f"{name} {m!r} is not usable: allowed 32..255 per thread, or None")
         for name in ("fused", "pair_eyes", "persistent"):
             if not isinstance(getattr(self, name), bool):
                 raise FovrayError(f"{name} {getattr(self, name)!r} is not usable: allowed True or False")
@@ -159,9 +163,10 @@ def shading_of(ambient, background) -> tuple[float, tuple[float, float, float]]:
     return ambient, tuple(number(c, "background", 0.0, 1e6) for c in background)
 
 
-def launch_of(tile, block_dim, max_registers, fused, pair_eyes, persistent) -> LaunchSettings:
+def launch_of(tile, block_dim, max_registers, fused, pair_eyes, persistent,
+              path_max_registers=LaunchSettings.path_max_registers) -> LaunchSettings:
     launch = LaunchSettings(tuple(tile) if isinstance(tile, list) else tile, block_dim, max_registers, fused,
-                            pair_eyes, persistent)
+                            pair_eyes, persistent, path_max_registers)
     launch.validate()
     return launch
 
