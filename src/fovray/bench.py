@@ -1,8 +1,10 @@
 """Steady-state timing: full resolution and foveated settings in one run, on one renderer.
 
 Per pass: the median over N profiled frames (CUDA events between passes). Per frame: N frames
-replayed back to back (CUDA graph on the GPU) between two events, divided by N; that is the
-number a headset's frame budget is compared with. `rays` is the primary rays traced over the full
+replayed back to back (CUDA graph on the GPU) in five runs of N/5 between two events each, the
+median run's ms a frame; that is the number a headset's frame budget is compared with. (One run
+of N let a single stall decide a row: run 15's Vision Pro-class twin at 0.1 read 2.34 ms a frame
+against passes that summed to 0.67.) `rays` is the primary rays traced over the full
 frame's: below the ratio where texels fall off the display or under the foveal inset.
 
 A foveated row's uniform twin (add_uniform_twins) is a full-resolution frame of a display scaled
@@ -23,7 +25,16 @@ from .render import PASS_NAMES, Foveation, Renderer
 from .render.settings import hidden_mask
 
 
+RUNS = 5  # timed runs a row's frames are split into; the median run counts
+
+
 def _frame_ms(renderer: Renderer, frames: int, gaze, fixate=None) -> float:
+    runs = max(1, min(RUNS, frames))
+    sizes = [frames // runs + (1 if i < frames % runs else 0) for i in range(runs)]
+    return statistics.median(_run_ms(renderer, n, gaze, fixate) for n in sizes)
+
+
+def _run_ms(renderer: Renderer, frames: int, gaze, fixate=None) -> float:
     if renderer.is_cuda:
         start, end = wp.Event(renderer.device, enable_timing=True), wp.Event(renderer.device, enable_timing=True)
         wp.record_event(start)
@@ -41,7 +52,7 @@ def _frame_ms(renderer: Renderer, frames: int, gaze, fixate=None) -> float:
 
 def measure(renderer: Renderer, frames: int, warmup: int, gaze=None, fixate=None) -> dict:
     """One setting's numbers on `renderer` as it is: rays (counted from a frame, after it), the
-    median of each pass over frames // 2 profiled frames, and the frame ms of `frames` in a row."""
+    median of each pass over frames // 2 profiled frames, and the frame ms of `frames` in runs (_frame_ms)."""
     frame = renderer.render(gaze=gaze, fixate=fixate)
     rays = frame.rays  # counted from what the frame wrote, after it: the frame pays nothing
     fovj = frame.to_json()["foveation"]
