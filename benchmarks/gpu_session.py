@@ -157,6 +157,14 @@ def trees() -> None:
     tree_step("this_again", str(HERE.parent / "src"))
 
 
+def ab_path() -> None:
+    """gpu_batch.py path on this tree, each staged .ab/NAME/src, then this tree again."""
+    here = str(HERE.parent / "src")
+    trees = [("this", here)] + [(t.parent.name, str(t)) for t in sorted(Path(".ab").glob("*/src")) if t.is_dir()]
+    for name, src in trees + [("this_again", here)]:
+        step(f"A/B path {name}", tree_env(src) + [py, batch, scenes, str(out / f"ab_path_{name}.json"), "path"], 110)
+
+
 def motion(tag: str, limit: float, *args: str) -> None:
     """`fovray sweep --motion pan` on the living room at Quest 3 size (issue 11's clip: 24 frames, a
     16-spp ground truth, FovVideoVDP on the left eye, on the GPU); SIZE and FRAMES shrink it for a
@@ -311,8 +319,14 @@ GROUPS: dict[str, tuple[str, list]] = {
                       lambda: ncu("atrous_r0.25", "0.25", "atrous_step", 10, ("path",))]),
     "path-quality": ("issue 30: every shared scene at Quest 3, foveated + denoised against 256 spp (JOD)",
                      [path_quality]),
-    "periphery-flicker": ("issue 31: flicker per band on every shared scene at Quest 3 (periphery_flicker.py)",
+    "flicker": ("issue 31: flicker per band on every shared scene at Quest 3 (periphery_flicker.py)",
                           [periphery_flicker]),
+    "path-caps": ("the path tracer's register caps at Quest 3, path frames full / 0.25 / 0.1 (gpu_batch.py path-caps)",
+                  [lambda: gpu_batch("path-caps", "gpu_batch_path_caps", 150)]),
+    "moving": ("issue 32: a still head and gaze against moving ones, direct and path, every ratio (gpu_batch.py moving)",
+               [lambda: gpu_batch("moving", "gpu_batch_moving", 120)]),
+    "ab-path": ("A/B of source trees by pass: this tree, each staged .ab/NAME/src, this tree again (gpu_batch.py path)",
+                [lambda: ab_path()]),
     "soak-cuda": ("issue 32 item 4: 100,000 frames on the GPU, memory flat (benchmarks/soak.py)", [soak_cuda]),
 }
 # several groups for one lease, in priority order
