@@ -233,6 +233,22 @@ def periphery_flicker() -> None:
          + (["--width", size.split("x")[0], "--frames", os.environ.get("FRAMES", "3")] if size else []), 300)
 
 
+def final_benches() -> None:
+    """Issue 32's and 30's committed outputs (docs/gpu/latest/) from the staged .ab/merged/src (a
+    tree of several branches merged for adoption), else this tree: `fovray bench` as a user types it."""
+    src = Path(".ab/merged/src")
+    prefix = tree_env(str(src)) if src.is_dir() else []
+    size = ["--width", os.environ["SIZE"].split("x")[0]] if os.environ.get("SIZE") else []
+    frames = ["--frames", os.environ["FRAMES"], "--warmup", "1"] if os.environ.get("FRAMES") else []
+    living, grey = str(Path(scenes) / "modern_living_room_wig42"), str(Path(scenes) / "grey_white_room_wig42")
+    for tag, args in (("quest3_living", [living, "--preset", "quest3", "--ratios", "0.5,0.25,0.1", "--uniform"]),
+                      ("quest3_living_path", [living, "--preset", "quest3", "--shading", "path", "--ratios", "0.25,0.1",
+                                              "--uniform"]),
+                      ("xr4_grey_path", [grey, "--preset", "varjo_xr4", "--shading", "path", "--ratios", "0.1"])):
+        step(f"final {tag}", prefix + [py, "-m", "fovray", "bench", *args, "--json", "-q", *size, *frames], 120,
+             stdout_file=out / f"final_{tag}.json")
+
+
 def soak_cuda() -> None:
     frames = os.environ.get("FRAMES")
     step("soak", [py, str(HERE / "soak.py"), "--frames", "200" if frames else "100000", "--preset", "quest3",
@@ -327,6 +343,8 @@ GROUPS: dict[str, tuple[str, list]] = {
                [lambda: gpu_batch("moving", "gpu_batch_moving", 120)]),
     "ab-path": ("A/B of source trees by pass: this tree, each staged .ab/NAME/src, this tree again (gpu_batch.py path)",
                 [lambda: ab_path()]),
+    "final": ("issues 32 and 30: the committed bench JSONs, from .ab/merged/src if staged (else this tree)",
+              [final_benches]),
     "soak-cuda": ("issue 32 item 4: 100,000 frames on the GPU, memory flat (benchmarks/soak.py)", [soak_cuda]),
 }
 # several groups for one lease, in priority order
