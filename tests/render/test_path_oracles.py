@@ -97,12 +97,13 @@ def _emitter_scene():
 
 def test_light_sampling_bsdf_sampling_and_mis_agree():
     s = _emitter_scene()
-    r = path_renderer(s, 12, spp=96, bounces=1, ipd=0.0)
-    means = {}
+    r = path_renderer(s, 12, spp=256, bounces=1, ipd=0.0)
+    means, floor = {}, None
     for name, k in STRATEGIES.items():
         r.dscene.path_scene().strategy = k
         f = r.render()
-        floor = _inner(f.aov("material")[..., 0] == 0)
+        if floor is None:  # one set of pixels for every strategy (the AOV is one sample's)
+            floor = _inner(f.aov("material")[..., 0] == 0)
         means[name] = f.aov("color")[floor].mean()
     assert means["mis"] > 0.05
     for name in ("nee", "bsdf"):

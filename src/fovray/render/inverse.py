@@ -35,6 +35,7 @@ class ResolveArgs:
     inset_material: wp.array2d(dtype=wp.int32)
     display: DisplayTransform  # exposure and tone mapper of the RGBA8 image
     accumulated: int  # 1: the buffer holds each texel's accumulated box average: read at the centres
+    box: int  # 1: supersampling (spp > 1, no TAA): a pixel shows its own jittered sample
 
 
 @wp.func
@@ -130,10 +131,12 @@ def display_color(a: ResolveArgs, row: int, c: int, with_depth: int):
     tp = a.temporal[0]
     x = c - ex[1]
     no_lens = m.k1 == 0.0 and m.k2 == 0.0
-    # Jittered samples (TAA, supersampling) are always reconstructed at the pixel centre: each
-    # frame then shows the same image, filtered, and the accumulation converges to it; unjittered
-    # ones sit on the pixel centres and are read directly.
-    direct = no_lens and tp.jitter[0] == 0.0 and tp.jitter[1] == 0.0
+    # TAA's jittered samples are reconstructed at the pixel centre: each frame then shows the same
+    # image, filtered, and the history converges to it. A supersampled frame's pixel shows its own
+    # sample, so that the mean of its samples is the box filter over the pixel (reconstructed at
+    # the centre, the mean was a tent of two pixels, clamped at the image's edges); unjittered
+    # samples sit on the pixel centres and are read directly too.
+    direct = no_lens and ((tp.jitter[0] == 0.0 and tp.jitter[1] == 0.0) or a.box != 0)
     if a.mode == MODE_CARTESIAN and direct and a.walk.has_hidden == 0:  # the pixel itself: no lookup
         d = float(1.0)
         if with_depth != 0:
@@ -220,6 +223,7 @@ def resolve_args(ctx: Context) -> ResolveArgs:
     a.filter = p.filter
     a.display = ctx.display
     a.accumulated = int(p.accumulate)
+    a.box = int(p.spp > 1 and not p.taa)
     if p.taa:
         a.depth, a.material = b["depth"], b["material"]
         a.inset_depth, a.inset_material = b["inset_depth"], b["inset_material"]
