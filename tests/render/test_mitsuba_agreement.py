@@ -25,7 +25,9 @@ def test_cornell_box_agrees_with_mitsuba(shared_scenes_dir):
     scene = ma.lambertian(load_scene(str(shared_scenes_dir / "cornell_box")))
     lt = scene.lights[0]
     lt.position = (lt.position[0], lt.position[1] - 0.1, lt.position[2])  # off the ceiling: a tame variance
-    f = ma.fovray_render(scene, 16, 256, 1)
-    m = ma.mitsuba_render(scene, 16, 256, 1)
-    assert abs(f.mean() / m.mean() - 1.0) < 0.03
-    assert ma.rel_rmse(f, m, f[..., 0] >= 0.0) < 0.15  # 16 x 16 at 256 spp: mostly both renderers' noise
+    f = ma.fovray_render(scene, 16, 1024, 1)
+    m = ma.mitsuba_render(scene, 16, 1024, 1)
+    # 16 x 16 at 1,024 spp measured 2.1 % against a 2.0 % noise floor (run 15); the box filter's
+    # absence read 8 % and more
+    assert abs(f.mean() / m.mean() - 1.0) < 0.02
+    assert ma.rel_rmse(f, m, f[..., 0] >= 0.0) < 0.05
