@@ -13,7 +13,8 @@ from fovray.errors import FovrayError
 from fovray.foveation import texel_spacing
 from fovray.render import Foveation
 from fovray.render import FRAME_PASSES
-from fovray.render.denoise import AtrousArgs, DenoiseSettings, atrous_np, atrous_step
+from fovray.render.denoise import (AtrousArgs, DenoiseSettings, atrous_np, atrous_step, pack_normal_np,
+                                   unpack_normal, unpack_normal_np, write_guide)
 from fovray.render.graph import BUFFER, INSET, Pass, Reflection, Resource
 from fovray.render.structs import map_params
 from fovray.scene import Light, Material, default_scene
@@ -73,25 +74,73 @@ def test_denoise_is_a_plan_flag_off_by_default():
         DenoiseSettings(iterations=0)
 
 
+@wp.kernel
+def _guide(position: wp.array2d(dtype=wp.vec3), normal: wp.array2d(dtype=wp.vec3),
+           material: wp.array2d(dtype=wp.int32), guide: wp.array3d(dtype=float)):
+    i, j = wp.tid()
+    write_guide(position, normal, wp.where(material[i, j] >= 0, 1, 0), i, j, guide)
+
+
+@wp.kernel
+def _unpack(code: wp.array(dtype=float), out: wp.array(dtype=wp.vec3)):
+    i = wp.tid()
+    out[i] = unpack_normal(code[i])
+
+
+def _unit_normals(n):
+    rng = np.random.default_rng(3)
+    v = rng.normal(size=(n, 3))
+    axes = np.concatenate([np.eye(3), -np.eye(3), [[1e-9, -1e-9, -1.0], [0.0, 0.0, -1.0]]])  # the folds
+    v = np.concatenate([v, axes])
+    return (v / np.linalg.norm(v, axis=-1, keepdims=True)).astype(np.float32)
+
+
+def test_the_guide_packs_a_normal_into_one_float_to_about_a_milliradian():
+    n = _unit_normals(4000)
+    rows = n.shape[0]
+    g = wp.zeros((4, rows, 1), dtype=float, device="cpu")
+    wp.launch(_guide, dim=(rows, 1), device="cpu",
+              inputs=[wp.array(np.zeros((rows, 1, 3), np.float32), dtype=wp.vec3, device="cpu"),
+                      wp.array(n[:, None], dtype=wp.vec3, device="cpu"),
+                      wp.array(np.where(np.arange(rows) % 7 == 0, -1, 2)[:, None].astype(np.int32), device="cpu"), g])
+    code = g.numpy()[3, :, 0]
+    miss = np.arange(rows) % 7 == 0
+    assert (code[miss] == -1.0).all()
+    want = pack_normal_np(n)
+    np.testing.assert_array_equal(code[~miss], want[~miss])  # the twin rounds as the kernel does
+    assert (want >= 0).all() and (want < 2 ** 24).all() and (want == np.round(want)).all()
+    out = wp.zeros(rows, dtype=wp.vec3, device="cpu")
+    wp.launch(_unpack, dim=rows, device="cpu", inputs=[wp.array(want, dtype=float, device="cpu"), out])
+    back = unpack_normal_np(want)
+    np.testing.assert_allclose(out.numpy(), back, atol=2e-6)
+    angle = np.arccos(np.clip(np.sum(back * n, -1), -1, 1))
+    assert angle.max() < 1.2e-3, angle.max()  # 12 bits a coordinate: cos^128 of it is 0.9999
+
+
 @pytest.mark.parametrize("stride", [1, 4, 16])
-def test_one_atrous_pass_agrees_with_its_numpy_twin(stride):
+@pytest.mark.parametrize("final", [0, 1])
+def test_one_atrous_pass_agrees_with_its_numpy_twin(stride, final):
     r = renderer(default_scene(), 96, 72, foveation=Foveation(ratio=0.5))
     f = r.render(gaze=(0.4, 0.55))
-    b = {n: r.read_buffer(n).numpy().copy() for n in ("position", "normal", "material")}
+    b = {n: r.read_buffer(n).numpy().copy() for n in ("position", "normal", "material", "albedo")}
     rows, cols2 = b["material"].shape
     cols = cols2 // 2
     rng = np.random.default_rng(stride)
     src = np.concatenate([rng.uniform(0.0, 1.0, (rows, cols2, 3)), rng.uniform(0.0, 0.05, (rows, cols2, 1))],
                          axis=-1).astype(np.float32)
-    dst = wp.zeros((rows, cols2), dtype=wp.vec4, device="cpu")
+    guide = wp.zeros((4, rows, cols2), dtype=float, device="cpu")
+    wp.launch(_guide, dim=(rows, cols2), device="cpu",
+              inputs=[*(r.read_buffer(n) for n in ("position", "normal", "material")), guide])
+    dst = wp.zeros((4, rows, cols2), dtype=float, device="cpu")
+    color = wp.zeros((rows, cols2), dtype=wp.vec3, device="cpu")
     a = AtrousArgs()
     a.eyes, a.map, a.mode, a.cols, a.rows, a.stride = r.eye_params, map_params(r.plan), 1, cols, rows, stride
-    a.src, a.dst = wp.array(src, dtype=wp.vec4, device="cpu"), dst
-    a.position, a.normal, a.material = (r.read_buffer(n) for n in ("position", "normal", "material"))
+    a.src, a.dst, a.guide = wp.array(np.moveaxis(src, -1, 0).copy(), dtype=float, device="cpu"), dst, guide
+    a.final, a.albedo, a.color = final, r.read_buffer("albedo"), color
     s = DenoiseSettings()
     a.sigma_l, a.sigma_n, a.sigma_z = s.sigma_l, s.sigma_n, s.sigma_z
     wp.launch(atrous_step, dim=(rows, cols2), inputs=[a], device="cpu")
-    got = dst.numpy()
+    got = np.moveaxis(dst.numpy(), 0, -1)
     recs = f.eye_params.numpy()
     for eye in (0, 1):
         e = recs[eye]
@@ -101,7 +150,12 @@ def test_one_atrous_pass_agrees_with_its_numpy_twin(stride):
                          np.maximum(du, dv) * e["inv_fx"], stride, wrap=True)
         hit = b["material"][sl] >= 0
         assert hit.sum() > 100
+        if final:  # the last pass remodulates: colour = illumination x albedo, where a surface was hit
+            want = np.where(hit[..., None], want[..., :3] * b["albedo"][sl], want[..., :3])
+            np.testing.assert_allclose(color.numpy()[sl], want, rtol=2e-3, atol=2e-4)
+            continue
         np.testing.assert_allclose(got[sl][hit], want[hit], rtol=2e-3, atol=2e-4)
+        np.testing.assert_array_equal(got[sl][~hit], src[sl][~hit])
         moved = np.abs(want[hit] - src[sl][hit]).max(-1)
         assert np.mean(moved > 1e-3) > 0.5  # it did filter
 

@@ -49,6 +49,13 @@ class DenoiseSettings:
             number(getattr(self, name), f"DenoiseSettings.{name}", lo, hi)
 
 
+# The filter's guide: one texel's hit position and normal in 4 float planes (x, y, z, normal),
+# the normal octahedral with 12 bits a coordinate, packed as the integer a * 4096 + b (< 2^24, so
+# exact in a float), and -1 where no surface was hit. 16 bytes a tap instead of the G-buffer's 28.
+NORMAL_LEVELS = 4095.0
+MISS = -1.0
+
+
 @wp.struct
 class AtrousArgs:
     eyes: wp.array(dtype=EyeCamera)
@@ -57,11 +64,14 @@ class AtrousArgs:
     cols: int  # per eye
     rows: int
     stride: int
-    src: wp.array2d(dtype=wp.vec4)  # illumination, variance of its luminance
-    dst: wp.array2d(dtype=wp.vec4)
-    position: wp.array2d(dtype=wp.vec3)
-    normal: wp.array2d(dtype=wp.vec3)
-    material: wp.array2d(dtype=wp.int32)
+    # planes, not vec4s: each of a tap's loads is one coalesced line a warp, where a vec4's four
+    # float loads at a 16-byte stride take four (the L1 wavefronts that bounded the filter)
+    src: wp.array3d(dtype=float)  # (4, rows, 2 cols): illumination r, g, b, variance of its luminance
+    dst: wp.array3d(dtype=float)
+    guide: wp.array3d(dtype=float)  # (4, rows, 2 cols): position x, y, z, packed normal or MISS
+    final: int  # 1: the last pass, which writes illumination * albedo to `color` instead of dst
+    albedo: wp.array2d(dtype=wp.vec3)
+    color: wp.array2d(dtype=wp.vec3)
     sigma_l: float
     sigma_n: float
     sigma_z: float
@@ -82,6 +92,54 @@ def b3(k: int):
 
 
 @wp.func
+def sign_not_zero(x: float):
+    return wp.where(x >= 0.0, 1.0, -1.0)
+
+
+@wp.func
+def pack_normal(n: wp.vec3):
+    """A unit normal as its octahedral coordinates, 12 bits each, in one exact float."""
+    s = wp.max(wp.abs(n[0]) + wp.abs(n[1]) + wp.abs(n[2]), 1.0e-20)
+    u = n[0] / s
+    v = n[1] / s
+    if n[2] < 0.0:
+        fu = (1.0 - wp.abs(v)) * sign_not_zero(u)
+        v = (1.0 - wp.abs(u)) * sign_not_zero(v)
+        u = fu
+    a = wp.round(wp.clamp(u * 0.5 + 0.5, 0.0, 1.0) * NORMAL_LEVELS)
+    b = wp.round(wp.clamp(v * 0.5 + 0.5, 0.0, 1.0) * NORMAL_LEVELS)
+    return a * 4096.0 + b
+
+
+@wp.func
+def unpack_normal(code: float):
+    a = wp.floor(code * (1.0 / 4096.0))  # exact: a power of two, and code < 2^24
+    u = a * (2.0 / NORMAL_LEVELS) - 1.0
+    v = (code - a * 4096.0) * (2.0 / NORMAL_LEVELS) - 1.0
+    z = 1.0 - wp.abs(u) - wp.abs(v)
+    if z < 0.0:
+        fu = (1.0 - wp.abs(v)) * sign_not_zero(u)
+        v = (1.0 - wp.abs(u)) * sign_not_zero(v)
+        u = fu
+    return wp.normalize(wp.vec3(u, v, z))
+
+
+@wp.func
+def write_guide(position: wp.array2d(dtype=wp.vec3), normal: wp.array2d(dtype=wp.vec3), hit: int, row: int,
+                c: int, guide: wp.array3d(dtype=float)):
+    p = position[row, c]
+    guide[0, row, c] = p[0]
+    guide[1, row, c] = p[1]
+    guide[2, row, c] = p[2]
+    guide[3, row, c] = wp.where(hit != 0, pack_normal(normal[row, c]), MISS)
+
+
+@wp.func
+def plane4(a: wp.array3d(dtype=float), row: int, c: int):
+    return wp.vec4(a[0, row, c], a[1, row, c], a[2, row, c], a[3, row, c])
+
+
+@wp.func
 def footprint(a: AtrousArgs, e: EyeCamera, col: int):
     """A texel's angular size (radians, small-angle): its larger spacing in pixels over the focal length."""
     size = float(1.0)
@@ -90,55 +148,74 @@ def footprint(a: AtrousArgs, e: EyeCamera, col: int):
     return size * e.inv_fx
 
 
+@wp.func
+def finish(a: AtrousArgs, row: int, c: int, hit: int, v: wp.vec4):
+    if a.final != 0:
+        rgb = wp.vec3(v[0], v[1], v[2])
+        if hit != 0:
+            rgb = wp.cw_mul(rgb, a.albedo[row, c])
+        a.color[row, c] = rgb
+    else:
+        a.dst[0, row, c] = v[0]
+        a.dst[1, row, c] = v[1]
+        a.dst[2, row, c] = v[2]
+        a.dst[3, row, c] = v[3]
+
+
 @wp.kernel
 def atrous_step(a: AtrousArgs):
     row, c = wp.tid()
     ex = eye_of(c, a.cols)
-    eye = ex[0]
     col = c - ex[1]
-    centre = a.src[row, c]
-    if a.material[row, c] < 0:  # a miss or no ray: nothing to denoise
-        a.dst[row, c] = centre
+    centre = plane4(a.src, row, c)
+    code = a.guide[3, row, c]
+    if code < 0.0:  # a miss or no ray: nothing to denoise
+        finish(a, row, c, 0, centre)
         return
-    e = a.eyes[eye]
-    p = a.position[row, c]
-    n = a.normal[row, c]
-    depth = wp.length(p - e.origin)
-    reach = a.sigma_z * depth * footprint(a, e, col)
+    e = a.eyes[ex[0]]
+    p = wp.vec3(a.guide[0, row, c], a.guide[1, row, c], a.guide[2, row, c])
+    n = unpack_normal(code)
+    reach = a.sigma_z * wp.length(p - e.origin) * footprint(a, e, col) * float(a.stride)
+    # 1 / (reach x the tap's distance in texels): the ring of taps 1 stride out, and 2 strides out
+    inv_reach = wp.vec2(1.0 / (reach + 1.0e-6), 1.0 / (2.0 * reach + 1.0e-6))
     lp = lum(centre)
     vp = wp.max(centre[3], 0.0)
-    acc = wp.vec3(0.0)
-    var = float(0.0)
-    wsum = float(0.0)
-    for k in range(25):
-        dy = k / 5 - 2
-        dx = k % 5 - 2
-        x = col + dx * a.stride
+    wc = b3(0) * b3(0)
+    acc = wc * wp.vec3(centre[0], centre[1], centre[2])
+    var = wc * wc * centre[3]
+    wsum = wc
+    zero_pow = wp.where(a.sigma_n > 0.0, -1.0e30, 0.0)  # the log of 0^sigma_n: a tap facing away
+    for j in range(5):  # unrolled: the B3 weights and the ring of each tap are constants
+        dy = j - 2
         y = row + dy * a.stride
-        if x < 0 or x >= a.cols:
-            continue
+        inside = 1
         if a.mode == MODE_LOGPOLAR:
-            y = ((y % a.rows) + a.rows) % a.rows  # theta wraps (a stride may pass the whole buffer)
+            if dy != 0:
+                y = ((y % a.rows) + a.rows) % a.rows  # theta wraps (a stride may pass the whole buffer)
         elif y < 0 or y >= a.rows:
-            continue
-        q = ex[1] + x
-        if a.material[y, q] < 0:
-            continue
-        s = a.src[y, q]
-        w = b3(dx) * b3(dy)
-        if dx != 0 or dy != 0:
-            dist = wp.abs(wp.dot(a.position[y, q] - p, n))
-            taps = float(wp.max(wp.abs(dx), wp.abs(dy)) * a.stride)
-            w = w * wp.exp(-dist / (reach * taps + 1.0e-6))
-            w = w * wp.pow(wp.max(wp.dot(a.normal[y, q], n), 0.0), a.sigma_n)
-            # the larger of the two variances: symmetric weights, so a bright outlier (a path's
-            # firefly) spreads as much as it takes in and the filter keeps the image's energy
-            sl = a.sigma_l * wp.sqrt(wp.max(vp, s[3])) + 1.0e-6
-            w = w * wp.exp(-wp.abs(lum(s) - lp) / sl)
-        acc += w * wp.vec3(s[0], s[1], s[2])
-        var += w * w * s[3]
-        wsum += w
-    a.dst[row, c] = wp.vec4(acc[0] / wsum, acc[1] / wsum, acc[2] / wsum, var / (wsum * wsum))
+            inside = 0
+        if inside != 0:
+            for i in range(5):
+                dx = i - 2
+                x = col + dx * a.stride
+                if (dx != 0 or dy != 0) and x >= 0 and x < a.cols:
+                    q = ex[1] + x
+                    cq = a.guide[3, y, q]
+                    if cq >= 0.0:
+                        pq = wp.vec3(a.guide[0, y, q], a.guide[1, y, q], a.guide[2, y, q])
+                        s = plane4(a.src, y, q)
+                        dist = wp.abs(wp.dot(pq - p, n)) * inv_reach[wp.max(wp.abs(dx), wp.abs(dy)) - 1]
+                        # the larger of the two variances: symmetric weights, so a bright outlier (a path's
+                        # firefly) spreads as much as it takes in and the filter keeps the image's energy
+                        sl = a.sigma_l * wp.sqrt(wp.max(vp, s[3])) + 1.0e-6
+                        # depth x normal x luminance weights as one exponential: cos^sigma_n = exp(sigma_n log cos)
+                        cosn = wp.dot(unpack_normal(cq), n)
+                        ln = wp.where(cosn > 0.0, a.sigma_n * wp.log(wp.max(cosn, 1.0e-30)), zero_pow)
+                        w = b3(dx) * b3(dy) * wp.exp(ln - dist - wp.abs(lum(s) - lp) / sl)
+                        acc += w * wp.vec3(s[0], s[1], s[2])
+                        var += w * w * s[3]
+                        wsum += w
+    finish(a, row, c, 1, wp.vec4(acc[0] / wsum, acc[1] / wsum, acc[2] / wsum, var / (wsum * wsum)))
 
 
 @wp.func
@@ -175,57 +252,87 @@ def illumination(c: wp.vec3, al: wp.vec3, divide: int):
     return wp.vec3(c[0] / wp.max(al[0], 1.0e-3), c[1] / wp.max(al[1], 1.0e-3), c[2] / wp.max(al[2], 1.0e-3))
 
 
+@wp.struct
+class DenoiseInput:
+    src: wp.array2d(dtype=wp.vec3)  # accumulated illumination (the buffer), or colour (the inset)
+    moments: wp.array2d(dtype=wp.vec3)
+    has_moments: int
+    albedo: wp.array2d(dtype=wp.vec3)
+    material: wp.array2d(dtype=wp.int32)
+    position: wp.array2d(dtype=wp.vec3)
+    normal: wp.array2d(dtype=wp.vec3)
+    divide: int  # 1: src is colour, divided by the albedo here
+    cols: int
+    wrap: int
+    out: wp.array3d(dtype=float)  # the first a-trous pass's src planes
+    guide: wp.array3d(dtype=float)  # written once a frame, read by every pass
+
+
 @wp.kernel
-def denoise_input(src: wp.array2d(dtype=wp.vec3), moments: wp.array2d(dtype=wp.vec3), has_moments: int,
-                  albedo: wp.array2d(dtype=wp.vec3), material: wp.array2d(dtype=wp.int32), divide: int,
-                  cols: int, wrap: int, out: wp.array2d(dtype=wp.vec4)):
+def denoise_input(d: DenoiseInput):
     """(illumination, variance) for the first a-trous pass: the accumulated moments' variance, or
-    where the history is young (or absent: the inset) the 3 x 3 texels' at least."""
+    where the history is young (or absent: the inset) the 3 x 3 texels' at least; and the guide."""
     row, c = wp.tid()
-    rows = src.shape[0]
-    o = wp.where(c < cols, 0, cols)
-    m = material[row, c]
-    v = illumination(src[row, c], albedo[row, c], divide * wp.where(m >= 0, 1, 0))
+    rows = d.src.shape[0]
+    o = wp.where(c < d.cols, 0, d.cols)
+    m = d.material[row, c]
+    v = illumination(d.src[row, c], d.albedo[row, c], d.divide * wp.where(m >= 0, 1, 0))
     var = float(0.0)
     frames = float(0.0)
-    if has_moments != 0:
-        mo = moments[row, c]
+    if d.has_moments != 0:
+        mo = d.moments[row, c]
         frames = mo[2]
         # the moments' variance is a sample's; the accumulated colour averages about `frames` of
         # them (fewer once the weight's floor binds: MEAN_FRAMES), so its own noise is that much less
         var = wp.max(mo[1] - mo[0] * mo[0], 0.0) / wp.clamp(frames, 1.0, MEAN_FRAMES)
     if m >= 0 and frames < YOUNG:
-        var = wp.max(var, spatial_variance(src, material, albedo, divide, row, c, o, cols, rows, wrap))
-    out[row, c] = wp.vec4(v[0], v[1], v[2], var)
+        var = wp.max(var, spatial_variance(d.src, d.material, d.albedo, d.divide, row, c, o, d.cols, rows, d.wrap))
+    d.out[0, row, c] = v[0]
+    d.out[1, row, c] = v[1]
+    d.out[2, row, c] = v[2]
+    d.out[3, row, c] = var
+    write_guide(d.position, d.normal, wp.where(m >= 0, 1, 0), row, c, d.guide)
 
 
-@wp.kernel
-def denoise_output(src: wp.array2d(dtype=wp.vec4), albedo: wp.array2d(dtype=wp.vec3),
-                   material: wp.array2d(dtype=wp.int32), dst: wp.array2d(dtype=wp.vec3)):
-    row, c = wp.tid()
-    s = src[row, c]
-    v = wp.vec3(s[0], s[1], s[2])
-    if material[row, c] >= 0:
-        v = wp.cw_mul(v, albedo[row, c])
-    dst[row, c] = v
+def planes(a: wp.array) -> wp.array:
+    """The (4, rows, cols) float planes in the bytes of a (rows, cols) vec4 buffer of the graph's."""
+    return wp.array(ptr=a.ptr, dtype=wp.float32, shape=(4, *a.shape), device=a.device, copy=False)
 
 
 def atrous_args(ctx: Context, settings: DenoiseSettings, prefix: str, src: wp.array, dst: wp.array, stride: int,
-                inset: bool) -> AtrousArgs:
+                inset: bool, final: bool) -> AtrousArgs:
     p, b = ctx.plan, ctx.buffers
     a = AtrousArgs()
     a.eyes, a.map = ctx.eyes, map_params(p)
     a.mode = 0 if inset else p.mode
     a.cols = max(1, p.inset_side) if inset else p.cols
     a.rows = max(1, p.inset_side) if inset else p.rows
-    a.stride, a.src, a.dst = stride, src, dst
-    a.position, a.normal, a.material = b[prefix + "position"], b[prefix + "normal"], b[prefix + "material"]
+    a.stride, a.src, a.dst, a.guide = stride, src, dst, planes(b[prefix + "denoise_guide"])
+    a.final, a.albedo, a.color = int(final), b[prefix + "albedo"], b[prefix + "color"]
     a.sigma_l, a.sigma_n, a.sigma_z = settings.sigma_l, settings.sigma_n, settings.sigma_z
     return a
 
 
+def input_args(ctx: Context, prefix: str, inset: bool, parity: int) -> DenoiseInput:
+    """denoise_input's arguments on the frames that read history `parity` (accumulate.py's)."""
+    p, b = ctx.plan, ctx.buffers
+    d = DenoiseInput()
+    if inset:  # no history of its own (the display's TAA has it): the colour, demodulated here
+        d.src, d.moments, d.has_moments, d.divide = b["inset_color"], b["inset_color"], 0, 1
+        d.cols, d.wrap = max(1, p.inset_side), 0
+    else:  # the accumulation's history holds illumination already (demodulated)
+        d.src, d.moments = b[f"accum_color_{1 - parity}"], b[f"accum_moments_{1 - parity}"]
+        d.has_moments, d.divide, d.cols, d.wrap = 1, 0, p.cols, int(p.mode == MODE_LOGPOLAR)
+    d.albedo, d.material = b[prefix + "albedo"], b[prefix + "material"]
+    d.position, d.normal = b[prefix + "position"], b[prefix + "normal"]
+    d.out, d.guide = planes(b[prefix + "denoise_a"]), planes(b[prefix + "denoise_guide"])
+    return d
+
+
 class Denoise(Pass):
-    """The buffer (periphery, or the full frame) from the accumulation's history, then the inset."""
+    """The buffer (periphery, or the full frame) from the accumulation's history, then the inset:
+    for each, one launch that writes the illumination and the guide, then the a-trous passes, the
+    last of which remodulates the albedo into the colour."""
 
     name = "denoise"
 
@@ -233,62 +340,81 @@ class Denoise(Pass):
         return plan.denoise
 
     def reflect(self, plan) -> Reflection:
-        outs = [Resource("color", BUFFER, wp.vec3), Resource("denoise_a", BUFFER, wp.vec4, "a-trous ping-pong"),
-                Resource("denoise_b", BUFFER, wp.vec4)]
+        planar = "4 float planes in the bytes of a vec4 buffer (denoise.planes)"
+        outs = [Resource("color", BUFFER, wp.vec3),
+                Resource("denoise_a", BUFFER, wp.vec4, f"a-trous ping-pong: illumination, variance; {planar}"),
+                Resource("denoise_b", BUFFER, wp.vec4),
+                Resource("denoise_guide", BUFFER, wp.vec4, f"a-trous guide: position, packed normal; {planar}")]
         inputs = ["eyes", "accum_color_0", "accum_moments_0", "position", "normal", "albedo", "material"]
         if plan.inset_side:
             outs += [Resource("inset_color", INSET, wp.vec3), Resource("inset_denoise_a", INSET, wp.vec4),
-                     Resource("inset_denoise_b", INSET, wp.vec4)]
+                     Resource("inset_denoise_b", INSET, wp.vec4), Resource("inset_denoise_guide", INSET, wp.vec4)]
             inputs += ["inset_color", "inset_position", "inset_normal", "inset_albedo", "inset_material"]
         return Reflection(inputs=tuple(inputs), outputs=tuple(outs))
 
     def bind(self, ctx: Context) -> None:
         s = DenoiseSettings()
         b, p = ctx.buffers, ctx.plan
-        self.steps = {}
+        self.steps, self.inputs = {}, {}
         for layer, prefix, inset in (("buffer", "", False), ("inset", "inset_", True)):
             if inset and not p.inset_side:
                 continue
-            pp = (b[prefix + "denoise_a"], b[prefix + "denoise_b"])
-            self.steps[layer] = [atrous_args(ctx, s, prefix, pp[i % 2], pp[(i + 1) % 2], 2 ** i, inset)
-                                 for i in range(s.iterations)]
-            self.steps[layer + "_out"] = pp[s.iterations % 2]
+            pp = (planes(b[prefix + "denoise_a"]), planes(b[prefix + "denoise_b"]))
+            self.steps[layer] = [atrous_args(ctx, s, prefix, pp[i % 2], pp[(i + 1) % 2], 2 ** i, inset,
+                                             i == s.iterations - 1) for i in range(s.iterations)]
+            self.inputs[layer] = [input_args(ctx, prefix, inset, parity) for parity in (0, 1)]
 
     def execute(self, ctx: Context) -> None:
-        p, b, parity = ctx.plan, ctx.buffers, ctx.frame.parity
-        dev = ctx.device
-        dim = (p.rows, 2 * p.cols)
-        # the accumulation's history holds illumination already (demodulated)
-        wp.launch(denoise_input, dim=dim, device=dev,
-                  inputs=[b[f"accum_color_{1 - parity}"], b[f"accum_moments_{1 - parity}"], 1, b["albedo"],
-                          b["material"], 0, p.cols, int(p.mode == 1), b["denoise_a"]])
-        self._filter("buffer", dim, b["albedo"], b["material"], b["color"], dev)
+        p, dev = ctx.plan, ctx.device
+        layers = [("buffer", (p.rows, 2 * p.cols))]
         if p.inset_side:
-            side = p.inset_side
-            idim = (side, 2 * side)
-            wp.launch(denoise_input, dim=idim, device=dev,
-                      inputs=[b["inset_color"], b["inset_color"], 0, b["inset_albedo"], b["inset_material"], 1,
-                              side, 0, b["inset_denoise_a"]])
-            self._filter("inset", idim, b["inset_albedo"], b["inset_material"], b["inset_color"], dev)
-
-    def _filter(self, layer: str, dim, albedo, material, dst, dev) -> None:
-        for a in self.steps[layer]:
-            wp.launch(atrous_step, dim=dim, device=dev, inputs=[a])
-        wp.launch(denoise_output, dim=dim, device=dev, inputs=[self.steps[layer + "_out"], albedo, material, dst])
+            layers.append(("inset", (p.inset_side, 2 * p.inset_side)))
+        for layer, dim in layers:
+            wp.launch(denoise_input, dim=dim, device=dev, inputs=[self.inputs[layer][ctx.frame.parity]])
+            for a in self.steps[layer]:
+                wp.launch(atrous_step, dim=dim, device=dev, inputs=[a])
 
 
 # ---------------------------------------------------------------------------------------------
-# numpy twin of one a-trous pass (tests)
+# numpy twins of the guide's normal and of one a-trous pass (tests)
 # ---------------------------------------------------------------------------------------------
+
+
+def pack_normal_np(n) -> np.ndarray:
+    """pack_normal of (..., 3) unit normals, in float32 as the kernel rounds."""
+    n = np.asarray(n, np.float32)
+    s = np.maximum(np.abs(n).sum(-1), np.float32(1e-20))
+    u, v = n[..., 0] / s, n[..., 1] / s
+    sgn = lambda x: np.where(x >= 0, np.float32(1), np.float32(-1))  # noqa: E731
+    low = n[..., 2] < 0
+    u, v = np.where(low, (1 - np.abs(v)) * sgn(u), u), np.where(low, (1 - np.abs(u)) * sgn(v), v)
+    a = np.round(np.clip(u * np.float32(0.5) + np.float32(0.5), 0, 1) * np.float32(NORMAL_LEVELS))
+    b = np.round(np.clip(v * np.float32(0.5) + np.float32(0.5), 0, 1) * np.float32(NORMAL_LEVELS))
+    return (a * 4096 + b).astype(np.float32)
+
+
+def unpack_normal_np(code) -> np.ndarray:
+    code = np.asarray(code, np.float64)
+    a = np.floor(code / 4096.0)
+    u = a * (2.0 / NORMAL_LEVELS) - 1.0
+    v = (code - a * 4096.0) * (2.0 / NORMAL_LEVELS) - 1.0
+    z = 1.0 - np.abs(u) - np.abs(v)
+    sgn = lambda x: np.where(x >= 0, 1.0, -1.0)  # noqa: E731
+    low = z < 0
+    u, v = np.where(low, (1 - np.abs(v)) * sgn(u), u), np.where(low, (1 - np.abs(u)) * sgn(v), v)
+    n = np.stack([u, v, z], -1)
+    return n / np.linalg.norm(n, axis=-1, keepdims=True)
 
 
 def atrous_np(src, position, normal, material, origin, footprint, stride: int, wrap: bool,
               settings: DenoiseSettings = DenoiseSettings()) -> np.ndarray:
     """One atrous_step of one eye: src (rows, cols, 4) illumination + variance, position/normal
     (rows, cols, 3), material (rows, cols), the eye's origin, footprint (cols,) radians per texel
-    (the texel's size over the focal length). Returns (rows, cols, 4)."""
+    (the texel's size over the focal length). The normals are the guide's: 12-bit octahedral
+    (pack_normal). Returns (rows, cols, 4)."""
     src = np.asarray(src, np.float64)
     rows, cols = material.shape
+    normal = unpack_normal_np(pack_normal_np(normal))
     lumw = np.array([0.2126, 0.7152, 0.0722])
     lp = src[..., :3] @ lumw
     hit = material >= 0
