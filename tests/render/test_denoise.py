@@ -13,8 +13,7 @@ from fovray.errors import FovrayError
 from fovray.foveation import texel_spacing
 from fovray.render import Foveation
 from fovray.render import FRAME_PASSES
-from fovray.render.denoise import (AtrousArgs, DenoiseSettings, atrous_np, atrous_step, pack_normal_np,
-                                   unpack_normal, unpack_normal_np, write_guide)
+from fovray.render.denoise import GUIDE_PLANES, AtrousArgs, DenoiseSettings, atrous_np, atrous_step, write_guide
 from fovray.render.graph import BUFFER, INSET, Pass, Reflection, Resource
 from fovray.render.structs import map_params
 from fovray.scene import Light, Material, default_scene
@@ -81,42 +80,6 @@ def _guide(position: wp.array2d(dtype=wp.vec3), normal: wp.array2d(dtype=wp.vec3
     write_guide(position, normal, wp.where(material[i, j] >= 0, 1, 0), i, j, guide)
 
 
-@wp.kernel
-def _unpack(code: wp.array(dtype=float), out: wp.array(dtype=wp.vec3)):
-    i = wp.tid()
-    out[i] = unpack_normal(code[i])
-
-
-def _unit_normals(n):
-    rng = np.random.default_rng(3)
-    v = rng.normal(size=(n, 3))
-    axes = np.concatenate([np.eye(3), -np.eye(3), [[1e-9, -1e-9, -1.0], [0.0, 0.0, -1.0]]])  # the folds
-    v = np.concatenate([v, axes])
-    return (v / np.linalg.norm(v, axis=-1, keepdims=True)).astype(np.float32)
-
-
-def test_the_guide_packs_a_normal_into_one_float_to_about_a_milliradian():
-    n = _unit_normals(4000)
-    rows = n.shape[0]
-    g = wp.zeros((4, rows, 1), dtype=float, device="cpu")
-    wp.launch(_guide, dim=(rows, 1), device="cpu",
-              inputs=[wp.array(np.zeros((rows, 1, 3), np.float32), dtype=wp.vec3, device="cpu"),
-                      wp.array(n[:, None], dtype=wp.vec3, device="cpu"),
-                      wp.array(np.where(np.arange(rows) % 7 == 0, -1, 2)[:, None].astype(np.int32), device="cpu"), g])
-    code = g.numpy()[3, :, 0]
-    miss = np.arange(rows) % 7 == 0
-    assert (code[miss] == -1.0).all()
-    want = pack_normal_np(n)
-    np.testing.assert_array_equal(code[~miss], want[~miss])  # the twin rounds as the kernel does
-    assert (want >= 0).all() and (want < 2 ** 24).all() and (want == np.round(want)).all()
-    out = wp.zeros(rows, dtype=wp.vec3, device="cpu")
-    wp.launch(_unpack, dim=rows, device="cpu", inputs=[wp.array(want, dtype=float, device="cpu"), out])
-    back = unpack_normal_np(want)
-    np.testing.assert_allclose(out.numpy(), back, atol=2e-6)
-    angle = np.arccos(np.clip(np.sum(back * n, -1), -1, 1))
-    assert angle.max() < 1.2e-3, angle.max()  # 12 bits a coordinate: cos^128 of it is 0.9999
-
-
 @pytest.mark.parametrize("stride", [1, 4, 16])
 @pytest.mark.parametrize("final", [0, 1])
 def test_one_atrous_pass_agrees_with_its_numpy_twin(stride, final):
@@ -128,7 +91,7 @@ def test_one_atrous_pass_agrees_with_its_numpy_twin(stride, final):
     rng = np.random.default_rng(stride)
     src = np.concatenate([rng.uniform(0.0, 1.0, (rows, cols2, 3)), rng.uniform(0.0, 0.05, (rows, cols2, 1))],
                          axis=-1).astype(np.float32)
-    guide = wp.zeros((4, rows, cols2), dtype=float, device="cpu")
+    guide = wp.zeros((GUIDE_PLANES, rows, cols2), dtype=float, device="cpu")
     wp.launch(_guide, dim=(rows, cols2), device="cpu",
               inputs=[*(r.read_buffer(n) for n in ("position", "normal", "material")), guide])
     dst = wp.zeros((4, rows, cols2), dtype=float, device="cpu")

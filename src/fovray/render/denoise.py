@@ -49,11 +49,11 @@ class DenoiseSettings:
             number(getattr(self, name), f"DenoiseSettings.{name}", lo, hi)
 
 
-# The filter's guide: one texel's hit position and normal in 4 float planes (x, y, z, normal),
-# the normal octahedral with 12 bits a coordinate, packed as the integer a * 4096 + b (< 2^24, so
-# exact in a float), and -1 where no surface was hit. 16 bytes a tap instead of the G-buffer's 28.
-NORMAL_LEVELS = 4095.0
-MISS = -1.0
+# The filter's guide, written once a frame: a texel's hit position and unit normal in 6 float
+# planes, with MISS in the normal's x where no surface was hit (the G-buffer's material, folded in).
+GUIDE_PLANES = 6
+MISS = 4.0  # no unit normal's component reaches it
+vec6 = wp.types.vector(length=GUIDE_PLANES, dtype=wp.float32)
 
 
 @wp.struct
@@ -68,7 +68,7 @@ class AtrousArgs:
     # float loads at a 16-byte stride take four (the L1 wavefronts that bounded the filter)
     src: wp.array3d(dtype=float)  # (4, rows, 2 cols): illumination r, g, b, variance of its luminance
     dst: wp.array3d(dtype=float)
-    guide: wp.array3d(dtype=float)  # (4, rows, 2 cols): position x, y, z, packed normal or MISS
+    guide: wp.array3d(dtype=float)  # (6, rows, 2 cols): position x, y, z, normal x (or MISS), y, z
     final: int  # 1: the last pass, which writes illumination * albedo to `color` instead of dst
     albedo: wp.array2d(dtype=wp.vec3)
     color: wp.array2d(dtype=wp.vec3)
@@ -92,51 +92,26 @@ def b3(k: int):
 
 
 @wp.func
-def sign_not_zero(x: float):
-    return wp.where(x >= 0.0, 1.0, -1.0)
-
-
-@wp.func
-def pack_normal(n: wp.vec3):
-    """A unit normal as its octahedral coordinates, 12 bits each, in one exact float."""
-    s = wp.max(wp.abs(n[0]) + wp.abs(n[1]) + wp.abs(n[2]), 1.0e-20)
-    u = n[0] / s
-    v = n[1] / s
-    if n[2] < 0.0:
-        fu = (1.0 - wp.abs(v)) * sign_not_zero(u)
-        v = (1.0 - wp.abs(u)) * sign_not_zero(v)
-        u = fu
-    a = wp.round(wp.clamp(u * 0.5 + 0.5, 0.0, 1.0) * NORMAL_LEVELS)
-    b = wp.round(wp.clamp(v * 0.5 + 0.5, 0.0, 1.0) * NORMAL_LEVELS)
-    return a * 4096.0 + b
-
-
-@wp.func
-def unpack_normal(code: float):
-    a = wp.floor(code * (1.0 / 4096.0))  # exact: a power of two, and code < 2^24
-    u = a * (2.0 / NORMAL_LEVELS) - 1.0
-    v = (code - a * 4096.0) * (2.0 / NORMAL_LEVELS) - 1.0
-    z = 1.0 - wp.abs(u) - wp.abs(v)
-    if z < 0.0:
-        fu = (1.0 - wp.abs(v)) * sign_not_zero(u)
-        v = (1.0 - wp.abs(u)) * sign_not_zero(v)
-        u = fu
-    return wp.normalize(wp.vec3(u, v, z))
-
-
-@wp.func
 def write_guide(position: wp.array2d(dtype=wp.vec3), normal: wp.array2d(dtype=wp.vec3), hit: int, row: int,
                 c: int, guide: wp.array3d(dtype=float)):
     p = position[row, c]
+    n = normal[row, c]
     guide[0, row, c] = p[0]
     guide[1, row, c] = p[1]
     guide[2, row, c] = p[2]
-    guide[3, row, c] = wp.where(hit != 0, pack_normal(normal[row, c]), MISS)
+    guide[3, row, c] = wp.where(hit != 0, n[0], MISS)
+    guide[4, row, c] = n[1]
+    guide[5, row, c] = n[2]
 
 
 @wp.func
 def plane4(a: wp.array3d(dtype=float), row: int, c: int):
     return wp.vec4(a[0, row, c], a[1, row, c], a[2, row, c], a[3, row, c])
+
+
+@wp.func
+def plane3(a: wp.array3d(dtype=float), k: int, row: int, c: int):
+    return wp.vec3(a[k, row, c], a[k + 1, row, c], a[k + 2, row, c])
 
 
 @wp.func
@@ -162,19 +137,29 @@ def finish(a: AtrousArgs, row: int, c: int, hit: int, v: wp.vec4):
         a.dst[3, row, c] = v[3]
 
 
+@wp.func
+def tap_row(a: AtrousArgs, row: int, dy: int):
+    """(the row of taps dy strides from `row`, 1 if it is in the buffer): theta wraps in log-polar
+    (a stride may pass the whole buffer); a Cartesian grid's rows stop, clamped for a load that
+    weighs nothing."""
+    y = row + dy * a.stride
+    if a.mode == MODE_LOGPOLAR:
+        return wp.vec2i(wp.max(((y % a.rows) + a.rows) % a.rows, 0), 1)
+    return wp.vec2i(clamp_index(y, a.rows), wp.where(y >= 0 and y < a.rows, 1, 0))
+
+
 @wp.kernel
 def atrous_step(a: AtrousArgs):
     row, c = wp.tid()
     ex = eye_of(c, a.cols)
     col = c - ex[1]
     centre = plane4(a.src, row, c)
-    code = a.guide[3, row, c]
-    if code < 0.0:  # a miss or no ray: nothing to denoise
+    if a.guide[3, row, c] > 2.0:  # MISS: nothing to denoise
         finish(a, row, c, 0, centre)
         return
     e = a.eyes[ex[0]]
-    p = wp.vec3(a.guide[0, row, c], a.guide[1, row, c], a.guide[2, row, c])
-    n = unpack_normal(code)
+    p = plane3(a.guide, 0, row, c)
+    n = plane3(a.guide, 3, row, c)
     reach = a.sigma_z * wp.length(p - e.origin) * footprint(a, e, col) * float(a.stride)
     # 1 / (reach x the tap's distance in texels): the ring of taps 1 stride out, and 2 strides out
     inv_reach = wp.vec2(1.0 / (reach + 1.0e-6), 1.0 / (2.0 * reach + 1.0e-6))
@@ -185,36 +170,34 @@ def atrous_step(a: AtrousArgs):
     var = wc * wc * centre[3]
     wsum = wc
     zero_pow = wp.where(a.sigma_n > 0.0, -1.0e30, 0.0)  # the log of 0^sigma_n: a tap facing away
-    for j in range(5):  # unrolled: the B3 weights and the ring of each tap are constants
+    # unrolled, and without branches: the B3 weights and each tap's ring are constants, every load
+    # is in the buffer (clamped) and a tap outside it or on a miss weighs 0, so the compiler can
+    # issue the 24 taps' loads ahead of their arithmetic
+    for j in range(5):
         dy = j - 2
-        y = row + dy * a.stride
-        inside = 1
-        if a.mode == MODE_LOGPOLAR:
-            if dy != 0:
-                y = ((y % a.rows) + a.rows) % a.rows  # theta wraps (a stride may pass the whole buffer)
-        elif y < 0 or y >= a.rows:
-            inside = 0
-        if inside != 0:
-            for i in range(5):
-                dx = i - 2
+        ty = tap_row(a, row, dy)
+        y = ty[0]
+        for i in range(5):
+            dx = i - 2
+            if dx != 0 or dy != 0:
                 x = col + dx * a.stride
-                if (dx != 0 or dy != 0) and x >= 0 and x < a.cols:
-                    q = ex[1] + x
-                    cq = a.guide[3, y, q]
-                    if cq >= 0.0:
-                        pq = wp.vec3(a.guide[0, y, q], a.guide[1, y, q], a.guide[2, y, q])
-                        s = plane4(a.src, y, q)
-                        dist = wp.abs(wp.dot(pq - p, n)) * inv_reach[wp.max(wp.abs(dx), wp.abs(dy)) - 1]
-                        # the larger of the two variances: symmetric weights, so a bright outlier (a path's
-                        # firefly) spreads as much as it takes in and the filter keeps the image's energy
-                        sl = a.sigma_l * wp.sqrt(wp.max(vp, s[3])) + 1.0e-6
-                        # depth x normal x luminance weights as one exponential: cos^sigma_n = exp(sigma_n log cos)
-                        cosn = wp.dot(unpack_normal(cq), n)
-                        ln = wp.where(cosn > 0.0, a.sigma_n * wp.log(wp.max(cosn, 1.0e-30)), zero_pow)
-                        w = b3(dx) * b3(dy) * wp.exp(ln - dist - wp.abs(lum(s) - lp) / sl)
-                        acc += w * wp.vec3(s[0], s[1], s[2])
-                        var += w * w * s[3]
-                        wsum += w
+                q = ex[1] + clamp_index(x, a.cols)
+                s = plane4(a.src, y, q)
+                pq = plane3(a.guide, 0, y, q)
+                nq = plane3(a.guide, 3, y, q)
+                dist = wp.abs(wp.dot(pq - p, n)) * inv_reach[wp.max(wp.abs(dx), wp.abs(dy)) - 1]
+                # the larger of the two variances: symmetric weights, so a bright outlier (a path's
+                # firefly) spreads as much as it takes in and the filter keeps the image's energy
+                sl = a.sigma_l * wp.sqrt(wp.max(vp, s[3])) + 1.0e-6
+                # depth x normal x luminance weights as one exponential: cos^sigma_n = exp(sigma_n log cos)
+                dn = wp.dot(nq, n)
+                ln = wp.where(dn > 0.0, a.sigma_n * wp.log(wp.max(dn, 1.0e-30)), zero_pow)
+                w = b3(dx) * b3(dy) * wp.exp(ln - dist - wp.abs(lum(s) - lp) / sl)
+                ok = ty[1] != 0 and x >= 0 and x < a.cols and nq[0] < 2.0
+                w = wp.where(ok, w, 0.0)
+                acc += w * wp.vec3(s[0], s[1], s[2])
+                var += w * w * s[3]
+                wsum += w
     finish(a, row, c, 1, wp.vec4(acc[0] / wsum, acc[1] / wsum, acc[2] / wsum, var / (wsum * wsum)))
 
 
@@ -295,8 +278,10 @@ def denoise_input(d: DenoiseInput):
 
 
 def planes(a: wp.array) -> wp.array:
-    """The (4, rows, cols) float planes in the bytes of a (rows, cols) vec4 buffer of the graph's."""
-    return wp.array(ptr=a.ptr, dtype=wp.float32, shape=(4, *a.shape), device=a.device, copy=False)
+    """The (n, rows, cols) float planes in the bytes of a (rows, cols) buffer of the graph's of
+    n-float vectors (vec4: illumination, vec6: the guide)."""
+    n = a.dtype._length_
+    return wp.array(ptr=a.ptr, dtype=wp.float32, shape=(n, *a.shape), device=a.device, copy=False)
 
 
 def atrous_args(ctx: Context, settings: DenoiseSettings, prefix: str, src: wp.array, dst: wp.array, stride: int,
@@ -340,15 +325,15 @@ class Denoise(Pass):
         return plan.denoise
 
     def reflect(self, plan) -> Reflection:
-        planar = "4 float planes in the bytes of a vec4 buffer (denoise.planes)"
+        planar = "float planes in the bytes of a vector buffer (denoise.planes)"
         outs = [Resource("color", BUFFER, wp.vec3),
                 Resource("denoise_a", BUFFER, wp.vec4, f"a-trous ping-pong: illumination, variance; {planar}"),
                 Resource("denoise_b", BUFFER, wp.vec4),
-                Resource("denoise_guide", BUFFER, wp.vec4, f"a-trous guide: position, packed normal; {planar}")]
+                Resource("denoise_guide", BUFFER, vec6, f"a-trous guide: position, normal (MISS); {planar}")]
         inputs = ["eyes", "accum_color_0", "accum_moments_0", "position", "normal", "albedo", "material"]
         if plan.inset_side:
             outs += [Resource("inset_color", INSET, wp.vec3), Resource("inset_denoise_a", INSET, wp.vec4),
-                     Resource("inset_denoise_b", INSET, wp.vec4), Resource("inset_denoise_guide", INSET, wp.vec4)]
+                     Resource("inset_denoise_b", INSET, wp.vec4), Resource("inset_denoise_guide", INSET, vec6)]
             inputs += ["inset_color", "inset_position", "inset_normal", "inset_albedo", "inset_material"]
         return Reflection(inputs=tuple(inputs), outputs=tuple(outs))
 
@@ -376,45 +361,17 @@ class Denoise(Pass):
 
 
 # ---------------------------------------------------------------------------------------------
-# numpy twins of the guide's normal and of one a-trous pass (tests)
+# numpy twin of one a-trous pass (tests)
 # ---------------------------------------------------------------------------------------------
-
-
-def pack_normal_np(n) -> np.ndarray:
-    """pack_normal of (..., 3) unit normals, in float32 as the kernel rounds."""
-    n = np.asarray(n, np.float32)
-    s = np.maximum(np.abs(n).sum(-1), np.float32(1e-20))
-    u, v = n[..., 0] / s, n[..., 1] / s
-    sgn = lambda x: np.where(x >= 0, np.float32(1), np.float32(-1))  # noqa: E731
-    low = n[..., 2] < 0
-    u, v = np.where(low, (1 - np.abs(v)) * sgn(u), u), np.where(low, (1 - np.abs(u)) * sgn(v), v)
-    a = np.round(np.clip(u * np.float32(0.5) + np.float32(0.5), 0, 1) * np.float32(NORMAL_LEVELS))
-    b = np.round(np.clip(v * np.float32(0.5) + np.float32(0.5), 0, 1) * np.float32(NORMAL_LEVELS))
-    return (a * 4096 + b).astype(np.float32)
-
-
-def unpack_normal_np(code) -> np.ndarray:
-    code = np.asarray(code, np.float64)
-    a = np.floor(code / 4096.0)
-    u = a * (2.0 / NORMAL_LEVELS) - 1.0
-    v = (code - a * 4096.0) * (2.0 / NORMAL_LEVELS) - 1.0
-    z = 1.0 - np.abs(u) - np.abs(v)
-    sgn = lambda x: np.where(x >= 0, 1.0, -1.0)  # noqa: E731
-    low = z < 0
-    u, v = np.where(low, (1 - np.abs(v)) * sgn(u), u), np.where(low, (1 - np.abs(u)) * sgn(v), v)
-    n = np.stack([u, v, z], -1)
-    return n / np.linalg.norm(n, axis=-1, keepdims=True)
 
 
 def atrous_np(src, position, normal, material, origin, footprint, stride: int, wrap: bool,
               settings: DenoiseSettings = DenoiseSettings()) -> np.ndarray:
     """One atrous_step of one eye: src (rows, cols, 4) illumination + variance, position/normal
     (rows, cols, 3), material (rows, cols), the eye's origin, footprint (cols,) radians per texel
-    (the texel's size over the focal length). The normals are the guide's: 12-bit octahedral
-    (pack_normal). Returns (rows, cols, 4)."""
+    (the texel's size over the focal length). Returns (rows, cols, 4)."""
     src = np.asarray(src, np.float64)
     rows, cols = material.shape
-    normal = unpack_normal_np(pack_normal_np(normal))
     lumw = np.array([0.2126, 0.7152, 0.0722])
     lp = src[..., :3] @ lumw
     hit = material >= 0
