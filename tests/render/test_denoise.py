@@ -82,7 +82,8 @@ def _guide(position: wp.array2d(dtype=wp.vec3), normal: wp.array2d(dtype=wp.vec3
 
 @pytest.mark.parametrize("stride", [1, 4, 16])
 @pytest.mark.parametrize("final", [0, 1])
-def test_one_atrous_pass_agrees_with_its_numpy_twin(stride, final):
+@pytest.mark.parametrize("mode", [1, 0])  # log-polar (rows wrap), and a Cartesian grid (the inset's)
+def test_one_atrous_pass_agrees_with_its_numpy_twin(stride, final, mode):
     r = renderer(default_scene(), 96, 72, foveation=Foveation(ratio=0.5))
     f = r.render(gaze=(0.4, 0.55))
     b = {n: r.read_buffer(n).numpy().copy() for n in ("position", "normal", "material", "albedo")}
@@ -97,7 +98,7 @@ def test_one_atrous_pass_agrees_with_its_numpy_twin(stride, final):
     dst = wp.zeros((4, rows, cols2), dtype=float, device="cpu")
     color = wp.zeros((rows, cols2), dtype=wp.vec3, device="cpu")
     a = AtrousArgs()
-    a.eyes, a.map, a.mode, a.cols, a.rows, a.stride = r.eye_params, map_params(r.plan), 1, cols, rows, stride
+    a.eyes, a.map, a.mode, a.cols, a.rows, a.stride = r.eye_params, map_params(r.plan), mode, cols, rows, stride
     a.src, a.dst, a.guide = wp.array(np.moveaxis(src, -1, 0).copy(), dtype=float, device="cpu"), dst, guide
     a.final, a.albedo, a.color = final, r.read_buffer("albedo"), color
     s = DenoiseSettings()
@@ -109,8 +110,9 @@ def test_one_atrous_pass_agrees_with_its_numpy_twin(stride, final):
         e = recs[eye]
         sl = np.s_[:, eye * cols:(eye + 1) * cols]
         du, dv = texel_spacing(np.arange(cols) + 0.5, cols, rows, e["L"], r.plan.alpha, e["log_r0"])
+        size = np.maximum(du, dv) if mode == 1 else np.ones(cols)
         want = atrous_np(src[sl], b["position"][sl], b["normal"][sl], b["material"][sl], e["origin"],
-                         np.maximum(du, dv) * e["inv_fx"], stride, wrap=True)
+                         size * e["inv_fx"], stride, wrap=mode == 1)
         hit = b["material"][sl] >= 0
         assert hit.sum() > 100
         if final:  # the last pass remodulates: colour = illumination x albedo, where a surface was hit
