@@ -181,7 +181,8 @@ def atrous_step(a: AtrousArgs):
             dx = i - 2
             if dx != 0 or dy != 0:
                 x = col + dx * a.stride
-                q = ex[1] + clamp_index(x, a.cols)
+                # the max: the compiler then knows q is not negative and drops the wrap of Warp's index
+                q = wp.max(ex[1] + clamp_index(x, a.cols), 0)
                 s = plane4(a.src, y, q)
                 pq = plane3(a.guide, 0, y, q)
                 nq = plane3(a.guide, 3, y, q)
