@@ -170,6 +170,8 @@ def atrous_step(a: AtrousArgs):
     var = wc * wc * centre[3]
     wsum = wc
     zero_pow = wp.where(a.sigma_n > 0.0, -1.0e30, 0.0)  # the log of 0^sigma_n: a tap facing away
+    sigma_n2 = a.sigma_n * 0.6931471805599453  # cos^sigma_n = exp(sigma_n ln 2 log2 cos): no ln 2 a tap
+    plane = wp.dot(p, n)  # the centre's tangent plane: a tap's distance from it is one dot product
     # unrolled, and without branches: the B3 weights and each tap's ring are constants, every load
     # is in the buffer (clamped) and a tap outside it or on a miss weighs 0, so the compiler can
     # issue the 24 taps' loads ahead of their arithmetic
@@ -186,13 +188,13 @@ def atrous_step(a: AtrousArgs):
                 s = plane4(a.src, y, q)
                 pq = plane3(a.guide, 0, y, q)
                 nq = plane3(a.guide, 3, y, q)
-                dist = wp.abs(wp.dot(pq - p, n)) * inv_reach[wp.max(wp.abs(dx), wp.abs(dy)) - 1]
+                dist = wp.abs(wp.dot(pq, n) - plane) * inv_reach[wp.max(wp.abs(dx), wp.abs(dy)) - 1]
                 # the larger of the two variances: symmetric weights, so a bright outlier (a path's
                 # firefly) spreads as much as it takes in and the filter keeps the image's energy
                 sl = a.sigma_l * wp.sqrt(wp.max(vp, s[3])) + 1.0e-6
                 # depth x normal x luminance weights as one exponential: cos^sigma_n = exp(sigma_n log cos)
                 dn = wp.dot(nq, n)
-                ln = wp.where(dn > 0.0, a.sigma_n * wp.log(wp.max(dn, 1.0e-30)), zero_pow)
+                ln = wp.where(dn > 0.0, sigma_n2 * wp.log2(wp.max(dn, 1.0e-30)), zero_pow)
                 w = b3(dx) * b3(dy) * wp.exp(ln - dist - wp.abs(lum(s) - lp) / sl)
                 ok = ty[1] != 0 and x >= 0 and x < a.cols and nq[0] < 2.0
                 w = wp.where(ok, w, 0.0)
