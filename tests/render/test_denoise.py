@@ -13,7 +13,8 @@ from fovray.errors import FovrayError
 from fovray.foveation import texel_spacing
 from fovray.render import Foveation
 from fovray.render import FRAME_PASSES
-from fovray.render.denoise import GUIDE_PLANES, AtrousArgs, DenoiseSettings, atrous_np, atrous_step, write_guide
+from fovray.render.denoise import (GUIDE_PLANES, AtrousArgs, DenoiseSettings, atrous_np, atrous_step, row_shifts,
+                                   write_guide)
 from fovray.render.graph import BUFFER, INSET, Pass, Reflection, Resource
 from fovray.render.structs import map_params
 from fovray.scene import Light, Material, default_scene
@@ -80,7 +81,7 @@ def _guide(position: wp.array2d(dtype=wp.vec3), normal: wp.array2d(dtype=wp.vec3
     write_guide(position, normal, wp.where(material[i, j] >= 0, 1, 0), i, j, guide)
 
 
-@pytest.mark.parametrize("stride", [1, 4, 16])
+@pytest.mark.parametrize("stride", [1, 4, 16, 64])  # 64: two strides pass the whole buffer (101 rows)
 @pytest.mark.parametrize("final", [0, 1])
 @pytest.mark.parametrize("mode", [1, 0])  # log-polar (rows wrap), and a Cartesian grid (the inset's)
 def test_one_atrous_pass_agrees_with_its_numpy_twin(stride, final, mode):
@@ -99,6 +100,7 @@ def test_one_atrous_pass_agrees_with_its_numpy_twin(stride, final, mode):
     color = wp.zeros((rows, cols2), dtype=wp.vec3, device="cpu")
     a = AtrousArgs()
     a.eyes, a.map, a.mode, a.cols, a.rows, a.stride = r.eye_params, map_params(r.plan), mode, cols, rows, stride
+    a.row_shift = row_shifts(stride, rows)
     a.src, a.dst, a.guide = wp.array(np.moveaxis(src, -1, 0).copy(), dtype=float, device="cpu"), dst, guide
     a.final, a.albedo, a.color = final, r.read_buffer("albedo"), color
     s = DenoiseSettings()
@@ -122,7 +124,8 @@ def test_one_atrous_pass_agrees_with_its_numpy_twin(stride, final, mode):
         np.testing.assert_allclose(got[sl][hit], want[hit], rtol=2e-3, atol=2e-4)
         np.testing.assert_array_equal(got[sl][~hit], src[sl][~hit])
         moved = np.abs(want[hit] - src[sl][hit]).max(-1)
-        assert np.mean(moved > 1e-3) > 0.5  # it did filter
+        if stride < cols or mode == 1:  # else (a Cartesian grid) no tap but the centre's column is in it
+            assert np.mean(moved > 1e-3) > 0.5  # it did filter
 
 
 def _error(img, ref, mask):

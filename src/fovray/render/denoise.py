@@ -12,6 +12,10 @@ moments; spatial over 3 x 3 where the history is young, and in the inset, whose 
 display TAA's). Albedo is demodulated: the filter sees illumination (colour / albedo, which the
 accumulation already holds with the denoiser on), and the albedo multiplies it back after, so
 texture is never blurred.
+
+Cost (docs/path_tracing.md, "Denoiser cost"): a tap reads float planes, each one coalesced line
+a warp (illumination and variance; a guide of position and normal that denoise_input writes once
+a frame), weighs itself with one exponential and no branch, and the last pass remodulates.
 """
 
 from __future__ import annotations
@@ -64,6 +68,7 @@ class AtrousArgs:
     cols: int  # per eye
     rows: int
     stride: int
+    row_shift: wp.vec4i  # log-polar: the rows -2, -1, 1, 2 strides on, modulo rows (row_shifts)
     # planes, not vec4s: each of a tap's loads is one coalesced line a warp, where a vec4's four
     # float loads at a 16-byte stride take four (the L1 wavefronts that bounded the filter)
     src: wp.array3d(dtype=float)  # (4, rows, 2 cols): illumination r, g, b, variance of its luminance
@@ -139,13 +144,22 @@ def finish(a: AtrousArgs, row: int, c: int, hit: int, v: wp.vec4):
 
 @wp.func
 def tap_row(a: AtrousArgs, row: int, dy: int):
-    """(the row of taps dy strides from `row`, 1 if it is in the buffer): theta wraps in log-polar
-    (a stride may pass the whole buffer); a Cartesian grid's rows stop, clamped for a load that
-    weighs nothing."""
-    y = row + dy * a.stride
+    """(the row of taps dy strides from `row`, 1 if it is in the buffer): theta wraps in log-polar,
+    by the host's shifts (an integer modulo a row costs more than a tap); a Cartesian grid's rows
+    stop, clamped for a load that weighs nothing."""
+    if dy == 0:
+        return wp.vec2i(row, 1)
     if a.mode == MODE_LOGPOLAR:
-        return wp.vec2i(wp.max(((y % a.rows) + a.rows) % a.rows, 0), 1)
+        y = row + a.row_shift[wp.where(dy < 0, dy + 2, dy + 1)]
+        return wp.vec2i(wp.max(wp.where(y >= a.rows, y - a.rows, y), 0), 1)
+    y = row + dy * a.stride
     return wp.vec2i(clamp_index(y, a.rows), wp.where(y >= 0 and y < a.rows, 1, 0))
+
+
+def row_shifts(stride: int, rows: int) -> wp.vec4i:
+    """AtrousArgs.row_shift: -2, -1, 1 and 2 strides, each modulo rows (a stride may pass the whole
+    buffer), so that a row plus one is below 2 rows."""
+    return wp.vec4i(*((d * stride) % rows for d in (-2, -1, 1, 2)))
 
 
 @wp.kernel
@@ -296,6 +310,7 @@ def atrous_args(ctx: Context, settings: DenoiseSettings, prefix: str, src: wp.ar
     a.cols = max(1, p.inset_side) if inset else p.cols
     a.rows = max(1, p.inset_side) if inset else p.rows
     a.stride, a.src, a.dst, a.guide = stride, src, dst, planes(b[prefix + "denoise_guide"])
+    a.row_shift = row_shifts(stride, a.rows)
     a.final, a.albedo, a.color = int(final), b[prefix + "albedo"], b[prefix + "color"]
     a.sigma_l, a.sigma_n, a.sigma_z = settings.sigma_l, settings.sigma_n, settings.sigma_z
     return a
