@@ -13,7 +13,8 @@ from fovray.errors import FovrayError
 from fovray.foveation import texel_spacing
 from fovray.render import Foveation
 from fovray.render import FRAME_PASSES
-from fovray.render.denoise import AtrousArgs, DenoiseSettings, atrous_np, atrous_step
+from fovray.render.denoise import (GUIDE_PLANES, AtrousArgs, DenoiseSettings, atrous_np, atrous_step, row_shifts,
+                                   write_guide)
 from fovray.render.graph import BUFFER, INSET, Pass, Reflection, Resource
 from fovray.render.structs import map_params
 from fovray.scene import Light, Material, default_scene
@@ -73,37 +74,58 @@ def test_denoise_is_a_plan_flag_off_by_default():
         DenoiseSettings(iterations=0)
 
 
-@pytest.mark.parametrize("stride", [1, 4, 16])
-def test_one_atrous_pass_agrees_with_its_numpy_twin(stride):
+@wp.kernel
+def _guide(position: wp.array2d(dtype=wp.vec3), normal: wp.array2d(dtype=wp.vec3),
+           material: wp.array2d(dtype=wp.int32), guide: wp.array3d(dtype=float)):
+    i, j = wp.tid()
+    write_guide(position, normal, wp.where(material[i, j] >= 0, 1, 0), i, j, guide)
+
+
+@pytest.mark.parametrize("stride", [1, 4, 16, 64])  # 64: two strides pass the whole buffer (101 rows)
+@pytest.mark.parametrize("final", [0, 1])
+@pytest.mark.parametrize("mode", [1, 0])  # log-polar (rows wrap), and a Cartesian grid (the inset's)
+def test_one_atrous_pass_agrees_with_its_numpy_twin(stride, final, mode):
     r = renderer(default_scene(), 96, 72, foveation=Foveation(ratio=0.5))
     f = r.render(gaze=(0.4, 0.55))
-    b = {n: r.read_buffer(n).numpy().copy() for n in ("position", "normal", "material")}
+    b = {n: r.read_buffer(n).numpy().copy() for n in ("position", "normal", "material", "albedo")}
     rows, cols2 = b["material"].shape
     cols = cols2 // 2
     rng = np.random.default_rng(stride)
     src = np.concatenate([rng.uniform(0.0, 1.0, (rows, cols2, 3)), rng.uniform(0.0, 0.05, (rows, cols2, 1))],
                          axis=-1).astype(np.float32)
-    dst = wp.zeros((rows, cols2), dtype=wp.vec4, device="cpu")
+    guide = wp.zeros((GUIDE_PLANES, rows, cols2), dtype=float, device="cpu")
+    wp.launch(_guide, dim=(rows, cols2), device="cpu",
+              inputs=[*(r.read_buffer(n) for n in ("position", "normal", "material")), guide])
+    dst = wp.zeros((4, rows, cols2), dtype=float, device="cpu")
+    color = wp.zeros((rows, cols2), dtype=wp.vec3, device="cpu")
     a = AtrousArgs()
-    a.eyes, a.map, a.mode, a.cols, a.rows, a.stride = r.eye_params, map_params(r.plan), 1, cols, rows, stride
-    a.src, a.dst = wp.array(src, dtype=wp.vec4, device="cpu"), dst
-    a.position, a.normal, a.material = (r.read_buffer(n) for n in ("position", "normal", "material"))
+    a.eyes, a.map, a.mode, a.cols, a.rows, a.stride = r.eye_params, map_params(r.plan), mode, cols, rows, stride
+    a.row_shift = row_shifts(stride, rows)
+    a.src, a.dst, a.guide = wp.array(np.moveaxis(src, -1, 0).copy(), dtype=float, device="cpu"), dst, guide
+    a.final, a.albedo, a.color = final, r.read_buffer("albedo"), color
     s = DenoiseSettings()
     a.sigma_l, a.sigma_n, a.sigma_z = s.sigma_l, s.sigma_n, s.sigma_z
     wp.launch(atrous_step, dim=(rows, cols2), inputs=[a], device="cpu")
-    got = dst.numpy()
+    got = np.moveaxis(dst.numpy(), 0, -1)
     recs = f.eye_params.numpy()
     for eye in (0, 1):
         e = recs[eye]
         sl = np.s_[:, eye * cols:(eye + 1) * cols]
         du, dv = texel_spacing(np.arange(cols) + 0.5, cols, rows, e["L"], r.plan.alpha, e["log_r0"])
+        size = np.maximum(du, dv) if mode == 1 else np.ones(cols)
         want = atrous_np(src[sl], b["position"][sl], b["normal"][sl], b["material"][sl], e["origin"],
-                         np.maximum(du, dv) * e["inv_fx"], stride, wrap=True)
+                         size * e["inv_fx"], stride, wrap=mode == 1)
         hit = b["material"][sl] >= 0
         assert hit.sum() > 100
+        if final:  # the last pass remodulates: colour = illumination x albedo, where a surface was hit
+            want = np.where(hit[..., None], want[..., :3] * b["albedo"][sl], want[..., :3])
+            np.testing.assert_allclose(color.numpy()[sl], want, rtol=2e-3, atol=2e-4)
+            continue
         np.testing.assert_allclose(got[sl][hit], want[hit], rtol=2e-3, atol=2e-4)
+        np.testing.assert_array_equal(got[sl][~hit], src[sl][~hit])
         moved = np.abs(want[hit] - src[sl][hit]).max(-1)
-        assert np.mean(moved > 1e-3) > 0.5  # it did filter
+        if stride < cols or mode == 1:  # else (a Cartesian grid) no tap but the centre's column is in it
+            assert np.mean(moved > 1e-3) > 0.5  # it did filter
 
 
 def _error(img, ref, mask):
