@@ -189,9 +189,8 @@ elif part == "path":
     run("quest3_room_path", room, preset="quest3", shading="path")
 
 elif part == "path-caps":
-    for cap in (None, 128, 96, 80):
-        run(f"quest3_room_path_r{cap or 'none'}", room, preset="quest3", shading="path",
-            **({} if cap is None else {"path_max_registers": cap}))
+    for cap in (80, None, 128, 96, 64):
+        run(f"quest3_room_path_r{cap or 'none'}", room, preset="quest3", shading="path", path_max_registers=cap)
 
 elif part == "moving":
     from timing import measure_moving

@@ -22,7 +22,7 @@ import os
 import time
 
 TRACE_CAPS = (80, None, 72, 64)  # gpu_batch.py's variants; 80 is the default
-PATH_CAPS = (None, 128, 96, 80)  # gpu_batch.py path: the path tracer's register caps; None is the default
+PATH_CAPS = (80, None, 128, 96)  # gpu_batch.py path-caps: the path tracer's register caps; 80 is the default
 # gpu_batch.py sparse: (fused, persistent, block_dim) of the trace launch at cap 80 (tiles are not
 # compiled in)
 LAUNCH_SHAPES = ((True, True, 128), (True, False, 32), (True, False, 64), (True, True, 64), (False, True, 128))

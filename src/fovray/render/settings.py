@@ -21,9 +21,10 @@ class LaunchSettings:
     fused: bool = True  # shading in the trace launch (4 to 7 % faster on the GPU: BENCHMARKS.md, run 3)
     pair_eyes: bool = False  # the two eyes' rays for a texel in neighbouring threads
     persistent: bool = False  # the trace launch as resident threads drawing texels from a counter
-    # The path tracer's cap, apart: a path's state (throughput, MIS pdfs, the sampler) needs more
-    # registers than a trace, so the trace's cap would spill it; None leaves it to the compiler.
-    path_max_registers: int | None = None
+    # The path tracer's cap, apart from the trace's: uncapped it takes 242 registers (8 warps an
+    # SM); on the H100 the path pass at Quest 3 / 0.25 took 9.53 ms uncapped, 6.16 at 128, 5.80 at
+    # 96 and 5.70 at 80 (BENCHMARKS.md, "The path tracer": run 15)
+    path_max_registers: int | None = 80
 
     def validate(self) -> None:
         t = self.tile
