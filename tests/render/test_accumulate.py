@@ -11,7 +11,8 @@ from analytic_scenes import checker_texture, grey, make_scene, quad, renderer
 from fovray.display.camera import HeadPose
 from fovray.errors import FovrayError
 from fovray.render import Foveation
-from fovray.render.accumulate import AccumulationSettings
+from fovray.render import FRAME_PASSES
+from fovray.render.accumulate import AccumulationSettings, BufferAccumulation, accumulation_args
 from fovray.render.reproject import map_record, reproject
 from fovray.render.taa import TaaSettings
 from fovray.scene import Light, Material
@@ -154,3 +155,33 @@ def test_the_eyes_take_different_jitters_with_the_accumulation_only():
     hit2 = np.isfinite(p2[:, :cols, 0]) & np.isfinite(p2[:, cols:, 0])
     same = np.linalg.norm(p2[:, :cols][hit2] - p2[:, cols:][hit2], axis=-1)
     assert np.median(moved) > 1.5 * np.median(same)
+
+
+class _BilinearHistory(BufferAccumulation):
+    """The accumulation as it was before run 15: its history fetched bilinearly."""
+
+    def bind(self, ctx) -> None:
+        self.settings = AccumulationSettings(sharp_history=False)
+        self.args = accumulation_args(ctx, self.settings)
+
+
+def test_a_panning_head_keeps_the_history_as_sharp_as_its_samples():
+    """With the grid's jitter off, a static wall under a panning head has one right answer: the
+    frame without TAA at the same pose (every texel samples its centre, the history only
+    reprojects). A bilinear fetch, repeated every frame the surface moves, blurs the history by a
+    tent a frame; the Catmull-Rom fetch stays near the samples."""
+    s = _wall_scene(cells=8, repeat=1.0)  # edges a few texels apart: no aliasing for the history to average
+    fov = Foveation(ratio=0.25, blur=0.0)  # the accumulated frame has no blur pass
+    heads = [_head(0.004 * k) for k in range(14)]
+    plain = renderer(s, 64, 48, foveation=fov, texture_lod=False)
+    truth = [plain.render(head=h, gaze=(0.5, 0.5)).image.astype(float) for h in heads]
+    yy, xx = np.mgrid[0:48, 0:128]
+    far = np.hypot(xx % 64 + 0.5 - 32, yy + 0.5 - 24) > 14  # beyond the inset
+    err = {}
+    for name, passes in (("sharp", FRAME_PASSES),
+                         ("bilinear", tuple(_BilinearHistory if p is BufferAccumulation else p for p in FRAME_PASSES))):
+        r = renderer(s, 64, 48, foveation=fov, taa=True, taa_settings=NO_JITTER, texture_lod=False, passes=passes)
+        frames = [r.render(head=h, gaze=(0.5, 0.5)).image.astype(float) for h in heads]
+        err[name] = np.mean([np.abs(f[..., :3] - t[..., :3])[far].mean() for f, t in zip(frames[6:], truth[6:])])
+    # measured: 1.65 against 2.07 sRGB levels (deterministic: no jitter, no noise)
+    assert err["sharp"] < 0.85 * err["bilinear"], err

@@ -51,6 +51,10 @@ class AccumulationSettings:
     # rather than its own jittered sample: smooth shading then reads the same whatever the jitter
     # (pan, CPU 128 px: added flicker 20-40 deg 0.43 against 0.54)
     resample: bool = True
+    # the history fetched by Catmull-Rom where its 2 x 2 footprint is one surface, clamped to that
+    # footprint's range, not bilinearly: a bilinear fetch repeated every frame the surface moves
+    # blurs the history (Cornell box, pan, 128 px: mean error 1.62 against no TAA's 0.87)
+    sharp_history: bool = True
     # 1: the weight is at least 1 / (frames + 1), a running mean while the history is young (SVGF's
     # warm-up, for path-traced noise); 0: the weights above alone (a young history then flickers
     # less: the still clip's added flicker 20-40 deg 0.11 against 0.17). None: 1 with the
@@ -63,8 +67,9 @@ class AccumulationSettings:
                              ("normal_cos", -1.0, 1.0), ("moments_current", 1e-3, 1.0),
                              *((("warmup", 0.0, 1.0),) if self.warmup is not None else ())):
             number(getattr(self, name), f"AccumulationSettings.{name}", lo, hi)
-        if not isinstance(self.resample, bool):
-            raise FovrayError(f"AccumulationSettings.resample {self.resample!r} is not usable: allowed True or False")
+        for name in ("resample", "sharp_history"):
+            if not isinstance(getattr(self, name), bool):
+                raise FovrayError(f"AccumulationSettings.{name} {getattr(self, name)!r} is not usable: allowed True or False")
         if self.current_floor > self.current:
             raise FovrayError(f"AccumulationSettings.current_floor {self.current_floor!r} is not usable: allowed "
                               f"at most current ({self.current!r})")
@@ -102,6 +107,7 @@ class AccumArgs:
     normal_cos: float
     w_moments: float
     resample: int
+    sharp: int  # AccumulationSettings.sharp_history
     warmup: float
 
 
@@ -211,6 +217,36 @@ def same_surface(a: AccumArgs, y: int, x: int, eye: int, col: int, row: int, ori
 
 
 @wp.func
+def catmull_rom(t: float):
+    """Catmull-Rom weights of the taps at -1, 0, 1, 2 about a sample a fraction t past tap 0."""
+    t2 = t * t
+    t3 = t2 * t
+    return wp.vec4(0.5 * (2.0 * t2 - t3 - t), 0.5 * (3.0 * t3 - 5.0 * t2 + 2.0), 0.5 * (4.0 * t2 - 3.0 * t3 + t),
+                   0.5 * (t3 - t2))
+
+
+@wp.func
+def history_sharp(a: AccumArgs, o: int, x0: int, y0: int, fx: float, fy: float, lo: wp.vec3, hi: wp.vec3):
+    """The history at the sample by Catmull-Rom over its 4 x 4 taps, clamped to the range of the
+    2 x 2 it lies in (no ringing past what bilinear could give); w < 0: a tap holds no surface
+    (untraced, or under the inset), so the caller keeps the bilinear fetch. A bilinear fetch
+    repeated every frame a surface moves blurs the history by a tent a frame; this one does not."""
+    wx = catmull_rom(fx)
+    wy = catmull_rom(fy)
+    acc = wp.vec3(0.0)
+    for k in range(16):
+        i = k % 4
+        j = k / 4
+        x = o + clamp_index(x0 + i - 1, a.cols)
+        y = wrap_row(y0 + j - 1, a.rows, a.mode)
+        if a.surface[y, x][3] < -0.5:
+            return wp.vec4(0.0, 0.0, 0.0, -1.0)
+        acc += (wx[i] * wy[j]) * a.history[y, x]
+    c = wp.vec3(wp.clamp(acc[0], lo[0], hi[0]), wp.clamp(acc[1], lo[1], hi[1]), wp.clamp(acc[2], lo[2], hi[2]))
+    return wp.vec4(c[0], c[1], c[2], 1.0)
+
+
+@wp.func
 def history_fetch(a: AccumArgs, eye: int, col: int, row: int, u: float, v: float, origin: wp.vec3):
     """Bilinear history (colour, luminance moments, weight) at continuous (u, v) of one eye, from
     the taps whose surface the texel still sees: a tap of a surface now gone would ghost. Also
@@ -231,6 +267,9 @@ def history_fetch(a: AccumArgs, eye: int, col: int, row: int, u: float, v: float
     best = float(0.0)
     by = int(0)
     bx = int(0)
+    lo = wp.vec3(1.0e30)
+    hi = wp.vec3(-1.0e30)
+    kept = int(0)
     for k in range(4):
         dx = k % 2
         dy = k / 2
@@ -238,13 +277,23 @@ def history_fetch(a: AccumArgs, eye: int, col: int, row: int, u: float, v: float
         x = o + wp.min(x0 + dx, a.cols - 1)
         y = wrap_row(y0 + dy, a.rows, a.mode)
         if w > 0.0 and same_surface(a, y, x, eye, col, row, origin, span):
-            rgb += w * a.history[y, x]
+            h = a.history[y, x]
+            rgb += w * h
             mom += w * a.moments[y, x]
             wsum += w
+            lo = wp.min(lo, h)
+            hi = wp.max(hi, h)
+            kept += 1
             if w > best:
                 best = w
                 by = y
                 bx = x
+        elif w <= 0.0:
+            kept += 1  # a tap the sample does not reach cannot be another surface
+    if a.sharp != 0 and kept == 4:  # one surface under the whole footprint: the sharp fetch
+        sh = history_sharp(a, o, x0, y0, fx, fy, lo, hi)
+        if sh[3] > 0.0:
+            rgb = wsum * wp.vec3(sh[0], sh[1], sh[2])
     return rgb, mom, wsum, by, bx
 
 
@@ -436,6 +485,7 @@ def accumulation_args(ctx: Context, settings: AccumulationSettings) -> list[Accu
         a.inv_motion_texels, a.gamma = 1.0 / s.motion_texels, s.gamma
         a.depth_tol, a.normal_cos, a.w_moments = s.depth_tolerance, s.normal_cos, s.moments_current
         a.resample = int(s.resample)
+        a.sharp = int(s.sharp_history)
         a.warmup = float(s.warmup) if s.warmup is not None else float(p.denoise)
         out.append(a)
     for k in (0, 1):
