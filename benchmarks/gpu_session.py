@@ -142,27 +142,21 @@ def gpu_batch(part: str, name: str, limit: float, src: str | None = None) -> Non
          prefix + [py, batch, scenes, str(out / f"{name}.json"), part], limit)
 
 
-def tree_step(name: str, src: str) -> None:
-    """The A/B step of one source tree: gpu_batch.py tiny into ab_NAME.json."""
-    step(f"A/B {name}", tree_env(src) + [py, batch, scenes, str(out / f"ab_{name}.json"), "tiny"], 100)
+def tree_step(name: str, src: str, part: str = "tiny", limit: float = 100) -> None:
+    """The A/B step of one source tree: gpu_batch.py PART into ab_NAME.json (tiny) or
+    ab_PART_NAME.json."""
+    tag = name if part == "tiny" else f"{part}_{name}"
+    step(f"A/B {tag}", tree_env(src) + [py, batch, scenes, str(out / f"ab_{tag}.json"), part], limit)
 
 
-def trees() -> None:
+def trees(part: str = "tiny", limit: float = 100) -> None:
     """This tree, then every staged .ab/NAME/src (`git archive COMMIT src | tar -C .ab/NAME -x`),
-    then this tree again: an A/B on one warm machine, each gpu_batch.py tiny."""
-    tree_step("this", str(HERE.parent / "src"))
+    then this tree again: an A/B on one warm machine, each gpu_batch.py PART."""
+    tree_step("this", str(HERE.parent / "src"), part, limit)
     for t in sorted(Path(".ab").glob("*/src")):
         if t.is_dir():
-            tree_step(t.parent.name, str(t))
-    tree_step("this_again", str(HERE.parent / "src"))
-
-
-def ab_path() -> None:
-    """gpu_batch.py path on this tree, each staged .ab/NAME/src, then this tree again."""
-    here = str(HERE.parent / "src")
-    trees = [("this", here)] + [(t.parent.name, str(t)) for t in sorted(Path(".ab").glob("*/src")) if t.is_dir()]
-    for name, src in trees + [("this_again", here)]:
-        step(f"A/B path {name}", tree_env(src) + [py, batch, scenes, str(out / f"ab_path_{name}.json"), "path"], 110)
+            tree_step(t.parent.name, str(t), part, limit)
+    tree_step("this_again", str(HERE.parent / "src"), part, limit)
 
 
 def motion(tag: str, limit: float, *args: str) -> None:
@@ -181,17 +175,18 @@ def motion_env() -> None:
                                   "print('torch', torch.__version__, 'cuda', torch.cuda.is_available(), 'scipy', scipy.__version__)"], 60)
 
 
-def fovray(tag: str, args: list[str], limit: float, stdout: str | None = None) -> None:
+def fovray(tag: str, args: list[str], limit: float, stdout: str | None = None, src: str | None = None) -> None:
     """The fovray command line as a user runs it (`python -m fovray ...`), on a shared scene by its
     folder name; SIZE=WxH shrinks it (--width W) for a rehearsal, FRAMES=N its frame count. Its
-    stdout (a --json summary) goes to OUT_DIR/stdout."""
+    stdout (a --json summary) goes to OUT_DIR/stdout; src: another fovray tree's (an .ab/NAME/src)."""
     a = [str(Path(scenes) / x) if x in SCENE_NAMES else x for x in args]
     size, frames = os.environ.get("SIZE"), os.environ.get("FRAMES")
     if size:
         a += ["--width", size.split("x")[0]]
     if frames and a[0] == "bench":
         a += ["--frames", frames, "--warmup", "1"]
-    step(f"fovray {tag}", [py, "-m", "fovray", *a], limit, stdout_file=out / stdout if stdout else None)
+    prefix = [] if src is None else tree_env(src)
+    step(f"fovray {tag}", prefix + [py, "-m", "fovray", *a], limit, stdout_file=out / stdout if stdout else None)
 
 
 SCENE_NAMES = ("modern_living_room_wig42", "grey_white_room_wig42", "cornell_box", "spot_cow", "stanford_bunny",
@@ -236,17 +231,13 @@ def periphery_flicker() -> None:
 def final_benches() -> None:
     """Issue 32's and 30's committed outputs (docs/gpu/latest/) from the staged .ab/merged/src (a
     tree of several branches merged for adoption), else this tree: `fovray bench` as a user types it."""
-    src = Path(".ab/merged/src")
-    prefix = tree_env(str(src)) if src.is_dir() else []
-    size = ["--width", os.environ["SIZE"].split("x")[0]] if os.environ.get("SIZE") else []
-    frames = ["--frames", os.environ["FRAMES"], "--warmup", "1"] if os.environ.get("FRAMES") else []
-    living, grey = str(Path(scenes) / "modern_living_room_wig42"), str(Path(scenes) / "grey_white_room_wig42")
+    src = ".ab/merged/src" if Path(".ab/merged/src").is_dir() else None
+    living, grey = "modern_living_room_wig42", "grey_white_room_wig42"
     for tag, args in (("quest3_living", [living, "--preset", "quest3", "--ratios", "0.5,0.25,0.1", "--uniform"]),
                       ("quest3_living_path", [living, "--preset", "quest3", "--shading", "path", "--ratios", "0.25,0.1",
                                               "--uniform"]),
                       ("xr4_grey_path", [grey, "--preset", "varjo_xr4", "--shading", "path", "--ratios", "0.1"])):
-        step(f"final {tag}", prefix + [py, "-m", "fovray", "bench", *args, "--json", "-q", *size, *frames], 120,
-             stdout_file=out / f"final_{tag}.json")
+        fovray(f"final {tag}", ["bench", *args, "--json", "-q"], 120, f"final_{tag}.json", src)
 
 
 def soak_cuda() -> None:
@@ -342,7 +333,7 @@ GROUPS: dict[str, tuple[str, list]] = {
     "moving": ("issue 32: a still head and gaze against moving ones, direct and path, every ratio (gpu_batch.py moving)",
                [lambda: gpu_batch("moving", "gpu_batch_moving", 120)]),
     "ab-path": ("A/B of source trees by pass: this tree, each staged .ab/NAME/src, this tree again (gpu_batch.py path)",
-                [lambda: ab_path()]),
+                [lambda: trees("path", 110)]),
     "final": ("issues 32 and 30: the committed bench JSONs, from .ab/merged/src if staged (else this tree)",
               [final_benches]),
     "soak-cuda": ("issue 32 item 4: 100,000 frames on the GPU, memory flat (benchmarks/soak.py)", [soak_cuda]),

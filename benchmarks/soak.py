@@ -31,12 +31,10 @@ import time
 import numpy as np
 import warp as wp
 
-from fovray.display.camera import HeadPose
-from fovray.motion.gaze import saccade_trace
-from fovray.motion.paths import builtin_path
 from fovray.render import Foveation, Renderer, init_warp
 from fovray.render.device import device_info
 from fovray.scene import default_scene, load_scene
+from timing import motion_sources
 
 SETTINGS = [Foveation(ratio=0.25), Foveation(ratio=0.1, alpha=2.0), Foveation(ratio=0.5, blur=0.0),
             Foveation(enabled=False), Foveation(ratio=0.25, inset=False)]
@@ -101,9 +99,7 @@ def main(argv=None) -> int:
     r = Renderer(scene, preset=a.preset, device=a.device, notice=None, **size)
     name = device_info(r.device)["device_name"]
     print(f"soak: {a.frames} frames of {r.width}x{r.height} per eye on {r.device} ({name})", file=sys.stderr, flush=True)
-    base = r.head or HeadPose(np.zeros(3), np.array([0, 0, -1.0]), np.array([0, 1.0, 0]))
-    path = builtin_path("pan", base)
-    trace = saccade_trace(seed=1, duration=path.duration, vfov_deg=r.vfov_deg, width=r.width, height=r.height)
+    path, trace = motion_sources(r)
 
     def frame_at(i: int):
         t = (i / 90.0) % path.duration

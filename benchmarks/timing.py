@@ -64,24 +64,24 @@ def _rays(r: Renderer, gaze, fixate) -> tuple[dict, dict]:
     return rays, frame.sidecar()["foveation"]
 
 
-def _timed(r: Renderer, frames: int, gaze, fixate) -> dict:
+def _timed(r: Renderer, frames: int, draw) -> dict:
     out = {}
     wp.synchronize_device(r.device)
     if r.is_cuda:
         a, b = wp.Event(r.device, enable_timing=True), wp.Event(r.device, enable_timing=True)
         wp.record_event(a)
     t0 = time.perf_counter()
-    for _ in range(frames):
-        r.render(gaze=gaze, fixate=fixate)
+    for i in range(frames):
+        draw(i)
     if r.is_cuda:
         wp.record_event(b)
     wp.synchronize_device(r.device)
     out["frame_wall_ms"] = (time.perf_counter() - t0) * 1e3 / frames
     out["frame_ms"] = wp.get_event_elapsed_time(a, b) / frames if r.is_cuda else out["frame_wall_ms"]
     lat = []
-    for _ in range(frames):
+    for i in range(frames):
         t = time.perf_counter()
-        r.render(gaze=gaze, fixate=fixate)
+        draw(i)
         wp.synchronize_device(r.device)
         lat.append((time.perf_counter() - t) * 1e3)
     lat.sort()
@@ -90,58 +90,50 @@ def _timed(r: Renderer, frames: int, gaze, fixate) -> dict:
     return out
 
 
-def measure(r: Renderer, label: str, fov: Foveation, frames: int = 30, warmup: int = 5, gaze=None, fixate=None) -> dict:
-    """One setting on renderer r (its foveation is set to `fov` and left there)."""
+def measure(r: Renderer, label: str, fov: Foveation, frames: int = 30, warmup: int = 5, gaze=None, fixate=None,
+            draw=None) -> dict:
+    """One setting on renderer r (its foveation is set to `fov` and left there). draw(i, profile)
+    renders frame i of a run (default: the same head, gaze and fixation every frame)."""
     r.set_foveation(fov)
     rays, fovj = _rays(r, gaze, fixate)
-    for _ in range(warmup):
-        r.render(gaze=gaze, fixate=fixate)
-    prof = [r.render(gaze=gaze, fixate=fixate, profile=True).timings_ms for _ in range(max(3, frames // 2))]
+    if draw is None:
+        def draw(i, profile=False):
+            return r.render(gaze=gaze, fixate=fixate, profile=profile)
+    for i in range(warmup):
+        draw(i)
+    prof = [draw(i, profile=True).timings_ms for i in range(max(3, frames // 2))]
     passes = {k: statistics.median(t[k] for t in prof) for k in prof[0]}
     row = {"label": label, "foveated": fov.enabled, "ratio": fovj["ratio"], "requested_ratio": fovj.get("requested_ratio"),
            "alpha": fovj["alpha"], "blur": fovj["blur"], "buffer": fovj["buffer"],
            "inset_px": fovj["inset"]["radius_px"] if fov.enabled else None, "rays": rays, "passes_ms": passes}
-    row.update(_timed(r, frames, gaze, fixate))
+    row.update(_timed(r, frames, draw))
     row["fps"] = 1e3 / row["frame_ms"]
     return row
 
 
-def motion_inputs(r: Renderer, frames: int):
-    """(heads, gazes) for `frames` frames at 90 Hz: the pan path around the renderer's head and a
-    saccade trace (fixations, saccades and smooth pursuit), precomputed so that timing sees only
-    the frames."""
+def motion_sources(r: Renderer):
+    """(head path, gaze trace): the pan path around the renderer's head (or the origin, looking down
+    -z) and a saccade trace (fixations, saccades and smooth pursuit) as long as the path."""
     from fovray.display.camera import HeadPose
     from fovray.motion.gaze import saccade_trace
     from fovray.motion.paths import builtin_path
 
     base = r.head or HeadPose(np.zeros(3), np.array([0, 0, -1.0]), np.array([0, 1.0, 0]))
     path = builtin_path("pan", base)
-    trace = saccade_trace(seed=1, duration=path.duration, vfov_deg=r.vfov_deg, width=r.width, height=r.height)
-    ts = [(i / 90.0) % path.duration for i in range(frames)]
-    return [path.at(t) for t in ts], [trace.at(t) for t in ts]
+    return path, saccade_trace(seed=1, duration=path.duration, vfov_deg=r.vfov_deg, width=r.width, height=r.height)
 
 
 def measure_moving(r: Renderer, label: str, fov: Foveation, frames: int = 30, warmup: int = 5) -> dict:
-    """measure()'s frame time with the head and the gaze moving every frame (motion_inputs)."""
-    r.set_foveation(fov)
-    heads, gazes = motion_inputs(r, warmup + frames)
-    for i in range(warmup):
-        r.render(head=heads[i], gaze=gazes[i])
-    prof = [r.render(head=heads[i], gaze=gazes[i], profile=True).timings_ms for i in range(max(3, frames // 2))]
-    passes = {k: statistics.median(t[k] for t in prof) for k in prof[0]}
-    wp.synchronize_device(r.device)
-    if r.is_cuda:
-        a, b = wp.Event(r.device, enable_timing=True), wp.Event(r.device, enable_timing=True)
-        wp.record_event(a)
-    t0 = time.perf_counter()
-    for i in range(warmup, warmup + frames):
-        r.render(head=heads[i], gaze=gazes[i])
-    if r.is_cuda:
-        wp.record_event(b)
-    wp.synchronize_device(r.device)
-    wall = (time.perf_counter() - t0) * 1e3 / frames
-    return {"label": label, "passes_ms": passes, "frame_wall_ms": wall,
-            "frame_ms": wp.get_event_elapsed_time(a, b) / frames if r.is_cuda else wall}
+    """measure() with the head and the gaze moving every frame at 90 Hz (motion_sources), their
+    poses precomputed so that timing sees only the frames."""
+    path, trace = motion_sources(r)
+    ts = [(i / 90.0) % path.duration for i in range(max(warmup, frames, 3))]
+    heads, gazes = [path.at(t) for t in ts], [trace.at(t) for t in ts]
+
+    def draw(i, profile=False):
+        return r.render(head=heads[i], gaze=gazes[i], profile=profile)
+
+    return measure(r, label, fov, frames, warmup, draw=draw)
 
 
 def relate(rows: list[dict]) -> list[dict]:

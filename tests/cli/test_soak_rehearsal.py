@@ -6,9 +6,11 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import sys
 from pathlib import Path
 
 SOAK = Path(__file__).resolve().parents[2] / "benchmarks" / "soak.py"
+sys.path.insert(0, str(SOAK.parent))  # soak.py imports benchmarks/timing.py, as it does when run
 
 
 def _soak():
