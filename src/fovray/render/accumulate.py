@@ -122,28 +122,36 @@ def demodulated(a: AccumArgs, row: int, c: int):
 
 
 @wp.func
+def footprint(tx: float, ty: float):
+    """The bilinear footprint of texel coordinates (tx, ty), texel i's sample at i: its first tap
+    (x0, y0) and the fraction (fx, fy) past it."""
+    fx0 = wp.floor(tx)
+    fy0 = wp.floor(ty)
+    return int(fx0), int(fy0), tx - fx0, ty - fy0
+
+
+@wp.func
+def bilinear_tap(a: AccumArgs, o: int, x0: int, y0: int, fx: float, fy: float, k: int):
+    """Tap k (0..3) of a footprint in the eye whose columns start at o: its row and column in the
+    buffer (columns clamped, rows wrapped in theta), and its weight."""
+    dx = k % 2
+    dy = k / 2
+    w = wp.where(dx == 1, fx, 1.0 - fx) * wp.where(dy == 1, fy, 1.0 - fy)
+    return wrap_row(y0 + dy, a.rows, a.mode), o + wp.min(x0 + dx, a.cols - 1), w
+
+
+@wp.func
 def at_centre(a: AccumArgs, eye: int, col: int, row: int, jitter: wp.vec2):
     """This frame's colour at the texel's centre: the bilinear mean of the jittered samples about
     it (texel i holds the sample at i + 0.5 + jitter). Smooth shading then reads the same every
     frame whatever the jitter, and only what a texel cannot resolve (edges, texture) varies, which
     the history averages."""
-    tx = wp.clamp(float(col) - jitter[0], 0.0, float(a.cols - 1))
-    ty = float(row) - jitter[1]
-    fx0 = wp.floor(tx)
-    fy0 = wp.floor(ty)
-    fx = tx - fx0
-    fy = ty - fy0
-    x0 = int(fx0)
-    y0 = int(fy0)
+    x0, y0, fx, fy = footprint(wp.clamp(float(col) - jitter[0], 0.0, float(a.cols - 1)), float(row) - jitter[1])
     o = eye * a.cols
     acc = wp.vec3(0.0)
     wsum = float(0.0)
     for k in range(4):
-        dx = k % 2
-        dy = k / 2
-        w = wp.where(dx == 1, fx, 1.0 - fx) * wp.where(dy == 1, fy, 1.0 - fy)
-        x = o + wp.min(x0 + dx, a.cols - 1)
-        y = wrap_row(y0 + dy, a.rows, a.mode)
+        y, x, w = bilinear_tap(a, o, x0, y0, fx, fy, k)
         if w > 0.0 and a.material[y, x] != MAT_SKIPPED:
             acc += w * demodulated(a, y, x)
             wsum += w
@@ -252,14 +260,7 @@ def history_fetch(a: AccumArgs, eye: int, col: int, row: int, u: float, v: float
     the taps whose surface the texel still sees: a tap of a surface now gone would ghost. Also
     the heaviest of those taps (row, column): whose surface the history mostly shows."""
     span = neighbourhood_surfaces(a, eye, col, row, origin)
-    tx = wp.clamp(u - 0.5, 0.0, float(a.cols - 1))
-    ty = v - 0.5
-    fx0 = wp.floor(tx)
-    fy0 = wp.floor(ty)
-    fx = tx - fx0
-    fy = ty - fy0
-    x0 = int(fx0)
-    y0 = int(fy0)
+    x0, y0, fx, fy = footprint(wp.clamp(u - 0.5, 0.0, float(a.cols - 1)), v - 0.5)
     o = eye * a.cols
     rgb = wp.vec3(0.0)
     mom = wp.vec3(0.0)
@@ -271,11 +272,7 @@ def history_fetch(a: AccumArgs, eye: int, col: int, row: int, u: float, v: float
     hi = wp.vec3(-1.0e30)
     kept = int(0)
     for k in range(4):
-        dx = k % 2
-        dy = k / 2
-        w = wp.where(dx == 1, fx, 1.0 - fx) * wp.where(dy == 1, fy, 1.0 - fy)
-        x = o + wp.min(x0 + dx, a.cols - 1)
-        y = wrap_row(y0 + dy, a.rows, a.mode)
+        y, x, w = bilinear_tap(a, o, x0, y0, fx, fy, k)
         if w > 0.0 and same_surface(a, y, x, eye, col, row, origin, span):
             h = a.history[y, x]
             rgb += w * h
