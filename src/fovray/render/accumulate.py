@@ -122,7 +122,7 @@ def demodulated(a: AccumArgs, row: int, c: int):
 
 
 @wp.func
-def footprint(tx: float, ty: float):
+def bilinear_footprint(tx: float, ty: float):
     """The bilinear footprint of texel coordinates (tx, ty), texel i's sample at i: its first tap
     (x0, y0) and the fraction (fx, fy) past it."""
     fx0 = wp.floor(tx)
@@ -146,7 +146,8 @@ def at_centre(a: AccumArgs, eye: int, col: int, row: int, jitter: wp.vec2):
     it (texel i holds the sample at i + 0.5 + jitter). Smooth shading then reads the same every
     frame whatever the jitter, and only what a texel cannot resolve (edges, texture) varies, which
     the history averages."""
-    x0, y0, fx, fy = footprint(wp.clamp(float(col) - jitter[0], 0.0, float(a.cols - 1)), float(row) - jitter[1])
+    tx = wp.clamp(float(col) - jitter[0], 0.0, float(a.cols - 1))
+    x0, y0, fx, fy = bilinear_footprint(tx, float(row) - jitter[1])
     o = eye * a.cols
     acc = wp.vec3(0.0)
     wsum = float(0.0)
@@ -260,7 +261,7 @@ def history_fetch(a: AccumArgs, eye: int, col: int, row: int, u: float, v: float
     the taps whose surface the texel still sees: a tap of a surface now gone would ghost. Also
     the heaviest of those taps (row, column): whose surface the history mostly shows."""
     span = neighbourhood_surfaces(a, eye, col, row, origin)
-    x0, y0, fx, fy = footprint(wp.clamp(u - 0.5, 0.0, float(a.cols - 1)), v - 0.5)
+    x0, y0, fx, fy = bilinear_footprint(wp.clamp(u - 0.5, 0.0, float(a.cols - 1)), v - 0.5)
     o = eye * a.cols
     rgb = wp.vec3(0.0)
     mom = wp.vec3(0.0)
