@@ -18,6 +18,13 @@ KERNEL_MODULES = ("fovray.render.trace", "fovray.render.shade", "fovray.render.i
                   "fovray.render.denoise", "fovray.display.transform")
 MODULE_OPTIONS = {"enable_backward": False, "fast_math": True, "default_grid_stride": False}
 
+
+def capped_kernel(fn, name: str, max_registers: int | None, suffix: str = ""):
+    """`fn` as a kernel in a module of its own, so that each CUDA register cap (None: the
+    compiler's choice) compiles and caches apart; the cap is in its name (NAME_rCAP + suffix)."""
+    return wp.kernel(fn, name=name + (f"_r{max_registers}" if max_registers else "") + suffix, module="unique",
+                     module_options=MODULE_OPTIONS, cuda_max_registers=max_registers)
+
 _configured = False
 
 

@@ -202,11 +202,9 @@ def path_kernel(max_registers: int | None = None):
             return
         path_texel(g, ps, lit, e, index, buf, t[0], t[1], 0)
 
-    from .device import MODULE_OPTIONS
+    from .device import capped_kernel
 
-    name = "path_trace" + (f"_r{max_registers}" if max_registers else "")
-    return wp.kernel(path_trace, name=name, module="unique", module_options=MODULE_OPTIONS,
-                     cuda_max_registers=max_registers)
+    return capped_kernel(path_trace, "path_trace", max_registers)
 
 
 class PathTracePass(Pass):

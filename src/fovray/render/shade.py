@@ -87,11 +87,9 @@ def shade_kernel(max_registers: int | None = None):
             return
         shade_texel(lit, buf, t[0], t[1])
 
-    from .device import MODULE_OPTIONS
+    from .device import capped_kernel
 
-    name = "shade_lambert" + (f"_r{max_registers}" if max_registers else "")
-    return wp.kernel(shade_lambert, name=name, module="unique", module_options=MODULE_OPTIONS,
-                     cuda_max_registers=max_registers)
+    return capped_kernel(shade_lambert, "shade_lambert", max_registers)
 
 
 class LambertianShadowPass(Pass):

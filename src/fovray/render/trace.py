@@ -157,12 +157,10 @@ def trace_kernel(fused: bool = False, max_registers: int | None = None, persiste
             else:
                 item = walk.n_items
 
-    from .device import MODULE_OPTIONS
+    from .device import capped_kernel
 
-    name = ("trace_gbuffer" + ("_shade" if fused else "") + (f"_r{max_registers}" if max_registers else "")
-            + ("_persistent" if persistent else ""))
-    return wp.kernel(trace_gbuffer, name=name, module="unique", module_options=MODULE_OPTIONS,
-                     cuda_max_registers=max_registers)
+    return capped_kernel(trace_gbuffer, "trace_gbuffer" + ("_shade" if fused else ""), max_registers,
+                         "_persistent" if persistent else "")
 
 
 GBUFFER_OUTPUTS = (
