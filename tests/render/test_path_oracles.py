@@ -140,3 +140,21 @@ def test_inside_a_glowing_sphere_every_bounce_adds_rho_to_the_power(bounces):
     assert on.all()
     expected = le * sum(rho**k for k in range(bounces + 2))
     assert abs(c.mean() / expected - 1.0) < 0.02, (c.mean(), expected)
+
+
+def test_inside_a_sphere_lit_by_a_point_light_the_last_bounce_traces_no_ray():
+    """A closed sphere of albedo rho lit by a point light I at its centre reads
+    (rho I / (pi R^2)) (1 + rho + rho^2) at 2 bounces: every wall point sees the same irradiance
+    and every other point alike. With no emitter and no sky the last vertex's BSDF ray could only
+    find darkness, so each path traces 3 shadow rays and 2 bounce rays, not 3."""
+    from path_scenes import icosphere
+
+    rho, intensity, radius = 0.6, 2.0, 1.0
+    v, i, uv = icosphere((0.0, 0.0, 0.0), radius, 3)
+    mat = Material("wall", (rho, rho, rho, 1.0), specular=0.0)
+    s = make_scene([(v, i, uv, 0)], [mat], [Light("point", (intensity,) * 3, position=(0.0, 0.0, 0.0))], camera=HEAD)
+    c, on, f = _render(s, size=8, frames=32, bounces=2)
+    assert on.all()
+    expected = rho * intensity / (np.pi * radius**2) * (1.0 + rho + rho**2)
+    assert abs(c.mean() / expected - 1.0) < 0.03, (c.mean(), expected)
+    assert f.rays["shadow"] == 5 * f.rays["primary"]

@@ -115,6 +115,8 @@ def trace_path(g: Geometry, ps: PathScene, lit: Lighting, s0: Surface, d: wp.vec
         nee = direct_light(g, ps, lit, s, wo, origin, seed, index, k, row, c)
         radiance += wp.cw_mul(beta, wp.vec3(nee[0], nee[1], nee[2]))
         rays += nee[3]
+        if depth == ps.bounces and ps.num_emit == 0 and ps.env == ENV_NONE:
+            break  # the last bounce's ray only finds light on an emitter or the sky, and there is none
         l = bsdf_sample(s.n, wo, s.base, s.metallic, s.roughness, s.specular, sample_3d(seed, index, k + 5, ps.alphas))
         nl = wp.dot(s.n, l)
         if nl <= 0.0 or wp.dot(s.ng, l) <= 0.0:
