@@ -378,3 +378,18 @@ def test_every_tap_of_the_filter_is_a_traced_texel(filt):
                     for ox in offsets:
                         tap = m[(y0 + oy) % p.rows, np.clip(x0 + ox, 0, p.cols - 1)]
                         assert not np.any((tap == -2) & outside), (gaze, k, ox, oy)
+
+
+def test_the_innermost_columns_scalar_spacing_is_texel_spacings():
+    """annulus_radius's root search asks innermost_spacing (scalar floats, for a moving gaze's host
+    time) what texel_spacing (the numpy twin) says of column u = 0.5."""
+    from fovray.foveation.inset import innermost_spacing
+    from fovray.foveation.logpolar import texel_spacing
+
+    rng = np.random.default_rng(7)
+    for _ in range(500):
+        w, h = int(rng.integers(8, 4000)), int(rng.integers(8, 8000))
+        L, alpha = float(rng.uniform(2.0, 9.0)), float(rng.uniform(1.0, 4.0))
+        l0 = float(rng.uniform(0.0, L - 0.5))
+        want = float(max(texel_spacing(0.5, w, h, L, alpha, l0)))
+        assert innermost_spacing(w, h, L, alpha, l0) == pytest.approx(want, rel=1e-12)

@@ -15,8 +15,8 @@ import numpy as np
 from ..errors import FovrayError
 from ..scene import CameraSpec
 from . import pinhole
-from ..errors import FovrayError
 from ..foveation.logpolar import check_gaze
+from .headset import mounted_frame
 from .pinhole import Intrinsics
 
 DEFAULT_IPD = 0.063  # metres
@@ -31,6 +31,12 @@ def check_resolution(width, height) -> None:
             raise FovrayError(f"{label} {v!r} is not a usable resolution: allowed integers 8..16384 per eye")
     if width * height > MAX_PIXELS_PER_EYE:
         raise FovrayError(f"resolution {width}x{height} per eye is too large: at most {MAX_PIXELS_PER_EYE} pixels")
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """np.cross of two 3-vectors, term for term, without its axis handling (a head pose's frame is
+    made every frame a head moves: np.cross was most of that)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 def _unit(v, label: str) -> np.ndarray:
@@ -128,11 +134,11 @@ class HeadPose:
         """(forward, up, right), orthonormal."""
         forward = _unit(self.target - self.position, "view direction (target - position)")
         up0 = _unit(self.up, "up")
-        right = np.cross(forward, up0)
+        right = _cross(forward, up0)
         if np.linalg.norm(right) < 1e-9:
             raise FovrayError(f"up {self.up.tolist()} is parallel to the view direction: allowed any other up")
         right /= np.linalg.norm(right)
-        return forward, np.cross(right, forward), right
+        return forward, _cross(right, forward), right
 
 
 def stereo_eyes(head: HeadPose, ipd: float, vfov_deg: float, width: int, height: int) -> list[Eye]:
@@ -154,13 +160,35 @@ def headset_eyes(head: HeadPose, headset, width: int, height: int) -> list[Eye]:
     """The eyes of a headset model (fovray.display.headset): each its own asymmetric frustum, eye-to-head
     pose (IPD offset, cant) and lens centre, on a width x height target (same angles)."""
     check_resolution(width, height)
+    return view_eyes(head, [EyeMount.of(view.with_size(width, height)) for view in headset.eyes])
+
+
+@dataclass(frozen=True)
+class EyeMount:
+    """What of a headset's eye view on its target size stays fixed while the head moves: its axes
+    and position in head coordinates, its intrinsics and lens centre. A renderer mounts its views
+    once; making them per frame (sizing re-checks the hidden area) was most of a moving head's host
+    time per frame."""
+
+    name: str
+    axes: tuple  # (forward, up, right) in head coordinates (EyeView.axes_in_head)
+    offset: np.ndarray  # the eye's position in head coordinates
+    k: Intrinsics
+    lens_px: tuple[float, float] | None
+
+    @classmethod
+    def of(cls, view) -> "EyeMount":
+        lens = None if view.lens_centre is None else view.lens_centre_px()
+        return cls(view.name, view.axes_in_head(), np.asarray(view.pose.position, float), view.intrinsics(), lens)
+
+
+def view_eyes(head: HeadPose, mounts) -> list[Eye]:
+    """headset_eyes for eye views already mounted on their target size (EyeMount)."""
     forward, up, right = head.frame()
     eyes = []
-    for view in headset.eyes:
-        v = view.with_size(width, height)
-        position, f, u, r = v.world_frame(head.position, forward, up, right)
-        lens = None if v.lens_centre is None else v.lens_centre_px()
-        eyes.append(Eye(v.name, position, f, u, r, v.intrinsics(), lens))
+    for m in mounts:
+        position, f, u, r = mounted_frame(m.axes, m.offset, head.position, forward, up, right)
+        eyes.append(Eye(m.name, position, f, u, r, m.k, m.lens_px))
     return eyes
 
 

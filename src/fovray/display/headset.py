@@ -67,6 +67,15 @@ class Pose:
                          [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
 
 
+def mounted_frame(axes, offset, head_position, head_forward, head_up, head_right):
+    """(position, forward, up, right) in the world of an eye with `axes` (forward, up, right) and
+    `offset` in head coordinates, for a head frame."""
+    basis = np.stack([np.asarray(head_right, float), np.asarray(head_up, float),
+                      -np.asarray(head_forward, float)], axis=1)
+    f, u, r = (basis @ v for v in axes)
+    return np.asarray(head_position, float) + basis @ offset, f, u, r
+
+
 @dataclass(frozen=True, eq=False)
 class EyeView:
     """One eye's view as a runtime reports it (see the module docstring for every convention)."""
@@ -154,10 +163,8 @@ class EyeView:
 
     def world_frame(self, head_position, head_forward, head_up, head_right):
         """(position, forward, up, right) in the world for a head frame (e.g. `HeadPose.frame()`'s)."""
-        basis = np.stack([np.asarray(head_right, float), np.asarray(head_up, float),
-                          -np.asarray(head_forward, float)], axis=1)
-        f, u, r = (basis @ v for v in self.axes_in_head())
-        return np.asarray(head_position, float) + basis @ np.asarray(self.pose.position), f, u, r
+        return mounted_frame(self.axes_in_head(), np.asarray(self.pose.position), head_position, head_forward,
+                             head_up, head_right)
 
 
 @dataclass(frozen=True, eq=False)

@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from .logpolar import log_max_radius, texel_spacing
+from .logpolar import TWO_PI, log_max_radius, texel_spacing
 
 
 INSET_MIN_RADIUS = 2.0  # px; a smaller inset saves nothing
@@ -99,6 +99,15 @@ def annulus_r0(w: int, h: int, L: float, alpha: float, r_min: float = 0.0) -> fl
     return r0 if r0 >= INSET_MIN_RADIUS else 0.0
 
 
+def innermost_spacing(w: int, h: int, L: float, alpha: float, log_r0: float) -> float:
+    """max(texel_spacing(0.5, ...)) of the innermost column, in scalar floats: annulus_radius asks
+    it about 100 times per new L, and a moving gaze has a new L every frame, where numpy's per-call
+    cost made it most of the frame's host time (tests/foveation check the two agree)."""
+    s = max(0.5 / w, 1e-12)
+    r = math.exp(log_r0 + (L - log_r0) * s ** (1.0 / alpha))
+    return max(r * (L - log_r0) / (alpha * w) * s ** (1.0 / alpha - 1.0), r * TWO_PI / h)
+
+
 @functools.lru_cache(maxsize=1024)
 def annulus_radius(w: int, h: int, L: float, alpha: float) -> float:
     """r0 of the annular map: the largest radius at which the buffer's innermost column (u = 0.5)
@@ -108,7 +117,7 @@ def annulus_radius(w: int, h: int, L: float, alpha: float) -> float:
     half the largest radius so that the annulus is never empty."""
 
     def spacing(l0: float) -> float:
-        return float(max(texel_spacing(0.5, w, h, L, alpha, l0)))
+        return innermost_spacing(w, h, L, alpha, l0)
 
     lo, hi = math.log(INSET_MIN_RADIUS), L - math.log(2.0)
     if hi <= lo or spacing(lo) > 1.0:
