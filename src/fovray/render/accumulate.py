@@ -114,8 +114,14 @@ class AccumArgs:
 @wp.func
 def demodulated(a: AccumArgs, row: int, c: int):
     """The texel's colour, divided by its albedo with `demodulate` (a miss or black keeps it)."""
+    return demodulated_as(a, row, c, a.material[row, c])
+
+
+@wp.func
+def demodulated_as(a: AccumArgs, row: int, c: int, mat: int):
+    """demodulated, given the texel's material (already loaded)."""
     col = a.color[row, c]
-    if a.demodulate == 0 or a.material[row, c] < 0:
+    if a.demodulate == 0 or mat < 0:
         return col
     al = a.albedo[row, c]
     return wp.vec3(col[0] / wp.max(al[0], 1.0e-3), col[1] / wp.max(al[1], 1.0e-3), col[2] / wp.max(al[2], 1.0e-3))
@@ -172,46 +178,74 @@ def wrap_row(y: int, rows: int, mode: int):
     return clamp_index(y, rows)
 
 
+@wp.struct
+class Neighbourhood:
+    """What this frame's 3 x 3 texels about a texel say about its history, from one walk over
+    them: the distances they see from last frame's eye (a texel across an edge sees either side
+    as its jitter moves: history from either is its anti-aliased mean, not a disocclusion), how
+    well each of the history footprint's 4 taps' normals matches one of theirs, and the YCoCg box
+    the history is clipped to."""
+
+    span: wp.vec2  # min, max distance (a miss counts as FAR)
+    normal: wp.vec4  # per tap: the largest cosine between its normal and a 3 x 3 texel's
+    lo: wp.vec3  # the clip box in YCoCg: mean +- gamma sigma, always holding the texel's own value
+    hi: wp.vec3
+
+
 @wp.func
-def neighbourhood_surfaces(a: AccumArgs, eye: int, col: int, row: int, origin: wp.vec3):
-    """The distances from last frame's eye `origin` that this frame's 3 x 3 texels about (row,
-    col) see (min, max; a miss counts as FAR): what the texel may legitimately have shown last
-    frame. A texel across an edge sees either side as its jitter moves; history from either is
-    its anti-aliased mean, not a disocclusion."""
+def neighbourhood(a: AccumArgs, eye: int, col: int, row: int, origin: wp.vec3, cur: wp.vec3,
+                  n0: wp.vec3, n1: wp.vec3, n2: wp.vec3, n3: wp.vec3):
+    """The Neighbourhood of texel (row, col) of one eye (rows wrap in theta; untraced texels do not
+    count), given last frame's eye `origin`, this frame's value `cur` and the 4 taps' normals."""
     lo = float(1.0e30)
     hi = float(-1.0e30)
+    best = wp.vec4(-1.0)
+    m1 = wp.vec3(0.0)
+    m2 = wp.vec3(0.0)
+    n = float(0.0)
     o = eye * a.cols
     for k in range(9):
         x = o + clamp_index(col + k % 3 - 1, a.cols)
         y = wrap_row(row + k / 3 - 1, a.rows, a.mode)
         m = a.material[y, x]
-        if m >= 0:
-            d = wp.length(a.position[y, x] - origin)
-            lo = wp.min(lo, d)
-            hi = wp.max(hi, d)
-        elif m != MAT_SKIPPED:
-            lo = wp.min(lo, FAR)
-            hi = wp.max(hi, FAR)
-    return wp.vec2(lo, hi)
+        if m != MAT_SKIPPED:
+            t = ycocg4(demodulated_as(a, y, x, m))
+            m1 += t
+            m2 += wp.cw_mul(t, t)
+            n += 1.0
+            if m >= 0:
+                d = wp.length(a.position[y, x] - origin)
+                lo = wp.min(lo, d)
+                hi = wp.max(hi, d)
+                q = a.normal[y, x]
+                best = wp.vec4(wp.max(best[0], wp.dot(q, n0)), wp.max(best[1], wp.dot(q, n1)),
+                               wp.max(best[2], wp.dot(q, n2)), wp.max(best[3], wp.dot(q, n3)))
+            else:
+                lo = wp.min(lo, FAR)
+                hi = wp.max(hi, FAR)
+    nb = Neighbourhood()
+    nb.span = wp.vec2(lo, hi)
+    nb.normal = best
+    cy = ycocg4(cur)
+    nb.lo = cy
+    nb.hi = cy
+    if n >= 1.0:
+        mean = m1 / n
+        var = m2 / n - wp.cw_mul(mean, mean)
+        r = a.gamma * wp.vec3(wp.sqrt(wp.max(var[0], 0.0)), wp.sqrt(wp.max(var[1], 0.0)), wp.sqrt(wp.max(var[2], 0.0)))
+        # the box always holds this texel's own value: a texel unlike its neighbours (a lamp, a
+        # thin line: common where texels are large) would otherwise be pulled to their mean every
+        # frame
+        nb.lo = wp.vec3(wp.min(mean[0] - r[0], cy[0]), wp.min(mean[1] - r[1], cy[1]), wp.min(mean[2] - r[2], cy[2]))
+        nb.hi = wp.vec3(wp.max(mean[0] + r[0], cy[0]), wp.max(mean[1] + r[1], cy[1]), wp.max(mean[2] + r[2], cy[2]))
+    return nb
 
 
 @wp.func
-def normal_seen(a: AccumArgs, eye: int, col: int, row: int, n: wp.vec3):
-    """Does any of this frame's 3 x 3 texels face about the way normal n does?"""
-    o = eye * a.cols
-    best = float(-1.0)
-    for k in range(9):
-        x = o + clamp_index(col + k % 3 - 1, a.cols)
-        y = wrap_row(row + k / 3 - 1, a.rows, a.mode)
-        if a.material[y, x] >= 0:
-            best = wp.max(best, wp.dot(a.normal[y, x], n))
-    return best >= a.normal_cos
-
-
-@wp.func
-def same_surface(a: AccumArgs, y: int, x: int, eye: int, col: int, row: int, origin: wp.vec3, span: wp.vec2):
+def same_surface(a: AccumArgs, y: int, x: int, origin: wp.vec3, span: wp.vec2, normal_cos: float):
     """Did history tap (y, x) show a surface this texel's neighbourhood still sees (its distance
-    within the neighbourhood's, its normal one of theirs)? If not it was disoccluded."""
+    within the neighbourhood's span, its normal one of theirs: `normal_cos`, the best cosine)? If
+    not it was disoccluded."""
     s = a.surface[y, x]
     if s[3] < -0.5:  # no surface: untraced
         return False
@@ -221,7 +255,7 @@ def same_surface(a: AccumArgs, y: int, x: int, eye: int, col: int, row: int, ori
     if d < span[0] * (1.0 - a.depth_tol) or d > span[1] * (1.0 + a.depth_tol):
         return False
     if s[3] > 0.5:
-        return normal_seen(a, eye, col, row, a.surface_normal[y, x])
+        return normal_cos >= a.normal_cos
     return True
 
 
@@ -256,12 +290,11 @@ def history_sharp(a: AccumArgs, o: int, x0: int, y0: int, fx: float, fy: float, 
 
 
 @wp.func
-def history_fetch(a: AccumArgs, eye: int, col: int, row: int, u: float, v: float, origin: wp.vec3):
-    """Bilinear history (colour, luminance moments, weight) at continuous (u, v) of one eye, from
-    the taps whose surface the texel still sees: a tap of a surface now gone would ghost. Also
-    the heaviest of those taps (row, column): whose surface the history mostly shows."""
-    span = neighbourhood_surfaces(a, eye, col, row, origin)
-    x0, y0, fx, fy = bilinear_footprint(wp.clamp(u - 0.5, 0.0, float(a.cols - 1)), v - 0.5)
+def history_fetch(a: AccumArgs, eye: int, x0: int, y0: int, fx: float, fy: float, origin: wp.vec3, nb: Neighbourhood):
+    """Bilinear history (colour, luminance moments, weight) over the footprint (x0, y0, fx, fy) of
+    one eye, from the taps whose surface the texel still sees (nb): a tap of a surface now gone
+    would ghost. Also the heaviest of those taps (row, column): whose surface the history mostly
+    shows."""
     o = eye * a.cols
     rgb = wp.vec3(0.0)
     mom = wp.vec3(0.0)
@@ -274,7 +307,7 @@ def history_fetch(a: AccumArgs, eye: int, col: int, row: int, u: float, v: float
     kept = int(0)
     for k in range(4):
         y, x, w = bilinear_tap(a, o, x0, y0, fx, fy, k)
-        if w > 0.0 and same_surface(a, y, x, eye, col, row, origin, span):
+        if w > 0.0 and same_surface(a, y, x, origin, nb.span, nb.normal[k]):
             h = a.history[y, x]
             rgb += w * h
             mom += w * a.moments[y, x]
@@ -309,34 +342,11 @@ def other_surface(a: AccumArgs, s: wp.vec4, p: wp.vec4, origin: wp.vec3):
 
 
 @wp.func
-def clip_3x3(a: AccumArgs, eye: int, col: int, row: int, cur: wp.vec3, h: wp.vec3):
-    """h clipped to this frame's 3 x 3 texels about (row, col) in YCoCg; rows wrap in theta,
-    untraced texels do not count."""
-    m1 = wp.vec3(0.0)
-    m2 = wp.vec3(0.0)
-    n = float(0.0)
-    o = eye * a.cols
-    for k in range(9):
-        x = o + clamp_index(col + k % 3 - 1, a.cols)
-        y = wrap_row(row + k / 3 - 1, a.rows, a.mode)
-        if a.material[y, x] != MAT_SKIPPED:
-            t = ycocg4(demodulated(a, y, x))
-            m1 += t
-            m2 += wp.cw_mul(t, t)
-            n += 1.0
-    if n < 1.0:
-        return cur
-    mean = m1 / n
-    var = m2 / n - wp.cw_mul(mean, mean)
-    r = a.gamma * wp.vec3(wp.sqrt(wp.max(var[0], 0.0)), wp.sqrt(wp.max(var[1], 0.0)), wp.sqrt(wp.max(var[2], 0.0)))
-    # the box always holds this texel's own value: a texel unlike its neighbours (a lamp, a thin
-    # line: common where texels are large) would otherwise be pulled to their mean every frame
-    cy = ycocg4(cur)
-    lo = wp.vec3(wp.min(mean[0] - r[0], cy[0]), wp.min(mean[1] - r[1], cy[1]), wp.min(mean[2] - r[2], cy[2]))
-    hi = wp.vec3(wp.max(mean[0] + r[0], cy[0]), wp.max(mean[1] + r[1], cy[1]), wp.max(mean[2] + r[2], cy[2]))
+def clipped(h: wp.vec3, nb: Neighbourhood):
+    """History h clipped to the neighbourhood's YCoCg box."""
     hy = ycocg4(h)
-    return from_ycocg4(wp.vec3(wp.clamp(hy[0], lo[0], hi[0]), wp.clamp(hy[1], lo[1], hi[1]),
-                               wp.clamp(hy[2], lo[2], hi[2])))
+    return from_ycocg4(wp.vec3(wp.clamp(hy[0], nb.lo[0], nb.hi[0]), wp.clamp(hy[1], nb.lo[1], nb.hi[1]),
+                               wp.clamp(hy[2], nb.lo[2], nb.hi[2])))
 
 
 @wp.func
@@ -397,7 +407,19 @@ def accumulate_buffer(a: AccumArgs):
             hv = hv + a.map.bh
         elif hv >= a.map.bh:
             hv = hv - a.map.bh
-    rgb, mom, wsum, by, bx = history_fetch(a, eye, col, row, hu, hv, pe.origin)
+    x0, y0, fx, fy = bilinear_footprint(wp.clamp(hu - 0.5, 0.0, float(a.cols - 1)), hv - 0.5)
+    # one walk over the 3 x 3 texels serves the disocclusion test of all 4 taps and the clip
+    o = eye * a.cols
+    y, x, w = bilinear_tap(a, o, x0, y0, fx, fy, 0)
+    n0 = a.surface_normal[y, x]
+    y, x, w = bilinear_tap(a, o, x0, y0, fx, fy, 1)
+    n1 = a.surface_normal[y, x]
+    y, x, w = bilinear_tap(a, o, x0, y0, fx, fy, 2)
+    n2 = a.surface_normal[y, x]
+    y, x, w = bilinear_tap(a, o, x0, y0, fx, fy, 3)
+    n3 = a.surface_normal[y, x]
+    nb = neighbourhood(a, eye, col, row, pe.origin, cur, n0, n1, n2, n3)
+    rgb, mom, wsum, by, bx = history_fetch(a, eye, x0, y0, fx, fy, pe.origin, nb)
     if wsum < 0.5:  # most of the footprint shows another surface: disoccluded
         write_restart(a, row, c, cur, p, n)
         return
@@ -416,7 +438,7 @@ def accumulate_buffer(a: AccumArgs):
     w = w + (a.w_motion - w) * wp.min(moved * a.inv_motion_texels, 1.0)
     frames = m[2]
     w = wp.max(w, a.warmup / (frames + 1.0))
-    h = clip_3x3(a, eye, col, row, cur, h)
+    h = clipped(h, nb)
     acc = h + w * (cur - h)
     acc = wp.vec3(wp.max(acc[0], 0.0), wp.max(acc[1], 0.0), wp.max(acc[2], 0.0))
     lum = wp_luminance(cur)
