@@ -159,9 +159,11 @@ def at_centre(a: AccumArgs, eye: int, col: int, row: int, jitter: wp.vec2):
     wsum = float(0.0)
     for k in range(4):
         y, x, w = bilinear_tap(a, o, x0, y0, fx, fy, k)
-        if w > 0.0 and a.material[y, x] != MAT_SKIPPED:
-            acc += w * demodulated(a, y, x)
-            wsum += w
+        if w > 0.0:
+            m = a.material[y, x]
+            if m != MAT_SKIPPED:
+                acc += w * demodulated_as(a, y, x, m)
+                wsum += w
     if wsum <= 0.0:
         return demodulated(a, row, o + col)
     return acc / wsum
