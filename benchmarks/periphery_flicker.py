@@ -3,7 +3,7 @@ the log-polar buffer's accumulation (render/accumulate.py).
 
     PYTHONPATH=src python benchmarks/periphery_flicker.py OUT.json SCENE_DIR[:TARGET] ...
         [--width W] [--frames 24] [--path pan] [--ratio 0.25] [--gt-spp 16] [--device cuda]
-        [--saccades SEED]
+        [--saccades SEED] [--variant KEY=VALUE[,KEY=VALUE]] ... [--no-base]
 
 Per scene (a scene folder, optionally with the gaze target to fixate; else the lens centres):
 the ground truth (full resolution, gt-spp stratified samples) of the `--path` clip at Quest 3's
@@ -11,12 +11,14 @@ field of view, then ratio R without TAA, ratio R + display TAA alone (TaaSetting
 False): today's TAA), ratio R + the buffer's accumulation (the default), and full + TAA. Per clip:
 added flicker and temporal error per eccentricity band, static error beyond 10 deg, fovea PSNR
 (as `fovray sweep --motion`, no FovVideoVDP) and the accumulation pass's mean ms. Rows go to
-OUT.json as they come; the table is printed as markdown.
+OUT.json as they come; the table is printed as markdown. Each --variant adds an accumulation clip
+with those TaaSettings fields (e.g. `buffer_jitter_px=2`; `acc.NAME=VALUE`: an AccumulationSettings field); --no-base runs the variants alone.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import os
 import time
@@ -26,6 +28,8 @@ import numpy as np
 
 from fovray.motion import FixedGaze, Fixation, load_path, saccade_trace
 from fovray.render import Renderer, init_warp
+from fovray.render import accumulate
+from fovray.render.accumulate import AccumulationSettings
 from fovray.render.taa import TaaSettings
 from fovray.scene import load_scene
 from fovray.motion import render_clip
@@ -35,10 +39,33 @@ from fovray.temporal import ClipErrors, frame_eccentricity
 BANDS = ("0_5", "5_10", "10_20", "20_40", "40_plus")
 
 
-def clips(ratio: float):
-    """(label, ratio or None for full, taa, accumulate)."""
-    return ((f"ratio {ratio:g}, no TAA", ratio, False, True), (f"ratio {ratio:g} + old TAA", ratio, True, False),
-            (f"ratio {ratio:g} + accumulation", ratio, True, True), ("full + TAA", None, True, True))
+def clips(ratio: float, variants=(), base: bool = True):
+    """(label, ratio or None for full, taa, TaaSettings)."""
+    out = [(f"ratio {ratio:g}, no TAA", ratio, False, TaaSettings()),
+           (f"ratio {ratio:g} + old TAA", ratio, True, TaaSettings(accumulate=False)),
+           (f"ratio {ratio:g} + accumulation", ratio, True, TaaSettings()), ("full + TAA", None, True, TaaSettings())]
+    out = out if base else []
+    for v in variants:
+        kw = {k: float(x) for k, _, x in (item.partition("=") for item in v.split(","))}
+        acc = {k[4:]: (bool(x) if k[4:] in BOOLEANS else x) for k, x in kw.items() if k.startswith("acc.")}
+        taa = TaaSettings(**{k: x for k, x in kw.items() if not k.startswith("acc.")})
+        out.append((f"ratio {ratio:g} + accumulation, {v}", ratio, True, (taa, AccumulationSettings(**acc))))
+    return out
+
+
+BOOLEANS = ("resample", "sharp_history")
+
+
+@contextlib.contextmanager
+def accumulation_settings(settings):
+    """The accumulation pass binds AccumulationSettings() (no renderer option): a variant's own for
+    its clip."""
+    default = accumulate.AccumulationSettings
+    accumulate.AccumulationSettings = lambda: settings
+    try:
+        yield
+    finally:
+        accumulate.AccumulationSettings = default
 
 
 def run_scene(spec: str, a, write) -> None:
@@ -63,9 +90,10 @@ def run_scene(spec: str, a, write) -> None:
     t0 = time.monotonic()
     render_clip(r, path, gaze, times, {"foveation": full, "taa": False, "spp": a.gt_spp}, keep_truth)
     gt_s = time.monotonic() - t0
-    for label, ratio, taa, accumulate in clips(a.ratio):
+    for label, ratio, taa, settings in clips(a.ratio, a.variant, not a.no_base):
         # bound when the block below configures (the plan reads taa_settings, the TAA pass its state)
-        r.taa_settings = r.temporal.settings = TaaSettings(accumulate=accumulate)
+        settings, acc = settings if isinstance(settings, tuple) else (settings, AccumulationSettings())
+        r.taa_settings = r.temporal.settings = settings
         fov = full if ratio is None else dataclasses.replace(base, enabled=True, ratio=ratio)
         e, ms = ClipErrors(5.0), []
 
@@ -74,7 +102,7 @@ def run_scene(spec: str, a, write) -> None:
             ms.append(frame.timings_ms.get("accumulate", 0.0))
 
         # a no-TAA clip first, so that the TAA clip's block reconfigures with its settings
-        with r.settings(taa=not taa):
+        with r.settings(taa=not taa), accumulation_settings(acc):
             render_clip(r, path, gaze, times, {"foveation": fov, "taa": taa, "spp": 1}, measure)
         q = e.result()
         write({"scene": os.path.basename(folder.rstrip("/")), "clip": label, "width": r.plan.width,
@@ -96,6 +124,9 @@ def main() -> None:
     p.add_argument("--gt-spp", type=int, default=16)
     p.add_argument("--device", default="auto")
     p.add_argument("--saccades", type=int, metavar="SEED", help="gaze from a synthetic saccade trace (else the target)")
+    p.add_argument("--variant", action="append", default=[], metavar="KEY=VALUE[,KEY=VALUE]",
+                   help="an accumulation clip with these TaaSettings fields (repeatable)")
+    p.add_argument("--no-base", action="store_true", help="the variants' clips alone")
     a = p.parse_args()
     init_warp(silence_native=True)
     doc = {"rows": []}

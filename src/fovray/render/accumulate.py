@@ -32,7 +32,7 @@ from .reproject import FAR, wp_reproject, wp_texel_size, wrap_dv
 from .settings import number
 from .structs import MAT_SKIPPED, MODE_LOGPOLAR, EyeCamera, MapParams, TemporalParams, map_params
 from .taa import from_ycocg4, ycocg4
-from .texels import clamp_index, eye_jitter, eye_of, eye_ray, raygen_cartesian, raygen_logpolar
+from .texels import buffer_jitter, clamp_index, eye_jitter, eye_of, eye_ray, raygen_cartesian, raygen_logpolar
 
 MAX_FRAMES = 64.0  # the history length counted: 1 / (n + 1) stops mattering long before
 
@@ -356,7 +356,11 @@ def accumulate_buffer(a: AccumArgs):
     col = c - ex[1]
     e = a.eyes[eye]
     tp = a.temporal[0]
-    jit = eye_jitter(e, tp)
+    jit = wp.vec2(0.0)
+    if a.mode == MODE_LOGPOLAR:
+        jit = buffer_jitter(e, a.map, tp, col)
+    else:
+        jit = eye_jitter(e, tp)
     mat = a.material[row, c]
     cur = demodulated(a, row, c)
     if a.resample != 0:

@@ -11,12 +11,16 @@ from .graph import Context
 from .inverse import display_source, resolve_args, resolve_linear
 from .structs import (GBUFFER_FIELDS, MAT_MISS, MAT_SKIPPED, MODE_LOGPOLAR, EyeCamera, GBuffer, MapParams, Target,
                       TemporalParams, gbuffer_of, map_params, target_of)
-from .texels import copy_texel, eye_of, in_inset, inset_pixel_of, jitter_at, jittered_texel_at
+from .texels import buffer_jitter, clamp_index, copy_texel, eye_of, in_inset, inset_pixel_of, jitter_at, jittered_texel_at
 
 
 @wp.func
 def nearest_texel(mode: int, e: EyeCamera, m: MapParams, tp: TemporalParams, x: float, y: float, cols: int, rows: int):
-    return nearest_jittered_texel(mode, e, m, x, y, cols, rows, jitter_at(e, m, tp, wp.vec2(x, y)))
+    jit = jitter_at(e, m, tp, wp.vec2(x, y))
+    if mode == MODE_LOGPOLAR and tp.jitter_fade == 0.0:  # the accumulation's jitter, narrower by column
+        t = wp_display_to_annulus(x, y, m.bw, m.bh, e.L, e.log_r0, m.alpha, e.gaze)
+        jit = buffer_jitter(e, m, tp, clamp_index(int(wp.floor(t[0])), cols))
+    return nearest_jittered_texel(mode, e, m, x, y, cols, rows, jit)
 
 
 @wp.func

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import warp as wp
 
-from ..foveation import wp_annulus_spacing
+from ..foveation import texel_spacing, wp_annulus_spacing
 from ..display.pinhole import wp_project
 from .structs import MODE_LOGPOLAR, EyeCamera, MapParams
 
@@ -97,12 +97,23 @@ def reproject(points, pe, m, logpolar: bool = True) -> tuple[np.ndarray, np.ndar
     return np.where(ok, u, 0.0), np.where(ok, v, 0.0), ok
 
 
+def buffer_jitter(e, m, cols: int, jitter, scale: float = 1.0, px: float = 0.0) -> np.ndarray:
+    """(cols, 2) jitter of each column of eye record e's buffer, in texels (texels.buffer_jitter):
+    the eye's jitter times `scale`, and along each axis at most `px` display pixels (0: no bound)."""
+    j = np.broadcast_to(np.asarray(jitter, np.float64) * scale, (cols, 2)).copy()
+    if px > 0.0:
+        su, sv = texel_spacing(np.arange(cols) + 0.5, m["bw"], m["bh"], e["L"], m["alpha"], e["log_r0"])
+        j *= np.minimum(1.0, px / np.stack([su, sv], 1))
+    return j
+
+
 def texel_points(e, m, cols: int, rows: int, jitter=(0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
     """Display points (x, y) of every texel's sample of eye record e: (rows, cols) arrays, the
-    forward map (texels.raygen_logpolar) in numpy."""
-    u = np.arange(cols) + 0.5 + jitter[0]
-    v = np.arange(rows) + 0.5 + jitter[1]
-    uu, vv = np.meshgrid(u, v)
+    forward map (texels.raygen_logpolar) in numpy. jitter: one (2,) offset, or (cols, 2) a column
+    (buffer_jitter)."""
+    j = np.broadcast_to(np.asarray(jitter, np.float64), (cols, 2))
+    uu = np.broadcast_to(np.arange(cols) + 0.5 + j[:, 0], (rows, cols))
+    vv = (np.arange(rows) + 0.5)[:, None] + j[None, :, 1]
     s = np.clip(uu / m["bw"], 0.0, None) ** m["inv_alpha"]
     r = np.exp(e["log_r0"] + (e["L"] - e["log_r0"]) * s)
     th = TWO_PI * vv / m["bh"]

@@ -80,6 +80,10 @@ class TemporalParams:
 
     jitter: wp.vec2  # sample offset within a texel (and inset pixel), in texels: [-0.5, 0.5)
     jitter_fade: float  # how much of the jitter is gone at the display's edge (texels.jitter_at)
+    # the log-polar grid's jitter (texels.buffer_jitter): times buffer_jitter, and at most
+    # buffer_jitter_px display pixels along each axis (0: no bound)
+    buffer_jitter: float
+    buffer_jitter_px: float
     history: int  # 1: the temporal history is usable this frame; 0: reset (first frame, saccade)
     # buffer-space accumulation (accumulate.py): 1 where last frame's buffer can be reprojected,
     # a saccade included (the grid moved with the gaze, the previous map places the point); 0 on
@@ -246,4 +250,5 @@ def pack_temporal(host, temporal, sample: int = 0) -> None:
     `sample`: the path tracer's sampler index."""
     host[0]["jitter"], host[0]["history"], host[0]["jitter_fade"] = temporal.jitter, int(temporal.history), temporal.fade
     host[0]["reproject"] = int(temporal.reproject)
+    host[0]["buffer_jitter"], host[0]["buffer_jitter_px"] = temporal.buffer_jitter, temporal.buffer_jitter_px
     host[0]["sample_index"] = sample % (1 << 31)

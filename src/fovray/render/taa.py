@@ -43,10 +43,16 @@ class TaaSettings:
     # foveated: accumulate in the log-polar buffer (render/accumulate.py), jitter its grid unfaded
     # and leave the display history to the inset and its blend band; off: display space alone
     accumulate: bool = True
+    # with the accumulation, the log-polar grid's jitter as a fraction of the texel (its box over
+    # the texel, which the history averages, is a blur as wide as the texel)...
+    buffer_jitter: float = 1.0
+    # ...and at most this many display pixels along each axis where texels are larger (0: no bound)
+    buffer_jitter_px: float = 0.0
 
     def __post_init__(self):
         for name, lo, hi in (("current_fovea", 1e-3, 1.0), ("current_periphery", 1e-3, 1.0), ("motion_px", 0.0, 1e4),
-                             ("gamma", 1e-3, 1e9), ("depth_tolerance", 1e-6, 1e3), ("saccade_deg", 0.0, 360.0)):
+                             ("gamma", 1e-3, 1e9), ("depth_tolerance", 1e-6, 1e3), ("saccade_deg", 0.0, 360.0),
+                             ("buffer_jitter", 0.0, 1.0), ("buffer_jitter_px", 0.0, 1e4)):
             number(getattr(self, name), f"TaaSettings.{name}", lo, hi)
         if not isinstance(self.jitter, bool):
             raise FovrayError(f"TaaSettings.jitter {self.jitter!r} is not usable: allowed True or False")
@@ -369,6 +375,8 @@ class TemporalFrame:
     fade: float = 0.0
     parity: int = 0
     reproject: bool = False  # the buffer's accumulation reprojects last frame (a saccade too)
+    buffer_jitter: float = 1.0  # the log-polar grid's jitter amplitude and bound (TaaSettings.buffer_jitter*)
+    buffer_jitter_px: float = 0.0
 
     def to_json(self) -> dict:
         return {"jitter": [float(self.jitter[0]), float(self.jitter[1])], "history": bool(self.history),
@@ -414,7 +422,8 @@ class TemporalState:
             fade = min(edge_motion_px(eyes, self.last_eyes, gaze_px, width, height) / s.motion_px, 1.0)
         wp.copy(self.prev, eye_params)
         if accumulate or denoise:  # no fade: the buffer's history averages the jitter
-            return TemporalFrame(jitter, history, 0.0, frame_index % 2, self.history)
+            return TemporalFrame(jitter, history, 0.0, frame_index % 2, self.history, s.buffer_jitter,
+                                 s.buffer_jitter_px)
         return TemporalFrame(jitter, history, fade, frame_index % 2)
 
     def end(self, eyes, gaze_px, taa: bool | None) -> None:

@@ -51,6 +51,21 @@ def eye_jitter(e: EyeCamera, t: TemporalParams):
 
 
 @wp.func
+def buffer_jitter(e: EyeCamera, m: MapParams, t: TemporalParams, col: int):
+    """The jitter of the log-polar buffer's column col, in texels: the eye's, times buffer_jitter,
+    and along each axis at most buffer_jitter_px display pixels (the texel's spacing there). The
+    history averages the samples over the jitter's box, a blur as wide as the box: where texels
+    span many pixels a box of the whole texel blurs what the inverse pass could resolve. The
+    columns' spacings differ little, so a texel's neighbours' samples lie about as far from their
+    centres (at_centre's resample)."""
+    j = eye_jitter(e, t) * t.buffer_jitter
+    if t.buffer_jitter_px == 0.0 or (j[0] == 0.0 and j[1] == 0.0):
+        return j
+    s = wp_annulus_spacing(float(col) + 0.5, m.bw, m.bh, e.L, e.log_r0, m.inv_alpha)
+    return wp.vec2(j[0] * wp.min(1.0, t.buffer_jitter_px / s[0]), j[1] * wp.min(1.0, t.buffer_jitter_px / s[1]))
+
+
+@wp.func
 def jitter_at(e: EyeCamera, m: MapParams, t: TemporalParams, p: wp.vec2):
     """This frame's jitter for a sample near display point p. It fades from the gaze to the
     display's edge as far as TAA's history does there (the image moving at the edge: TaaSettings.
@@ -75,7 +90,7 @@ def raygen_cartesian(col: int, row: int, e: EyeCamera, m: MapParams, t: Temporal
 
 @wp.func
 def raygen_logpolar(col: int, row: int, e: EyeCamera, m: MapParams, t: TemporalParams):
-    j = eye_jitter(e, t)
+    j = buffer_jitter(e, m, t, col)  # jitter_fade is 0 with the accumulation, buffer_jitter 1 without
     if t.jitter_fade != 0.0 and (j[0] != 0.0 or j[1] != 0.0):
         # the fade depends on where the texel's centre lands: one more mapping, only in motion
         j = jitter_at(e, m, t, wp_annulus_to_display(float(col) + 0.5, float(row) + 0.5, m.bw, m.bh, e.L, e.log_r0,
