@@ -3,16 +3,19 @@ the log-polar buffer's accumulation (render/accumulate.py).
 
     PYTHONPATH=src python benchmarks/periphery_flicker.py OUT.json SCENE_DIR[:TARGET] ...
         [--width W] [--frames 24] [--path pan] [--ratio 0.25] [--gt-spp 16] [--device cuda]
-        [--saccades SEED] [--variant KEY=VALUE[,KEY=VALUE]] ... [--no-base]
+        [--saccades SEED] [--variant KEY=VALUE[,KEY=VALUE]] ... [--no-base] [--jod]
 
 Per scene (a scene folder, optionally with the gaze target to fixate; else the lens centres):
 the ground truth (full resolution, gt-spp stratified samples) of the `--path` clip at Quest 3's
 field of view, then ratio R without TAA, ratio R + display TAA alone (TaaSettings(accumulate=
-False): today's TAA), ratio R + the buffer's accumulation (the default), and full + TAA. Per clip:
-added flicker and temporal error per eccentricity band, static error beyond 10 deg, fovea PSNR
-(as `fovray sweep --motion`, no FovVideoVDP) and the accumulation pass's mean ms. Rows go to
-OUT.json as they come; the table is printed as markdown. Each --variant adds an accumulation clip
-with those TaaSettings fields (e.g. `buffer_jitter_px=2`; `acc.NAME=VALUE`: an AccumulationSettings field); --no-base runs the variants alone.
+False): today's TAA), ratio R + the buffer's accumulation with the grid's jitter over the whole
+texel (TaaSettings(buffer_jitter_px=0): before its bound), the accumulation (the default), and
+full + TAA. Per clip: added flicker and temporal error per eccentricity band, static error
+beyond 10 deg, fovea PSNR (as `fovray sweep --motion`; FovVideoVDP's JOD of the left eye with
+--jod) and the accumulation pass's mean ms. Rows go to OUT.json as they come; the table is
+printed as markdown. Each --variant adds an accumulation clip with those TaaSettings fields
+(e.g. `buffer_jitter_px=2`; `acc.NAME=VALUE`: an AccumulationSettings field); --no-base runs the
+variants alone.
 """
 
 from __future__ import annotations
@@ -34,7 +37,7 @@ from fovray.render.taa import TaaSettings
 from fovray.scene import load_scene
 from fovray.motion import render_clip
 from fovray.outputs import json_bytes, write_atomic
-from fovray.temporal import ClipErrors, frame_eccentricity
+from fovray.temporal import ClipErrors, frame_eccentricity, video_jod
 
 BANDS = ("0_5", "5_10", "10_20", "20_40", "40_plus")
 
@@ -43,6 +46,7 @@ def clips(ratio: float, variants=(), base: bool = True):
     """(label, ratio or None for full, taa, TaaSettings)."""
     out = [(f"ratio {ratio:g}, no TAA", ratio, False, TaaSettings()),
            (f"ratio {ratio:g} + old TAA", ratio, True, TaaSettings(accumulate=False)),
+           (f"ratio {ratio:g} + accumulation, whole-texel jitter", ratio, True, TaaSettings(buffer_jitter_px=0.0)),
            (f"ratio {ratio:g} + accumulation", ratio, True, TaaSettings()), ("full + TAA", None, True, TaaSettings())]
     out = out if base else []
     for v in variants:
@@ -81,36 +85,44 @@ def run_scene(spec: str, a, write) -> None:
     valid = None if r.hidden_mask is None else ~r.hidden_mask
     base = r.foveation
     full = dataclasses.replace(base, enabled=False)
-    truth, zones, zoner = [], [], ClipErrors(5.0)
+    truth, zones, zoner, fix = [], [], ClipErrors(5.0), []
 
     def keep_truth(i, frame, image, ms):
         truth.append(np.array(image, copy=True))
+        fix.append(np.asarray(frame.gaze_px, dtype=np.float64))
         zones.append(zoner.zones(frame_eccentricity(frame.eyes, frame.gaze_px), valid))
 
     t0 = time.monotonic()
     render_clip(r, path, gaze, times, {"foveation": full, "taa": False, "spp": a.gt_spp}, keep_truth)
     gt_s = time.monotonic() - t0
+    hfov = r.eyes_for(path.at(0.0))[0].hfov_deg
     for label, ratio, taa, settings in clips(a.ratio, a.variant, not a.no_base):
         # bound when the block below configures (the plan reads taa_settings, the TAA pass its state)
         settings, acc = settings if isinstance(settings, tuple) else (settings, AccumulationSettings())
         r.taa_settings = r.temporal.settings = settings
         fov = full if ratio is None else dataclasses.replace(base, enabled=True, ratio=ratio)
-        e, ms = ClipErrors(5.0), []
+        e, ms, images = ClipErrors(5.0), [], []
 
         def measure(i, frame, image, t_ms):
             e.add(image, truth[i], zones[i])
             ms.append(frame.timings_ms.get("accumulate", 0.0))
+            if a.jod:
+                images.append(np.array(image[:, :r.width], copy=True))  # the left eye
 
         # a no-TAA clip first, so that the TAA clip's block reconfigures with its settings
         with r.settings(taa=not taa), accumulation_settings(acc):
             render_clip(r, path, gaze, times, {"foveation": fov, "taa": taa, "spp": 1}, measure)
         q = e.result()
+        jod = None
+        if a.jod:
+            jod = video_jod(np.stack([t[:, :r.width] for t in truth]), np.stack(images), np.stack(fix)[:, 0], 90.0,
+                            hfov, device="cpu")
         write({"scene": os.path.basename(folder.rstrip("/")), "clip": label, "width": r.plan.width,
                "height": r.plan.height, "frames": a.frames, "device": str(r.device), "gt_seconds": gt_s,
                **{f"added_flicker_{b}": q["added_flicker"][b] for b in BANDS},
                **{f"temporal_{b}": q["temporal"][b] for b in BANDS},
                "static_beyond_10": q["static"]["beyond_10"], "fovea_psnr": q["fovea_psnr"],
-               "accumulate_ms": float(np.mean(ms[1:])) if len(ms) > 1 else 0.0})
+               "accumulate_ms": float(np.mean(ms[1:])) if len(ms) > 1 else 0.0, "jod_left": jod})
 
 
 def main() -> None:
@@ -127,12 +139,13 @@ def main() -> None:
     p.add_argument("--variant", action="append", default=[], metavar="KEY=VALUE[,KEY=VALUE]",
                    help="an accumulation clip with these TaaSettings fields (repeatable)")
     p.add_argument("--no-base", action="store_true", help="the variants' clips alone")
+    p.add_argument("--jod", action="store_true", help="FovVideoVDP JOD of the left eye's clip (pyfvvdp, on the CPU)")
     a = p.parse_args()
     init_warp(silence_native=True)
     doc = {"rows": []}
     print("| scene | clip | flicker 20-40 | flicker 40+ | temporal 20-40 | temporal 40+ | static >10 | "
-          "fovea dB | accumulate ms |")
-    print("|---|---|---|---|---|---|---|---|---|", flush=True)
+          "fovea dB | accumulate ms | JOD left |")
+    print("|---|---|---|---|---|---|---|---|---|---|", flush=True)
 
     def write(row: dict) -> None:
         doc["rows"].append(row)
@@ -143,7 +156,7 @@ def main() -> None:
             return "-" if v is None else f"{v:.3f}"
         print(f"| {row['scene']} | {row['clip']} | {f('added_flicker_20_40')} | {f('added_flicker_40_plus')} | "
               f"{f('temporal_20_40')} | {f('temporal_40_plus')} | {f('static_beyond_10')} | {f('fovea_psnr')} | "
-              f"{row['accumulate_ms']:.2f} |", flush=True)
+              f"{row['accumulate_ms']:.2f} | {f('jod_left')} |", flush=True)
 
     for spec in a.scenes:
         run_scene(spec, a, write)

@@ -99,8 +99,14 @@ def reproject(points, pe, m, logpolar: bool = True) -> tuple[np.ndarray, np.ndar
 
 def buffer_jitter(e, m, cols: int, jitter, scale: float = 1.0, px: float = 0.0) -> np.ndarray:
     """(cols, 2) jitter of each column of eye record e's buffer, in texels (texels.buffer_jitter):
-    the eye's jitter times `scale`, and along each axis at most `px` display pixels (0: no bound)."""
-    j = np.broadcast_to(np.asarray(jitter, np.float64) * scale, (cols, 2)).copy()
+    the frame's `jitter` shifted by the eye's jitter_shift (texels.eye_jitter), times `scale`,
+    and along each axis at most `px` display pixels (0: no bound)."""
+    j = np.asarray(jitter, np.float64)
+    shift = np.asarray(e["jitter_shift"], np.float64)
+    if np.any(shift != 0.0) and np.any(j != 0.0):
+        j = j + shift
+        j = np.where(j >= 0.5, j - 1.0, j)
+    j = np.broadcast_to(j * scale, (cols, 2)).copy()
     if px > 0.0:
         su, sv = texel_spacing(np.arange(cols) + 0.5, m["bw"], m["bh"], e["L"], m["alpha"], e["log_r0"])
         j *= np.minimum(1.0, px / np.stack([su, sv], 1))
