@@ -137,7 +137,8 @@ def test_a_still_jittered_periphery_flickers_less_than_with_display_taa():
 
 def test_the_eyes_take_different_jitters_with_the_accumulation_only():
     s = _wall_scene()
-    r = renderer(s, 48, 32, foveation=Foveation(), taa=True)
+    # the whole texel's jitter (no bound in display pixels): the offsets' difference is clearest
+    r = renderer(s, 48, 32, foveation=Foveation(), taa=True, taa_settings=TaaSettings(buffer_jitter_px=0.0))
     r.render()
     shift = r.render().eye_params.numpy()["jitter_shift"]
     np.testing.assert_array_equal(shift, [[0.0, 0.0], [0.5, 0.5]])
