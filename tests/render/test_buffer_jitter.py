@@ -98,7 +98,7 @@ def test_a_still_head_over_edges_keeps_less_static_error_than_with_the_whole_tex
         got[name] = (np.abs(clip.mean(0) - truth).mean(-1)[far].mean(),
                      np.abs(np.diff(clip, axis=0)).mean(-1)[:, far].mean())
     assert TaaSettings().buffer_jitter_px > 0.0  # the default is the bounded jitter
-    # measured (CPU, 64 x 48): static 9.82 / 11.32 / 9.26 sRGB levels, flicker 0.12 / 0.22 / 0
+    # measured (CPU, 64 x 48): static 9.83 / 11.37 / 9.26 sRGB levels, flicker 0.12 / 0.24 / 0
     assert got["new"][0] < 0.93 * got["whole texel"][0]
     assert got["new"][1] < 0.7 * got["whole texel"][1]
     assert got["unjittered"][0] < got["new"][0]  # the blur is the jitter's: without it, less
