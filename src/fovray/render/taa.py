@@ -46,9 +46,10 @@ class TaaSettings:
     # with the accumulation, the log-polar grid's jitter as a fraction of the texel (its box over
     # the texel, which the history averages, is a blur as wide as the texel)...
     buffer_jitter: float = 1.0
-    # ...and at most this many display pixels along each axis where texels are larger (0: no bound).
-    # Half a pixel: along `pan`, across the six shared scenes, static error beyond 10 deg 8 to 18 %
-    # lower than the whole texel's (docs/periphery.md, "The first blur")
+    # ...and its box spans at most this many display pixels along each axis (0: no bound), less of
+    # the texel where texels are larger.
+    # Half a pixel: along `pan`, static error beyond 10 deg 8 to 18 % lower than the whole texel's
+    # on the Cornell box and the rooms, 2 to 5 % on the objects (docs/periphery.md, "The first blur")
     buffer_jitter_px: float = 0.5
 
     def __post_init__(self):

@@ -53,7 +53,8 @@ def eye_jitter(e: EyeCamera, t: TemporalParams):
 @wp.func
 def buffer_jitter(e: EyeCamera, m: MapParams, t: TemporalParams, col: int):
     """The jitter of the log-polar buffer's column col, in texels: the eye's, times buffer_jitter,
-    and along each axis at most buffer_jitter_px display pixels (the texel's spacing there). The
+    its box along each axis spanning at most buffer_jitter_px display pixels (the texel's spacing
+    there: the offset times min(1, px / spacing)). The
     history averages the samples over the jitter's box, a blur as wide as the box: where texels
     span many pixels a box of the whole texel blurs what the inverse pass could resolve. The
     columns' spacings differ little, so a texel's neighbours' samples lie about as far from their
