@@ -11,7 +11,8 @@ from .graph import Context
 from .inverse import display_source, resolve_args, resolve_linear
 from .structs import (GBUFFER_FIELDS, MAT_MISS, MAT_SKIPPED, MODE_LOGPOLAR, EyeCamera, GBuffer, MapParams, Target,
                       TemporalParams, gbuffer_of, map_params, target_of)
-from .texels import buffer_jitter, clamp_index, copy_texel, eye_of, in_inset, inset_pixel_of, jitter_at, jittered_texel_at
+from .texels import (buffer_jitter, clamp_index, copy_texel, eye_of, in_inset, inset_pixel_of, jitter_at,
+                     jittered_texel_at)
 
 
 @wp.func
