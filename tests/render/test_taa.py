@@ -164,7 +164,8 @@ def test_a_profiled_supersampled_frame_times_all_its_samples():
 
 @pytest.mark.parametrize("kw", [{"current_fovea": 0.0}, {"current_periphery": 1.5}, {"motion_px": -1.0},
                                 {"gamma": float("nan")}, {"saccade_deg": "2"}, {"jitter": 1},
-                                {"jitter": "yes"}, {"jitter": None}])
+                                {"jitter": "yes"}, {"jitter": None}, {"buffer_jitter": 1.5},
+                                {"buffer_jitter_px": -0.5}, {"buffer_jitter_px": float("nan")}])
 def test_bad_taa_settings_are_refused_naming_the_field(kw):
     with pytest.raises(FovrayError, match=f"TaaSettings.{next(iter(kw))} .* is not usable: allowed"):
         TaaSettings(**kw)
