@@ -98,8 +98,10 @@ class PeripheryBlur(Pass):
         # an accumulated buffer (accumulate.py) holds each texel's mean over its jittered samples,
         # a box filter already: blurring it again costs detail (pan, CPU 128 px, static error beyond
         # 10 deg 8.78 against 9.80 on the grey room) and flickers no less (living room 0.33 / 0.20
-        # at 20-40 / 40+ deg against 0.34 / 0.23)
-        return plan.logpolar and plan.blur > 0 and not plan.accumulate
+        # at 20-40 / 40+ deg against 0.34 / 0.23). The denoiser's buffer is accumulated and then
+        # low-passed by the a-trous filter: a blur after it only loses detail (path, CPU 96 px,
+        # ratio 0.25, JOD against 256 spp: grey room 8.31 -> 8.45, docs/path_measurement.md)
+        return plan.logpolar and plan.blur > 0 and not (plan.accumulate or plan.denoise)
 
     def reflect(self, plan) -> Reflection:
         return Reflection(inputs=("eyes", "color", "material"),
