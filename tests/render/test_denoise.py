@@ -132,7 +132,9 @@ def _error(img, ref, mask):
     return np.abs(img.astype(float) - ref.astype(float)).mean(-1)[mask].mean()
 
 
-@pytest.mark.parametrize("fov", [Foveation(ratio=0.5), Foveation(enabled=False)])
+# blur 0: the denoised buffer skips the periphery blur (PeripheryBlur.enabled), so the clean and
+# raw frames it is held against are reconstructed the same way, unblurred
+@pytest.mark.parametrize("fov", [Foveation(ratio=0.5, blur=0.0), Foveation(enabled=False)])
 def test_injected_noise_is_removed_without_blurring_the_texture(fov):
     s = _checker_room()
     clean = renderer(s, 64, 48, foveation=fov).render().image
@@ -142,8 +144,22 @@ def test_injected_noise_is_removed_without_blurring_the_texture(fov):
         a = noisy.render().image
         d = den.render().image
     mask = clean.sum(-1) > 30  # lit, not the background
-    assert _error(d, clean, mask) < 0.4 * _error(a, clean, mask)  # CPU 64 x 48: 0.35 foveated, 0.13 full
+    assert _error(d, clean, mask) < 0.4 * _error(a, clean, mask)  # CPU 64 x 48: 0.26 foveated, 0.13 full
     # the checker's edges survive: the denoised image's own contrast at them is the clean one's
     gx = lambda im: np.abs(np.diff(im.astype(float).mean(-1), axis=1))  # noqa: E731
     edges = gx(clean) > 40
     assert gx(d)[edges].mean() > 0.8 * gx(clean)[edges].mean()
+
+
+def test_the_periphery_blur_is_skipped_when_the_denoiser_filters_the_buffer():
+    # the denoiser's buffer is accumulated and a-trous filtered: a blur after it only lost detail
+    # (grey room, path, CPU 96 px, ratio 0.25: JOD 8.31 with it, 8.45 without)
+    s = _checker_room()
+    fov = Foveation(ratio=0.5, blur=2.0)
+    assert "blur" in renderer(s, 64, 48, foveation=fov).pass_names  # without the denoiser it stays
+    den = renderer(s, 64, 48, foveation=fov, passes=NOISY, denoise=True)
+    assert "blur" not in den.pass_names
+    sharp = renderer(s, 64, 48, foveation=Foveation(ratio=0.5, blur=0.0), passes=NOISY, denoise=True)
+    for _ in range(3):
+        a, b = den.render().image, sharp.render().image
+    np.testing.assert_array_equal(a, b)  # the same frames, blur 2 or none
