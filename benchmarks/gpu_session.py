@@ -74,11 +74,12 @@ def step(name: str, cmd: list[str], limit: float, stdout_file: Path | None = Non
 
 def pack() -> None:
     """PACK=FILE: OUT_DIR as one tarball, rewritten after every step (the device tool brings back
-    at most 8 files; a call cut off keeps the last one)."""
+    at most 8 files; a call cut off keeps the last one). Without the sweeps' PNG figures: run 16's
+    pack with them was over the tool's size limit and came back not at all."""
     target = os.environ.get("PACK")
     if target:
         tmp = target + ".tmp"
-        subprocess.run(["tar", "czf", tmp, "-C", str(out), "."], check=False)
+        subprocess.run(["tar", "czf", tmp, "--exclude=*.png", "-C", str(out), "."], check=False)
         os.replace(tmp, target)
 
 
@@ -228,6 +229,19 @@ def periphery_flicker() -> None:
          + (["--width", size.split("x")[0], "--frames", os.environ.get("FRAMES", "3")] if size else []), 300)
 
 
+def path_pan() -> None:
+    """Issue 30's quality target in motion: ratio 0.25, denoised, along `pan` against a 256-spp
+    ground truth (JOD of the left eye), the living room and the grey room at Quest 3 size."""
+    size = os.environ.get("SIZE")
+    for scene in ("modern_living_room_wig42", "grey_white_room_wig42"):
+        step(f"path pan {scene}", [py, "-m", "fovray", "sweep", str(Path(scenes) / scene), "--motion", "pan",
+                                   "--shading", "path", "--bounces", "2", "--preset", "quest3", "--ratios", "0.25",
+                                   "--gt-spp", "256" if not size else "2", "--motion-frames",
+                                   os.environ.get("FRAMES", "30"), "--jod-eyes", "left",
+                                   "--device", "cuda" if not size else "cpu", "--out", str(out / f"path_pan_{scene}"),
+                                   "--no-progress"] + (["--width", size.split("x")[0]] if size else []), 280)
+
+
 def final_benches() -> None:
     """Issue 32's and 30's committed outputs (docs/gpu/latest/) from the staged .ab/merged/src (a
     tree of several branches merged for adoption), else this tree: `fovray bench` as a user types it."""
@@ -337,9 +351,13 @@ GROUPS: dict[str, tuple[str, list]] = {
     "final": ("issues 32 and 30: the committed bench JSONs, from .ab/merged/src if staged (else this tree)",
               [final_benches]),
     "soak-cuda": ("issue 32 item 4: 100,000 frames on the GPU, memory flat (benchmarks/soak.py)", [soak_cuda]),
+    "path-pan": ("issue 30: ratio 0.25 denoised along pan against 256 spp, living and grey rooms at Quest 3 (JOD)",
+                 [path_pan]),
 }
 # several groups for one lease, in priority order
 BUNDLES = {"lease": ("presets", "variants", "peers", "trace-profile", "scaling"),
+           # what run 16 left untimed, in priority order (docs/runs/16-h200-path-quality-accumulation.md)
+           "next-lease": ("final", "moving", "taa-cost", "flicker", "path-pan"),
            "short-lease": ("presets", "trace-profile", "variants", "scaling")}
 # the letters runs 2 to 6 used, only to point at today's names (docs/runs/ says what each ran)
 LETTERS = {"A": "presets,variants,peers", "B": "trace-profile,scaling,diagnostics", "ALL": "lease",
@@ -387,7 +405,8 @@ def main(argv: list[str]) -> None:
     scenes, out = args.scenes, args.out
     deadline = time.monotonic() + args.seconds
     out.mkdir(parents=True, exist_ok=True)
-    log = open(out / f"session_{args.groups.replace(',', '+')}.log", "a", buffering=1)
+    # '_' between groups: the device tool brings back no file with a '+' in its name (run 16)
+    log = open(out / f"session_{args.groups.replace(',', '_')}.log", "a", buffering=1)
     say(f"# gpu_session {args.groups} ({' '.join(args.names)}) at {time.strftime('%H:%M:%S')}; "
         f"SIZE={os.environ.get('SIZE')} FRAMES={os.environ.get('FRAMES')}")
     before = cached_modules()
