@@ -123,7 +123,7 @@ def annulus_radius(w: int, h: int, L: float, alpha: float) -> float:
     if hi <= lo or spacing(lo) > 1.0:
         return 0.0
     grid = np.linspace(lo, hi, 65)
-    ok = np.array([spacing(l0) <= 1.0 for l0 in grid])
+    ok = np.maximum(*texel_spacing(0.5, w, h, L, alpha, grid)) <= 1.0  # the grid in one numpy call
     last = int(np.nonzero(ok)[0][-1])  # the spacing need not be monotone near hi: take the outermost
     if last == len(grid) - 1:
         return float(math.exp(hi))
