@@ -242,6 +242,19 @@ def path_pan() -> None:
                                    "--no-progress"] + (["--width", size.split("x")[0]] if size else []), 280)
 
 
+def error_budget() -> None:
+    """Where the Cornell box's and the grey room's path-traced error goes at Quest 3 size
+    (benchmarks/path_error_budget.py): above all, how far an independent 256-spp frame lies from
+    the reference (the reference's own noise, the ceiling of any JOD against it)."""
+    size = os.environ.get("SIZE")
+    for scene in ("cornell_box", "grey_white_room_wig42"):
+        step(f"error budget {scene}", [py, str(HERE / "path_error_budget.py"), str(Path(scenes) / scene),
+                                       "--width", size.split("x")[0] if size else "2064",
+                                       "--device", "cuda" if not size else "cpu"]
+             + (["--ref-spp", "2", "--clean-spp", "2", "--long-history", "2", "--history", "1"] if size else []),
+             200, stdout_file=out / f"error_budget_{scene}.log")
+
+
 def final_benches() -> None:
     """Issue 32's and 30's committed outputs (docs/gpu/latest/) from the staged .ab/merged/src (a
     tree of several branches merged for adoption), else this tree: `fovray bench` as a user types it."""
@@ -351,13 +364,15 @@ GROUPS: dict[str, tuple[str, list]] = {
     "final": ("issues 32 and 30: the committed bench JSONs, from .ab/merged/src if staged (else this tree)",
               [final_benches]),
     "soak-cuda": ("issue 32 item 4: 100,000 frames on the GPU, memory flat (benchmarks/soak.py)", [soak_cuda]),
+    "error-budget": ("issue 30: the Cornell box's and grey room's error budget at Quest 3, the reference's own noise "
+                     "(path_error_budget.py)", [error_budget]),
     "path-pan": ("issue 30: ratio 0.25 denoised along pan against 256 spp, living and grey rooms at Quest 3 (JOD)",
                  [path_pan]),
 }
 # several groups for one lease, in priority order
 BUNDLES = {"lease": ("presets", "variants", "peers", "trace-profile", "scaling"),
            # what run 16 left untimed, in priority order (docs/runs/16-h200-path-quality-accumulation.md)
-           "next-lease": ("final", "moving", "taa-cost", "flicker", "path-pan"),
+           "next-lease": ("final", "moving", "taa-cost", "flicker", "path-pan", "error-budget"),
            "short-lease": ("presets", "trace-profile", "variants", "scaling")}
 # the letters runs 2 to 6 used, only to point at today's names (docs/runs/ says what each ran)
 LETTERS = {"A": "presets,variants,peers", "B": "trace-profile,scaling,diagnostics", "ALL": "lease",
