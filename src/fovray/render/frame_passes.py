@@ -8,6 +8,8 @@ sweep's columns and the sidecar's timings all come from.
   gbuffer+shade   eyes, scene                            both of the above, one launch (the default)
   path            G-buffer, scene                        color, shadow_rays (+ inset_), path traced
                                                          (shading="path", instead of shade)
+  gbuffer+path    eyes, scene                            gbuffer's and path's outputs, one launch
+                                                         (shading="path" with path_fused=True)
   fill            inset_color, inset_material            color, material under the inset
   accumulate      color, G-buffer, last eyes             color: accumulated in the buffer, its own
                                                          history (taa with foveation, or denoise)
@@ -33,12 +35,12 @@ from .denoise import Denoise
 from .exposure import ExposurePass
 from .inset import InsetFill
 from .inverse import InversePolarPass
-from .path import PathTracePass
+from .path import PathTracePass, TraceAndPathPass
 from .shade import LambertianShadowPass
 from .taa import SupersampleResolve, TemporalAA
 from .trace import RayTraceGBufferPass, TraceAndShadePass
 
-FRAME_PASSES = (RayTraceGBufferPass, TraceAndShadePass, LambertianShadowPass, PathTracePass, InsetFill,
-                BufferAccumulation, Denoise, PeripheryBlur, ExposurePass, InversePolarPass, TemporalAA,
+FRAME_PASSES = (RayTraceGBufferPass, TraceAndShadePass, LambertianShadowPass, PathTracePass, TraceAndPathPass,
+                InsetFill, BufferAccumulation, Denoise, PeripheryBlur, ExposurePass, InversePolarPass, TemporalAA,
                 SupersampleResolve)
 PASS_NAMES = tuple(p.name for p in FRAME_PASSES)

@@ -1,7 +1,8 @@
 """PathTracePass: unidirectional path tracing from the G-buffer's hits (`Renderer(shading="path")`).
 
 The trace pass (RayTraceGBufferPass, unfused) writes each log-polar texel's and inset pixel's
-primary hit; this pass continues the path from there and writes `color` (+ `inset_color`) as
+primary hit; this pass continues the path from there (or TraceAndPathPass does both in one launch,
+LaunchSettings.path_fused) and writes `color` (+ `inset_color`) as
 linear HDR radiance, so the foveation, the inset fill, the periphery blur and the inverse map
 downstream are unchanged. At every vertex: next-event estimation to every punctual light (delta:
 NEE only), one emissive triangle picked by power and one environment direction, each weighted
@@ -13,6 +14,7 @@ Conventions and the relation to direct mode: docs/path_tracing.md.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 
 import warp as wp
@@ -25,10 +27,13 @@ from .path_lights import (emission_at, emitter_pdf, emitter_pick, env_pdf, env_r
 from .path_scene import ENV_NONE, PathScene
 from .path_surface import Surface, surface_at
 from .path_sampler import sample_1d, sample_3d, texel_seed
+from .settings import resident_threads
 from .shade import punctual_falloff
-from .structs import LIGHT_DIRECTIONAL, MAT_MISS, EyeCamera, Geometry, Lighting, Target, TemporalParams, TexelWalk, target_of
+from .structs import (LIGHT_DIRECTIONAL, MAT_MISS, EyeCamera, Geometry, Lighting, MapParams, Target, TemporalParams,
+                      TexelWalk, map_params, target_of)
 from .surface import MAX_LAYERS, cut_out, float_offset, hit_rgba, layer_random, shadow_blocked
 from .texels import eye_of, launch_texel, texel_walk
+from .trace import GBUFFER_OUTPUTS, INSET_OUTPUTS, trace_item
 
 DIMS_PER_VERTEX = 9  # sampler dimensions a vertex draws: emitter 3, environment 2, BSDF 3, roulette 1
 RR_FROM_DEPTH = 2  # Russian roulette before the third indirect bounce and later ones
@@ -186,49 +191,116 @@ def path_texel(g: Geometry, ps: PathScene, lit: Lighting, e: EyeCamera, index: w
     tg.shadow_rays[row, c] = wp.uint8(int(wp.min(r[3], 255.0)))
 
 
+@wp.func
+def path_item(g: Geometry, ps: PathScene, lit: Lighting, eyes: wp.array(dtype=EyeCamera), index: wp.uint32,
+              walk: TexelWalk, buf: Target, inset: Target, t: wp.vec3i):
+    """The path from the G-buffer hit of a thread's texel t = (row, column, 1 for the inset), as
+    launch_texel or trace_item give it (row -1: nothing to do): both path kernels' one body."""
+    if t[0] < 0:
+        return
+    if t[2] != 0:
+        ex = eye_of(t[1], inset.gb.material.shape[0])
+        path_texel(g, ps, lit, eyes[ex[0]], index, inset, t[0], t[1], 1)
+        return
+    ex = eye_of(t[1], walk.cols)
+    e = eyes[ex[0]]
+    if t[1] - ex[1] < e.inset_c0:  # under the inset: InsetFill writes it
+        return
+    path_texel(g, ps, lit, e, index, buf, t[0], t[1], 0)
+
+
 @functools.cache
 def path_kernel(max_registers: int | None = None):
     def path_trace(g: Geometry, ps: PathScene, lit: Lighting, eyes: wp.array(dtype=EyeCamera),
                    temporal: wp.array(dtype=TemporalParams), walk: TexelWalk, buf: Target, inset: Target):
         t = launch_texel(wp.tid(), walk, buf.gb, inset.gb)
-        if t[0] < 0:
-            return
-        index = wp.uint32(temporal[0].sample_index)
-        if t[2] != 0:
-            ex = eye_of(t[1], inset.gb.material.shape[0])
-            path_texel(g, ps, lit, eyes[ex[0]], index, inset, t[0], t[1], 1)
-            return
-        ex = eye_of(t[1], walk.cols)
-        e = eyes[ex[0]]
-        if t[1] - ex[1] < e.inset_c0:  # under the inset: InsetFill writes it
-            return
-        path_texel(g, ps, lit, e, index, buf, t[0], t[1], 0)
+        path_item(g, ps, lit, eyes, wp.uint32(temporal[0].sample_index), walk, buf, inset, t)
 
     from .device import capped_kernel
 
     return capped_kernel(path_trace, "path_trace", max_registers)
 
 
+@functools.cache
+def trace_path_kernel(max_registers: int | None = None, persistent: bool = False):
+    """The primary trace (trace.trace_item, writing the whole G-buffer) and then the path
+    (path_item, which reads the hit back from the G-buffer just written: the same frame as the two
+    launches, bit for bit), in one thread per texel: no second launch, and no second launch's
+    tail of slow warps. persistent: as trace.trace_kernel's."""
+
+    def trace_gbuffer_path(g: Geometry, ps: PathScene, lit: Lighting, eyes: wp.array(dtype=EyeCamera), m: MapParams,
+                           temporal: wp.array(dtype=TemporalParams), walk: TexelWalk, max_t: float, buf: Target,
+                           inset: Target):
+        item = wp.tid()
+        tp = temporal[0]
+        index = wp.uint32(tp.sample_index)
+        while item < walk.n_items:
+            t = trace_item(item, g, eyes, m, tp, walk, max_t, buf, inset)
+            path_item(g, ps, lit, eyes, index, walk, buf, inset, t)
+            if wp.static(persistent):
+                item = walk.n_resident + wp.atomic_add(walk.work, 0, 1)
+            else:
+                item = walk.n_items
+
+    from .device import capped_kernel
+
+    return capped_kernel(trace_gbuffer_path, "trace_gbuffer_path", max_registers, "_persistent" if persistent else "")
+
+
+PATH_OUTPUTS = (Resource("color", BUFFER, wp.vec3, "linear radiance"),
+                Resource("shadow_rays", BUFFER, wp.uint8, "rays traced after the primary (NEE and bounces), capped at 255"),
+                Resource("inset_color", INSET, wp.vec3), Resource("inset_shadow_rays", INSET, wp.uint8))
+
+
 class PathTracePass(Pass):
     name = "path"
+    fused = False
 
     def enabled(self, plan) -> bool:
-        return plan.shading == "path"
+        return plan.shading == "path" and plan.path_fused == self.fused
 
     def reflect(self, plan) -> Reflection:
-        out = (Resource("color", BUFFER, wp.vec3, "linear radiance"),
-               Resource("shadow_rays", BUFFER, wp.uint8, "rays traced after the primary (NEE and bounces), capped at 255"),
-               Resource("inset_color", INSET, wp.vec3), Resource("inset_shadow_rays", INSET, wp.uint8))
         names = ("position", "normal", "albedo", "depth", "material", "geo_normal", "face", "bary")
-        return Reflection(inputs=("eyes", "scene", *names, *("inset_" + n for n in names)), outputs=out)
+        return Reflection(inputs=("eyes", "scene", *names, *("inset_" + n for n in names)), outputs=PATH_OUTPUTS)
 
-    def bind(self, ctx: Context) -> None:
+    def bind_path(self, ctx: Context) -> None:
         self.ps = ctx.scene.path_scene()
         self.ps.bounces = ctx.plan.bounces  # a launch copies the struct: this pass's value
         self.walk = texel_walk(ctx)
+
+    def bind(self, ctx: Context) -> None:
+        self.bind_path(ctx)
         self.inputs = [ctx.scene.geometry, self.ps, ctx.scene.lighting, ctx.eyes, ctx.temporal_params, self.walk,
                        target_of(ctx.buffers), target_of(ctx.buffers, "inset_")]
 
     def execute(self, ctx: Context) -> None:
         wp.launch(path_kernel(ctx.launch.path_max_registers), dim=self.walk.n_items, device=ctx.device, block_dim=ctx.launch.block_dim,
                   inputs=self.inputs)
+
+
+class TraceAndPathPass(PathTracePass):
+    """RayTraceGBufferPass and PathTracePass in one launch (Renderer(shading="path",
+    path_fused=True)), under the path tracer's register cap: the same frame."""
+
+    name = "gbuffer+path"
+    fused = True
+
+    def reflect(self, plan) -> Reflection:
+        return Reflection(inputs=("eyes", "scene"), outputs=GBUFFER_OUTPUTS + INSET_OUTPUTS + PATH_OUTPUTS)
+
+    def bind(self, ctx: Context) -> None:
+        launch = ctx.launch
+        self.bind_path(ctx)
+        if launch.persistent:  # resident threads at this launch's cap, not the trace's
+            capped = dataclasses.replace(launch, max_registers=launch.path_max_registers)
+            self.walk.n_resident = min(self.walk.n_items, resident_threads(capped, wp.get_device(ctx.device).sm_count))
+        self.kernel = trace_path_kernel(launch.path_max_registers, launch.persistent)
+        self.dim = self.walk.n_resident if launch.persistent else self.walk.n_items
+        self.inputs = [ctx.scene.geometry, self.ps, ctx.scene.lighting, ctx.eyes, map_params(ctx.plan),
+                       ctx.temporal_params, self.walk, ctx.scene.max_t, target_of(ctx.buffers),
+                       target_of(ctx.buffers, "inset_")]
+
+    def execute(self, ctx: Context) -> None:
+        if ctx.launch.persistent:
+            self.walk.work.zero_()  # the texel counter the resident threads draw from
+        wp.launch(self.kernel, dim=self.dim, device=ctx.device, block_dim=ctx.launch.block_dim, inputs=self.inputs)

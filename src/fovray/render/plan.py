@@ -118,8 +118,9 @@ class FoveationPlan:
     full_rays: int = 0  # the full-resolution frame's primary rays, both eyes: the visible pixels
     foveation: Foveation | None = field(default=None, compare=False)  # the settings planned for (the sidecar's)
     display: DisplaySettings = DisplaySettings()  # exposure and tone mapper of the display image
-    shading: str = "direct"  # "direct" (LambertianShadowPass) or "path" (PathTracePass; never fused)
+    shading: str = "direct"  # "direct" (LambertianShadowPass) or "path" (PathTracePass, or TraceAndPathPass)
     bounces: int = 2  # path: indirect bounces after the primary hit
+    path_fused: bool = False  # path: the trace and the path tracer in one launch (TraceAndPathPass)
     # temporal accumulation in the log-polar buffer (render/accumulate.py): with TAA, foveated
     accumulate: bool = False
     denoise: bool = False  # the edge-aware a-trous denoiser after the accumulation (render/denoise.py)

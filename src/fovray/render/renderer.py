@@ -59,7 +59,8 @@ class Renderer:
                  max_registers: int | None = 80, pair_eyes: bool = False, persistent: bool = False, passes: tuple = FRAME_PASSES, taa: bool = False, spp: int = 1,
                  taa_settings: TaaSettings | None = None, texture_lod: bool = True,
                  display: DisplaySettings | None = None, notice=sys.stderr, shading: str = "direct", bounces: int = 2,
-                 denoise: bool | None = None, path_max_registers: int | None = LaunchSettings.path_max_registers):
+                 denoise: bool | None = None, path_max_registers: int | None = LaunchSettings.path_max_registers,
+                 path_fused: bool = LaunchSettings.path_fused):
         instance(scene, Scene, "scene", "a Scene (fovray.load_scene)", optional=False)
         instance(foveation, Foveation, "foveation", "a Foveation")
         self.scene, self.notice = scene, notice_of(notice)
@@ -68,11 +69,12 @@ class Renderer:
                            tile=tile, block_dim=block_dim, fused=fused, max_registers=max_registers,
                            pair_eyes=pair_eyes, persistent=persistent, passes=passes, taa_settings=taa_settings,
                            texture_lod=texture_lod, shading=shading, bounces=bounces,
-                           path_max_registers=path_max_registers)
+                           path_max_registers=path_max_registers, path_fused=path_fused)
         self.rig = EyeRig(scene, width, height, preset, vfov_deg, ipd, hidden_area)
         flag(texture_lod, "texture_lod")
         ambient, background = shading_of(ambient, background)
-        self.launch = launch_of(tile, block_dim, max_registers, fused, pair_eyes, persistent, path_max_registers)
+        self.launch = launch_of(tile, block_dim, max_registers, fused, pair_eyes, persistent, path_max_registers,
+                                path_fused)
         self._foveation = foveation or Foveation()
         self._foveation.validate()
         self._pass_classes = classes_of(passes, Pass)
@@ -208,9 +210,11 @@ class Renderer:
                                        self._taa, self._spp, intrinsics=k, hidden=self.rig.hidden_area, gazes=gazes,
                                        display=self._display, accumulate=self.taa_settings.accumulate,
                                        denoise=self._denoise)
-        # path tracing shades in its own pass, after the unfused trace pass
+        # path tracing shades in its own pass, after the unfused trace pass, or in the trace's
+        # launch (path_fused: TraceAndPathPass)
         self.plan = dataclasses.replace(self.plan, shading=self._shading, bounces=self._bounces,
-                                        fused=self.plan.fused and self._shading == "direct")
+                                        fused=self.plan.fused and self._shading == "direct",
+                                        path_fused=self.launch.path_fused and self._shading == "path")
         self.graph = FrameGraph([cls() for cls in self._pass_classes], self.plan, self._device, self._buffers,
                                 required=FRAME_READS)
         self._buffers = self.graph.buffers

@@ -25,6 +25,9 @@ class LaunchSettings:
     # SM); on the H100 the path pass at Quest 3 / 0.25 took 9.53 ms uncapped, 6.16 at 128, 5.80 at
     # 96 and 5.70 at 80 (BENCHMARKS.md, "The path tracer": run 15)
     path_max_registers: int | None = 80
+    # path mode: the primary trace and the path tracer in one launch (TraceAndPathPass), under the
+    # path tracer's cap; off until the GPU times it (docs/path_tracing.md, "One launch")
+    path_fused: bool = False
 
     def validate(self) -> None:
         t = self.tile
@@ -38,7 +41,7 @@ class LaunchSettings:
             m = getattr(self, name)
             if m is not None and not (isinstance(m, int) and not isinstance(m, bool) and 32 <= m <= 255):
                 raise FovrayError(f"{name} {m!r} is not usable: allowed 32..255 per thread, or None")
-        for name in ("fused", "pair_eyes", "persistent"):
+        for name in ("fused", "pair_eyes", "persistent", "path_fused"):
             if not isinstance(getattr(self, name), bool):
                 raise FovrayError(f"{name} {getattr(self, name)!r} is not usable: allowed True or False")
 
@@ -165,9 +168,10 @@ def shading_of(ambient, background) -> tuple[float, tuple[float, float, float]]:
 
 
 def launch_of(tile, block_dim, max_registers, fused, pair_eyes, persistent,
-              path_max_registers=LaunchSettings.path_max_registers) -> LaunchSettings:
+              path_max_registers=LaunchSettings.path_max_registers,
+              path_fused=LaunchSettings.path_fused) -> LaunchSettings:
     launch = LaunchSettings(tuple(tile) if isinstance(tile, list) else tile, block_dim, max_registers, fused,
-                            pair_eyes, persistent, path_max_registers)
+                            pair_eyes, persistent, path_max_registers, path_fused)
     launch.validate()
     return launch
 

@@ -181,7 +181,7 @@ class RayTraceGBufferPass(Pass):
     fused = False
 
     def enabled(self, plan) -> bool:
-        return plan.fused == self.fused
+        return plan.fused == self.fused and not plan.path_fused  # path_fused: TraceAndPathPass traces
 
     def reflect(self, plan) -> Reflection:
         return Reflection(inputs=("eyes", "scene"), outputs=GBUFFER_OUTPUTS + INSET_OUTPUTS)
