@@ -1,0 +1,74 @@
+"""LaunchSettings.path_fused: the primary trace and the path tracer in one launch (TraceAndPathPass)
+give the frame the two launches give, bit for bit: the image, every display AOV and every buffer
+of the graph (the G-buffer, the colour, the accumulation's and the denoiser's histories), over
+two frames so that the temporal passes read a history the fused launch wrote."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fovray.errors import FovrayError
+from fovray.render import AOV_NAMES, Foveation, Renderer
+from fovray.scene import load_scene
+
+WIDTH = 48  # per eye; the scenes' aspect sets the height
+GAZES = ((0.45, 0.55), (0.52, 0.47))  # the second frame's gaze moves: the history is reprojected
+CASES = {
+    "denoised": {},
+    "no_denoise": dict(denoise=False),
+    "taa": dict(taa=True),
+    "classic_fill": dict(foveation=Foveation(map="classic")),  # the inset under the buffer: InsetFill
+    "full": dict(foveation=Foveation(enabled=False), bounces=1),
+    "persistent": dict(persistent=True),  # resident threads drawing texels from a counter
+}
+
+
+@pytest.fixture(scope="module", params=("cornell_box", "modern_living_room_wig42"))
+def scene(request, shared_scenes_dir):
+    return load_scene(shared_scenes_dir / request.param)
+
+
+def frames(scene, path_fused: bool, **kw):
+    r = Renderer(scene, width=WIDTH, device="cpu", notice=None, shading="path", path_fused=path_fused, **kw)
+    out = []
+    for gaze in GAZES:
+        f = r.render(gaze=gaze)
+        out.append((f.image.copy(), {n: f.aov(n).copy() for n in AOV_NAMES}, f.rays))
+    buffers = {n: a.numpy().tobytes() for n, a in r.graph.buffers.items()}
+    return r.pass_names, out, buffers
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_the_fused_path_launch_gives_the_same_frame(scene, case):
+    names, two, buf2 = frames(scene, False, **CASES[case])
+    fused_names, one, buf1 = frames(scene, True, **CASES[case])
+    assert names[:2] == ("gbuffer", "path") and fused_names[0] == "gbuffer+path"
+    assert fused_names[1:] == names[2:]  # the rest of the frame is untouched
+    for (img2, aov2, rays2), (img1, aov1, rays1) in zip(two, one):
+        assert img1.tobytes() == img2.tobytes()
+        for n in AOV_NAMES:
+            assert aov1[n].tobytes() == aov2[n].tobytes(), n
+        assert rays1 == rays2
+    assert buf1.keys() == buf2.keys()
+    for n in buf2:
+        assert buf1[n] == buf2[n], n  # bytes: NaN (a miss's position) compares too
+    assert one[-1][2]["primary"] > 0 and one[-1][0].std() > 0  # a frame, not two blank ones
+
+
+def test_the_option_changes_only_the_path_frames_launches(default_scene):
+    base = dict(width=32, height=24, device="cpu", notice=None)
+    direct = Renderer(default_scene, **base).pass_names
+    assert Renderer(default_scene, path_fused=True, **base).pass_names == direct  # direct mode: no path launch
+    assert direct[0] == "gbuffer+shade"
+    path = Renderer(default_scene, shading="path", **base).pass_names
+    assert path[:2] == ("gbuffer", "path")  # off by default
+    fused = Renderer(default_scene, shading="path", path_fused=True, **base)
+    assert fused.pass_names == ("gbuffer+path",) + path[2:]
+    assert fused.launch.path_fused and not Renderer(default_scene, **base).launch.path_fused
+
+
+@pytest.mark.parametrize("bad", ("yes", 1, None))
+def test_a_path_fused_that_is_not_a_bool_is_refused(default_scene, bad):
+    with pytest.raises(FovrayError, match=r"path_fused .* is not usable: allowed True or False"):
+        Renderer(default_scene, width=32, height=24, device="cpu", notice=None, path_fused=bad)
