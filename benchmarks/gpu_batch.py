@@ -24,6 +24,9 @@ defaults (alpha from MAR, blur 1, the inset) at ratios 0.25 (the default) and 0.
   0.1 (the inverse pass), direct + TAA (the buffer's accumulation), the path frame (path tracer,
   accumulation, denoiser); run on each tree of an A/B;
 - path-caps: the path tracer's register caps (LaunchSettings.path_max_registers) at Quest 3;
+- path-fused: the path frame's primary trace and path tracer in one launch or two
+  (LaunchSettings.path_fused) at Quest 3, full / 0.25 / 0.1, two launches again last (drift),
+  then the fused frame's identity with the two launches', on the device;
 - moving: a still head and gaze against a moving head (the pan path) and gaze (a saccade trace),
   at full resolution and every ratio (issue 32's moving-gaze target).
 Timing: benchmarks/timing.py. Results are written after every run, so a cut-off batch keeps what
@@ -192,6 +195,31 @@ elif part == "path-caps":
     for cap in (80, None, 128, 96, 64):
         run(f"quest3_room_path_r{cap or 'none'}", room, preset="quest3", shading="path", path_max_registers=cap)
 
+elif part == "path-fused":  # issue 30: the primary trace and the path tracer in one launch
+    sums = {}
+    for tag, fused in (("two_launches", False), ("fused", True), ("two_launches_again", False)):
+        rows = run(f"quest3_room_path_{tag}", room, preset="quest3", shading="path", path_fused=fused)
+        sums[tag] = {x["label"]: x["frame_ms"] for x in rows}
+        # the traced passes alone, per row: gbuffer + path against gbuffer+path
+        traced = ("gbuffer", "path", "gbuffer+path")
+        sums[tag + "_trace_passes"] = {x["label"]: sum(v for k, v in x["passes_ms"].items() if k in traced) for x in rows}
+    results["frame_ms"] = sums
+    vase = room.gaze_target("red_vase_top").position
+    frames_ = []
+    for fused in (False, True):
+        r = make_renderer(room, preset="quest3", foveation=Foveation(ratio=0.1), shading="path", path_fused=fused)
+        f = r.render(fixate=vase)
+        frames_.append((f.image.copy(), f.lp_aov("color").copy(), f.lp_aov("depth").copy()))
+        del r
+    (i0, c0, d0), (i1, c1, d1) = frames_
+    results["checks"] = {"path_fused_identical": bool(np.array_equal(i0, i1)),
+                         "color_identical": bool(c0.tobytes() == c1.tobytes()),
+                         "depth_identical": bool(d0.tobytes() == d1.tobytes()),
+                         "color_max_abs_diff": float(np.nanmax(np.abs(c0 - c1)))}
+    print(f"frame ms: {sums}", flush=True)
+    print(f"checks: {results['checks']}", flush=True)
+    save()
+
 elif part == "moving":
     from timing import measure_moving
 
@@ -213,5 +241,5 @@ elif part == "moving":
 
 else:
     sys.exit(f"part {part!r} is unknown: allowed defaults, quick, tiny, variants, sparse, taa, bvh, path, path-caps, "
-             "moving")
+             "path-fused, moving")
 print(f"done in {time.perf_counter() - t_start:.0f} s", flush=True)

@@ -357,6 +357,9 @@ GROUPS: dict[str, tuple[str, list]] = {
                           [periphery_flicker]),
     "path-caps": ("the path tracer's register caps at Quest 3, path frames full / 0.25 / 0.1 (gpu_batch.py path-caps)",
                   [lambda: gpu_batch("path-caps", "gpu_batch_path_caps", 150)]),
+    "path-fused": ("issue 30: the path frame's trace and path tracer in one launch or two, Quest 3 living room, "
+                   "full / 0.25 / 0.1, and the frames' identity on the device (gpu_batch.py path-fused)",
+                   [lambda: gpu_batch("path-fused", "gpu_batch_path_fused", 240)]),
     "moving": ("issue 32: a still head and gaze against moving ones, direct and path, every ratio (gpu_batch.py moving)",
                [lambda: gpu_batch("moving", "gpu_batch_moving", 120)]),
     "ab-path": ("A/B of source trees by pass: this tree, each staged .ab/NAME/src, this tree again (gpu_batch.py path)",

@@ -42,6 +42,9 @@ def main() -> None:
                          "what fovray render / bench / sweep use, in a fraction of the time")
     ap.add_argument("--path-caps", action="store_true",
                     help="with --defaults, also the path tracer's register caps gpu_batch.py path times")
+    ap.add_argument("--path-fused", action="store_true",
+                    help="with --defaults, also the fused trace + path launch (LaunchSettings.path_fused) that "
+                         "gpu_batch.py path-fused times")
     a = ap.parse_args()
     os.makedirs(a.dir, exist_ok=True)
     os.environ["WARP_CACHE_PATH"] = os.path.abspath(a.dir)
@@ -51,7 +54,7 @@ def main() -> None:
     import warp as wp
 
     from fovray.render.device import KERNEL_MODULES, init_warp
-    from fovray.render.path import path_kernel
+    from fovray.render.path import path_kernel, trace_path_kernel
     from fovray.render.settings import LaunchSettings
     from fovray.render.shade import shade_kernel
     from fovray.render.trace import trace_kernel
@@ -70,6 +73,9 @@ def main() -> None:
                  for f, p, b in LAUNCH_SHAPES]
     for cap in PATH_CAPS if (a.path_caps or not a.defaults) else PATH_CAPS[:1]:
         jobs.append((f"path cap={cap}", path_kernel(cap).module, block))
+    if a.path_fused or not a.defaults:  # off by default: only the A/B loads it (at the default cap)
+        cap = LaunchSettings().path_max_registers
+        jobs.append((f"trace + path cap={cap}", trace_path_kernel(cap).module, block))
     for label, module, block_dim in jobs:
         if a.cpu:
             block_dim = 1  # Warp launches every CPU kernel one thread to a block, whatever it is asked

@@ -1,13 +1,15 @@
 """How heavy each kernel is, without a GPU: the PTX instructions of its forward entry for sm_90.
 
-    PYTHONPATH=src python benchmarks/ptx_count.py [MODULE ...]
+    PYTHONPATH=src python benchmarks/ptx_count.py [MODULE | SET ...]
 
 Warp's NVRTC compiles the modules here, with no driver (its public ahead-of-time API, as
 benchmarks/kernel_cache.py does), into a scratch cache; each `.entry ..._cuda_kernel_forward` is
 counted by instructions and by the kinds that dominate. A static count, not an executed one
 (both sides of a branch count, a loop counts once): a proxy for comparing two versions of a
 kernel, which only the GPU can time (BENCHMARKS.md, "TAA's pass"). Default modules: the
-frame's passes after the trace (the AOV resample, inverse, TAA).
+frame's passes after the trace (the AOV resample, inverse, TAA). A SET names kernels made per
+variant, each in a module of its own (KERNEL_SETS: `path` is the path tracer's launch and the
+fused trace + path launch, uncapped and at the default cap).
 
 Where `cuobjdump` is found (on PATH, or from the `kernels` extra: `pip install -e '.[kernels]'`, the
 CUDA toolkit's own, no driver needed) the same modules are also built as sm_90 CUBIN and each
@@ -30,6 +32,18 @@ import sys
 import tempfile
 
 DEFAULT = ("fovray.render.aovs", "fovray.render.inverse", "fovray.render.taa")
+
+
+def _path_set():
+    from fovray.render.path import path_kernel, trace_path_kernel
+    from fovray.render.settings import LaunchSettings
+
+    caps = (None, LaunchSettings.path_max_registers)
+    return [path_kernel(c) for c in caps] + [trace_path_kernel(c) for c in caps]
+
+
+# a set's kernels, each in its own Warp module (device.capped_kernel): labelled by kernel name
+KERNEL_SETS = {"path": _path_set}
 _ENTRY = re.compile(r"\.entry (\w+_cuda_kernel_forward)\((.*?)\n\}\n", re.S)
 
 
@@ -63,10 +77,21 @@ def main() -> None:
         shutil.rmtree(cache, ignore_errors=True)
 
 
-def _report(names, cache: str, wp) -> None:
+def _modules(names) -> list[tuple[str, object, str]]:
+    """(label, module to compile, its cache files' stem) of each module name or kernel set."""
+    out = []
     for name in names:
-        wp.compile_aot_module(importlib.import_module(name), arch=90, use_ptx=True)
-        stem = "wp_" + name
+        if name in KERNEL_SETS:
+            out += [(k.key, k.module, "wp_" + k.module.name) for k in KERNEL_SETS[name]()]
+        else:
+            out.append((name, importlib.import_module(name), "wp_" + name))
+    return out
+
+
+def _report(names, cache: str, wp) -> None:
+    modules = _modules(names)
+    for name, module, stem in modules:
+        wp.compile_aot_module(module, arch=90, use_ptx=True)
         for path in sorted(glob.glob(os.path.join(cache, "**", f"{stem}_*.ptx"), recursive=True)):
             with open(path) as f:
                 kernels = count(f.read())
@@ -77,9 +102,9 @@ def _report(names, cache: str, wp) -> None:
     if tool is None:
         print("registers: no cuobjdump here (pip install -e '.[kernels]')")
         return
-    for name in names:
-        wp.compile_aot_module(importlib.import_module(name), arch=90, use_ptx=False)
-        for path in sorted(glob.glob(os.path.join(cache, "**", f"wp_{name}_*.cubin"), recursive=True)):
+    for name, module, stem in modules:
+        wp.compile_aot_module(module, arch=90, use_ptx=False)
+        for path in sorted(glob.glob(os.path.join(cache, "**", f"{stem}_*.cubin"), recursive=True)):
             usage = subprocess.run([tool, "-res-usage", path], capture_output=True, text=True).stdout
             # -sass runs nvdisasm, which the nvidia-cuda-nvdisasm wheel puts beside cuobjdump
             env = dict(os.environ, PATH=os.pathsep.join((os.path.dirname(tool), os.environ.get("PATH", ""))))

@@ -23,7 +23,8 @@ from .bench import measure, uniform_twin
 from .errors import FovrayError
 from .render import Foveation, Renderer
 
-TRACE_PASSES = ("gbuffer", "gbuffer+shade", "shade", "path")  # the rest run per pixel or texel, not per ray
+# the rest run per pixel or texel, not per ray
+TRACE_PASSES = ("gbuffer", "gbuffer+shade", "shade", "path", "gbuffer+path")
 FLOOR_WIDTH = 64  # per eye: about 9 k rays at a headset's aspect (issue 32's floor)
 CAUSES = ("sparse_rays", "display_passes", "latency_floor")
 
