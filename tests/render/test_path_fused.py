@@ -66,6 +66,7 @@ def test_the_option_changes_only_the_path_frames_launches(default_scene):
     fused = Renderer(default_scene, shading="path", path_fused=True, **base)
     assert fused.pass_names == ("gbuffer+path",) + path[2:]
     assert fused.launch.path_fused and not Renderer(default_scene, **base).launch.path_fused
+    assert fused.resized(16, 12).pass_names == fused.pass_names  # bench's uniform twin keeps it
 
 
 @pytest.mark.parametrize("bad", ("yes", 1, None))
