@@ -202,7 +202,8 @@ elif part == "path-fused":  # issue 30: the primary trace and the path tracer in
         sums[tag] = {x["label"]: x["frame_ms"] for x in rows}
         # the traced passes alone, per row: gbuffer + path against gbuffer+path
         traced = ("gbuffer", "path", "gbuffer+path")
-        sums[tag + "_trace_passes"] = {x["label"]: sum(v for k, v in x["passes_ms"].items() if k in traced) for x in rows}
+        sums[tag + "_trace_passes"] = {x["label"]: sum(v for k, v in x["passes_ms"].items() if k in traced)
+                                       for x in rows}
     results["frame_ms"] = sums
     vase = room.gaze_target("red_vase_top").position
     frames_ = []

@@ -248,7 +248,8 @@ def trace_path_kernel(max_registers: int | None = None, persistent: bool = False
 
 
 PATH_OUTPUTS = (Resource("color", BUFFER, wp.vec3, "linear radiance"),
-                Resource("shadow_rays", BUFFER, wp.uint8, "rays traced after the primary (NEE and bounces), capped at 255"),
+                Resource("shadow_rays", BUFFER, wp.uint8,
+                         "rays traced after the primary (NEE and bounces), capped at 255"),
                 Resource("inset_color", INSET, wp.vec3), Resource("inset_shadow_rays", INSET, wp.uint8))
 
 
