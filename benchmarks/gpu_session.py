@@ -375,7 +375,7 @@ GROUPS: dict[str, tuple[str, list]] = {
 # several groups for one lease, in priority order
 BUNDLES = {"lease": ("presets", "variants", "peers", "trace-profile", "scaling"),
            # what run 16 left untimed, in priority order (docs/runs/16-h200-path-quality-accumulation.md)
-           "next-lease": ("final", "moving", "taa-cost", "flicker", "path-pan", "error-budget"),
+           "next-lease": ("final", "path-fused", "moving", "taa-cost", "flicker", "path-pan", "error-budget"),
            "short-lease": ("presets", "trace-profile", "variants", "scaling")}
 # the letters runs 2 to 6 used, only to point at today's names (docs/runs/ says what each ran)
 LETTERS = {"A": "presets,variants,peers", "B": "trace-profile,scaling,diagnostics", "ALL": "lease",
