@@ -60,12 +60,17 @@ class AccumulationSettings:
     # less: the still clip's added flicker 20-40 deg 0.11 against 0.17). None: 1 with the
     # denoiser, else 0
     warmup: float | None = None
+    # the history also clipped to the YCoCg range of the 2 x 2 samples about the texel centre
+    # (at_centre's footprint) where a texel spans at least this many display pixels; 0: everywhere,
+    # None: never. The 3 x 3 variance box spans both sides of an edge
+    footprint_clip_px: float | None = None
 
     def __post_init__(self):
         for name, lo, hi in (("current", 1e-3, 1.0), ("current_floor", 1e-3, 1.0), ("current_motion", 1e-3, 0.999),
                              ("motion_texels", 1e-3, 1e4), ("gamma", 1e-3, 1e9), ("depth_tolerance", 1e-6, 10.0),
                              ("normal_cos", -1.0, 1.0), ("moments_current", 1e-3, 1.0),
-                             *((("warmup", 0.0, 1.0),) if self.warmup is not None else ())):
+                             *((("warmup", 0.0, 1.0),) if self.warmup is not None else ()),
+                             *((("footprint_clip_px", 0.0, 1e9),) if self.footprint_clip_px is not None else ())):
             number(getattr(self, name), f"AccumulationSettings.{name}", lo, hi)
         for name in ("resample", "sharp_history"):
             if not isinstance(getattr(self, name), bool):
@@ -109,6 +114,7 @@ class AccumArgs:
     resample: int
     sharp: int  # AccumulationSettings.sharp_history
     warmup: float
+    footprint_px: float  # AccumulationSettings.footprint_clip_px (1e30: never)
 
 
 @wp.func
@@ -157,16 +163,27 @@ def at_centre(a: AccumArgs, eye: int, col: int, row: int, jitter: wp.vec2):
     o = eye * a.cols
     acc = wp.vec3(0.0)
     wsum = float(0.0)
+    lo = wp.vec3(1.0e30)
+    hi = wp.vec3(-1.0e30)
     for k in range(4):
         y, x, w = bilinear_tap(a, o, x0, y0, fx, fy, k)
-        if w > 0.0:
-            m = a.material[y, x]
-            if m != MAT_SKIPPED:
-                acc += w * demodulated_as(a, y, x, m)
+        m = a.material[y, x]
+        if m != MAT_SKIPPED:
+            v = demodulated_as(a, y, x, m)
+            # every tap bounds the box, a zero-weight one too: the history of the texel centre lies
+            # between the samples about it, whichever side the jitter put them this frame
+            t = ycocg4(v)
+            lo = wp.min(lo, t)
+            hi = wp.max(hi, t)
+            if w > 0.0:
+                acc += w * v
                 wsum += w
     if wsum <= 0.0:
-        return demodulated(a, row, o + col)
-    return acc / wsum
+        v = demodulated(a, row, o + col)
+        t = ycocg4(v)
+        return v, wp.min(lo, t), wp.max(hi, t)
+    v = acc / wsum
+    return v, lo, hi
 
 
 @wp.func
@@ -375,8 +392,10 @@ def accumulate_buffer(a: AccumArgs):
         jit = eye_jitter(e, tp)
     mat = a.material[row, c]
     cur = demodulated(a, row, c)
+    flo = wp.vec3(-1.0e30)
+    fhi = wp.vec3(1.0e30)
     if a.resample != 0:
-        cur = at_centre(a, eye, col, row, jit)
+        cur, flo, fhi = at_centre(a, eye, col, row, jit)
     if mat == MAT_SKIPPED or col < e.inset_c0:  # no ray, or a texel the inset fills: no history
         write_restart(a, row, c, cur, wp.vec4(0.0, 0.0, 0.0, -1.0), wp.vec3(0.0))
         return
@@ -444,6 +463,9 @@ def accumulate_buffer(a: AccumArgs):
     w = w + (a.w_motion - w) * wp.min(moved * a.inv_motion_texels, 1.0)
     frames = m[2]
     w = wp.max(w, a.warmup / (frames + 1.0))
+    if size >= a.footprint_px:
+        nb.lo = wp.max(nb.lo, flo)
+        nb.hi = wp.min(nb.hi, fhi)
     h = clipped(h, nb)
     acc = h + w * (cur - h)
     acc = wp.vec3(wp.max(acc[0], 0.0), wp.max(acc[1], 0.0), wp.max(acc[2], 0.0))
@@ -513,6 +535,7 @@ def accumulation_args(ctx: Context, settings: AccumulationSettings) -> list[Accu
         a.resample = int(s.resample)
         a.sharp = int(s.sharp_history)
         a.warmup = float(s.warmup) if s.warmup is not None else float(p.denoise)
+        a.footprint_px = float(s.footprint_clip_px) if s.footprint_clip_px is not None else 1.0e30
         out.append(a)
     for k in (0, 1):
         b[f"accum_surface_{k}"].fill_(wp.vec4(0.0, 0.0, 0.0, -1.0))  # no texel has a history yet
