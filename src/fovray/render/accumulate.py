@@ -35,6 +35,7 @@ from .taa import from_ycocg4, ycocg4
 from .texels import buffer_jitter, clamp_index, eye_jitter, eye_of, eye_ray, raygen_cartesian, raygen_logpolar
 
 MAX_FRAMES = 64.0  # the history length counted: 1 / (n + 1) stops mattering long before
+FOOTPRINT_CLIPS = ("off", "silhouettes", "depth_edges", "everywhere")  # AccumArgs.footprint: the index
 
 
 @dataclass(frozen=True)
@@ -60,21 +61,26 @@ class AccumulationSettings:
     # less: the still clip's added flicker 20-40 deg 0.11 against 0.17). None: 1 with the
     # denoiser, else 0
     warmup: float | None = None
-    # the history also clipped to the YCoCg range of the 2 x 2 samples about the texel centre
-    # (at_centre's footprint) where a texel spans at least this many display pixels; 0: everywhere,
-    # None: never. The 3 x 3 variance box spans both sides of an edge
-    footprint_clip_px: float | None = None
+    # where the history is also clipped to the YCoCg range of this frame's 2 x 2 samples about the
+    # texel centre (at_centre's footprint, with resample), not only to the 3 x 3 variance box, which
+    # spans both sides of an edge: "off"; "silhouettes", where the 3 x 3 texels see a hit and a miss
+    # (an object against the sky: its colour otherwise bleeds a texel onto the background, the
+    # Cornell box's static error); "depth_edges", where their distances span more than
+    # depth_tolerance; "everywhere". docs/periphery.md, "The Cornell box in motion"
+    footprint_clip: str = "off"
 
     def __post_init__(self):
         for name, lo, hi in (("current", 1e-3, 1.0), ("current_floor", 1e-3, 1.0), ("current_motion", 1e-3, 0.999),
                              ("motion_texels", 1e-3, 1e4), ("gamma", 1e-3, 1e9), ("depth_tolerance", 1e-6, 10.0),
                              ("normal_cos", -1.0, 1.0), ("moments_current", 1e-3, 1.0),
-                             *((("warmup", 0.0, 1.0),) if self.warmup is not None else ()),
-                             *((("footprint_clip_px", 0.0, 1e9),) if self.footprint_clip_px is not None else ())):
+                             *((("warmup", 0.0, 1.0),) if self.warmup is not None else ())):
             number(getattr(self, name), f"AccumulationSettings.{name}", lo, hi)
         for name in ("resample", "sharp_history"):
             if not isinstance(getattr(self, name), bool):
                 raise FovrayError(f"AccumulationSettings.{name} {getattr(self, name)!r} is not usable: allowed True or False")
+        if self.footprint_clip not in FOOTPRINT_CLIPS:
+            raise FovrayError(f"AccumulationSettings.footprint_clip {self.footprint_clip!r} is not usable: allowed "
+                              f"{', '.join(FOOTPRINT_CLIPS)}")
         if self.current_floor > self.current:
             raise FovrayError(f"AccumulationSettings.current_floor {self.current_floor!r} is not usable: allowed "
                               f"at most current ({self.current!r})")
@@ -114,7 +120,7 @@ class AccumArgs:
     resample: int
     sharp: int  # AccumulationSettings.sharp_history
     warmup: float
-    footprint_px: float  # AccumulationSettings.footprint_clip_px (1e30: never)
+    footprint: int  # AccumulationSettings.footprint_clip's index in FOOTPRINT_CLIPS
 
 
 @wp.func
@@ -157,7 +163,7 @@ def at_centre(a: AccumArgs, eye: int, col: int, row: int, jitter: wp.vec2):
     """This frame's colour at the texel's centre: the bilinear mean of the jittered samples about
     it (texel i holds the sample at i + 0.5 + jitter). Smooth shading then reads the same every
     frame whatever the jitter, and only what a texel cannot resolve (edges, texture) varies, which
-    the history averages."""
+    the history averages. Also the YCoCg box of those samples (footprint_clip's)."""
     tx = wp.clamp(float(col) - jitter[0], 0.0, float(a.cols - 1))
     x0, y0, fx, fy = bilinear_footprint(tx, float(row) - jitter[1])
     o = eye * a.cols
@@ -361,6 +367,17 @@ def other_surface(a: AccumArgs, s: wp.vec4, p: wp.vec4, origin: wp.vec3):
 
 
 @wp.func
+def footprint_clips(mode: int, span: wp.vec2, depth_tol: float):
+    """Does AccumulationSettings.footprint_clip (its index) apply where the 3 x 3 texels' distances
+    span `span` (a miss counts as FAR)?"""
+    if mode == 1:
+        return span[1] >= 0.5 * FAR and span[0] < 0.5 * FAR
+    if mode == 2:
+        return span[1] > span[0] * (1.0 + depth_tol)
+    return mode == 3
+
+
+@wp.func
 def clipped(h: wp.vec3, nb: Neighbourhood):
     """History h clipped to the neighbourhood's YCoCg box."""
     hy = ycocg4(h)
@@ -463,7 +480,7 @@ def accumulate_buffer(a: AccumArgs):
     w = w + (a.w_motion - w) * wp.min(moved * a.inv_motion_texels, 1.0)
     frames = m[2]
     w = wp.max(w, a.warmup / (frames + 1.0))
-    if size >= a.footprint_px:
+    if footprint_clips(a.footprint, nb.span, a.depth_tol):
         nb.lo = wp.max(nb.lo, flo)
         nb.hi = wp.min(nb.hi, fhi)
     h = clipped(h, nb)
@@ -535,7 +552,7 @@ def accumulation_args(ctx: Context, settings: AccumulationSettings) -> list[Accu
         a.resample = int(s.resample)
         a.sharp = int(s.sharp_history)
         a.warmup = float(s.warmup) if s.warmup is not None else float(p.denoise)
-        a.footprint_px = float(s.footprint_clip_px) if s.footprint_clip_px is not None else 1.0e30
+        a.footprint = FOOTPRINT_CLIPS.index(s.footprint_clip)
         out.append(a)
     for k in (0, 1):
         b[f"accum_surface_{k}"].fill_(wp.vec4(0.0, 0.0, 0.0, -1.0))  # no texel has a history yet
