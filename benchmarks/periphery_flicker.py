@@ -15,7 +15,7 @@ beyond 10 deg, fovea PSNR (as `fovray sweep --motion`; FovVideoVDP's JOD of the 
 --jod) and the accumulation pass's mean ms. Rows go to OUT.json as they come; the table is
 printed as markdown. Each --variant adds an accumulation clip with those TaaSettings fields
 (e.g. `buffer_jitter_px=2`; `acc.NAME=VALUE`: an AccumulationSettings field, e.g.
-`acc.footprint_clip=silhouettes`); --no-base runs the
+`acc.cell_clip=off`); --no-base runs the
 variants alone.
 """
 
@@ -59,7 +59,7 @@ def clips(ratio: float, variants=(), base: bool = True):
 
 
 BOOLEANS = ("resample", "sharp_history")
-STRINGS = ("footprint_clip",)
+STRINGS = ("cell_clip",)
 
 
 @contextlib.contextmanager

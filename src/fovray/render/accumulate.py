@@ -35,7 +35,7 @@ from .taa import from_ycocg4, ycocg4
 from .texels import buffer_jitter, clamp_index, eye_jitter, eye_of, eye_ray, raygen_cartesian, raygen_logpolar
 
 MAX_FRAMES = 64.0  # the history length counted: 1 / (n + 1) stops mattering long before
-FOOTPRINT_CLIPS = ("off", "silhouettes", "depth_edges", "everywhere")  # AccumArgs.footprint: the index
+CELL_CLIPS = ("off", "silhouettes", "depth_edges", "everywhere")  # AccumulationSettings.cell_clip
 
 
 @dataclass(frozen=True)
@@ -61,13 +61,16 @@ class AccumulationSettings:
     # less: the still clip's added flicker 20-40 deg 0.11 against 0.17). None: 1 with the
     # denoiser, else 0
     warmup: float | None = None
-    # where the history is also clipped to the YCoCg range of this frame's 2 x 2 samples about the
-    # texel centre (at_centre's footprint, with resample), not only to the 3 x 3 variance box, which
-    # spans both sides of an edge: "off"; "silhouettes", where the 3 x 3 texels see a hit and a miss
-    # (an object against the sky: its colour otherwise bleeds a texel onto the background, the
-    # Cornell box's static error); "depth_edges", where their distances span more than
-    # depth_tolerance; "everywhere". docs/periphery.md, "The Cornell box in motion"
-    footprint_clip: str = "off"
+    # where the history is also clamped to the YCoCg range of this frame's 2 x 2 texels whose first
+    # corner is the texel (its own, the next in u, in v and in both: the cell its centre's bilinear
+    # footprint takes without jitter, fixed so that the jitter's sign does not move it), not only
+    # to the 3 x 3 variance box, which spans both sides of an edge: "off"; "silhouettes", where the
+    # 3 x 3 texels see a hit and a miss (an object against the sky, whose colour otherwise trails
+    # onto the background); "depth_edges", where their distances span more than depth_tolerance;
+    # "everywhere". The Cornell box, pan, CPU 128 px: static error beyond 10 deg 1.14 against 1.34,
+    # flicker alike; the rooms crawl more with "everywhere" (docs/periphery.md, "The Cornell box in
+    # motion")
+    cell_clip: str = "silhouettes"
 
     def __post_init__(self):
         for name, lo, hi in (("current", 1e-3, 1.0), ("current_floor", 1e-3, 1.0), ("current_motion", 1e-3, 0.999),
@@ -78,9 +81,9 @@ class AccumulationSettings:
         for name in ("resample", "sharp_history"):
             if not isinstance(getattr(self, name), bool):
                 raise FovrayError(f"AccumulationSettings.{name} {getattr(self, name)!r} is not usable: allowed True or False")
-        if self.footprint_clip not in FOOTPRINT_CLIPS:
-            raise FovrayError(f"AccumulationSettings.footprint_clip {self.footprint_clip!r} is not usable: allowed "
-                              f"{', '.join(FOOTPRINT_CLIPS)}")
+        if self.cell_clip not in CELL_CLIPS:
+            raise FovrayError(f"AccumulationSettings.cell_clip {self.cell_clip!r} is not usable: allowed "
+                              f"{', '.join(CELL_CLIPS)}")
         if self.current_floor > self.current:
             raise FovrayError(f"AccumulationSettings.current_floor {self.current_floor!r} is not usable: allowed "
                               f"at most current ({self.current!r})")
@@ -120,7 +123,7 @@ class AccumArgs:
     resample: int
     sharp: int  # AccumulationSettings.sharp_history
     warmup: float
-    footprint: int  # AccumulationSettings.footprint_clip's index in FOOTPRINT_CLIPS
+    cell_clip: int  # AccumulationSettings.cell_clip's index in CELL_CLIPS
 
 
 @wp.func
@@ -163,33 +166,22 @@ def at_centre(a: AccumArgs, eye: int, col: int, row: int, jitter: wp.vec2):
     """This frame's colour at the texel's centre: the bilinear mean of the jittered samples about
     it (texel i holds the sample at i + 0.5 + jitter). Smooth shading then reads the same every
     frame whatever the jitter, and only what a texel cannot resolve (edges, texture) varies, which
-    the history averages. Also the YCoCg box of those samples (footprint_clip's)."""
+    the history averages."""
     tx = wp.clamp(float(col) - jitter[0], 0.0, float(a.cols - 1))
     x0, y0, fx, fy = bilinear_footprint(tx, float(row) - jitter[1])
     o = eye * a.cols
     acc = wp.vec3(0.0)
     wsum = float(0.0)
-    lo = wp.vec3(1.0e30)
-    hi = wp.vec3(-1.0e30)
     for k in range(4):
         y, x, w = bilinear_tap(a, o, x0, y0, fx, fy, k)
-        m = a.material[y, x]
-        if m != MAT_SKIPPED:
-            v = demodulated_as(a, y, x, m)
-            # every tap bounds the box, a zero-weight one too: the history of the texel centre lies
-            # between the samples about it, whichever side the jitter put them this frame
-            t = ycocg4(v)
-            lo = wp.min(lo, t)
-            hi = wp.max(hi, t)
-            if w > 0.0:
-                acc += w * v
+        if w > 0.0:
+            m = a.material[y, x]
+            if m != MAT_SKIPPED:
+                acc += w * demodulated_as(a, y, x, m)
                 wsum += w
     if wsum <= 0.0:
-        v = demodulated(a, row, o + col)
-        t = ycocg4(v)
-        return v, wp.min(lo, t), wp.max(hi, t)
-    v = acc / wsum
-    return v, lo, hi
+        return demodulated(a, row, o + col)
+    return acc / wsum
 
 
 @wp.func
@@ -215,6 +207,8 @@ class Neighbourhood:
     normal: wp.vec4  # per tap: the largest cosine between its normal and a 3 x 3 texel's
     lo: wp.vec3  # the clip box in YCoCg: mean +- gamma sigma, always holding the texel's own value
     hi: wp.vec3
+    cell_lo: wp.vec3  # the YCoCg range of the 2 x 2 texels from this one on (cell_clip's), with its value
+    cell_hi: wp.vec3
 
 
 @wp.func
@@ -229,6 +223,8 @@ def neighbourhood(a: AccumArgs, eye: int, col: int, row: int, origin: wp.vec3, c
     m2 = wp.vec3(0.0)
     n = float(0.0)
     o = eye * a.cols
+    clo = wp.vec3(1.0e30)
+    chi = wp.vec3(-1.0e30)
     for k in range(9):
         x = o + clamp_index(col + k % 3 - 1, a.cols)
         y = wrap_row(row + k / 3 - 1, a.rows, a.mode)
@@ -238,6 +234,9 @@ def neighbourhood(a: AccumArgs, eye: int, col: int, row: int, origin: wp.vec3, c
             m1 += t
             m2 += wp.cw_mul(t, t)
             n += 1.0
+            if k == 4 or k == 5 or k == 7 or k == 8:  # the texel and the next in u, v and both
+                clo = wp.min(clo, t)
+                chi = wp.max(chi, t)
             if m >= 0:
                 d = wp.length(a.position[y, x] - origin)
                 lo = wp.min(lo, d)
@@ -254,6 +253,8 @@ def neighbourhood(a: AccumArgs, eye: int, col: int, row: int, origin: wp.vec3, c
     cy = ycocg4(cur)
     nb.lo = cy
     nb.hi = cy
+    nb.cell_lo = wp.min(clo, cy)
+    nb.cell_hi = wp.max(chi, cy)
     if n >= 1.0:
         mean = m1 / n
         var = m2 / n - wp.cw_mul(mean, mean)
@@ -367,9 +368,9 @@ def other_surface(a: AccumArgs, s: wp.vec4, p: wp.vec4, origin: wp.vec3):
 
 
 @wp.func
-def footprint_clips(mode: int, span: wp.vec2, depth_tol: float):
-    """Does AccumulationSettings.footprint_clip (its index) apply where the 3 x 3 texels' distances
-    span `span` (a miss counts as FAR)?"""
+def cell_clips(mode: int, span: wp.vec2, depth_tol: float):
+    """Does AccumulationSettings.cell_clip (its index in CELL_CLIPS) apply where the 3 x 3 texels'
+    distances span `span` (a miss counts as FAR)?"""
     if mode == 1:
         return span[1] >= 0.5 * FAR and span[0] < 0.5 * FAR
     if mode == 2:
@@ -409,10 +410,8 @@ def accumulate_buffer(a: AccumArgs):
         jit = eye_jitter(e, tp)
     mat = a.material[row, c]
     cur = demodulated(a, row, c)
-    flo = wp.vec3(-1.0e30)
-    fhi = wp.vec3(1.0e30)
     if a.resample != 0:
-        cur, flo, fhi = at_centre(a, eye, col, row, jit)
+        cur = at_centre(a, eye, col, row, jit)
     if mat == MAT_SKIPPED or col < e.inset_c0:  # no ray, or a texel the inset fills: no history
         write_restart(a, row, c, cur, wp.vec4(0.0, 0.0, 0.0, -1.0), wp.vec3(0.0))
         return
@@ -480,9 +479,9 @@ def accumulate_buffer(a: AccumArgs):
     w = w + (a.w_motion - w) * wp.min(moved * a.inv_motion_texels, 1.0)
     frames = m[2]
     w = wp.max(w, a.warmup / (frames + 1.0))
-    if footprint_clips(a.footprint, nb.span, a.depth_tol):
-        nb.lo = wp.max(nb.lo, flo)
-        nb.hi = wp.min(nb.hi, fhi)
+    if cell_clips(a.cell_clip, nb.span, a.depth_tol):
+        nb.lo = wp.max(nb.lo, nb.cell_lo)
+        nb.hi = wp.min(nb.hi, nb.cell_hi)
     h = clipped(h, nb)
     acc = h + w * (cur - h)
     acc = wp.vec3(wp.max(acc[0], 0.0), wp.max(acc[1], 0.0), wp.max(acc[2], 0.0))
@@ -552,7 +551,7 @@ def accumulation_args(ctx: Context, settings: AccumulationSettings) -> list[Accu
         a.resample = int(s.resample)
         a.sharp = int(s.sharp_history)
         a.warmup = float(s.warmup) if s.warmup is not None else float(p.denoise)
-        a.footprint = FOOTPRINT_CLIPS.index(s.footprint_clip)
+        a.cell_clip = CELL_CLIPS.index(s.cell_clip)
         out.append(a)
     for k in (0, 1):
         b[f"accum_surface_{k}"].fill_(wp.vec4(0.0, 0.0, 0.0, -1.0))  # no texel has a history yet
