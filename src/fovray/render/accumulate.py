@@ -195,20 +195,30 @@ def wrap_row(y: int, rows: int, mode: int):
     return clamp_index(y, rows)
 
 
+@wp.func
+def cell_clips(mode: int, span: wp.vec2, depth_tol: float):
+    """Does AccumulationSettings.cell_clip (its index in CELL_CLIPS) apply where the 3 x 3 texels'
+    distances span `span` (a miss counts as FAR)?"""
+    if mode == 1:
+        return span[1] >= 0.5 * FAR and span[0] < 0.5 * FAR
+    if mode == 2:
+        return span[1] > span[0] * (1.0 + depth_tol)
+    return mode == 3
+
+
 @wp.struct
 class Neighbourhood:
     """What this frame's 3 x 3 texels about a texel say about its history, from one walk over
     them: the distances they see from last frame's eye (a texel across an edge sees either side
     as its jitter moves: history from either is its anti-aliased mean, not a disocclusion), how
     well each of the history footprint's 4 taps' normals matches one of theirs, and the YCoCg box
-    the history is clipped to."""
+    the history is clipped to (with AccumulationSettings.cell_clip, within the 2 x 2 cell's range
+    where it applies)."""
 
     span: wp.vec2  # min, max distance (a miss counts as FAR)
     normal: wp.vec4  # per tap: the largest cosine between its normal and a 3 x 3 texel's
     lo: wp.vec3  # the clip box in YCoCg: mean +- gamma sigma, always holding the texel's own value
     hi: wp.vec3
-    cell_lo: wp.vec3  # the YCoCg range of the 2 x 2 texels from this one on (cell_clip's), with its value
-    cell_hi: wp.vec3
 
 
 @wp.func
@@ -253,8 +263,6 @@ def neighbourhood(a: AccumArgs, eye: int, col: int, row: int, origin: wp.vec3, c
     cy = ycocg4(cur)
     nb.lo = cy
     nb.hi = cy
-    nb.cell_lo = wp.min(clo, cy)
-    nb.cell_hi = wp.max(chi, cy)
     if n >= 1.0:
         mean = m1 / n
         var = m2 / n - wp.cw_mul(mean, mean)
@@ -264,6 +272,9 @@ def neighbourhood(a: AccumArgs, eye: int, col: int, row: int, origin: wp.vec3, c
         # frame
         nb.lo = wp.vec3(wp.min(mean[0] - r[0], cy[0]), wp.min(mean[1] - r[1], cy[1]), wp.min(mean[2] - r[2], cy[2]))
         nb.hi = wp.vec3(wp.max(mean[0] + r[0], cy[0]), wp.max(mean[1] + r[1], cy[1]), wp.max(mean[2] + r[2], cy[2]))
+        if cell_clips(a.cell_clip, nb.span, a.depth_tol):  # both boxes hold cy: never empty
+            nb.lo = wp.max(nb.lo, wp.min(clo, cy))
+            nb.hi = wp.min(nb.hi, wp.max(chi, cy))
     return nb
 
 
@@ -368,17 +379,6 @@ def other_surface(a: AccumArgs, s: wp.vec4, p: wp.vec4, origin: wp.vec3):
 
 
 @wp.func
-def cell_clips(mode: int, span: wp.vec2, depth_tol: float):
-    """Does AccumulationSettings.cell_clip (its index in CELL_CLIPS) apply where the 3 x 3 texels'
-    distances span `span` (a miss counts as FAR)?"""
-    if mode == 1:
-        return span[1] >= 0.5 * FAR and span[0] < 0.5 * FAR
-    if mode == 2:
-        return span[1] > span[0] * (1.0 + depth_tol)
-    return mode == 3
-
-
-@wp.func
 def clipped(h: wp.vec3, nb: Neighbourhood):
     """History h clipped to the neighbourhood's YCoCg box."""
     hy = ycocg4(h)
@@ -479,9 +479,6 @@ def accumulate_buffer(a: AccumArgs):
     w = w + (a.w_motion - w) * wp.min(moved * a.inv_motion_texels, 1.0)
     frames = m[2]
     w = wp.max(w, a.warmup / (frames + 1.0))
-    if cell_clips(a.cell_clip, nb.span, a.depth_tol):
-        nb.lo = wp.max(nb.lo, nb.cell_lo)
-        nb.hi = wp.min(nb.hi, nb.cell_hi)
     h = clipped(h, nb)
     acc = h + w * (cur - h)
     acc = wp.vec3(wp.max(acc[0], 0.0), wp.max(acc[1], 0.0), wp.max(acc[2], 0.0))
