@@ -62,15 +62,15 @@ class AccumulationSettings:
     # denoiser, else 0
     warmup: float | None = None
     # where the history is also clamped to the YCoCg range of this frame's 2 x 2 texels whose first
-    # corner is the texel (its own, the next in u, in v and in both: the cell its centre's bilinear
-    # footprint takes without jitter, fixed so that the jitter's sign does not move it), not only
-    # to the 3 x 3 variance box, which spans both sides of an edge: "off"; "silhouettes", where the
-    # 3 x 3 texels see a hit and a miss (an object against the sky, whose colour otherwise trails
-    # onto the background); "depth_edges", where their distances span more than depth_tolerance;
-    # "everywhere". The Cornell box, pan, CPU 128 px: static error beyond 10 deg 1.14 against 1.34,
-    # flicker alike; the rooms crawl more with "everywhere" (docs/periphery.md, "The Cornell box in
-    # motion")
-    cell_clip: str = "silhouettes"
+    # corner is the texel (its own, the next outward in u, in v and in both: the cell at_centre
+    # takes without jitter, fixed so that the jitter's sign does not flip it), not only to the 3 x 3
+    # variance box, which spans both sides of an edge: "off"; "silhouettes", where the 3 x 3 texels
+    # see a hit and a miss (the Cornell box against the sky: its colour trails a texel outward onto
+    # the background); "depth_edges", where their distances span more than depth_tolerance;
+    # "everywhere". Off: the history it drops at thin geometry against the sky (window bars) is the
+    # anti-aliasing, and the grey room crawls 12 % more with "silhouettes" (docs/periphery.md, "The
+    # Cornell box in motion")
+    cell_clip: str = "off"
 
     def __post_init__(self):
         for name, lo, hi in (("current", 1e-3, 1.0), ("current_floor", 1e-3, 1.0), ("current_motion", 1e-3, 0.999),
