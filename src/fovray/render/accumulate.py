@@ -67,9 +67,9 @@ class AccumulationSettings:
     # variance box, which spans both sides of an edge: "off"; "silhouettes", where the 3 x 3 texels
     # see a hit and a miss (the Cornell box against the sky: its colour trails a texel outward onto
     # the background); "depth_edges", where their distances span more than depth_tolerance;
-    # "everywhere". Off: the history it drops at thin geometry against the sky (window bars) is the
-    # anti-aliasing, and the grey room crawls 12 % more with "silhouettes" (docs/periphery.md, "The
-    # Cornell box in motion")
+    # "everywhere". Off: the history it drops at window frames against the sky is what anti-aliases
+    # them, and the grey room crawls 12 % more with "silhouettes" (docs/periphery.md, "The Cornell
+    # box in motion")
     cell_clip: str = "off"
 
     def __post_init__(self):
