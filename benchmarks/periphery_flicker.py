@@ -15,8 +15,7 @@ beyond 10 deg, fovea PSNR (as `fovray sweep --motion`; FovVideoVDP's JOD of the 
 --jod) and the accumulation pass's mean ms. Rows go to OUT.json as they come; the table is
 printed as markdown. Each --variant adds an accumulation clip with those TaaSettings fields
 (e.g. `buffer_jitter_px=2`; `acc.NAME=VALUE`: an AccumulationSettings field, e.g.
-`acc.cell_clip=off`); --no-base runs the
-variants alone.
+`acc.cell_clip=silhouettes`); --no-base runs the variants alone.
 """
 
 from __future__ import annotations
@@ -51,7 +50,8 @@ def clips(ratio: float, variants=(), base: bool = True):
            (f"ratio {ratio:g} + accumulation", ratio, True, TaaSettings()), ("full + TAA", None, True, TaaSettings())]
     out = out if base else []
     for v in variants:
-        kw = {k: (x if k[4:] in STRINGS else float(x)) for k, _, x in (item.partition("=") for item in v.split(","))}
+        kw = {k: (x if k.startswith("acc.") and k[4:] in STRINGS else float(x))
+              for k, _, x in (item.partition("=") for item in v.split(","))}
         acc = {k[4:]: (bool(x) if k[4:] in BOOLEANS else x) for k, x in kw.items() if k.startswith("acc.")}
         taa = TaaSettings(**{k: x for k, x in kw.items() if not k.startswith("acc.")})
         out.append((f"ratio {ratio:g} + accumulation, {v}", ratio, True, (taa, AccumulationSettings(**acc))))
