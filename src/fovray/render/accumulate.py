@@ -35,6 +35,7 @@ from .taa import from_ycocg4, ycocg4
 from .texels import buffer_jitter, clamp_index, eye_jitter, eye_of, eye_ray, raygen_cartesian, raygen_logpolar
 
 MAX_FRAMES = 64.0  # the history length counted: 1 / (n + 1) stops mattering long before
+CELL_CLIPS = ("off", "silhouettes", "depth_edges", "everywhere")  # AccumulationSettings.cell_clip
 
 
 @dataclass(frozen=True)
@@ -60,6 +61,16 @@ class AccumulationSettings:
     # less: the still clip's added flicker 20-40 deg 0.11 against 0.17). None: 1 with the
     # denoiser, else 0
     warmup: float | None = None
+    # where the history is also clamped to the YCoCg range of this frame's 2 x 2 texels whose first
+    # corner is the texel (its own, the next outward in u, in v and in both: the cell at_centre
+    # takes without jitter, fixed so that the jitter's sign does not flip it), not only to the 3 x 3
+    # variance box, which spans both sides of an edge: "off"; "silhouettes", where the 3 x 3 texels
+    # see a hit and a miss (the Cornell box against the sky: its colour trails a texel outward onto
+    # the background); "depth_edges", where their distances span more than depth_tolerance;
+    # "everywhere". Off: the history it drops at window frames against the sky is what anti-aliases
+    # them, and the grey room crawls 12 % more with "silhouettes" (docs/periphery.md, "The Cornell
+    # box in motion")
+    cell_clip: str = "off"
 
     def __post_init__(self):
         for name, lo, hi in (("current", 1e-3, 1.0), ("current_floor", 1e-3, 1.0), ("current_motion", 1e-3, 0.999),
@@ -70,6 +81,9 @@ class AccumulationSettings:
         for name in ("resample", "sharp_history"):
             if not isinstance(getattr(self, name), bool):
                 raise FovrayError(f"AccumulationSettings.{name} {getattr(self, name)!r} is not usable: allowed True or False")
+        if self.cell_clip not in CELL_CLIPS:
+            raise FovrayError(f"AccumulationSettings.cell_clip {self.cell_clip!r} is not usable: allowed "
+                              f"{', '.join(CELL_CLIPS)}")
         if self.current_floor > self.current:
             raise FovrayError(f"AccumulationSettings.current_floor {self.current_floor!r} is not usable: allowed "
                               f"at most current ({self.current!r})")
@@ -109,6 +123,7 @@ class AccumArgs:
     resample: int
     sharp: int  # AccumulationSettings.sharp_history
     warmup: float
+    cell_clip: int  # AccumulationSettings.cell_clip's index in CELL_CLIPS
 
 
 @wp.func
@@ -180,13 +195,25 @@ def wrap_row(y: int, rows: int, mode: int):
     return clamp_index(y, rows)
 
 
+@wp.func
+def cell_clips(mode: int, span: wp.vec2, depth_tol: float):
+    """Does AccumulationSettings.cell_clip (its index in CELL_CLIPS) apply where the 3 x 3 texels'
+    distances span `span` (a miss counts as FAR)?"""
+    if mode == 1:
+        return span[1] >= 0.5 * FAR and span[0] < 0.5 * FAR
+    if mode == 2:
+        return span[1] > span[0] * (1.0 + depth_tol)
+    return mode == 3
+
+
 @wp.struct
 class Neighbourhood:
     """What this frame's 3 x 3 texels about a texel say about its history, from one walk over
     them: the distances they see from last frame's eye (a texel across an edge sees either side
     as its jitter moves: history from either is its anti-aliased mean, not a disocclusion), how
     well each of the history footprint's 4 taps' normals matches one of theirs, and the YCoCg box
-    the history is clipped to."""
+    the history is clipped to (with AccumulationSettings.cell_clip, within the 2 x 2 cell's range
+    where it applies)."""
 
     span: wp.vec2  # min, max distance (a miss counts as FAR)
     normal: wp.vec4  # per tap: the largest cosine between its normal and a 3 x 3 texel's
@@ -206,6 +233,8 @@ def neighbourhood(a: AccumArgs, eye: int, col: int, row: int, origin: wp.vec3, c
     m2 = wp.vec3(0.0)
     n = float(0.0)
     o = eye * a.cols
+    clo = wp.vec3(1.0e30)
+    chi = wp.vec3(-1.0e30)
     for k in range(9):
         x = o + clamp_index(col + k % 3 - 1, a.cols)
         y = wrap_row(row + k / 3 - 1, a.rows, a.mode)
@@ -215,6 +244,9 @@ def neighbourhood(a: AccumArgs, eye: int, col: int, row: int, origin: wp.vec3, c
             m1 += t
             m2 += wp.cw_mul(t, t)
             n += 1.0
+            if k == 4 or k == 5 or k == 7 or k == 8:  # the texel and the next in u, v and both
+                clo = wp.min(clo, t)
+                chi = wp.max(chi, t)
             if m >= 0:
                 d = wp.length(a.position[y, x] - origin)
                 lo = wp.min(lo, d)
@@ -240,6 +272,9 @@ def neighbourhood(a: AccumArgs, eye: int, col: int, row: int, origin: wp.vec3, c
         # frame
         nb.lo = wp.vec3(wp.min(mean[0] - r[0], cy[0]), wp.min(mean[1] - r[1], cy[1]), wp.min(mean[2] - r[2], cy[2]))
         nb.hi = wp.vec3(wp.max(mean[0] + r[0], cy[0]), wp.max(mean[1] + r[1], cy[1]), wp.max(mean[2] + r[2], cy[2]))
+        if cell_clips(a.cell_clip, nb.span, a.depth_tol):  # both boxes hold cy: never empty
+            nb.lo = wp.max(nb.lo, wp.min(clo, cy))
+            nb.hi = wp.min(nb.hi, wp.max(chi, cy))
     return nb
 
 
@@ -513,6 +548,7 @@ def accumulation_args(ctx: Context, settings: AccumulationSettings) -> list[Accu
         a.resample = int(s.resample)
         a.sharp = int(s.sharp_history)
         a.warmup = float(s.warmup) if s.warmup is not None else float(p.denoise)
+        a.cell_clip = CELL_CLIPS.index(s.cell_clip)
         out.append(a)
     for k in (0, 1):
         b[f"accum_surface_{k}"].fill_(wp.vec4(0.0, 0.0, 0.0, -1.0))  # no texel has a history yet
