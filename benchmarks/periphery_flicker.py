@@ -21,7 +21,6 @@ printed as markdown. Each --variant adds an accumulation clip with those TaaSett
 from __future__ import annotations
 
 import argparse
-import contextlib
 import dataclasses
 import os
 import time
@@ -31,7 +30,6 @@ import numpy as np
 
 from fovray.motion import FixedGaze, Fixation, load_path, saccade_trace
 from fovray.render import Renderer, init_warp
-from fovray.render import accumulate
 from fovray.render.accumulate import AccumulationSettings
 from fovray.render.taa import TaaSettings
 from fovray.scene import load_scene
@@ -62,18 +60,6 @@ BOOLEANS = ("resample", "sharp_history")
 STRINGS = ("cell_clip",)
 
 
-@contextlib.contextmanager
-def accumulation_settings(settings):
-    """The accumulation pass binds AccumulationSettings() (no renderer option): a variant's own for
-    its clip."""
-    default = accumulate.AccumulationSettings
-    accumulate.AccumulationSettings = lambda: settings
-    try:
-        yield
-    finally:
-        accumulate.AccumulationSettings = default
-
-
 def run_scene(spec: str, a, write) -> None:
     folder, _, target = spec.partition(":")
     scene = load_scene(folder)
@@ -102,6 +88,7 @@ def run_scene(spec: str, a, write) -> None:
         # bound when the block below configures (the plan reads taa_settings, the TAA pass its state)
         settings, acc = settings if isinstance(settings, tuple) else (settings, AccumulationSettings())
         r.taa_settings = r.temporal.settings = settings
+        r.accumulation = acc
         fov = full if ratio is None else dataclasses.replace(base, enabled=True, ratio=ratio)
         e, ms, images = ClipErrors(5.0), [], []
 
@@ -112,7 +99,7 @@ def run_scene(spec: str, a, write) -> None:
                 images.append(np.array(image[:, :r.width], copy=True))  # the left eye
 
         # a no-TAA clip first, so that the TAA clip's block reconfigures with its settings
-        with r.settings(taa=not taa), accumulation_settings(acc):
+        with r.settings(taa=not taa):
             render_clip(r, path, gaze, times, {"foveation": fov, "taa": taa, "spp": 1}, measure)
         q = e.result()
         jod = None

@@ -12,9 +12,8 @@ import warp as wp
 from analytic_scenes import grey, make_scene, quad, renderer
 from fovray.display.camera import HeadPose
 from fovray.errors import FovrayError
-from fovray.render import FRAME_PASSES, Foveation
-from fovray.render.accumulate import (CELL_CLIPS, AccumulationSettings, BufferAccumulation, accumulation_args,
-                                      cell_clips)
+from fovray.render import Foveation
+from fovray.render.accumulate import CELL_CLIPS, AccumulationSettings, cell_clips
 from fovray.render.reproject import FAR
 from fovray.render.taa import TaaSettings
 from fovray.scene import Light
@@ -56,12 +55,6 @@ def test_an_unknown_cell_clip_is_refused():
         AccumulationSettings(cell_clip="sky")
 
 
-class _SilhouetteClip(BufferAccumulation):
-    def bind(self, ctx) -> None:
-        self.settings = AccumulationSettings(cell_clip="silhouettes")
-        self.args = accumulation_args(ctx, self.settings)
-
-
 def _head(x):
     p = np.array([x, 0.0, 0.0])
     return HeadPose(p, p + np.array([0.0, 0.0, -1.0]), np.array([0.0, 1.0, 0.0]))
@@ -83,9 +76,9 @@ def test_a_bright_card_against_the_sky_does_not_trail_onto_it_with_the_silhouett
     yy, xx = np.mgrid[0:48, 0:128]
     far = np.hypot(xx % 64 + 0.5 - 32, yy + 0.5 - 24) > 14  # beyond the inset
     err = {}
-    for name, passes in (("off", FRAME_PASSES),
-                         ("silhouettes", tuple(_SilhouetteClip if p is BufferAccumulation else p for p in FRAME_PASSES))):
-        r = renderer(s, 64, 48, foveation=fov, taa=True, taa_settings=TaaSettings(jitter=False), passes=passes)
+    for name in ("off", "silhouettes"):
+        r = renderer(s, 64, 48, foveation=fov, taa=True, taa_settings=TaaSettings(jitter=False),
+                     accumulation=AccumulationSettings(cell_clip=name))
         frames = [r.render(head=h, gaze=(0.5, 0.5)).image.astype(float) for h in heads]
         per = []
         for f, t in zip(frames[4:], truth[4:]):
@@ -95,3 +88,20 @@ def test_a_bright_card_against_the_sky_does_not_trail_onto_it_with_the_silhouett
     # measured (CPU, 64 x 48): 0.28 against 1.89 sRGB levels (deterministic: no jitter, no noise)
     assert err["off"] > 0.5, err  # there is a trail to remove
     assert err["silhouettes"] < 0.5 * err["off"], err
+
+
+def test_the_renderer_takes_accumulation_settings_and_its_twin_keeps_them():
+    """Renderer(accumulation=...) reaches the accumulation pass (a different gamma, a different
+    frame), resized() keeps it, and anything but an AccumulationSettings is refused in one line."""
+    v, i, uv = quad((0.0, 0.0, -2.0), (0.75, 0, 0), (0, 0.55, 0))
+    s = make_scene([(v, i, uv, 0)], [grey("white", 1.0)],
+                   [Light("directional", (1.0, 1.0, 1.0), direction=(0.0, 0.0, -1.0))])
+    fov, heads = Foveation(ratio=0.25, blur=0.0), [_head(0.01 * k) for k in range(4)]
+    images = {}
+    for gamma in (1.25, 0.05):
+        r = renderer(s, 64, 48, foveation=fov, taa=True, accumulation=AccumulationSettings(gamma=gamma))
+        images[gamma] = [r.render(head=h, gaze=(0.5, 0.5)).image for h in heads][-1]
+        assert r.resized(48, 36).accumulation == r.accumulation
+    assert not np.array_equal(images[1.25], images[0.05])
+    with pytest.raises(FovrayError, match="accumulation .* is not usable: allowed an AccumulationSettings"):
+        renderer(s, 64, 48, accumulation={"gamma": 1.0})

@@ -566,7 +566,7 @@ class BufferAccumulation(Pass):
                           outputs=accumulation_outputs())
 
     def bind(self, ctx: Context) -> None:
-        self.settings = AccumulationSettings()
+        self.settings = ctx.accumulation or AccumulationSettings()
         self.args = accumulation_args(ctx, self.settings)
 
     def execute(self, ctx: Context) -> None:

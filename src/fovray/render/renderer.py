@@ -38,6 +38,7 @@ from .rig import EyeRig
 from .settings import (MAX_SPP, LaunchSettings, classes_of, flag, instance, launch_of, notice_of, path_settings_of,
                        sampling, shading_of)
 from .structs import GBUFFER_FIELDS, EyeCamera, TemporalParams, pack_eyes, pack_temporal
+from .accumulate import AccumulationSettings
 from .taa import TaaSettings, TemporalFrame, TemporalState, stratified_jitter
 from .upload import FrameUploader
 
@@ -60,7 +61,7 @@ class Renderer:
                  taa_settings: TaaSettings | None = None, texture_lod: bool = True,
                  display: DisplaySettings | None = None, notice=sys.stderr, shading: str = "direct", bounces: int = 2,
                  denoise: bool | None = None, path_max_registers: int | None = LaunchSettings.path_max_registers,
-                 path_fused: bool = LaunchSettings.path_fused):
+                 path_fused: bool = LaunchSettings.path_fused, accumulation: AccumulationSettings | None = None):
         instance(scene, Scene, "scene", "a Scene (fovray.load_scene)", optional=False)
         instance(foveation, Foveation, "foveation", "a Foveation")
         self.scene, self.notice = scene, notice_of(notice)
@@ -70,6 +71,9 @@ class Renderer:
                            pair_eyes=pair_eyes, persistent=persistent, passes=passes, taa_settings=taa_settings,
                            texture_lod=texture_lod, shading=shading, bounces=bounces,
                            path_max_registers=path_max_registers, path_fused=path_fused)
+        # the buffer's accumulation (TAA's periphery and the denoiser's history): its weights and clip
+        self.accumulation = instance(accumulation, AccumulationSettings, "accumulation",
+                                     "an AccumulationSettings (fovray.render.accumulate)") or AccumulationSettings()
         self.rig = EyeRig(scene, width, height, preset, vfov_deg, ipd, hidden_area)
         flag(texture_lod, "texture_lod")
         ambient, background = shading_of(ambient, background)
@@ -185,7 +189,7 @@ class Renderer:
                      vfov_deg=None if self.headset is not None else self.vfov_deg, ipd=self.ipd,
                      device=self._device, bvh=self.bvh["builder"], bvh_leaf=self.bvh["leaf_size"],
                      foveation=foveation or self._foveation, taa=self._taa, spp=self._spp, display=self._display,
-                     notice=None, **self._build)
+                     notice=None, accumulation=self.accumulation, **self._build)
         if self.head is not None:
             r.set_head(self.head)
         return r
@@ -221,7 +225,7 @@ class Renderer:
         xf = display_transform_of(self._display, self._buffers, self._device)
         self.ctx = Context(self.plan, self._buffers, self.eye_params, self.dscene, self.launch, self._device,
                            self.temporal_params, hidden=self._hidden, has_hidden=self.rig.hidden_np is not None,
-                           temporal=self.temporal, display=xf)
+                           temporal=self.temporal, display=xf, accumulation=self.accumulation)
         self.graph.bind(self.ctx)
         self.runner = GraphRunner(self.graph, self.ctx, self.use_graph)
         self.reset_history()  # the TAA history starts empty
