@@ -179,8 +179,17 @@ elif part == "sparse":
     print(f"checks: {results['checks']}", flush=True)
     save()
 
-elif part == "taa":  # issue 11: TAA's pass
+elif part == "taa":  # issue 11: TAA's pass; issue 31: what each of the accumulation's settings costs
+    from fovray.render.accumulate import AccumulationSettings
+    from fovray.render.taa import TaaSettings
+
     run("quest3_room_taa", room, preset="quest3", taa=True)
+    run("quest3_room_taa_bilinear_history", room, preset="quest3", taa=True,
+        accumulation=AccumulationSettings(sharp_history=False))
+    run("quest3_room_taa_whole_texel_jitter", room, preset="quest3", taa=True,
+        taa_settings=TaaSettings(buffer_jitter_px=0.0))
+    run("quest3_room_taa_cell_clip", room, preset="quest3", taa=True,
+        accumulation=AccumulationSettings(cell_clip="silhouettes"))
     run("varjo_xr4_room_taa", room, preset="varjo_xr4", taa=True)
 
 elif part == "bvh":  # BVH builders and leaf sizes, with the default kernel variant
