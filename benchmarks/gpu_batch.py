@@ -231,7 +231,7 @@ elif part == "path-fused":  # issue 30: the primary trace and the path tracer in
     save()
 
 elif part == "moving":
-    from timing import measure_moving
+    from timing import measure_moving, measure_still_along
 
     for shading in ("direct", "path"):
         r = make_renderer(room, preset="quest3", shading=shading)
@@ -239,11 +239,16 @@ elif part == "moving":
         for label, f in settings((0.5, 0.25, 0.1)):
             still = measure(r, label, f, frames, WARMUP)
             moving = measure_moving(r, label, f, frames, WARMUP)
+            matched = measure_still_along(r, label, f, frames, WARMUP)  # the moving frames' views, held still
             rows.append({"label": label, "still_ms": still["frame_ms"], "moving_ms": moving["frame_ms"],
                          "moving_over_still": moving["frame_ms"] / still["frame_ms"],
-                         "still_passes_ms": still["passes_ms"], "moving_passes_ms": moving["passes_ms"]})
+                         "still_along_ms": matched["frame_ms"],
+                         "moving_over_still_along": moving["frame_ms"] / matched["frame_ms"],
+                         "still_passes_ms": still["passes_ms"], "moving_passes_ms": moving["passes_ms"],
+                         "still_along_passes_ms": matched["passes_ms"]})
             print(f"  {shading:<6} {label:<10} still {still['frame_ms']:.3f} ms, moving {moving['frame_ms']:.3f} ms "
-                  f"({rows[-1]['moving_over_still']:.2f}x)", flush=True)
+                  f"({rows[-1]['moving_over_still']:.2f}x), the same views held still {matched['frame_ms']:.3f} ms "
+                  f"({rows[-1]['moving_over_still_along']:.2f}x)", flush=True)
         results["runs"].append({"header": {"name": f"quest3_room_moving_{shading}", "display": f"2x{r.width}x{r.height}"},
                                 "rows": rows})
         save()

@@ -361,7 +361,7 @@ GROUPS: dict[str, tuple[str, list]] = {
                    "full / 0.25 / 0.1, and the frames' identity on the device (gpu_batch.py path-fused)",
                    [lambda: gpu_batch("path-fused", "gpu_batch_path_fused", 240)]),
     "moving": ("issue 32: a still head and gaze against moving ones, direct and path, every ratio (gpu_batch.py moving)",
-               [lambda: gpu_batch("moving", "gpu_batch_moving", 120)]),
+               [lambda: gpu_batch("moving", "gpu_batch_moving", 200)]),
     "ab-path": ("A/B of source trees by pass: this tree, each staged .ab/NAME/src, this tree again (gpu_batch.py path)",
                 [lambda: trees("path", 110)]),
     "final": ("issues 32 and 30: the committed bench JSONs, from .ab/merged/src if staged (else this tree)",

@@ -136,6 +136,28 @@ def measure_moving(r: Renderer, label: str, fov: Foveation, frames: int = 30, wa
     return measure(r, label, fov, frames, warmup, draw=draw)
 
 
+def measure_still_along(r: Renderer, label: str, fov: Foveation, frames: int = 30, warmup: int = 5,
+                        poses: int = 5) -> dict:
+    """measure_moving's view-matched baseline: measure() with the head and gaze held still at each
+    of `poses` poses spread over the frames measure_moving draws, their frame ms averaged. A moving
+    head sees other views than a still one; this separates what the views cost from what moving
+    between them does."""
+    path, trace = motion_sources(r)
+    n = max(warmup, frames, 3)
+    rows = []
+    for k in range(poses):
+        t = ((k * n // poses) / 90.0) % path.duration
+        head, gaze = path.at(t), trace.at(t)
+
+        def draw(i, profile=False, head=head, gaze=gaze):
+            return r.render(head=head, gaze=gaze, profile=profile)
+
+        rows.append(measure(r, label, fov, frames, warmup, draw=draw))
+    return {"frame_ms": statistics.fmean(x["frame_ms"] for x in rows),
+            "passes_ms": {p: statistics.fmean(x["passes_ms"][p] for x in rows) for p in rows[0]["passes_ms"]},
+            "poses": poses}
+
+
 def relate(rows: list[dict]) -> list[dict]:
     """Speedup over the full-resolution row, ideal (1 / ratio), share of ideal, rays over full's."""
     base = next((x for x in rows if not x["foveated"]), None)
