@@ -19,7 +19,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from timing import motion_sources  # noqa: E402
+from timing import motion_poses  # noqa: E402
 
 from fovray.render import Foveation, Renderer  # noqa: E402
 from fovray.scene import load_scene  # noqa: E402
@@ -34,13 +34,11 @@ def main(argv: list[str]) -> None:
     a = ap.parse_args(argv)
     r = Renderer(load_scene(a.scene), preset=a.preset, device="cpu", notice=None, foveation=Foveation(ratio=a.ratio))
     r.runner.run = lambda *args, **kw: None  # the frame's launches: only the host's work is timed
-    path, trace = motion_sources(r)
     cases = {"still": (False, False), "moving head and gaze": (True, True), "moving head": (True, False),
              "moving gaze": (False, True)}
     for k, (name, (head, gaze)) in enumerate(cases.items()):
         # each case its own stretch of the path and trace: a pose seen before would hit the caches
-        ts = [((i + k * a.frames) / 90.0) % path.duration for i in range(a.frames)]
-        heads, gazes = [path.at(t) for t in ts], [trace.at(t) for t in ts]
+        heads, gazes = motion_poses(r, a.frames, start=k * a.frames)
         dt = []
         for i in range(a.frames):
             t0 = time.perf_counter()

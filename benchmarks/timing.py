@@ -123,12 +123,17 @@ def motion_sources(r: Renderer):
     return path, saccade_trace(seed=1, duration=path.duration, vfov_deg=r.vfov_deg, width=r.width, height=r.height)
 
 
-def measure_moving(r: Renderer, label: str, fov: Foveation, frames: int = 30, warmup: int = 5) -> dict:
-    """measure() with the head and the gaze moving every frame at 90 Hz (motion_sources), their
-    poses precomputed so that timing sees only the frames."""
+def motion_poses(r: Renderer, n: int, start: int = 0) -> tuple[list, list]:
+    """(heads, gazes) of frames start .. start + n - 1 at 90 Hz along motion_sources' head path and
+    gaze trace (wrapping at the path's end), precomputed so that timing sees only the frames."""
     path, trace = motion_sources(r)
-    ts = [(i / 90.0) % path.duration for i in range(max(warmup, frames, 3))]
-    heads, gazes = [path.at(t) for t in ts], [trace.at(t) for t in ts]
+    ts = [((start + i) / 90.0) % path.duration for i in range(n)]
+    return [path.at(t) for t in ts], [trace.at(t) for t in ts]
+
+
+def measure_moving(r: Renderer, label: str, fov: Foveation, frames: int = 30, warmup: int = 5) -> dict:
+    """measure() with the head and the gaze moving every frame at 90 Hz (motion_poses)."""
+    heads, gazes = motion_poses(r, max(warmup, frames, 3))
 
     def draw(i, profile=False):
         return r.render(head=heads[i], gaze=gazes[i], profile=profile)
@@ -142,12 +147,10 @@ def measure_still_along(r: Renderer, label: str, fov: Foveation, frames: int = 3
     of `poses` poses spread over the frames measure_moving draws, their frame ms averaged. A moving
     head sees other views than a still one; this separates what the views cost from what moving
     between them does."""
-    path, trace = motion_sources(r)
-    n = max(warmup, frames, 3)
+    heads, gazes = motion_poses(r, max(warmup, frames, 3))
     rows = []
     for k in range(poses):
-        t = ((k * n // poses) / 90.0) % path.duration
-        head, gaze = path.at(t), trace.at(t)
+        head, gaze = heads[k * len(heads) // poses], gazes[k * len(heads) // poses]
 
         def draw(i, profile=False, head=head, gaze=gaze):
             return r.render(head=head, gaze=gaze, profile=profile)
