@@ -159,8 +159,7 @@ def stereo_eyes(head: HeadPose, ipd: float, vfov_deg: float, width: int, height:
 def headset_eyes(head: HeadPose, headset, width: int, height: int) -> list[Eye]:
     """The eyes of a headset model (fovray.display.headset): each its own asymmetric frustum, eye-to-head
     pose (IPD offset, cant) and lens centre, on a width x height target (same angles)."""
-    check_resolution(width, height)
-    return view_eyes(head, [EyeMount.of(view.with_size(width, height)) for view in headset.eyes])
+    return view_eyes(head, mount_views(headset, width, height))
 
 
 @dataclass(frozen=True)
@@ -180,6 +179,12 @@ class EyeMount:
     def of(cls, view) -> "EyeMount":
         lens = None if view.lens_centre is None else view.lens_centre_px()
         return cls(view.name, view.axes_in_head(), np.asarray(view.pose.position, float), view.intrinsics(), lens)
+
+
+def mount_views(headset, width: int, height: int) -> list[EyeMount]:
+    """The headset's eye views on a width x height target, mounted (the size checked once)."""
+    check_resolution(width, height)
+    return [EyeMount.of(view.with_size(width, height)) for view in headset.eyes]
 
 
 def view_eyes(head: HeadPose, mounts) -> list[Eye]:

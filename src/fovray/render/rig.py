@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..display.camera import DEFAULT_IPD, Eye, EyeMount, HeadPose, gaze_pixels, headset_eyes, stereo_eyes, view_eyes
+from ..display.camera import DEFAULT_IPD, Eye, HeadPose, gaze_pixels, mount_views, stereo_eyes, view_eyes
 from ..errors import FovrayError
 from ..foveation.budget import HiddenArea
 from .settings import display_of, flag, headset_of, hidden_mask, instance, number, size
@@ -21,7 +21,7 @@ class EyeRig:
         self.preset = self.headset.name if self.headset is not None else None
         self.vfov_deg = number(vfov_deg if vfov_deg is not None else (cam.vfov_deg if cam else 45.0),
                                "vertical field of view (deg)", 1.0, 170.0)
-        self.ipd, self._views = DEFAULT_IPD, None
+        self.ipd, self._mounts = DEFAULT_IPD, None
         self.set_ipd(ipd if ipd is not None else (self.headset.ipd if self.headset else DEFAULT_IPD))
         self.head = HeadPose.from_spec(cam) if cam else None
         self.make_eyes(self.head or ANY_HEAD)  # validates resolution, fov and ipd before device work
@@ -37,7 +37,7 @@ class EyeRig:
         changed, self.ipd = ipd != self.ipd, ipd
         if self.headset is not None and self.headset.ipd != ipd:
             self.headset = self.headset.with_ipd(ipd)
-        self._views = None  # the mounted eye views follow the headset
+        self._mounts = None  # the mounted eye views follow the headset
         return changed
 
     def set_head(self, head: HeadPose) -> None:
@@ -56,10 +56,9 @@ class EyeRig:
 
     def make_eyes(self, head: HeadPose) -> list[Eye]:
         if self.headset is not None:
-            if self._views is None:
-                self._views = [EyeMount.of(v.with_size(self.width, self.height)) for v in self.headset.eyes]
-                return headset_eyes(head, self.headset, self.width, self.height)  # checks the size too
-            return view_eyes(head, self._views)
+            if self._mounts is None:
+                self._mounts = mount_views(self.headset, self.width, self.height)
+            return view_eyes(head, self._mounts)
         return stereo_eyes(head, self.ipd, self.vfov_deg, self.width, self.height)
 
     def gaze_pixels(self, eyes: list[Eye], gaze=None, fixate=None) -> list[tuple[float, float]]:
