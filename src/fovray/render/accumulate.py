@@ -162,6 +162,13 @@ def bilinear_tap(a: AccumArgs, o: int, x0: int, y0: int, fx: float, fy: float, k
 
 
 @wp.func
+def tap_normal(a: AccumArgs, o: int, x0: int, y0: int, fx: float, fy: float, k: int):
+    """The normal history tap k (bilinear_tap) recorded."""
+    y, x, w = bilinear_tap(a, o, x0, y0, fx, fy, k)
+    return a.surface_normal[y, x]
+
+
+@wp.func
 def at_centre(a: AccumArgs, eye: int, col: int, row: int, jitter: wp.vec2):
     """This frame's colour at the texel's centre: the bilinear mean of the jittered samples about
     it (texel i holds the sample at i + 0.5 + jitter). Smooth shading then reads the same every
@@ -451,15 +458,9 @@ def accumulate_buffer(a: AccumArgs):
     x0, y0, fx, fy = bilinear_footprint(wp.clamp(hu - 0.5, 0.0, float(a.cols - 1)), hv - 0.5)
     # one walk over the 3 x 3 texels serves the disocclusion test of all 4 taps and the clip
     o = eye * a.cols
-    y, x, w = bilinear_tap(a, o, x0, y0, fx, fy, 0)
-    n0 = a.surface_normal[y, x]
-    y, x, w = bilinear_tap(a, o, x0, y0, fx, fy, 1)
-    n1 = a.surface_normal[y, x]
-    y, x, w = bilinear_tap(a, o, x0, y0, fx, fy, 2)
-    n2 = a.surface_normal[y, x]
-    y, x, w = bilinear_tap(a, o, x0, y0, fx, fy, 3)
-    n3 = a.surface_normal[y, x]
-    nb = neighbourhood(a, eye, col, row, pe.origin, cur, n0, n1, n2, n3)
+    nb = neighbourhood(a, eye, col, row, pe.origin, cur, tap_normal(a, o, x0, y0, fx, fy, 0),
+                       tap_normal(a, o, x0, y0, fx, fy, 1), tap_normal(a, o, x0, y0, fx, fy, 2),
+                       tap_normal(a, o, x0, y0, fx, fy, 3))
     rgb, mom, wsum, by, bx = history_fetch(a, eye, x0, y0, fx, fy, pe.origin, nb)
     if wsum < 0.5:  # most of the footprint shows another surface: disoccluded
         write_restart(a, row, c, cur, p, n)
