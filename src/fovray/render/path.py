@@ -33,7 +33,7 @@ from .structs import (LIGHT_DIRECTIONAL, MAT_MISS, EyeCamera, Geometry, Lighting
                       TexelWalk, map_params, target_of)
 from .surface import MAX_LAYERS, cut_out, float_offset, hit_rgba, layer_random, shadow_blocked
 from .texels import eye_of, launch_texel, texel_walk
-from .trace import GBUFFER_OUTPUTS, INSET_OUTPUTS, trace_item
+from .trace import GBUFFER_OUTPUTS, INSET_OUTPUTS, launch_walk, trace_item
 
 DIMS_PER_VERTEX = 9  # sampler dimensions a vertex draws: emitter 3, environment 2, BSDF 3, roulette 1
 RR_FROM_DEPTH = 2  # Russian roulette before the third indirect bounce and later ones
@@ -296,12 +296,9 @@ class TraceAndPathPass(PathTracePass):
             capped = dataclasses.replace(launch, max_registers=launch.path_max_registers)
             self.walk.n_resident = min(self.walk.n_items, resident_threads(capped, wp.get_device(ctx.device).sm_count))
         self.kernel = trace_path_kernel(launch.path_max_registers, launch.persistent)
-        self.dim = self.walk.n_resident if launch.persistent else self.walk.n_items
         self.inputs = [ctx.scene.geometry, self.ps, ctx.scene.lighting, ctx.eyes, map_params(ctx.plan),
                        ctx.temporal_params, self.walk, ctx.scene.max_t, target_of(ctx.buffers),
                        target_of(ctx.buffers, "inset_")]
 
     def execute(self, ctx: Context) -> None:
-        if ctx.launch.persistent:
-            self.walk.work.zero_()  # the texel counter the resident threads draw from
-        wp.launch(self.kernel, dim=self.dim, device=ctx.device, block_dim=ctx.launch.block_dim, inputs=self.inputs)
+        launch_walk(ctx, self.walk, self.kernel, self.inputs)

@@ -190,15 +190,21 @@ class RayTraceGBufferPass(Pass):
         launch = ctx.launch
         self.walk = texel_walk(ctx)
         self.kernel = trace_kernel(self.fused, launch.max_registers, launch.persistent)
-        self.dim = self.walk.n_resident if launch.persistent else self.walk.n_items
         self.inputs = [ctx.scene.geometry, ctx.eyes, map_params(ctx.plan), ctx.temporal_params, self.walk,
                        ctx.scene.max_t, ctx.scene.lighting,
                        target_of(ctx.buffers), target_of(ctx.buffers, "inset_")]
 
     def execute(self, ctx: Context) -> None:
-        if ctx.launch.persistent:
-            self.walk.work.zero_()  # the texel counter the resident threads draw from
-        wp.launch(self.kernel, dim=self.dim, device=ctx.device, block_dim=ctx.launch.block_dim, inputs=self.inputs)
+        launch_walk(ctx, self.walk, self.kernel, self.inputs)
+
+
+def launch_walk(ctx: Context, walk: TexelWalk, kernel, inputs: list) -> None:
+    """A launch of a kernel that takes walk's texels (trace_item): a thread a texel, or with
+    persistent threads as many as stay resident, drawing texels from the walk's counter."""
+    if ctx.launch.persistent:
+        walk.work.zero_()  # the texel counter the resident threads draw from
+    wp.launch(kernel, dim=walk.n_resident if ctx.launch.persistent else walk.n_items, device=ctx.device,
+              block_dim=ctx.launch.block_dim, inputs=inputs)
 
 
 class TraceAndShadePass(RayTraceGBufferPass):
