@@ -28,9 +28,9 @@ from .path_scene import ENV_NONE, PathScene
 from .path_surface import Surface, surface_at
 from .path_sampler import sample_1d, sample_3d, texel_seed
 from .settings import resident_threads
-from .shade import punctual_falloff
-from .structs import (LIGHT_DIRECTIONAL, MAT_MISS, EyeCamera, Geometry, Lighting, MapParams, Target, TemporalParams,
-                      TexelWalk, map_params, target_of)
+from .shade import light_toward
+from .structs import (MAT_MISS, EyeCamera, Geometry, Lighting, MapParams, Target, TemporalParams, TexelWalk, map_params,
+                      target_of)
 from .surface import MAX_LAYERS, cut_out, float_offset, hit_rgba, layer_random, shadow_blocked
 from .texels import eye_of, launch_texel, texel_walk
 from .trace import GBUFFER_OUTPUTS, INSET_OUTPUTS, launch_walk, trace_item
@@ -55,16 +55,7 @@ def direct_light(g: Geometry, ps: PathScene, lit: Lighting, s: Surface, wo: wp.v
     eps = wp.length(origin - s.p)
     for li in range(lit.num_lights):
         lt = lit.lights[li]
-        to = lt.to_light
-        dist = lit.max_t
-        fall = float(1.0)
-        if lt.kind != LIGHT_DIRECTIONAL:
-            v = lt.position - origin
-            dist = wp.length(v)
-            if dist <= eps:
-                continue
-            to = v / dist
-            fall = punctual_falloff(lt, to, dist)
+        to, dist, fall = light_toward(lt, origin, lit.max_t, eps)
         nl = wp.dot(s.n, to)
         if nl <= 0.0 or wp.dot(s.ng, to) <= 0.0 or fall <= 0.0:
             continue

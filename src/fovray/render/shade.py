@@ -29,6 +29,21 @@ def punctual_falloff(lt: Light, to: wp.vec3, dist: float):
 
 
 @wp.func
+def light_toward(lt: Light, origin: wp.vec3, max_t: float, eps: float):
+    """(Direction from origin to light lt, its distance, its falloff: punctual_falloff; max_t and 1
+    for a directional light). Falloff 0: the light lights nothing there, as one within eps of the
+    surface itself (where 1/d^2 is unbounded). Both shading modes' light loops start here."""
+    if lt.kind == LIGHT_DIRECTIONAL:
+        return lt.to_light, max_t, 1.0
+    v = lt.position - origin
+    dist = wp.length(v)
+    if dist <= eps:
+        return lt.to_light, dist, 0.0
+    to = v / dist
+    return to, dist, punctual_falloff(lt, to, dist)
+
+
+@wp.func
 def shade_texel(lit: Lighting, t: Target, row: int, c: int):
     """albedo * (ambient + sum over lights of visibility * I * n.l [/ d^2]) for texel (row, c);
     the shadow rays it traced go to t.shadow_rays (counted on demand, not per frame)."""
@@ -49,18 +64,9 @@ def shade_texel(lit: Lighting, t: Target, row: int, c: int):
     rays = int(0)
     for k in range(lit.num_lights):
         lt = lit.lights[k]
-        to = lt.to_light
-        dist = lit.max_t
-        falloff = float(1.0)
-        if lt.kind != LIGHT_DIRECTIONAL:
-            v = lt.position - origin
-            dist = wp.length(v)
-            if dist <= eps:  # a light on the surface itself lights nothing (and 1/d^2 is unbounded)
-                continue
-            to = v / dist
-            falloff = punctual_falloff(lt, to, dist)
-            if falloff <= 0.0:
-                continue
+        to, dist, falloff = light_toward(lt, origin, lit.max_t, eps)
+        if falloff <= 0.0:
+            continue
         ndl = wp.dot(n, to)
         if ndl > 0.0:
             rays += 1
