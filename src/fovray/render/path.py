@@ -31,7 +31,7 @@ from .settings import resident_threads
 from .shade import light_toward
 from .structs import (MAT_MISS, EyeCamera, Geometry, Lighting, MapParams, Target, TemporalParams, TexelWalk, map_params,
                       target_of)
-from .surface import MAX_LAYERS, cut_out, float_offset, hit_rgba, layer_random, shadow_blocked
+from .surface import MAX_LAYERS, cut_out, float_offset, hit_rgba, layer_random, past_cutout, shadow_blocked
 from .texels import eye_of, launch_texel, texel_walk
 from .trace import GBUFFER_OUTPUTS, INSET_OUTPUTS, launch_walk, trace_item
 
@@ -130,10 +130,7 @@ def trace_path(g: Geometry, ps: PathScene, lit: Lighting, s0: Surface, d: wp.vec
             a = hit_rgba(g, hit.face, hit.u, hit.v, 0.0, 0.0, 1.0)
             if not cut_out(g, hit.face, a[3], False, False, layer_random(row, c, k + 3000 + layer)):
                 break
-            cut = o + hit.t * l
-            step = hit.t + float_offset(cut, skipped + hit.t, g.eps, g.eps_floor)
-            o = o + step * l
-            skipped += step
+            o, skipped = past_cutout(g, o, l, hit.t, skipped)
             layer += 1
             hit = wp.mesh_query_ray(g.mesh, o, l, lit.max_t - skipped)
         if not hit.result:

@@ -25,6 +25,15 @@ def float_offset(p: wp.vec3, t: float, eps: float, eps_floor: float):
 
 
 @wp.func
+def past_cutout(g: Geometry, o: wp.vec3, d: wp.vec3, t: float, skipped: float):
+    """A ray from o along d goes on through a cut-out hit t along it: where it starts again (off
+    the hit point by float_offset, the point lying skipped + t along the first ray) and how far it
+    has then moved in all. The primary ray's and the path's bounce's walk past cut-outs."""
+    step = t + float_offset(o + t * d, skipped + t, g.eps, g.eps_floor)
+    return o + step * d, skipped + step
+
+
+@wp.func
 def hit_rgba(g: Geometry, f: int, u: float, v: float, t: float, spread: float, cos_theta: float):
     """Linear RGBA of face f at Warp barycentrics (u, v), seen at distance t by a cone of `spread`
     radians (spread 0: level 0)."""

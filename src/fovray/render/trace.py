@@ -10,7 +10,7 @@ from ..foveation import wp_annulus_spacing
 from ..octahedral import wp_oct_encode
 from .graph import BUFFER, INSET, Context, Pass, Reflection, Resource
 from .shade import shade_texel
-from .surface import MAX_LAYERS, cut_out, float_offset, hit_rgba, layer_random
+from .surface import MAX_LAYERS, cut_out, hit_rgba, layer_random, past_cutout
 from .structs import (MAT_MISS, MAT_SKIPPED, MODE_CARTESIAN, EyeCamera, Geometry, GBuffer, Lighting, MapParams, Target,
                       TemporalParams, TexelWalk, map_params, target_of)
 from .texels import (eye_of, eye_ray, inset_point, inset_texel_needed, launch_texel, logpolar_texel_needed,
@@ -34,10 +34,7 @@ def trace_texel(g: Geometry, e: EyeCamera, p: wp.vec2, spread: float, max_t: flo
             break
         if not cut_out(g, hit.face, c4[3], wp.dot(hit.normal, d) > 0.0, True, layer_random(row, c, layer)):
             break
-        q = o + hit.t * d
-        step = hit.t + float_offset(q, t0 + hit.t, g.eps, g.eps_floor)
-        o = o + step * d
-        t0 += step
+        o, t0 = past_cutout(g, o, d, hit.t, t0)
         layer += 1
         hit = wp.mesh_query_ray(g.mesh, o, d, max_t - t0)
     if not hit.result:
