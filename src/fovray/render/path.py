@@ -33,7 +33,7 @@ from .structs import (MAT_MISS, EyeCamera, Geometry, Lighting, MapParams, Target
                       target_of)
 from .surface import MAX_LAYERS, cut_out, float_offset, hit_rgba, layer_random, past_cutout, shadow_blocked
 from .texels import eye_of, launch_texel, texel_walk
-from .trace import GBUFFER_OUTPUTS, INSET_OUTPUTS, launch_walk, trace_item
+from .trace import GBUFFER_OUTPUTS, INSET_OUTPUTS, launch_walk, next_item, trace_item
 
 DIMS_PER_VERTEX = 9  # sampler dimensions a vertex draws: emitter 3, environment 2, BSDF 3, roulette 1
 RR_FROM_DEPTH = 2  # Russian roulette before the third indirect bounce and later ones
@@ -225,10 +225,7 @@ def trace_path_kernel(max_registers: int | None = None, persistent: bool = False
         while item < walk.n_items:
             t = trace_item(item, g, eyes, m, tp, walk, max_t, buf, inset)
             path_item(g, ps, lit, eyes, index, walk, buf, inset, t)
-            if wp.static(persistent):
-                item = walk.n_resident + wp.atomic_add(walk.work, 0, 1)
-            else:
-                item = walk.n_items
+            item = next_item(walk, wp.static(persistent))
 
     from .device import capped_kernel
 

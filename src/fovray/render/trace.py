@@ -121,6 +121,16 @@ def trace_item(tid: int, g: Geometry, eyes: wp.array(dtype=EyeCamera), m: MapPar
     return t
 
 
+@wp.func
+def next_item(walk: TexelWalk, persistent: bool):
+    """The item a walk's thread takes after its last: with persistent threads (launch_walk) the
+    next from the walk's counter, else none (n_items ends its loop). `persistent` is the kernel's
+    compile-time wp.static: the branch folds away."""
+    if persistent:
+        return walk.n_resident + wp.atomic_add(walk.work, 0, 1)
+    return walk.n_items
+
+
 # The trace kernel is specialised at compile time (shading fused in or not, a register cap or
 # not, persistent threads or not): a runtime flag would cost the plain trace kernel the shading
 # code's registers, and registers decide how many warps an SM keeps in flight to hide the BVH's
@@ -149,10 +159,7 @@ def trace_kernel(fused: bool = False, max_registers: int | None = None, persiste
                         shade_texel(lit, inset, t[0], t[1])
                     else:
                         shade_texel(lit, buf, t[0], t[1])
-            if wp.static(persistent):
-                item = walk.n_resident + wp.atomic_add(walk.work, 0, 1)
-            else:
-                item = walk.n_items
+            item = next_item(walk, wp.static(persistent))
 
     from .device import capped_kernel
 
