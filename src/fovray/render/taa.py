@@ -87,6 +87,14 @@ def edge_motion_px(eyes, last_eyes, gaze_px, width: int, height: int) -> float:
 
 
 @wp.struct
+class TaaHistory:
+    """One parity's history (taa_history_*, taa_depth_*): a frame reads one, writes the other."""
+
+    color: wp.array(dtype=wp.vec3h)
+    depth: wp.array(dtype=wp.float16)  # distance to the surface each pixel shows
+
+
+@wp.struct
 class TaaArgs:
     eyes: wp.array(dtype=EyeCamera)
     prev: wp.array(dtype=EyeCamera)  # last frame's (TemporalState.prev)
@@ -101,10 +109,8 @@ class TaaArgs:
     # one wide multiply an access, where a 2D index costs two wide multiplies and their carries
     pitch: int  # both eyes' columns
     current: wp.array(dtype=wp.vec3h)  # this frame, linear, display layout
-    history: wp.array(dtype=wp.vec3h)
-    history_depth: wp.array(dtype=wp.float16)
-    next: wp.array(dtype=wp.vec3h)
-    next_depth: wp.array(dtype=wp.float16)
+    history: TaaHistory  # read
+    next: TaaHistory  # written
     w_fovea: float
     w_periphery: float
     gamma: float
@@ -155,7 +161,7 @@ def history_corner(a: TaaArgs, y: int, x: int, w: float, hd: float, lo: float, h
     """One bilinear tap of the history (w x colour, w), or nothing where its depth hd is outside
     [lo, hi]: it shows another surface."""
     if w > 0.0 and hd >= lo and hd <= hi:  # NaN (outside the rendered field) is in no window
-        h = wp.vec3(a.history[y * a.pitch + x])
+        h = wp.vec3(a.history.color[y * a.pitch + x])
         return wp.vec4(w * h[0], w * h[1], w * h[2], w)
     return wp.vec4(0.0)
 
@@ -188,10 +194,10 @@ def history_tap(a: TaaArgs, xo: int, px: float, py: float, hit: float, expected:
     # the four depths read before any branch: their loads overlap
     ra = ya * a.pitch
     rb = yb * a.pitch
-    d00 = float(a.history_depth[ra + xa])
-    d01 = float(a.history_depth[ra + xb])
-    d10 = float(a.history_depth[rb + xa])
-    d11 = float(a.history_depth[rb + xb])
+    d00 = float(a.history.depth[ra + xa])
+    d01 = float(a.history.depth[ra + xb])
+    d10 = float(a.history.depth[rb + xa])
+    d11 = float(a.history.depth[rb + xb])
     acc = history_corner(a, ya, xa, (1.0 - fx) * (1.0 - fy), d00, lo, hi)
     acc += history_corner(a, ya, xb, fx * (1.0 - fy), d01, lo, hi)
     acc += history_corner(a, yb, xa, (1.0 - fx) * fy, d10, lo, hi)
@@ -238,8 +244,8 @@ def write_outside(a: TaaArgs, row: int, c: int, out: wp.array2d(dtype=wp.uint32)
     """A pixel outside the rendered field (the hidden area, beyond the lens): black as the inverse
     pass leaves it, with a history depth that matches nothing, so no neighbour takes it either."""
     i = row * a.pitch + c
-    a.next[i] = wp.vec3h(wp.vec3(0.0))
-    a.next_depth[i] = wp.float16(wp.nan)
+    a.next.color[i] = wp.vec3h(wp.vec3(0.0))
+    a.next.depth[i] = wp.float16(wp.nan)
     out[row, c] = OPAQUE
 
 
@@ -270,8 +276,8 @@ def reprojected_history(a: TaaArgs, history: int, eye: int, xo: int, x: int, row
 def write_pixel(a: TaaArgs, row: int, c: int, result: wp.vec3, hit: wp.vec4, out: wp.array2d(dtype=wp.uint32)):
     result = wp.vec3(wp.max(result[0], 0.0), wp.max(result[1], 0.0), wp.max(result[2], 0.0))
     i = row * a.pitch + c
-    a.next[i] = wp.vec3h(result)
-    a.next_depth[i] = wp.float16(wp.where(hit[3] > 0.0, hit[3], wp.inf))
+    a.next.color[i] = wp.vec3h(result)
+    a.next.depth[i] = wp.float16(wp.where(hit[3] > 0.0, hit[3], wp.inf))
     out[row, c] = encode_display(result, a.display)
 
 
@@ -314,6 +320,12 @@ def taa_outputs() -> tuple[Resource, ...]:
             Resource("taa_depth_1", DISPLAY, wp.float16))
 
 
+def taa_history(buffers: dict, parity: int) -> TaaHistory:
+    h = TaaHistory()
+    h.color, h.depth = buffers[f"taa_history_{parity}"].flatten(), buffers[f"taa_depth_{parity}"].flatten()
+    return h
+
+
 def taa_args(ctx: Context, current: wp.array | None) -> list[TaaArgs]:
     """The launch structs of the two parities (read one history, write the other, in turn); the
     history depths start as inf (no surface matches them)."""
@@ -328,8 +340,7 @@ def taa_args(ctx: Context, current: wp.array | None) -> list[TaaArgs]:
         a.depth = b["display_depth"].flatten()
         if current is not None:
             a.current = current.flatten()
-        a.history, a.history_depth = b[f"taa_history_{parity}"].flatten(), b[f"taa_depth_{parity}"].flatten()
-        a.next, a.next_depth = b[f"taa_history_{1 - parity}"].flatten(), b[f"taa_depth_{1 - parity}"].flatten()
+        a.history, a.next = taa_history(b, parity), taa_history(b, 1 - parity)
         a.w_fovea, a.w_periphery, a.gamma, a.depth_tol = (s.current_fovea, s.current_periphery, s.gamma,
                                                           s.depth_tolerance)
         a.inv_motion_px = 1.0 / s.motion_px if s.motion_px > 0.0 else 0.0
