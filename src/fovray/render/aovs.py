@@ -8,9 +8,9 @@ import warp as wp
 
 from ..foveation import wp_display_to_annulus
 from .graph import Context
-from .inverse import display_source, resolve_args, resolve_linear
+from .inverse import ResolveArgs, display_source, resolve_args, resolve_linear
 from .structs import (GBUFFER_FIELDS, MAT_MISS, MAT_SKIPPED, MODE_LOGPOLAR, EyeCamera, GBuffer, MapParams, Target,
-                      TemporalParams, gbuffer_of, map_params, target_of)
+                      TemporalParams, gbuffer_of, target_of)
 from .texels import (buffer_jitter, clamp_index, copy_texel, eye_of, in_inset, inset_pixel_of, jitter_at,
                      jittered_texel_at)
 
@@ -53,23 +53,11 @@ def display_texel(mode: int, e: EyeCamera, m: MapParams, tp: TemporalParams, eye
     return source_texel(mode, e, m, tp, eye, display_source(x, y, e, m), cols, rows)
 
 
-@wp.struct
-class ResampleArgs:
-    eyes: wp.array(dtype=EyeCamera)
-    map: MapParams
-    temporal: wp.array(dtype=TemporalParams)
-    mode: int
-    cols: int
-    rows: int
-    width: int
-    src: GBuffer
-    inset: GBuffer
-
-
 @wp.kernel
-def resample_aovs(a: ResampleArgs, dst: GBuffer):
+def resample_aovs(a: ResolveArgs, src: GBuffer, inset: GBuffer, dst: GBuffer):
     """G-buffer -> display layout, nearest texel (blending depths or normals across an edge would
-    invent geometry); inside the inset radius, the inset's own pixel."""
+    invent geometry); inside the inset radius, the inset's own pixel. `a`: the inverse pass's
+    launch struct, whose eyes, map and buffer size place each pixel's texel."""
     row, c = wp.tid()
     ex = eye_of(c, a.width)
     eye = ex[0]
@@ -77,14 +65,14 @@ def resample_aovs(a: ResampleArgs, dst: GBuffer):
     e = a.eyes[eye]
     q = display_source(x, float(row) + 0.5, e, a.map)
     if a.mode == MODE_LOGPOLAR and in_inset(e, q):
-        i = inset_pixel_of(e, eye, q, a.inset.material.shape[0])
-        copy_texel(a.inset, i[0], i[1], dst, row, c)
+        i = inset_pixel_of(e, eye, q, inset.material.shape[0])
+        copy_texel(inset, i[0], i[1], dst, row, c)
         return
     t = display_texel(a.mode, e, a.map, a.temporal[0], eye, x, float(row) + 0.5, a.cols, a.rows)
     if t[0] < 0:
         dst.material[row, c] = MAT_MISS  # outside the lens's field: black in the image, a miss here
         return
-    copy_texel(a.src, t[0], t[1], dst, row, c)
+    copy_texel(src, t[0], t[1], dst, row, c)
 
 
 @wp.kernel
@@ -111,17 +99,15 @@ def resample(ctx: Context) -> dict[str, np.ndarray]:
     p, b = ctx.plan, ctx.buffers
     shape = (p.height, 2 * p.width)
     outs = {n: wp.zeros(shape, dtype=b[n].dtype, device=ctx.device) for n in GBUFFER_FIELDS}
-    a = ResampleArgs()
-    a.eyes, a.mode, a.cols, a.rows, a.width = ctx.eyes, p.mode, p.cols, p.rows, p.width
-    a.map, a.temporal = map_params(p), ctx.temporal_params
-    a.src, a.inset = gbuffer_of(b), gbuffer_of(b, "inset_")
-    wp.launch(resample_aovs, dim=shape, device=ctx.device, inputs=[a, gbuffer_of(outs)])
+    a = resolve_args(ctx)
+    wp.launch(resample_aovs, dim=shape, device=ctx.device,
+              inputs=[a, gbuffer_of(b), gbuffer_of(b, "inset_"), gbuffer_of(outs)])
     res = {n: channels(x.numpy()) for n, x in outs.items()}
     miss = res["material"][..., 0] < 0
     res["position"][miss] = np.nan
     res["depth"][miss] = np.inf
     color = wp.zeros(shape, dtype=wp.vec3, device=ctx.device)
-    wp.launch(resolve_linear, dim=shape, device=ctx.device, inputs=[resolve_args(ctx), color])
+    wp.launch(resolve_linear, dim=shape, device=ctx.device, inputs=[a, color])
     res["color"] = color.numpy()
     return res
 
