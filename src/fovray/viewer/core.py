@@ -36,17 +36,25 @@ VIEW_FINAL, VIEW_LOGPOLAR, VIEW_DEPTH, VIEW_NORMAL, VIEW_ECC = (wp.constant(i) f
 VIEW_IDS = {name: i for i, name in enumerate(VIEWS)}
 
 
-@dataclass(frozen=True)
-class RendererView:
-    """What the viewer needs of the renderer beyond its public API, in one place: the per-eye
-    parameters on the device, the buffer layout, the fitted alpha and the G-buffer arrays."""
+@wp.struct
+class TexelLookup:
+    """What both viewer kernels need to find the texel a display point shows (display_texel)."""
 
-    eye_params: wp.array  # (2,) EyeCamera of the last frame
+    eyes: wp.array(dtype=EyeCamera)  # (2,) of the last frame
     map: MapParams  # the map's constants (the plan's)
-    temporal: wp.array  # (1,) TemporalParams of the last frame
+    temporal: wp.array(dtype=TemporalParams)  # (1,) of the last frame
     mode: int  # MODE_LOGPOLAR or MODE_CARTESIAN
     cols: int  # buffer texels per eye, across
     rows: int
+
+
+@dataclass(frozen=True)
+class RendererView:
+    """What the viewer needs of the renderer beyond its public API, in one place: the per-eye
+    parameters on the device and the buffer layout (lookup), the fitted alpha and the G-buffer
+    arrays."""
+
+    lookup: TexelLookup
     alpha: float | None  # the kernel alpha fitted to the MAR model, None when not fitted
     buffers: dict  # name -> device array: display, color, depth, normal, material, position
 
@@ -58,8 +66,10 @@ def _renderer_view(r, complete: bool = False) -> RendererView:
         r.complete_buffers()
     names = ("display", "color", "depth", "normal", "material", "position", "inset_position", "inset_material")
     p = r.plan
-    return RendererView(r.eye_params, map_params(p), r.temporal_params, p.mode, p.cols, p.rows, p.alpha if p.mar_fit is not None else None,
-                        {n: r.read_buffer(n) for n in names})
+    lk = TexelLookup()
+    lk.eyes, lk.map, lk.temporal = r.eye_params, map_params(p), r.temporal_params
+    lk.mode, lk.cols, lk.rows = p.mode, p.cols, p.rows
+    return RendererView(lk, p.alpha if p.mar_fit is not None else None, {n: r.read_buffer(n) for n in names})
 
 
 @wp.func
@@ -86,41 +96,25 @@ def view_dir(e: EyeCamera, x: float, y: float):
 
 
 @wp.kernel(enable_backward=False)
-def present(
-    view: int,
-    eyes: wp.array(dtype=EyeCamera),
-    m: MapParams,
-    temporal: wp.array(dtype=TemporalParams),
-    mode: int,
-    cols: int,
-    rows: int,
-    width: int,
-    height: int,
-    display: wp.array2d(dtype=wp.uint32),
-    color: wp.array2d(dtype=wp.vec3),
-    depth: wp.array2d(dtype=float),
-    normal: wp.array2d(dtype=wp.vec3),
-    material: wp.array2d(dtype=wp.int32),
-    depth_ref: float,
-    fovea_deg: float,
-    xf: DisplayTransform,
-    out: wp.array2d(dtype=wp.uint32),
-):
+def present(view: int, lk: TexelLookup, width: int, height: int, display: wp.array2d(dtype=wp.uint32),
+            color: wp.array2d(dtype=wp.vec3), depth: wp.array2d(dtype=float), normal: wp.array2d(dtype=wp.vec3),
+            material: wp.array2d(dtype=wp.int32), depth_ref: float, fovea_deg: float, xf: DisplayTransform,
+            out: wp.array2d(dtype=wp.uint32)):
     row, c = wp.tid()
     dst = height - 1 - row  # OpenGL textures start at the bottom row
     if view == VIEW_FINAL:
         out[dst, c] = display[row, c]
         return
     eye = c / width
-    e = eyes[eye]
+    e = lk.eyes[eye]
     x = float(c - eye * width) + 0.5
     y = float(row) + 0.5
     if view == VIEW_LOGPOLAR:
-        i = wp.min(int(x * float(cols) / float(width)), cols - 1)
-        j = wp.min(int(y * float(rows) / float(height)), rows - 1)
-        out[dst, c] = encode_display(color[j, eye * cols + i], xf)
+        i = wp.min(int(x * float(lk.cols) / float(width)), lk.cols - 1)
+        j = wp.min(int(y * float(lk.rows) / float(height)), lk.rows - 1)
+        out[dst, c] = encode_display(color[j, eye * lk.cols + i], xf)
         return
-    q = display_source(x, y, e, m)  # the lens: the point of the undistorted image this pixel shows
+    q = display_source(x, y, e, lk.map)  # the lens: the point of the undistorted image this pixel shows
     if view == VIEW_ECC:
         base = unpack_rgb(display[row, c])
         ecc = wp.degrees(wp.acos(wp.clamp(wp.dot(view_dir(e, q[0], q[1]), view_dir(e, e.gaze[0], e.gaze[1])), -1.0, 1.0)))
@@ -135,7 +129,7 @@ def present(
             rgb = wp.vec3(1.0, 0.85, 0.1)
         out[dst, c] = pack_encoded(rgb)
         return
-    t = display_texel(mode, e, m, temporal[0], eye, x, y, cols, rows)
+    t = display_texel(lk.mode, e, lk.map, lk.temporal[0], eye, x, y, lk.cols, lk.rows)
     if t[0] < 0:
         out[dst, c] = OPAQUE
         return
@@ -150,35 +144,22 @@ def present(
 
 
 @wp.kernel(enable_backward=False)
-def pick_point(
-    eyes: wp.array(dtype=EyeCamera),
-    m: MapParams,
-    temporal: wp.array(dtype=TemporalParams),
-    mode: int,
-    cols: int,
-    rows: int,
-    eye: int,
-    x: float,
-    y: float,
-    position: wp.array2d(dtype=wp.vec3),
-    material: wp.array2d(dtype=wp.int32),
-    inset_position: wp.array2d(dtype=wp.vec3),
-    inset_material: wp.array2d(dtype=wp.int32),
-    out: wp.array(dtype=wp.vec4),
-):
+def pick_point(lk: TexelLookup, eye: int, x: float, y: float, position: wp.array2d(dtype=wp.vec3),
+               material: wp.array2d(dtype=wp.int32), inset_position: wp.array2d(dtype=wp.vec3),
+               inset_material: wp.array2d(dtype=wp.int32), out: wp.array(dtype=wp.vec4)):
     """The world point seen at display point (x, y) of one eye (w = 1), or w = -1 for none: inside
     the inset radius the inset's own pixel, as the image and the AOVs show it (the annular buffer's
     nearest texel there lies at r0, a few pixels off)."""
-    e = eyes[eye]
+    e = lk.eyes[eye]
     out[0] = wp.vec4(0.0, 0.0, 0.0, -1.0)
-    q = display_source(x, y, e, m)
-    if mode == MODE_LOGPOLAR and in_inset(e, q):
+    q = display_source(x, y, e, lk.map)
+    if lk.mode == MODE_LOGPOLAR and in_inset(e, q):
         i = inset_pixel_of(e, eye, q, inset_material.shape[0])
         if inset_material[i[0], i[1]] >= 0:
             p = inset_position[i[0], i[1]]
             out[0] = wp.vec4(p[0], p[1], p[2], 1.0)
         return
-    t = display_texel(mode, e, m, temporal[0], eye, x, y, cols, rows)
+    t = display_texel(lk.mode, e, lk.map, lk.temporal[0], eye, x, y, lk.cols, lk.rows)
     if t[0] >= 0 and material[t[0], t[1]] >= 0:
         p = position[t[0], t[1]]
         out[0] = wp.vec4(p[0], p[1], p[2], 1.0)
@@ -247,7 +228,7 @@ class ViewerCore:
         v = _renderer_view(r, complete=self.state.view in ("depth", "normal"))  # they read the G-buffer
         b = v.buffers
         wp.launch(present, dim=(r.height, 2 * r.width), device=self.device,
-                  inputs=[VIEW_IDS[self.state.view], v.eye_params, v.map, v.temporal, v.mode, v.cols, v.rows, r.width, r.height,
+                  inputs=[VIEW_IDS[self.state.view], v.lookup, r.width, r.height,
                           b["display"], b["color"], b["depth"], b["normal"], b["material"], self.depth_ref,
                           FOVEA_DEG, r.ctx.display],
                   outputs=[out])
@@ -266,7 +247,7 @@ class ViewerCore:
             eye, x, y = st.mouse_px
             v = _renderer_view(r, complete=True)
             wp.launch(pick_point, dim=1, device=self.device,
-                      inputs=[v.eye_params, v.map, v.temporal, v.mode, v.cols, v.rows, int(eye), float(x), float(y),
+                      inputs=[v.lookup, int(eye), float(x), float(y),
                               v.buffers["position"], v.buffers["material"], v.buffers["inset_position"],
                               v.buffers["inset_material"]],
                       outputs=[self._pick])
@@ -313,8 +294,8 @@ class ViewerCore:
 
     def buffer_size(self) -> tuple[int, int]:
         """The renderer's buffer per eye (texels; the display size at full resolution)."""
-        v = _renderer_view(self.r)
-        return v.cols, v.rows
+        lk = _renderer_view(self.r).lookup
+        return lk.cols, lk.rows
 
     def summary(self) -> str:
         ms = self.render_ms[1:] or self.render_ms  # the first frame compiles
