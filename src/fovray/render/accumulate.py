@@ -90,6 +90,16 @@ class AccumulationSettings:
 
 
 @wp.struct
+class AccumHistory:
+    """One parity's history (the accum_* buffers, HISTORY_NAMES): a frame reads one, writes the other."""
+
+    color: wp.array2d(dtype=wp.vec3)
+    moments: wp.array2d(dtype=wp.vec3)  # luminance mean, mean square, frames of history
+    surface: wp.array2d(dtype=wp.vec4)  # the point each texel showed; w: 1 hit, 0 miss, -1 none
+    normal: wp.array2d(dtype=wp.vec3)  # the normal it showed
+
+
+@wp.struct
 class AccumArgs:
     eyes: wp.array(dtype=EyeCamera)
     prev: wp.array(dtype=EyeCamera)  # last frame's (taa.TemporalState.prev)
@@ -104,14 +114,8 @@ class AccumArgs:
     normal: wp.array2d(dtype=wp.vec3)
     albedo: wp.array2d(dtype=wp.vec3)
     material: wp.array2d(dtype=wp.int32)
-    history: wp.array2d(dtype=wp.vec3)
-    moments: wp.array2d(dtype=wp.vec3)  # luminance mean, mean square, frames of history
-    surface: wp.array2d(dtype=wp.vec4)  # the point each texel showed; w: 1 hit, 0 miss, -1 none
-    surface_normal: wp.array2d(dtype=wp.vec3)
-    next: wp.array2d(dtype=wp.vec3)
-    next_moments: wp.array2d(dtype=wp.vec3)
-    next_surface: wp.array2d(dtype=wp.vec4)
-    next_normal: wp.array2d(dtype=wp.vec3)
+    history: AccumHistory  # read
+    next: AccumHistory  # written
     w_current: float
     w_floor: float
     w_motion: float
@@ -165,7 +169,7 @@ def bilinear_tap(a: AccumArgs, o: int, x0: int, y0: int, fx: float, fy: float, k
 def tap_normal(a: AccumArgs, o: int, x0: int, y0: int, fx: float, fy: float, k: int):
     """The normal history tap k (bilinear_tap) recorded."""
     y, x, w = bilinear_tap(a, o, x0, y0, fx, fy, k)
-    return a.surface_normal[y, x]
+    return a.history.normal[y, x]
 
 
 @wp.func
@@ -290,7 +294,7 @@ def same_surface(a: AccumArgs, y: int, x: int, origin: wp.vec3, span: wp.vec2, n
     """Did history tap (y, x) show a surface this texel's neighbourhood still sees (its distance
     within the neighbourhood's span, its normal one of theirs: `normal_cos`, the best cosine)? If
     not it was disoccluded."""
-    s = a.surface[y, x]
+    s = a.history.surface[y, x]
     if s[3] < -0.5:  # no surface: untraced
         return False
     d = FAR
@@ -326,9 +330,9 @@ def history_sharp(a: AccumArgs, o: int, x0: int, y0: int, fx: float, fy: float, 
         j = k / 4
         x = o + clamp_index(x0 + i - 1, a.cols)
         y = wrap_row(y0 + j - 1, a.rows, a.mode)
-        if a.surface[y, x][3] < -0.5:
+        if a.history.surface[y, x][3] < -0.5:
             return wp.vec4(0.0, 0.0, 0.0, -1.0)
-        acc += (wx[i] * wy[j]) * a.history[y, x]
+        acc += (wx[i] * wy[j]) * a.history.color[y, x]
     c = wp.vec3(wp.clamp(acc[0], lo[0], hi[0]), wp.clamp(acc[1], lo[1], hi[1]), wp.clamp(acc[2], lo[2], hi[2]))
     return wp.vec4(c[0], c[1], c[2], 1.0)
 
@@ -352,9 +356,9 @@ def history_fetch(a: AccumArgs, eye: int, x0: int, y0: int, fx: float, fy: float
     for k in range(4):
         y, x, w = bilinear_tap(a, o, x0, y0, fx, fy, k)
         if w > 0.0 and same_surface(a, y, x, origin, nb.span, nb.normal[k]):
-            h = a.history[y, x]
+            h = a.history.color[y, x]
             rgb += w * h
-            mom += w * a.moments[y, x]
+            mom += w * a.history.moments[y, x]
             wsum += w
             lo = wp.min(lo, h)
             hi = wp.max(hi, h)
@@ -396,10 +400,10 @@ def clipped(h: wp.vec3, nb: Neighbourhood):
 @wp.func
 def write_restart(a: AccumArgs, row: int, c: int, cur: wp.vec3, p: wp.vec4, n: wp.vec3):
     lum = wp_luminance(cur)
-    a.next[row, c] = cur
-    a.next_moments[row, c] = wp.vec3(lum, lum * lum, 1.0)
-    a.next_surface[row, c] = p
-    a.next_normal[row, c] = n
+    a.next.color[row, c] = cur
+    a.next.moments[row, c] = wp.vec3(lum, lum * lum, 1.0)
+    a.next.surface[row, c] = p
+    a.next.normal[row, c] = n
 
 
 @wp.kernel
@@ -485,8 +489,8 @@ def accumulate_buffer(a: AccumArgs):
     acc = wp.vec3(wp.max(acc[0], 0.0), wp.max(acc[1], 0.0), wp.max(acc[2], 0.0))
     lum = wp_luminance(cur)
     wm = wp.max(a.w_moments, 1.0 / (frames + 1.0))
-    a.next[row, c] = acc
-    a.next_moments[row, c] = wp.vec3(m[0] + wm * (lum - m[0]), m[1] + wm * (lum * lum - m[1]),
+    a.next.color[row, c] = acc
+    a.next.moments[row, c] = wp.vec3(m[0] + wm * (lum - m[0]), m[1] + wm * (lum * lum - m[1]),
                                      wp.min(frames + 1.0, MAX_FRAMES))
     # The record is what the disocclusion test checks next frame, so it must be the surface the
     # colour shows. A history kept across an edge (the 3 x 3 span still sees its surface) shows
@@ -494,13 +498,13 @@ def accumulate_buffer(a: AccumArgs):
     # history pass as the wall's ever after, left to the variance clip alone, which a textured
     # wall keeps wide (tests/render/test_ghosting.py). A static edge keeps a surface its
     # neighbourhood always sees: nothing changes there.
-    hs = a.surface[by, bx]
+    hs = a.history.surface[by, bx]
     if other_surface(a, hs, p, pe.origin):
-        a.next_surface[row, c] = hs
-        a.next_normal[row, c] = a.surface_normal[by, bx]
+        a.next.surface[row, c] = hs
+        a.next.normal[row, c] = a.history.normal[by, bx]
     else:
-        a.next_surface[row, c] = p
-        a.next_normal[row, c] = n
+        a.next.surface[row, c] = p
+        a.next.normal[row, c] = n
 
 
 @wp.kernel
@@ -530,6 +534,12 @@ def accumulation_outputs() -> tuple[Resource, ...]:
     return tuple(out)
 
 
+def accum_history(buffers: dict, parity: int) -> AccumHistory:
+    h = AccumHistory()
+    h.color, h.moments, h.surface, h.normal = (buffers[f"{n}_{parity}"] for n in HISTORY_NAMES)
+    return h
+
+
 def accumulation_args(ctx: Context, settings: AccumulationSettings) -> list[AccumArgs]:
     """The launch structs of the two parities (read one history, write the other, in turn)."""
     p, b, s = ctx.plan, ctx.buffers, settings
@@ -541,8 +551,7 @@ def accumulation_args(ctx: Context, settings: AccumulationSettings) -> list[Accu
         a.mode, a.cols, a.rows, a.demodulate = p.mode, p.cols, p.rows, int(p.denoise)
         a.color, a.position, a.normal, a.albedo, a.material = (b[n] for n in ("color", "position", "normal", "albedo",
                                                                               "material"))
-        a.history, a.moments, a.surface, a.surface_normal = (b[f"{n}_{parity}"] for n in HISTORY_NAMES)
-        a.next, a.next_moments, a.next_surface, a.next_normal = (b[f"{n}_{1 - parity}"] for n in HISTORY_NAMES)
+        a.history, a.next = accum_history(b, parity), accum_history(b, 1 - parity)
         a.w_current, a.w_floor, a.w_motion = s.current, s.current_floor, s.current_motion
         a.inv_motion_texels, a.gamma = 1.0 / s.motion_texels, s.gamma
         a.depth_tol, a.normal_cos, a.w_moments = s.depth_tolerance, s.normal_cos, s.moments_current
