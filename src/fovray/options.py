@@ -52,7 +52,7 @@ def add_frame_arguments(p, foveation=FOVEATION_OPTIONS) -> None:
     p.add_argument("--shading", default="direct", choices=("direct", "path"),
                    help="direct: one Lambert term and shadow ray per light; path: the path tracer, linear HDR "
                         "radiance (docs/path_tracing.md) (default direct)")
-    p.add_argument("--bounces", type=int, default=2,
+    p.add_argument("--bounces", type=int,
                    help="path: indirect bounces after the primary hit, 0 = direct light only (default 2)")
     p.add_argument("--denoise", choices=("on", "off"),
                    help="path: temporal accumulation + a-trous denoiser in log-polar space (default on with "
@@ -336,6 +336,15 @@ def denoise_from_options(args) -> bool | None:
     return None if d is None else d == "on"
 
 
+def bounces_from_options(args) -> int:
+    """--bounces N -> the path tracer's bounces (default 2); with --shading direct it would be ignored."""
+    b = getattr(args, "bounces", None)
+    if b is not None and getattr(args, "shading", "direct") != "path":
+        raise FovrayError(f"--bounces {b} is not usable with --shading direct: allowed with --shading path "
+                          "(direct shading traces no bounces)")
+    return 2 if b is None else b
+
+
 def display_from_options(args):
     """--tonemap and --exposure -> a DisplaySettings (one line naming a bad value)."""
     from .display.transform import parse_display_options
@@ -359,7 +368,7 @@ def renderer_from_options(args, scene=None, notice=sys.stderr):
     r = Renderer(scene, width=width, height=height, preset=args.preset, vfov_deg=vfov, ipd=args.ipd,
                  device=args.device, bvh=args.bvh, foveation=foveation_from_options(args), tile=parse_tile(args.tile),
                  taa=taa, spp=spp, display=display_from_options(args), notice=notice,
-                 shading=getattr(args, "shading", "direct"), bounces=getattr(args, "bounces", 2),
+                 shading=getattr(args, "shading", "direct"), bounces=bounces_from_options(args),
                  denoise=denoise_from_options(args))
     preset_size_notice(args, notice)
     head = head_from_options(args, r.head)

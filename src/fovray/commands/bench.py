@@ -80,9 +80,9 @@ def run(args) -> int:
         raise FovrayError(f"frames {args.frames} is out of range: allowed 1..10000")
     if not 0 <= args.warmup <= 1000:
         raise FovrayError(f"warmup {args.warmup} is out of range: allowed 0..1000 frames")
-    if args.ratios and args.ratio is not None:
+    if args.ratios is not None and args.ratio is not None:
         raise FovrayError(f"ratio {args.ratio:g} is not usable with --ratios: allowed one of the two")
-    ratios = parse_ratios(args.ratios) if args.ratios else None
+    ratios = parse_ratios(args.ratios) if args.ratios is not None else None
     twins = args.uniform or args.diagnose
     if twins and args.spp != 1:
         raise FovrayError(f"spp {args.spp} is not usable with --{'diagnose' if args.diagnose else 'uniform'}: "

@@ -52,7 +52,7 @@ def add_parser(sub):
 
 
 def run(args) -> int:
-    return run_motion(args) if args.motion else run_still(args)
+    return run_motion(args) if args.motion is not None else run_still(args)
 
 
 def run_motion(args) -> int:
@@ -90,8 +90,8 @@ def run_motion(args) -> int:
 def run_still(args) -> int:
     from .. import sweep
     from ..interrupts import handled
-    from ..options import (camera_from_options, check_not_input, denoise_from_options, display_from_options,
-                           display_size, foveation_from_options)
+    from ..options import (bounces_from_options, camera_from_options, check_not_input, denoise_from_options,
+                           display_from_options, display_size, foveation_from_options)
     from ..options import gaze_from_options, parse_tile, preset_size_notice, probe_folder, protected_inputs
     from ..render.device_scene import check_scene_settings
     from ..scene import load_scene
@@ -100,7 +100,8 @@ def run_still(args) -> int:
 
     check_no_motion_options(args)
     check_task_numbers(args.frames, args.warmup, args.fovea_deg, args.bins)  # before any notice
-    ratios, metrics = sweep.parse_ratios(args.ratios), sweep.parse_metrics(args.metrics) if args.metrics else None
+    ratios = sweep.parse_ratios(args.ratios)
+    metrics = sweep.parse_metrics(args.metrics) if args.metrics is not None else None
     methods, alphas, targets = sweep.method_axis_from_args(args, metrics)  # targets None: no iso table
     fov, tile = foveation_from_options(args), parse_tile(args.tile)
     fov.validate()
@@ -108,7 +109,7 @@ def run_still(args) -> int:
     check_sampling(args.ref_spp, args.history, args.shading)
     width, height, vfov = display_size(args, None)  # its notice once every option is checked
     head = camera_from_options(args)  # kept as data (position, target, up) so that workers rebuild the pose
-    display, denoise = display_from_options(args), denoise_from_options(args)
+    display, denoise, bounces = display_from_options(args), denoise_from_options(args), bounces_from_options(args)
     specs, gazes, fixates, scenes, protect = [], [], [], {}, []
     for name in sweep.parse_scenes(args.scene):
         scene = scenes[name] = load_scene(None if name == sweep.BUILTIN else name)
@@ -117,7 +118,7 @@ def run_still(args) -> int:
         specs.append(sweep.RendererSpec(scene=name, width=width, height=height, preset=args.preset,
                                         vfov_deg=vfov, ipd=args.ipd, device=args.device, bvh=args.bvh,
                                         tile=tile, foveation=fov, head=head, display=display,
-                                        shading=args.shading, bounces=args.bounces, denoise=denoise))
+                                        shading=args.shading, bounces=bounces, denoise=denoise))
         gazes.append(gaze)
         fixates.append(fixate)
         protect += list(protected_inputs(scene, args))

@@ -229,7 +229,7 @@ def parse_display_options(tonemap: str | None = None, exposure: str | float | No
         ev = float(rest) if rest else 0.0
     except ValueError:
         ev = math.nan
-    if not math.isfinite(ev) or abs(ev) > EV_LIMIT or (auto and rest and rest[0] not in "+-"):
+    if not text or not math.isfinite(ev) or abs(ev) > EV_LIMIT or (auto and rest and rest[0] not in "+-"):
         raise FovrayError(f"exposure {exposure!r} is not usable: allowed a number of EV in -{EV_LIMIT:g}..{EV_LIMIT:g} "
                           f"(2**EV scales the linear colour), 'auto' (key {DEFAULT_KEY:g} over the log-average "
                           "luminance) or auto+EV / auto-EV")

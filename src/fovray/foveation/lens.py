@@ -3,8 +3,6 @@ the inverse pass calls, and the published coefficient presets."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import warp as wp
 
@@ -85,9 +83,10 @@ def lens_coefficients(lens: str | tuple[float, float]) -> tuple[float, float]:
         isinstance(k, (int, float)) and not isinstance(k, bool) for k in lens)
     if not ok:
         raise FovrayError(f"lens {lens!r} is not usable: allowed {', '.join(LENS_PRESETS)} or (k1, k2) numbers")
+    if not all(0.0 <= k <= 2.0 for k in lens):  # compared before float(): an int may be too large for one
+        shown = ", ".join(f"{k:g}" if isinstance(k, float) or abs(k) < 10**15 else f"{str(k)[:8]}..." for k in lens)
+        raise FovrayError(f"lens coefficients ({shown}) out of range: allowed 0 <= k1, k2 <= 2 (barrel)")
     k1, k2 = (float(k) for k in lens)
-    if not (math.isfinite(k1) and math.isfinite(k2) and 0.0 <= k1 <= 2.0 and 0.0 <= k2 <= 2.0):
-        raise FovrayError(f"lens coefficients ({k1:g}, {k2:g}) out of range: allowed 0 <= k1, k2 <= 2 (barrel)")
     return k1, k2
 
 

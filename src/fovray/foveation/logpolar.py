@@ -38,8 +38,9 @@ def buffer_size(width: int, height: int, ratio: float) -> tuple[int, int]:
 
 
 def check_ratio(ratio: float) -> None:
-    if not (isinstance(ratio, (int, float)) and not isinstance(ratio, bool) and math.isfinite(ratio)
-            and 0.0 < ratio <= 1.0):
+    # the range first: math.isfinite of an int too large for a float raises
+    if not (isinstance(ratio, (int, float)) and not isinstance(ratio, bool) and 0.0 < ratio <= 1.0
+            and math.isfinite(ratio)):
         raise FovrayError(f"ratio {ratio!r} is out of range: allowed 0 < ratio <= 1 (primary rays over the full frame's)")
 
 

@@ -76,6 +76,7 @@ class Renderer:
                                      "an AccumulationSettings (fovray.render.accumulate)") or AccumulationSettings()
         self.rig = EyeRig(scene, width, height, preset, vfov_deg, ipd, hidden_area)
         flag(texture_lod, "texture_lod")
+        flag(use_graph, "use_graph")
         ambient, background = shading_of(ambient, background)
         self.launch = launch_of(tile, block_dim, max_registers, fused, pair_eyes, persistent, path_max_registers,
                                 path_fused)
@@ -92,7 +93,7 @@ class Renderer:
         check_scene_settings(scene, bvh, bvh_leaf)  # every setting is checked before the device is chosen
         self._device = select_device(device, notice)
         self.is_cuda = self._device.startswith("cuda")
-        self.use_graph = bool(use_graph) and self.is_cuda
+        self.use_graph = use_graph and self.is_cuda
         self.frame_index = 0
         self.settings_generation = 0  # counts settings changes: a Frame drawn before one is stale
         self._completed = -1  # frame whose buffer complete_buffers() has filled

@@ -126,8 +126,9 @@ def path_settings_of(shading, bounces) -> tuple[str, int]:
 
 
 def number(v, label: str, lo: float, hi: float) -> float:
+    # the range first: math.isfinite of an int too large for a float raises
     if not (isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool)
-            and math.isfinite(v) and lo <= v <= hi):
+            and lo <= v <= hi and math.isfinite(v)):
         raise FovrayError(f"{label} {v!r} is not usable: allowed a number {lo:g}..{hi:g}")
     return float(v)
 

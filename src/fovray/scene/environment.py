@@ -18,6 +18,7 @@ import numpy as np
 from ..errors import FovrayError
 from .files import SceneFiles
 from .model import Environment
+from .soup import MAX_TEXTURE_PIXELS
 from .values import check_keys, intensity3, short
 
 ENV_KEYS = ("radiance", "map")
@@ -74,7 +75,12 @@ def read_hdr(data: bytes, path) -> np.ndarray:
     parts = data[end + 2:nl].split()
     if len(parts) != 4 or parts[0] != b"-Y" or parts[2] != b"+X":
         raise bad
-    h, w = int(parts[1]), int(parts[3])
+    try:
+        h, w = int(parts[1]), int(parts[3])
+    except ValueError:
+        raise bad from None
+    if not (h >= 1 and w >= 1 and h * w <= MAX_TEXTURE_PIXELS):
+        raise FovrayError(f"environment map {path} of {w}x{h} texels is not usable: allowed 1 .. {MAX_TEXTURE_PIXELS} texels")
     buf, pos = np.frombuffer(data, np.uint8), nl + 1
     out = np.zeros((h, w, 4), np.uint8)
     for y in range(h):
@@ -86,8 +92,12 @@ def read_hdr(data: bytes, path) -> np.ndarray:
                     if pos >= len(buf):
                         raise bad
                     n = int(buf[pos])
-                    if n > 128:
-                        n -= 128
+                    run = n > 128
+                    n -= 128 * run
+                    # a run or a literal past the scanline's end, or past the file's, is a broken file
+                    if n == 0 or x + n > w or pos + 1 + (1 if run else n) > len(buf):
+                        raise bad
+                    if run:
                         out[y, x:x + n, c] = buf[pos + 1]
                         pos += 2
                     else:

@@ -49,6 +49,8 @@ def connect(scheduler: str | None = None, workers: int | None = None, *, timeout
     given = [name for name, v in (("--scheduler", scheduler), ("--workers", workers), ("--gpus", gpus)) if v is not None]
     if len(given) > 1:
         raise FovrayError(f"{' and '.join(given)} are given together: allowed one (a running cluster, or a local one)")
+    if not (isinstance(timeout, (int, float)) and 0 < timeout <= 3600):  # checked unused too: a typo either way
+        raise FovrayError(f"connect timeout {timeout!r} s is out of range: allowed 0 < s <= 3600")
     if not given:
         yield None
         return
@@ -59,8 +61,6 @@ def connect(scheduler: str | None = None, workers: int | None = None, *, timeout
         devices = pick_gpus(gpus)  # checked before Dask is imported: a bad value is the user's line
     if workers is not None and not (isinstance(workers, int) and 1 <= workers <= 1024):
         raise FovrayError(f"--workers {workers!r} is out of range: allowed 1..1024 processes")
-    if not (isinstance(timeout, (int, float)) and 0 < timeout <= 3600):
-        raise FovrayError(f"connect timeout {timeout!r} s is out of range: allowed 0 < s <= 3600")
     try:
         import logging
 

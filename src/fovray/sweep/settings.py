@@ -137,6 +137,8 @@ def parse_metrics(text: str) -> tuple[str, ...]:
     for t in items:
         if t not in METRICS:
             raise FovrayError(f"metric {t!r} in --metrics is unknown: allowed {', '.join(METRICS)}")
+        if items.count(t) > 1:
+            raise FovrayError(f"metric {t!r} appears twice in --metrics: give each metric once")
     return tuple(m for m in METRICS if m in items)
 
 
