@@ -1,5 +1,6 @@
 """The Python API with values the audit of the bad-input standard found slipping through: ints
-too large for a float (OverflowError from math.isfinite) and a truthy string for a flag."""
+too large for a float (OverflowError from math.isfinite), a truthy string for a flag, and glTF
+maps on another uv than their material's, sampled at the wrong texels without a word."""
 
 from __future__ import annotations
 
@@ -43,3 +44,48 @@ def test_lens_coefficients_in_range_are_still_floats():
 def test_use_graph_takes_a_bool(scene, value):
     with pytest.raises(FovrayError, match="use_graph"):
         Renderer(scene, width=16, device="cpu", notice=None, use_graph=value)
+
+
+def _maps_gltf(tmp_path, name, **material):
+    import numpy as np
+
+    from gltf_fixtures import Gltf, quad_xy
+
+    g = Gltf()
+    g.texture(np.full((2, 2, 4), 128, np.uint8))
+    p, i = quad_xy()[:2]
+    uv = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], np.float32)
+    g.node(mesh=g.mesh(p, i, material=g.material(**material), TEXCOORD_0=g.acc(uv), TEXCOORD_1=g.acc(3 * uv)))
+    return g.write(tmp_path / f"{name}.gltf")
+
+
+SCALED = {"extensions": {"KHR_texture_transform": {"scale": [4, 4]}}}
+
+
+@pytest.mark.parametrize("material, field", [
+    ({"normalTexture": {"index": 0, "texCoord": 1}}, "normal_texture"),
+    ({"pbrMetallicRoughness": {"metallicRoughnessTexture": {"index": 0, "texCoord": 1}}}, "metallic_roughness_texture"),
+    ({"emissiveFactor": [1, 1, 1], "emissiveTexture": {"index": 0, "texCoord": 1}}, "emissive_texture"),
+    ({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0, **SCALED}}, "normalTexture": {"index": 0}}, "normal_texture"),
+    ({"normalTexture": {"index": 0}, "emissiveFactor": [1, 1, 1], "emissiveTexture": {"index": 0, **SCALED}},
+     "emissive_texture"),
+], ids=["normal-uv1", "mr-uv1", "emissive-uv1", "base-scaled-normal-not", "normal-not-emissive-scaled"])
+def test_a_map_on_other_uv_than_its_material_is_one_warning_not_wrong_texels(tmp_path, capsys, material, field):
+    """The renderer samples every map of a material at one uv (TEXCOORD_0 under the base colour's
+    transform): a map asking for TEXCOORD_1 or another transform was sampled there silently."""
+    from fovray.scene import load_scene
+
+    m = load_scene(_maps_gltf(tmp_path, "maps", **material)).materials[0]
+    warnings = [ln for ln in capsys.readouterr().err.splitlines() if "does not honour" in ln]
+    assert getattr(m, field) == -1 and len(warnings) == 1 and "maps.gltf" in warnings[0], warnings
+
+
+def test_maps_sharing_the_materials_uv_are_kept(tmp_path, capsys):
+    from fovray.scene import load_scene
+
+    m = load_scene(_maps_gltf(tmp_path, "same", pbrMetallicRoughness={"baseColorTexture": {"index": 0, **SCALED}},
+                              normalTexture={"index": 0, **SCALED})).materials[0]
+    assert m.texture >= 0 and m.normal_texture >= 0 and m.uv_transform.scale == (4.0, 4.0)
+    alone = load_scene(_maps_gltf(tmp_path, "alone", normalTexture={"index": 0, **SCALED})).materials[0]
+    assert alone.normal_texture >= 0 and alone.uv_transform.scale == (4.0, 4.0)  # no base map: the normal map's uv
+    assert "does not honour" not in capsys.readouterr().err

@@ -64,12 +64,12 @@ class MaterialReader:
             out.uv_transform = self.transform(info, f"{what} baseColorTexture")
         for key, attr, srgb in (("metallicRoughnessTexture", "metallic_roughness_texture", False),):
             if key in pbr:
-                setattr(out, attr, self.texture(pbr[key], srgb, f"the {key} image of {what}"))
+                setattr(out, attr, self.other_map(out, pbr[key], srgb, what, key))
         if "normalTexture" in m:
-            out.normal_texture = self.texture(m["normalTexture"], False, f"the normalTexture image of {what}")
+            out.normal_texture = self.other_map(out, m["normalTexture"], False, what, "normalTexture")
             out.normal_scale = float(m["normalTexture"].get("scale", 1.0))
         if "emissiveTexture" in m:
-            out.emissive_texture = self.texture(m["emissiveTexture"], True, f"the emissiveTexture image of {what}")
+            out.emissive_texture = self.other_map(out, m["emissiveTexture"], True, what, "emissiveTexture")
             if out.emissive_texture >= 0 and any(out.emissive):
                 self.warn_once("emissiveTexture", f"glTF file {self.p} has emissive textures: direct shading draws each as its "
                                                   f"mean colour (the path tracer samples them)")
@@ -87,6 +87,26 @@ class MaterialReader:
         mn = s.get("minFilter", DEFAULT_FILTER[1])
         filt = (mag if mag in (9728, 9729) else DEFAULT_FILTER[0], mn if mn in FILTERS else DEFAULT_FILTER[1])
         return wrap, filt
+
+    def other_map(self, out: Material, info: dict, srgb: bool, what: str, key: str) -> int:
+        """A map besides the base colour: the renderer samples every map of a material at one uv (the
+        base colour's TEXCOORD_0 and transform, else the first map's), so a map asking for another set
+        or transform is drawn without, with one warning, rather than at the wrong texels."""
+        tt = info.get("extensions", {}).get("KHR_texture_transform") if isinstance(info.get("extensions"), dict) else None
+        tc = tt.get("texCoord", info.get("texCoord", 0)) if isinstance(tt, dict) else info.get("texCoord", 0)
+        own = self.transform(info, f"{what} {key}") if tc == 0 else None
+        if tc == 0 and out.texture < 0 and out.uv_transform is None and not self._uv_taken(out):
+            out.uv_transform = own  # no base colour map: the first map sets the material's uv
+        elif tc != 0 or own != out.uv_transform:
+            why = f"TEXCOORD_{tc}" if tc != 0 else "a KHR_texture_transform unlike the material's other maps"
+            self.warn_once(f"{what} {key}", f"glTF file {self.p}: {what} {key} takes {why}, which fovray does not honour (one uv per "
+                                 "material: TEXCOORD_0 and the baseColorTexture's transform): drawn without it")
+            return -1
+        return self.texture(info, srgb, f"the {key} image of {what}")
+
+    @staticmethod
+    def _uv_taken(out: Material) -> bool:
+        return max(out.metallic_roughness_texture, out.normal_texture, out.emissive_texture) >= 0
 
     def transform(self, info: dict, what: str) -> TextureTransform | None:
         tt = info.get("extensions", {}).get("KHR_texture_transform") if isinstance(info.get("extensions"), dict) else None
