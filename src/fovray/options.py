@@ -230,7 +230,7 @@ def foveation_from_options(args):
     lens = args.lens
     if "," in lens:
         lens = parse_floats(lens, 2, "lens")
-    buffer = parse_size(args.buffer, "buffer") if getattr(args, "buffer", None) else None
+    buffer = parse_size(args.buffer, "buffer") if getattr(args, "buffer", None) is not None else None
     ratio = getattr(args, "ratio", None)
     return Foveation(enabled=not getattr(args, "full", False), ratio=0.25 if ratio is None else ratio,
                      alpha=parse_alpha(getattr(args, "alpha", "mar")), blur=args.blur, lens=lens, buffer=buffer,
@@ -240,15 +240,15 @@ def foveation_from_options(args):
 
 def camera_from_options(args) -> tuple | None:
     """(position, target, up or None) of --camera and --up, or None without --camera."""
-    if not args.camera:
-        if args.up:
+    if args.camera is None:
+        if args.up is not None:
             raise FovrayError(f"up {args.up!r} is not usable alone: allowed only with --camera x,y,z:x,y,z")
         return None
     try:
         pos, tgt = args.camera.split(":")
     except ValueError:
         raise FovrayError(f"camera {args.camera!r} is not usable: allowed 'x,y,z:x,y,z' (position:target)") from None
-    up = parse_floats(args.up, 3, "up") if args.up else None
+    up = parse_floats(args.up, 3, "up") if args.up is not None else None
     return parse_floats(pos, 3, "camera position"), parse_floats(tgt, 3, "camera target"), up
 
 
@@ -269,8 +269,9 @@ def head_from_options(args, default_head):
 
 def gaze_from_options(args, scene):
     """-> (gaze, fixate) for Renderer.render; --fixate excludes the --gaze options."""
-    if args.fixate:
-        given = [f"--{n.replace('_', '-')}" for n in ("gaze", "gaze_left", "gaze_right") if getattr(args, n, None)]
+    if args.fixate is not None:
+        given = [f"--{n.replace('_', '-')}" for n in ("gaze", "gaze_left", "gaze_right")
+                 if getattr(args, n, None) is not None]
         if given:
             raise FovrayError(f"fixate {args.fixate!r} is not usable with {', '.join(given)}: allowed one of "
                               "--fixate or the --gaze options")
@@ -283,12 +284,12 @@ def gaze_from_options(args, scene):
                               + did_you_mean(args.fixate, names))
         return None, parse_floats(args.fixate, 3, "fixate")
     left, right = getattr(args, "gaze_left", None), getattr(args, "gaze_right", None)
-    if left or right:
-        both = parse_floats(args.gaze, 2, "gaze") if args.gaze else (0.5, 0.5)
-        left = parse_floats(left, 2, "gaze-left") if left else both
-        right = parse_floats(right, 2, "gaze-right") if right else both
+    if left is not None or right is not None:
+        both = parse_floats(args.gaze, 2, "gaze") if args.gaze is not None else (0.5, 0.5)
+        left = parse_floats(left, 2, "gaze-left") if left is not None else both
+        right = parse_floats(right, 2, "gaze-right") if right is not None else both
         return (left, right), None
-    if args.gaze:
+    if args.gaze is not None:
         return parse_floats(args.gaze, 2, "gaze"), None
     return None, None
 
@@ -296,10 +297,12 @@ def gaze_from_options(args, scene):
 def check_gaze_sources(args) -> None:
     """A clip's gaze has one source: --gaze-trace, --saccades, --fixate or --gaze (with
     --gaze-left/--gaze-right). Checked before the scene loads."""
-    given = [flag for flag, on in (("--gaze-trace", getattr(args, "gaze_trace", None)),
+    path_option(getattr(args, "gaze_trace", None), "--gaze-trace")
+    given = [flag for flag, on in (("--gaze-trace", getattr(args, "gaze_trace", None) is not None),
                                    ("--saccades", getattr(args, "saccades", None) is not None),
-                                   ("--fixate", getattr(args, "fixate", None)),
-                                   ("--gaze", any(getattr(args, k, None) for k in ("gaze", "gaze_left", "gaze_right"))))
+                                   ("--fixate", getattr(args, "fixate", None) is not None),
+                                   ("--gaze", any(getattr(args, k, None) is not None
+                                                  for k in ("gaze", "gaze_left", "gaze_right"))))
              if on]
     if len(given) > 1:
         raise FovrayError(f"gaze sources {' and '.join(given)} are not usable together: allowed one of "
@@ -316,7 +319,7 @@ def gaze_source(args, scene, renderer, seconds: float, trace=None):
     from .motion import FixedGaze, Fixation, read_trace, saccade_trace
 
     check_gaze_sources(args)
-    if trace is None and getattr(args, "gaze_trace", None):
+    if trace is None and getattr(args, "gaze_trace", None) is not None:
         trace = read_trace(args.gaze_trace)
     if trace is not None:
         return trace
@@ -437,11 +440,19 @@ def check_not_input(outputs, protect, flag: str = "--out") -> None:
             raise FovrayError(f"output {str(out)!r} would overwrite an input file: choose another {flag}")
 
 
+def path_option(value, flag: str):
+    """A path option's value; an empty one (which Path reads as '.', the working folder) is refused."""
+    if value is not None and not str(value).strip():
+        raise FovrayError(f"{flag} {str(value)!r} is empty: allowed a path")
+    return value
+
+
 def check_writable_file(path, flag: str = "--out") -> Path:
     """The folder of an output file exists, is a folder and can be written; the path itself is not
     a folder. Checked before any work."""
     from .outputs import NAME_MAX, check_output_files
 
+    path_option(path, flag)
     p = Path(path)
     if len(os.fsencode(p.name)) <= NAME_MAX and p.is_dir():  # a longer name cannot be stat'ed
         raise FovrayError(f"{flag} {str(p)!r} is a folder: allowed a file name, e.g. {str(p / 'out.png')!r}")

@@ -72,3 +72,40 @@ def test_empty_repeated_or_nan_sweep_and_bench_options_are_refused(tmp_path, cap
     code = main([*argv, *(["--out", str(tmp_path / "s")] if argv[0] == "sweep" else [])])
     one_error(code, capsys.readouterr().err, token)
     assert not any(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("argv, token", [
+    (["render", "--camera", ""], "camera ''"),
+    (["render", "--camera", "0,1,3:0,1,0", "--up", ""], "up ''"),
+    (["render", "--fixate", ""], "fixate target ''"),
+    (["render", "--gaze", ""], "gaze ''"),
+    (["render", "--gaze-left", ""], "gaze-left ''"),
+    (["render", "--gaze-right", ""], "gaze-right ''"),
+    (["render", "--buffer", ""], "buffer ''"),
+    (["video", "--frames", "2", "--no-progress", "--gaze-trace", ""], "--gaze-trace ''"),
+    (["video", "--frames", "2", "--no-progress", "--frames-dir", ""], "--frames-dir ''"),  # was the working folder
+], ids=lambda v: v if isinstance(v, str) else "-".join(v[:2] + v[-2:-1]))
+def test_an_empty_value_is_refused_not_taken_as_not_given(tmp_path, capsys, monkeypatch, argv, token):
+    monkeypatch.chdir(tmp_path)
+    out = "o.png" if argv[0] == "render" else "c.mp4"
+    code = main([*argv, *TINY, "--out", str(tmp_path / out)])
+    one_error(code, capsys.readouterr().err, token)
+    assert not any(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("argv, token", [
+    ([*SWEEP, "--motion", "still", "--motion-frames", "2", "--gt-spp", "1", "--jod-eyes", "none", "--motion-out", ""],
+     "--motion-out ''"),
+    (["scenes", ""], "scenes folder ''"),
+], ids=["motion-out", "scenes"])
+def test_an_empty_folder_is_not_the_working_folder(tmp_path, capsys, monkeypatch, argv, token):
+    monkeypatch.chdir(tmp_path)
+    code = main([*argv, *(["--out", str(tmp_path / "s")] if argv[0] == "sweep" else [])])
+    one_error(code, capsys.readouterr().err, token)
+    assert not any(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("flag", ["--record-gaze", "--record-path"])
+def test_view_refuses_an_empty_recording_path(capsys, monkeypatch, flag):
+    monkeypatch.setenv("DISPLAY", ":fovray-test")  # checked before any window opens
+    one_error(main(["view", flag, ""]), capsys.readouterr().err, f"{flag} ''")

@@ -9,7 +9,7 @@ import re
 from pathlib import Path
 
 from ..errors import FovrayError
-from ..options import add_common_arguments
+from ..options import add_common_arguments, path_option
 
 MESH_SUFFIXES = (".glb", ".gltf", ".obj", ".ply")
 LICENCE_NAMES = ("license", "licence", "copying")
@@ -30,7 +30,7 @@ def add_parser(sub):
 
 
 def run(args) -> int:
-    folder = args.dir if args.dir is not None else default_scenes_dir()
+    folder = path_option(args.dir, "scenes folder") if args.dir is not None else default_scenes_dir()
     if folder is None:
         raise FovrayError("no scenes folder: ../shared/scenes is not beside this folder or the repository; "
                           "give one (fovray scenes DIR); `fovray render` alone renders the built-in room")

@@ -58,7 +58,7 @@ def run(args) -> int:
 def run_motion(args) -> int:
     """`fovray sweep --motion PATH`: each ratio, TAA on and off, as a clip against a supersampled
     ground-truth clip of the same head path and gaze (one scene, in this process)."""
-    from ..options import check_not_input, load_scene_from_options, protected_inputs, renderer_from_options
+    from ..options import check_not_input, load_scene_from_options, path_option, protected_inputs, renderer_from_options
     from ..sweep import parse_ratios
     from ..temporal import format_table, write_motion_sweep
     from ..temporal.options import check_motion_args, motion_sweep_from_args
@@ -73,13 +73,14 @@ def run_motion(args) -> int:
                           "is --gt-spp samples per pixel, and every clip starts from an empty history)")
     ratios = parse_ratios(args.ratios)
     check_motion_args(args)
-    out = Path(args.motion_out) if args.motion_out else Path(args.out) / "motion"
+    motion_out = path_option(args.motion_out, "--motion-out")
+    out = Path(motion_out) if motion_out is not None else Path(args.out) / "motion"
     scene = load_scene_from_options(args)
     protect = protected_inputs(scene, args)
     check_not_input([out / "motion_sweep.csv", out / "motion_sweep.json"], protect)
     r = renderer_from_options(args, scene, notice(args))
     result = motion_sweep_from_args(args, scene, r, ratios, progress=not (args.no_progress or args.quiet))
-    if not args.motion_out and not out.parent.exists() and out.parent.parent.is_dir():
+    if args.motion_out is None and not out.parent.exists() and out.parent.parent.is_dir():
         out.parent.mkdir()  # --out itself, which holds motion/, made once there is something to write
     written = write_motion_sweep(result, out, protect=protect)
     print(format_table(result))

@@ -87,6 +87,7 @@ def plan_outputs(out: str, reference: bool, frames_dir: str | None) -> list[Clip
         for f in (c.mp4, c.jsonl):
             if f.is_dir():
                 raise FovrayError(f"output {str(f)!r} is a folder: allowed a file name")
+    options.path_option(frames_dir, "--frames-dir")
     if frames_dir is not None and not Path(frames_dir).is_dir():
         raise FovrayError(f"frames folder {frames_dir!r} does not exist: allowed an existing folder")
     options.probe_folder(p.parent, out)
@@ -341,7 +342,7 @@ def _video(args, encoders: list) -> int:
     ms = float(np.mean([x["ms"] for x in rec]))
     rays = rec[0]["rays"].get("primary")
     written = [str(f) for c in clips for f in (c.mp4, c.jsonl)]
-    if args.frames_dir:
+    if args.frames_dir is not None:
         written.append(f"{n * len(clips)} PNG in {args.frames_dir}")
     print(f"fovray: wrote {', '.join(written)} ({n} frames, {2 * r.width}x{r.height} at {args.fps:g} fps, "
           f"{ms:.2f} ms per foveated frame"

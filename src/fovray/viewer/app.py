@@ -58,11 +58,11 @@ def check_view_options(args) -> None:
             raise FovrayError(f"{label} {v:g} ms is out of range: allowed 0..10000 ms")
     if not 0 <= args.profile_every <= 100000:
         raise FovrayError(f"profile-every {args.profile_every} is out of range: allowed 0 (never)..100000 frames")
-    if args.record_gaze:
+    if args.record_gaze is not None:
         check_writable_file(args.record_gaze, "--record-gaze")
-    if args.record_path:
+    if args.record_path is not None:
         check_writable_file(args.record_path, "--record-path")
-        if args.record_gaze and Path(args.record_path).resolve() == Path(args.record_gaze).resolve():
+        if args.record_gaze is not None and Path(args.record_path).resolve() == Path(args.record_gaze).resolve():
             raise FovrayError(f"record-path {args.record_path!r} is not usable: allowed a file other than --record-gaze's")
     if not Path(args.shots).is_dir():
         raise FovrayError(f"screenshot folder {str(args.shots)!r} does not exist")
@@ -99,9 +99,9 @@ def state_from_args(args, scene, renderer) -> ViewerState:
                      gaze_targets=[(t.name, t.position) for t in scene.gaze_targets],
                      smoothing_ms=args.gaze_smoothing, latency_ms=args.gaze_latency, view=args.view,
                      layout=args.eye, profile_every=args.profile_every, vfov_deg=renderer.vfov_deg)
-    if args.record_gaze:
+    if args.record_gaze is not None:
         st.recording = []
-    if args.record_path:
+    if args.record_path is not None:
         st.path_recording = []
     return st
 
@@ -114,9 +114,9 @@ def run_viewer(args, notice=sys.stderr) -> int:
     check_view_options(args)
     scene = load_scene_from_options(args)
     protect = view_inputs(args, scene)
-    if args.record_gaze:
+    if args.record_gaze is not None:
         check_not_input([args.record_gaze], protect, "--record-gaze")
-    if args.record_path:
+    if args.record_path is not None:
         check_not_input([args.record_path], protect, "--record-path")
     window_mod = import_window()
     from ..render.device import init_warp, select_device
