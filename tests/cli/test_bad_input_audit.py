@@ -109,3 +109,8 @@ def test_an_empty_folder_is_not_the_working_folder(tmp_path, capsys, monkeypatch
 def test_view_refuses_an_empty_recording_path(capsys, monkeypatch, flag):
     monkeypatch.setenv("DISPLAY", ":fovray-test")  # checked before any window opens
     one_error(main(["view", flag, ""]), capsys.readouterr().err, f"{flag} ''")
+
+
+def test_a_camera_beyond_the_scene_coordinates_names_the_position(tmp_path, capsys):
+    code = main(["render", *TINY, "--camera", "1e300,1,3:0,1,0", "--out", str(tmp_path / "o.png")])
+    one_error(code, capsys.readouterr().err, "head pose position")

@@ -89,3 +89,17 @@ def test_maps_sharing_the_materials_uv_are_kept(tmp_path, capsys):
     alone = load_scene(_maps_gltf(tmp_path, "alone", normalTexture={"index": 0, **SCALED})).materials[0]
     assert alone.normal_texture >= 0 and alone.uv_transform.scale == (4.0, 4.0)  # no base map: the normal map's uv
     assert "does not honour" not in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("field", ["position", "target", "up"])
+def test_a_head_pose_beyond_the_scene_coordinates_names_itself(field):
+    """|target - position| of a 1e300 m pose overflows: it failed later as 'up ... is parallel to the
+    view direction', naming a value that was fine."""
+    import numpy as np
+
+    from fovray.display.camera import HeadPose
+
+    pose = {"position": [0.0, 1.0, 3.0], "target": [0.0, 1.0, 0.0], "up": [0.0, 1.0, 0.0]}
+    pose[field] = [1e300, 1.0, 3.0]
+    with pytest.raises(FovrayError, match=f"head pose {field} .* within"):
+        HeadPose(*(np.array(pose[k]) for k in ("position", "target", "up")))

@@ -14,6 +14,7 @@ import numpy as np
 
 from ..errors import FovrayError
 from ..scene import CameraSpec
+from ..scene.values import MAX_COORD
 from . import pinhole
 from ..foveation.logpolar import check_gaze
 from .headset import mounted_frame
@@ -122,8 +123,11 @@ class HeadPose:
                 a = np.asarray(v, dtype=np.float64)
             except (TypeError, ValueError):
                 a = None
-            if a is None or a.shape != (3,) or not np.all(np.isfinite(a)):
-                raise FovrayError(f"head pose {name} {str(v)[:60]} is not usable: allowed three finite numbers (x, y, z)")
+            # bounded like a scene's coordinates: beyond, |target - position| overflows and the pose fails
+            # later with a message about the up vector
+            if a is None or a.shape != (3,) or not np.all(np.isfinite(a)) or np.abs(a).max() > MAX_COORD:
+                raise FovrayError(f"head pose {name} {str(v)[:60]} is not usable: allowed three finite numbers "
+                                  f"(x, y, z) within +-{MAX_COORD:g}")
             setattr(self, name, a)
 
     @classmethod
