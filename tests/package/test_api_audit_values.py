@@ -6,7 +6,9 @@ from __future__ import annotations
 
 import pytest
 
+from fovray.display.camera import HeadPose
 from fovray.errors import FovrayError
+from fovray.motion import Fixation, GazeTrace
 from fovray.render import Foveation, Renderer
 from fovray.render.accumulate import AccumulationSettings
 from fovray.scene import default_scene
@@ -97,9 +99,29 @@ def test_a_head_pose_beyond_the_scene_coordinates_names_itself(field):
     view direction', naming a value that was fine."""
     import numpy as np
 
-    from fovray.display.camera import HeadPose
-
     pose = {"position": [0.0, 1.0, 3.0], "target": [0.0, 1.0, 0.0], "up": [0.0, 1.0, 0.0]}
     pose[field] = [1e300, 1.0, 3.0]
     with pytest.raises(FovrayError, match=f"head pose {field} .* within"):
         HeadPose(*(np.array(pose[k]) for k in ("position", "target", "up")))
+
+
+@pytest.mark.parametrize("make", [
+    lambda r: r.render(gaze=(HUGE, 0.5)),
+    lambda r: r.render(fixate=(HUGE, 0.0, 0.0)),
+    lambda r: r.render(fixate=("a", 0.0, 0.0)),
+    lambda r: r.set_head(HeadPose([HUGE, 0, 0], [0, 0, -1], [0, 1, 0])),
+], ids=["gaze", "fixate", "fixate-word", "head"])
+def test_per_frame_values_too_large_for_a_float_are_one_error(scene, make):
+    r = Renderer(scene, width=16, device="cpu", notice=None)
+    with pytest.raises(FovrayError, match="is not usable"):
+        make(r)
+
+
+@pytest.mark.parametrize("make", [
+    lambda: GazeTrace([0.0, 1.0], [[HUGE, 0.5], [0.5, 0.5]]),
+    lambda: Fixation((HUGE, 0, 0)),
+    lambda: Fixation(("a", 0, 0)),
+], ids=["trace", "fixation", "fixation-word"])
+def test_motion_gaze_sources_refuse_values_that_are_no_floats(make):
+    with pytest.raises(FovrayError, match="not usable"):
+        make()

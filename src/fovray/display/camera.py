@@ -121,7 +121,7 @@ class HeadPose:
             v = getattr(self, name)
             try:
                 a = np.asarray(v, dtype=np.float64)
-            except (TypeError, ValueError):
+            except (TypeError, ValueError, OverflowError):  # an int too large for a float
                 a = None
             # bounded like a scene's coordinates: beyond, |target - position| overflows and the pose fails
             # later with a message about the up vector
@@ -212,7 +212,7 @@ def gaze_pixels(eyes, width: int, height: int, gaze=None, fixate=None) -> list[t
             raise FovrayError("give either a gaze or a fixation point, not both")
         try:
             pt = np.asarray(fixate, dtype=np.float64)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):  # an int too large for a float
             pt = np.array([np.nan])
         if pt.shape != (3,) or not np.all(np.isfinite(pt)):
             raise FovrayError(f"fixation point {fixate!r} is not usable: allowed three finite numbers (x, y, z)")
@@ -228,7 +228,7 @@ def gaze_pixels(eyes, width: int, height: int, gaze=None, fixate=None) -> list[t
         return [e.centre_px for e in eyes]
     try:
         g = np.asarray(gaze, dtype=np.float64)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):  # an int too large for a float
         g = np.zeros(0)
     if g.shape == (2,):
         g = np.stack([g, g])

@@ -35,7 +35,7 @@ class GazeTrace:
         try:
             self.times = np.asarray(times, dtype=np.float64).reshape(-1)
             g = np.asarray(gaze, dtype=np.float64)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):  # OverflowError: an int too large for a float
             raise FovrayError("gaze trace times / gaze are not usable: allowed numbers") from None
         if g.ndim == 2 and g.shape[1] == 2:  # (n, 2): both eyes alike
             g = np.stack([g, g], axis=1)
@@ -154,7 +154,10 @@ class Fixation:
     gaze follows the point as the head moves."""
 
     def __init__(self, point, name: str | None = None):
-        p = np.asarray(point, dtype=np.float64)
+        try:
+            p = np.asarray(point, dtype=np.float64)
+        except (TypeError, ValueError, OverflowError):
+            p = np.zeros(0)
         if p.shape != (3,) or not np.all(np.isfinite(p)):
             raise FovrayError(f"fixation point {point!r} is not usable: allowed 3 finite numbers")
         self.point, self.name = p, name
