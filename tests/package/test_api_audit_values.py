@@ -48,13 +48,16 @@ def test_use_graph_takes_a_bool(scene, value):
         Renderer(scene, width=16, device="cpu", notice=None, use_graph=value)
 
 
-def _maps_gltf(tmp_path, name, **material):
+def _maps_gltf(tmp_path, name, clamped=False, **material):
+    """A quad with `material`; texture 0 repeats, texture 1 (with `clamped`) clamps to its edge."""
     import numpy as np
 
     from gltf_fixtures import Gltf, quad_xy
 
     g = Gltf()
     g.texture(np.full((2, 2, 4), 128, np.uint8))
+    if clamped:
+        g.texture(np.full((2, 2, 4), 128, np.uint8), {"wrapS": 33071, "wrapT": 33071})
     p, i = quad_xy()[:2]
     uv = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], np.float32)
     g.node(mesh=g.mesh(p, i, material=g.material(**material), TEXCOORD_0=g.acc(uv), TEXCOORD_1=g.acc(3 * uv)))
@@ -125,3 +128,15 @@ def test_per_frame_values_too_large_for_a_float_are_one_error(scene, make):
 def test_motion_gaze_sources_refuse_values_that_are_no_floats(make):
     with pytest.raises(FovrayError, match="not usable"):
         make()
+
+
+def test_a_map_with_another_wrap_mode_is_one_warning_and_a_lone_maps_sampler_is_kept(tmp_path, capsys):
+    from fovray.scene import load_scene
+
+    base = {"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}
+    m = load_scene(_maps_gltf(tmp_path, "wrap", clamped=True, normalTexture={"index": 1}, **base)).materials[0]
+    err = [ln for ln in capsys.readouterr().err.splitlines() if "wrap modes" in ln]
+    assert m.normal_texture >= 0 and m.wrap == (10497, 10497) and len(err) == 1 and "normalTexture" in err[0]
+    alone = load_scene(_maps_gltf(tmp_path, "lone", clamped=True, normalTexture={"index": 1})).materials[0]
+    assert alone.wrap == (33071, 33071)  # no base colour map: the normal map's sampler, not REPEAT
+    assert "wrap modes" not in capsys.readouterr().err

@@ -89,19 +89,24 @@ class MaterialReader:
         return wrap, filt
 
     def other_map(self, out: Material, info: dict, srgb: bool, what: str, key: str) -> int:
-        """A map besides the base colour: the renderer samples every map of a material at one uv (the
-        base colour's TEXCOORD_0 and transform, else the first map's), so a map asking for another set
-        or transform is drawn without, with one warning, rather than at the wrong texels."""
+        """A map besides the base colour: the renderer samples every map of a material at one uv and
+        with one sampler (the base colour's TEXCOORD_0, transform and sampler, else the first map's),
+        so a map asking for another set or transform is drawn without, with one warning, rather than
+        at the wrong texels; one with another wrap mode is drawn with the material's, with one warning."""
         tt = info.get("extensions", {}).get("KHR_texture_transform") if isinstance(info.get("extensions"), dict) else None
         tc = tt.get("texCoord", info.get("texCoord", 0)) if isinstance(tt, dict) else info.get("texCoord", 0)
         own = self.transform(info, f"{what} {key}") if tc == 0 else None
         if tc == 0 and out.texture < 0 and out.uv_transform is None and not self._uv_taken(out):
-            out.uv_transform = own  # no base colour map: the first map sets the material's uv
+            out.uv_transform = own  # no base colour map: the first map sets the material's uv and sampler
+            out.wrap, out.filter = self.sampler(info["index"])
         elif tc != 0 or own != out.uv_transform:
             why = f"TEXCOORD_{tc}" if tc != 0 else "a KHR_texture_transform unlike the material's other maps"
             self.warn_once(f"{what} {key}", f"glTF file {self.p}: {what} {key} takes {why}, which fovray does not honour (one uv per "
                                  "material: TEXCOORD_0 and the baseColorTexture's transform): drawn without it")
             return -1
+        elif (wrap := self.sampler(info["index"])[0]) != out.wrap:
+            self.warn_once(f"{what} {key} wrap", f"glTF file {self.p}: {what} {key} has wrap modes {wrap}, unlike "
+                                                 f"the material's {out.wrap}: drawn with the material's (one sampler each)")
         return self.texture(info, srgb, f"the {key} image of {what}")
 
     @staticmethod
