@@ -114,3 +114,15 @@ def test_view_refuses_an_empty_recording_path(capsys, monkeypatch, flag):
 def test_a_camera_beyond_the_scene_coordinates_names_the_position(tmp_path, capsys):
     code = main(["render", *TINY, "--camera", "1e300,1,3:0,1,0", "--out", str(tmp_path / "o.png")])
     one_error(code, capsys.readouterr().err, "head pose position")
+
+
+def test_one_scene_twice_under_two_spellings_is_refused(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    d = tmp_path / "room"
+    d.mkdir()
+    (d / "plane.obj").write_text("v -1 -1 0\nv 1 -1 0\nv 1 1 0\nf 1 2 3\n")
+    (d / "scene.json").write_text(json.dumps({"mesh": "plane.obj"}))
+    for scenes in ("room,room/scene.json", "room,./room/"):
+        code = main([*SWEEP, "--out", str(tmp_path / "s"), scenes])
+        one_error(code, capsys.readouterr().err, "appears twice (as 'room')")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["room"]

@@ -6,6 +6,7 @@ import importlib
 import importlib.util
 import sys
 from dataclasses import dataclass, replace
+from pathlib import Path
 
 from ..errors import FovrayError
 from ..foveation import check_alpha, check_ratio
@@ -160,13 +161,23 @@ def parse_scenes(text: str | None) -> list[str]:
     'default' is the built-in room too, as for `fovray render`."""
     if text is None:
         return [BUILTIN]
-    out = []
+    out, keys = [], []
     for t in split_list(text, "scene", "builtin,../shared/scenes/cornell_box"):
         t = BUILTIN if t.lower() in (BUILTIN, "default") else t
-        if t in out:
-            raise FovrayError(f"scene {t!r} appears twice: give each scene once")
+        if scene_key(t) in keys:
+            first = out[keys.index(scene_key(t))]
+            raise FovrayError(f"scene {t!r} appears twice{'' if first == t else f' (as {first!r})'}: give each scene once")
         out.append(t)
+        keys.append(scene_key(t))
     return out
+
+
+def scene_key(t: str) -> str:
+    """The file a sweep's scene names: a folder and its scene.json, or two spellings of a path, are one scene."""
+    if t == BUILTIN:
+        return t
+    p = Path(t)
+    return str((p / "scene.json" if p.is_dir() else p).resolve())
 
 
 def sweep_settings(ratios, alphas, blur: float = 1.0, blur_off_too: bool = False, methods=None) -> list[SweepSetting]:
