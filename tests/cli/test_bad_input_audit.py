@@ -126,3 +126,12 @@ def test_one_scene_twice_under_two_spellings_is_refused(tmp_path, capsys, monkey
         code = main([*SWEEP, "--out", str(tmp_path / "s"), scenes])
         one_error(code, capsys.readouterr().err, "appears twice (as 'room')")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["room"]
+
+
+@pytest.mark.parametrize("name", ["two\nlines", "", "n" * 101, 7])
+def test_a_scene_name_is_one_printable_line(tmp_path, capsys, name):
+    (tmp_path / "plane.obj").write_text("v -1 -1 0\nv 1 -1 0\nv 1 1 0\nf 1 2 3\n")
+    (tmp_path / "scene.json").write_text(json.dumps({"mesh": "plane.obj", "name": name}))
+    code = main(["render", str(tmp_path), *TINY, "--out", str(tmp_path / "o.png")])
+    one_error(code, capsys.readouterr().err, "'name'")
+    assert not (tmp_path / "o.png").exists()

@@ -25,6 +25,7 @@ DESCRIPTIVE_KEYS = ("title", "author", "license", "attribution", "source", "unit
 CAMERA_KEYS = ("position", "target", "up", "vfov_deg", "aspect")
 LIGHT_KEYS = ("type", "position", "direction", "intensity")
 GAZE_KEYS = ("name", "position", "node")
+MAX_SCENE_NAME = 100
 
 
 @dataclass
@@ -58,8 +59,10 @@ def read_scene_json(p: Path, files: SceneFiles) -> SceneDescription:
         raise FovrayError(f"{where}: 'mesh' {mesh_rel!r} has an unsupported extension: allowed {', '.join(MESH_EXTENSIONS)}")
     # the folder's name (resolved: `scene.json` given from inside its folder has a parent of '')
     name = data.get("name", p.resolve().parent.name if p.name == "scene.json" else p.stem)
-    if not isinstance(name, str):
-        raise FovrayError(f"{where}: 'name' must be a string, got {short(name)}")
+    # printed in summary lines, sidecars and the sweep's tables: one line, of a readable length
+    if "name" in data and not (isinstance(name, str) and 1 <= len(name) <= MAX_SCENE_NAME and name.isprintable()):
+        raise FovrayError(f"{where}: 'name' {short(name)} is not usable: allowed a string of 1..{MAX_SCENE_NAME} "
+                          "printable characters")
     up = vec3(data["up"], f"{where}: 'up'", nonzero=True) if "up" in data else None
     camera = _parse_camera(data["camera"], where, up) if data.get("camera") is not None else None
     lights = _parse_lights(data["lights"], where) if "lights" in data else None
