@@ -66,7 +66,8 @@ def test_bounces_still_reach_the_path_tracer(tmp_path, capsys):
     ([*SWEEP, "--metrics", "psnr,psnr"], "appears twice"),
     ([*SWEEP, "--motion", ""], "head path ''"),
     ([*SWEEP, "--connect-timeout", "nan"], "timeout nan"),
-], ids=["bench-ratios-empty", "metrics-empty", "metrics-twice", "motion-empty", "connect-timeout-nan"])
+    ([*SWEEP, "--history", "3"], "--history 3 is not usable with --shading direct"),
+], ids=["bench-ratios-empty", "metrics-empty", "metrics-twice", "motion-empty", "connect-timeout-nan", "history-direct"])
 def test_empty_repeated_or_nan_sweep_and_bench_options_are_refused(tmp_path, capsys, monkeypatch, argv, token):
     monkeypatch.chdir(tmp_path)
     code = main([*argv, *(["--out", str(tmp_path / "s")] if argv[0] == "sweep" else [])])

@@ -162,6 +162,9 @@ def check_renderer_options(args) -> None:
     if args.spp != 1:
         raise FovrayError(f"spp {args.spp} is not usable in a sweep: allowed 1 (each setting is measured against "
                           "the full-resolution frame; in path mode --ref-spp sets the reference's samples)")
+    if args.history and args.shading != "path":  # nothing accumulates: the frames before would change nothing
+        raise FovrayError(f"--history {args.history} is not usable with --shading direct: allowed with --shading path "
+                          "(a direct frame draws nothing from the frames before it)")
     if args.ipd is not None:
         number(args.ipd, "ipd (m)", 0.0, 0.5)
     check_resolution(8 if args.width is None else args.width, 8)
