@@ -7,8 +7,8 @@ Registers decide how many warps an SM keeps in flight to hide the BVH's latency,
 its cap that spills shows it as stack. Both are fixed when NVRTC compiles the module, so a change
 to a kernel's code can be checked against main's before any GPU lease: build both trees' caches
 and compare the two listings. The figures come from each cubin's `.nv.info` section
-(EIATTR_REGCOUNT and EIATTR_MAX_STACK_SIZE), which is what `cuobjdump --dump-resource-usage`
-prints on a machine with the CUDA toolkit.
+(EIATTR_REGCOUNT, and EIATTR_MIN_STACK_SIZE for the stack): the REG and STACK columns that
+`cuobjdump --dump-resource-usage` prints on a machine with the CUDA toolkit.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import struct
 import sys
 from pathlib import Path
 
-EIATTR_MAX_STACK_SIZE = 0x12
+EIATTR_MIN_STACK_SIZE = 0x12
 EIATTR_REGCOUNT = 0x2F
 EIFMT_HVAL, EIFMT_SVAL = 3, 4
 
@@ -71,7 +71,7 @@ def kernel_resources(cubin: Path) -> dict[str, dict[str, int]]:
         if name != ".nv.info":
             continue
         for attr, data in _attributes(b, h[4], h[5]):
-            if attr in (EIATTR_REGCOUNT, EIATTR_MAX_STACK_SIZE) and len(data) >= 8:
+            if attr in (EIATTR_REGCOUNT, EIATTR_MIN_STACK_SIZE) and len(data) >= 8:
                 sym, value = struct.unpack_from("<II", data)
                 kernel = symbols[sym]
                 if kernel.endswith("_cuda_kernel_forward"):

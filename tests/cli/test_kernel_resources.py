@@ -1,0 +1,60 @@
+"""benchmarks/kernel_resources.py reads registers and stack from cubins that NVRTC builds here,
+with no GPU. Its oracle is a closed form: a 32-float local vector indexed at run time cannot live
+in registers, so it sits on the stack, 32 x 4 = 128 bytes, while a kernel with no local array
+has none."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+import warp as wp
+
+SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "kernel_resources.py"
+
+
+@wp.kernel
+def kr_plain(a: wp.array(dtype=float)):
+    i = wp.tid()
+    a[i] = a[i] * 2.0
+
+
+@wp.kernel
+def kr_local_vector(a: wp.array(dtype=float), k: int):
+    i = wp.tid()
+    v = wp.vector(length=32, dtype=float)
+    for j in range(32):
+        v[j] = a[(i + j) % 64]
+    a[i] = v[k % 32]
+
+
+def _script():
+    spec = importlib.util.spec_from_file_location("kernel_resources_script", SCRIPT)
+    m = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(m)
+    return m
+
+
+def test_registers_and_stack_of_kernels_built_here(tmp_path, capsys):
+    wp.compile_aot_module(wp.get_module(__name__), arch=90, module_dir=tmp_path / "m", use_ptx=False)
+    out = tmp_path / "resources.json"
+    assert _script().main([str(tmp_path), "--json", str(out)]) == 0
+    table = json.loads(out.read_text())
+    assert table["kr_local_vector"]["stack_bytes"] == 128
+    assert table["kr_plain"]["stack_bytes"] == 0
+    assert all(1 <= table[k]["registers"] <= 255 for k in ("kr_plain", "kr_local_vector"))
+    assert "kr_local_vector" in capsys.readouterr().out
+
+
+def test_a_folder_without_cubins_is_one_line(tmp_path, capsys):
+    assert _script().main([str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "is not usable" in err
+
+
+def test_a_file_that_is_not_a_cubin_is_refused(tmp_path):
+    (tmp_path / "x.cubin").write_bytes(b"not an elf")
+    with pytest.raises(ValueError, match="is not usable"):
+        _script().kernel_resources(tmp_path / "x.cubin")
