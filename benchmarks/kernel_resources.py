@@ -96,8 +96,12 @@ def main(argv: list[str]) -> int:
     for c in cubins:
         for kernel, r in kernel_resources(c).items():
             table[kernel] = r
-    for kernel, r in sorted(table.items()):
-        print(f"{kernel:<52} {r.get('registers', '-'):>4} registers {r.get('stack_bytes', 0):>6} B stack")
+    try:
+        for kernel, r in sorted(table.items()):
+            print(f"{kernel:<52} {r.get('registers', '-'):>4} registers {r.get('stack_bytes', 0):>6} B stack")
+        sys.stdout.flush()
+    except BrokenPipeError:  # `| head`: the reader has what it wanted
+        sys.stdout = None
     if a.json:
         from fovray.outputs import json_bytes, write_atomic
         write_atomic(a.json, json_bytes(table))
