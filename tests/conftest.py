@@ -63,8 +63,8 @@ def cpu_renderer(default_scene):
 @pytest.fixture(autouse=True)
 def _no_ctrl_c_repeats_into_the_next_test():
     """A test that raises SIGINT (the CLI's Ctrl-C tests) leaves fovray.interrupts' watchdog
-    repeating it until a command says it has it: stop it after every test, so that no repeat lands
-    in the next one."""
+    repeating it until a command says it has it, and the Ctrl-C on record: forget both after every
+    test, so that no repeat lands in the next one and no output of the next one is refused."""
     yield
     if "fovray.interrupts" in sys.modules:
-        sys.modules["fovray.interrupts"].handled()
+        sys.modules["fovray.interrupts"].forget()

@@ -60,13 +60,21 @@ def handled() -> None:
         w.join(timeout=4 * REPEAT_S)
 
 
-def install() -> None:
-    """Record SIGINT as well as raising it (the CLI, once, from the main thread). A watchdog left
-    from an earlier command in this process is stopped first."""
+def forget() -> None:
+    """Start afresh: the watchdog stopped and no Ctrl-C on record, the SIGINT handler left as it is.
+    A record outlives `handled` on purpose (the interrupted command writes nothing more), so a
+    process that runs something else afterwards (the next test, a notebook's next cell) forgets it
+    first, or that run's outputs would be refused for an old Ctrl-C."""
     global _seen, _handled
     handled()
     _seen = _handled = False
     _done.clear()
+
+
+def install() -> None:
+    """Record SIGINT as well as raising it (the CLI, once, from the main thread). A watchdog or a
+    record left from an earlier command in this process is forgotten first."""
+    forget()
     # a process started with SIGINT ignored (a background job, nohup) keeps ignoring it
     if threading.current_thread() is threading.main_thread() and signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
         signal.signal(signal.SIGINT, _on_sigint)

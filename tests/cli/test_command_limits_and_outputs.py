@@ -173,6 +173,22 @@ def test_a_swallowed_ctrl_c_still_stops_every_output(tmp_path, sigint_restored):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_a_handled_ctrl_c_is_forgotten_by_the_next_run(tmp_path, sigint_restored):
+    """The record outlives handled() (the interrupted command writes nothing more), and forget()
+    ends it, so that the process's next run (a test, a notebook cell) may write again."""
+    from fovray.outputs import write_atomic
+
+    sigint_restored.install()
+    with pytest.raises(KeyboardInterrupt):
+        _ctrl_c()
+    sigint_restored.handled()
+    with pytest.raises(KeyboardInterrupt):
+        write_atomic(tmp_path / "out.png", b"data")
+    sigint_restored.forget()
+    write_atomic(tmp_path / "out.png", b"data")
+    assert (tmp_path / "out.png").read_bytes() == b"data"
+
+
 def test_ctrl_c_held_during_imports_arrives_after_them(sigint_restored):
     sigint_restored.install()
     reached_end = False
