@@ -5,14 +5,11 @@ has none."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
-from pathlib import Path
 
 import pytest
 import warp as wp
-
-SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "kernel_resources.py"
+from benchmark_scripts import load
 
 
 @wp.kernel
@@ -31,10 +28,7 @@ def kr_local_vector(a: wp.array(dtype=float), k: int):
 
 
 def _script():
-    spec = importlib.util.spec_from_file_location("kernel_resources_script", SCRIPT)
-    m = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(m)
-    return m
+    return load("kernel_resources")
 
 
 def test_registers_and_stack_of_kernels_built_here(tmp_path, capsys):

@@ -4,20 +4,13 @@ time), calls flat what is flat and refuses to call flat what grew."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
-import sys
-from pathlib import Path
 
-SOAK = Path(__file__).resolve().parents[2] / "benchmarks" / "soak.py"
-sys.path.insert(0, str(SOAK.parent))  # soak.py imports benchmarks/timing.py, as it does when run
+from benchmark_scripts import load
 
 
 def _soak():
-    spec = importlib.util.spec_from_file_location("soak_script", SOAK)
-    m = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(m)
-    return m
+    return load("soak")
 
 
 def test_soak_rehearses_on_the_cpu_with_a_headset(tmp_path, capsys):
