@@ -9,11 +9,14 @@ to a kernel's code can be checked against main's before any GPU lease: build bot
 and compare the two listings. The figures come from each cubin's `.nv.info` section
 (EIATTR_REGCOUNT, and EIATTR_MIN_STACK_SIZE for the stack): the REG and STACK columns that
 `cuobjdump --dump-resource-usage` prints on a machine with the CUDA toolkit.
+The warps an SM keeps at that count (128-thread blocks) follow. benchmarks/kernel_registers.py
+asks ptxas -v instead (a downloaded ptxas), for the trace and shade variants' spill counts.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import re
 import struct
 import sys
@@ -22,6 +25,7 @@ from pathlib import Path
 EIATTR_MIN_STACK_SIZE = 0x12
 EIATTR_REGCOUNT = 0x2F
 EIFMT_HVAL, EIFMT_SVAL = 3, 4
+BLOCK = 128  # threads a block, the renderer's launches
 
 
 def _sections(b: bytes):
@@ -82,6 +86,14 @@ def kernel_resources(cubin: Path) -> dict[str, dict[str, int]]:
     return out
 
 
+def warps_per_sm(registers: int, block: int = BLOCK) -> int:
+    """Warps an sm_90 SM keeps resident at this many registers a thread, in whole blocks: 64 K
+    registers, allocated per warp in units of 256, and at most 64 warps."""
+    per_warp = 256 * math.ceil(32 * registers / 256)
+    warps_per_block = block // 32
+    return min(64 // warps_per_block, 65536 // (per_warp * warps_per_block)) * warps_per_block
+
+
 def main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(prog="kernel_resources.py", description=__doc__.split("\n\n")[0])
     ap.add_argument("cache", type=Path, help="a kernel cache (benchmarks/kernel_cache.py DIR)")
@@ -98,7 +110,9 @@ def main(argv: list[str]) -> int:
             table[kernel] = r
     try:
         for kernel, r in sorted(table.items()):
-            print(f"{kernel:<52} {r.get('registers', '-'):>4} registers {r.get('stack_bytes', 0):>6} B stack")
+            n = r.get("registers")
+            warps = f"{warps_per_sm(n):>3} warps a SM" if n else ""
+            print(f"{kernel:<40} {n or '-':>4} registers {r.get('stack_bytes', 0):>6} B stack {warps}")
         sys.stdout.flush()
     except BrokenPipeError:  # `| head`: the reader has what it wanted
         sys.stdout = None

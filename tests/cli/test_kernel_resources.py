@@ -52,3 +52,10 @@ def test_a_file_that_is_not_a_cubin_is_refused(tmp_path):
     (tmp_path / "x.cubin").write_bytes(b"not an elf")
     with pytest.raises(ValueError, match="is not usable"):
         _script().kernel_resources(tmp_path / "x.cubin")
+
+
+def test_warps_a_sm_in_whole_blocks():
+    """64 K registers an SM, allocated per warp in units of 256, at most 64 warps: at 80 registers
+    a 128-thread block takes 4 x 2560, so 6 blocks fit (24 warps); at 108 (3,584 a warp) 4 do."""
+    warps = _script().warps_per_sm
+    assert [warps(r) for r in (32, 56, 80, 108, 255)] == [64, 36, 24, 16, 8]
