@@ -17,20 +17,15 @@ from .texels import (buffer_jitter, clamp_index, copy_texel, eye_of, in_inset, i
 
 @wp.func
 def nearest_texel(mode: int, e: EyeCamera, m: MapParams, tp: TemporalParams, x: float, y: float, cols: int, rows: int):
-    jit = jitter_at(e, m, tp, wp.vec2(x, y))
-    if mode == MODE_LOGPOLAR and tp.jitter_fade == 0.0:  # the accumulation's jitter, narrower by column
-        t = wp_display_to_annulus(x, y, m.bw, m.bh, e.L, e.log_r0, m.alpha, e.gaze)
-        jit = buffer_jitter(e, m, tp, clamp_index(int(wp.floor(t[0])), cols))
-    return nearest_jittered_texel(mode, e, m, x, y, cols, rows, jit)
-
-
-@wp.func
-def nearest_jittered_texel(mode: int, e: EyeCamera, m: MapParams, x: float, y: float, cols: int, rows: int,
-                           jit: wp.vec2):
-    """nearest_texel given the jitter of a sample at (x, y) (jitter_at)."""
+    """(column, row) of the texel whose jittered sample lies nearest to display point (x, y)."""
     t = wp.vec2(x, y)
     if mode == MODE_LOGPOLAR:
         t = wp_display_to_annulus(x, y, m.bw, m.bh, e.L, e.log_r0, m.alpha, e.gaze)
+    jit = wp.vec2(0.0)
+    if mode == MODE_LOGPOLAR and tp.jitter_fade == 0.0:  # the accumulation's jitter, narrower by column
+        jit = buffer_jitter(e, m, tp, clamp_index(int(wp.floor(t[0])), cols))
+    else:
+        jit = jitter_at(e, m, tp, wp.vec2(x, y))
     return jittered_texel_at(mode, t, jit, cols, rows)
 
 
