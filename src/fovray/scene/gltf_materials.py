@@ -25,6 +25,19 @@ FILTERS = (9728, 9729, 9984, 9985, 9986, 9987)  # NEAREST, LINEAR, then the four
 DEFAULT_FILTER = (9729, 9987)  # magFilter, minFilter when the sampler says nothing: trilinear
 
 
+def texture_transform_of(info: dict) -> dict | None:
+    """A textureInfo's KHR_texture_transform object, or None."""
+    ext = info.get("extensions")
+    tt = ext.get("KHR_texture_transform") if isinstance(ext, dict) else None
+    return tt if isinstance(tt, dict) else None
+
+
+def tex_coord(info: dict):
+    """The TEXCOORD set a textureInfo samples: KHR_texture_transform's texCoord overrides its own."""
+    tt = texture_transform_of(info)
+    return (tt or {}).get("texCoord", info.get("texCoord", 0))
+
+
 class MaterialReader:
     """Decodes the materials of one glTF file into Scene.textures (shared, deduplicated)."""
 
@@ -93,8 +106,7 @@ class MaterialReader:
         with one sampler (the base colour's TEXCOORD_0, transform and sampler, else the first map's),
         so a map asking for another set or transform is drawn without, with one warning, rather than
         at the wrong texels; one with another wrap mode is drawn with the material's, with one warning."""
-        tt = info.get("extensions", {}).get("KHR_texture_transform") if isinstance(info.get("extensions"), dict) else None
-        tc = tt.get("texCoord", info.get("texCoord", 0)) if isinstance(tt, dict) else info.get("texCoord", 0)
+        tc = tex_coord(info)
         own = self.transform(info, f"{what} {key}") if tc == 0 else None
         if tc == 0 and out.texture < 0 and out.uv_transform is None and not self._uv_taken(out):
             out.uv_transform = own  # no base colour map: the first map sets the material's uv and sampler
@@ -114,11 +126,11 @@ class MaterialReader:
         return max(out.metallic_roughness_texture, out.normal_texture, out.emissive_texture) >= 0
 
     def transform(self, info: dict, what: str) -> TextureTransform | None:
-        tt = info.get("extensions", {}).get("KHR_texture_transform") if isinstance(info.get("extensions"), dict) else None
-        if not isinstance(tt, dict):
+        tt = texture_transform_of(info)
+        if tt is None:
             return None
-        if tt.get("texCoord", info.get("texCoord", 0)) != 0:
-            raise FovrayError(f"glTF file {self.p}: {what} KHR_texture_transform takes TEXCOORD_{tt['texCoord']}: only TEXCOORD_0 is supported")
+        if (tc := tex_coord(info)) != 0:
+            raise FovrayError(f"glTF file {self.p}: {what} KHR_texture_transform takes TEXCOORD_{tc}: only TEXCOORD_0 is supported")
         off, rot, sc = tt.get("offset", [0.0, 0.0]), tt.get("rotation", 0.0), tt.get("scale", [1.0, 1.0])
         vals = [*off, rot, *sc]
         if len(off) != 2 or len(sc) != 2 or not all(isinstance(x, (int, float)) and math.isfinite(x) for x in vals):

@@ -164,11 +164,12 @@ def parse_scenes(text: str | None) -> list[str]:
     out, keys = [], []
     for t in split_list(text, "scene", "builtin,../shared/scenes/cornell_box"):
         t = BUILTIN if t.lower() in (BUILTIN, "default") else t
-        if scene_key(t) in keys:
-            first = out[keys.index(scene_key(t))]
+        key = scene_key(t)  # resolves the path: once an item
+        if key in keys:
+            first = out[keys.index(key)]
             raise FovrayError(f"scene {t!r} appears twice{'' if first == t else f' (as {first!r})'}: give each scene once")
         out.append(t)
-        keys.append(scene_key(t))
+        keys.append(key)
     return out
 
 
