@@ -12,7 +12,6 @@ ptxas wheel reads; the header is lowered to the wheel's version (the kernels use
 The other kernels (blur, inverse, TAA, the AOVs): benchmarks/ptx_count.py, with cuobjdump.
 """
 
-import math
 import re
 import subprocess
 import sys
@@ -20,6 +19,7 @@ import tempfile
 from pathlib import Path
 
 import warp as wp
+from kernel_resources import warps_per_sm
 
 from fovray.render.shade import shade_kernel
 from fovray.render.trace import trace_kernel
@@ -48,6 +48,5 @@ with tempfile.TemporaryDirectory() as tmp:
         regs = int(re.search(r"Used (\d+) registers", info).group(1))
         stack = int(re.search(r"(\d+) bytes stack frame", info).group(1))
         st, ld = (int(x) for x in re.search(r"(\d+) bytes spill stores, (\d+) bytes spill loads", info).groups())
-        per_warp = 32 * 8 * math.ceil(regs / 8)
-        warps = min(64, 65536 // per_warp) // (BLOCK // 32) * (BLOCK // 32)
+        warps = warps_per_sm(regs, BLOCK)
         print(f"| {label} | {regs} | {stack} | {st} / {ld} | {warps} ({100 * warps // 64} %) |")

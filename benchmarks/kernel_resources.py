@@ -26,6 +26,7 @@ EIATTR_MIN_STACK_SIZE = 0x12
 EIATTR_REGCOUNT = 0x2F
 EIFMT_HVAL, EIFMT_SVAL = 3, 4
 BLOCK = 128  # threads a block, the renderer's launches
+FORWARD = "_cuda_kernel_forward"  # Warp's suffix of a kernel's forward entry
 
 
 def _sections(b: bytes):
@@ -64,7 +65,7 @@ def _attributes(b: bytes, offset: int, size: int):
 
 
 def kernel_resources(cubin: Path) -> dict[str, dict[str, int]]:
-    """{kernel: {"registers": n, "stack_bytes": n}} for the forward kernels of one cubin."""
+    """{forward kernel's symbol: {"registers": n, "stack_bytes": n}} of one cubin."""
     b = cubin.read_bytes()
     if b[:4] != b"\x7fELF":
         raise ValueError(f"{cubin} is not usable: allowed an ELF cubin")
@@ -77,13 +78,15 @@ def kernel_resources(cubin: Path) -> dict[str, dict[str, int]]:
         for attr, data in _attributes(b, h[4], h[5]):
             if attr in (EIATTR_REGCOUNT, EIATTR_MIN_STACK_SIZE) and len(data) >= 8:
                 sym, value = struct.unpack_from("<II", data)
-                kernel = symbols[sym]
-                if kernel.endswith("_cuda_kernel_forward"):
+                if symbols[sym].endswith(FORWARD):
                     key = "registers" if attr == EIATTR_REGCOUNT else "stack_bytes"
-                    # without Warp's hash of its code: the same kernel of two trees lines up
-                    base = re.sub(r"_[0-9a-f]{8}$", "", kernel.removesuffix("_cuda_kernel_forward"))
-                    out.setdefault(base, {})[key] = value
+                    out.setdefault(symbols[sym], {})[key] = value
     return out
+
+
+def base_name(symbol: str) -> str:
+    """A forward kernel's name without Warp's hash of its code: the same kernel of two trees lines up."""
+    return re.sub(r"_[0-9a-f]{8}$", "", symbol.removesuffix(FORWARD))
 
 
 def warps_per_sm(registers: int, block: int = BLOCK) -> int:
@@ -106,8 +109,8 @@ def main(argv: list[str]) -> int:
         return 2
     table = {}
     for c in cubins:
-        for kernel, r in kernel_resources(c).items():
-            table[kernel] = r
+        for symbol, r in kernel_resources(c).items():
+            table[base_name(symbol)] = r
     try:
         for kernel, r in sorted(table.items()):
             n = r.get("registers")

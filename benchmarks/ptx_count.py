@@ -11,10 +11,11 @@ frame's passes after the trace (the AOV resample, inverse, TAA). A SET names ker
 variant, each in a module of its own (KERNEL_SETS: `path` is the path tracer's launch and the
 fused trace + path launch, uncapped and at the default cap).
 
-Where `cuobjdump` is found (on PATH, or from the `kernels` extra: `pip install -e '.[kernels]'`, the
-CUDA toolkit's own, no driver needed) the same modules are also built as sm_90 CUBIN and each
-kernel's registers, stack and local bytes are printed (what bounds its occupancy), with its
-static SASS instructions. For the trace
+The same modules are also built as sm_90 CUBIN, and each kernel's registers and stack (what bounds
+its occupancy) are read from the cubin's own records (benchmarks/kernel_resources.py, which
+agrees with `cuobjdump -res-usage`). Where `cuobjdump` is found (on PATH, or from the `kernels`
+extra: `pip install -e '.[kernels]'`, the CUDA toolkit's own, no driver needed) its static SASS
+instructions are counted too. For the trace
 and shade kernels' variants, with spill stores and loads apart from the traversal's stack, see
 benchmarks/kernel_registers.py (ptxas -v).
 """
@@ -30,6 +31,9 @@ import shutil
 import subprocess
 import sys
 import tempfile
+from pathlib import Path
+
+from kernel_resources import kernel_resources
 
 DEFAULT = ("fovray.render.aovs", "fovray.render.inverse", "fovray.render.taa")
 
@@ -98,20 +102,21 @@ def _report(names, cache: str, wp) -> None:
             for kernel, kinds in sorted(kernels.items()):
                 top = ", ".join(f"{k} {n}" for k, n in kinds.most_common(6))
                 print(f"{name}: {kernel}: {sum(kinds.values())} instructions ({top})")
+    # registers and stack from each cubin's own records (kernel_resources.py); SASS where cuobjdump is
     tool = cuobjdump()
     if tool is None:
-        print("registers: no cuobjdump here (pip install -e '.[kernels]')")
-        return
+        print("SASS counts: no cuobjdump here (pip install -e '.[kernels]')")
     for name, module, stem in modules:
         wp.compile_aot_module(module, arch=90, use_ptx=False)
         for path in sorted(glob.glob(os.path.join(cache, "**", f"{stem}_*.cubin"), recursive=True)):
-            usage = subprocess.run([tool, "-res-usage", path], capture_output=True, text=True).stdout
-            # -sass runs nvdisasm, which the nvidia-cuda-nvdisasm wheel puts beside cuobjdump
-            env = dict(os.environ, PATH=os.pathsep.join((os.path.dirname(tool), os.environ.get("PATH", ""))))
-            sass = sass_counts(subprocess.run([tool, "-sass", path], capture_output=True, text=True, env=env).stdout)
-            for kernel, res in resources(usage).items():
-                print(f"{name}: {kernel}: {res['REG']} registers, stack {res['STACK']} B, local {res['LOCAL']} B, "
-                      f"{sass.get(kernel, 0)} SASS instructions")
+            sass = {}
+            if tool is not None:
+                # -sass runs nvdisasm, which the nvidia-cuda-nvdisasm wheel puts beside cuobjdump
+                env = dict(os.environ, PATH=os.pathsep.join((os.path.dirname(tool), os.environ.get("PATH", ""))))
+                sass = sass_counts(subprocess.run([tool, "-sass", path], capture_output=True, text=True, env=env).stdout)
+            for kernel, res in kernel_resources(Path(path)).items():
+                n_sass = f", {sass.get(kernel, 0)} SASS instructions" if tool is not None else ""
+                print(f"{name}: {kernel}: {res['registers']} registers, stack {res['stack_bytes']} B{n_sass}")
 
 
 def cuobjdump() -> str | None:
@@ -136,18 +141,6 @@ def sass_counts(sass: str) -> dict[str, int]:
             out[kernel] = 0
         elif kernel and re.match(r"\s*/\*[0-9a-f]{4,}\*/\s+\S", line) and not re.search(r"\b(NOP|BRA `?\(\.L_x_\d+\)`?\s*;\s*$)", line):
             out[kernel] += 1
-    return out
-
-
-def resources(usage: str) -> dict[str, dict[str, int]]:
-    """{forward kernel entry: {REG, STACK, LOCAL, ...}} of `cuobjdump -res-usage` output."""
-    out, kernel = {}, None
-    for line in usage.splitlines():
-        if "Function " in line:
-            kernel = line.split("Function ", 1)[1].strip(" :")
-        elif kernel and kernel.endswith("_cuda_kernel_forward") and "REG:" in line:
-            out[kernel] = {k: int(v) for k, v in re.findall(r"(\w+):(\d+)", line)}
-            kernel = None
     return out
 
 

@@ -59,3 +59,20 @@ def test_warps_a_sm_in_whole_blocks():
     a 128-thread block takes 4 x 2560, so 6 blocks fit (24 warps); at 108 (3,584 a warp) 4 do."""
     warps = _script().warps_per_sm
     assert [warps(r) for r in (32, 56, 80, 108, 255)] == [64, 36, 24, 16, 8]
+
+
+def test_the_records_agree_with_cuobjdump(tmp_path):
+    """An independent reader of the same cubin: cuobjdump -res-usage (the `kernels` extra)."""
+    import re
+    import subprocess
+
+    tool = load("ptx_count").cuobjdump()
+    if tool is None:
+        pytest.skip("no cuobjdump here: pip install -e '.[kernels]'")
+    wp.compile_aot_module(wp.get_module(__name__), arch=90, module_dir=tmp_path, use_ptx=False)
+    (cubin,) = tmp_path.rglob("*.cubin")
+    usage = subprocess.run([tool, "-res-usage", str(cubin)], capture_output=True, text=True).stdout
+    rows = re.findall(r"Function (\w+_cuda_kernel_forward):\s*\n\s*REG:(\d+) STACK:(\d+)", usage)
+    theirs = {k: (int(r), int(s)) for k, r, s in rows}
+    ours = {k: (v["registers"], v["stack_bytes"]) for k, v in _script().kernel_resources(cubin).items()}
+    assert len(ours) == 2 and ours == theirs
