@@ -95,69 +95,153 @@ def direct_light(g: Geometry, ps: PathScene, lit: Lighting, s: Surface, wo: wp.v
     return wp.vec4(out[0], out[1], out[2], rays)
 
 
+@wp.struct
+class PathVertex:
+    """A path between two of its steps (path_shade, path_extend): what the megakernel's loop
+    carries in registers, and what the wavefront (path_wavefront.py) keeps in an array between
+    its launches, so both draw the same samples and add the same terms in the same order."""
+
+    s: Surface  # the surface the path has reached
+    wo: wp.vec3  # towards where it came from
+    t: float  # the length of the ray that found s (the shadow-ray offset's float error)
+    beta: wp.vec3  # throughput
+    radiance: wp.vec3
+    rays: float  # traced after the primary
+    origin: wp.vec3  # path_shade's bounce ray, which path_extend traces
+    l: wp.vec3
+    pb: float  # its BSDF pdf (the MIS weight of what it finds)
+    alive: int  # 0: the path has ended; its radiance and rays are final
+
+
+@wp.struct
+class PathKey:
+    """Where a path writes (row, c of the target; salt 1: the inset) and what its samples hash."""
+
+    row: int
+    c: int
+    salt: int
+    hash_c: int  # the column its cut-outs' hashes take: c + salt x the target's width
+    seed: wp.uint32
+
+
 @wp.func
-def trace_path(g: Geometry, ps: PathScene, lit: Lighting, s0: Surface, d: wp.vec3, t0: float, seed: wp.uint32,
-               index: wp.uint32, row: int, c: int):
-    """Radiance towards -d from primary surface s0 hit at distance t0: (r, g, b, rays traced)."""
-    s = s0
-    wo = -d
-    t = t0
-    radiance = s.emission  # seen directly: no light sampler competes for the camera ray
-    beta = wp.vec3(1.0)
-    rays = float(0.0)
+def path_key(tg: Target, row: int, c: int, salt: int):
+    k = PathKey()
+    width = tg.gb.material.shape[1]
+    k.row = row
+    k.c = c
+    k.salt = salt
+    k.hash_c = c + salt * width
+    k.seed = texel_seed(row * width + c, salt)
+    return k
+
+
+@wp.func
+def path_start(s0: Surface, d: wp.vec3, t0: float):
+    """The path at primary surface s0, hit at distance t0 along d."""
+    v = PathVertex()
+    v.s = s0
+    v.wo = -d
+    v.t = t0
+    v.radiance = s0.emission  # seen directly: no light sampler competes for the camera ray
+    v.beta = wp.vec3(1.0)
+    v.rays = 0.0
+    v.alive = 1
+    return v
+
+
+@wp.func
+def path_shade(g: Geometry, ps: PathScene, lit: Lighting, v: PathVertex, depth: int, key: PathKey,
+               index: wp.uint32):
+    """Vertex `depth`: next-event estimation, then the BSDF-sampled bounce ray (v.origin, v.l);
+    alive 0 where none is left to trace."""
+    k = depth * DIMS_PER_VERTEX
+    s = v.s
+    origin = offset_origin(lit, s.p, s.ng, v.t)
+    nee = direct_light(g, ps, lit, s, v.wo, origin, key.seed, index, k, key.row, key.hash_c)
+    v.radiance += wp.cw_mul(v.beta, wp.vec3(nee[0], nee[1], nee[2]))
+    v.rays += nee[3]
+    v.alive = 0
+    if depth == ps.bounces and ps.num_emit == 0 and ps.env == ENV_NONE:
+        return v  # the last bounce's ray only finds light on an emitter or the sky, and there is none
+    l = bsdf_sample(s.n, v.wo, s.base, s.metallic, s.roughness, s.specular,
+                    sample_3d(key.seed, index, k + 5, ps.alphas))
+    nl = wp.dot(s.n, l)
+    if nl <= 0.0 or wp.dot(s.ng, l) <= 0.0:
+        return v
+    pb = bsdf_pdf(s.n, v.wo, l, s.base, s.metallic, s.roughness, s.specular)
+    if pb <= 0.0:
+        return v
+    v.beta = wp.cw_mul(v.beta, bsdf_eval(s.n, v.wo, l, s.base, s.metallic, s.roughness, s.specular)) * (nl / pb)
+    v.rays += 1.0
+    v.origin = origin
+    v.l = l
+    v.pb = pb
+    v.alive = 1
+    return v
+
+
+@wp.func
+def path_extend(g: Geometry, ps: PathScene, lit: Lighting, v: PathVertex, depth: int, key: PathKey,
+                index: wp.uint32):
+    """Vertex `depth`'s bounce ray traced (looking past cut-outs as the trace pass does): the sky
+    or the emission it finds, MIS-weighted, and the surface there; then Russian roulette. alive 0
+    where the path ends."""
+    k = depth * DIMS_PER_VERTEX
+    l = v.l
+    hit = wp.mesh_query_ray(g.mesh, v.origin, l, lit.max_t)
+    o = v.origin
+    skipped = float(0.0)  # how far o has moved past cut-out hits (as the trace pass does)
+    layer = int(0)
+    while hit.result and g.has_cutouts != 0 and layer < MAX_LAYERS:
+        a = hit_rgba(g, hit.face, hit.u, hit.v, 0.0, 0.0, 1.0)
+        if not cut_out(g, hit.face, a[3], False, False, layer_random(key.row, key.hash_c, k + 3000 + layer)):
+            break
+        o, skipped = past_cutout(g, o, l, hit.t, skipped)
+        layer += 1
+        hit = wp.mesh_query_ray(g.mesh, o, l, lit.max_t - skipped)
+    v.alive = 0
+    if not hit.result:
+        if ps.env != ENV_NONE:
+            v.radiance += wp.cw_mul(v.beta, env_radiance(ps, l)) * mis_weight(ps.strategy, v.pb, env_pdf(ps, l), False)
+        return v
+    p = o + hit.t * l
+    s = surface_at(g, ps, hit.face, hit.u, hit.v, p, l)
+    e = s.emission
+    if e[0] + e[1] + e[2] > 0.0:
+        pl = emitter_pdf(ps, hit.face, skipped + hit.t, wp.dot(s.ng, l))
+        v.radiance += wp.cw_mul(v.beta, e) * mis_weight(ps.strategy, v.pb, pl, False)
+    if depth == ps.bounces:
+        return v
+    if depth >= RR_FROM_DEPTH:
+        q = wp.min(wp.max(wp.max(v.beta[0], v.beta[1]), v.beta[2]), 0.95)
+        if sample_1d(key.seed, index, k + 8, ps.alphas) >= q:
+            return v
+        v.beta = v.beta / q
+    v.s = s
+    v.wo = -l
+    v.t = skipped + hit.t
+    v.alive = 1
+    return v
+
+
+@wp.func
+def trace_path(g: Geometry, ps: PathScene, lit: Lighting, v: PathVertex, key: PathKey, index: wp.uint32):
+    """The whole path from its start (path_start) in one thread: the megakernel's loop."""
     for depth in range(ps.bounces + 1):
-        k = depth * DIMS_PER_VERTEX
-        origin = offset_origin(lit, s.p, s.ng, t)
-        nee = direct_light(g, ps, lit, s, wo, origin, seed, index, k, row, c)
-        radiance += wp.cw_mul(beta, wp.vec3(nee[0], nee[1], nee[2]))
-        rays += nee[3]
-        if depth == ps.bounces and ps.num_emit == 0 and ps.env == ENV_NONE:
-            break  # the last bounce's ray only finds light on an emitter or the sky, and there is none
-        l = bsdf_sample(s.n, wo, s.base, s.metallic, s.roughness, s.specular, sample_3d(seed, index, k + 5, ps.alphas))
-        nl = wp.dot(s.n, l)
-        if nl <= 0.0 or wp.dot(s.ng, l) <= 0.0:
+        v = path_shade(g, ps, lit, v, depth, key, index)
+        if v.alive == 0:
             break
-        pb = bsdf_pdf(s.n, wo, l, s.base, s.metallic, s.roughness, s.specular)
-        if pb <= 0.0:
+        v = path_extend(g, ps, lit, v, depth, key, index)
+        if v.alive == 0:
             break
-        beta = wp.cw_mul(beta, bsdf_eval(s.n, wo, l, s.base, s.metallic, s.roughness, s.specular)) * (nl / pb)
-        rays += 1.0
-        hit = wp.mesh_query_ray(g.mesh, origin, l, lit.max_t)
-        o = origin
-        skipped = float(0.0)  # how far o has moved past cut-out hits (as the trace pass does)
-        layer = int(0)
-        while hit.result and g.has_cutouts != 0 and layer < MAX_LAYERS:
-            a = hit_rgba(g, hit.face, hit.u, hit.v, 0.0, 0.0, 1.0)
-            if not cut_out(g, hit.face, a[3], False, False, layer_random(row, c, k + 3000 + layer)):
-                break
-            o, skipped = past_cutout(g, o, l, hit.t, skipped)
-            layer += 1
-            hit = wp.mesh_query_ray(g.mesh, o, l, lit.max_t - skipped)
-        if not hit.result:
-            if ps.env != ENV_NONE:
-                radiance += wp.cw_mul(beta, env_radiance(ps, l)) * mis_weight(ps.strategy, pb, env_pdf(ps, l), False)
-            break
-        p = o + hit.t * l
-        s = surface_at(g, ps, hit.face, hit.u, hit.v, p, l)
-        e = s.emission
-        if e[0] + e[1] + e[2] > 0.0:
-            pl = emitter_pdf(ps, hit.face, skipped + hit.t, wp.dot(s.ng, l))
-            radiance += wp.cw_mul(beta, e) * mis_weight(ps.strategy, pb, pl, False)
-        if depth == ps.bounces:
-            break
-        if depth >= RR_FROM_DEPTH:
-            q = wp.min(wp.max(wp.max(beta[0], beta[1]), beta[2]), 0.95)
-            if sample_1d(seed, index, k + 8, ps.alphas) >= q:
-                break
-            beta = beta / q
-        wo = -l
-        t = skipped + hit.t
-    return wp.vec4(radiance[0], radiance[1], radiance[2], rays)
+    return v
 
 
 @wp.func
-def path_texel(g: Geometry, ps: PathScene, lit: Lighting, e: EyeCamera, index: wp.uint32, tg: Target, row: int, c: int,
-               salt: int):
+def path_begin(g: Geometry, ps: PathScene, e: EyeCamera, tg: Target, row: int, c: int):
+    """Texel (row, c)'s path at its G-buffer hit; a miss (alive 0) is written here: the
+    background, or the environment along its ray."""
     gb = tg.gb
     m = gb.material[row, c]
     if m < 0:
@@ -166,35 +250,57 @@ def path_texel(g: Geometry, ps: PathScene, lit: Lighting, e: EyeCamera, index: w
             col = env_radiance(ps, wp_oct_decode(gb.geo_normal[row, c]))  # a miss keeps its ray's direction
         tg.color[row, c] = col
         tg.shadow_rays[row, c] = wp.uint8(0)
-        return
+        return PathVertex()  # alive 0
     p = gb.position[row, c]
     d = wp.normalize(p - e.origin)
     bary = gb.bary[row, c]
     s = surface_at(g, ps, gb.face[row, c], bary[0], bary[1], p, d)
     # the trace pass's albedo: base colour x texture at the ray cone's level of detail x COLOR_0
     s.base = gb.albedo[row, c]
-    seed = texel_seed(row * gb.material.shape[1] + c, salt)
-    r = trace_path(g, ps, lit, s, d, gb.depth[row, c], seed, index, row, c + salt * gb.material.shape[1])
-    tg.color[row, c] = wp.vec3(r[0], r[1], r[2])
-    tg.shadow_rays[row, c] = wp.uint8(int(wp.min(r[3], 255.0)))
+    return path_start(s, d, gb.depth[row, c])
+
+
+@wp.func
+def path_end(tg: Target, key: PathKey, v: PathVertex):
+    tg.color[key.row, key.c] = v.radiance
+    tg.shadow_rays[key.row, key.c] = wp.uint8(int(wp.min(v.rays, 255.0)))
+
+
+@wp.func
+def path_texel(g: Geometry, ps: PathScene, lit: Lighting, e: EyeCamera, index: wp.uint32, tg: Target, row: int, c: int,
+               salt: int):
+    v = path_begin(g, ps, e, tg, row, c)
+    if v.alive == 0:
+        return
+    key = path_key(tg, row, c, salt)
+    path_end(tg, key, trace_path(g, ps, lit, v, key, index))
+
+
+@wp.func
+def path_eye(eyes: wp.array(dtype=EyeCamera), walk: TexelWalk, inset: Target, t: wp.vec3i):
+    """The eye of texel t = (row, column, 1 for the inset), as launch_texel or trace_item give it;
+    -1: no path for this thread (row -1, or under the inset, which InsetFill writes)."""
+    if t[0] < 0:
+        return -1
+    if t[2] != 0:
+        return eye_of(t[1], inset.gb.material.shape[0])[0]
+    ex = eye_of(t[1], walk.cols)
+    if t[1] - ex[1] < eyes[ex[0]].inset_c0:
+        return -1
+    return ex[0]
 
 
 @wp.func
 def path_item(g: Geometry, ps: PathScene, lit: Lighting, eyes: wp.array(dtype=EyeCamera), index: wp.uint32,
               walk: TexelWalk, buf: Target, inset: Target, t: wp.vec3i):
-    """The path from the G-buffer hit of a thread's texel t = (row, column, 1 for the inset), as
-    launch_texel or trace_item give it (row -1: nothing to do): both path kernels' one body."""
-    if t[0] < 0:
+    """The path from the G-buffer hit of a thread's texel t (path_eye): both megakernels' one body."""
+    eye = path_eye(eyes, walk, inset, t)
+    if eye < 0:
         return
     if t[2] != 0:
-        ex = eye_of(t[1], inset.gb.material.shape[0])
-        path_texel(g, ps, lit, eyes[ex[0]], index, inset, t[0], t[1], 1)
-        return
-    ex = eye_of(t[1], walk.cols)
-    e = eyes[ex[0]]
-    if t[1] - ex[1] < e.inset_c0:  # under the inset: InsetFill writes it
-        return
-    path_texel(g, ps, lit, e, index, buf, t[0], t[1], 0)
+        path_texel(g, ps, lit, eyes[eye], index, inset, t[0], t[1], 1)
+    else:
+        path_texel(g, ps, lit, eyes[eye], index, buf, t[0], t[1], 0)
 
 
 @functools.cache
