@@ -10,6 +10,8 @@ sweep's columns and the sidecar's timings all come from.
                                                          (shading="path", instead of shade)
   gbuffer+path    eyes, scene                            gbuffer's and path's outputs, one launch
                                                          (shading="path" with path_fused=True)
+  path-wavefront  G-buffer, scene                        path's outputs, the same frame in a launch a step
+                                                         (shading="path" with path_wavefront=True)
   fill            inset_color, inset_material            color, material under the inset
   accumulate      color, G-buffer, last eyes             color: accumulated in the buffer, its own
                                                          history (taa with foveation, or denoise)
@@ -36,11 +38,12 @@ from .exposure import ExposurePass
 from .inset import InsetFill
 from .inverse import InversePolarPass
 from .path import PathTracePass, TraceAndPathPass
+from .path_wavefront import WavefrontPathPass
 from .shade import LambertianShadowPass
 from .taa import SupersampleResolve, TemporalAA
 from .trace import RayTraceGBufferPass, TraceAndShadePass
 
 FRAME_PASSES = (RayTraceGBufferPass, TraceAndShadePass, LambertianShadowPass, PathTracePass, TraceAndPathPass,
-                InsetFill, BufferAccumulation, Denoise, PeripheryBlur, ExposurePass, InversePolarPass, TemporalAA,
-                SupersampleResolve)
+                WavefrontPathPass, InsetFill, BufferAccumulation, Denoise, PeripheryBlur, ExposurePass,
+                InversePolarPass, TemporalAA, SupersampleResolve)
 PASS_NAMES = tuple(p.name for p in FRAME_PASSES)

@@ -347,9 +347,10 @@ PATH_OUTPUTS = (Resource("color", BUFFER, wp.vec3, "linear radiance"),
 class PathTracePass(Pass):
     name = "path"
     fused = False
+    wavefront = False
 
     def enabled(self, plan) -> bool:
-        return plan.shading == "path" and plan.path_fused == self.fused
+        return plan.shading == "path" and plan.path_fused == self.fused and plan.path_wavefront == self.wavefront
 
     def reflect(self, plan) -> Reflection:
         names = ("position", "normal", "albedo", "depth", "material", "geo_normal", "face", "bary")

@@ -121,6 +121,7 @@ class FoveationPlan:
     shading: str = "direct"  # "direct" (LambertianShadowPass) or "path" (PathTracePass, or TraceAndPathPass)
     bounces: int = 2  # path: indirect bounces after the primary hit
     path_fused: bool = False  # path: the trace and the path tracer in one launch (TraceAndPathPass)
+    path_wavefront: bool = False  # path: the path tracer a launch a step (WavefrontPathPass)
     # temporal accumulation in the log-polar buffer (render/accumulate.py): with TAA, foveated
     accumulate: bool = False
     denoise: bool = False  # the edge-aware a-trous denoiser after the accumulation (render/denoise.py)

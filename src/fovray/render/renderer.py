@@ -61,7 +61,8 @@ class Renderer:
                  taa_settings: TaaSettings | None = None, texture_lod: bool = True,
                  display: DisplaySettings | None = None, notice=sys.stderr, shading: str = "direct", bounces: int = 2,
                  denoise: bool | None = None, path_max_registers: int | None = LaunchSettings.path_max_registers,
-                 path_fused: bool = LaunchSettings.path_fused, accumulation: AccumulationSettings | None = None):
+                 path_fused: bool = LaunchSettings.path_fused, accumulation: AccumulationSettings | None = None,
+                 path_wavefront: bool = LaunchSettings.path_wavefront):
         instance(scene, Scene, "scene", "a Scene (fovray.load_scene)", optional=False)
         instance(foveation, Foveation, "foveation", "a Foveation")
         self.scene, self.notice = scene, notice_of(notice)
@@ -70,7 +71,8 @@ class Renderer:
                            tile=tile, block_dim=block_dim, fused=fused, max_registers=max_registers,
                            pair_eyes=pair_eyes, persistent=persistent, passes=passes, taa_settings=taa_settings,
                            texture_lod=texture_lod, shading=shading, bounces=bounces,
-                           path_max_registers=path_max_registers, path_fused=path_fused)
+                           path_max_registers=path_max_registers, path_fused=path_fused,
+                           path_wavefront=path_wavefront)
         # the buffer's accumulation (TAA's periphery and the denoiser's history): its weights and clip
         self.accumulation = instance(accumulation, AccumulationSettings, "accumulation",
                                      "an AccumulationSettings (fovray.render.accumulate)") or AccumulationSettings()
@@ -79,7 +81,7 @@ class Renderer:
         flag(use_graph, "use_graph")
         ambient, background = shading_of(ambient, background)
         self.launch = launch_of(tile, block_dim, max_registers, fused, pair_eyes, persistent, path_max_registers,
-                                path_fused)
+                                path_fused, path_wavefront)
         self._foveation = foveation or Foveation()
         self._foveation.validate()
         self._pass_classes = classes_of(passes, Pass)
@@ -219,7 +221,8 @@ class Renderer:
         # launch (path_fused: TraceAndPathPass)
         self.plan = dataclasses.replace(self.plan, shading=self._shading, bounces=self._bounces,
                                         fused=self.plan.fused and self._shading == "direct",
-                                        path_fused=self.launch.path_fused and self._shading == "path")
+                                        path_fused=self.launch.path_fused and self._shading == "path",
+                                        path_wavefront=self.launch.path_wavefront and self._shading == "path")
         self.graph = FrameGraph([cls() for cls in self._pass_classes], self.plan, self._device, self._buffers,
                                 required=FRAME_READS)
         self._buffers = self.graph.buffers

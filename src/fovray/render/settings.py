@@ -28,6 +28,10 @@ class LaunchSettings:
     # path mode: the primary trace and the path tracer in one launch (TraceAndPathPass), under the
     # path tracer's cap; off until the GPU times it (docs/path_tracing.md, "One launch")
     path_fused: bool = False
+    # path mode: the path tracer as a wavefront (path_wavefront.WavefrontPathPass: a launch a
+    # step over queues of live paths) instead of one thread a path; the same frame, off until the
+    # GPU times it (docs/path_wavefront.md)
+    path_wavefront: bool = False
 
     def validate(self) -> None:
         t = self.tile
@@ -41,9 +45,11 @@ class LaunchSettings:
             m = getattr(self, name)
             if m is not None and not (isinstance(m, int) and not isinstance(m, bool) and 32 <= m <= 255):
                 raise FovrayError(f"{name} {m!r} is not usable: allowed 32..255 per thread, or None")
-        for name in ("fused", "pair_eyes", "persistent", "path_fused"):
+        for name in ("fused", "pair_eyes", "persistent", "path_fused", "path_wavefront"):
             if not isinstance(getattr(self, name), bool):
                 raise FovrayError(f"{name} {getattr(self, name)!r} is not usable: allowed True or False")
+        if self.path_fused and self.path_wavefront:  # the wavefront starts from the trace pass's G-buffer
+            raise FovrayError("path_wavefront with path_fused is not usable: allowed one of them (or neither)")
 
 
 def resident_threads(launch: LaunchSettings, sm_count: int) -> int:
@@ -170,9 +176,10 @@ def shading_of(ambient, background) -> tuple[float, tuple[float, float, float]]:
 
 def launch_of(tile, block_dim, max_registers, fused, pair_eyes, persistent,
               path_max_registers=LaunchSettings.path_max_registers,
-              path_fused=LaunchSettings.path_fused) -> LaunchSettings:
+              path_fused=LaunchSettings.path_fused,
+              path_wavefront=LaunchSettings.path_wavefront) -> LaunchSettings:
     launch = LaunchSettings(tuple(tile) if isinstance(tile, list) else tile, block_dim, max_registers, fused,
-                            pair_eyes, persistent, path_max_registers, path_fused)
+                            pair_eyes, persistent, path_max_registers, path_fused, path_wavefront)
     launch.validate()
     return launch
 
