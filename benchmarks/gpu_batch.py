@@ -27,6 +27,10 @@ defaults (alpha from MAR, blur 1, the inset) at ratios 0.25 (the default) and 0.
 - path-fused: the path frame's primary trace and path tracer in one launch or two
   (LaunchSettings.path_fused) at Quest 3, full / 0.25 / 0.1, two launches again last (drift),
   then the fused frame's identity with the two launches', on the device;
+- path-wavefront: the path tracer as a wavefront (LaunchSettings.path_wavefront: a launch a step
+  over queues of live paths) against the megakernel, Quest 3 living room full / 0.25 / 0.1 (the
+  megakernel again last: drift) and the XR-4-class grey room at 0.1, then the frames' identity on
+  the device and the wavefront's queue counts per step;
 - moving: a still head and gaze against a moving head (the pan path) and gaze (a saccade trace),
   at full resolution and every ratio (issue 32's moving-gaze target).
 Timing: benchmarks/timing.py. Results are written after every run, so a cut-off batch keeps what
@@ -60,10 +64,12 @@ def save():
     out.write_text(json.dumps(results, indent=1))
 
 
-def run(name, scene, ratios=(0.25, 0.1), uniform=False, gaze=None, fixate=None, fov=None, **kw):
+def run(name, scene, ratios=(0.25, 0.1), uniform=False, gaze=None, fixate=None, fov=None, full=True, **kw):
+    """full=False: the ratios alone, without the full-resolution row."""
     t0 = time.perf_counter()
     r = make_renderer(scene, **kw)
-    rows = [measure(r, label, f, frames, WARMUP, gaze=gaze, fixate=fixate) for label, f in settings(ratios, **(fov or {}))]
+    rows = [measure(r, label, f, frames, WARMUP, gaze=gaze, fixate=fixate) for label, f in settings(ratios, **(fov or {}))
+            if full or f.enabled]
     relate(rows)
     if uniform:
         for x in rows:
@@ -230,6 +236,40 @@ elif part == "path-fused":  # issue 30: the primary trace and the path tracer in
     print(f"checks: {results['checks']}", flush=True)
     save()
 
+elif part == "path-wavefront":  # issue 32: a queue of live paths, so no warp waits on one long traversal
+    sums, path_passes = {}, ("path", "path-wavefront")
+    for tag, wave in (("megakernel", False), ("wavefront", True), ("megakernel_again", False)):
+        rows = run(f"quest3_room_path_{tag}", room, preset="quest3", shading="path", path_wavefront=wave)
+        sums[tag] = {x["label"]: x["frame_ms"] for x in rows}
+        sums[tag + "_path_pass"] = {x["label"]: sum(v for k, v in x["passes_ms"].items() if k in path_passes)
+                                    for x in rows}
+    for tag, wave in (("megakernel", False), ("wavefront", True)):  # issue 30's XR-4 bar
+        rows = run(f"varjo_xr4_grey_room_path_{tag}", grey, ratios=(0.1,), full=False, preset="varjo_xr4",
+                   shading="path", path_wavefront=wave)
+        sums["xr4_grey_" + tag] = {x["label"]: x["frame_ms"] for x in rows}
+        sums["xr4_grey_" + tag + "_path_pass"] = {x["label"]: sum(v for k, v in x["passes_ms"].items()
+                                                                  if k in path_passes) for x in rows}
+    results["frame_ms"] = sums
+    vase = room.gaze_target("red_vase_top").position
+    checks = {}
+    for label, fov in (("ratio 0.1", Foveation(ratio=0.1)), ("full", Foveation(enabled=False))):
+        got = []
+        for wave in (False, True):
+            r = make_renderer(room, preset="quest3", foveation=fov, shading="path", path_wavefront=wave)
+            f = r.render(fixate=vase)
+            got.append((f.image.copy(), f.lp_aov("color").copy(), f.rays))
+            if wave:
+                checks[label + " queue_counts"] = r.graph.pass_named("path-wavefront").queue_counts()
+            del r
+        (i0, c0, n0), (i1, c1, n1) = got
+        checks[label] = {"image_identical": bool(np.array_equal(i0, i1)),
+                         "color_identical": bool(c0.tobytes() == c1.tobytes()), "rays_identical": n0 == n1,
+                         "rays": n1, "color_max_abs_diff": float(np.nanmax(np.abs(c0 - c1)))}
+    results["checks"] = checks
+    print(f"frame ms: {sums}", flush=True)
+    print(f"checks: {checks}", flush=True)
+    save()
+
 elif part == "moving":
     from timing import measure_moving, measure_still_along
 
@@ -256,5 +296,5 @@ elif part == "moving":
 
 else:
     sys.exit(f"part {part!r} is unknown: allowed defaults, quick, tiny, variants, sparse, taa, bvh, path, path-caps, "
-             "path-fused, moving")
+             "path-fused, path-wavefront, moving")
 print(f"done in {time.perf_counter() - t_start:.0f} s", flush=True)

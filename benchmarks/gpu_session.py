@@ -360,6 +360,10 @@ GROUPS: dict[str, tuple[str, list]] = {
     "path-fused": ("issue 30: the path frame's trace and path tracer in one launch or two, Quest 3 living room, "
                    "full / 0.25 / 0.1, and the frames' identity on the device (gpu_batch.py path-fused)",
                    [lambda: gpu_batch("path-fused", "gpu_batch_path_fused", 240)]),
+    "path-wavefront": ("issue 32: the path tracer as a wavefront against the megakernel, Quest 3 living room "
+                       "full / 0.25 / 0.1 and the XR-4 class grey room at 0.1, and the frames' identity on the device "
+                       "(gpu_batch.py path-wavefront)",
+                       [lambda: gpu_batch("path-wavefront", "gpu_batch_path_wavefront", 300)]),
     "moving": ("issue 32: a still head and gaze against moving ones, direct and path, every ratio (gpu_batch.py moving)",
                [lambda: gpu_batch("moving", "gpu_batch_moving", 200)]),
     "ab-path": ("A/B of source trees by pass: this tree, each staged .ab/NAME/src, this tree again (gpu_batch.py path)",

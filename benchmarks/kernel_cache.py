@@ -45,6 +45,9 @@ def main() -> None:
     ap.add_argument("--path-fused", action="store_true",
                     help="with --defaults, also the fused trace + path launch (LaunchSettings.path_fused) that "
                          "gpu_batch.py path-fused times")
+    ap.add_argument("--path-wavefront", action="store_true",
+                    help="with --defaults, also the wavefront path tracer's launches (LaunchSettings.path_wavefront) "
+                         "that gpu_batch.py path-wavefront times")
     a = ap.parse_args()
     os.makedirs(a.dir, exist_ok=True)
     os.environ["WARP_CACHE_PATH"] = os.path.abspath(a.dir)
@@ -55,6 +58,7 @@ def main() -> None:
 
     from fovray.render.device import KERNEL_MODULES, init_warp
     from fovray.render.path import path_kernel, trace_path_kernel
+    from fovray.render.path_wavefront import wavefront_kernel, wavefront_start_kernel
     from fovray.render.settings import LaunchSettings
     from fovray.render.shade import shade_kernel
     from fovray.render.trace import trace_kernel
@@ -76,6 +80,11 @@ def main() -> None:
     if a.path_fused or not a.defaults:  # off by default: only the A/B loads it (at the default cap)
         cap = LaunchSettings().path_max_registers
         jobs.append((f"trace + path cap={cap}", trace_path_kernel(cap).module, block))
+    if a.path_wavefront or not a.defaults:  # likewise: the wavefront's start, shade and extend launches
+        cap = LaunchSettings().path_max_registers
+        jobs.append((f"wavefront start cap={cap}", wavefront_start_kernel(cap).module, block))
+        jobs += [(f"wavefront {'extend' if e else 'shade'} cap={cap}", wavefront_kernel(e, cap).module, block)
+                 for e in (False, True)]
     for label, module, block_dim in jobs:
         if a.cpu:
             block_dim = 1  # Warp launches every CPU kernel one thread to a block, whatever it is asked

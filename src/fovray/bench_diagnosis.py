@@ -24,7 +24,7 @@ from .errors import FovrayError
 from .render import Foveation, Renderer
 
 # the rest run per pixel or texel, not per ray
-TRACE_PASSES = ("gbuffer", "gbuffer+shade", "shade", "path", "gbuffer+path")
+TRACE_PASSES = ("gbuffer", "gbuffer+shade", "shade", "path", "gbuffer+path", "path-wavefront")
 FLOOR_WIDTH = 64  # per eye: about 9 k rays at a headset's aspect (issue 32's floor)
 CAUSES = ("sparse_rays", "display_passes", "latency_floor")
 
