@@ -29,7 +29,7 @@ defaults (alpha from MAR, blur 1, the inset) at ratios 0.25 (the default) and 0.
   then the fused frame's identity with the two launches', on the device;
 - path-wavefront: the path tracer as a wavefront (LaunchSettings.path_wavefront: a launch a step
   over queues of live paths) against the megakernel, Quest 3 living room full / 0.25 / 0.1 (the
-  megakernel again last: drift) and the XR-4-class grey room at 0.1, then the frames' identity on
+  megakernel again last: drift; the wavefront also uncapped) and the XR-4-class grey room at 0.1, then the frames' identity on
   the device and the wavefront's queue counts per step;
 - moving: a still head and gaze against a moving head (the pan path) and gaze (a saccade trace),
   at full resolution and every ratio (issue 32's moving-gaze target).
@@ -238,8 +238,12 @@ elif part == "path-fused":  # issue 30: the primary trace and the path tracer in
 
 elif part == "path-wavefront":  # issue 32: a queue of live paths, so no warp waits on one long traversal
     sums, path_passes = {}, ("path", "path-wavefront")
-    for tag, wave in (("megakernel", False), ("wavefront", True), ("megakernel_again", False)):
-        rows = run(f"quest3_room_path_{tag}", room, preset="quest3", shading="path", path_wavefront=wave)
+    # the wavefront's steps spill at the cap of 80 (shade 224 B, extend 96 B) and take 127 and 114
+    # registers uncapped (16 warps an SM): both, the megakernel again last
+    for tag, wave, cap in (("megakernel", False, 80), ("wavefront", True, 80), ("wavefront_uncapped", True, None),
+                           ("megakernel_again", False, 80)):
+        rows = run(f"quest3_room_path_{tag}", room, preset="quest3", shading="path", path_wavefront=wave,
+                   path_max_registers=cap)
         sums[tag] = {x["label"]: x["frame_ms"] for x in rows}
         sums[tag + "_path_pass"] = {x["label"]: sum(v for k, v in x["passes_ms"].items() if k in path_passes)
                                     for x in rows}

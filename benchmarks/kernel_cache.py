@@ -80,11 +80,11 @@ def main() -> None:
     if a.path_fused or not a.defaults:  # off by default: only the A/B loads it (at the default cap)
         cap = LaunchSettings().path_max_registers
         jobs.append((f"trace + path cap={cap}", trace_path_kernel(cap).module, block))
-    if a.path_wavefront or not a.defaults:  # likewise: the wavefront's start, shade and extend launches
-        cap = LaunchSettings().path_max_registers
-        jobs.append((f"wavefront start cap={cap}", wavefront_start_kernel(cap).module, block))
-        jobs += [(f"wavefront {'extend' if e else 'shade'} cap={cap}", wavefront_kernel(e, cap).module, block)
-                 for e in (False, True)]
+    if a.path_wavefront or not a.defaults:  # likewise: the wavefront's launches, capped and not (its A/B)
+        for cap in (LaunchSettings().path_max_registers, None):
+            jobs.append((f"wavefront start cap={cap}", wavefront_start_kernel(cap).module, block))
+            jobs += [(f"wavefront {'extend' if e else 'shade'} cap={cap}", wavefront_kernel(e, cap).module, block)
+                     for e in (False, True)]
     for label, module, block_dim in jobs:
         if a.cpu:
             block_dim = 1  # Warp launches every CPU kernel one thread to a block, whatever it is asked

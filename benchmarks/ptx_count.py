@@ -9,7 +9,8 @@ counted by instructions and by the kinds that dominate. A static count, not an e
 kernel, which only the GPU can time (BENCHMARKS.md, "TAA's pass"). Default modules: the
 frame's passes after the trace (the AOV resample, inverse, TAA). A SET names kernels made per
 variant, each in a module of its own (KERNEL_SETS: `path` is the path tracer's launch and the
-fused trace + path launch, uncapped and at the default cap).
+fused trace + path launch, uncapped and at the default cap; `wavefront` the wavefront path
+tracer's start, shade and extend launches, likewise).
 
 The same modules are also built as sm_90 CUBIN, and each kernel's registers and stack (what bounds
 its occupancy) are read from the cubin's own records (benchmarks/kernel_resources.py, which
@@ -46,8 +47,16 @@ def _path_set():
     return [path_kernel(c) for c in caps] + [trace_path_kernel(c) for c in caps]
 
 
+def _wavefront_set():
+    from fovray.render.path_wavefront import wavefront_kernel, wavefront_start_kernel
+    from fovray.render.settings import LaunchSettings
+
+    caps = (None, LaunchSettings.path_max_registers)
+    return [wavefront_start_kernel(c) for c in caps] + [wavefront_kernel(e, c) for e in (False, True) for c in caps]
+
+
 # a set's kernels, each in its own Warp module (device.capped_kernel): labelled by kernel name
-KERNEL_SETS = {"path": _path_set}
+KERNEL_SETS = {"path": _path_set, "wavefront": _wavefront_set}
 _ENTRY = re.compile(r"\.entry (\w+_cuda_kernel_forward)\((.*?)\n\}\n", re.S)
 
 
