@@ -29,7 +29,8 @@ defaults (alpha from MAR, blur 1, the inset) at ratios 0.25 (the default) and 0.
   then the fused frame's identity with the two launches', on the device;
 - path-wavefront: the path tracer as a wavefront (LaunchSettings.path_wavefront: a launch a step
   over queues of live paths) against the megakernel, Quest 3 living room full / 0.25 / 0.1 (the
-  megakernel again last: drift; the wavefront also uncapped) and the XR-4-class grey room at 0.1, then the frames' identity on
+  megakernel again last: drift; the wavefront also uncapped, and persistent) and the XR-4-class
+  grey room at 0.1, then the frames' identity on
   the device and the wavefront's queue counts per step;
 - moving: a still head and gaze against a moving head (the pan path) and gaze (a saccade trace),
   at full resolution and every ratio (issue 32's moving-gaze target).
@@ -238,12 +239,13 @@ elif part == "path-fused":  # issue 30: the primary trace and the path tracer in
 
 elif part == "path-wavefront":  # issue 32: a queue of live paths, so no warp waits on one long traversal
     sums, path_passes = {}, ("path", "path-wavefront")
-    # the wavefront's steps spill at the cap of 80 (shade 224 B, extend 96 B) and take 127 and 114
-    # registers uncapped (16 warps an SM): both, the megakernel again last
-    for tag, wave, cap in (("megakernel", False, 80), ("wavefront", True, 80), ("wavefront_uncapped", True, None),
-                           ("megakernel_again", False, 80)):
-        rows = run(f"quest3_room_path_{tag}", room, preset="quest3", shading="path", path_wavefront=wave,
-                   path_max_registers=cap)
+    # the wavefront's steps spill at the cap of 80 and take 127 and 114 registers uncapped (16
+    # warps an SM): both; persistent: each step as resident threads striding over its queue (the
+    # trace pass persistent too); the megakernel again last
+    for tag, kw in (("megakernel", {}), ("wavefront", dict(path_wavefront=True)),
+                    ("wavefront_uncapped", dict(path_wavefront=True, path_max_registers=None)),
+                    ("wavefront_persistent", dict(path_wavefront=True, persistent=True)), ("megakernel_again", {})):
+        rows = run(f"quest3_room_path_{tag}", room, preset="quest3", shading="path", **kw)
         sums[tag] = {x["label"]: x["frame_ms"] for x in rows}
         sums[tag + "_path_pass"] = {x["label"]: sum(v for k, v in x["passes_ms"].items() if k in path_passes)
                                     for x in rows}
@@ -257,18 +259,21 @@ elif part == "path-wavefront":  # issue 32: a queue of live paths, so no warp wa
     vase = room.gaze_target("red_vase_top").position
     checks = {}
     for label, fov in (("ratio 0.1", Foveation(ratio=0.1)), ("full", Foveation(enabled=False))):
-        got = []
-        for wave in (False, True):
-            r = make_renderer(room, preset="quest3", foveation=fov, shading="path", path_wavefront=wave)
+        got = {}
+        for tag, kw in (("megakernel", {}), ("wavefront", dict(path_wavefront=True)),
+                        ("wavefront_persistent", dict(path_wavefront=True, persistent=True))):
+            r = make_renderer(room, preset="quest3", foveation=fov, shading="path", **kw)
             f = r.render(fixate=vase)
-            got.append((f.image.copy(), f.lp_aov("color").copy(), f.rays))
-            if wave:
-                checks[label + " queue_counts"] = r.graph.pass_named("path-wavefront").queue_counts()
+            got[tag] = (f.image.copy(), f.lp_aov("color").copy(), f.rays)
+            if kw:
+                checks[f"{label} {tag} queue_counts"] = r.graph.pass_named("path-wavefront").queue_counts()
             del r
-        (i0, c0, n0), (i1, c1, n1) = got
-        checks[label] = {"image_identical": bool(np.array_equal(i0, i1)),
-                         "color_identical": bool(c0.tobytes() == c1.tobytes()), "rays_identical": n0 == n1,
-                         "rays": n1, "color_max_abs_diff": float(np.nanmax(np.abs(c0 - c1)))}
+        i0, c0, n0 = got.pop("megakernel")
+        for tag, (i1, c1, n1) in got.items():
+            checks[f"{label} {tag}"] = {"image_identical": bool(np.array_equal(i0, i1)),
+                                        "color_identical": bool(c0.tobytes() == c1.tobytes()),
+                                        "rays_identical": n0 == n1, "rays": n1,
+                                        "color_max_abs_diff": float(np.nanmax(np.abs(c0 - c1)))}
     results["checks"] = checks
     print(f"frame ms: {sums}", flush=True)
     print(f"checks: {checks}", flush=True)

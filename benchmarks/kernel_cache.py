@@ -81,6 +81,8 @@ def main() -> None:
         cap = LaunchSettings().path_max_registers
         jobs.append((f"trace + path cap={cap}", trace_path_kernel(cap).module, block))
     if a.path_wavefront or not a.defaults:  # likewise: the wavefront's launches, capped and not (its A/B)
+        if a.defaults:  # its persistent row's trace launch (LAUNCH_SHAPES has it otherwise)
+            jobs.append(("trace fused=False persistent=True block=128", trace_kernel(False, 80, True).module, block))
         for cap in (LaunchSettings().path_max_registers, None):
             jobs.append((f"wavefront start cap={cap}", wavefront_start_kernel(cap).module, block))
             jobs += [(f"wavefront {'extend' if e else 'shade'} cap={cap}", wavefront_kernel(e, cap).module, block)

@@ -5,11 +5,11 @@ two frames so that the temporal passes read a history the fused launch wrote."""
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 from fovray.errors import FovrayError
-from fovray.render import AOV_NAMES, Foveation, Renderer
+from fovray.render import Foveation, Renderer
+from frame_records import assert_same_records, record
 from fovray.scene import load_scene
 
 WIDTH = 48  # per eye; the scenes' aspect sets the height
@@ -31,29 +31,16 @@ def scene(request, shared_scenes_dir):
 
 def frames(scene, path_fused: bool, **kw):
     r = Renderer(scene, width=WIDTH, device="cpu", notice=None, shading="path", path_fused=path_fused, **kw)
-    out = []
-    for gaze in GAZES:
-        f = r.render(gaze=gaze)
-        out.append((f.image.copy(), {n: f.aov(n).copy() for n in AOV_NAMES}, f.rays))
-    buffers = {n: a.numpy().tobytes() for n, a in r.graph.buffers.items()}
-    return r.pass_names, out, buffers
+    return r.pass_names, record(r, GAZES)
 
 
 @pytest.mark.parametrize("case", CASES)
 def test_the_fused_path_launch_gives_the_same_frame(scene, case):
-    names, two, buf2 = frames(scene, False, **CASES[case])
-    fused_names, one, buf1 = frames(scene, True, **CASES[case])
+    names, two = frames(scene, False, **CASES[case])
+    fused_names, one = frames(scene, True, **CASES[case])
     assert names[:2] == ("gbuffer", "path") and fused_names[0] == "gbuffer+path"
     assert fused_names[1:] == names[2:]  # the rest of the frame is untouched
-    for (img2, aov2, rays2), (img1, aov1, rays1) in zip(two, one):
-        assert img1.tobytes() == img2.tobytes()
-        for n in AOV_NAMES:
-            assert aov1[n].tobytes() == aov2[n].tobytes(), n
-        assert rays1 == rays2
-    assert buf1.keys() == buf2.keys()
-    for n in buf2:
-        assert buf1[n] == buf2[n], n  # bytes: NaN (a miss's position) compares too
-    assert one[-1][2]["primary"] > 0 and one[-1][0].std() > 0  # a frame, not two blank ones
+    assert_same_records(two, one)
 
 
 def test_the_option_changes_only_the_path_frames_launches(default_scene):

@@ -8,12 +8,12 @@ more than bounces b, which is the count of depth b's extend queue."""
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 from analytic_scenes import HEAD, box, make_scene, quad
 from fovray.errors import FovrayError
-from fovray.render import AOV_NAMES, Foveation, Renderer
+from fovray.render import Foveation, Renderer
+from frame_records import assert_same_records, record
 from fovray.scene import Environment, Light, Material, load_scene
 
 WIDTH = 40  # per eye; the scenes' aspect sets the height
@@ -40,28 +40,16 @@ def cutout_room(lights=True, environment=None):
 def frames(scene, wavefront: bool, **kw):
     kw.setdefault("denoise", False)
     r = Renderer(scene, width=WIDTH, device="cpu", notice=None, shading="path", path_wavefront=wavefront, **kw)
-    out = []
-    for gaze in GAZES:
-        f = r.render(gaze=gaze)
-        out.append((f.image.copy(), {n: f.aov(n).copy() for n in AOV_NAMES}, f.rays))
-    buffers = {n: a.numpy().tobytes() for n, a in r.graph.buffers.items()}
-    return r, out, buffers
+    return r, record(r, GAZES)
 
 
 def assert_same_frames(scene, **kw):
-    mega, two, buf2 = frames(scene, False, **kw)
-    wave, one, buf1 = frames(scene, True, **kw)
+    mega, two = frames(scene, False, **kw)
+    wave, one = frames(scene, True, **kw)
     k = mega.pass_names.index("path")
     assert wave.pass_names == mega.pass_names[:k] + ("path-wavefront",) + mega.pass_names[k + 1:]
-    for (img2, aov2, rays2), (img1, aov1, rays1) in zip(two, one):
-        assert img1.tobytes() == img2.tobytes()
-        for n in AOV_NAMES:
-            assert aov1[n].tobytes() == aov2[n].tobytes(), n
-        assert rays1 == rays2
-    assert buf1.keys() == buf2.keys()
-    for n in buf2:
-        assert buf1[n] == buf2[n], n  # bytes: NaN (a miss's position) compares too
-    assert one[-1][2]["shadow"] > 0 and one[-1][0].std() > 0  # a frame, not two blank ones
+    assert_same_records(two, one)
+    assert one[0][-1][2]["shadow"] > 0  # the paths traced something
     return wave
 
 
@@ -72,6 +60,8 @@ ANALYTIC = {
     "cutout_env_b2_full": dict(bounces=2, foveation=Foveation(enabled=False), environment=True),
     "cutout_env_b3_denoised": dict(bounces=3, environment=True, denoise=True),
     "cutout_classic_fill": dict(bounces=2, foveation=Foveation(map="classic")),  # texels under the inset
+    # resident threads striding over each queue (768 on the CPU: fewer than the 2400 texels)
+    "cutout_persistent_full": dict(bounces=3, foveation=Foveation(enabled=False), persistent=True),
 }
 
 
@@ -80,7 +70,12 @@ def test_the_wavefront_gives_the_megakernels_frame(case):
     kw = dict(ANALYTIC[case])
     env = Environment(radiance=(0.3, 0.35, 0.4)) if kw.pop("environment", False) else None
     wave = assert_same_frames(cutout_room(environment=env), **kw)
-    counts = wave.graph.pass_named("path-wavefront").queue_counts()
+    p = wave.graph.pass_named("path-wavefront")
+    counts = p.queue_counts()
+    if kw.get("persistent"):
+        assert p.step_dim < counts[0]  # a thread takes several paths of a queue
+    else:
+        assert p.step_dim == p.walk.n_items
     assert len(counts) == 2 * (kw["bounces"] + 1)
     assert all(a >= b for a, b in zip(counts, counts[1:]))  # a queue only loses paths
     if kw["bounces"] == 3:

@@ -344,6 +344,13 @@ PATH_OUTPUTS = (Resource("color", BUFFER, wp.vec3, "linear radiance"),
                 Resource("inset_color", INSET, wp.vec3), Resource("inset_shadow_rays", INSET, wp.uint8))
 
 
+def path_threads(ctx: Context, n: int) -> int:
+    """Threads of a persistent path launch of n items: those the GPU keeps resident at the path
+    tracer's register cap (not the trace's)."""
+    capped = dataclasses.replace(ctx.launch, max_registers=ctx.launch.path_max_registers)
+    return min(n, resident_threads(capped, wp.get_device(ctx.device).sm_count))
+
+
 class PathTracePass(Pass):
     name = "path"
     fused = False
@@ -384,9 +391,8 @@ class TraceAndPathPass(PathTracePass):
     def bind(self, ctx: Context) -> None:
         launch = ctx.launch
         self.bind_path(ctx)
-        if launch.persistent:  # resident threads at this launch's cap, not the trace's
-            capped = dataclasses.replace(launch, max_registers=launch.path_max_registers)
-            self.walk.n_resident = min(self.walk.n_items, resident_threads(capped, wp.get_device(ctx.device).sm_count))
+        if launch.persistent:
+            self.walk.n_resident = path_threads(ctx, self.walk.n_items)
         self.kernel = trace_path_kernel(launch.path_max_registers, launch.persistent)
         self.inputs = [ctx.scene.geometry, self.ps, ctx.scene.lighting, ctx.eyes, map_params(ctx.plan),
                        ctx.temporal_params, self.walk, ctx.scene.max_t, target_of(ctx.buffers),

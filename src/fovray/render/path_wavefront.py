@@ -21,7 +21,7 @@ import warp as wp
 
 from .graph import Context
 from .path import (PathKey, PathTracePass, PathVertex, path_begin, path_end, path_extend, path_eye, path_key,
-                   path_shade)
+                   path_shade, path_threads)
 from .path_scene import PathScene
 from .structs import EyeCamera, Geometry, Lighting, Target, TemporalParams, TexelWalk, target_of
 from .texels import launch_texel
@@ -81,37 +81,41 @@ def wavefront_start_kernel(max_registers: int | None = None):
 @functools.cache
 def wavefront_kernel(extend: bool, max_registers: int | None = None):
     """One step over its queue: path_shade (extend False) or path_extend. A path that ends writes
-    its radiance and rays where the megakernel would; the others go to the next step's queue."""
+    its radiance and rays where the megakernel would; the others go to the next step's queue.
+    Thread i takes queue entries i, i + stride, ...: with stride the launch's size, one entry at
+    most where the launch covers the store (threads past the count do nothing), several where
+    it holds only the resident threads (LaunchSettings.persistent)."""
 
     def wavefront_step(g: Geometry, ps: PathScene, lit: Lighting, temporal: wp.array(dtype=TemporalParams),
-                       buf: Target, inset: Target, store: PathStore, depth: int):
+                       buf: Target, inset: Target, store: PathStore, depth: int, stride: int):
         i = wp.tid()
         step = 2 * depth + int(wp.static(extend))
-        if i >= store.counts[step]:
-            return
-        slot = int(0)
-        if wp.static(extend):
-            slot = store.extend_queue[i]
-        else:
-            slot = store.shade_queue[i]
-        key = store.key[slot]
+        n = store.counts[step]
         index = wp.uint32(temporal[0].sample_index)
-        v = store.vertex[slot]
-        if wp.static(extend):
-            v = path_extend(g, ps, lit, v, depth, key, index)
-        else:
-            v = path_shade(g, ps, lit, v, depth, key, index)
-        if v.alive == 0:
-            if key.salt != 0:
-                path_end(inset, key, v)
+        while i < n:
+            slot = int(0)
+            if wp.static(extend):
+                slot = store.extend_queue[i]
             else:
-                path_end(buf, key, v)
-            return
-        store.vertex[slot] = v
-        if wp.static(extend):
-            path_queue(store, store.shade_queue, step + 1, slot)
-        else:
-            path_queue(store, store.extend_queue, step + 1, slot)
+                slot = store.shade_queue[i]
+            key = store.key[slot]
+            v = store.vertex[slot]
+            if wp.static(extend):
+                v = path_extend(g, ps, lit, v, depth, key, index)
+            else:
+                v = path_shade(g, ps, lit, v, depth, key, index)
+            if v.alive == 0:
+                if key.salt != 0:
+                    path_end(inset, key, v)
+                else:
+                    path_end(buf, key, v)
+            else:
+                store.vertex[slot] = v
+                if wp.static(extend):
+                    path_queue(store, store.shade_queue, step + 1, slot)
+                else:
+                    path_queue(store, store.extend_queue, step + 1, slot)
+            i += stride
 
     from .device import capped_kernel
 
@@ -144,15 +148,17 @@ class WavefrontPathPass(PathTracePass):
         g, lit = ctx.scene.geometry, ctx.scene.lighting
         buf, inset = target_of(ctx.buffers), target_of(ctx.buffers, "inset_")
         regs = ctx.launch.path_max_registers
-        self.start = (wavefront_start_kernel(regs), [g, self.ps, ctx.eyes, self.walk, buf, inset, self.store])
+        # persistent: each step as the threads the GPU keeps resident, striding over its queue
+        self.step_dim = path_threads(ctx, cap) if ctx.launch.persistent else cap
+        self.start = (wavefront_start_kernel(regs), [g, self.ps, ctx.eyes, self.walk, buf, inset, self.store], cap)
         self.steps = [(wavefront_kernel(extend, regs), [g, self.ps, lit, ctx.temporal_params, buf, inset, self.store,
-                                                        depth])
+                                                        depth, self.step_dim], self.step_dim)
                       for depth in range(bounces + 1) for extend in (False, True)]
 
     def execute(self, ctx: Context) -> None:
         self.store.counts.zero_()  # a memset: part of the captured frame, no host round trip
-        for kernel, inputs in (self.start, *self.steps):
-            wp.launch(kernel, dim=self.walk.n_items, device=ctx.device, block_dim=ctx.launch.block_dim, inputs=inputs)
+        for kernel, inputs, dim in (self.start, *self.steps):
+            wp.launch(kernel, dim=dim, device=ctx.device, block_dim=ctx.launch.block_dim, inputs=inputs)
 
     def queue_counts(self) -> list[int]:
         """The last frame's paths entering each step, [shade 0, extend 0, shade 1, ...]: a host
