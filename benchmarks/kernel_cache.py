@@ -83,10 +83,12 @@ def main() -> None:
     if a.path_wavefront or not a.defaults:  # likewise: the wavefront's launches, capped and not (its A/B)
         if a.defaults:  # its persistent row's trace launch (LAUNCH_SHAPES has it otherwise)
             jobs.append(("trace fused=False persistent=True block=128", trace_kernel(False, 80, True).module, block))
-        for cap in (LaunchSettings().path_max_registers, None):
-            jobs.append((f"wavefront start cap={cap}", wavefront_start_kernel(cap).module, block))
-            jobs += [(f"wavefront {'extend' if e else 'shade'} cap={cap}", wavefront_kernel(e, cap).module, block)
-                     for e in (False, True)]
+        for cap, persistent in ((LaunchSettings().path_max_registers, False), (None, False),
+                                (LaunchSettings().path_max_registers, True)):
+            if not persistent:
+                jobs.append((f"wavefront start cap={cap}", wavefront_start_kernel(cap).module, block))
+            jobs += [(f"wavefront {'extend' if e else 'shade'} cap={cap} persistent={persistent}",
+                      wavefront_kernel(e, cap, persistent).module, block) for e in (False, True)]
     for label, module, block_dim in jobs:
         if a.cpu:
             block_dim = 1  # Warp launches every CPU kernel one thread to a block, whatever it is asked

@@ -10,7 +10,7 @@ kernel, which only the GPU can time (BENCHMARKS.md, "TAA's pass"). Default modul
 frame's passes after the trace (the AOV resample, inverse, TAA). A SET names kernels made per
 variant, each in a module of its own (KERNEL_SETS: `path` is the path tracer's launch and the
 fused trace + path launch, uncapped and at the default cap; `wavefront` the wavefront path
-tracer's start, shade and extend launches, likewise).
+tracer's start, shade and extend launches, likewise, and its persistent steps at the cap).
 
 The same modules are also built as sm_90 CUBIN, and each kernel's registers and stack (what bounds
 its occupancy) are read from the cubin's own records (benchmarks/kernel_resources.py, which
@@ -52,7 +52,8 @@ def _wavefront_set():
     from fovray.render.settings import LaunchSettings
 
     caps = (None, LaunchSettings.path_max_registers)
-    return [wavefront_start_kernel(c) for c in caps] + [wavefront_kernel(e, c) for e in (False, True) for c in caps]
+    return ([wavefront_start_kernel(c) for c in caps] + [wavefront_kernel(e, c) for e in (False, True) for c in caps]
+            + [wavefront_kernel(e, caps[1], True) for e in (False, True)])
 
 
 # a set's kernels, each in its own Warp module (device.capped_kernel): labelled by kernel name

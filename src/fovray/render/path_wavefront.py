@@ -78,48 +78,60 @@ def wavefront_start_kernel(max_registers: int | None = None):
     return capped_kernel(wavefront_start, "wavefront_start", max_registers)
 
 
-@functools.cache
-def wavefront_kernel(extend: bool, max_registers: int | None = None):
-    """One step over its queue: path_shade (extend False) or path_extend. A path that ends writes
+@wp.func
+def wavefront_item(g: Geometry, ps: PathScene, lit: Lighting, buf: Target, inset: Target, store: PathStore,
+                   depth: int, extend: int, i: int, index: wp.uint32):
+    """Entry i of a step's queue: path_shade (extend 0) or path_extend. A path that ends writes
     its radiance and rays where the megakernel would; the others go to the next step's queue.
-    Thread i takes queue entries i, i + stride, ...: with stride the launch's size, one entry at
-    most where the launch covers the store (threads past the count do nothing), several where
-    it holds only the resident threads (LaunchSettings.persistent)."""
+    `extend` is a constant of each kernel (wavefront_kernel): the branches fold away."""
+    slot = int(0)
+    if extend != 0:
+        slot = store.extend_queue[i]
+    else:
+        slot = store.shade_queue[i]
+    key = store.key[slot]
+    v = store.vertex[slot]
+    if extend != 0:
+        v = path_extend(g, ps, lit, v, depth, key, index)
+    else:
+        v = path_shade(g, ps, lit, v, depth, key, index)
+    if v.alive == 0:
+        if key.salt != 0:
+            path_end(inset, key, v)
+        else:
+            path_end(buf, key, v)
+        return
+    store.vertex[slot] = v
+    if extend != 0:
+        path_queue(store, store.shade_queue, 2 * depth + 2, slot)
+    else:
+        path_queue(store, store.extend_queue, 2 * depth + 1, slot)
+
+
+@functools.cache
+def wavefront_kernel(extend: bool, max_registers: int | None = None, persistent: bool = False):
+    """One step over its queue (wavefront_item). A thread an entry, over the store's capacity
+    (threads past the queue's count return), or with persistent threads as many as stay
+    resident, each taking entries i, i + stride, ... (a loop the plain kernel does without: it
+    costs registers)."""
 
     def wavefront_step(g: Geometry, ps: PathScene, lit: Lighting, temporal: wp.array(dtype=TemporalParams),
                        buf: Target, inset: Target, store: PathStore, depth: int, stride: int):
         i = wp.tid()
-        step = 2 * depth + int(wp.static(extend))
-        n = store.counts[step]
+        n = store.counts[2 * depth + int(wp.static(extend))]
         index = wp.uint32(temporal[0].sample_index)
-        while i < n:
-            slot = int(0)
-            if wp.static(extend):
-                slot = store.extend_queue[i]
-            else:
-                slot = store.shade_queue[i]
-            key = store.key[slot]
-            v = store.vertex[slot]
-            if wp.static(extend):
-                v = path_extend(g, ps, lit, v, depth, key, index)
-            else:
-                v = path_shade(g, ps, lit, v, depth, key, index)
-            if v.alive == 0:
-                if key.salt != 0:
-                    path_end(inset, key, v)
-                else:
-                    path_end(buf, key, v)
-            else:
-                store.vertex[slot] = v
-                if wp.static(extend):
-                    path_queue(store, store.shade_queue, step + 1, slot)
-                else:
-                    path_queue(store, store.extend_queue, step + 1, slot)
-            i += stride
+        if wp.static(persistent):
+            while i < n:
+                wavefront_item(g, ps, lit, buf, inset, store, depth, int(wp.static(extend)), i, index)
+                i += stride
+        else:
+            if i < n:
+                wavefront_item(g, ps, lit, buf, inset, store, depth, int(wp.static(extend)), i, index)
 
     from .device import capped_kernel
 
-    return capped_kernel(wavefront_step, "wavefront_" + ("extend" if extend else "shade"), max_registers)
+    return capped_kernel(wavefront_step, "wavefront_" + ("extend" if extend else "shade"), max_registers,
+                         "_persistent" if persistent else "")
 
 
 def path_store(capacity: int, bounces: int, device) -> PathStore:
@@ -151,8 +163,9 @@ class WavefrontPathPass(PathTracePass):
         # persistent: each step as the threads the GPU keeps resident, striding over its queue
         self.step_dim = path_threads(ctx, cap) if ctx.launch.persistent else cap
         self.start = (wavefront_start_kernel(regs), [g, self.ps, ctx.eyes, self.walk, buf, inset, self.store], cap)
-        self.steps = [(wavefront_kernel(extend, regs), [g, self.ps, lit, ctx.temporal_params, buf, inset, self.store,
-                                                        depth, self.step_dim], self.step_dim)
+        self.steps = [(wavefront_kernel(extend, regs, ctx.launch.persistent),
+                       [g, self.ps, lit, ctx.temporal_params, buf, inset, self.store, depth, self.step_dim],
+                       self.step_dim)
                       for depth in range(bounces + 1) for extend in (False, True)]
 
     def execute(self, ctx: Context) -> None:
