@@ -221,23 +221,28 @@ def path_quality() -> None:
 
 def periphery_flicker() -> None:
     """Issue 31's table on every shared scene at Quest 3 size: added flicker per band, no TAA / old
-    TAA / the buffer's accumulation / full + TAA (benchmarks/periphery_flicker.py)."""
+    TAA / the buffer's accumulation / full + TAA (benchmarks/periphery_flicker.py). A step a scene:
+    at Quest 3 size one scene's six clips take about 200 s on an H200 (run 18; the error maps are
+    numpy on the host), so a call holds two or three; FLICKER_SCENES=a,b picks the next ones."""
     size = os.environ.get("SIZE")
-    step("periphery flicker", [py, str(HERE / "periphery_flicker.py"), str(out / "periphery_flicker.json"),
-                               *[str(Path(scenes) / s) for s in ALL_SCENES],
-                               "--device", "cuda" if not size else "cpu"]
-         + (["--width", size.split("x")[0], "--frames", os.environ.get("FRAMES", "3")] if size else []), 300)
+    picked = [s for s in os.environ.get("FLICKER_SCENES", "").split(",") if s] or list(ALL_SCENES)
+    for scene in picked:
+        step(f"periphery flicker {scene}", [py, str(HERE / "periphery_flicker.py"),
+                                            str(out / f"periphery_flicker_{scene}.json"), str(Path(scenes) / scene),
+                                            "--device", "cuda" if not size else "cpu"]
+             + (["--width", size.split("x")[0], "--frames", os.environ.get("FRAMES", "3")] if size else []), 280)
 
 
 def path_pan() -> None:
     """Issue 30's quality target in motion: ratio 0.25, denoised, along `pan` against a 256-spp
-    ground truth (JOD of the left eye), the living room and the grey room at Quest 3 size."""
+    ground truth (JOD of the left eye), the living room and the grey room at Quest 3 size. 12
+    frames: 30 against 256 spp outran the step's 280 s on an H200, on both rooms (run 18)."""
     size = os.environ.get("SIZE")
     for scene in ("modern_living_room_wig42", "grey_white_room_wig42"):
         step(f"path pan {scene}", [py, "-m", "fovray", "sweep", str(Path(scenes) / scene), "--motion", "pan",
                                    "--shading", "path", "--bounces", "2", "--preset", "quest3", "--ratios", "0.25",
                                    "--gt-spp", "256" if not size else "2", "--motion-frames",
-                                   os.environ.get("FRAMES", "30"), "--jod-eyes", "left",
+                                   os.environ.get("FRAMES", "12"), "--jod-eyes", "left",
                                    "--device", "cuda" if not size else "cpu", "--out", str(out / f"path_pan_{scene}"),
                                    "--no-progress"] + (["--width", size.split("x")[0]] if size else []), 280)
 
@@ -378,8 +383,9 @@ GROUPS: dict[str, tuple[str, list]] = {
 }
 # several groups for one lease, in priority order
 BUNDLES = {"lease": ("presets", "variants", "peers", "trace-profile", "scaling"),
-           # what run 16 left untimed, in priority order (docs/runs/16-h200-path-quality-accumulation.md)
-           "next-lease": ("final", "path-fused", "moving", "taa-cost", "flicker", "path-pan", "error-budget"),
+           # what run 18 left unrun, in priority order (docs/runs/18-h200-wavefront-soak.md); a call
+           # holds about two of its steps
+           "next-lease": ("path-pan", "error-budget", "flicker"),
            "short-lease": ("presets", "trace-profile", "variants", "scaling")}
 # the letters runs 2 to 6 used, only to point at today's names (docs/runs/ says what each ran)
 LETTERS = {"A": "presets,variants,peers", "B": "trace-profile,scaling,diagnostics", "ALL": "lease",
