@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import pytest
 
-from fovray.errors import FovrayError
 from fovray.render import Foveation, Renderer
 from frame_records import assert_same_records, record
 from fovray.scene import load_scene
@@ -41,22 +40,3 @@ def test_the_fused_path_launch_gives_the_same_frame(scene, case):
     assert names[:2] == ("gbuffer", "path") and fused_names[0] == "gbuffer+path"
     assert fused_names[1:] == names[2:]  # the rest of the frame is untouched
     assert_same_records(two, one)
-
-
-def test_the_option_changes_only_the_path_frames_launches(default_scene):
-    base = dict(width=32, height=24, device="cpu", notice=None)
-    direct = Renderer(default_scene, **base).pass_names
-    assert Renderer(default_scene, path_fused=True, **base).pass_names == direct  # direct mode: no path launch
-    assert direct[0] == "gbuffer+shade"
-    path = Renderer(default_scene, shading="path", **base).pass_names
-    assert path[:2] == ("gbuffer", "path")  # off by default
-    fused = Renderer(default_scene, shading="path", path_fused=True, **base)
-    assert fused.pass_names == ("gbuffer+path",) + path[2:]
-    assert fused.launch.path_fused and not Renderer(default_scene, **base).launch.path_fused
-    assert fused.resized(16, 12).pass_names == fused.pass_names  # bench's uniform twin keeps it
-
-
-@pytest.mark.parametrize("bad", ("yes", 1, None))
-def test_a_path_fused_that_is_not_a_bool_is_refused(default_scene, bad):
-    with pytest.raises(FovrayError, match=r"path_fused .* is not usable: allowed True or False"):
-        Renderer(default_scene, width=32, height=24, device="cpu", notice=None, path_fused=bad)

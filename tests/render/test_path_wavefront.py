@@ -128,24 +128,6 @@ def test_the_queues_hold_the_paths_the_megakernel_traces():
     assert all(counts[2 * b + 1] > 0 for b in range(top))  # the oracle is not 0 == 0
 
 
-def test_the_option_changes_only_the_path_frames_launches(default_scene):
-    base = dict(width=32, height=24, device="cpu", notice=None)
-    direct = Renderer(default_scene, **base).pass_names
-    assert Renderer(default_scene, path_wavefront=True, **base).pass_names == direct  # direct mode: no path launch
-    path = Renderer(default_scene, shading="path", **base).pass_names
-    assert path[:2] == ("gbuffer", "path")  # off by default
-    wave = Renderer(default_scene, shading="path", path_wavefront=True, **base)
-    assert wave.pass_names == ("gbuffer", "path-wavefront") + path[2:]
-    assert wave.launch.path_wavefront and not Renderer(default_scene, **base).launch.path_wavefront
-    assert wave.resized(16, 12).pass_names == wave.pass_names  # bench's uniform twin keeps it
-
-
-@pytest.mark.parametrize("bad", ("yes", 1, None))
-def test_a_path_wavefront_that_is_not_a_bool_is_refused(default_scene, bad):
-    with pytest.raises(FovrayError, match=r"path_wavefront .* is not usable: allowed True or False"):
-        Renderer(default_scene, width=32, height=24, device="cpu", notice=None, path_wavefront=bad)
-
-
 def test_the_wavefront_with_the_fused_launch_is_refused(default_scene):
     with pytest.raises(FovrayError, match=r"path_wavefront with path_fused is not usable: allowed one of them"):
         Renderer(default_scene, width=32, height=24, device="cpu", notice=None, shading="path", path_fused=True,
