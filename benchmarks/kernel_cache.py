@@ -68,7 +68,7 @@ def main() -> None:
     targets = [dict(device="cpu")] if a.cpu else [dict(arch=a.arch, use_ptx=True), dict(arch=a.arch, use_ptx=False)]
     t0 = time.perf_counter()
     named = [m for m in KERNEL_MODULES if m not in FACTORY_MODULES] + list(EXTRA_MODULES)
-    jobs = [(name, importlib.import_module(name), None) for name in named]
+    jobs = [(name, wp.get_module(importlib.import_module(name).__name__), None) for name in named]
     for cap in TRACE_CAPS[:1] if a.defaults else TRACE_CAPS:
         jobs += [(f"trace fused={f} cap={cap}", trace_kernel(f, cap).module, block) for f in (False, True)]
         jobs.append((f"shade cap={cap}", shade_kernel(cap).module, block))
@@ -89,12 +89,20 @@ def main() -> None:
                 jobs.append((f"wavefront start cap={cap}", wavefront_start_kernel(cap).module, block))
             jobs += [(f"wavefront {'extend' if e else 'shade'} cap={cap} persistent={persistent}",
                       wavefront_kernel(e, cap, persistent).module, block) for e in (False, True)]
-    for label, module, block_dim in jobs:
+    for i, (label, module, block_dim) in enumerate(jobs):
         if a.cpu:
             block_dim = 1  # Warp launches every CPU kernel one thread to a block, whatever it is asked
+            jobs[i] = (label, module, block_dim)
         if block_dim is not None:
             # a module's launch block size is part of its hash
             wp.set_module_options({"block_dim": block_dim}, module=module)
+    # Every module's hash before any is compiled: compiling one rebuilds the wp.funcs it shares
+    # with others (trace_item, next_item), and a module hashed after that got another hash than a
+    # session's, which hashes each module before it builds it. Run 18's card then compiled three
+    # of the cache's kernels again, among them the default direct trace.
+    for _, module, block_dim in jobs:
+        module.get_module_hash(block_dim)
+    for label, module, block_dim in jobs:
         for t in targets:
             wp.compile_aot_module(module, **t)
         print(f"{label}: built ({time.perf_counter() - t0:.1f} s so far)", flush=True)

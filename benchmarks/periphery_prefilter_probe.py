@@ -6,8 +6,9 @@ removes and a temporal one in motion does not?
 
 Renders `pan` (24 frames, Quest 3's field of view) at full resolution with 16 samples (the
 truth), then at ratio 0.25 without TAA twice: one sample a texel (today's frame without TAA), and
-`--spp` samples a texel at one fixed stratified pattern, the same every frame (the supersampled
-frame's jitter with its seed pinned, so nothing changes from frame to frame but the view). Prints
+`--spp` samples a texel stratified over its whole footprint at one fixed pattern, the same every
+frame (a supersampled frame's jitter, which spans the texel, TaaSettings' bound being TAA's, with
+its seed pinned: nothing changes from frame to frame but the view): the texel's box filter. Prints
 added flicker 20-40 / 40+ deg and static error beyond 10 deg for both, as periphery_flicker.py.
 A probe, not a feature: `--spp` 4 at ratio 0.25 traces a full frame's rays.
 """
