@@ -85,6 +85,14 @@ def count_rays(eyes: wp.array(dtype=EyeCamera), cols: int, logpolar: int, t: Tar
     wp.atomic_add(counts, 1, int(t.shadow_rays[row, c]))
 
 
+@wp.kernel
+def count_extra_rays(extra: wp.array2d(dtype=wp.uint8), counts: wp.array(dtype=wp.int32)):
+    """[0] += the extra primary rays a pass traced per texel (edge-samples' edge_rays)."""
+    row, c = wp.tid()
+    if extra[row, c] != wp.uint8(0):
+        wp.atomic_add(counts, 0, int(extra[row, c]))
+
+
 def channels(a: np.ndarray) -> np.ndarray:
     a = np.asarray(a)
     return a[..., None] if a.ndim == 2 else a
@@ -113,6 +121,9 @@ def count_rays_into(ctx: Context, counts: wp.array) -> None:
     p = ctx.plan
     wp.launch(count_rays, dim=(p.rows, 2 * p.cols), device=ctx.device,
               inputs=[ctx.eyes, p.cols, int(p.logpolar), target_of(ctx.buffers), counts])
+    if "edge_rays" in ctx.buffers and p.edge_samples >= 2:  # their shadow rays are in shadow_rays
+        wp.launch(count_extra_rays, dim=(p.rows, 2 * p.cols), device=ctx.device,
+                  inputs=[ctx.buffers["edge_rays"], counts])
     if p.inset_side:
         wp.launch(count_rays, dim=(p.inset_side, 2 * p.inset_side), device=ctx.device,
                   inputs=[ctx.eyes, p.cols, 0, target_of(ctx.buffers, "inset_"), counts])

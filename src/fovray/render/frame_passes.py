@@ -12,6 +12,8 @@ sweep's columns and the sidecar's timings all come from.
                                                          (shading="path" with path_fused=True)
   path-wavefront  G-buffer, scene                        path's outputs, the same frame in a launch a step
                                                          (shading="path" with path_wavefront=True)
+  edge-samples    color, G-buffer, scene                 color, shadow_rays, edge_rays: a periphery edge
+                                                         texel's mean over K fixed samples (edge_samples=K)
   fill            inset_color, inset_material            color, material under the inset
   accumulate      color, G-buffer, last eyes             color: accumulated in the buffer, its own
                                                          history (taa with foveation, or denoise)
@@ -34,6 +36,7 @@ from __future__ import annotations
 from .accumulate import BufferAccumulation
 from .blur import PeripheryBlur
 from .denoise import Denoise
+from .edge_samples import EdgeSamplesPass
 from .exposure import ExposurePass
 from .inset import InsetFill
 from .inverse import InversePolarPass
@@ -44,6 +47,6 @@ from .taa import SupersampleResolve, TemporalAA
 from .trace import RayTraceGBufferPass, TraceAndShadePass
 
 FRAME_PASSES = (RayTraceGBufferPass, TraceAndShadePass, LambertianShadowPass, PathTracePass, TraceAndPathPass,
-                WavefrontPathPass, InsetFill, BufferAccumulation, Denoise, PeripheryBlur, ExposurePass,
+                WavefrontPathPass, EdgeSamplesPass, InsetFill, BufferAccumulation, Denoise, PeripheryBlur, ExposurePass,
                 InversePolarPass, TemporalAA, SupersampleResolve)
 PASS_NAMES = tuple(p.name for p in FRAME_PASSES)

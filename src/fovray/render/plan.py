@@ -125,6 +125,8 @@ class FoveationPlan:
     # temporal accumulation in the log-polar buffer (render/accumulate.py): with TAA, foveated
     accumulate: bool = False
     denoise: bool = False  # the edge-aware a-trous denoiser after the accumulation (render/denoise.py)
+    # extra samples per periphery edge texel, the texel's own included (render/edge_samples.py); 0: off
+    edge_samples: int = 0
 
     @property
     def linear_out(self) -> bool:

@@ -35,8 +35,8 @@ from .graph import Context, FrameGraph, FrameState, Pass
 from .plan import Foveation, FoveationPlan
 from .runner import GraphRunner
 from .rig import EyeRig
-from .settings import (MAX_SPP, LaunchSettings, classes_of, flag, instance, launch_of, notice_of, path_settings_of,
-                       sampling, shading_of)
+from .settings import (MAX_SPP, LaunchSettings, classes_of, edge_samples_of, flag, instance, launch_of, notice_of,
+                       path_settings_of, sampling, shading_of)
 from .structs import GBUFFER_FIELDS, EyeCamera, TemporalParams, pack_eyes, pack_temporal
 from .accumulate import AccumulationSettings
 from .taa import TaaSettings, TemporalFrame, TemporalState, stratified_jitter
@@ -62,7 +62,7 @@ class Renderer:
                  display: DisplaySettings | None = None, notice=sys.stderr, shading: str = "direct", bounces: int = 2,
                  denoise: bool | None = None, path_max_registers: int | None = LaunchSettings.path_max_registers,
                  path_fused: bool = LaunchSettings.path_fused, accumulation: AccumulationSettings | None = None,
-                 path_wavefront: bool = LaunchSettings.path_wavefront):
+                 path_wavefront: bool = LaunchSettings.path_wavefront, edge_samples: int = 0):
         instance(scene, Scene, "scene", "a Scene (fovray.load_scene)", optional=False)
         instance(foveation, Foveation, "foveation", "a Foveation")
         self.scene, self.notice = scene, notice_of(notice)
@@ -72,7 +72,7 @@ class Renderer:
                            pair_eyes=pair_eyes, persistent=persistent, passes=passes, taa_settings=taa_settings,
                            texture_lod=texture_lod, shading=shading, bounces=bounces,
                            path_max_registers=path_max_registers, path_fused=path_fused,
-                           path_wavefront=path_wavefront)
+                           path_wavefront=path_wavefront, edge_samples=edge_samples_of(edge_samples))
         # the buffer's accumulation (TAA's periphery and the denoiser's history): its weights and clip
         self.accumulation = instance(accumulation, AccumulationSettings, "accumulation",
                                      "an AccumulationSettings (fovray.render.accumulate)") or AccumulationSettings()
@@ -153,6 +153,11 @@ class Renderer:
         self._foveation = foveation
         self._configure()
 
+    def set_edge_samples(self, k: int) -> None:
+        """Samples per periphery edge texel, its own included (render/edge_samples.py); 0: off."""
+        self._build["edge_samples"] = edge_samples_of(k)
+        self._configure()
+
     def set_display(self, display: DisplaySettings) -> None:
         """Change the display transform (exposure, tone mapper); no buffer is reallocated."""
         self._display = instance(display, DisplaySettings, "display", "a DisplaySettings", optional=False)
@@ -222,7 +227,8 @@ class Renderer:
         self.plan = dataclasses.replace(self.plan, shading=self._shading, bounces=self._bounces,
                                         fused=self.plan.fused and self._shading == "direct",
                                         path_fused=self.launch.path_fused and self._shading == "path",
-                                        path_wavefront=self.launch.path_wavefront and self._shading == "path")
+                                        path_wavefront=self.launch.path_wavefront and self._shading == "path",
+                                        edge_samples=self._build["edge_samples"])
         self.graph = FrameGraph([cls() for cls in self._pass_classes], self.plan, self._device, self._buffers,
                                 required=FRAME_READS)
         self._buffers = self.graph.buffers

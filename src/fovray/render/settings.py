@@ -131,6 +131,17 @@ def path_settings_of(shading, bounces) -> tuple[str, int]:
     return shading, int(bounces)
 
 
+MAX_EDGE_SAMPLES = 16
+
+
+def edge_samples_of(k) -> int:
+    """Renderer(edge_samples=K): samples per periphery edge texel, its own included (render/
+    edge_samples.py); 0 or 1: off."""
+    if not (isinstance(k, (int, np.integer)) and not isinstance(k, bool) and 0 <= k <= MAX_EDGE_SAMPLES):
+        raise FovrayError(f"edge_samples {k!r} is not usable: allowed 0 or 1 (off), or 2..{MAX_EDGE_SAMPLES}")
+    return int(k) if k >= 2 else 0
+
+
 def number(v, label: str, lo: float, hi: float) -> float:
     # the range first: math.isfinite of an int too large for a float raises
     if not (isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool)

@@ -101,6 +101,14 @@ def raygen_logpolar(col: int, row: int, e: EyeCamera, m: MapParams, t: TemporalP
 
 
 @wp.func
+def logpolar_spread(col: int, e: EyeCamera, m: MapParams):
+    """The ray cone of a log-polar texel in column col (radians, for texture LOD): its larger
+    spacing, at least a display pixel, as an angle on the axis."""
+    sp = wp_annulus_spacing(float(col) + 0.5, m.bw, m.bh, e.L, e.log_r0, m.inv_alpha)
+    return wp.max(wp.max(sp[0], sp[1]), 1.0) * e.inv_fy
+
+
+@wp.func
 def texel_margin(col: int, e: EyeCamera, m: MapParams):
     """Two texel spacings (three for the 4 x 4 filters) and a pixel: how far the inverse pass's
     taps reach from a texel."""

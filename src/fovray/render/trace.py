@@ -6,16 +6,15 @@ import functools
 
 import warp as wp
 
-from ..foveation import wp_annulus_spacing
 from ..octahedral import wp_oct_encode
 from .graph import BUFFER, INSET, Context, Pass, Reflection, Resource
 from .shade import shade_texel
 from .surface import MAX_LAYERS, cut_out, hit_rgba, layer_random, past_cutout
 from .structs import (MAT_MISS, MAT_SKIPPED, MODE_CARTESIAN, EyeCamera, Geometry, GBuffer, Lighting, MapParams, Target,
                       TemporalParams, TexelWalk, map_params, target_of)
-from .texels import (eye_of, eye_ray, inset_point, inset_texel_needed, launch_texel, logpolar_texel_needed,
-                     mark_untraced, raygen_cartesian, raygen_logpolar, texel_margin, texel_walk, visible_at,
-                     visible_near)
+from .texels import (eye_of, eye_ray, inset_point, inset_texel_needed, launch_texel, logpolar_spread,
+                     logpolar_texel_needed, mark_untraced, raygen_cartesian, raygen_logpolar, texel_margin, texel_walk,
+                     visible_at, visible_near)
 
 
 @wp.func
@@ -110,8 +109,7 @@ def trace_item(tid: int, g: Geometry, eyes: wp.array(dtype=EyeCamera), m: MapPar
             return wp.vec3i(-1, -1, 0)  # under the inset: InsetFill writes it
         p = raygen_logpolar(col, row, e, m, tp)
         traced = logpolar_texel_needed(col, p, e, m)
-        sp = wp_annulus_spacing(float(col) + 0.5, m.bw, m.bh, e.L, e.log_r0, m.inv_alpha)
-        spread = wp.max(wp.max(sp[0], sp[1]), 1.0) * e.inv_fy
+        spread = logpolar_spread(col, e, m)
         if traced and walk.has_hidden != 0:
             traced = visible_near(walk, eye, p, texel_margin(col, e, m))
     if traced:

@@ -1,0 +1,197 @@
+"""EdgeSamplesPass: a few more primary rays for the periphery's texels that straddle an edge,
+averaged into the texel (issue 31; docs/edge_samples.md).
+
+A log-polar texel beyond the inset spans many display pixels, and one ray shows an edge inside
+it as all or nothing: as the gaze-locked grid slides over the scene the edge jumps a texel at a
+time, which the temporal accumulation does not average away in motion (docs/periphery.md, "At a
+quarter of Quest 3"). Here an edge texel (its 3 x 3 neighbourhood spans another material, a
+surface off its own plane, or a shaded-luminance contrast) traces K - 1 more rays at a fixed
+pattern over its whole footprint, the same every frame, shades them as the texel's own, and
+takes the mean of the K colours: a box prefilter where the aliasing is, at the cost of the edge
+texels alone. Direct shading only; off (K = 0) the pass is not in the graph.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import warp as wp
+
+from ..display.transform import wp_luminance
+from ..foveation import wp_annulus_to_display
+from ..octahedral import wp_oct_decode
+from .accumulate import wrap_row
+from .graph import BUFFER, Context, Pass, Reflection, Resource
+from .shade import shade_texel
+from .structs import (MAT_SKIPPED, MODE_LOGPOLAR, EyeCamera, Geometry, Lighting, MapParams,
+                      Target, map_params, target_of)
+from .texels import eye_of, logpolar_spread
+from .trace import GBUFFER_OUTPUTS, trace_texel
+
+# What makes a texel an edge, against each of its 8 neighbours (both traced and beyond the inset):
+# another material (a miss included); a neighbour's hit point off this texel's surface plane by
+# more than EDGE_PLANE_TOL of the texel's depth (a depth jump that a slanted plane, whose depth
+# changes fast across a wide texel, does not make); or a luminance contrast |Y1 - Y0| / (Y1 + Y0)
+# above EDGE_CONTRAST (a hard shadow's edge, a texture's: the colour is shaded when this runs).
+EDGE_PLANE_TOL = 0.05
+EDGE_CONTRAST = 0.2
+EDGE_LUMA_FLOOR = 1.0e-3  # below it two luminances are both black: no contrast
+
+
+def edge_pattern(k: int) -> np.ndarray:
+    """(k, 2) offsets in (-0.5, 0.5) texels: the first k points of the R2 sequence (Roberts' low-
+    discrepancy sequence from the plastic number) started at the texel's centre, so point 0 is the
+    texel's own sample and 1..k-1 the extra ones; spread over the footprint for any k."""
+    g = 1.32471795724474602596  # the plastic number: x^3 = x + 1
+    i = np.arange(k, dtype=np.float64)[:, None]
+    return np.mod(0.5 + i * np.array([1.0 / g, 1.0 / (g * g)]), 1.0) - 0.5
+
+
+@wp.struct
+class EdgeArgs:
+    eyes: wp.array(dtype=EyeCamera)
+    map: MapParams
+    mode: int
+    cols: int  # per eye
+    extra: int  # K - 1 extra samples per edge texel
+    pattern: wp.array(dtype=wp.vec2)  # the extra samples' offsets (edge_pattern's 1..K-1)
+    plane_tol: float
+    contrast: float
+    buf: Target
+    scratch: Target  # (rows, 2 cols extra): the extra samples' G-buffer and colour
+    edge_rays: wp.array2d(dtype=wp.uint8)  # extra primary rays per texel (0: not an edge)
+
+
+@wp.func
+def periphery_texel(a: EdgeArgs, row: int, c: int):
+    """Is buffer texel (row, c) traced this frame and beyond the inset?"""
+    ex = eye_of(c, a.cols)
+    return c - ex[1] >= a.eyes[ex[0]].inset_c0 and a.buf.gb.material[row, c] != MAT_SKIPPED
+
+
+@wp.func
+def differs(a: EdgeArgs, row: int, c: int, y: int, x: int):
+    """Does neighbour (y, x) lie across an edge from texel (row, c)? (EDGE_PLANE_TOL, EDGE_CONTRAST)"""
+    gb = a.buf.gb
+    m = gb.material[row, c]
+    mn = gb.material[y, x]
+    if mn != m:
+        return True
+    if m >= 0:
+        n = wp_oct_decode(gb.geo_normal[row, c])
+        if wp.abs(wp.dot(n, gb.position[y, x] - gb.position[row, c])) > a.plane_tol * gb.depth[row, c]:
+            return True
+    y0 = wp_luminance(a.buf.color[row, c])
+    y1 = wp_luminance(a.buf.color[y, x])
+    return wp.abs(y1 - y0) > a.contrast * wp.max(y1 + y0, EDGE_LUMA_FLOOR)
+
+
+@wp.func
+def is_edge(a: EdgeArgs, row: int, c: int):
+    """Texel (row, c)'s 3 x 3 neighbourhood spans an edge; neighbours under the inset or not
+    traced do not count (theta wraps in rows, the radius stops at the eye's buffer)."""
+    rows = a.buf.gb.material.shape[0]
+    ex = eye_of(c, a.cols)
+    for k in range(9):
+        if k != 4:
+            y = wrap_row(row + k / 3 - 1, rows, a.mode)
+            x = wp.clamp(c + k % 3 - 1, ex[1], ex[1] + a.cols - 1)
+            if periphery_texel(a, y, x) and differs(a, row, c, y, x):
+                return True
+    return False
+
+
+@wp.kernel
+def trace_edge_samples(a: EdgeArgs, g: Geometry, max_t: float, lit: Lighting):
+    """Thread (row, c * extra + s): extra sample s of texel (row, c), traced and shaded into the
+    scratch target if the texel is an edge; sample 0's thread writes the texel's edge_rays."""
+    row, j = wp.tid()
+    c = j / a.extra
+    s = j - c * a.extra
+    edge = periphery_texel(a, row, c)
+    if edge:
+        edge = is_edge(a, row, c)
+    if s == 0:
+        a.edge_rays[row, c] = wp.uint8(wp.where(edge, a.extra, 0))
+    if not edge:
+        return
+    ex = eye_of(c, a.cols)
+    e = a.eyes[ex[0]]
+    col = c - ex[1]
+    o = a.pattern[s]
+    m = a.map
+    p = wp_annulus_to_display(float(col) + 0.5 + o[0], float(row) + 0.5 + o[1], m.bw, m.bh, e.L, e.log_r0,
+                              m.inv_alpha, e.gaze)
+    trace_texel(g, e, p, logpolar_spread(col, e, m), max_t, a.scratch.gb, row, j)
+    shade_texel(lit, a.scratch, row, j)
+
+
+@wp.kernel
+def resolve_edge_samples(a: EdgeArgs):
+    """An edge texel's colour: the mean of its own sample and its extra ones (equal weights); its
+    shadow rays: all of theirs (at most 255, the counter's width)."""
+    row, c = wp.tid()
+    if a.edge_rays[row, c] == wp.uint8(0):
+        return
+    acc = a.buf.color[row, c]
+    rays = int(a.buf.shadow_rays[row, c])
+    for s in range(a.extra):
+        acc += a.scratch.color[row, c * a.extra + s]
+        rays += int(a.scratch.shadow_rays[row, c * a.extra + s])
+    a.buf.color[row, c] = acc / float(a.extra + 1)
+    a.buf.shadow_rays[row, c] = wp.uint8(wp.min(rays, 255))
+
+
+def scratch_target(shape: tuple[int, int], device: str) -> Target:
+    """A G-buffer and shading target of `shape`: the trace pass's fields (GBUFFER_OUTPUTS), colour
+    and shadow rays, which trace_texel and shade_texel write."""
+    fields = [(r.name, {float: wp.float32}.get(r.dtype, r.dtype)) for r in GBUFFER_OUTPUTS]
+    fields += [("color", wp.vec3), ("shadow_rays", wp.uint8)]
+    return target_of({n: wp.zeros(shape, dtype=t, device=device) for n, t in fields})
+
+
+class EdgeSamplesPass(Pass):
+    """After the direct shading (fused or not), before the fill and the accumulation: the
+    periphery's edge texels supersampled (Renderer(edge_samples=K))."""
+
+    name = "edge-samples"
+
+    def enabled(self, plan) -> bool:
+        return plan.edge_samples >= 2 and plan.logpolar and plan.shading == "direct"
+
+    def reflect(self, plan) -> Reflection:
+        return Reflection(inputs=("eyes", "scene", "color", "shadow_rays", "position", "depth", "material",
+                                  "geo_normal"),
+                          outputs=(Resource("color", BUFFER, wp.vec3, "linear radiance"),
+                                   Resource("shadow_rays", BUFFER, wp.uint8, "shadow rays per texel"),
+                                   Resource("edge_rays", BUFFER, wp.uint8,
+                                            "extra primary rays of an edge texel (edge-samples), 0 elsewhere")))
+
+    def bind(self, ctx: Context) -> None:
+        p = ctx.plan
+        a = EdgeArgs()
+        a.eyes, a.map, a.mode, a.cols, a.extra = ctx.eyes, map_params(p), MODE_LOGPOLAR, p.cols, p.edge_samples - 1
+        a.pattern = wp.array(edge_pattern(p.edge_samples)[1:].astype(np.float32), dtype=wp.vec2, device=ctx.device)
+        a.plane_tol, a.contrast = EDGE_PLANE_TOL, EDGE_CONTRAST
+        a.buf = target_of(ctx.buffers)
+        a.scratch = scratch_target((p.rows, 2 * p.cols * a.extra), ctx.device)
+        a.edge_rays = ctx.buffers["edge_rays"]
+        self.args = a
+        self.trace_inputs = [a, ctx.scene.geometry, ctx.scene.max_t, ctx.scene.lighting]
+
+    def execute(self, ctx: Context) -> None:
+        p = ctx.plan
+        wp.launch(trace_edge_samples, dim=(p.rows, 2 * p.cols * self.args.extra), device=ctx.device,
+                  inputs=self.trace_inputs)
+        wp.launch(resolve_edge_samples, dim=(p.rows, 2 * p.cols), device=ctx.device, inputs=[self.args])
+
+
+def edge_share(edge_rays: np.ndarray, material: np.ndarray, inset_c0: list[int], cols: int) -> float:
+    """The share of the periphery's traced texels (both eyes, beyond each eye's inset) that were
+    edges this frame: edge_rays > 0 over material != MAT_SKIPPED, from the frame's buffers."""
+    col = np.arange(edge_rays.shape[1]) % cols
+    beyond = col >= np.where(np.arange(edge_rays.shape[1]) < cols, inset_c0[0], inset_c0[1])
+    traced = (np.asarray(material) != MAT_SKIPPED) & beyond[None, :]
+    n = int(traced.sum())
+    return float(((np.asarray(edge_rays) > 0) & traced).sum()) / n if n else math.nan
