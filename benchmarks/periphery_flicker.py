@@ -15,7 +15,9 @@ beyond 10 deg, fovea PSNR (as `fovray sweep --motion`; FovVideoVDP's JOD of the 
 --jod) and the accumulation pass's mean ms. Rows go to OUT.json as they come; the table is
 printed as markdown. Each --variant adds an accumulation clip with those TaaSettings fields
 (e.g. `buffer_jitter_px=2`; `acc.NAME=VALUE`: an AccumulationSettings field, e.g.
-`acc.cell_clip=silhouettes`); --no-base runs the variants alone.
+`acc.cell_clip=silhouettes`; `edge.samples=K`: Renderer(edge_samples=K), the periphery's edge
+texels supersampled, with the edge texels' share and the primary rays in the row; `taa=off`: the
+clip without TAA); --no-base runs the variants alone.
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ import numpy as np
 from fovray.motion import FixedGaze, Fixation, load_path, saccade_trace
 from fovray.render import Renderer, init_warp
 from fovray.render.accumulate import AccumulationSettings
+from fovray.render.edge_samples import edge_share
 from fovray.render.taa import TaaSettings
 from fovray.scene import load_scene
 from fovray.motion import render_clip
@@ -48,11 +51,15 @@ def clips(ratio: float, variants=(), base: bool = True):
            (f"ratio {ratio:g} + accumulation", ratio, True, TaaSettings()), ("full + TAA", None, True, TaaSettings())]
     out = out if base else []
     for v in variants:
-        kw = {k: (x if k.startswith("acc.") and k[4:] in STRINGS else float(x))
-              for k, _, x in (item.partition("=") for item in v.split(","))}
+        items = [item.partition("=") for item in v.split(",")]
+        edge = int(next((x for k, _, x in items if k == "edge.samples"), 0))
+        taa_on = next((x for k, _, x in items if k == "taa"), "on") != "off"
+        items = [(k, x) for k, _, x in items if k not in ("edge.samples", "taa")]
+        kw = {k: (x if k.startswith("acc.") and k[4:] in STRINGS else float(x)) for k, x in items}
         acc = {k[4:]: (bool(x) if k[4:] in BOOLEANS else x) for k, x in kw.items() if k.startswith("acc.")}
         taa = TaaSettings(**{k: x for k, x in kw.items() if not k.startswith("acc.")})
-        out.append((f"ratio {ratio:g} + accumulation, {v}", ratio, True, (taa, AccumulationSettings(**acc))))
+        what = "accumulation" if taa_on else "no TAA"
+        out.append((f"ratio {ratio:g} + {what}, {v}", ratio, taa_on, (taa, AccumulationSettings(**acc), edge)))
     return out
 
 
@@ -86,21 +93,28 @@ def run_scene(spec: str, a, write) -> None:
     hfov = r.eyes_for(path.at(0.0))[0].hfov_deg
     for label, ratio, taa, settings in clips(a.ratio, a.variant, not a.no_base):
         # bound when the block below configures (the plan reads taa_settings, the TAA pass its state)
-        settings, acc = settings if isinstance(settings, tuple) else (settings, AccumulationSettings())
+        settings, acc, edge = settings if isinstance(settings, tuple) else (settings, AccumulationSettings(), 0)
         r.taa_settings = r.temporal.settings = settings
         r.accumulation = acc
+        r.set_edge_samples(edge)
+        shares = []
         fov = full if ratio is None else dataclasses.replace(base, enabled=True, ratio=ratio)
-        e, ms, images = ClipErrors(5.0), [], []
+        e, ms, images, rays = ClipErrors(5.0), [], [], []
 
         def measure(i, frame, image, t_ms):
             e.add(image, truth[i], zones[i])
             ms.append(frame.timings_ms.get("accumulate", 0.0))
+            if edge:  # the share of the periphery's texels that traced the extra rays
+                shares.append(edge_share(r.read_buffer("edge_rays").numpy(), r.read_buffer("material").numpy(),
+                                         [lay.inset_c0 for lay in frame.layouts], r.plan.cols))
+                rays.append(frame.rays["primary"])
             if a.jod:
                 images.append(np.array(image[:, :r.width], copy=True))  # the left eye
 
         # a no-TAA clip first, so that the TAA clip's block reconfigures with its settings
         with r.settings(taa=not taa):
             render_clip(r, path, gaze, times, {"foveation": fov, "taa": taa, "spp": 1}, measure)
+        r.set_edge_samples(0)
         q = e.result()
         jod = None
         if a.jod:
@@ -111,7 +125,9 @@ def run_scene(spec: str, a, write) -> None:
                **{f"added_flicker_{b}": q["added_flicker"][b] for b in BANDS},
                **{f"temporal_{b}": q["temporal"][b] for b in BANDS},
                "static_beyond_10": q["static"]["beyond_10"], "fovea_psnr": q["fovea_psnr"],
-               "accumulate_ms": float(np.mean(ms[1:])) if len(ms) > 1 else 0.0, "jod_left": jod})
+               "accumulate_ms": float(np.mean(ms[1:])) if len(ms) > 1 else 0.0, "jod_left": jod,
+               "edge_samples": edge, "edge_share": float(np.mean(shares)) if shares else None,
+               "primary_rays": float(np.mean(rays)) if rays else None})
 
 
 def main() -> None:
@@ -133,8 +149,8 @@ def main() -> None:
     init_warp(silence_native=True)
     doc = {"rows": []}
     print("| scene | clip | flicker 20-40 | flicker 40+ | temporal 20-40 | temporal 40+ | static >10 | "
-          "fovea dB | accumulate ms | JOD left |")
-    print("|---|---|---|---|---|---|---|---|---|---|", flush=True)
+          "fovea dB | accumulate ms | JOD left | edge share |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|", flush=True)
 
     def write(row: dict) -> None:
         doc["rows"].append(row)
@@ -145,7 +161,7 @@ def main() -> None:
             return "-" if v is None else f"{v:.3f}"
         print(f"| {row['scene']} | {row['clip']} | {f('added_flicker_20_40')} | {f('added_flicker_40_plus')} | "
               f"{f('temporal_20_40')} | {f('temporal_40_plus')} | {f('static_beyond_10')} | {f('fovea_psnr')} | "
-              f"{row['accumulate_ms']:.2f} | {f('jod_left')} |", flush=True)
+              f"{row['accumulate_ms']:.2f} | {f('jod_left')} | {f('edge_share')} |", flush=True)
 
     for spec in a.scenes:
         run_scene(spec, a, write)

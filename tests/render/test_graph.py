@@ -56,8 +56,8 @@ def test_the_default_display_transform_is_pinned(scene, name):
 
 
 def test_one_registry_names_the_passes_and_each_reflects_what_it_touches():
-    assert PASS_NAMES == ("gbuffer", "gbuffer+shade", "shade", "path", "gbuffer+path", "path-wavefront", "fill",
-                          "accumulate", "denoise", "blur", "exposure", "inverse", "taa", "supersample")
+    assert PASS_NAMES == ("gbuffer", "gbuffer+shade", "shade", "path", "gbuffer+path", "path-wavefront",
+                          "edge-samples", "fill", "accumulate", "denoise", "blur", "exposure", "inverse", "taa", "supersample")
     plan = FoveationPlan.make(Foveation(), 64, 48, 60.0)
     for cls in FRAME_PASSES:
         refl = cls().reflect(plan)
