@@ -98,8 +98,8 @@ def test_the_extra_rays_are_counted(edge_frame):
 def test_the_pattern_starts_at_the_centre_and_spreads():
     o = edge_pattern(9)
     assert (o[0] == 0.0).all() and (np.abs(o) < 0.5).all()
-    cells = {(int(a > 0), int(b > 0)) for a, b in edge_pattern(4)[1:]} | {(1, 1)}
-    assert len(cells) >= 3  # the extra samples reach into different quadrants of the footprint
+    assert np.allclose(np.hypot(*o[1:].T), 0.4)
+    assert np.allclose(o[1:].mean(axis=0), 0.0)  # balanced about the centre: no shift of the texel's mean
 
 
 @pytest.mark.parametrize("bad", [-1, 17, 2.5, True, "4"])

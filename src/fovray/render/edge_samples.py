@@ -39,13 +39,17 @@ EDGE_CONTRAST = 0.2
 EDGE_LUMA_FLOOR = 1.0e-3  # below it two luminances are both black: no contrast
 
 
+EDGE_RING = 0.4  # the extra samples' distance from the texel's centre, in texels
+
+
 def edge_pattern(k: int) -> np.ndarray:
-    """(k, 2) offsets in (-0.5, 0.5) texels: the first k points of the R2 sequence (Roberts' low-
-    discrepancy sequence from the plastic number) started at the texel's centre, so point 0 is the
-    texel's own sample and 1..k-1 the extra ones; spread over the footprint for any k."""
-    g = 1.32471795724474602596  # the plastic number: x^3 = x + 1
-    i = np.arange(k, dtype=np.float64)[:, None]
-    return np.mod(0.5 + i * np.array([1.0 / g, 1.0 / (g * g)]), 1.0) - 0.5
+    """(k, 2) offsets in (-0.5, 0.5) texels: point 0 the texel's own sample at its centre, the
+    k - 1 extra ones evenly on a circle of radius EDGE_RING about it. Of the patterns that keep the
+    centre, it estimates a straight edge's coverage of the texel best (docs/edge_samples.md: an
+    RMS error over random edges of 0.093 at k = 4, the R2 sequence's 0.146, a 2 x 2 grid's 0.083)."""
+    a = 2.0 * np.pi * np.arange(k - 1) / max(k - 1, 1)
+    ring = EDGE_RING * np.stack([np.cos(a), np.sin(a)], axis=1)
+    return np.vstack([np.zeros((1, 2)), ring])
 
 
 @wp.struct
