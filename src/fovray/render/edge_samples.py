@@ -13,6 +13,7 @@ texels alone. Direct shading only; off (K = 0) the pass is not in the graph.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -106,7 +107,6 @@ def is_edge(a: EdgeArgs, row: int, c: int):
     return False
 
 
-@wp.kernel
 def trace_edge_samples(a: EdgeArgs, g: Geometry, max_t: float, lit: Lighting):
     """Thread (row, c * extra + s): extra sample s of texel (row, c), traced and shaded into the
     scratch target if the texel is an edge; sample 0's thread writes the texel's edge_rays."""
@@ -129,6 +129,14 @@ def trace_edge_samples(a: EdgeArgs, g: Geometry, max_t: float, lit: Lighting):
                               m.inv_alpha, e.gaze)
     trace_texel(g, e, p, logpolar_spread(col, e, m), max_t, a.scratch.gb, row, j)
     shade_texel(lit, a.scratch, row, j)
+
+
+@functools.cache
+def edge_kernel(max_registers: int | None = None):
+    """The extra samples' trace and shade under the trace launch's register cap (its own module)."""
+    from .device import capped_kernel
+
+    return capped_kernel(trace_edge_samples, "trace_edge_samples", max_registers)
 
 
 @wp.kernel
@@ -186,7 +194,7 @@ class EdgeSamplesPass(Pass):
 
     def execute(self, ctx: Context) -> None:
         p = ctx.plan
-        wp.launch(trace_edge_samples, dim=(p.rows, 2 * p.cols * self.args.extra), device=ctx.device,
+        wp.launch(edge_kernel(ctx.launch.max_registers), dim=(p.rows, 2 * p.cols * self.args.extra), device=ctx.device,
                   inputs=self.trace_inputs)
         wp.launch(resolve_edge_samples, dim=(p.rows, 2 * p.cols), device=ctx.device, inputs=[self.args])
 
