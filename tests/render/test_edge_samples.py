@@ -129,3 +129,12 @@ def test_the_flicker_benchmark_takes_edge_samples_in_a_variant():
         0.25, ["edge.samples=4,taa=off", "edge.samples=9"], base=False)
     assert (taa0, k0, taa1, k1) == (False, 4, True, 9)
     assert "no TAA" in l0 and "accumulation" in l1
+
+
+def test_the_command_line_sets_it():
+    from fovray.cli import build_parser
+    from fovray.options import renderer_from_options
+
+    args = build_parser().parse_args(["render", "--width", "32", "--device", "cpu", "--edge-samples", "4"])
+    assert "edge-samples" in renderer_from_options(args, notice=None).pass_names
+    assert build_parser().parse_args(["render"]).edge_samples == 0

@@ -108,6 +108,9 @@ def run_still(args) -> int:
     fov.validate()
     check_renderer_options(args)
     check_sampling(args.ref_spp, args.history, args.shading)
+    if args.edge_samples:  # the grid's workers build their renderers from a RendererSpec, which has none
+        raise FovrayError(f"--edge-samples {args.edge_samples} is not usable with a still sweep: allowed 0 "
+                          "(`fovray sweep --motion`, render, bench, video and view take it)")
     width, height, vfov = display_size(args, None)  # its notice once every option is checked
     head = camera_from_options(args)  # kept as data (position, target, up) so that workers rebuild the pose
     display, denoise, bounces = display_from_options(args), denoise_from_options(args), bounces_from_options(args)
