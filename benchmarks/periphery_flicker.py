@@ -16,8 +16,8 @@ beyond 10 deg, fovea PSNR (as `fovray sweep --motion`; FovVideoVDP's JOD of the 
 printed as markdown. Each --variant adds an accumulation clip with those TaaSettings fields
 (e.g. `buffer_jitter_px=2`; `acc.NAME=VALUE`: an AccumulationSettings field, e.g.
 `acc.cell_clip=silhouettes`; `edge.samples=K`: Renderer(edge_samples=K), the periphery's edge
-texels supersampled, with the edge texels' share and the primary rays in the row; `taa=off`: the
-clip without TAA); --no-base runs the variants alone.
+texels supersampled, with the edge texels' share and the primary rays in the row; `edge.contrast=X`,
+`edge.plane=X`: its edge test's thresholds, -1 flags every texel; `taa=off`: the clip without TAA); --no-base runs the variants alone.
 """
 
 from __future__ import annotations
@@ -33,7 +33,10 @@ import numpy as np
 from fovray.motion import FixedGaze, Fixation, load_path, saccade_trace
 from fovray.render import Renderer, init_warp
 from fovray.render.accumulate import AccumulationSettings
+from fovray.render import edge_samples
 from fovray.render.edge_samples import edge_share
+
+EDGE_DEFAULTS = (edge_samples.EDGE_CONTRAST, edge_samples.EDGE_PLANE_TOL)
 from fovray.render.taa import TaaSettings
 from fovray.scene import load_scene
 from fovray.motion import render_clip
@@ -54,12 +57,14 @@ def clips(ratio: float, variants=(), base: bool = True):
         items = [item.partition("=") for item in v.split(",")]
         edge = int(next((x for k, _, x in items if k == "edge.samples"), 0))
         taa_on = next((x for k, _, x in items if k == "taa"), "on") != "off"
-        items = [(k, x) for k, _, x in items if k not in ("edge.samples", "taa")]
+        thresholds = {k[5:]: float(x) for k, _, x in items if k in ("edge.contrast", "edge.plane")}
+        items = [(k, x) for k, _, x in items if not (k.startswith("edge.") or k == "taa")]
         kw = {k: (x if k.startswith("acc.") and k[4:] in STRINGS else float(x)) for k, x in items}
         acc = {k[4:]: (bool(x) if k[4:] in BOOLEANS else x) for k, x in kw.items() if k.startswith("acc.")}
         taa = TaaSettings(**{k: x for k, x in kw.items() if not k.startswith("acc.")})
         what = "accumulation" if taa_on else "no TAA"
-        out.append((f"ratio {ratio:g} + {what}, {v}", ratio, taa_on, (taa, AccumulationSettings(**acc), edge)))
+        out.append((f"ratio {ratio:g} + {what}, {v}", ratio, taa_on,
+                    (taa, AccumulationSettings(**acc), (edge, thresholds))))
     return out
 
 
@@ -93,9 +98,13 @@ def run_scene(spec: str, a, write) -> None:
     hfov = r.eyes_for(path.at(0.0))[0].hfov_deg
     for label, ratio, taa, settings in clips(a.ratio, a.variant, not a.no_base):
         # bound when the block below configures (the plan reads taa_settings, the TAA pass its state)
-        settings, acc, edge = settings if isinstance(settings, tuple) else (settings, AccumulationSettings(), 0)
+        settings, acc, (edge, thresholds) = (settings if isinstance(settings, tuple)
+                                             else (settings, AccumulationSettings(), (0, {})))
         r.taa_settings = r.temporal.settings = settings
         r.accumulation = acc
+        # a probe of the edge test's thresholds: the pass reads the module's constants when it binds
+        edge_samples.EDGE_CONTRAST = thresholds.get("contrast", EDGE_DEFAULTS[0])
+        edge_samples.EDGE_PLANE_TOL = thresholds.get("plane", EDGE_DEFAULTS[1])
         r.set_edge_samples(edge)
         shares = []
         fov = full if ratio is None else dataclasses.replace(base, enabled=True, ratio=ratio)
