@@ -8,7 +8,10 @@ quarter of Quest 3"). Here an edge texel (its 3 x 3 neighbourhood spans another 
 surface off its own plane, or a shaded-luminance contrast) traces K - 1 more rays at a fixed
 pattern over its whole footprint, the same every frame, shades them as the texel's own, and
 takes the mean of the K colours: a box prefilter where the aliasing is, at the cost of the edge
-texels alone. Direct shading only; off (K = 0) the pass is not in the graph.
+texels alone. Direct shading only; off (K = 0) the pass is not in the graph. At a quarter of
+Quest 3 it lowers the living room's 20-40 deg flicker by a sixth, not issue 31's 0.7x: the mean
+sits at the texel's centre, where the probe's samples were reconstructed each at its own place
+(docs/edge_samples.md).
 """
 
 from __future__ import annotations
@@ -25,8 +28,7 @@ from ..octahedral import wp_oct_decode
 from .accumulate import wrap_row
 from .graph import BUFFER, Context, Pass, Reflection, Resource
 from .shade import shade_texel
-from .structs import (MAT_SKIPPED, MODE_LOGPOLAR, EyeCamera, Geometry, Lighting, MapParams,
-                      Target, map_params, target_of)
+from .structs import MAT_SKIPPED, MODE_LOGPOLAR, EyeCamera, Geometry, Lighting, MapParams, Target, map_params, target_of
 from .texels import eye_of, logpolar_spread
 from .trace import GBUFFER_OUTPUTS, trace_texel
 
@@ -38,16 +40,15 @@ from .trace import GBUFFER_OUTPUTS, trace_texel
 EDGE_PLANE_TOL = 0.05
 EDGE_CONTRAST = 0.2
 EDGE_LUMA_FLOOR = 1.0e-3  # below it two luminances are both black: no contrast
-
-
 EDGE_RING = 0.4  # the extra samples' distance from the texel's centre, in texels
 
 
 def edge_pattern(k: int) -> np.ndarray:
     """(k, 2) offsets in (-0.5, 0.5) texels: point 0 the texel's own sample at its centre, the
-    k - 1 extra ones evenly on a circle of radius EDGE_RING about it. Of the patterns that keep the
-    centre, it estimates a straight edge's coverage of the texel best (docs/edge_samples.md: an
-    RMS error over random edges of 0.093 at k = 4, the R2 sequence's 0.146, a 2 x 2 grid's 0.083)."""
+    k - 1 extra ones evenly on a circle of radius EDGE_RING about it: with the centre kept, it
+    estimates a straight edge's coverage of the texel well for every k (an RMS error over random
+    edges of 0.093 at k = 4, the R2 sequence's 0.146, a 2 x 2 grid's 0.083:
+    benchmarks/edge_pattern_coverage.py)."""
     a = 2.0 * np.pi * np.arange(k - 1) / max(k - 1, 1)
     ring = EDGE_RING * np.stack([np.cos(a), np.sin(a)], axis=1)
     return np.vstack([np.zeros((1, 2)), ring])
