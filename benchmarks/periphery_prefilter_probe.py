@@ -1,6 +1,5 @@
-"""A probe for issue 31 (docs/periphery.md, "At a quarter of Quest 3"): is the periphery's
-remaining flicker aliasing inside the texel, which a spatial average over the texel's footprint
-removes and a temporal one in motion does not?
+"""A probe for issue 31 (docs/periphery.md, "At a quarter of Quest 3"): how much of the
+periphery's flicker in motion do more samples remove, where the history cannot add them?
 
     PYTHONPATH=src python benchmarks/periphery_prefilter_probe.py SCENE_DIR[:TARGET] [--width 516] [--spp 4]
 
@@ -8,7 +7,10 @@ Renders `pan` (24 frames, Quest 3's field of view) at full resolution with 16 sa
 truth), then at ratio 0.25 without TAA twice: one sample a texel (today's frame without TAA), and
 `--spp` samples a texel stratified over its whole footprint at one fixed pattern, the same every
 frame (a supersampled frame's jitter, which spans the texel, TaaSettings' bound being TAA's, with
-its seed pinned: nothing changes from frame to frame but the view): the texel's box filter. Prints
+its seed pinned: nothing changes from frame to frame but the view). The inverse pass
+reconstructs each supersampled frame at its own jitter, so this is four times the samples in the
+reconstruction, not a box filter of the texel (periphery_probe_at_centre.py reads them at the
+centre). Prints
 added flicker 20-40 / 40+ deg and static error beyond 10 deg for both, as periphery_flicker.py.
 A probe, not a feature: `--spp` 4 at ratio 0.25 traces a full frame's rays.
 """
