@@ -65,7 +65,7 @@ class EdgeArgs:
     plane_tol: float
     contrast: float
     buf: Target
-    scratch: Target  # (rows, 2 cols extra): the extra samples' G-buffer and colour
+    extra_samples: Target  # (rows, 2 cols extra): the extra samples' G-buffer and colour
     edge_rays: wp.array2d(dtype=wp.uint8)  # extra primary rays per texel (0: not an edge)
 
 
@@ -110,7 +110,7 @@ def is_edge(a: EdgeArgs, row: int, c: int):
 
 def trace_edge_samples(a: EdgeArgs, g: Geometry, max_t: float, lit: Lighting):
     """Thread (row, c * extra + s): extra sample s of texel (row, c), traced and shaded into the
-    scratch target if the texel is an edge; sample 0's thread writes the texel's edge_rays."""
+    extra samples' target if the texel is an edge; sample 0's thread writes the texel's edge_rays."""
     row, j = wp.tid()
     c = j / a.extra
     s = j - c * a.extra
@@ -128,8 +128,8 @@ def trace_edge_samples(a: EdgeArgs, g: Geometry, max_t: float, lit: Lighting):
     m = a.map
     p = wp_annulus_to_display(float(col) + 0.5 + o[0], float(row) + 0.5 + o[1], m.bw, m.bh, e.L, e.log_r0,
                               m.inv_alpha, e.gaze)
-    trace_texel(g, e, p, logpolar_spread(col, e, m), max_t, a.scratch.gb, row, j)
-    shade_texel(lit, a.scratch, row, j)
+    trace_texel(g, e, p, logpolar_spread(col, e, m), max_t, a.extra_samples.gb, row, j)
+    shade_texel(lit, a.extra_samples, row, j)
 
 
 @functools.cache
@@ -150,13 +150,13 @@ def resolve_edge_samples(a: EdgeArgs):
     acc = a.buf.color[row, c]
     rays = int(a.buf.shadow_rays[row, c])
     for s in range(a.extra):
-        acc += a.scratch.color[row, c * a.extra + s]
-        rays += int(a.scratch.shadow_rays[row, c * a.extra + s])
+        acc += a.extra_samples.color[row, c * a.extra + s]
+        rays += int(a.extra_samples.shadow_rays[row, c * a.extra + s])
     a.buf.color[row, c] = acc / float(a.extra + 1)
     a.buf.shadow_rays[row, c] = wp.uint8(wp.min(rays, 255))
 
 
-def scratch_target(shape: tuple[int, int], device: str) -> Target:
+def extra_samples_target(shape: tuple[int, int], device: str) -> Target:
     """A G-buffer and shading target of `shape`: the trace pass's fields (GBUFFER_OUTPUTS), colour
     and shadow rays, which trace_texel and shade_texel write."""
     fields = [(r.name, {float: wp.float32}.get(r.dtype, r.dtype)) for r in GBUFFER_OUTPUTS]
@@ -188,7 +188,7 @@ class EdgeSamplesPass(Pass):
         a.pattern = wp.array(edge_pattern(p.edge_samples)[1:].astype(np.float32), dtype=wp.vec2, device=ctx.device)
         a.plane_tol, a.contrast = EDGE_PLANE_TOL, EDGE_CONTRAST
         a.buf = target_of(ctx.buffers)
-        a.scratch = scratch_target((p.rows, 2 * p.cols * a.extra), ctx.device)
+        a.extra_samples = extra_samples_target((p.rows, 2 * p.cols * a.extra), ctx.device)
         a.edge_rays = ctx.buffers["edge_rays"]
         self.args = a
         self.trace_inputs = [a, ctx.scene.geometry, ctx.scene.max_t, ctx.scene.lighting]
