@@ -65,6 +65,12 @@ def save():
     out.write_text(json.dumps(results, indent=1))
 
 
+def by_label(rows, passes=None) -> dict:
+    """Each row's frame ms by its label, or with `passes` the sum of those passes' ms."""
+    return {x["label"]: x["frame_ms"] if passes is None else sum(v for k, v in x["passes_ms"].items() if k in passes)
+            for x in rows}
+
+
 def run(name, scene, ratios=(0.25, 0.1), uniform=False, gaze=None, fixate=None, fov=None, full=True, **kw):
     """full=False: the ratios alone, without the full-resolution row."""
     t0 = time.perf_counter()
@@ -215,11 +221,9 @@ elif part == "path-fused":  # issue 30: the primary trace and the path tracer in
     sums = {}
     for tag, fused in (("two_launches", False), ("fused", True), ("two_launches_again", False)):
         rows = run(f"quest3_room_path_{tag}", room, preset="quest3", shading="path", path_fused=fused)
-        sums[tag] = {x["label"]: x["frame_ms"] for x in rows}
+        sums[tag] = by_label(rows)
         # the traced passes alone, per row: gbuffer + path against gbuffer+path
-        traced = ("gbuffer", "path", "gbuffer+path")
-        sums[tag + "_trace_passes"] = {x["label"]: sum(v for k, v in x["passes_ms"].items() if k in traced)
-                                       for x in rows}
+        sums[tag + "_trace_passes"] = by_label(rows, ("gbuffer", "path", "gbuffer+path"))
     results["frame_ms"] = sums
     vase = room.gaze_target("red_vase_top").position
     frames_ = []
@@ -246,15 +250,13 @@ elif part == "path-wavefront":  # issue 32: a queue of live paths, so no warp wa
                     ("wavefront_uncapped", dict(path_wavefront=True, path_max_registers=None)),
                     ("wavefront_persistent", dict(path_wavefront=True, persistent=True)), ("megakernel_again", {})):
         rows = run(f"quest3_room_path_{tag}", room, preset="quest3", shading="path", **kw)
-        sums[tag] = {x["label"]: x["frame_ms"] for x in rows}
-        sums[tag + "_path_pass"] = {x["label"]: sum(v for k, v in x["passes_ms"].items() if k in path_passes)
-                                    for x in rows}
+        sums[tag] = by_label(rows)
+        sums[tag + "_path_pass"] = by_label(rows, path_passes)
     for tag, wave in (("megakernel", False), ("wavefront", True)):  # issue 30's XR-4 bar
         rows = run(f"varjo_xr4_grey_room_path_{tag}", grey, ratios=(0.1,), full=False, preset="varjo_xr4",
                    shading="path", path_wavefront=wave)
-        sums["xr4_grey_" + tag] = {x["label"]: x["frame_ms"] for x in rows}
-        sums["xr4_grey_" + tag + "_path_pass"] = {x["label"]: sum(v for k, v in x["passes_ms"].items()
-                                                                  if k in path_passes) for x in rows}
+        sums["xr4_grey_" + tag] = by_label(rows)
+        sums["xr4_grey_" + tag + "_path_pass"] = by_label(rows, path_passes)
     results["frame_ms"] = sums
     vase = room.gaze_target("red_vase_top").position
     checks = {}

@@ -35,14 +35,13 @@ from fovray.render import Renderer, init_warp
 from fovray.render.accumulate import AccumulationSettings
 from fovray.render import edge_samples
 from fovray.render.edge_samples import edge_share
-
-EDGE_DEFAULTS = (edge_samples.EDGE_CONTRAST, edge_samples.EDGE_PLANE_TOL)
 from fovray.render.taa import TaaSettings
 from fovray.scene import load_scene
 from fovray.motion import render_clip
 from fovray.outputs import json_bytes, write_atomic
 from fovray.temporal import ClipErrors, frame_eccentricity, video_jod
 
+EDGE_DEFAULTS = (edge_samples.EDGE_CONTRAST, edge_samples.EDGE_PLANE_TOL)
 BANDS = ("0_5", "5_10", "10_20", "20_40", "40_plus")
 
 

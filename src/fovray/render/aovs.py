@@ -121,7 +121,7 @@ def count_rays_into(ctx: Context, counts: wp.array) -> None:
     p = ctx.plan
     wp.launch(count_rays, dim=(p.rows, 2 * p.cols), device=ctx.device,
               inputs=[ctx.eyes, p.cols, int(p.logpolar), target_of(ctx.buffers), counts])
-    if "edge_rays" in ctx.buffers and p.edge_samples >= 2:  # their shadow rays are in shadow_rays
+    if "edge_rays" in ctx.buffers:  # the edge pass runs (their shadow rays are in shadow_rays)
         wp.launch(count_extra_rays, dim=(p.rows, 2 * p.cols), device=ctx.device,
                   inputs=[ctx.buffers["edge_rays"], counts])
     if p.inset_side:

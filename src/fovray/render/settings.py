@@ -26,11 +26,11 @@ class LaunchSettings:
     # 96 and 5.70 at 80 (BENCHMARKS.md, "The path tracer": run 15)
     path_max_registers: int | None = 80
     # path mode: the primary trace and the path tracer in one launch (TraceAndPathPass), under the
-    # path tracer's cap; off until the GPU times it (docs/path_tracing.md, "One launch")
+    # path tracer's cap; off: 7-13 % slower on the H200 (docs/path_tracing.md, "One launch")
     path_fused: bool = False
     # path mode: the path tracer as a wavefront (path_wavefront.WavefrontPathPass: a launch a
-    # step over queues of live paths) instead of one thread a path; the same frame, off until the
-    # GPU times it (docs/path_wavefront.md)
+    # step over queues of live paths) instead of one thread a path; the same frame, off: its path
+    # pass is 2x slower on the H200 (docs/path_wavefront.md)
     path_wavefront: bool = False
 
     def validate(self) -> None:
