@@ -313,6 +313,10 @@ GROUPS: dict[str, tuple[str, list]] = {
     "taa-pass": ("TAA's pass at Quest 3 and XR-4 class, and Nsight's source page of TAA and the inverse pass",
                  [lambda: gpu_batch("taa", "gpu_batch_taa", 100),
                   lambda: ncu("taa_r0.25", "0.25", TAA_KERNELS, 2, ("taa",), source=True)]),
+    "inverse-profile": ("issue 32: Nsight on the inverse pass (resolve_display) at full resolution and at 0.25, "
+                        "Quest 3, with its source page: why it takes 5x its memory roofline",
+                        [lambda: ncu("inverse_full", "full", "resolve_display", 1, source=True),
+                         lambda: ncu("inverse_r0.25", "0.25", "resolve_display", 1, source=True)]),
     "xr4-profile": ("Nsight on the XR-4-class frame's trace, blur and inverse kernels at ratio 0.25",
                     [lambda: ncu("xr4_r0.25", "0.25", "trace_gbuffer|blur_along|resolve_display", 4, ("preset=varjo_xr4",)),
                      lambda: ncu("xr4_inverse_r0.25", "0.25", "resolve_display", 1, ("preset=varjo_xr4",), source=True)]),
