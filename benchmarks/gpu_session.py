@@ -260,6 +260,19 @@ def error_budget() -> None:
              200, stdout_file=out / f"error_budget_{scene}.log")
 
 
+def reference_noise() -> None:
+    """How converged the Cornell box's 256-spp reference is at Quest 3 size: two independent
+    frames of 256 and 1024 spp against each other, with the scene's point light as shipped (1.5 mm
+    under the ceiling) and 5 cm lower (benchmarks/reference_noise.py)."""
+    size = os.environ.get("SIZE")
+    for tag, dy in (("as_shipped", "0"), ("light_5cm_lower", "-0.05")):
+        step(f"reference noise cornell {tag}", [py, str(HERE / "reference_noise.py"), str(Path(scenes) / "cornell_box"),
+                                                "--width", size.split("x")[0] if size else "2064",
+                                                "--spp", "4,8" if size else "256,1024", "--light-dy", dy,
+                                                "--device", "cuda" if not size else "cpu",
+                                                "--json", str(out / f"reference_noise_cornell_{tag}.json")], 150)
+
+
 def final_benches() -> None:
     """Issue 32's and 30's committed outputs (docs/gpu/latest/) from the staged .ab/merged/src (a
     tree of several branches merged for adoption), else this tree: `fovray bench` as a user types it."""
@@ -380,6 +393,9 @@ GROUPS: dict[str, tuple[str, list]] = {
     "final": ("issues 32 and 30: the committed bench JSONs, from .ab/merged/src if staged (else this tree)",
               [final_benches]),
     "soak-cuda": ("issue 32 item 4: 100,000 frames on the GPU, memory flat (benchmarks/soak.py)", [soak_cuda]),
+    "reference-noise": ("issue 30: is the Cornell box's 256-spp reference converged at Quest 3? two independent "
+                        "frames at 256 and 1024 spp, the light as shipped and 5 cm lower (reference_noise.py)",
+                        [reference_noise]),
     "error-budget": ("issue 30: the Cornell box's and grey room's error budget at Quest 3, the reference's own noise "
                      "(path_error_budget.py)", [error_budget]),
     "path-pan": ("issue 30: ratio 0.25 denoised along pan against 256 spp, living and grey rooms at Quest 3 (JOD)",
