@@ -1,0 +1,57 @@
+"""The numpy twin of render/edge_read.py: the inverse pass's bilinear lookup in the log-polar
+buffer with the edge texels' samples read at their own positions (docs/edge_samples.md, "Reading
+the samples where they were taken").
+
+Texel coordinates as sample_bilinear's: texel i's centre at i, rows wrap (the angle), columns
+clamp. A tap on a texel that is no edge reads its colour; a tap on an edge texel reads
+
+    colour + sum_s w_s(p) c_s - mean_s c_s,    w_s(p) = g(|p - x_s|) / sum_k g(|p - x_k|),
+
+g a Gaussian of EDGE_READ_SIGMA texels, p the pixel's point and x_s the texel's K sample points
+(the centre plus its own jitter, then edge_pattern's ring): the samples' normalised-Gaussian
+interpolation at p, put on top of what the buffer holds (the samples' mean, or the mean blurred
+or accumulated), so that with no edge texel under the footprint the lookup is sample_bilinear's.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+EDGE_READ_SIGMA = 0.2  # texels: the Gaussian of an edge texel's sample interpolation (why: docs/edge_samples.md)
+
+
+def sample_weights_np(points: np.ndarray, p: np.ndarray, sigma: float = EDGE_READ_SIGMA) -> np.ndarray:
+    """(K,) normalised Gaussian weights of sample points (K, 2) at point p (2,), in texels; the
+    nearest point's exponent is taken out first, so that no weight underflows to a zero sum."""
+    d2 = ((np.asarray(points, np.float64) - np.asarray(p, np.float64)) ** 2).sum(axis=-1)
+    w = np.exp(-(d2 - d2.min()) / (2.0 * sigma * sigma))
+    return w / w.sum()
+
+
+def edge_texel_np(color, samples, points, p, sigma: float = EDGE_READ_SIGMA) -> np.ndarray:
+    """An edge texel's value at point p (relative to its centre): its buffer colour (3,) plus its
+    samples' (K, 3) interpolation at p less their mean (points (K, 2), relative to the centre)."""
+    s = np.asarray(samples, np.float64)
+    return np.asarray(color, np.float64) + sample_weights_np(points, p, sigma) @ s - s.mean(axis=0)
+
+
+def edge_bilinear_np(color, samples, edge, points, tx: float, ty: float, jx: float = 0.0, jy: float = 0.0,
+                     sigma: float = EDGE_READ_SIGMA) -> np.ndarray:
+    """One eye's lookup at tap coordinates (tx, ty) (sample_bilinear's, the display jitter (jx, jy)
+    already taken off: the pixel's point is (tx + jx, ty + jy)): color (rows, cols, 3), samples
+    (rows, cols, K, 3), edge (rows, cols) bool, points (rows, cols, K, 2) relative to each texel's
+    centre. Rows wrap, columns clamp."""
+    rows, cols = edge.shape
+    tx = min(max(tx, 0.0), cols - 1.0)
+    x0, y0 = int(np.floor(tx)), int(np.floor(ty))
+    fx, fy = tx - x0, ty - y0
+    px, py = tx + jx, ty + jy
+    out = np.zeros(3)
+    for yy, wy in ((y0, 1.0 - fy), (y0 + 1, fy)):
+        for xx, wx in ((x0, 1.0 - fx), (min(x0 + 1, cols - 1), fx)):
+            r = yy % rows
+            v = np.asarray(color[r, xx], np.float64)
+            if edge[r, xx]:
+                v = edge_texel_np(color[r, xx], samples[r, xx], points[r, xx], np.array([px - xx, py - yy]), sigma)
+            out += wx * wy * v
+    return out
