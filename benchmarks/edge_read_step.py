@@ -25,8 +25,7 @@ import argparse
 
 import numpy as np
 
-from fovray.render.edge_read_np import edge_bilinear_np
-from fovray.render.edge_samples import edge_pattern
+from fovray.render.edge_read_np import edge_bilinear_np, edge_pattern
 
 N = 6  # texels a side of the window (plus a margin of 2 each side)
 PX = 4  # display pixels per texel

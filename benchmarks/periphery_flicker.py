@@ -16,7 +16,8 @@ beyond 10 deg, fovea PSNR (as `fovray sweep --motion`; FovVideoVDP's JOD of the 
 printed as markdown. Each --variant adds an accumulation clip with those TaaSettings fields
 (e.g. `buffer_jitter_px=2`; `acc.NAME=VALUE`: an AccumulationSettings field, e.g.
 `acc.cell_clip=silhouettes`; `edge.samples=K`: Renderer(edge_samples=K), the periphery's edge
-texels supersampled, with the edge texels' share and the primary rays in the row; `edge.contrast=X`,
+texels supersampled, with the edge texels' share and the primary rays in the row; `edge.read=samples`:
+the inverse pass reads them at their own positions (render/edge_read.py); `edge.contrast=X`,
 `edge.plane=X`: its edge test's thresholds, -1 flags every texel; `taa=off`: the clip without TAA); --no-base runs the variants alone.
 """
 
@@ -55,6 +56,7 @@ def clips(ratio: float, variants=(), base: bool = True):
     for v in variants:
         items = [item.partition("=") for item in v.split(",")]
         edge = int(next((x for k, _, x in items if k == "edge.samples"), 0))
+        read = next((x for k, _, x in items if k == "edge.read"), "mean")
         taa_on = next((x for k, _, x in items if k == "taa"), "on") != "off"
         thresholds = {k[5:]: float(x) for k, _, x in items if k in ("edge.contrast", "edge.plane")}
         items = [(k, x) for k, _, x in items if not (k.startswith("edge.") or k == "taa")]
@@ -63,7 +65,7 @@ def clips(ratio: float, variants=(), base: bool = True):
         taa = TaaSettings(**{k: x for k, x in kw.items() if not k.startswith("acc.")})
         what = "accumulation" if taa_on else "no TAA"
         out.append((f"ratio {ratio:g} + {what}, {v}", ratio, taa_on,
-                    (taa, AccumulationSettings(**acc), (edge, thresholds))))
+                    (taa, AccumulationSettings(**acc), (edge, thresholds, read))))
     return out
 
 
@@ -97,14 +99,14 @@ def run_scene(spec: str, a, write) -> None:
     hfov = r.eyes_for(path.at(0.0))[0].hfov_deg
     for label, ratio, taa, settings in clips(a.ratio, a.variant, not a.no_base):
         # bound when the block below configures (the plan reads taa_settings, the TAA pass its state)
-        settings, acc, (edge, thresholds) = (settings if isinstance(settings, tuple)
-                                             else (settings, AccumulationSettings(), (0, {})))
+        settings, acc, (edge, thresholds, read) = (settings if isinstance(settings, tuple)
+                                                   else (settings, AccumulationSettings(), (0, {}, "mean")))
         r.taa_settings = r.temporal.settings = settings
         r.accumulation = acc
         # a probe of the edge test's thresholds: the pass reads the module's constants when it binds
         edge_samples.EDGE_CONTRAST = thresholds.get("contrast", EDGE_DEFAULTS[0])
         edge_samples.EDGE_PLANE_TOL = thresholds.get("plane", EDGE_DEFAULTS[1])
-        r.set_edge_samples(edge)
+        r.set_edge_samples(edge, read)
         shares = []
         fov = full if ratio is None else dataclasses.replace(base, enabled=True, ratio=ratio)
         e, ms, images, rays = ClipErrors(5.0), [], [], []
@@ -122,7 +124,7 @@ def run_scene(spec: str, a, write) -> None:
         # a no-TAA clip first, so that the TAA clip's block reconfigures with its settings
         with r.settings(taa=not taa):
             render_clip(r, path, gaze, times, {"foveation": fov, "taa": taa, "spp": 1}, measure)
-        r.set_edge_samples(0)
+        r.set_edge_samples(0, "mean")
         q = e.result()
         jod = None
         if a.jod:
@@ -134,7 +136,7 @@ def run_scene(spec: str, a, write) -> None:
                **{f"temporal_{b}": q["temporal"][b] for b in BANDS},
                "static_beyond_10": q["static"]["beyond_10"], "fovea_psnr": q["fovea_psnr"],
                "accumulate_ms": float(np.mean(ms[1:])) if len(ms) > 1 else 0.0, "jod_left": jod,
-               "edge_samples": edge, "edge_share": float(np.mean(shares)) if shares else None,
+               "edge_samples": edge, "edge_read": read if edge else None, "edge_share": float(np.mean(shares)) if shares else None,
                "primary_rays": float(np.mean(rays)) if rays else None})
 
 

@@ -18,6 +18,19 @@ from __future__ import annotations
 import numpy as np
 
 EDGE_READ_SIGMA = 0.2  # texels: the Gaussian of an edge texel's sample interpolation (why: docs/edge_samples.md)
+EDGE_RING = 0.4  # EdgeSamplesPass's extra samples' distance from the texel's centre, in texels
+
+
+def edge_pattern(k: int) -> np.ndarray:
+    """(k, 2) offsets in (-0.5, 0.5) texels: point 0 the texel's own sample at its centre, the
+    k - 1 extra ones evenly on a circle of radius EDGE_RING about it: with the centre kept, it
+    estimates a straight edge's coverage of the texel well for every k (an RMS error over random
+    edges of 0.093 at k = 4, the R2 sequence's 0.146, a 2 x 2 grid's 0.083:
+    benchmarks/edge_pattern_coverage.py). EdgeSamplesPass traces them; the inverse pass reads them
+    here (edge_read.py)."""
+    a = 2.0 * np.pi * np.arange(k - 1) / max(k - 1, 1)
+    ring = EDGE_RING * np.stack([np.cos(a), np.sin(a)], axis=1)
+    return np.vstack([np.zeros((1, 2)), ring])
 
 
 def sample_weights_np(points: np.ndarray, p: np.ndarray, sigma: float = EDGE_READ_SIGMA) -> np.ndarray:

@@ -26,7 +26,9 @@ from ..display.transform import wp_luminance
 from ..foveation import wp_annulus_to_display
 from ..octahedral import wp_oct_decode
 from .accumulate import wrap_row
-from .graph import BUFFER, Context, Pass, Reflection, Resource
+from .edge_read import edge_samples_on, reads_samples
+from .edge_read_np import edge_pattern
+from .graph import BUFFER, EDGE, Context, Pass, Reflection, Resource
 from .shade import shade_texel
 from .structs import MAT_SKIPPED, MODE_LOGPOLAR, EyeCamera, Geometry, Lighting, MapParams, Target, map_params, target_of
 from .texels import eye_of, logpolar_spread
@@ -40,18 +42,6 @@ from .trace import GBUFFER_OUTPUTS, trace_texel
 EDGE_PLANE_TOL = 0.05
 EDGE_CONTRAST = 0.2
 EDGE_LUMA_FLOOR = 1.0e-3  # below it two luminances are both black: no contrast
-EDGE_RING = 0.4  # the extra samples' distance from the texel's centre, in texels
-
-
-def edge_pattern(k: int) -> np.ndarray:
-    """(k, 2) offsets in (-0.5, 0.5) texels: point 0 the texel's own sample at its centre, the
-    k - 1 extra ones evenly on a circle of radius EDGE_RING about it: with the centre kept, it
-    estimates a straight edge's coverage of the texel well for every k (an RMS error over random
-    edges of 0.093 at k = 4, the R2 sequence's 0.146, a 2 x 2 grid's 0.083:
-    benchmarks/edge_pattern_coverage.py)."""
-    a = 2.0 * np.pi * np.arange(k - 1) / max(k - 1, 1)
-    ring = EDGE_RING * np.stack([np.cos(a), np.sin(a)], axis=1)
-    return np.vstack([np.zeros((1, 2)), ring])
 
 
 @wp.struct
@@ -67,6 +57,8 @@ class EdgeArgs:
     buf: Target
     extra_samples: Target  # (rows, 2 cols extra): the extra samples' G-buffer and colour
     edge_rays: wp.array2d(dtype=wp.uint8)  # extra primary rays per texel (0: not an edge)
+    keep: int  # 1: the K colours are kept in `samples` for the inverse pass (edge_read="samples")
+    samples: wp.array2d(dtype=wp.vec3)  # (rows, 2 cols K): texel (row, c)'s sample s at [row, c K + s], its own first
 
 
 @wp.func
@@ -143,15 +135,22 @@ def edge_kernel(max_registers: int | None = None):
 @wp.kernel
 def resolve_edge_samples(a: EdgeArgs):
     """An edge texel's colour: the mean of its own sample and its extra ones (equal weights); its
-    shadow rays: all of theirs (at most 255, the counter's width)."""
+    shadow rays: all of theirs (at most 255, the counter's width); with `keep`, its K colours
+    copied for the inverse pass."""
     row, c = wp.tid()
     if a.edge_rays[row, c] == wp.uint8(0):
         return
     acc = a.buf.color[row, c]
     rays = int(a.buf.shadow_rays[row, c])
+    k = a.extra + 1
+    if a.keep != 0:
+        a.samples[row, c * k] = acc
     for s in range(a.extra):
-        acc += a.extra_samples.color[row, c * a.extra + s]
+        v = a.extra_samples.color[row, c * a.extra + s]
+        acc += v
         rays += int(a.extra_samples.shadow_rays[row, c * a.extra + s])
+        if a.keep != 0:
+            a.samples[row, c * k + 1 + s] = v
     a.buf.color[row, c] = acc / float(a.extra + 1)
     a.buf.shadow_rays[row, c] = wp.uint8(wp.min(rays, 255))
 
@@ -171,15 +170,20 @@ class EdgeSamplesPass(Pass):
     name = "edge-samples"
 
     def enabled(self, plan) -> bool:
-        return plan.edge_samples >= 2 and plan.logpolar and plan.shading == "direct"
+        return edge_samples_on(plan)
 
     def reflect(self, plan) -> Reflection:
+        kept = ()
+        if reads_samples(plan):
+            kept = (Resource("edge_color", EDGE, wp.vec3, "an edge texel's K samples' colours, its own first "
+                             "(edge_read='samples'; the inverse pass reads them where they were taken)"),)
         return Reflection(inputs=("eyes", "scene", "color", "shadow_rays", "position", "depth", "material",
                                   "geo_normal"),
                           outputs=(Resource("color", BUFFER, wp.vec3, "linear radiance"),
                                    Resource("shadow_rays", BUFFER, wp.uint8, "shadow rays per texel"),
                                    Resource("edge_rays", BUFFER, wp.uint8,
-                                            "extra primary rays of an edge texel (edge-samples), 0 elsewhere")))
+                                            "extra primary rays of an edge texel (edge-samples), 0 elsewhere"),
+                                   *kept))
 
     def bind(self, ctx: Context) -> None:
         p = ctx.plan
@@ -190,6 +194,9 @@ class EdgeSamplesPass(Pass):
         a.buf = target_of(ctx.buffers)
         a.extra_samples = extra_samples_target((p.rows, 2 * p.cols * a.extra), ctx.device)
         a.edge_rays = ctx.buffers["edge_rays"]
+        a.keep = int(reads_samples(p))
+        if a.keep:
+            a.samples = ctx.buffers["edge_color"]
         self.args = a
         self.trace_inputs = [a, ctx.scene.geometry, ctx.scene.max_t, ctx.scene.lighting]
 

@@ -26,6 +26,7 @@ INSET = "inset"  # (side, 2 * side): the foveal inset
 DISPLAY = "display"  # (H, 2 * W): the panel
 EXTERNAL = "external"  # given by the renderer (eye parameters, scene), not allocated by the graph
 SCALAR = "scalar"  # (1,): one number the frame computes on the device (the automatic exposure)
+EDGE = "edge"  # (rows, 2 * cols * K): K samples per log-polar texel (edge_samples=K)
 
 
 @dataclass(frozen=True)
@@ -108,7 +109,9 @@ def shape_of(layout: str, plan) -> tuple[int, int]:
         return (plan.height, 2 * plan.width)
     if layout == SCALAR:
         return (1,)
-    raise FovrayError(f"layout {layout!r} is unknown: allowed {BUFFER}, {INSET}, {DISPLAY}, {SCALAR}")
+    if layout == EDGE:
+        return (plan.rows, 2 * plan.cols * max(1, plan.edge_samples))
+    raise FovrayError(f"layout {layout!r} is unknown: allowed {BUFFER}, {INSET}, {DISPLAY}, {SCALAR}, {EDGE}")
 
 
 class FrameGraph:

@@ -10,6 +10,7 @@ import warp as wp
 
 from ..display.transform import DisplayTransform, encode_display
 from ..foveation import wp_display_to_annulus, wp_filter_weights, wp_lens_panel, wp_lens_source
+from .edge_read import EdgeRead, edge_read_args, reads_samples, sample_edges
 from .graph import DISPLAY, Context, Pass, Reflection, Resource
 from .structs import MODE_CARTESIAN, OPAQUE, EyeCamera, MapParams, TemporalParams, TexelWalk, map_params
 from .texels import eye_of, in_inset, inset_pixel_of, jitter_at, jittered_texel_at, shown_at, texel_depth, texel_walk
@@ -36,6 +37,7 @@ class ResolveArgs:
     display: DisplayTransform  # exposure and tone mapper of the RGBA8 image
     accumulated: int  # 1: the buffer holds each texel's accumulated box average: read at the centres
     box: int  # 1: supersampling (spp > 1, no TAA): a pixel shows its own jittered sample
+    edge: EdgeRead  # on: the edge texels' samples read where they were taken (edge_read="samples")
 
 
 @wp.func
@@ -114,6 +116,8 @@ def buffer_color(a: ResolveArgs, e: EyeCamera, tp: TemporalParams, eye: int, q: 
     ty = t[1] - 0.5 - j[1]
     n = jittered_texel_at(a.mode, t, j, a.cols, a.rows)
     if a.filter == 0:
+        if a.edge.on != 0:
+            return sample_edges(a.color, a.edge, e, m, tp, eye, a.cols, a.rows, tx, ty, j), n
         return sample_bilinear(a.color, eye, a.cols, a.rows, tx, ty, 1), n
     return sample_filtered(a.color, eye, a.cols, a.rows, tx, ty, a.filter), n
 
@@ -224,6 +228,7 @@ def resolve_args(ctx: Context) -> ResolveArgs:
     a.display = ctx.display
     a.accumulated = int(p.accumulate)
     a.box = int(p.spp > 1 and not p.taa)
+    a.edge = edge_read_args(ctx)
     if p.taa:
         a.depth, a.material = b["depth"], b["material"]
         a.inset_depth, a.inset_material = b["inset_depth"], b["inset_material"]
@@ -241,12 +246,13 @@ class InversePolarPass(Pass):
                            "linear colour before encoding, for TAA or supersampling")
         else:
             out = Resource("display", DISPLAY, wp.uint32, "RGBA8 sRGB, both eyes side by side")
+        edges = ("edge_color", "edge_rays") if reads_samples(plan) else ()
         if plan.taa:
             depth = Resource("display_depth", DISPLAY, float,
                              "distance to the surface each pixel shows (0: none, NaN: not shown), for TAA")
             return Reflection(inputs=("eyes", "color", "inset_color", "depth", "material", "inset_depth",
-                                      "inset_material"), outputs=(out, depth))
-        return Reflection(inputs=("eyes", "color", "inset_color"), outputs=(out,))
+                                      "inset_material", *edges), outputs=(out, depth))
+        return Reflection(inputs=("eyes", "color", "inset_color", *edges), outputs=(out,))
 
     def bind(self, ctx: Context) -> None:
         self.args = resolve_args(ctx)

@@ -127,6 +127,9 @@ class FoveationPlan:
     denoise: bool = False  # the edge-aware a-trous denoiser after the accumulation (render/denoise.py)
     # extra samples per periphery edge texel, the texel's own included (render/edge_samples.py); 0: off
     edge_samples: int = 0
+    # how the inverse pass reads an edge texel: "mean" (the buffer's colour) or "samples" (each at
+    # its own position: render/edge_read.py)
+    edge_read: str = "mean"
 
     @property
     def linear_out(self) -> bool:

@@ -35,8 +35,8 @@ from .graph import Context, FrameGraph, FrameState, Pass
 from .plan import Foveation, FoveationPlan
 from .runner import GraphRunner
 from .rig import EyeRig
-from .settings import (MAX_SPP, LaunchSettings, classes_of, edge_samples_of, flag, instance, launch_of, notice_of,
-                       path_settings_of, sampling, shading_of)
+from .settings import (MAX_SPP, LaunchSettings, classes_of, edge_read_of, edge_samples_of, flag, instance, launch_of,
+                       notice_of, path_settings_of, sampling, shading_of)
 from .structs import GBUFFER_FIELDS, EyeCamera, TemporalParams, pack_eyes, pack_temporal
 from .accumulate import AccumulationSettings
 from .taa import TaaSettings, TemporalFrame, TemporalState, stratified_jitter
@@ -62,7 +62,8 @@ class Renderer:
                  display: DisplaySettings | None = None, notice=sys.stderr, shading: str = "direct", bounces: int = 2,
                  denoise: bool | None = None, path_max_registers: int | None = LaunchSettings.path_max_registers,
                  path_fused: bool = LaunchSettings.path_fused, accumulation: AccumulationSettings | None = None,
-                 path_wavefront: bool = LaunchSettings.path_wavefront, edge_samples: int = 0):
+                 path_wavefront: bool = LaunchSettings.path_wavefront, edge_samples: int = 0,
+                 edge_read: str = "mean"):
         instance(scene, Scene, "scene", "a Scene (fovray.load_scene)", optional=False)
         instance(foveation, Foveation, "foveation", "a Foveation")
         self.scene, self.notice = scene, notice_of(notice)
@@ -72,7 +73,8 @@ class Renderer:
                            pair_eyes=pair_eyes, persistent=persistent, passes=passes, taa_settings=taa_settings,
                            texture_lod=texture_lod, shading=shading, bounces=bounces,
                            path_max_registers=path_max_registers, path_fused=path_fused,
-                           path_wavefront=path_wavefront, edge_samples=edge_samples_of(edge_samples))
+                           path_wavefront=path_wavefront, edge_samples=edge_samples_of(edge_samples),
+                           edge_read=edge_read_of(edge_read))
         # the buffer's accumulation (TAA's periphery and the denoiser's history): its weights and clip
         self.accumulation = instance(accumulation, AccumulationSettings, "accumulation",
                                      "an AccumulationSettings (fovray.render.accumulate)") or AccumulationSettings()
@@ -153,9 +155,12 @@ class Renderer:
         self._foveation = foveation
         self._configure()
 
-    def set_edge_samples(self, k: int) -> None:
-        """Samples per periphery edge texel, its own included (render/edge_samples.py); 0: off."""
+    def set_edge_samples(self, k: int, read: str | None = None) -> None:
+        """Samples per periphery edge texel, its own included (render/edge_samples.py); 0: off;
+        read: how the inverse pass reads them ("mean", "samples": render/edge_read.py; None: as is)."""
         self._build["edge_samples"] = edge_samples_of(k)
+        if read is not None:
+            self._build["edge_read"] = edge_read_of(read)
         self._configure()
 
     def set_display(self, display: DisplaySettings) -> None:
@@ -228,7 +233,7 @@ class Renderer:
                                         fused=self.plan.fused and self._shading == "direct",
                                         path_fused=self.launch.path_fused and self._shading == "path",
                                         path_wavefront=self.launch.path_wavefront and self._shading == "path",
-                                        edge_samples=self._build["edge_samples"])
+                                        edge_samples=self._build["edge_samples"], edge_read=self._build["edge_read"])
         self.graph = FrameGraph([cls() for cls in self._pass_classes], self.plan, self._device, self._buffers,
                                 required=FRAME_READS)
         self._buffers = self.graph.buffers

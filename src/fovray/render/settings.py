@@ -142,6 +142,17 @@ def edge_samples_of(k) -> int:
     return int(k) if k >= 2 else 0
 
 
+EDGE_READS = ("mean", "samples")
+
+
+def edge_read_of(v) -> str:
+    """Renderer(edge_read=...): how the inverse pass reads an edge texel's K samples (render/
+    edge_read.py): "mean" (the buffer's colour) or "samples" (each at its own position)."""
+    if v not in EDGE_READS:
+        raise FovrayError(f"edge_read {v!r} is not usable: allowed {', '.join(EDGE_READS)}")
+    return v
+
+
 def number(v, label: str, lo: float, hi: float) -> float:
     # the range first: math.isfinite of an int too large for a float raises
     if not (isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool)

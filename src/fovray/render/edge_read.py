@@ -1,0 +1,134 @@
+"""The inverse pass's read of the periphery's edge texels at their own sample positions
+(Renderer(edge_samples=K, edge_read="samples"); docs/edge_samples.md, "Reading the samples where
+they were taken"; numpy twin: edge_read_np.py).
+
+EdgeSamplesPass traces K samples in each edge texel and leaves their mean in the buffer. Read
+bilinearly, means at the texels' centres widen a sharp edge to a ramp over two texels and keep
+its position quantised to the grid, which slides in a pan: the flicker the samples were meant to
+remove. Here a bilinear tap on an edge texel reads, instead of the buffer's colour,
+
+    colour + sum_s w_s(p) c_s - mean_s c_s      (w: normalised Gaussian of EDGE_READ_SIGMA texels)
+
+at the pixel's point p: the texel's samples interpolated where the pixel is, each at the point it
+was traced (the texel's own at its jitter, the others on edge_pattern's ring), put on top of what
+the buffer holds there. Without blur or accumulation the buffer holds the samples' mean, and the
+tap is their interpolation; blurred or accumulated, the buffer's (filtered) texel value keeps its
+history and this frame's sub-texel detail is added. The bilinear weights still sum the four taps,
+so the read is continuous and, with no edge texel under the footprint, is sample_bilinear's.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import warp as wp
+
+from .edge_read_np import EDGE_READ_SIGMA, edge_pattern
+from .graph import Context
+from .structs import EyeCamera, MapParams, TemporalParams
+from .texels import logpolar_jitter
+
+
+def edge_samples_on(plan) -> bool:
+    """Is EdgeSamplesPass in the graph? K >= 2, the log-polar buffer, direct shading."""
+    return plan.edge_samples >= 2 and plan.logpolar and plan.shading == "direct"
+
+
+def reads_samples(plan) -> bool:
+    """Does the inverse pass read the edge texels' samples at their own positions? With the pass
+    on, edge_read="samples" and the bilinear reconstruction (the 4 x 4 filters read the means)."""
+    return edge_samples_on(plan) and plan.edge_read == "samples" and plan.filter == 0
+
+
+@wp.struct
+class EdgeRead:
+    on: int  # 0: the inverse pass reads the buffer's colour alone (sample_bilinear)
+    k: int  # samples per edge texel, its own first
+    inv_two_sigma2: float  # 1 / (2 sigma^2), sigma in texels
+    pattern: wp.array(dtype=wp.vec2)  # edge_pattern(k): offsets from the texel's centre (0: the centre)
+    samples: wp.array2d(dtype=wp.vec3)  # (rows, 2 cols k): texel (row, c)'s sample s at [row, c k + s]
+    edge_rays: wp.array2d(dtype=wp.uint8)  # 0: not an edge texel this frame
+
+
+@wp.func
+def sample_point(er: EdgeRead, s: int, own: wp.vec2):
+    """Sample s's offset from its texel's centre: the texel's own sample (s = 0) at its jitter."""
+    if s == 0:
+        return own
+    return er.pattern[s]
+
+
+@wp.func
+def edge_detail(er: EdgeRead, row: int, c: int, p: wp.vec2, own: wp.vec2):
+    """sum_s w_s(p) c_s - mean_s c_s of edge texel (row, c) at p (relative to its centre); the
+    nearest sample's exponent is taken out so that no weight underflows to a zero sum."""
+    d2min = float(1.0e30)
+    for s in range(er.k):
+        d = p - sample_point(er, s, own)
+        d2min = wp.min(d2min, wp.dot(d, d))
+    acc = wp.vec3(0.0)
+    mean = wp.vec3(0.0)
+    wsum = float(0.0)
+    for s in range(er.k):
+        d = p - sample_point(er, s, own)
+        w = wp.exp(-(wp.dot(d, d) - d2min) * er.inv_two_sigma2)
+        v = er.samples[row, c * er.k + s]
+        acc += w * v
+        mean += v
+        wsum += w
+    return acc / wsum - mean / float(er.k)
+
+
+@wp.func
+def edge_tap(src: wp.array2d(dtype=wp.vec3), er: EdgeRead, e: EyeCamera, m: MapParams, tp: TemporalParams,
+             row: int, o: int, col: int, p: wp.vec2):
+    """Buffer texel (row, o + col)'s value at p (relative to its centre): its colour, plus its
+    samples' detail if it is an edge texel (clamped at 0: a filtered colour and this frame's detail
+    may disagree)."""
+    v = src[row, o + col]
+    if er.edge_rays[row, o + col] == wp.uint8(0):
+        return v
+    v = v + edge_detail(er, row, o + col, p, logpolar_jitter(col, row, e, m, tp))
+    return wp.vec3(wp.max(v[0], 0.0), wp.max(v[1], 0.0), wp.max(v[2], 0.0))
+
+
+@wp.func
+def sample_edges(src: wp.array2d(dtype=wp.vec3), er: EdgeRead, e: EyeCamera, m: MapParams, tp: TemporalParams,
+                 eye: int, cols: int, rows: int, tx: float, ty: float, j: wp.vec2):
+    """sample_bilinear (rows wrapping) at tap coordinates (tx, ty), each tap on an edge texel read
+    at the pixel's own point (tx, ty) + j (j: the jitter the tap coordinates took off)."""
+    tx = wp.clamp(tx, 0.0, float(cols - 1))
+    x0 = int(wp.floor(tx))
+    y0 = int(wp.floor(ty))
+    fx = tx - float(x0)
+    fy = ty - float(y0)
+    x1 = wp.min(x0 + 1, cols - 1)
+    px = tx + j[0]
+    py = ty + j[1]
+    # the rows' positions before the wrap: where the pixel is from each tap's centre
+    ya = y0
+    yb = y0 + 1
+    if ya < 0:
+        ya = ya + rows
+    if yb >= rows:
+        yb = yb - rows
+    o = eye * cols
+    pa = py - float(y0)
+    pb = py - float(y0 + 1)
+    top = (edge_tap(src, er, e, m, tp, ya, o, x0, wp.vec2(px - float(x0), pa)) * (1.0 - fx)
+           + edge_tap(src, er, e, m, tp, ya, o, x1, wp.vec2(px - float(x1), pa)) * fx)
+    bot = (edge_tap(src, er, e, m, tp, yb, o, x0, wp.vec2(px - float(x0), pb)) * (1.0 - fx)
+           + edge_tap(src, er, e, m, tp, yb, o, x1, wp.vec2(px - float(x1), pb)) * fx)
+    return top * (1.0 - fy) + bot * fy
+
+
+def edge_read_args(ctx: Context, sigma: float = EDGE_READ_SIGMA) -> EdgeRead:
+    """The inverse pass's EdgeRead: on where the plan reads the edge samples (reads_samples), else
+    off with empty arrays."""
+    p, er = ctx.plan, EdgeRead()
+    er.on = int(reads_samples(p))
+    er.k = max(1, p.edge_samples)
+    er.inv_two_sigma2 = 1.0 / (2.0 * sigma * sigma)
+    if er.on:
+        er.pattern = wp.array(edge_pattern(p.edge_samples).astype(np.float32), dtype=wp.vec2, device=ctx.device)
+        er.samples, er.edge_rays = ctx.buffers["edge_color"], ctx.buffers["edge_rays"]
+    return er
