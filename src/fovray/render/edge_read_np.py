@@ -10,7 +10,8 @@ clamp. A tap on a texel that is no edge reads its colour; a tap on an edge texel
 g a Gaussian of EDGE_READ_SIGMA texels, p the pixel's point and x_s the texel's K sample points
 (the centre plus its own jitter, then edge_pattern's ring): the samples' normalised-Gaussian
 interpolation at p, put on top of what the buffer holds (the samples' mean, or the mean blurred
-or accumulated), so that with no edge texel under the footprint the lookup is sample_bilinear's.
+or accumulated; clamped at 0), so that with no edge texel under the footprint the lookup is
+sample_bilinear's.
 """
 
 from __future__ import annotations
@@ -43,9 +44,10 @@ def sample_weights_np(points: np.ndarray, p: np.ndarray, sigma: float = EDGE_REA
 
 def edge_texel_np(color, samples, points, p, sigma: float = EDGE_READ_SIGMA) -> np.ndarray:
     """An edge texel's value at point p (relative to its centre): its buffer colour (3,) plus its
-    samples' (K, 3) interpolation at p less their mean (points (K, 2), relative to the centre)."""
+    samples' (K, 3) interpolation at p less their mean (points (K, 2), relative to the centre),
+    clamped at 0 (a blurred or accumulated colour and this frame's detail may disagree)."""
     s = np.asarray(samples, np.float64)
-    return np.asarray(color, np.float64) + sample_weights_np(points, p, sigma) @ s - s.mean(axis=0)
+    return np.maximum(np.asarray(color, np.float64) + sample_weights_np(points, p, sigma) @ s - s.mean(axis=0), 0.0)
 
 
 def edge_bilinear_np(color, samples, edge, points, tx: float, ty: float, jx: float = 0.0, jy: float = 0.0,
