@@ -62,8 +62,7 @@ class Renderer:
                  display: DisplaySettings | None = None, notice=sys.stderr, shading: str = "direct", bounces: int = 2,
                  denoise: bool | None = None, path_max_registers: int | None = LaunchSettings.path_max_registers,
                  path_fused: bool = LaunchSettings.path_fused, accumulation: AccumulationSettings | None = None,
-                 path_wavefront: bool = LaunchSettings.path_wavefront, edge_samples: int = 0,
-                 edge_read: str = "mean"):
+                 path_wavefront: bool = LaunchSettings.path_wavefront, edge_samples: int = 0, edge_read: str = "mean"):
         instance(scene, Scene, "scene", "a Scene (fovray.load_scene)", optional=False)
         instance(foveation, Foveation, "foveation", "a Foveation")
         self.scene, self.notice = scene, notice_of(notice)
@@ -73,8 +72,7 @@ class Renderer:
                            pair_eyes=pair_eyes, persistent=persistent, passes=passes, taa_settings=taa_settings,
                            texture_lod=texture_lod, shading=shading, bounces=bounces,
                            path_max_registers=path_max_registers, path_fused=path_fused,
-                           path_wavefront=path_wavefront, edge_samples=edge_samples_of(edge_samples),
-                           edge_read=edge_read_of(edge_read))
+                           path_wavefront=path_wavefront, edge_samples=edge_samples_of(edge_samples), edge_read=edge_read_of(edge_read))
         # the buffer's accumulation (TAA's periphery and the denoiser's history): its weights and clip
         self.accumulation = instance(accumulation, AccumulationSettings, "accumulation",
                                      "an AccumulationSettings (fovray.render.accumulate)") or AccumulationSettings()
@@ -156,11 +154,8 @@ class Renderer:
         self._configure()
 
     def set_edge_samples(self, k: int, read: str | None = None) -> None:
-        """Samples per periphery edge texel, its own included (render/edge_samples.py); 0: off;
-        read: how the inverse pass reads them ("mean", "samples": render/edge_read.py; None: as is)."""
-        self._build["edge_samples"] = edge_samples_of(k)
-        if read is not None:
-            self._build["edge_read"] = edge_read_of(read)
+        """Samples per periphery edge texel, its own included, 0: off; read (None: as is): edge_read.py."""
+        self._build.update(edge_samples=edge_samples_of(k), edge_read=edge_read_of(read or self._build["edge_read"]))
         self._configure()
 
     def set_display(self, display: DisplaySettings) -> None:
