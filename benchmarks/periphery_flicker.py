@@ -17,7 +17,8 @@ printed as markdown. Each --variant adds an accumulation clip with those TaaSett
 (e.g. `buffer_jitter_px=2`; `acc.NAME=VALUE`: an AccumulationSettings field, e.g.
 `acc.cell_clip=silhouettes`; `edge.samples=K`: Renderer(edge_samples=K), the periphery's edge
 texels supersampled, with the edge texels' share and the primary rays in the row; `edge.read=samples`:
-the inverse pass reads them at their own positions (render/edge_read.py); `edge.contrast=X`,
+the inverse pass reads them at their own positions (render/edge_read.py), `edge.sigma=X` its
+Gaussian in texels, `edge.over=0` the samples in place of the (accumulated) texel; `edge.contrast=X`,
 `edge.plane=X`: its edge test's thresholds, -1 flags every texel; `taa=off`: the clip without TAA); --no-base runs the variants alone.
 """
 
@@ -34,7 +35,7 @@ import numpy as np
 from fovray.motion import FixedGaze, Fixation, load_path, saccade_trace
 from fovray.render import Renderer, init_warp
 from fovray.render.accumulate import AccumulationSettings
-from fovray.render import edge_samples
+from fovray.render import edge_read, edge_samples
 from fovray.render.edge_samples import edge_share
 from fovray.render.taa import TaaSettings
 from fovray.scene import load_scene
@@ -43,6 +44,7 @@ from fovray.outputs import json_bytes, write_atomic
 from fovray.temporal import ClipErrors, frame_eccentricity, video_jod
 
 EDGE_DEFAULTS = (edge_samples.EDGE_CONTRAST, edge_samples.EDGE_PLANE_TOL)
+READ_DEFAULTS = (edge_read.EDGE_READ_SIGMA, edge_read.EDGE_READ_OVER_BUFFER)
 BANDS = ("0_5", "5_10", "10_20", "20_40", "40_plus")
 
 
@@ -58,7 +60,8 @@ def clips(ratio: float, variants=(), base: bool = True):
         edge = int(next((x for k, _, x in items if k == "edge.samples"), 0))
         read = next((x for k, _, x in items if k == "edge.read"), "mean")
         taa_on = next((x for k, _, x in items if k == "taa"), "on") != "off"
-        thresholds = {k[5:]: float(x) for k, _, x in items if k in ("edge.contrast", "edge.plane")}
+        thresholds = {k[5:]: float(x) for k, _, x in items if k in ("edge.contrast", "edge.plane", "edge.sigma",
+                                                                     "edge.over")}
         items = [(k, x) for k, _, x in items if not (k.startswith("edge.") or k == "taa")]
         kw = {k: (x if k.startswith("acc.") and k[4:] in STRINGS else float(x)) for k, x in items}
         acc = {k[4:]: (bool(x) if k[4:] in BOOLEANS else x) for k, x in kw.items() if k.startswith("acc.")}
@@ -106,6 +109,8 @@ def run_scene(spec: str, a, write) -> None:
         # a probe of the edge test's thresholds: the pass reads the module's constants when it binds
         edge_samples.EDGE_CONTRAST = thresholds.get("contrast", EDGE_DEFAULTS[0])
         edge_samples.EDGE_PLANE_TOL = thresholds.get("plane", EDGE_DEFAULTS[1])
+        edge_read.EDGE_READ_SIGMA = thresholds.get("sigma", READ_DEFAULTS[0])
+        edge_read.EDGE_READ_OVER_BUFFER = bool(thresholds.get("over", READ_DEFAULTS[1]))
         r.set_edge_samples(edge, read)
         shares = []
         fov = full if ratio is None else dataclasses.replace(base, enabled=True, ratio=ratio)

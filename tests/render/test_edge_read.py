@@ -36,7 +36,7 @@ def test_the_warp_read_agrees_with_its_twin():
     tp = TemporalParams()
     tp.jitter, tp.buffer_jitter = wp.vec2(*own), 1.0
     er = EdgeRead()
-    er.on, er.k, er.inv_two_sigma2 = 1, k, 1.0 / (2.0 * 0.2**2)
+    er.on, er.k, er.inv_two_sigma2, er.over_buffer = 1, k, 1.0 / (2.0 * 0.2**2), 1
     er.pattern = wp.array(edge_pattern(k).astype(np.float32), dtype=wp.vec2, device="cpu")
     er.samples = wp.array(samples.reshape(rows, 2 * cols * k, 3), dtype=wp.vec3, device="cpu")
     er.edge_rays = wp.array(edge.astype(np.uint8) * (k - 1), dtype=wp.uint8, device="cpu")

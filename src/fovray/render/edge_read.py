@@ -23,6 +23,12 @@ import numpy as np
 import warp as wp
 
 from .edge_read_np import EDGE_READ_SIGMA, edge_pattern
+
+# Where an edge texel's samples go with the buffer's accumulation or the blur: on top of the
+# texel's (accumulated, blurred) colour, as their detail about their mean (True), or in place of
+# it, this frame's samples alone (False: a probe, benchmarks/periphery_flicker.py's edge.over=0).
+# Without either the two are the same read. edge_read_args reads both constants when it binds.
+EDGE_READ_OVER_BUFFER = True
 from .graph import Context
 from .structs import EyeCamera, MapParams, TemporalParams
 from .texels import logpolar_jitter
@@ -44,6 +50,7 @@ class EdgeRead:
     on: int  # 0: the inverse pass reads the buffer's colour alone (sample_bilinear)
     k: int  # samples per edge texel, its own first
     inv_two_sigma2: float  # 1 / (2 sigma^2), sigma in texels
+    over_buffer: int  # 1: colour + detail; 0: the samples' interpolation alone (EDGE_READ_OVER_BUFFER)
     pattern: wp.array(dtype=wp.vec2)  # edge_pattern(k): offsets from the texel's centre (0: the centre)
     samples: wp.array2d(dtype=wp.vec3)  # (rows, 2 cols k): texel (row, c)'s sample s at [row, c k + s]
     edge_rays: wp.array2d(dtype=wp.uint8)  # 0: not an edge texel this frame
@@ -59,8 +66,9 @@ def sample_point(er: EdgeRead, s: int, own: wp.vec2):
 
 @wp.func
 def edge_detail(er: EdgeRead, row: int, c: int, p: wp.vec2, own: wp.vec2):
-    """sum_s w_s(p) c_s - mean_s c_s of edge texel (row, c) at p (relative to its centre); the
-    nearest sample's exponent is taken out so that no weight underflows to a zero sum."""
+    """sum_s w_s(p) c_s - mean_s c_s of edge texel (row, c) at p (relative to its centre; without
+    over_buffer the interpolation alone); the nearest sample's exponent is taken out so that no
+    weight underflows to a zero sum."""
     d2min = float(1.0e30)
     for s in range(er.k):
         d = p - sample_point(er, s, own)
@@ -75,6 +83,8 @@ def edge_detail(er: EdgeRead, row: int, c: int, p: wp.vec2, own: wp.vec2):
         acc += w * v
         mean += v
         wsum += w
+    if er.over_buffer == 0:
+        return acc / wsum
     return acc / wsum - mean / float(er.k)
 
 
@@ -87,6 +97,8 @@ def edge_tap(src: wp.array2d(dtype=wp.vec3), er: EdgeRead, e: EyeCamera, m: MapP
     v = src[row, o + col]
     if er.edge_rays[row, o + col] == wp.uint8(0):
         return v
+    if er.over_buffer == 0:
+        v = wp.vec3(0.0)
     v = v + edge_detail(er, row, o + col, p, logpolar_jitter(col, row, e, m, tp))
     return wp.vec3(wp.max(v[0], 0.0), wp.max(v[1], 0.0), wp.max(v[2], 0.0))
 
@@ -121,13 +133,14 @@ def sample_edges(src: wp.array2d(dtype=wp.vec3), er: EdgeRead, e: EyeCamera, m: 
     return top * (1.0 - fy) + bot * fy
 
 
-def edge_read_args(ctx: Context, sigma: float = EDGE_READ_SIGMA) -> EdgeRead:
+def edge_read_args(ctx: Context) -> EdgeRead:
     """The inverse pass's EdgeRead: on where the plan reads the edge samples (reads_samples), else
-    off with empty arrays."""
+    off with empty arrays; EDGE_READ_SIGMA and EDGE_READ_OVER_BUFFER as they are now."""
     p, er = ctx.plan, EdgeRead()
     er.on = int(reads_samples(p))
     er.k = max(1, p.edge_samples)
-    er.inv_two_sigma2 = 1.0 / (2.0 * sigma * sigma)
+    er.inv_two_sigma2 = 1.0 / (2.0 * EDGE_READ_SIGMA * EDGE_READ_SIGMA)
+    er.over_buffer = int(EDGE_READ_OVER_BUFFER)
     if er.on:
         er.pattern = wp.array(edge_pattern(p.edge_samples).astype(np.float32), dtype=wp.vec2, device=ctx.device)
         er.samples, er.edge_rays = ctx.buffers["edge_color"], ctx.buffers["edge_rays"]

@@ -13,15 +13,17 @@ sweep's columns and the sidecar's timings all come from.
   path-wavefront  G-buffer, scene                        path's outputs, the same frame in a launch a step
                                                          (shading="path" with path_wavefront=True)
   edge-samples    color, G-buffer, scene                 color, shadow_rays, edge_rays: a periphery edge
-                                                         texel's mean over K fixed samples (edge_samples=K)
+                                                         texel's mean over K fixed samples (edge_samples=K);
+                                                         edge_color: the K samples (edge_read="samples")
   fill            inset_color, inset_material            color, material under the inset
   accumulate      color, G-buffer, last eyes             color: accumulated in the buffer, its own
                                                          history (taa with foveation, or denoise)
   denoise         accumulated history, G-buffer, inset   color, inset_color: a-trous filtered (denoise)
   blur            color, material                        color (log-polar only)
   exposure        color, inset_color                     the automatic exposure scale (--exposure auto)
-  inverse         color, inset_color                     display (RGBA8: exposure, tone mapper, sRGB), or display_linear
-                                                         when a later pass encodes (TAA, spp > 1)
+  inverse         color, inset_color (edge_color,        display (RGBA8: exposure, tone mapper, sRGB), or display_linear
+                  edge_rays: each edge sample read at    when a later pass encodes (TAA, spp > 1)
+                  its own position, edge_read.py)
   taa             display_linear, G-buffer, last eyes    display, its own history (taa=True)
   supersample     display_linear, once per sample        display: the samples' mean (spp > 1)
 
