@@ -16,9 +16,10 @@ beyond 10 deg, fovea PSNR (as `fovray sweep --motion`; FovVideoVDP's JOD of the 
 printed as markdown. Each --variant adds an accumulation clip with those TaaSettings fields
 (e.g. `buffer_jitter_px=2`; `acc.NAME=VALUE`: an AccumulationSettings field, e.g.
 `acc.cell_clip=silhouettes`; `edge.samples=K`: Renderer(edge_samples=K), the periphery's edge
-texels supersampled, with the edge texels' share and the primary rays in the row; `edge.read=samples`:
-the inverse pass reads them at their own positions (render/edge_read.py), `edge.sigma=X` its
-Gaussian in texels, `edge.over=0` the samples in place of the (accumulated) texel; `edge.contrast=X`,
+texels supersampled, with the edge texels' share and the primary rays in the row; `edge.read=mean`:
+the inverse pass reads their mean at the texel's centre (else each sample at its own position:
+render/edge_read.py), `edge.sigma=X` its Gaussian in texels, `edge.over=0` the samples in place
+of the (accumulated) texel; `edge.contrast=X`,
 `edge.plane=X`: its edge test's thresholds, -1 flags every texel; `taa=off`: the clip without TAA); --no-base runs the variants alone.
 """
 
@@ -58,7 +59,7 @@ def clips(ratio: float, variants=(), base: bool = True):
     for v in variants:
         items = [item.partition("=") for item in v.split(",")]
         edge = int(next((x for k, _, x in items if k == "edge.samples"), 0))
-        read = next((x for k, _, x in items if k == "edge.read"), "mean")
+        read = next((x for k, _, x in items if k == "edge.read"), "samples")
         taa_on = next((x for k, _, x in items if k == "taa"), "on") != "off"
         thresholds = {k[5:]: float(x) for k, _, x in items if k in ("edge.contrast", "edge.plane", "edge.sigma",
                                                                      "edge.over")}
@@ -103,7 +104,7 @@ def run_scene(spec: str, a, write) -> None:
     for label, ratio, taa, settings in clips(a.ratio, a.variant, not a.no_base):
         # bound when the block below configures (the plan reads taa_settings, the TAA pass its state)
         settings, acc, (edge, thresholds, read) = (settings if isinstance(settings, tuple)
-                                                   else (settings, AccumulationSettings(), (0, {}, "mean")))
+                                                   else (settings, AccumulationSettings(), (0, {}, "samples")))
         r.taa_settings = r.temporal.settings = settings
         r.accumulation = acc
         # a probe of the edge test's thresholds: the pass reads the module's constants when it binds
@@ -129,7 +130,7 @@ def run_scene(spec: str, a, write) -> None:
         # a no-TAA clip first, so that the TAA clip's block reconfigures with its settings
         with r.settings(taa=not taa):
             render_clip(r, path, gaze, times, {"foveation": fov, "taa": taa, "spp": 1}, measure)
-        r.set_edge_samples(0, "mean")
+        r.set_edge_samples(0, "samples")
         q = e.result()
         jod = None
         if a.jod:
@@ -141,7 +142,8 @@ def run_scene(spec: str, a, write) -> None:
                **{f"temporal_{b}": q["temporal"][b] for b in BANDS},
                "static_beyond_10": q["static"]["beyond_10"], "fovea_psnr": q["fovea_psnr"],
                "accumulate_ms": float(np.mean(ms[1:])) if len(ms) > 1 else 0.0, "jod_left": jod,
-               "edge_samples": edge, "edge_read": read if edge else None, "edge_share": float(np.mean(shares)) if shares else None,
+               "edge_samples": edge, "edge_read": read if edge else None,
+               "edge_share": float(np.mean(shares)) if shares else None,
                "primary_rays": float(np.mean(rays)) if rays else None})
 
 

@@ -60,9 +60,9 @@ def add_frame_arguments(p, foveation=FOVEATION_OPTIONS) -> None:
     p.add_argument("--edge-samples", type=int, default=0, metavar="K",
                    help="direct shading, foveated: the periphery's texels whose 3 x 3 neighbourhood spans an edge "
                         "average K fixed samples, their own included, 2..16 (docs/edge_samples.md); 0 = off (default)")
-    p.add_argument("--edge-read", choices=("mean", "samples"), default="mean",
-                   help="with --edge-samples: the display reads an edge texel's mean (default) or its samples "
-                        "where they were taken (docs/edge_samples.md)")
+    p.add_argument("--edge-read", choices=("mean", "samples"), default="samples",
+                   help="with --edge-samples: the display reads an edge texel's samples where they were taken "
+                        "(default) or their mean at the texel's centre (docs/edge_samples.md)")
     f = p.add_argument_group("foveation")
     opts = {
         "full": lambda: f.add_argument("--full", action="store_true",
@@ -379,7 +379,7 @@ def renderer_from_options(args, scene=None, notice=sys.stderr):
                  taa=taa, spp=spp, display=display_from_options(args), notice=notice,
                  shading=getattr(args, "shading", "direct"), bounces=bounces_from_options(args),
                  denoise=denoise_from_options(args), edge_samples=getattr(args, "edge_samples", 0),
-                 edge_read=getattr(args, "edge_read", "mean"))
+                 edge_read=getattr(args, "edge_read", "samples"))
     preset_size_notice(args, notice)
     head = head_from_options(args, r.head)
     if head is not r.head:

@@ -127,7 +127,7 @@ def test_the_flicker_benchmark_takes_edge_samples_in_a_variant():
 
     (l0, _, taa0, (_, _, k0)), (l1, _, taa1, (_, _, k1)) = load("periphery_flicker").clips(
         0.25, ["edge.samples=4,taa=off", "edge.samples=9,edge.contrast=-1"], base=False)
-    assert (taa0, k0, taa1, k1) == (False, (4, {}, "mean"), True, (9, {"contrast": -1.0}, "mean"))
+    assert (taa0, k0, taa1, k1) == (False, (4, {}, "samples"), True, (9, {"contrast": -1.0}, "samples"))
     assert "no TAA" in l0 and "accumulation" in l1
 
 

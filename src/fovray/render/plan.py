@@ -129,7 +129,7 @@ class FoveationPlan:
     edge_samples: int = 0
     # how the inverse pass reads an edge texel: "mean" (the buffer's colour) or "samples" (each at
     # its own position: render/edge_read.py)
-    edge_read: str = "mean"
+    edge_read: str = "samples"
 
     @property
     def linear_out(self) -> bool:

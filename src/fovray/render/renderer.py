@@ -62,7 +62,7 @@ class Renderer:
                  display: DisplaySettings | None = None, notice=sys.stderr, shading: str = "direct", bounces: int = 2,
                  denoise: bool | None = None, path_max_registers: int | None = LaunchSettings.path_max_registers,
                  path_fused: bool = LaunchSettings.path_fused, accumulation: AccumulationSettings | None = None,
-                 path_wavefront: bool = LaunchSettings.path_wavefront, edge_samples: int = 0, edge_read: str = "mean"):
+                 path_wavefront: bool = LaunchSettings.path_wavefront, edge_samples: int = 0, edge_read: str = "samples"):
         instance(scene, Scene, "scene", "a Scene (fovray.load_scene)", optional=False)
         instance(foveation, Foveation, "foveation", "a Foveation")
         self.scene, self.notice = scene, notice_of(notice)
