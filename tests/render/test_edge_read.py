@@ -26,7 +26,8 @@ def read_points(src: wp.array2d(dtype=wp.vec3), er: EdgeRead, e: EyeCamera, m: M
     out[i] = sample_edges(src, er, e, m, tp[0], eye, cols, rows, taps[i][0], taps[i][1], j)
 
 
-def test_the_warp_read_agrees_with_its_twin():
+@pytest.mark.parametrize("over", [0, 1])
+def test_the_warp_read_agrees_with_its_twin(over):
     rng = np.random.default_rng(5)
     rows, cols, k = 5, 6, 4
     color = rng.uniform(0.0, 1.0, (rows, 2 * cols, 3)).astype(np.float32)
@@ -36,7 +37,7 @@ def test_the_warp_read_agrees_with_its_twin():
     tp = TemporalParams()
     tp.jitter, tp.buffer_jitter = wp.vec2(*own), 1.0
     er = EdgeRead()
-    er.on, er.k, er.inv_two_sigma2, er.over_buffer = 1, k, 1.0 / (2.0 * 0.2**2), 1
+    er.on, er.k, er.inv_two_sigma2, er.over_buffer = 1, k, 1.0 / (2.0 * 0.2**2), over
     er.pattern = wp.array(edge_pattern(k).astype(np.float32), dtype=wp.vec2, device="cpu")
     er.samples = wp.array(samples.reshape(rows, 2 * cols * k, 3), dtype=wp.vec3, device="cpu")
     er.edge_rays = wp.array(edge.astype(np.uint8) * (k - 1), dtype=wp.uint8, device="cpu")
@@ -51,7 +52,8 @@ def test_the_warp_read_agrees_with_its_twin():
         points = np.broadcast_to(edge_pattern(k), (rows, cols, k, 2)).copy()
         points[:, :, 0] = own
         sl = slice(eye * cols, (eye + 1) * cols)
-        want = [edge_bilinear_np(color[:, sl], samples[:, sl], edge[:, sl], points, x, y, j[0], j[1]) for x, y in taps]
+        want = [edge_bilinear_np(color[:, sl], samples[:, sl], edge[:, sl], points, x, y, j[0], j[1],
+                                 over_buffer=bool(over)) for x, y in taps]
         np.testing.assert_allclose(out.numpy(), np.array(want), atol=2e-5)
 
 
@@ -62,9 +64,11 @@ def test_the_twins_weights_are_a_partition_of_unity_and_interpolate():
     w = sample_weights_np(pts, np.array([40.0, 0.0]))  # far off: no underflow to 0 / 0
     assert np.isfinite(w).all() and np.isclose(w.sum(), 1.0)
     s = np.eye(4)[:, :3] * 0 + np.arange(4)[:, None]  # sample s has value s
-    # the buffer's colour carries the texel's level; the samples add only their detail about their mean
-    assert np.allclose(edge_texel_np(np.full(3, 10.0), s, pts, np.zeros(2)) - 10.0, w0 := sample_weights_np(
-        pts, np.zeros(2)) @ s - s.mean(axis=0)) and np.allclose(w0, w0[0])
+    w0 = sample_weights_np(pts, np.zeros(2)) @ s
+    assert np.allclose(edge_texel_np(np.full(3, 10.0), s, pts, np.zeros(2)), w0)  # this frame's samples alone
+    # over the buffer: its colour carries the texel's level, the samples only their detail about their mean
+    assert np.allclose(edge_texel_np(np.full(3, 10.0), s, pts, np.zeros(2), over_buffer=True) - 10.0,
+                       w0 - s.mean(axis=0))
 
 
 def step_errors(angle: float, offset: float, k: int = 4):

@@ -24,11 +24,14 @@ import warp as wp
 
 from .edge_read_np import EDGE_READ_SIGMA, edge_pattern
 
-# Where an edge texel's samples go with the buffer's accumulation or the blur: on top of the
-# texel's (accumulated, blurred) colour, as their detail about their mean (True), or in place of
-# it, this frame's samples alone (False: a probe, benchmarks/periphery_flicker.py's edge.over=0).
-# Without either the two are the same read. edge_read_args reads both constants when it binds.
-EDGE_READ_OVER_BUFFER = True
+# Where an edge texel's samples go with the buffer's accumulation or the blur: in place of the
+# texel's (accumulated, blurred) colour, this frame's samples alone (False), or on top of it, as
+# their detail about their mean (True: benchmarks/periphery_flicker.py's edge.over=1). Without
+# either the two are the same read. With the accumulation in a pan the history at an edge texel
+# is the worst reprojected and clipped of the buffer, and the samples alone flicker less (CPU,
+# 516 px, pan, added flicker 20-40 deg: living room 0.198 against 0.231, Cornell box 0.123
+# against 0.221; docs/edge_samples.md). edge_read_args reads both constants when it binds.
+EDGE_READ_OVER_BUFFER = False
 from .graph import Context
 from .structs import EyeCamera, MapParams, TemporalParams
 from .texels import logpolar_jitter

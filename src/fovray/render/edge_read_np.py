@@ -5,12 +5,13 @@ the samples where they were taken").
 Texel coordinates as sample_bilinear's: texel i's centre at i, rows wrap (the angle), columns
 clamp. A tap on a texel that is no edge reads its colour; a tap on an edge texel reads
 
-    colour + sum_s w_s(p) c_s - mean_s c_s,    w_s(p) = g(|p - x_s|) / sum_k g(|p - x_k|),
+    sum_s w_s(p) c_s,    w_s(p) = g(|p - x_s|) / sum_k g(|p - x_k|),
 
 g a Gaussian of EDGE_READ_SIGMA texels, p the pixel's point and x_s the texel's K sample points
 (the centre plus its own jitter, then edge_pattern's ring): the samples' normalised-Gaussian
-interpolation at p, put on top of what the buffer holds (the samples' mean, or the mean blurred
-or accumulated; clamped at 0), so that with no edge texel under the footprint the lookup is
+interpolation at p, this frame's (over_buffer: colour + that - mean_s c_s, the detail on top of
+what the buffer holds, the mean blurred or accumulated; clamped at 0). The bilinear weights
+still sum the four taps, so with no edge texel under the footprint the lookup is
 sample_bilinear's.
 """
 
@@ -42,16 +43,20 @@ def sample_weights_np(points: np.ndarray, p: np.ndarray, sigma: float = EDGE_REA
     return w / w.sum()
 
 
-def edge_texel_np(color, samples, points, p, sigma: float = EDGE_READ_SIGMA) -> np.ndarray:
-    """An edge texel's value at point p (relative to its centre): its buffer colour (3,) plus its
-    samples' (K, 3) interpolation at p less their mean (points (K, 2), relative to the centre),
-    clamped at 0 (a blurred or accumulated colour and this frame's detail may disagree)."""
+def edge_texel_np(color, samples, points, p, sigma: float = EDGE_READ_SIGMA, over_buffer: bool = False) -> np.ndarray:
+    """An edge texel's value at point p (relative to its centre): its samples' (K, 3) interpolation
+    at p (points (K, 2), relative to the centre); over_buffer: its buffer colour (3,) plus that
+    interpolation less the samples' mean, clamped at 0 (a blurred or accumulated colour and this
+    frame's detail may disagree)."""
     s = np.asarray(samples, np.float64)
-    return np.maximum(np.asarray(color, np.float64) + sample_weights_np(points, p, sigma) @ s - s.mean(axis=0), 0.0)
+    i = sample_weights_np(points, p, sigma) @ s
+    if not over_buffer:
+        return i
+    return np.maximum(np.asarray(color, np.float64) + i - s.mean(axis=0), 0.0)
 
 
 def edge_bilinear_np(color, samples, edge, points, tx: float, ty: float, jx: float = 0.0, jy: float = 0.0,
-                     sigma: float = EDGE_READ_SIGMA) -> np.ndarray:
+                     sigma: float = EDGE_READ_SIGMA, over_buffer: bool = False) -> np.ndarray:
     """One eye's lookup at tap coordinates (tx, ty) (sample_bilinear's, the display jitter (jx, jy)
     already taken off: the pixel's point is (tx + jx, ty + jy)): color (rows, cols, 3), samples
     (rows, cols, K, 3), edge (rows, cols) bool, points (rows, cols, K, 2) relative to each texel's
@@ -67,6 +72,7 @@ def edge_bilinear_np(color, samples, edge, points, tx: float, ty: float, jx: flo
             r = yy % rows
             v = np.asarray(color[r, xx], np.float64)
             if edge[r, xx]:
-                v = edge_texel_np(color[r, xx], samples[r, xx], points[r, xx], np.array([px - xx, py - yy]), sigma)
+                v = edge_texel_np(color[r, xx], samples[r, xx], points[r, xx], np.array([px - xx, py - yy]), sigma,
+                                  over_buffer)
             out += wx * wy * v
     return out
