@@ -1,6 +1,6 @@
 """A straight edge sliding over a grid of unit texels, reconstructed as the inverse pass does:
 which read of the edge texels' K samples comes closest to the true step, and flickers least as
-the edge slides (docs/edge_samples.md, "Reading the samples where they were taken").
+the edge slides (docs/edge_samples.md, "The display's read").
 
     PYTHONPATH=src python benchmarks/edge_read_step.py [--k 4] [--angles 8] [--frames 12]
 

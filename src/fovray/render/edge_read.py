@@ -1,20 +1,18 @@
 """The inverse pass's read of the periphery's edge texels at their own sample positions
-(Renderer(edge_samples=K, edge_read="samples"); docs/edge_samples.md, "Reading the samples where
-they were taken"; numpy twin: edge_read_np.py).
+(Renderer(edge_samples=K, edge_read="samples"); docs/edge_samples.md, "The display's read";
+numpy twin: edge_read_np.py).
 
 EdgeSamplesPass traces K samples in each edge texel and leaves their mean in the buffer. Read
 bilinearly, means at the texels' centres widen a sharp edge to a ramp over two texels and keep
 its position quantised to the grid, which slides in a pan: the flicker the samples were meant to
 remove. Here a bilinear tap on an edge texel reads, instead of the buffer's colour,
 
-    colour + sum_s w_s(p) c_s - mean_s c_s      (w: normalised Gaussian of EDGE_READ_SIGMA texels)
+    sum_s w_s(p) c_s      (w: normalised Gaussian of EDGE_READ_SIGMA texels)
 
-at the pixel's point p: the texel's samples interpolated where the pixel is, each at the point it
-was traced (the texel's own at its jitter, the others on edge_pattern's ring), put on top of what
-the buffer holds there. Without blur or accumulation the buffer holds the samples' mean, and the
-tap is their interpolation; blurred or accumulated, the buffer's (filtered) texel value keeps its
-history and this frame's sub-texel detail is added. The bilinear weights still sum the four taps,
-so the read is continuous and, with no edge texel under the footprint, is sample_bilinear's.
+at the pixel's point p: the texel's K samples (this frame's) interpolated where the pixel is,
+each at the point it was traced (the texel's own at its jitter, the others on edge_pattern's
+ring). The bilinear weights still sum the four taps, so the read is continuous and, with no edge
+texel under the footprint, is sample_bilinear's.
 """
 
 from __future__ import annotations
@@ -23,6 +21,9 @@ import numpy as np
 import warp as wp
 
 from .edge_read_np import EDGE_READ_SIGMA, edge_pattern
+from .graph import Context
+from .structs import EyeCamera, MapParams, TemporalParams
+from .texels import logpolar_jitter
 
 # Where an edge texel's samples go with the buffer's accumulation or the blur: in place of the
 # texel's (accumulated, blurred) colour, this frame's samples alone (False), or on top of it, as
@@ -32,9 +33,6 @@ from .edge_read_np import EDGE_READ_SIGMA, edge_pattern
 # 516 px, pan, added flicker 20-40 deg: living room 0.198 against 0.231, Cornell box 0.123
 # against 0.221; docs/edge_samples.md). edge_read_args reads both constants when it binds.
 EDGE_READ_OVER_BUFFER = False
-from .graph import Context
-from .structs import EyeCamera, MapParams, TemporalParams
-from .texels import logpolar_jitter
 
 
 def edge_samples_on(plan) -> bool:

@@ -1,6 +1,6 @@
 """The numpy twin of render/edge_read.py: the inverse pass's bilinear lookup in the log-polar
-buffer with the edge texels' samples read at their own positions (docs/edge_samples.md, "Reading
-the samples where they were taken").
+buffer with the edge texels' samples read at their own positions (docs/edge_samples.md, "The
+display's read").
 
 Texel coordinates as sample_bilinear's: texel i's centre at i, rows wrap (the angle), columns
 clamp. A tap on a texel that is no edge reads its colour; a tap on an edge texel reads

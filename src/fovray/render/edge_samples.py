@@ -7,11 +7,12 @@ time, which the temporal accumulation does not average away in motion (docs/peri
 quarter of Quest 3"). Here an edge texel (its 3 x 3 neighbourhood spans another material, a
 surface off its own plane, or a shaded-luminance contrast) traces K - 1 more rays at a fixed
 pattern over its whole footprint, the same every frame, shades them as the texel's own, and
-takes the mean of the K colours: a box prefilter where the aliasing is, at the cost of the edge
-texels alone. Direct shading only; off (K = 0) the pass is not in the graph. At a quarter of
-Quest 3 it lowers the living room's 20-40 deg flicker by a sixth, not issue 31's 0.7x: the mean
-sits at the texel's centre, where the probe's samples were reconstructed each at its own place
-(docs/edge_samples.md).
+takes the mean of the K colours into the buffer, at the cost of the edge texels alone; with
+edge_read="samples" (the default) it also keeps the K colours (edge_color), which the inverse
+pass reads each where it was taken (edge_read.py). Direct shading only; off (K = 0) the pass is
+not in the graph. At a quarter of Quest 3 the mean alone lowers the living room's 20-40 deg
+flicker by a sixth; the samples read at their places take it to 0.65x without TAA and 0.68x
+with the accumulation (docs/edge_samples.md).
 """
 
 from __future__ import annotations
