@@ -18,8 +18,8 @@ printed as markdown. Each --variant adds an accumulation clip with those TaaSett
 `acc.cell_clip=silhouettes`; `edge.samples=K`: Renderer(edge_samples=K), the periphery's edge
 texels supersampled, with the edge texels' share and the primary rays in the row; `edge.read=mean`:
 the inverse pass reads their mean at the texel's centre (else each sample at its own position:
-render/edge_read.py), `edge.sigma=X` its Gaussian in texels, `edge.over=0` the samples in place
-of the (accumulated) texel; `edge.contrast=X`,
+render/edge_read.py), `edge.sigma=X` its Gaussian in texels, `edge.over=1` the samples' detail
+over the (accumulated) texel (0, the default: in its place); `edge.contrast=X`,
 `edge.plane=X`: its edge test's thresholds, -1 flags every texel; `taa=off`: the clip without TAA); --no-base runs the variants alone.
 """
 
