@@ -16,7 +16,10 @@ beyond 10 deg, fovea PSNR (as `fovray sweep --motion`; FovVideoVDP's JOD of the 
 printed as markdown. Each --variant adds an accumulation clip with those TaaSettings fields
 (e.g. `buffer_jitter_px=2`; `acc.NAME=VALUE`: an AccumulationSettings field, e.g.
 `acc.cell_clip=silhouettes`; `edge.samples=K`: Renderer(edge_samples=K), the periphery's edge
-texels supersampled, with the edge texels' share and the primary rays in the row; `edge.contrast=X`,
+texels supersampled, with the edge texels' share and the primary rays in the row; `edge.read=mean`:
+the inverse pass reads their mean at the texel's centre (else each sample at its own position:
+render/edge_read.py), `edge.sigma=X` its Gaussian in texels, `edge.over=1` the samples' detail
+over the (accumulated) texel (0, the default: in its place); `edge.contrast=X`,
 `edge.plane=X`: its edge test's thresholds, -1 flags every texel; `taa=off`: the clip without TAA); --no-base runs the variants alone.
 """
 
@@ -33,7 +36,7 @@ import numpy as np
 from fovray.motion import FixedGaze, Fixation, load_path, saccade_trace
 from fovray.render import Renderer, init_warp
 from fovray.render.accumulate import AccumulationSettings
-from fovray.render import edge_samples
+from fovray.render import edge_read, edge_samples
 from fovray.render.edge_samples import edge_share
 from fovray.render.taa import TaaSettings
 from fovray.scene import load_scene
@@ -42,6 +45,7 @@ from fovray.outputs import json_bytes, write_atomic
 from fovray.temporal import ClipErrors, frame_eccentricity, video_jod
 
 EDGE_DEFAULTS = (edge_samples.EDGE_CONTRAST, edge_samples.EDGE_PLANE_TOL)
+READ_DEFAULTS = (edge_read.EDGE_READ_SIGMA, edge_read.EDGE_READ_OVER_BUFFER)
 BANDS = ("0_5", "5_10", "10_20", "20_40", "40_plus")
 
 
@@ -55,15 +59,17 @@ def clips(ratio: float, variants=(), base: bool = True):
     for v in variants:
         items = [item.partition("=") for item in v.split(",")]
         edge = int(next((x for k, _, x in items if k == "edge.samples"), 0))
+        read = next((x for k, _, x in items if k == "edge.read"), "samples")
         taa_on = next((x for k, _, x in items if k == "taa"), "on") != "off"
-        thresholds = {k[5:]: float(x) for k, _, x in items if k in ("edge.contrast", "edge.plane")}
+        thresholds = {k[5:]: float(x) for k, _, x in items if k in ("edge.contrast", "edge.plane", "edge.sigma",
+                                                                     "edge.over")}
         items = [(k, x) for k, _, x in items if not (k.startswith("edge.") or k == "taa")]
         kw = {k: (x if k.startswith("acc.") and k[4:] in STRINGS else float(x)) for k, x in items}
         acc = {k[4:]: (bool(x) if k[4:] in BOOLEANS else x) for k, x in kw.items() if k.startswith("acc.")}
         taa = TaaSettings(**{k: x for k, x in kw.items() if not k.startswith("acc.")})
         what = "accumulation" if taa_on else "no TAA"
         out.append((f"ratio {ratio:g} + {what}, {v}", ratio, taa_on,
-                    (taa, AccumulationSettings(**acc), (edge, thresholds))))
+                    (taa, AccumulationSettings(**acc), (edge, thresholds, read))))
     return out
 
 
@@ -97,14 +103,16 @@ def run_scene(spec: str, a, write) -> None:
     hfov = r.eyes_for(path.at(0.0))[0].hfov_deg
     for label, ratio, taa, settings in clips(a.ratio, a.variant, not a.no_base):
         # bound when the block below configures (the plan reads taa_settings, the TAA pass its state)
-        settings, acc, (edge, thresholds) = (settings if isinstance(settings, tuple)
-                                             else (settings, AccumulationSettings(), (0, {})))
+        settings, acc, (edge, thresholds, read) = (settings if isinstance(settings, tuple)
+                                                   else (settings, AccumulationSettings(), (0, {}, "samples")))
         r.taa_settings = r.temporal.settings = settings
         r.accumulation = acc
         # a probe of the edge test's thresholds: the pass reads the module's constants when it binds
         edge_samples.EDGE_CONTRAST = thresholds.get("contrast", EDGE_DEFAULTS[0])
         edge_samples.EDGE_PLANE_TOL = thresholds.get("plane", EDGE_DEFAULTS[1])
-        r.set_edge_samples(edge)
+        edge_read.EDGE_READ_SIGMA = thresholds.get("sigma", READ_DEFAULTS[0])
+        edge_read.EDGE_READ_OVER_BUFFER = bool(thresholds.get("over", READ_DEFAULTS[1]))
+        r.set_edge_samples(edge, read)
         shares = []
         fov = full if ratio is None else dataclasses.replace(base, enabled=True, ratio=ratio)
         e, ms, images, rays = ClipErrors(5.0), [], [], []
@@ -122,7 +130,7 @@ def run_scene(spec: str, a, write) -> None:
         # a no-TAA clip first, so that the TAA clip's block reconfigures with its settings
         with r.settings(taa=not taa):
             render_clip(r, path, gaze, times, {"foveation": fov, "taa": taa, "spp": 1}, measure)
-        r.set_edge_samples(0)
+        r.set_edge_samples(0, "samples")
         q = e.result()
         jod = None
         if a.jod:
@@ -134,7 +142,8 @@ def run_scene(spec: str, a, write) -> None:
                **{f"temporal_{b}": q["temporal"][b] for b in BANDS},
                "static_beyond_10": q["static"]["beyond_10"], "fovea_psnr": q["fovea_psnr"],
                "accumulate_ms": float(np.mean(ms[1:])) if len(ms) > 1 else 0.0, "jod_left": jod,
-               "edge_samples": edge, "edge_share": float(np.mean(shares)) if shares else None,
+               "edge_samples": edge, "edge_read": read if edge else None,
+               "edge_share": float(np.mean(shares)) if shares else None,
                "primary_rays": float(np.mean(rays)) if rays else None})
 
 
