@@ -33,7 +33,9 @@ defaults (alpha from MAR, blur 1, the inset) at ratios 0.25 (the default) and 0.
   grey room at 0.1, then the frames' identity on
   the device and the wavefront's queue counts per step;
 - moving: a still head and gaze against a moving head (the pan path) and gaze (a saccade trace),
-  at full resolution and every ratio (issue 32's moving-gaze target).
+  at full resolution and every ratio (issue 32's moving-gaze target);
+- edge: edge samples (K = 4) with TAA, read where they were taken and as their mean, and without
+  TAA, against TAA alone, Quest 3 on both rooms at 0.25 / 0.1 (issue 31's cost).
 Timing: benchmarks/timing.py. Results are written after every run, so a cut-off batch keeps what
 it measured. SIZE=64x64 FRAMES=2 rehearses it on the CPU. benchmarks/gpu_session.py runs it on the
 GPU machine.
@@ -305,7 +307,15 @@ elif part == "moving":
         save()
         del r
 
+elif part == "edge":  # issue 31: what edge samples (K = 4) and their read where they were taken cost, with TAA
+    for scene in (room, grey):
+        run(f"quest3_{scene.name}_taa", scene, preset="quest3", taa=True)
+        run(f"quest3_{scene.name}_taa_edge4", scene, preset="quest3", taa=True, edge_samples=4, full=False)
+        run(f"quest3_{scene.name}_taa_edge4_mean", scene, preset="quest3", taa=True, edge_samples=4, edge_read="mean",
+            full=False)
+        run(f"quest3_{scene.name}_edge4", scene, preset="quest3", edge_samples=4, full=False)
+
 else:
     sys.exit(f"part {part!r} is unknown: allowed defaults, quick, tiny, variants, sparse, taa, bvh, path, path-caps, "
-             "path-fused, path-wavefront, moving")
+             "path-fused, path-wavefront, moving, edge")
 print(f"done in {time.perf_counter() - t_start:.0f} s", flush=True)

@@ -386,6 +386,9 @@ GROUPS: dict[str, tuple[str, list]] = {
                        "full / 0.25 / 0.1 and the XR-4 class grey room at 0.1, and the frames' identity on the device "
                        "(gpu_batch.py path-wavefront)",
                        [lambda: gpu_batch("path-wavefront", "gpu_batch_path_wavefront", 300)]),
+    "edge-cost": ("issue 31: edge samples (K = 4) read where they were taken, with TAA, against TAA alone, Quest 3 "
+                  "on both rooms (gpu_batch.py edge)",
+                  [lambda: gpu_batch("edge", "gpu_batch_edge", 200)]),
     "moving": ("issue 32: a still head and gaze against moving ones, direct and path, every ratio (gpu_batch.py moving)",
                [lambda: gpu_batch("moving", "gpu_batch_moving", 200)]),
     "ab-path": ("A/B of source trees by pass: this tree, each staged .ab/NAME/src, this tree again (gpu_batch.py path)",
