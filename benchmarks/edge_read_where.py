@@ -17,16 +17,14 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import os
 from pathlib import Path
 
 import numpy as np
 
-from fovray.motion import Fixation, FixedGaze, load_path, render_clip
+from fovray.motion import render_clip
 from fovray.outputs import json_bytes, write_atomic
-from fovray.render import Renderer, init_warp
-from fovray.scene import load_scene
 from fovray.temporal import ClipErrors, frame_eccentricity
+from pan_clip import pan_clip
 
 BANDS = ("10_20", "20_40", "40_plus")
 
@@ -42,15 +40,8 @@ def main() -> None:
     p.add_argument("--k", type=int, default=4)
     p.add_argument("--device", default="cpu")
     a = p.parse_args()
-    init_warp(silence_native=True)
-    folder, _, target = a.scene.partition(":")
-    scene = load_scene(folder)
-    r = Renderer(scene, preset="quest3", width=a.width, device=a.device, notice=None)
-    path = load_path("pan", r.head, scene.diagonal)
-    times = np.arange(a.frames) / 90.0
-    gaze = Fixation.on_target(scene, target) if target else FixedGaze(None)
-    valid = None if r.hidden_mask is None else ~r.hidden_mask
-    full = dataclasses.replace(r.foveation, enabled=False)
+    c = pan_clip(a.scene, a.width, a.frames, a.device)
+    r, path, gaze, times, valid, full = c.renderer, c.path, c.gaze, c.times, c.valid, c.full
     fov = dataclasses.replace(r.foveation, enabled=True, ratio=a.ratio)
     zoner, truth, bands = ClipErrors(5.0), [], []
 
@@ -69,7 +60,7 @@ def main() -> None:
         r.set_edge_samples(0)
         return out
 
-    doc = {"scene": os.path.basename(folder.rstrip("/")), "width": a.width, "frames": a.frames, "k": a.k,
+    doc = {"scene": c.name, "width": a.width, "frames": a.frames, "k": a.k,
            "device": str(r.device), "rows": []}
     for taa in (False, True):
         plain, edge = clip(taa, 0), clip(taa, a.k)

@@ -23,11 +23,10 @@ import dataclasses
 import numpy as np
 
 import fovray.render.renderer as renderer_module
-from fovray.motion import FixedGaze, Fixation, load_path, render_clip
-from fovray.render import Renderer, init_warp
+from fovray.motion import render_clip
 from fovray.render.taa import stratified_jitter
-from fovray.scene import load_scene
 from fovray.temporal import ClipErrors, frame_eccentricity
+from pan_clip import pan_clip
 
 
 def main() -> None:
@@ -38,17 +37,10 @@ def main() -> None:
     p.add_argument("--frames", type=int, default=24)
     p.add_argument("--device", default="cpu")
     a = p.parse_args()
-    init_warp(silence_native=True)
     # one pattern every frame: the renderer draws a supersampled frame's jitter by its sequence
     renderer_module.stratified_jitter = lambda spp, seed=0: stratified_jitter(spp, 7)
-    folder, _, target = a.scene.partition(":")
-    scene = load_scene(folder)
-    r = Renderer(scene, preset="quest3", width=a.width, device=a.device, notice=None)
-    path = load_path("pan", r.head, scene.diagonal)
-    times = np.arange(a.frames) / 90.0
-    gaze = Fixation.on_target(scene, target) if target else FixedGaze(None)
-    valid = None if r.hidden_mask is None else ~r.hidden_mask
-    full = dataclasses.replace(r.foveation, enabled=False)
+    c = pan_clip(a.scene, a.width, a.frames, a.device)
+    r, path, gaze, times, valid, full = c.renderer, c.path, c.gaze, c.times, c.valid, c.full
     truth, zones, zoner = [], [], ClipErrors(5.0)
 
     def keep(i, frame, image, ms):
@@ -63,7 +55,7 @@ def main() -> None:
                     lambda i, frame, image, t: e.add(image, truth[i], zones[i]))
         q = e.result()
         f40 = q["added_flicker"]["40_plus"]
-        print(f"{folder.rstrip('/').split('/')[-1]} | ratio 0.25, {label} | flicker 20-40 "
+        print(f"{c.name} | ratio 0.25, {label} | flicker 20-40 "
               f"{q['added_flicker']['20_40']:.3f} | 40+ {0.0 if f40 is None else f40:.3f} | "
               f"static >10 {q['static']['beyond_10']:.3f}", flush=True)
 
