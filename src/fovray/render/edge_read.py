@@ -23,7 +23,7 @@ import warp as wp
 from .edge_read_np import EDGE_READ_SIGMA, edge_pattern
 from .graph import Context
 from .structs import EyeCamera, MapParams, TemporalParams
-from .texels import logpolar_jitter
+from .texels import bilinear_cell, logpolar_jitter
 
 # Where an edge texel's samples go with the buffer's accumulation or the blur: in place of the
 # texel's (accumulated, blurred) colour, this frame's samples alone (False), or on top of it, as
@@ -109,13 +109,8 @@ def sample_edges(src: wp.array2d(dtype=wp.vec3), er: EdgeRead, e: EyeCamera, m: 
                  eye: int, cols: int, rows: int, tx: float, ty: float, j: wp.vec2):
     """sample_bilinear (rows wrapping) at tap coordinates (tx, ty), each tap on an edge texel read
     at the pixel's own point (tx, ty) + j (j: the jitter the tap coordinates took off)."""
-    tx = wp.clamp(tx, 0.0, float(cols - 1))
-    x0 = int(wp.floor(tx))
-    y0 = int(wp.floor(ty))
-    fx = tx - float(x0)
-    fy = ty - float(y0)
-    x1 = wp.min(x0 + 1, cols - 1)
-    px = tx + j[0]
+    x0, y0, fx, fy, x1 = bilinear_cell(tx, ty, cols)
+    px = wp.clamp(tx, 0.0, float(cols - 1)) + j[0]
     py = ty + j[1]
     # the rows' positions before the wrap: where the pixel is from each tap's centre
     ya = y0

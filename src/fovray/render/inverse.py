@@ -13,7 +13,8 @@ from ..foveation import wp_display_to_annulus, wp_filter_weights, wp_lens_panel,
 from .edge_read import EdgeRead, edge_read_args, reads_samples, sample_edges
 from .graph import DISPLAY, Context, Pass, Reflection, Resource
 from .structs import MODE_CARTESIAN, OPAQUE, EyeCamera, MapParams, TemporalParams, TexelWalk, map_params
-from .texels import eye_of, in_inset, inset_pixel_of, jitter_at, jittered_texel_at, shown_at, texel_depth, texel_walk
+from .texels import (bilinear_cell, eye_of, in_inset, inset_pixel_of, jitter_at, jittered_texel_at, shown_at,
+                     texel_depth, texel_walk)
 
 
 @wp.struct
@@ -52,14 +53,9 @@ def display_source(x: float, y: float, e: EyeCamera, m: MapParams):
 def sample_bilinear(src: wp.array2d(dtype=wp.vec3), eye: int, cols: int, rows: int, tx: float, ty: float, wrap_rows: int):
     """Bilinear tap at texel coordinates (tx, ty) of one eye (texel centres at integers). Columns
     clamp; rows clamp or wrap (the log-polar angle), so theta = 0 blends first and last rows."""
-    tx = wp.clamp(tx, 0.0, float(cols - 1))
     if wrap_rows == 0:
         ty = wp.clamp(ty, 0.0, float(rows - 1))
-    x0 = int(wp.floor(tx))
-    y0 = int(wp.floor(ty))
-    fx = tx - float(x0)
-    fy = ty - float(y0)
-    x1 = wp.min(x0 + 1, cols - 1)
+    x0, y0, fx, fy, x1 = bilinear_cell(tx, ty, cols)
     y1 = y0 + 1
     if wrap_rows != 0:  # ty in [-0.5, rows - 0.5): one step of wrap each way, no integer modulo
         if y0 < 0:

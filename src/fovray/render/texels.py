@@ -90,6 +90,16 @@ def raygen_cartesian(col: int, row: int, e: EyeCamera, m: MapParams, t: Temporal
 
 
 @wp.func
+def bilinear_cell(tx: float, ty: float, cols: int):
+    """A bilinear tap's cell at texel coordinates (tx, ty), texel centres at integers: (x0, y0, fx,
+    fy, x1), the column clamped into [0, cols - 1]; rows are the caller's (clamped or wrapped)."""
+    tx = wp.clamp(tx, 0.0, float(cols - 1))
+    x0 = int(wp.floor(tx))
+    y0 = int(wp.floor(ty))
+    return x0, y0, tx - float(x0), ty - float(y0), wp.min(x0 + 1, cols - 1)
+
+
+@wp.func
 def logpolar_jitter(col: int, row: int, e: EyeCamera, m: MapParams, t: TemporalParams):
     """The offset of log-polar texel (col, row)'s own sample from its centre, in texels (what
     raygen_logpolar traces; the inverse pass's edge read places the sample there)."""
