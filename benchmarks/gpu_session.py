@@ -223,13 +223,18 @@ def periphery_flicker() -> None:
     """Issue 31's table on every shared scene at Quest 3 size: added flicker per band, no TAA / old
     TAA / the buffer's accumulation / full + TAA (benchmarks/periphery_flicker.py). A step a scene:
     at Quest 3 size one scene's six clips take about 200 s on an H200 (run 18; the error maps are
-    numpy on the host), so a call holds two or three; FLICKER_SCENES=a,b picks the next ones."""
+    numpy on the host), so a call holds two or three; FLICKER_SCENES=a,b picks the next ones, and
+    FLICKER_VARIANTS=v1;v2 the variant clips beside the base ones."""
     size = os.environ.get("SIZE")
     picked = [s for s in os.environ.get("FLICKER_SCENES", "").split(",") if s] or list(ALL_SCENES)
+    # and the accumulation with edge samples read in place (docs/edge_samples.md: 0.61-0.70x of no
+    # TAA on the CPU at a quarter of Quest 3); FLICKER_VARIANTS= (empty) leaves it out
+    variants = [v for v in os.environ.get("FLICKER_VARIANTS", "edge.samples=4").split(";") if v]
     for scene in picked:
         step(f"periphery flicker {scene}", [py, str(HERE / "periphery_flicker.py"),
                                             str(out / f"periphery_flicker_{scene}.json"), str(Path(scenes) / scene),
                                             "--device", "cuda" if not size else "cpu"]
+             + [a for v in variants for a in ("--variant", v)]
              + (["--width", size.split("x")[0], "--frames", os.environ.get("FRAMES", "3")] if size else []), 280)
 
 
