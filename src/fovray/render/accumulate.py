@@ -32,7 +32,8 @@ from .reproject import FAR, wp_reproject, wp_texel_size, wrap_dv
 from .settings import number
 from .structs import MAT_SKIPPED, MODE_LOGPOLAR, EyeCamera, MapParams, TemporalParams, map_params
 from .taa import from_ycocg4, ycocg4
-from .texels import buffer_jitter, clamp_index, eye_jitter, eye_of, eye_ray, raygen_cartesian, raygen_logpolar
+from .texels import (buffer_jitter, clamp_index, eye_jitter, eye_of, eye_ray, raygen_cartesian, raygen_logpolar,
+                     wrap_row)
 
 MAX_FRAMES = 64.0  # the history length counted: 1 / (n + 1) stops mattering long before
 CELL_CLIPS = ("off", "silhouettes", "depth_edges", "everywhere")  # AccumulationSettings.cell_clip
@@ -193,17 +194,6 @@ def at_centre(a: AccumArgs, eye: int, col: int, row: int, jitter: wp.vec2):
     if wsum <= 0.0:
         return demodulated(a, row, o + col)
     return acc / wsum
-
-
-@wp.func
-def wrap_row(y: int, rows: int, mode: int):
-    if mode == MODE_LOGPOLAR:
-        if y < 0:
-            return y + rows
-        if y >= rows:
-            return y - rows
-        return y
-    return clamp_index(y, rows)
 
 
 @wp.func

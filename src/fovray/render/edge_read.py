@@ -22,8 +22,8 @@ import warp as wp
 
 from .edge_read_np import EDGE_READ_SIGMA, edge_pattern
 from .graph import Context
-from .structs import EyeCamera, MapParams, TemporalParams
-from .texels import bilinear_cell, logpolar_jitter
+from .structs import MODE_LOGPOLAR, EyeCamera, MapParams, TemporalParams
+from .texels import bilinear_cell, logpolar_jitter, wrap_row
 
 # Where an edge texel's samples go with the buffer's accumulation or the blur: in place of the
 # texel's (accumulated, blurred) colour, this frame's samples alone (False), or on top of it, as
@@ -66,41 +66,46 @@ def sample_point(er: EdgeRead, s: int, own: wp.vec2):
 
 
 @wp.func
-def edge_detail(er: EdgeRead, row: int, c: int, p: wp.vec2, own: wp.vec2):
-    """sum_s w_s(p) c_s - mean_s c_s of edge texel (row, c) at p (relative to its centre; without
-    over_buffer the interpolation alone); the nearest sample's exponent is taken out so that no
-    weight underflows to a zero sum."""
+def edge_interpolation(er: EdgeRead, row: int, c: int, p: wp.vec2, own: wp.vec2):
+    """sum_s w_s(p) c_s of edge texel (row, c) at p (relative to its centre); the nearest sample's
+    exponent is taken out so that no weight underflows to a zero sum."""
     d2min = float(1.0e30)
     for s in range(er.k):
         d = p - sample_point(er, s, own)
         d2min = wp.min(d2min, wp.dot(d, d))
     acc = wp.vec3(0.0)
-    mean = wp.vec3(0.0)
     wsum = float(0.0)
     for s in range(er.k):
         d = p - sample_point(er, s, own)
         w = wp.exp(-(wp.dot(d, d) - d2min) * er.inv_two_sigma2)
-        v = er.samples[row, c * er.k + s]
-        acc += w * v
-        mean += v
+        acc += w * er.samples[row, c * er.k + s]
         wsum += w
-    if er.over_buffer == 0:
-        return acc / wsum
-    return acc / wsum - mean / float(er.k)
+    return acc / wsum
+
+
+@wp.func
+def edge_mean(er: EdgeRead, row: int, c: int):
+    mean = wp.vec3(0.0)
+    for s in range(er.k):
+        mean += er.samples[row, c * er.k + s]
+    return mean / float(er.k)
 
 
 @wp.func
 def edge_tap(src: wp.array2d(dtype=wp.vec3), er: EdgeRead, e: EyeCamera, m: MapParams, tp: TemporalParams,
              row: int, o: int, col: int, p: wp.vec2):
-    """Buffer texel (row, o + col)'s value at p (relative to its centre): its colour, plus its
-    samples' detail if it is an edge texel (clamped at 0: a filtered colour and this frame's detail
-    may disagree)."""
+    """Buffer texel (row, o + col)'s value at p (relative to its centre): its colour, or for an
+    edge texel its samples' interpolation at p (over_buffer: its colour plus that interpolation's
+    detail about the samples' mean), clamped at 0: a filtered colour and this frame's detail may
+    disagree."""
     v = src[row, o + col]
     if er.edge_rays[row, o + col] == wp.uint8(0):
         return v
+    i = edge_interpolation(er, row, o + col, p, logpolar_jitter(col, row, e, m, tp))
     if er.over_buffer == 0:
-        v = wp.vec3(0.0)
-    v = v + edge_detail(er, row, o + col, p, logpolar_jitter(col, row, e, m, tp))
+        v = i
+    else:
+        v = v + (i - edge_mean(er, row, o + col))
     return wp.vec3(wp.max(v[0], 0.0), wp.max(v[1], 0.0), wp.max(v[2], 0.0))
 
 
@@ -112,13 +117,8 @@ def sample_edges(src: wp.array2d(dtype=wp.vec3), er: EdgeRead, e: EyeCamera, m: 
     x0, y0, fx, fy, x1 = bilinear_cell(tx, ty, cols)
     px = wp.clamp(tx, 0.0, float(cols - 1)) + j[0]
     py = ty + j[1]
-    # the rows' positions before the wrap: where the pixel is from each tap's centre
-    ya = y0
-    yb = y0 + 1
-    if ya < 0:
-        ya = ya + rows
-    if yb >= rows:
-        yb = yb - rows
+    ya = wrap_row(y0, rows, MODE_LOGPOLAR)  # the taps' rows; pa and pb below use them before the wrap
+    yb = wrap_row(y0 + 1, rows, MODE_LOGPOLAR)
     o = eye * cols
     pa = py - float(y0)
     pb = py - float(y0 + 1)

@@ -26,13 +26,12 @@ import warp as wp
 from ..display.transform import wp_luminance
 from ..foveation import wp_annulus_to_display
 from ..octahedral import wp_oct_decode
-from .accumulate import wrap_row
 from .edge_read import edge_samples_on, reads_samples
 from .edge_read_np import edge_pattern
 from .graph import BUFFER, EDGE, Context, Pass, Reflection, Resource
 from .shade import shade_texel
 from .structs import MAT_SKIPPED, MODE_LOGPOLAR, EyeCamera, Geometry, Lighting, MapParams, Target, map_params, target_of
-from .texels import eye_of, logpolar_spread
+from .texels import eye_of, logpolar_spread, wrap_row
 from .trace import GBUFFER_OUTPUTS, trace_texel
 
 # What makes a texel an edge, against each of its 8 neighbours (both traced and beyond the inset):

@@ -19,6 +19,19 @@ def clamp_index(i: int, n: int):
 
 
 @wp.func
+def wrap_row(y: int, rows: int, mode: int):
+    """Row y one step outside [0, rows) brought back: wrapped in the log-polar buffer (theta),
+    clamped in a Cartesian one."""
+    if mode == MODE_LOGPOLAR:
+        if y < 0:
+            return y + rows
+        if y >= rows:
+            return y - rows
+        return y
+    return clamp_index(y, rows)
+
+
+@wp.func
 def eye_of(c: int, width: int):
     """(eye, the eye's first column) of column c of a row holding both eyes side by side, each
     `width` wide (c < 2 width): a comparison, not an integer division, which costs more than a
