@@ -335,6 +335,9 @@ GROUPS: dict[str, tuple[str, list]] = {
                         "Quest 3, with its source page: why it takes 5x its memory roofline",
                         [lambda: ncu("inverse_full", "full", "resolve_display", 1, source=True),
                          lambda: ncu("inverse_r0.25", "0.25", "resolve_display", 1, source=True)]),
+    "accumulate-profile": ("issue 31: Nsight on the buffer's accumulation (accumulate_buffer) at 0.25, Quest 3, TAA "
+                           "on, with its source page: where 0.48 ms goes against the 0.1 ms asked",
+                           [lambda: ncu("accumulate_r0.25", "0.25", "accumulate_buffer", 1, ("taa",), source=True)]),
     "xr4-profile": ("Nsight on the XR-4-class frame's trace, blur and inverse kernels at ratio 0.25",
                     [lambda: ncu("xr4_r0.25", "0.25", "trace_gbuffer|blur_along|resolve_display", 4, ("preset=varjo_xr4",)),
                      lambda: ncu("xr4_inverse_r0.25", "0.25", "resolve_display", 1, ("preset=varjo_xr4",), source=True)]),
