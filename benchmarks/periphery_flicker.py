@@ -16,7 +16,8 @@ beyond 10 deg, fovea PSNR (as `fovray sweep --motion`; FovVideoVDP's JOD of the 
 printed as markdown. Each --variant adds an accumulation clip with those TaaSettings fields
 (e.g. `buffer_jitter_px=2`; `acc.NAME=VALUE`: an AccumulationSettings field, e.g.
 `acc.cell_clip=silhouettes`; `edge.samples=K`: Renderer(edge_samples=K), the periphery's edge
-texels supersampled, with the edge texels' share and the primary rays in the row; `edge.read=mean`:
+texels supersampled, with the edge texels' share and the primary rays in the row (`edge.samples=4-9`:
+a range, K growing with the texel's size, `edge.pitch=X` its display pixels a sample); `edge.read=mean`:
 the inverse pass reads their mean at the texel's centre (else each sample at its own position:
 render/edge_read.py), `edge.sigma=X` its Gaussian in texels, `edge.over=1` the samples' detail
 over the (accumulated) texel (0, the default: in its place); `edge.contrast=X`,
@@ -36,7 +37,7 @@ import numpy as np
 from fovray.motion import FixedGaze, Fixation, load_path, saccade_trace
 from fovray.render import Renderer, init_warp
 from fovray.render.accumulate import AccumulationSettings
-from fovray.render import edge_read, edge_samples
+from fovray.render import edge_read, edge_read_np, edge_samples
 from fovray.render.edge_samples import edge_share
 from fovray.render.taa import TaaSettings
 from fovray.scene import load_scene
@@ -45,7 +46,7 @@ from fovray.outputs import json_bytes, write_atomic
 from fovray.temporal import ClipErrors, frame_eccentricity, video_jod
 
 EDGE_DEFAULTS = (edge_samples.EDGE_CONTRAST, edge_samples.EDGE_PLANE_TOL)
-READ_DEFAULTS = (edge_read.EDGE_READ_SIGMA, edge_read.EDGE_READ_OVER_BUFFER)
+READ_DEFAULTS = (edge_read.EDGE_READ_SIGMA, edge_read.EDGE_READ_OVER_BUFFER, edge_read_np.EDGE_SAMPLE_PITCH)
 BANDS = ("0_5", "5_10", "10_20", "20_40", "40_plus")
 
 
@@ -58,11 +59,12 @@ def clips(ratio: float, variants=(), base: bool = True):
     out = out if base else []
     for v in variants:
         items = [item.partition("=") for item in v.split(",")]
-        edge = int(next((x for k, _, x in items if k == "edge.samples"), 0))
+        edge = next((x for k, _, x in items if k == "edge.samples"), "0")  # K, or KMIN-KMAX: a range
+        edge = tuple(map(int, edge.split("-"))) if "-" in edge else int(edge)
         read = next((x for k, _, x in items if k == "edge.read"), "samples")
         taa_on = next((x for k, _, x in items if k == "taa"), "on") != "off"
         thresholds = {k[5:]: float(x) for k, _, x in items if k in ("edge.contrast", "edge.plane", "edge.sigma",
-                                                                     "edge.over")}
+                                                                     "edge.over", "edge.pitch")}
         items = [(k, x) for k, _, x in items if not (k.startswith("edge.") or k == "taa")]
         kw = {k: (x if k.startswith("acc.") and k[4:] in STRINGS else float(x)) for k, x in items}
         acc = {k[4:]: (bool(x) if k[4:] in BOOLEANS else x) for k, x in kw.items() if k.startswith("acc.")}
@@ -112,6 +114,7 @@ def run_scene(spec: str, a, write) -> None:
         edge_samples.EDGE_PLANE_TOL = thresholds.get("plane", EDGE_DEFAULTS[1])
         edge_read.EDGE_READ_SIGMA = thresholds.get("sigma", READ_DEFAULTS[0])
         edge_read.EDGE_READ_OVER_BUFFER = bool(thresholds.get("over", READ_DEFAULTS[1]))
+        edge_read_np.EDGE_SAMPLE_PITCH = thresholds.get("pitch", READ_DEFAULTS[2])
         r.set_edge_samples(edge, read)
         shares = []
         fov = full if ratio is None else dataclasses.replace(base, enabled=True, ratio=ratio)
@@ -142,7 +145,8 @@ def run_scene(spec: str, a, write) -> None:
                **{f"temporal_{b}": q["temporal"][b] for b in BANDS},
                "static_beyond_10": q["static"]["beyond_10"], "fovea_psnr": q["fovea_psnr"],
                "accumulate_ms": float(np.mean(ms[1:])) if len(ms) > 1 else 0.0, "jod_left": jod,
-               "edge_samples": edge, "edge_read": read if edge else None,
+               "edge_samples": list(edge) if isinstance(edge, tuple) else edge, "edge_read": read if edge else None,
+               "edge_pitch": edge_read_np.EDGE_SAMPLE_PITCH if isinstance(edge, tuple) else None,
                "edge_share": float(np.mean(shares)) if shares else None,
                "primary_rays": float(np.mean(rays)) if rays else None})
 

@@ -57,9 +57,10 @@ def add_frame_arguments(p, foveation=FOVEATION_OPTIONS) -> None:
     p.add_argument("--denoise", choices=("on", "off"),
                    help="path: temporal accumulation + a-trous denoiser in log-polar space (default on with "
                         "--shading path; off gives the raw samples)")
-    p.add_argument("--edge-samples", type=int, default=0, metavar="K",
+    p.add_argument("--edge-samples", default="0", metavar="K|KMIN-KMAX",
                    help="direct shading, foveated: the periphery's texels whose 3 x 3 neighbourhood spans an edge "
-                        "average K fixed samples, their own included, 2..16 (docs/edge_samples.md); 0 = off (default)")
+                        "average K fixed samples, their own included, 2..16, or KMIN-KMAX growing with the texel's "
+                        "size in display pixels (docs/edge_samples.md); 0 = off (default)")
     p.add_argument("--edge-read", choices=("mean", "samples"), default="samples",
                    help="with --edge-samples: the display reads an edge texel's samples where they were taken "
                         "(default) or their mean at the texel's centre (docs/edge_samples.md)")
@@ -345,6 +346,22 @@ def denoise_from_options(args) -> bool | None:
     return None if d is None else d == "on"
 
 
+def edge_samples_from_options(args) -> int | tuple[int, int]:
+    """--edge-samples K or KMIN-KMAX -> the Renderer's edge_samples (settings.edge_samples_of checks the numbers)."""
+    from .render.settings import MAX_EDGE_SAMPLES, edge_samples_of
+
+    v = str(getattr(args, "edge_samples", "0")).strip()
+    lo, dash, hi = v.partition("-")
+    if lo.isdigit() and (not dash or hi.isdigit()):
+        k = (int(lo), int(hi)) if dash else int(lo)
+        try:
+            return edge_samples_of(k)
+        except FovrayError:
+            pass
+    raise FovrayError(f"--edge-samples {v!r} is not usable: allowed K (0 or 1: off, 2..{MAX_EDGE_SAMPLES}) or a "
+                      f"range KMIN-KMAX with 2 <= KMIN <= KMAX <= {MAX_EDGE_SAMPLES}")
+
+
 def bounces_from_options(args) -> int:
     """--bounces N -> the path tracer's bounces (default 2); with --shading direct it would be ignored."""
     b = getattr(args, "bounces", None)
@@ -378,7 +395,7 @@ def renderer_from_options(args, scene=None, notice=sys.stderr):
                  device=args.device, bvh=args.bvh, foveation=foveation_from_options(args), tile=parse_tile(args.tile),
                  taa=taa, spp=spp, display=display_from_options(args), notice=notice,
                  shading=getattr(args, "shading", "direct"), bounces=bounces_from_options(args),
-                 denoise=denoise_from_options(args), edge_samples=getattr(args, "edge_samples", 0),
+                 denoise=denoise_from_options(args), edge_samples=edge_samples_from_options(args),
                  edge_read=getattr(args, "edge_read", "samples"))
     preset_size_notice(args, notice)
     head = head_from_options(args, r.head)

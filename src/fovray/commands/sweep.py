@@ -92,7 +92,7 @@ def run_still(args) -> int:
     from .. import sweep
     from ..interrupts import handled
     from ..options import (bounces_from_options, camera_from_options, check_not_input, denoise_from_options,
-                           display_from_options, display_size, foveation_from_options)
+                           display_from_options, display_size, edge_samples_from_options, foveation_from_options)
     from ..options import gaze_from_options, parse_tile, preset_size_notice, probe_folder, protected_inputs
     from ..render.device_scene import check_scene_settings
     from ..scene import load_scene
@@ -108,7 +108,7 @@ def run_still(args) -> int:
     fov.validate()
     check_renderer_options(args)
     check_sampling(args.ref_spp, args.history, args.shading)
-    if args.edge_samples:  # the grid's workers build their renderers from a RendererSpec, which has none
+    if edge_samples_from_options(args):  # the grid's workers build their renderers from a RendererSpec, which has none
         raise FovrayError(f"--edge-samples {args.edge_samples} is not usable with a still sweep: allowed 0 "
                           "(`fovray sweep --motion`, render, bench, video and view take it)")
     width, height, vfov = display_size(args, None)  # its notice once every option is checked

@@ -17,10 +17,12 @@ texel under the footprint, is sample_bilinear's.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import warp as wp
 
-from .edge_read_np import EDGE_READ_SIGMA, edge_pattern
+from .edge_read_np import EDGE_READ_SIGMA, pattern_table_np
 from .graph import Context
 from .structs import MODE_LOGPOLAR, EyeCamera, MapParams, TemporalParams
 from .texels import bilinear_cell, logpolar_jitter, wrap_row
@@ -46,37 +48,46 @@ def reads_samples(plan) -> bool:
     return edge_samples_on(plan) and plan.edge_read == "samples" and plan.filter == 0
 
 
+@functools.cache
+def pattern_table(k_max: int, device: str) -> wp.array2d:
+    """pattern_table_np(k_max) on the device, once: the edge pass traces its rows and the inverse
+    pass reads them, so both see the same points (a table of at most 17 x 16 vec2)."""
+    return wp.array(pattern_table_np(k_max).astype(np.float32), dtype=wp.vec2, device=device)
+
+
 @wp.struct
 class EdgeRead:
     on: int  # 0: the inverse pass reads the buffer's colour alone (sample_bilinear)
-    k: int  # samples per edge texel, its own first
+    k: int  # the most samples per edge texel, its own first: the samples' stride
     inv_two_sigma2: float  # 1 / (2 sigma^2), sigma in texels
     over_buffer: int  # 1: colour + detail; 0: the samples' interpolation alone (EDGE_READ_OVER_BUFFER)
-    pattern: wp.array(dtype=wp.vec2)  # edge_pattern(k): offsets from the texel's centre (0: the centre)
+    pattern: wp.array2d(dtype=wp.vec2)  # pattern_table: [n, s] edge_pattern(n)'s point s (0: the centre)
     samples: wp.array2d(dtype=wp.vec3)  # (rows, 2 cols k): texel (row, c)'s sample s at [row, c k + s]
-    edge_rays: wp.array2d(dtype=wp.uint8)  # 0: not an edge texel this frame
+    edge_rays: wp.array2d(dtype=wp.uint8)  # an edge texel's samples less its own; 0: not an edge texel
 
 
 @wp.func
-def sample_point(er: EdgeRead, s: int, own: wp.vec2):
-    """Sample s's offset from its texel's centre: the texel's own sample (s = 0) at its jitter."""
+def sample_point(er: EdgeRead, k: int, s: int, own: wp.vec2):
+    """Sample s's offset from the centre of a texel of k samples: its own sample (s = 0) at its jitter."""
     if s == 0:
         return own
-    return er.pattern[s]
+    return er.pattern[k, s]
 
 
 @wp.func
 def edge_interpolation(er: EdgeRead, row: int, c: int, p: wp.vec2, own: wp.vec2):
-    """sum_s w_s(p) c_s of edge texel (row, c) at p (relative to its centre); the nearest sample's
-    exponent is taken out so that no weight underflows to a zero sum."""
+    """sum_s w_s(p) c_s of edge texel (row, c) at p (relative to its centre), over its own count
+    of samples (edge_rays + 1); the nearest sample's exponent is taken out so that no weight
+    underflows to a zero sum."""
+    k = int(er.edge_rays[row, c]) + 1
     d2min = float(1.0e30)
-    for s in range(er.k):
-        d = p - sample_point(er, s, own)
+    for s in range(k):
+        d = p - sample_point(er, k, s, own)
         d2min = wp.min(d2min, wp.dot(d, d))
     acc = wp.vec3(0.0)
     wsum = float(0.0)
-    for s in range(er.k):
-        d = p - sample_point(er, s, own)
+    for s in range(k):
+        d = p - sample_point(er, k, s, own)
         w = wp.exp(-(wp.dot(d, d) - d2min) * er.inv_two_sigma2)
         acc += w * er.samples[row, c * er.k + s]
         wsum += w
@@ -85,10 +96,11 @@ def edge_interpolation(er: EdgeRead, row: int, c: int, p: wp.vec2, own: wp.vec2)
 
 @wp.func
 def edge_mean(er: EdgeRead, row: int, c: int):
+    k = int(er.edge_rays[row, c]) + 1
     mean = wp.vec3(0.0)
-    for s in range(er.k):
+    for s in range(k):
         mean += er.samples[row, c * er.k + s]
-    return mean / float(er.k)
+    return mean / float(k)
 
 
 @wp.func
@@ -134,10 +146,10 @@ def edge_read_args(ctx: Context) -> EdgeRead:
     off with empty arrays; EDGE_READ_SIGMA and EDGE_READ_OVER_BUFFER as they are now."""
     p, er = ctx.plan, EdgeRead()
     er.on = int(reads_samples(p))
-    er.k = max(1, p.edge_samples)
+    er.k = p.edge_k_max
     er.inv_two_sigma2 = 1.0 / (2.0 * EDGE_READ_SIGMA * EDGE_READ_SIGMA)
     er.over_buffer = int(EDGE_READ_OVER_BUFFER)
     if er.on:
-        er.pattern = wp.array(edge_pattern(p.edge_samples).astype(np.float32), dtype=wp.vec2, device=ctx.device)
+        er.pattern = pattern_table(er.k, str(ctx.device))
         er.samples, er.edge_rays = ctx.buffers["edge_color"], ctx.buffers["edge_rays"]
     return er

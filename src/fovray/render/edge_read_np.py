@@ -21,6 +21,9 @@ import numpy as np
 
 EDGE_READ_SIGMA = 0.2  # texels: the Gaussian of an edge texel's sample interpolation (why: docs/edge_samples.md)
 EDGE_RING = 0.4  # EdgeSamplesPass's extra samples' distance from the texel's centre, in texels
+# With a range of K (Renderer(edge_samples=(KMIN, KMAX))): display pixels between an edge texel's
+# ring samples along the ring (edge_count_np). 1: a display pixel's worth of edge per sample.
+EDGE_SAMPLE_PITCH = 1.0
 
 
 def edge_pattern(k: int) -> np.ndarray:
@@ -33,6 +36,27 @@ def edge_pattern(k: int) -> np.ndarray:
     a = 2.0 * np.pi * np.arange(k - 1) / max(k - 1, 1)
     ring = EDGE_RING * np.stack([np.cos(a), np.sin(a)], axis=1)
     return np.vstack([np.zeros((1, 2)), ring])
+
+
+def pattern_table_np(k_max: int) -> np.ndarray:
+    """(k_max + 1, k_max, 2): row k is edge_pattern(k), zeros past its k points (rows 0 and 1: the
+    centre alone). The device's copy (edge_read.pattern_table) serves the trace and the read."""
+    t = np.zeros((k_max + 1, k_max, 2))
+    for k in range(1, k_max + 1):
+        t[k, :k] = edge_pattern(k)
+    return t
+
+
+def edge_count_np(spacing, k_min: int, k_max: int, pitch: float = EDGE_SAMPLE_PITCH) -> np.ndarray:
+    """An edge texel's samples, its own included, for a range (k_min, k_max), from its spacing
+    (texel_spacing's (radial, angular) display pixels, arrays): the ring of radius EDGE_RING
+    texels is 2 pi EDGE_RING times the texel's mean spacing long on the display; one extra sample
+    per `pitch` pixels of it (rounded), plus the centre, clamped to the range. An edge crossing
+    the texel then meets a ring sample every `pitch` display pixels, whatever the texel's size:
+    the quantum by which its sampled position moves as the grid slides (docs/edge_samples.md)."""
+    w = 0.5 * (np.asarray(spacing[0], np.float64) + np.asarray(spacing[1], np.float64))
+    extra = np.floor(2.0 * np.pi * EDGE_RING / pitch * w + 0.5)
+    return np.clip(1 + extra, k_min, k_max).astype(np.int64)
 
 
 def sample_weights_np(points: np.ndarray, p: np.ndarray, sigma: float = EDGE_READ_SIGMA) -> np.ndarray:
@@ -56,11 +80,12 @@ def edge_texel_np(color, samples, points, p, sigma: float = EDGE_READ_SIGMA, ove
 
 
 def edge_bilinear_np(color, samples, edge, points, tx: float, ty: float, jx: float = 0.0, jy: float = 0.0,
-                     sigma: float = EDGE_READ_SIGMA, over_buffer: bool = False) -> np.ndarray:
+                     sigma: float = EDGE_READ_SIGMA, over_buffer: bool = False, counts=None) -> np.ndarray:
     """One eye's lookup at tap coordinates (tx, ty) (sample_bilinear's, the display jitter (jx, jy)
     already taken off: the pixel's point is (tx + jx, ty + jy)): color (rows, cols, 3), samples
     (rows, cols, K, 3), edge (rows, cols) bool, points (rows, cols, K, 2) relative to each texel's
-    centre. Rows wrap, columns clamp."""
+    centre; counts (rows, cols): an edge texel's samples, the first of its K (None: all K). Rows
+    wrap, columns clamp."""
     rows, cols = edge.shape
     tx = min(max(tx, 0.0), cols - 1.0)
     x0, y0 = int(np.floor(tx)), int(np.floor(ty))
@@ -72,7 +97,8 @@ def edge_bilinear_np(color, samples, edge, points, tx: float, ty: float, jx: flo
             r = yy % rows
             v = np.asarray(color[r, xx], np.float64)
             if edge[r, xx]:
-                v = edge_texel_np(color[r, xx], samples[r, xx], points[r, xx], np.array([px - xx, py - yy]), sigma,
-                                  over_buffer)
+                n = samples.shape[2] if counts is None else int(counts[r, xx])
+                v = edge_texel_np(color[r, xx], samples[r, xx, :n], points[r, xx, :n], np.array([px - xx, py - yy]),
+                                  sigma, over_buffer)
             out += wx * wy * v
     return out

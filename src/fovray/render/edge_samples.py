@@ -24,10 +24,11 @@ import numpy as np
 import warp as wp
 
 from ..display.transform import wp_luminance
-from ..foveation import wp_annulus_to_display
+from ..foveation import wp_annulus_spacing, wp_annulus_to_display
 from ..octahedral import wp_oct_decode
-from .edge_read import edge_samples_on, reads_samples
-from .edge_read_np import edge_pattern
+from .edge_read import edge_samples_on, pattern_table, reads_samples
+from . import edge_read_np
+from .edge_read_np import EDGE_RING, edge_pattern  # noqa: F401 (edge_pattern: the pass's points, for its tests)
 from .graph import BUFFER, EDGE, Context, Pass, Reflection, Resource
 from .shade import shade_texel
 from .structs import MAT_SKIPPED, MODE_LOGPOLAR, EyeCamera, Geometry, Lighting, MapParams, Target, map_params, target_of
@@ -50,15 +51,19 @@ class EdgeArgs:
     map: MapParams
     mode: int
     cols: int  # per eye
-    extra: int  # K - 1 extra samples per edge texel
-    pattern: wp.array(dtype=wp.vec2)  # the extra samples' offsets (edge_pattern's 1..K-1)
+    extra: int  # the most extra samples per edge texel (KMAX - 1; a fixed K's K - 1): the stride less one
+    extra_min: int  # with a range, the fewest (KMIN - 1); a fixed K: extra
+    per_px: float  # with a range, extra samples per display pixel of the texel's mean spacing
+    pattern: wp.array2d(dtype=wp.vec2)  # edge_read.pattern_table: [k, s] edge_pattern(k)'s point s
     plane_tol: float
     contrast: float
     buf: Target
-    extra_samples: Target  # (rows, 2 cols extra): the extra samples' G-buffer and colour
+    # (rows, 2 cols (extra + 1)): texel (row, c)'s extra sample s at [row, c (extra + 1) + s], s >= 1:
+    # its G-buffer and colour (with `keep` the colour is `samples`, which the read takes as it is)
+    extra_samples: Target
     edge_rays: wp.array2d(dtype=wp.uint8)  # extra primary rays per texel (0: not an edge)
     keep: int  # 1: the K colours are kept in `samples` for the inverse pass (edge_read="samples")
-    samples: wp.array2d(dtype=wp.vec3)  # (rows, 2 cols K): texel (row, c)'s sample s at [row, c K + s], its own first
+    samples: wp.array2d(dtype=wp.vec3)  # (rows, 2 cols (extra + 1)): texel (row, c)'s sample s at [row, c K + s]
 
 
 @wp.func
@@ -100,28 +105,52 @@ def is_edge(a: EdgeArgs, row: int, c: int):
     return False
 
 
+@wp.func
+def extra_count(a: EdgeArgs, c: int):
+    """Texel column c's extra samples: a fixed K's K - 1, or with a range (extra_min < extra) one
+    per 1 / per_px display pixels of the texel's mean spacing, rounded and clamped to the range
+    (edge_read_np.edge_count_np)."""
+    if a.extra_min == a.extra:
+        return a.extra
+    ex = eye_of(c, a.cols)
+    m = a.map
+    e = a.eyes[ex[0]]
+    sp = wp_annulus_spacing(float(c - ex[1]) + 0.5, m.bw, m.bh, e.L, e.log_r0, m.inv_alpha)
+    n = int(wp.floor(a.per_px * 0.5 * (sp[0] + sp[1]) + 0.5))
+    return wp.clamp(n, a.extra_min, a.extra)
+
+
+@wp.kernel
+def classify_edges(a: EdgeArgs):
+    """Texel (row, c)'s edge_rays: its extra samples if it is an edge (is_edge), else 0; once a
+    texel, before the samples' threads read it."""
+    row, c = wp.tid()
+    n = int(0)
+    if periphery_texel(a, row, c):
+        if is_edge(a, row, c):
+            n = extra_count(a, c)
+    a.edge_rays[row, c] = wp.uint8(n)
+
+
 def trace_edge_samples(a: EdgeArgs, g: Geometry, max_t: float, lit: Lighting):
     """Thread (row, c * extra + s): extra sample s of texel (row, c), traced and shaded into the
-    extra samples' target if the texel is an edge; sample 0's thread writes the texel's edge_rays."""
+    extra samples' target if the texel has more than s (classify_edges' edge_rays)."""
     row, j = wp.tid()
     c = j / a.extra
     s = j - c * a.extra
-    edge = periphery_texel(a, row, c)
-    if edge:
-        edge = is_edge(a, row, c)
-    if s == 0:
-        a.edge_rays[row, c] = wp.uint8(wp.where(edge, a.extra, 0))
-    if not edge:
+    n = int(a.edge_rays[row, c])
+    if s >= n:
         return
     ex = eye_of(c, a.cols)
     e = a.eyes[ex[0]]
     col = c - ex[1]
-    o = a.pattern[s]
+    o = a.pattern[n + 1, s + 1]
     m = a.map
     p = wp_annulus_to_display(float(col) + 0.5 + o[0], float(row) + 0.5 + o[1], m.bw, m.bh, e.L, e.log_r0,
                               m.inv_alpha, e.gaze)
-    trace_texel(g, e, p, logpolar_spread(col, e, m), max_t, a.extra_samples.gb, row, j)
-    shade_texel(lit, a.extra_samples, row, j)
+    i = c * (a.extra + 1) + 1 + s
+    trace_texel(g, e, p, logpolar_spread(col, e, m), max_t, a.extra_samples.gb, row, i)
+    shade_texel(lit, a.extra_samples, row, i)
 
 
 @functools.cache
@@ -135,32 +164,31 @@ def edge_kernel(max_registers: int | None = None):
 @wp.kernel
 def resolve_edge_samples(a: EdgeArgs):
     """An edge texel's colour: the mean of its own sample and its extra ones (equal weights); its
-    shadow rays: all of theirs (at most 255, the counter's width); with `keep`, its K colours
-    copied for the inverse pass."""
+    shadow rays: all of theirs (at most 255, the counter's width); with `keep`, its own colour
+    copied beside its extra ones (which the trace shaded in place) for the inverse pass."""
     row, c = wp.tid()
-    if a.edge_rays[row, c] == wp.uint8(0):
+    n = int(a.edge_rays[row, c])
+    if n == 0:
         return
     acc = a.buf.color[row, c]
     rays = int(a.buf.shadow_rays[row, c])
-    k = a.extra + 1
+    i = c * (a.extra + 1)
     if a.keep != 0:
-        a.samples[row, c * k] = acc
-    for s in range(a.extra):
-        v = a.extra_samples.color[row, c * a.extra + s]
-        acc += v
-        rays += int(a.extra_samples.shadow_rays[row, c * a.extra + s])
-        if a.keep != 0:
-            a.samples[row, c * k + 1 + s] = v
-    a.buf.color[row, c] = acc / float(a.extra + 1)
+        a.samples[row, i] = acc
+    for s in range(1, n + 1):
+        acc += a.extra_samples.color[row, i + s]
+        rays += int(a.extra_samples.shadow_rays[row, i + s])
+    a.buf.color[row, c] = acc / float(n + 1)
     a.buf.shadow_rays[row, c] = wp.uint8(wp.min(rays, 255))
 
 
-def extra_samples_target(shape: tuple[int, int], device: str) -> Target:
+def extra_samples_target(shape: tuple[int, int], device: str, color: wp.array | None = None) -> Target:
     """A G-buffer and shading target of `shape`: the trace pass's fields (GBUFFER_OUTPUTS), colour
-    and shadow rays, which trace_texel and shade_texel write."""
+    (`color` if given) and shadow rays, which trace_texel and shade_texel write."""
     fields = [(r.name, {float: wp.float32}.get(r.dtype, r.dtype)) for r in GBUFFER_OUTPUTS]
     fields += [("color", wp.vec3), ("shadow_rays", wp.uint8)]
-    return target_of({n: wp.zeros(shape, dtype=t, device=device) for n, t in fields})
+    arrays = {n: wp.zeros(shape, dtype=t, device=device) for n, t in fields if not (n == "color" and color is not None)}
+    return target_of({**arrays, **({"color": color} if color is not None else {})})
 
 
 class EdgeSamplesPass(Pass):
@@ -188,20 +216,27 @@ class EdgeSamplesPass(Pass):
     def bind(self, ctx: Context) -> None:
         p = ctx.plan
         a = EdgeArgs()
-        a.eyes, a.map, a.mode, a.cols, a.extra = ctx.eyes, map_params(p), MODE_LOGPOLAR, p.cols, p.edge_samples - 1
-        a.pattern = wp.array(edge_pattern(p.edge_samples)[1:].astype(np.float32), dtype=wp.vec2, device=ctx.device)
+        k_max = p.edge_k_max
+        a.eyes, a.map, a.mode, a.cols = ctx.eyes, map_params(p), MODE_LOGPOLAR, p.cols
+        a.extra = k_max - 1
+        a.extra_min = p.edge_samples - 1
+        # the module's pitch as it is when the pass binds (a benchmark's edge.pitch=X probes it)
+        a.per_px = 2.0 * math.pi * EDGE_RING / edge_read_np.EDGE_SAMPLE_PITCH
+        a.pattern = pattern_table(k_max, str(ctx.device))
         a.plane_tol, a.contrast = EDGE_PLANE_TOL, EDGE_CONTRAST
         a.buf = target_of(ctx.buffers)
-        a.extra_samples = extra_samples_target((p.rows, 2 * p.cols * a.extra), ctx.device)
-        a.edge_rays = ctx.buffers["edge_rays"]
         a.keep = int(reads_samples(p))
         if a.keep:
             a.samples = ctx.buffers["edge_color"]
+        a.extra_samples = extra_samples_target((p.rows, 2 * p.cols * k_max), ctx.device,
+                                               a.samples if a.keep else None)
+        a.edge_rays = ctx.buffers["edge_rays"]
         self.args = a
         self.trace_inputs = [a, ctx.scene.geometry, ctx.scene.max_t, ctx.scene.lighting]
 
     def execute(self, ctx: Context) -> None:
         p = ctx.plan
+        wp.launch(classify_edges, dim=(p.rows, 2 * p.cols), device=ctx.device, inputs=[self.args])
         wp.launch(edge_kernel(ctx.launch.max_registers), dim=(p.rows, 2 * p.cols * self.args.extra), device=ctx.device,
                   inputs=self.trace_inputs)
         wp.launch(resolve_edge_samples, dim=(p.rows, 2 * p.cols), device=ctx.device, inputs=[self.args])

@@ -26,7 +26,7 @@ INSET = "inset"  # (side, 2 * side): the foveal inset
 DISPLAY = "display"  # (H, 2 * W): the panel
 EXTERNAL = "external"  # given by the renderer (eye parameters, scene), not allocated by the graph
 SCALAR = "scalar"  # (1,): one number the frame computes on the device (the automatic exposure)
-EDGE = "edge"  # (rows, 2 * cols * K): K samples per log-polar texel (edge_samples=K)
+EDGE = "edge"  # (rows, 2 * cols * K): K samples per log-polar texel (edge_samples=K; a range: its KMAX)
 
 
 @dataclass(frozen=True)
@@ -110,7 +110,7 @@ def shape_of(layout: str, plan) -> tuple[int, int]:
     if layout == SCALAR:
         return (1,)
     if layout == EDGE:
-        return (plan.rows, 2 * plan.cols * max(1, plan.edge_samples))
+        return (plan.rows, 2 * plan.cols * plan.edge_k_max)
     raise FovrayError(f"layout {layout!r} is unknown: allowed {BUFFER}, {INSET}, {DISPLAY}, {SCALAR}, {EDGE}")
 
 

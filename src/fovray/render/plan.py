@@ -127,9 +127,17 @@ class FoveationPlan:
     denoise: bool = False  # the edge-aware a-trous denoiser after the accumulation (render/denoise.py)
     # extra samples per periphery edge texel, the texel's own included (render/edge_samples.py); 0: off
     edge_samples: int = 0
+    # with a range: the most samples, which the widest texels get (edge_read_np.edge_count_np); 0:
+    # edge_samples for every edge texel
+    edge_samples_max: int = 0
     # how the inverse pass reads an edge texel: "mean" (the buffer's colour) or "samples" (each at
     # its own position: render/edge_read.py)
     edge_read: str = "samples"
+
+    @property
+    def edge_k_max(self) -> int:
+        """The most samples an edge texel takes (the edge layouts' stride; 1 with the pass off)."""
+        return max(1, self.edge_samples, self.edge_samples_max)
 
     @property
     def linear_out(self) -> bool:

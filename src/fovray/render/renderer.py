@@ -35,8 +35,8 @@ from .graph import Context, FrameGraph, FrameState, Pass
 from .plan import Foveation, FoveationPlan
 from .runner import GraphRunner
 from .rig import EyeRig
-from .settings import (MAX_SPP, LaunchSettings, classes_of, edge_read_of, edge_samples_of, flag, instance, launch_of,
-                       notice_of, path_settings_of, sampling, shading_of)
+from .settings import (MAX_SPP, LaunchSettings, classes_of, edge_range, edge_read_of, edge_samples_of, flag, instance,
+                       launch_of, notice_of, path_settings_of, sampling, shading_of)
 from .structs import GBUFFER_FIELDS, EyeCamera, TemporalParams, pack_eyes, pack_temporal
 from .accumulate import AccumulationSettings
 from .taa import TaaSettings, TemporalFrame, TemporalState, stratified_jitter
@@ -62,7 +62,8 @@ class Renderer:
                  display: DisplaySettings | None = None, notice=sys.stderr, shading: str = "direct", bounces: int = 2,
                  denoise: bool | None = None, path_max_registers: int | None = LaunchSettings.path_max_registers,
                  path_fused: bool = LaunchSettings.path_fused, accumulation: AccumulationSettings | None = None,
-                 path_wavefront: bool = LaunchSettings.path_wavefront, edge_samples: int = 0, edge_read: str = "samples"):
+                 path_wavefront: bool = LaunchSettings.path_wavefront, edge_samples: int | tuple = 0,
+                 edge_read: str = "samples"):
         instance(scene, Scene, "scene", "a Scene (fovray.load_scene)", optional=False)
         instance(foveation, Foveation, "foveation", "a Foveation")
         self.scene, self.notice = scene, notice_of(notice)
@@ -153,8 +154,9 @@ class Renderer:
         self._foveation = foveation
         self._configure()
 
-    def set_edge_samples(self, k: int, read: str | None = None) -> None:
-        """Samples per periphery edge texel, its own included, 0: off; read (None: as is): edge_read.py."""
+    def set_edge_samples(self, k: int | tuple, read: str | None = None) -> None:
+        """Samples per periphery edge texel, its own included, 0: off, or a range (KMIN, KMAX) (edge_samples.py);
+        read (None: as is): edge_read.py."""
         self._build.update(edge_samples=edge_samples_of(k), edge_read=edge_read_of(read or self._build["edge_read"]))
         self._configure()
 
@@ -224,11 +226,12 @@ class Renderer:
                                        denoise=self._denoise)
         # path tracing shades in its own pass, after the unfused trace pass, or in the trace's
         # launch (path_fused: TraceAndPathPass)
+        k, k_max = edge_range(self._build["edge_samples"])
         self.plan = dataclasses.replace(self.plan, shading=self._shading, bounces=self._bounces,
                                         fused=self.plan.fused and self._shading == "direct",
                                         path_fused=self.launch.path_fused and self._shading == "path",
                                         path_wavefront=self.launch.path_wavefront and self._shading == "path",
-                                        edge_samples=self._build["edge_samples"], edge_read=self._build["edge_read"])
+                                        edge_samples=k, edge_samples_max=k_max, edge_read=self._build["edge_read"])
         self.graph = FrameGraph([cls() for cls in self._pass_classes], self.plan, self._device, self._buffers,
                                 required=FRAME_READS)
         self._buffers = self.graph.buffers

@@ -134,12 +134,23 @@ def path_settings_of(shading, bounces) -> tuple[str, int]:
 MAX_EDGE_SAMPLES = 16
 
 
-def edge_samples_of(k) -> int:
-    """Renderer(edge_samples=K): samples per periphery edge texel, its own included (render/
-    edge_samples.py); 0 or 1: off."""
-    if not (isinstance(k, (int, np.integer)) and not isinstance(k, bool) and 0 <= k <= MAX_EDGE_SAMPLES):
-        raise FovrayError(f"edge_samples {k!r} is not usable: allowed 0 or 1 (off), or 2..{MAX_EDGE_SAMPLES}")
+def edge_samples_of(k) -> int | tuple[int, int]:
+    """Renderer(edge_samples=...): samples per periphery edge texel, its own included (render/
+    edge_samples.py): K for every edge texel (0 or 1: off), or a range (KMIN, KMAX) that the texel's
+    size in display pixels picks from (edge_read_np.edge_count_np). A range of one is that K."""
+    whole = (lambda x: isinstance(x, (int, np.integer)) and not isinstance(x, bool))
+    if isinstance(k, (tuple, list)) and len(k) == 2 and all(map(whole, k)) and 2 <= k[0] <= k[1] <= MAX_EDGE_SAMPLES:
+        return int(k[0]) if k[0] == k[1] else (int(k[0]), int(k[1]))
+    if not (whole(k) and 0 <= k <= MAX_EDGE_SAMPLES):
+        raise FovrayError(f"edge_samples {k!r} is not usable: allowed 0 or 1 (off), 2..{MAX_EDGE_SAMPLES}, or a "
+                          f"range (KMIN, KMAX) with 2 <= KMIN <= KMAX <= {MAX_EDGE_SAMPLES}")
     return int(k) if k >= 2 else 0
+
+
+def edge_range(k) -> tuple[int, int]:
+    """The plan's (edge_samples, edge_samples_max) of edge_samples_of's value: (K, 0) for a fixed
+    K (0: off), (KMIN, KMAX) for a range."""
+    return (k, 0) if isinstance(k, int) else k
 
 
 EDGE_READS = ("mean", "samples")
