@@ -57,7 +57,7 @@ def add_frame_arguments(p, foveation=FOVEATION_OPTIONS) -> None:
     p.add_argument("--denoise", choices=("on", "off"),
                    help="path: temporal accumulation + a-trous denoiser in log-polar space (default on with "
                         "--shading path; off gives the raw samples)")
-    p.add_argument("--edge-samples", default="0", metavar="K|KMIN-KMAX",
+    p.add_argument("--edge-samples", default=0, metavar="K|KMIN-KMAX",
                    help="direct shading, foveated: the periphery's texels whose 3 x 3 neighbourhood spans an edge "
                         "average K fixed samples, their own included, 2..16, or KMIN-KMAX growing with the texel's "
                         "size in display pixels (docs/edge_samples.md); 0 = off (default)")

@@ -13,7 +13,8 @@ from analytic_scenes import renderer
 from fovray.display.pinhole import world_directions
 from fovray.errors import FovrayError
 from fovray.render.edge_read import EdgeRead, sample_edges
-from fovray.render.edge_read_np import edge_bilinear_np, edge_pattern, edge_texel_np, sample_weights_np
+from fovray.render.edge_read_np import (edge_bilinear_np, edge_pattern, edge_texel_np, pattern_table_np,
+                                        sample_weights_np)
 from fovray.render.structs import EyeCamera, MapParams, TemporalParams
 from test_edge_samples import ALBEDO, FOV, H, W, digest, frame_of, half_plane, wall
 
@@ -26,21 +27,24 @@ def read_points(src: wp.array2d(dtype=wp.vec3), er: EdgeRead, e: EyeCamera, m: M
     out[i] = sample_edges(src, er, e, m, tp[0], eye, cols, rows, taps[i][0], taps[i][1], j)
 
 
-@pytest.mark.parametrize("over", [0, 1])
-def test_the_warp_read_agrees_with_its_twin(over):
+@pytest.mark.parametrize("over,mixed", [(0, False), (1, False), (0, True), (1, True)])
+def test_the_warp_read_agrees_with_its_twin(over, mixed):
+    """mixed: each edge texel has its own count of samples, 2..k (a range: edge_samples=(KMIN, KMAX))."""
     rng = np.random.default_rng(5)
-    rows, cols, k = 5, 6, 4
+    rows, cols, k = 5, 6, 7 if mixed else 4
     color = rng.uniform(0.0, 1.0, (rows, 2 * cols, 3)).astype(np.float32)
     samples = rng.uniform(0.0, 1.0, (rows, 2 * cols, k, 3)).astype(np.float32)
     edge = rng.uniform(size=(rows, 2 * cols)) < 0.5
+    counts = rng.integers(2, k + 1, (rows, 2 * cols)) if mixed else np.full((rows, 2 * cols), k)
+    assert not mixed or len(np.unique(counts[edge])) == k - 1
     own = np.array([0.13, -0.21], np.float32)  # the texels' own sample's jitter (buffer_jitter 1, no bound)
     tp = TemporalParams()
     tp.jitter, tp.buffer_jitter = wp.vec2(*own), 1.0
     er = EdgeRead()
     er.on, er.k, er.inv_two_sigma2, er.over_buffer = 1, k, 1.0 / (2.0 * 0.2**2), over
-    er.pattern = wp.array(edge_pattern(k).astype(np.float32), dtype=wp.vec2, device="cpu")
+    er.pattern = wp.array(pattern_table_np(k).astype(np.float32), dtype=wp.vec2, device="cpu")
     er.samples = wp.array(samples.reshape(rows, 2 * cols * k, 3), dtype=wp.vec3, device="cpu")
-    er.edge_rays = wp.array(edge.astype(np.uint8) * (k - 1), dtype=wp.uint8, device="cpu")
+    er.edge_rays = wp.array((edge * (counts - 1)).astype(np.uint8), dtype=wp.uint8, device="cpu")
     taps = np.stack([rng.uniform(-0.5, cols - 0.5, 200), rng.uniform(-0.5, rows - 0.5, 200)], 1).astype(np.float32)
     j = np.array([0.05, 0.1], np.float32)  # the display jitter the tap coordinates took off
     out = wp.zeros(200, dtype=wp.vec3, device="cpu")
@@ -49,11 +53,13 @@ def test_the_warp_read_agrees_with_its_twin(over):
                   inputs=[wp.array(color, dtype=wp.vec3, device="cpu"), er, EyeCamera(), MapParams(),
                           wp.array([tp], dtype=TemporalParams, device="cpu"), eye, cols, rows,
                           wp.array(taps, dtype=wp.vec2, device="cpu"), wp.vec2(*j), out])
-        points = np.broadcast_to(edge_pattern(k), (rows, cols, k, 2)).copy()
-        points[:, :, 0] = own
         sl = slice(eye * cols, (eye + 1) * cols)
+        points = np.zeros((rows, cols, k, 2))
+        for (y, x), n in np.ndenumerate(counts[:, sl]):
+            points[y, x, :n] = edge_pattern(n)  # the points of a texel's own count, as the pass traced them
+        points[:, :, 0] = own
         want = [edge_bilinear_np(color[:, sl], samples[:, sl], edge[:, sl], points, x, y, j[0], j[1],
-                                 over_buffer=bool(over)) for x, y in taps]
+                                 over_buffer=bool(over), counts=counts[:, sl]) for x, y in taps]
         np.testing.assert_allclose(out.numpy(), np.array(want), atol=2e-5)
 
 
