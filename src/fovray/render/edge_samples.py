@@ -12,7 +12,10 @@ edge_read="samples" (the default) it also keeps the K colours (edge_color), whic
 pass reads each where it was taken (edge_read.py). Direct shading only; off (K = 0) the pass is
 not in the graph. At a quarter of Quest 3 the mean alone lowers the living room's 20-40 deg
 flicker by a sixth; the samples read at their places take it to 0.65x without TAA and 0.68x
-with the accumulation (docs/edge_samples.md).
+with the accumulation (docs/edge_samples.md). With a range (edge_samples=(KMIN, KMAX)) a texel's
+K grows with its size in display pixels (extra_count; twin edge_read_np.edge_count_np): an
+extra ray takes about W times more flicker off a W-pixel texel's edge than off a one-pixel one
+(benchmarks/edge_count_step.py), so the rays go where the texels are large.
 """
 
 from __future__ import annotations

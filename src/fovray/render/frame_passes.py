@@ -13,7 +13,8 @@ sweep's columns and the sidecar's timings all come from.
   path-wavefront  G-buffer, scene                        path's outputs, the same frame in a launch a step
                                                          (shading="path" with path_wavefront=True)
   edge-samples    color, G-buffer, scene                 color, shadow_rays, edge_rays: a periphery edge
-                                                         texel's mean over K fixed samples (edge_samples=K);
+                                                         texel's mean over K fixed samples (edge_samples=K,
+                                                         or (KMIN, KMAX): K grows with the texel's size);
                                                          edge_color: the K samples (edge_read="samples")
   fill            inset_color, inset_material            color, material under the inset
   accumulate      color, G-buffer, last eyes             color: accumulated in the buffer, its own
