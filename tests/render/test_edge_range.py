@@ -140,3 +140,12 @@ def test_the_command_line_and_the_benchmark_take_a_range(tmp_path, capsys):
     (_, _, _, (_, _, (edge, thresholds, _))), = load("periphery_flicker").clips(
         0.25, ["edge.samples=4-9,edge.pitch=2"], base=False)
     assert (edge, thresholds) == ((4, 9), {"pitch": 2.0})
+
+
+def test_the_trace_and_the_read_share_one_pattern_table():
+    r, _ = frame_of(half_plane(), RANGE)
+    by_name = {p.name: p for p in r.graph.passes}
+    a, er = by_name["edge-samples"].args, by_name["inverse"].args.edge
+    assert a.pattern is er.pattern and a.pattern.shape == (RANGE[1] + 1, RANGE[1])
+    np.testing.assert_array_equal(a.pattern.numpy()[5, :5], edge_pattern(5).astype(np.float32))
+    assert a.extra_samples.color is a.samples  # the extra samples are shaded into edge_color in place
