@@ -134,7 +134,8 @@ def test_the_command_line_and_the_benchmark_take_a_range(tmp_path, capsys):
                      f"--edge-samples={bad}"])
         err = capsys.readouterr().err.strip().splitlines()
         assert code == 2 and len(err) == 1 and f"--edge-samples {bad!r} is not usable: allowed" in err[0], err
-    code = main(["sweep", "--width", "16", "--device", "cpu", "--out", str(tmp_path / "sweep"), "--edge-samples", "4-9"])
+    code = main(["sweep", "--width", "16", "--device", "cpu", "--out", str(tmp_path / "sweep"),
+                 "--edge-samples", "4-9"])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and "--edge-samples 4-9 is not usable with a still sweep" in err[0], err
     (_, _, _, (_, _, (edge, thresholds, _))), = load("periphery_flicker").clips(
