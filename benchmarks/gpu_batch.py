@@ -307,13 +307,15 @@ elif part == "moving":
         save()
         del r
 
-elif part == "edge":  # issue 31: what edge samples (K = 4) and their read where they were taken cost, with TAA
+elif part == "edge":  # issue 31: what edge samples (K = 4, and the range 4-9) and their read where they were taken cost, with TAA
     for scene in (room, grey):
         run(f"quest3_{scene.name}_taa", scene, preset="quest3", taa=True)
         run(f"quest3_{scene.name}_taa_edge4", scene, preset="quest3", taa=True, edge_samples=4, full=False)
         run(f"quest3_{scene.name}_taa_edge4_mean", scene, preset="quest3", taa=True, edge_samples=4, edge_read="mean",
             full=False)
         run(f"quest3_{scene.name}_edge4", scene, preset="quest3", edge_samples=4, full=False)
+        # the K range (docs/edge_samples.md): at Quest 3's width nearly every edge texel takes KMAX
+        run(f"quest3_{scene.name}_taa_edge4_9", scene, preset="quest3", taa=True, edge_samples=(4, 9), full=False)
 
 else:
     sys.exit(f"part {part!r} is unknown: allowed defaults, quick, tiny, variants, sparse, taa, bvh, path, path-caps, "

@@ -62,8 +62,7 @@ class Renderer:
                  display: DisplaySettings | None = None, notice=sys.stderr, shading: str = "direct", bounces: int = 2,
                  denoise: bool | None = None, path_max_registers: int | None = LaunchSettings.path_max_registers,
                  path_fused: bool = LaunchSettings.path_fused, accumulation: AccumulationSettings | None = None,
-                 path_wavefront: bool = LaunchSettings.path_wavefront, edge_samples: int | tuple = 0,
-                 edge_read: str = "samples"):
+                 path_wavefront: bool = LaunchSettings.path_wavefront, edge_samples: int | tuple = 0, edge_read="samples"):
         instance(scene, Scene, "scene", "a Scene (fovray.load_scene)", optional=False)
         instance(foveation, Foveation, "foveation", "a Foveation")
         self.scene, self.notice = scene, notice_of(notice)
@@ -155,8 +154,7 @@ class Renderer:
         self._configure()
 
     def set_edge_samples(self, k: int | tuple, read: str | None = None) -> None:
-        """Samples per periphery edge texel, its own included, 0: off, or a range (KMIN, KMAX) (edge_samples.py);
-        read (None: as is): edge_read.py."""
+        """Samples per periphery edge texel (0: off), or a range (KMIN, KMAX); read (None: as is): edge_read.py."""
         self._build.update(edge_samples=edge_samples_of(k), edge_read=edge_read_of(read or self._build["edge_read"]))
         self._configure()
 
@@ -224,8 +222,7 @@ class Renderer:
                                        self._taa, self._spp, intrinsics=k, hidden=self.rig.hidden_area, gazes=gazes,
                                        display=self._display, accumulate=self.taa_settings.accumulate,
                                        denoise=self._denoise)
-        # path tracing shades in its own pass, after the unfused trace pass, or in the trace's
-        # launch (path_fused: TraceAndPathPass)
+        # path tracing shades in its own pass after the unfused trace, or in its launch (TraceAndPathPass)
         k, k_max = edge_range(self._build["edge_samples"])
         self.plan = dataclasses.replace(self.plan, shading=self._shading, bounces=self._bounces,
                                         fused=self.plan.fused and self._shading == "direct",
