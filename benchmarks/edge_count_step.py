@@ -24,26 +24,11 @@ import argparse
 
 import numpy as np
 
+from edge_read_step import half_plane_texels
 from fovray.render.edge_read_np import EDGE_READ_SIGMA, edge_bilinear_np, edge_pattern
 
 N = 5  # texels a side of the window (plus a margin of 2 each side)
 SUB = 4  # the truth's points a pixel side
-
-
-def texels(normal, c, pattern):
-    """The window's centres' point samples, the edge flags (the 3 x 3 centres differ) and each
-    texel's K samples (centre first) for the half-plane n.x > c in texel coordinates."""
-    m = N + 4
-    yy, xx = np.mgrid[0:m, 0:m].astype(float)
-    inside = lambda x, y: (normal[0] * x + normal[1] * y > c).astype(float)  # noqa: E731
-    centre = inside(xx, yy)
-    samples = np.stack([inside(xx + o[0], yy + o[1]) for o in pattern], axis=-1)
-    pad = np.pad(centre, 1, mode="edge")
-    edge = np.zeros((m, m), bool)
-    for dy in (-1, 0, 1):
-        for dx in (-1, 0, 1):
-            edge |= pad[1 + dy:m + 1 + dy, 1 + dx:m + 1 + dx] != centre
-    return centre, edge, samples, inside
 
 
 def read(centre, edge, samples, pattern, x, y, sigma=EDGE_READ_SIGMA):
@@ -94,7 +79,7 @@ def main() -> None:
                 c0 = normal @ np.full(2, 2.0 + N / 2) - 0.6
                 prev = None
                 for f in range(a.frames):
-                    centre, edge, samples, inside = texels(normal, c0 + a.step / wpx * f, pattern)
+                    centre, edge, samples, inside = half_plane_texels(normal, c0 + a.step / wpx * f, pattern, N)
                     v = read(centre, edge, samples, pattern, px.ravel(), py.ravel())
                     truth = inside(px.ravel()[:, None, None] + sub[None, None, :],
                                    py.ravel()[:, None, None] + sub[None, :, None]).mean(axis=(1, 2))

@@ -4,7 +4,7 @@ of the pattern's points on the covered side against the true covered area.
 
     PYTHONPATH=src python benchmarks/edge_pattern_coverage.py [--edges 20000]
 
-Rows: K, edge_samples' ring (render/edge_samples.edge_pattern), the R2 sequence from the centre,
+Rows: K, edge_samples' ring (render/edge_read_np.edge_pattern), the R2 sequence from the centre,
 and the n x n grid where K is a square (which has no centre sample).
 """
 
@@ -14,7 +14,7 @@ import argparse
 
 import numpy as np
 
-from fovray.render.edge_samples import edge_pattern
+from fovray.render.edge_read_np import edge_pattern
 
 PLASTIC = 1.32471795724474602596
 

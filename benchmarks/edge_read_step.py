@@ -38,19 +38,28 @@ def bilinear(v: np.ndarray, x: float, y: float) -> float:
             + fx * fy * v[y0 + 1, x0 + 1])
 
 
-def frame(normal, c, pattern, sigmas):
-    """{read: (pixels,) coverage} and the truth for the half-plane n.x > c (texel coordinates)."""
-    m = N + 4
+def half_plane_texels(normal, c, pattern, n):
+    """A window of n + 4 texels a side over the half-plane n.x > c (texel coordinates, centres at
+    integers): its centres' point samples, the edge flags (the 3 x 3 centres differ), each texel's
+    K samples at `pattern` (centre first) and the half-plane's indicator. edge_count_step.py's too."""
+    m = n + 4
     yy, xx = np.mgrid[0:m, 0:m].astype(float)
     inside = lambda x, y: (normal[0] * x + normal[1] * y > c).astype(float)  # noqa: E731
     centre = inside(xx, yy)
-    k = len(pattern)
     samples = np.stack([inside(xx + o[0], yy + o[1]) for o in pattern], axis=-1)  # (m, m, K)
     pad = np.pad(centre, 1, mode="edge")
     edge = np.zeros((m, m), bool)
     for dy in (-1, 0, 1):
         for dx in (-1, 0, 1):
             edge |= pad[1 + dy:m + 1 + dy, 1 + dx:m + 1 + dx] != centre
+    return centre, edge, samples, inside
+
+
+def frame(normal, c, pattern, sigmas):
+    """{read: (pixels,) coverage} and the truth for the half-plane n.x > c (texel coordinates)."""
+    m = N + 4
+    k = len(pattern)
+    centre, edge, samples, inside = half_plane_texels(normal, c, pattern, N)
     mean = np.where(edge, samples.mean(axis=-1), centre)
     layers = np.where(edge[..., None], samples, centre[..., None])
     sub = (np.arange(4) + 0.5) / 4 - 0.5

@@ -14,7 +14,8 @@ from fovray.display.pinhole import world_directions
 from fovray.errors import FovrayError
 from fovray.foveation import buffer_to_display
 from fovray.render import Foveation
-from fovray.render.edge_samples import edge_pattern, edge_share
+from fovray.render.edge_read_np import edge_pattern
+from fovray.render.edge_samples import edge_share
 
 W, H = 96, 72
 ALBEDO = 0.5

@@ -127,7 +127,7 @@ def sample_edges(src: wp.array2d(dtype=wp.vec3), er: EdgeRead, e: EyeCamera, m: 
     """sample_bilinear (rows wrapping) at tap coordinates (tx, ty), each tap on an edge texel read
     at the pixel's own point (tx, ty) + j (j: the jitter the tap coordinates took off)."""
     x0, y0, fx, fy, x1 = bilinear_cell(tx, ty, cols)
-    px = wp.clamp(tx, 0.0, float(cols - 1)) + j[0]
+    px = float(x0) + fx + j[0]  # the clamped tx, exactly (fx = tx - x0 is exact)
     py = ty + j[1]
     ya = wrap_row(y0, rows, MODE_LOGPOLAR)  # the taps' rows; pa and pb below use them before the wrap
     yb = wrap_row(y0 + 1, rows, MODE_LOGPOLAR)

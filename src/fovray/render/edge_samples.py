@@ -31,7 +31,7 @@ from ..foveation import wp_annulus_spacing, wp_annulus_to_display
 from ..octahedral import wp_oct_decode
 from .edge_read import edge_samples_on, pattern_table, reads_samples
 from . import edge_read_np
-from .edge_read_np import EDGE_RING, edge_pattern  # noqa: F401 (edge_pattern: the pass's points, for its tests)
+from .edge_read_np import EDGE_RING
 from .graph import BUFFER, EDGE, Context, Pass, Reflection, Resource
 from .shade import shade_texel
 from .structs import MAT_SKIPPED, MODE_LOGPOLAR, EyeCamera, Geometry, Lighting, MapParams, Target, map_params, target_of
