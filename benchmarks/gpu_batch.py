@@ -35,7 +35,8 @@ defaults (alpha from MAR, blur 1, the inset) at ratios 0.25 (the default) and 0.
 - moving: a still head and gaze against a moving head (the pan path) and gaze (a saccade trace),
   at full resolution and every ratio (issue 32's moving-gaze target);
 - edge: edge samples (K = 4) with TAA, read where they were taken and as their mean, and without
-  TAA, against TAA alone, Quest 3 on both rooms at 0.25 / 0.1 (issue 31's cost).
+  TAA, and the range 4-9 with TAA, against TAA alone, Quest 3 on both rooms at 0.25 / 0.1 (issue
+  31's cost).
 Timing: benchmarks/timing.py. Results are written after every run, so a cut-off batch keeps what
 it measured. SIZE=64x64 FRAMES=2 rehearses it on the CPU. benchmarks/gpu_session.py runs it on the
 GPU machine.
