@@ -241,9 +241,11 @@ def periphery_flicker() -> None:
 def path_pan() -> None:
     """Issue 30's quality target in motion: ratio 0.25, denoised, along `pan` against a 256-spp
     ground truth (JOD of the left eye), the living room and the grey room at Quest 3 size. 12
-    frames: 30 against 256 spp outran the step's 280 s on an H200, on both rooms (run 18)."""
+    frames: 30 against 256 spp outran the step's 280 s on an H200, on both rooms (run 18); 12 took
+    202 s and 260 s on an H100 (run 21). PATH_PAN_SCENES=a,b picks other scenes (ALL_SCENES)."""
     size = os.environ.get("SIZE")
-    for scene in ("modern_living_room_wig42", "grey_white_room_wig42"):
+    picked = [s for s in os.environ.get("PATH_PAN_SCENES", "").split(",") if s]
+    for scene in picked or ("modern_living_room_wig42", "grey_white_room_wig42"):
         step(f"path pan {scene}", [py, "-m", "fovray", "sweep", str(Path(scenes) / scene), "--motion", "pan",
                                    "--shading", "path", "--bounces", "2", "--preset", "quest3", "--ratios", "0.25",
                                    "--gt-spp", "256" if not size else "2", "--motion-frames",
@@ -343,6 +345,8 @@ GROUPS: dict[str, tuple[str, list]] = {
                      lambda: ncu("xr4_inverse_r0.25", "0.25", "resolve_display", 1, ("preset=varjo_xr4",), source=True)]),
     "trees": ("A/B of source trees on one machine: this tree, each staged .ab/NAME/src, this tree again",
               [trees]),
+    "trees-edge": ("A/B of source trees by the edge samples' cost (gpu_batch.py edge): this tree, each staged "
+                   ".ab/NAME/src, this tree again", [lambda: trees("edge", 200)]),
     "taa-cuts": ("run 6's A/B of TAA's cuts (.ab/flat48, cross48, depth48, depth56) and Nsight on cross48's TAA",
                  [lambda: tree_step("this", str(HERE.parent / "src")), lambda: tree_step("flat48", ".ab/flat48/src"),
                   lambda: tree_step("cross48", ".ab/cross48/src"), lambda: tree_step("depth48", ".ab/depth48/src"),
