@@ -16,6 +16,12 @@ with the accumulation (docs/edge_samples.md). With a range (edge_samples=(KMIN, 
 K grows with its size in display pixels (extra_count; twin edge_read_np.edge_count_np): an
 extra ray takes about W times more flicker off a W-pixel texel's edge than off a one-pixel one
 (benchmarks/edge_count_step.py), so the rays go where the texels are large.
+
+The extra samples are traced from a compacted list (render/edge_list.py): classify_edges writes
+each texel's count, the list holds one item per (edge texel, extra sample) in buffer order, and a
+launch of fixed size strides over it, so the trace's warps are full where a thread per possible
+sample left 90-97 % of them idle on the card (docs/edge_samples.md, "A compacted list"). Every
+sample still lands in the slot it had, so the frame is the same to the bit.
 """
 
 from __future__ import annotations
@@ -31,6 +37,7 @@ from ..foveation import wp_annulus_spacing, wp_annulus_to_display
 from ..octahedral import wp_oct_decode
 from .edge_read import edge_samples_on, pattern_table, reads_samples
 from . import edge_read_np
+from .edge_list import EdgeList, build_edge_list, edge_list, list_item, list_total
 from .edge_read_np import EDGE_RING
 from .graph import BUFFER, EDGE, Context, Pass, Reflection, Resource
 from .shade import shade_texel
@@ -67,6 +74,7 @@ class EdgeArgs:
     edge_rays: wp.array2d(dtype=wp.uint8)  # extra primary rays per texel (0: not an edge)
     keep: int  # 1: the K colours are kept in `samples` for the inverse pass (edge_read="samples")
     samples: wp.array2d(dtype=wp.vec3)  # (rows, 2 cols (extra + 1)): texel (row, c)'s sample s at [row, c K + s]
+    list: EdgeList  # this frame's (edge texel, extra sample) items, which the trace strides over
 
 
 @wp.func
@@ -126,24 +134,20 @@ def extra_count(a: EdgeArgs, c: int):
 @wp.kernel
 def classify_edges(a: EdgeArgs):
     """Texel (row, c)'s edge_rays: its extra samples if it is an edge (is_edge), else 0; once a
-    texel, before the samples' threads read it."""
+    texel, before the list is built from them (its counts: int32, which the scan takes)."""
     row, c = wp.tid()
     n = int(0)
     if periphery_texel(a, row, c):
         if is_edge(a, row, c):
             n = extra_count(a, c)
     a.edge_rays[row, c] = wp.uint8(n)
+    a.list.counts[row, c] = n
 
 
-def trace_edge_samples(a: EdgeArgs, g: Geometry, max_t: float, lit: Lighting):
-    """Thread (row, c * extra + s): extra sample s of texel (row, c), traced and shaded into the
-    extra samples' target if the texel has more than s (classify_edges' edge_rays)."""
-    row, j = wp.tid()
-    c = j / a.extra
-    s = j - c * a.extra
+@wp.func
+def trace_edge_sample(a: EdgeArgs, g: Geometry, max_t: float, lit: Lighting, row: int, c: int, s: int):
+    """Extra sample s of texel (row, c), traced and shaded into the extra samples' target."""
     n = int(a.edge_rays[row, c])
-    if s >= n:
-        return
     ex = eye_of(c, a.cols)
     e = a.eyes[ex[0]]
     col = c - ex[1]
@@ -154,6 +158,18 @@ def trace_edge_samples(a: EdgeArgs, g: Geometry, max_t: float, lit: Lighting):
     i = c * (a.extra + 1) + 1 + s
     trace_texel(g, e, p, logpolar_spread(col, e, m), max_t, a.extra_samples.gb, row, i)
     shade_texel(lit, a.extra_samples, row, i)
+
+
+def trace_edge_samples(a: EdgeArgs, g: Geometry, max_t: float, lit: Lighting):
+    """The frame's listed samples, thread tid taking items tid, tid + n_threads, ...: consecutive
+    items, a texel's samples then its neighbours', go to a warp's neighbouring threads. The launch
+    is the same every frame and reads the frame's total on the device (list_total)."""
+    item = wp.tid()
+    total = list_total(a.list)
+    while item < total:
+        t = list_item(a.list, item)
+        trace_edge_sample(a, g, max_t, lit, t[0], t[1], t[2])
+        item += a.list.n_threads
 
 
 @functools.cache
@@ -234,14 +250,16 @@ class EdgeSamplesPass(Pass):
         a.extra_samples = extra_samples_target((p.rows, 2 * p.cols * k_max), ctx.device,
                                                a.samples if a.keep else None)
         a.edge_rays = ctx.buffers["edge_rays"]
+        a.list = edge_list((p.rows, 2 * p.cols), a.extra, ctx.launch, ctx.device)
         self.args = a
         self.trace_inputs = [a, ctx.scene.geometry, ctx.scene.max_t, ctx.scene.lighting]
 
     def execute(self, ctx: Context) -> None:
         p = ctx.plan
         wp.launch(classify_edges, dim=(p.rows, 2 * p.cols), device=ctx.device, inputs=[self.args])
-        wp.launch(edge_kernel(ctx.launch.max_registers), dim=(p.rows, 2 * p.cols * self.args.extra), device=ctx.device,
-                  inputs=self.trace_inputs)
+        build_edge_list(self.args.list, ctx.device)
+        wp.launch(edge_kernel(ctx.launch.max_registers), dim=self.args.list.n_threads, device=ctx.device,
+                  block_dim=ctx.launch.block_dim, inputs=self.trace_inputs)
         wp.launch(resolve_edge_samples, dim=(p.rows, 2 * p.cols), device=ctx.device, inputs=[self.args])
 
 
