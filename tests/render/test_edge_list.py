@@ -127,7 +127,7 @@ def test_every_periphery_texel_an_edge_both_eyes_any_thread_count(monkeypatch, k
     np.testing.assert_array_equal(items, edge_items_np(counts))
     assert_each_item_once(items, counts)
     assert_listed_slots_traced(counts, written)
-    assert total > 4 * a.list.n_threads  # the threads stride over the list: several items each
+    assert a.list.n_threads == 1 and total > 100  # the CPU's one thread walks the whole list
     # seven threads for the whole list: every item still traced once, the same frame
     monkeypatch.setattr(edge_list, "edge_threads", lambda launch, n, device: 7)
     r7, f7 = frame_of(half_plane(), k)

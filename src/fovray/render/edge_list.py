@@ -66,9 +66,14 @@ def list_edge_samples(el: EdgeList):
 
 
 def edge_threads(launch, n_items: int, device: str) -> int:
-    """The trace launch's threads: as many as the GPU keeps resident at the trace's register cap
-    (settings.resident_threads), so a frame with many edges fills every SM once and one with few
-    starts no idle warps beyond the list; never more than the list can hold."""
+    """The trace launch's threads: on the GPU as many as it keeps resident at the trace's register
+    cap (settings.resident_threads), so a frame with many edges fills every SM once and one with
+    few starts no idle warps beyond the list; never more than the list can hold. On the CPU one:
+    it runs a launch's threads one after another, each to its end, so strided threads would take
+    the items out of order, hopping over the image (12-15 % slower on the grey room's many edges
+    at 192 px); one thread walks them in buffer order, as the launch of a thread a sample did."""
+    if not wp.get_device(device).is_cuda:
+        return 1
     return max(1, min(n_items, resident_threads(launch, wp.get_device(device).sm_count)))
 
 
