@@ -36,7 +36,7 @@ defaults (alpha from MAR, blur 1, the inset) at ratios 0.25 (the default) and 0.
   at full resolution and every ratio (issue 32's moving-gaze target);
 - edge: edge samples (K = 4) with TAA, read where they were taken and as their mean, and without
   TAA, and the range 4-9 with TAA, against TAA alone, Quest 3 on both rooms at 0.25 / 0.1 (issue
-  31's cost).
+  31's cost), then the edge list's checks on the device (captured = direct launches; the list = its twin).
 Timing: benchmarks/timing.py. Results are written after every run, so a cut-off batch keeps what
 it measured. SIZE=64x64 FRAMES=2 rehearses it on the CPU. benchmarks/gpu_session.py runs it on the
 GPU machine.
@@ -317,6 +317,24 @@ elif part == "edge":  # issue 31: what edge samples (K = 4, and the range 4-9) a
         run(f"quest3_{scene.name}_edge4", scene, preset="quest3", edge_samples=4, full=False)
         # the K range (docs/edge_samples.md): at Quest 3's width nearly every edge texel takes KMAX
         run(f"quest3_{scene.name}_taa_edge4_9", scene, preset="quest3", taa=True, edge_samples=(4, 9), full=False)
+    # the list of edge samples (render/edge_list.py) on the device: Warp's scan inside the captured
+    # graph gives the frame of direct launches, and the list is its twin of the frame's counts
+    frames_of = [make_renderer(room, preset="quest3", edge_samples=(4, 9), use_graph=g) for g in (True, False)]
+    imgs = [[r.render().image.copy() for _ in range(2)][-1] for r in frames_of]  # the second: replayed
+    checks = {"edge_captured_identical": bool(np.array_equal(*imgs))}
+    try:
+        from fovray.render.edge_list import edge_items_np
+    except ImportError:  # a tree from before the list
+        edge_items_np = None
+    if edge_items_np is not None:
+        el = {p.name: p for p in frames_of[0].graph.passes}["edge-samples"].args.list
+        total = int(el.ends.numpy()[-1, -1])
+        want = edge_items_np(frames_of[0].read_buffer("edge_rays").numpy())
+        checks.update(edge_list_twin=bool(np.array_equal(el.items.numpy()[:total], want)), edge_list_items=total,
+                      edge_threads=el.n_threads)
+    results["checks"] = checks
+    print(f"checks: {checks}", flush=True)
+    save()
 
 else:
     sys.exit(f"part {part!r} is unknown: allowed defaults, quick, tiny, variants, sparse, taa, bvh, path, path-caps, "
