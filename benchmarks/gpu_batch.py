@@ -37,6 +37,8 @@ defaults (alpha from MAR, blur 1, the inset) at ratios 0.25 (the default) and 0.
 - edge: edge samples (K = 4) with TAA, read where they were taken and as their mean, and without
   TAA, and the range 4-9 with TAA, against TAA alone, Quest 3 on both rooms at 0.25 / 0.1 (issue
   31's cost), then the edge list's checks on the device (captured = direct launches; the list = its twin).
+- edge-threads: the edge list's trace launch at 1 and 4 resident fills and a thread an item
+  (edge_list.EDGE_LIST_WAVES 1 / 4 / 0), K = 4 and 4-9 with TAA, Quest 3 on both rooms at 0.25.
 Timing: benchmarks/timing.py. Results are written after every run, so a cut-off batch keeps what
 it measured. SIZE=64x64 FRAMES=2 rehearses it on the CPU. benchmarks/gpu_session.py runs it on the
 GPU machine.
@@ -336,7 +338,19 @@ elif part == "edge":  # issue 31: what edge samples (K = 4, and the range 4-9) a
     print(f"checks: {checks}", flush=True)
     save()
 
+elif part == "edge-threads":  # issue 31: the edge list's trace launch, in resident fills (0: a thread an item)
+    from fovray.render import edge_list
+
+    for waves in (1, 4, 0):
+        edge_list.EDGE_LIST_WAVES = waves
+        for scene in (room, grey):
+            for k, tag in ((4, "edge4"), ((4, 9), "edge4_9")):
+                run(f"quest3_{scene.name}_taa_{tag}_waves{waves}", scene, ratios=(0.25,), preset="quest3", taa=True,
+                    edge_samples=k, full=False)
+    edge_list.EDGE_LIST_WAVES = 1
+    save()
+
 else:
     sys.exit(f"part {part!r} is unknown: allowed defaults, quick, tiny, variants, sparse, taa, bvh, path, path-caps, "
-             "path-fused, path-wavefront, moving, edge")
+             "path-fused, path-wavefront, moving, edge, edge-threads")
 print(f"done in {time.perf_counter() - t_start:.0f} s", flush=True)

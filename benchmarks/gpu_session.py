@@ -398,6 +398,9 @@ GROUPS: dict[str, tuple[str, list]] = {
                        "full / 0.25 / 0.1 and the XR-4 class grey room at 0.1, and the frames' identity on the device "
                        "(gpu_batch.py path-wavefront)",
                        [lambda: gpu_batch("path-wavefront", "gpu_batch_path_wavefront", 300)]),
+    "edge-threads": ("issue 31: the edge list's trace launch at 1 and 4 resident fills and a thread an item, "
+                     "Quest 3 on both rooms at 0.25 with TAA (gpu_batch.py edge-threads)",
+                     [lambda: gpu_batch("edge-threads", "gpu_batch_edge_threads", 150)]),
     "edge-cost": ("issue 31: edge samples (K = 4) read where they were taken, with TAA, against TAA alone, Quest 3 "
                   "on both rooms (gpu_batch.py edge)",
                   [lambda: gpu_batch("edge", "gpu_batch_edge", 200)]),

@@ -28,6 +28,11 @@ EDGE_SAMPLE_BITS = 4
 EDGE_SAMPLE_MASK = (1 << EDGE_SAMPLE_BITS) - 1
 MAX_LIST_TEXELS = 1 << (31 - EDGE_SAMPLE_BITS)
 assert MAX_EDGE_SAMPLES - 2 <= EDGE_SAMPLE_MASK
+# The GPU trace launch's size in resident fills (edge_threads): 1, each thread strides over about
+# 2 (living room) to 6 (grey room) items at Quest 3 / 0.25, K = 4; 0: a thread for every item the
+# list can hold, those past the frame's total returning at once (benchmarks/gpu_batch.py
+# edge-threads times both)
+EDGE_LIST_WAVES = 1
 
 
 @wp.struct
@@ -74,7 +79,9 @@ def edge_threads(launch, n_items: int, device: str) -> int:
     at 192 px); one thread walks them in buffer order, as the launch of a thread a sample did."""
     if not wp.get_device(device).is_cuda:
         return 1
-    return max(1, min(n_items, resident_threads(launch, wp.get_device(device).sm_count)))
+    if EDGE_LIST_WAVES <= 0:
+        return max(1, n_items)
+    return max(1, min(n_items, EDGE_LIST_WAVES * resident_threads(launch, wp.get_device(device).sm_count)))
 
 
 def edge_list(shape: tuple[int, int], extra: int, launch, device: str) -> EdgeList:
