@@ -94,10 +94,10 @@ class AccumulationSettings:
 class AccumHistory:
     """One parity's history (the accum_* buffers, HISTORY_NAMES): a frame reads one, writes the other."""
 
-    color: wp.array2d(dtype=wp.vec3)
-    moments: wp.array2d(dtype=wp.vec3)  # luminance mean, mean square, frames of history
-    surface: wp.array2d(dtype=wp.vec4)  # the point each texel showed; w: 1 hit, 0 miss, -1 none
-    normal: wp.array2d(dtype=wp.vec3)  # the normal it showed
+    color: wp.array(dtype=wp.vec3)
+    moments: wp.array(dtype=wp.vec3)  # luminance mean, mean square, frames of history
+    surface: wp.array(dtype=wp.vec4)  # the point each texel showed; w: 1 hit, 0 miss, -1 none
+    normal: wp.array(dtype=wp.vec3)  # the normal it showed
 
 
 @wp.struct
@@ -110,11 +110,14 @@ class AccumArgs:
     cols: int
     rows: int
     demodulate: int
-    color: wp.array2d(dtype=wp.vec3)  # this frame's shaded buffer (read)
-    position: wp.array2d(dtype=wp.vec3)
-    normal: wp.array2d(dtype=wp.vec3)
-    albedo: wp.array2d(dtype=wp.vec3)
-    material: wp.array2d(dtype=wp.int32)
+    # the buffers flattened, read at texel(): one index a texel serves every buffer (a 2D index
+    # costs each buffer its own wrap of negative indices and two multiplies)
+    pitch: int  # texels a row (both eyes)
+    color: wp.array(dtype=wp.vec3)  # this frame's shaded buffer (read)
+    position: wp.array(dtype=wp.vec3)
+    normal: wp.array(dtype=wp.vec3)
+    albedo: wp.array(dtype=wp.vec3)
+    material: wp.array(dtype=wp.int32)
     history: AccumHistory  # read
     next: AccumHistory  # written
     w_current: float
@@ -132,18 +135,25 @@ class AccumArgs:
 
 
 @wp.func
-def demodulated(a: AccumArgs, row: int, c: int):
-    """The texel's colour, divided by its albedo with `demodulate` (a miss or black keeps it)."""
-    return demodulated_as(a, row, c, a.material[row, c])
+def texel(a: AccumArgs, row: int, c: int):
+    """The flat index of texel (row, c) in every buffer, not negative as the compiler sees it (so
+    that no access adds Warp's wrap of negative indices)."""
+    return wp.max(row * a.pitch + c, 0)
 
 
 @wp.func
-def demodulated_as(a: AccumArgs, row: int, c: int, mat: int):
+def demodulated(a: AccumArgs, i: int):
+    """Texel i's colour, divided by its albedo with `demodulate` (a miss or black keeps it)."""
+    return demodulated_as(a, i, a.material[i])
+
+
+@wp.func
+def demodulated_as(a: AccumArgs, i: int, mat: int):
     """demodulated, given the texel's material (already loaded)."""
-    col = a.color[row, c]
+    col = a.color[i]
     if a.demodulate == 0 or mat < 0:
         return col
-    al = a.albedo[row, c]
+    al = a.albedo[i]
     return wp.vec3(col[0] / wp.max(al[0], 1.0e-3), col[1] / wp.max(al[1], 1.0e-3), col[2] / wp.max(al[2], 1.0e-3))
 
 
@@ -170,7 +180,7 @@ def bilinear_tap(a: AccumArgs, o: int, x0: int, y0: int, fx: float, fy: float, k
 def tap_normal(a: AccumArgs, o: int, x0: int, y0: int, fx: float, fy: float, k: int):
     """The normal history tap k (bilinear_tap) recorded."""
     y, x, w = bilinear_tap(a, o, x0, y0, fx, fy, k)
-    return a.history.normal[y, x]
+    return a.history.normal[texel(a, y, x)]
 
 
 @wp.func
@@ -187,12 +197,13 @@ def at_centre(a: AccumArgs, eye: int, col: int, row: int, jitter: wp.vec2):
     for k in range(4):
         y, x, w = bilinear_tap(a, o, x0, y0, fx, fy, k)
         if w > 0.0:
-            m = a.material[y, x]
+            i = texel(a, y, x)
+            m = a.material[i]
             if m != MAT_SKIPPED:
-                acc += w * demodulated_as(a, y, x, m)
+                acc += w * demodulated_as(a, i, m)
                 wsum += w
     if wsum <= 0.0:
-        return demodulated(a, row, o + col)
+        return demodulated(a, texel(a, row, o + col))
     return acc / wsum
 
 
@@ -239,9 +250,10 @@ def neighbourhood(a: AccumArgs, eye: int, col: int, row: int, origin: wp.vec3, c
     for k in range(9):
         x = o + clamp_index(col + k % 3 - 1, a.cols)
         y = wrap_row(row + k / 3 - 1, a.rows, a.mode)
-        m = a.material[y, x]
+        i = texel(a, y, x)
+        m = a.material[i]
         if m != MAT_SKIPPED:
-            t = ycocg4(demodulated_as(a, y, x, m))
+            t = ycocg4(demodulated_as(a, i, m))
             m1 += t
             m2 += wp.cw_mul(t, t)
             n += 1.0
@@ -249,10 +261,10 @@ def neighbourhood(a: AccumArgs, eye: int, col: int, row: int, origin: wp.vec3, c
                 clo = wp.min(clo, t)
                 chi = wp.max(chi, t)
             if m >= 0:
-                d = wp.length(a.position[y, x] - origin)
+                d = wp.length(a.position[i] - origin)
                 lo = wp.min(lo, d)
                 hi = wp.max(hi, d)
-                q = a.normal[y, x]
+                q = a.normal[i]
                 best = wp.vec4(wp.max(best[0], wp.dot(q, n0)), wp.max(best[1], wp.dot(q, n1)),
                                wp.max(best[2], wp.dot(q, n2)), wp.max(best[3], wp.dot(q, n3)))
             else:
@@ -280,11 +292,11 @@ def neighbourhood(a: AccumArgs, eye: int, col: int, row: int, origin: wp.vec3, c
 
 
 @wp.func
-def same_surface(a: AccumArgs, y: int, x: int, origin: wp.vec3, span: wp.vec2, normal_cos: float):
-    """Did history tap (y, x) show a surface this texel's neighbourhood still sees (its distance
+def same_surface(a: AccumArgs, i: int, origin: wp.vec3, span: wp.vec2, normal_cos: float):
+    """Did history tap i show a surface this texel's neighbourhood still sees (its distance
     within the neighbourhood's span, its normal one of theirs: `normal_cos`, the best cosine)? If
     not it was disoccluded."""
-    s = a.history.surface[y, x]
+    s = a.history.surface[i]
     if s[3] < -0.5:  # no surface: untraced
         return False
     d = FAR
@@ -320,9 +332,10 @@ def history_sharp(a: AccumArgs, o: int, x0: int, y0: int, fx: float, fy: float, 
         j = k / 4
         x = o + clamp_index(x0 + i - 1, a.cols)
         y = wrap_row(y0 + j - 1, a.rows, a.mode)
-        if a.history.surface[y, x][3] < -0.5:
+        t = texel(a, y, x)
+        if a.history.surface[t][3] < -0.5:
             return wp.vec4(0.0, 0.0, 0.0, -1.0)
-        acc += (wx[i] * wy[j]) * a.history.color[y, x]
+        acc += (wx[i] * wy[j]) * a.history.color[t]
     c = wp.vec3(wp.clamp(acc[0], lo[0], hi[0]), wp.clamp(acc[1], lo[1], hi[1]), wp.clamp(acc[2], lo[2], hi[2]))
     return wp.vec4(c[0], c[1], c[2], 1.0)
 
@@ -331,39 +344,38 @@ def history_sharp(a: AccumArgs, o: int, x0: int, y0: int, fx: float, fy: float, 
 def history_fetch(a: AccumArgs, eye: int, x0: int, y0: int, fx: float, fy: float, origin: wp.vec3, nb: Neighbourhood):
     """Bilinear history (colour, luminance moments, weight) over the footprint (x0, y0, fx, fy) of
     one eye, from the taps whose surface the texel still sees (nb): a tap of a surface now gone
-    would ghost. Also the heaviest of those taps (row, column): whose surface the history mostly
+    would ghost. Also the heaviest of those taps (its texel()): whose surface the history mostly
     shows."""
     o = eye * a.cols
     rgb = wp.vec3(0.0)
     mom = wp.vec3(0.0)
     wsum = float(0.0)
     best = float(0.0)
-    by = int(0)
-    bx = int(0)
+    bi = int(0)
     lo = wp.vec3(1.0e30)
     hi = wp.vec3(-1.0e30)
     kept = int(0)
     for k in range(4):
         y, x, w = bilinear_tap(a, o, x0, y0, fx, fy, k)
-        if w > 0.0 and same_surface(a, y, x, origin, nb.span, nb.normal[k]):
-            h = a.history.color[y, x]
+        i = texel(a, y, x)
+        if w > 0.0 and same_surface(a, i, origin, nb.span, nb.normal[k]):
+            h = a.history.color[i]
             rgb += w * h
-            mom += w * a.history.moments[y, x]
+            mom += w * a.history.moments[i]
             wsum += w
             lo = wp.min(lo, h)
             hi = wp.max(hi, h)
             kept += 1
             if w > best:
                 best = w
-                by = y
-                bx = x
+                bi = i
         elif w <= 0.0:
             kept += 1  # a tap the sample does not reach cannot be another surface
     if a.sharp != 0 and kept == 4:  # one surface under the whole footprint: the sharp fetch
         sh = history_sharp(a, o, x0, y0, fx, fy, lo, hi)
         if sh[3] > 0.0:
             rgb = wsum * wp.vec3(sh[0], sh[1], sh[2])
-    return rgb, mom, wsum, by, bx
+    return rgb, mom, wsum, bi
 
 
 @wp.func
@@ -388,12 +400,12 @@ def clipped(h: wp.vec3, nb: Neighbourhood):
 
 
 @wp.func
-def write_restart(a: AccumArgs, row: int, c: int, cur: wp.vec3, p: wp.vec4, n: wp.vec3):
+def write_restart(a: AccumArgs, i: int, cur: wp.vec3, p: wp.vec4, n: wp.vec3):
     lum = wp_luminance(cur)
-    a.next.color[row, c] = cur
-    a.next.moments[row, c] = wp.vec3(lum, lum * lum, 1.0)
-    a.next.surface[row, c] = p
-    a.next.normal[row, c] = n
+    a.next.color[i] = cur
+    a.next.moments[i] = wp.vec3(lum, lum * lum, 1.0)
+    a.next.surface[i] = p
+    a.next.normal[i] = n
 
 
 @wp.kernel
@@ -409,18 +421,19 @@ def accumulate_buffer(a: AccumArgs):
         jit = buffer_jitter(e, a.map, tp, col)
     else:
         jit = eye_jitter(e, tp)
-    mat = a.material[row, c]
-    cur = demodulated(a, row, c)
+    i = texel(a, row, c)
+    mat = a.material[i]
+    cur = demodulated(a, i)
     if a.resample != 0:
         cur = at_centre(a, eye, col, row, jit)
     if mat == MAT_SKIPPED or col < e.inset_c0:  # no ray, or a texel the inset fills: no history
-        write_restart(a, row, c, cur, wp.vec4(0.0, 0.0, 0.0, -1.0), wp.vec3(0.0))
+        write_restart(a, i, cur, wp.vec4(0.0, 0.0, 0.0, -1.0), wp.vec3(0.0))
         return
     n = wp.vec3(0.0)
     p = wp.vec4(0.0)
     if mat >= 0:
-        q = a.position[row, c]
-        n = a.normal[row, c]
+        q = a.position[i]
+        n = a.normal[i]
         p = wp.vec4(q[0], q[1], q[2], 1.0)
     else:  # a miss: the far point along this frame's ray (the jittered sample's)
         s = wp.vec2(0.0)
@@ -431,13 +444,13 @@ def accumulate_buffer(a: AccumArgs):
         q = e.origin + FAR * eye_ray(e, s)
         p = wp.vec4(q[0], q[1], q[2], 0.0)
     if tp.reproject == 0:
-        write_restart(a, row, c, cur, p, n)
+        write_restart(a, i, cur, p, n)
         return
     pe = a.prev[eye]
     world = wp.vec3(p[0], p[1], p[2])
     uvok = wp_reproject(world, pe, a.map, a.mode)
     if uvok[2] < 0.5 or uvok[0] >= a.map.bw:
-        write_restart(a, row, c, cur, p, n)
+        write_restart(a, i, cur, p, n)
         return
     # the point is this frame's jittered sample, at the texel centre + jitter: the history of the
     # texel centre lies as far from where the point was (fetching at the point itself would
@@ -455,9 +468,9 @@ def accumulate_buffer(a: AccumArgs):
     nb = neighbourhood(a, eye, col, row, pe.origin, cur, tap_normal(a, o, x0, y0, fx, fy, 0),
                        tap_normal(a, o, x0, y0, fx, fy, 1), tap_normal(a, o, x0, y0, fx, fy, 2),
                        tap_normal(a, o, x0, y0, fx, fy, 3))
-    rgb, mom, wsum, by, bx = history_fetch(a, eye, x0, y0, fx, fy, pe.origin, nb)
+    rgb, mom, wsum, bi = history_fetch(a, eye, x0, y0, fx, fy, pe.origin, nb)
     if wsum < 0.5:  # most of the footprint shows another surface: disoccluded
-        write_restart(a, row, c, cur, p, n)
+        write_restart(a, i, cur, p, n)
         return
     h = rgb / wsum
     m = mom / wsum
@@ -479,8 +492,8 @@ def accumulate_buffer(a: AccumArgs):
     acc = wp.vec3(wp.max(acc[0], 0.0), wp.max(acc[1], 0.0), wp.max(acc[2], 0.0))
     lum = wp_luminance(cur)
     wm = wp.max(a.w_moments, 1.0 / (frames + 1.0))
-    a.next.color[row, c] = acc
-    a.next.moments[row, c] = wp.vec3(m[0] + wm * (lum - m[0]), m[1] + wm * (lum * lum - m[1]),
+    a.next.color[i] = acc
+    a.next.moments[i] = wp.vec3(m[0] + wm * (lum - m[0]), m[1] + wm * (lum * lum - m[1]),
                                      wp.min(frames + 1.0, MAX_FRAMES))
     # The record is what the disocclusion test checks next frame, so it must be the surface the
     # colour shows. A history kept across an edge (the 3 x 3 span still sees its surface) shows
@@ -488,13 +501,13 @@ def accumulate_buffer(a: AccumArgs):
     # history pass as the wall's ever after, left to the variance clip alone, which a textured
     # wall keeps wide (tests/render/test_ghosting.py). A static edge keeps a surface its
     # neighbourhood always sees: nothing changes there.
-    hs = a.history.surface[by, bx]
+    hs = a.history.surface[bi]
     if other_surface(a, hs, p, pe.origin):
-        a.next.surface[row, c] = hs
-        a.next.normal[row, c] = a.history.normal[by, bx]
+        a.next.surface[i] = hs
+        a.next.normal[i] = a.history.normal[bi]
     else:
-        a.next.surface[row, c] = p
-        a.next.normal[row, c] = n
+        a.next.surface[i] = p
+        a.next.normal[i] = n
 
 
 @wp.kernel
@@ -524,9 +537,16 @@ def accumulation_outputs() -> tuple[Resource, ...]:
     return tuple(out)
 
 
+def flat(buf):
+    """A (rows, 2 cols) buffer as the flat view texel() indexes."""
+    if buf.ndim != 2 or not buf.is_contiguous:
+        raise FovrayError(f"buffer of shape {buf.shape} is not usable: allowed contiguous (rows, 2 cols)")
+    return buf.flatten()
+
+
 def accum_history(buffers: dict, parity: int) -> AccumHistory:
     h = AccumHistory()
-    h.color, h.moments, h.surface, h.normal = (buffers[f"{n}_{parity}"] for n in HISTORY_NAMES)
+    h.color, h.moments, h.surface, h.normal = (flat(buffers[f"{n}_{parity}"]) for n in HISTORY_NAMES)
     return h
 
 
@@ -539,7 +559,8 @@ def accumulation_args(ctx: Context, settings: AccumulationSettings) -> list[Accu
         a.eyes, a.prev = ctx.eyes, ctx.temporal.prev
         a.map, a.temporal = map_params(p), ctx.temporal_params
         a.mode, a.cols, a.rows, a.demodulate = p.mode, p.cols, p.rows, int(p.denoise)
-        a.color, a.position, a.normal, a.albedo, a.material = (b[n] for n in ("color", "position", "normal", "albedo",
+        a.pitch = 2 * p.cols
+        a.color, a.position, a.normal, a.albedo, a.material = (flat(b[n]) for n in ("color", "position", "normal", "albedo",
                                                                               "material"))
         a.history, a.next = accum_history(b, parity), accum_history(b, 1 - parity)
         a.w_current, a.w_floor, a.w_motion = s.current, s.current_floor, s.current_motion
