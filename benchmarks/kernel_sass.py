@@ -12,7 +12,10 @@ options), the cubin's own records give registers and stack (kernel_resources.py)
 stores, local loads and stores (spills, or a stack array), MUFU (reciprocals, square roots) and
 branches. A static count (both sides of a branch, a loop once): the executed count per warp is
 Nsight Compute's, but a change that removes instructions here removes them there. `--dump`
-writes the kernel's SASS for reading.
+writes the kernel's SASS for reading. `--lines N` also builds it with line info (nvdisasm, from
+the nvidia-cuda-nvdisasm wheel beside cuobjdump) and prints the N source lines of MODULE's file
+holding the most instructions (each instruction counted at the innermost line of that file it was
+inlined from), and the instructions of each of its functions.
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ from pathlib import Path
 from kernel_resources import kernel_resources, warps_per_sm
 from ptx_count import cuobjdump
 
+_FRAME = re.compile(r'//## File "([^"]*)", line (\d+)')
 _LINE = re.compile(r"^\s*/\*[0-9a-f]{4,}\*/\s+(?:@!?U?P\w+\s+)?([A-Z][A-Z0-9_.]*)")
 
 
@@ -72,6 +76,44 @@ def probe(kernel, block: int, tool: str, wp, cache: str, dump: str | None = None
     raise SystemExit(f"no cubin of {kernel.key} in {cache}")
 
 
+def by_line(kernel, block: int, tool: str, wp, cache: str, source: str, top: int) -> None:
+    """Static SASS instructions by line of `source` (line info: nvdisasm --print-line-info-inline)."""
+    module = kernel.module
+    wp.set_module_options({"block_dim": block, "lineinfo": True}, module=module)
+    wp.compile_aot_module(module, arch=90, use_ptx=False)
+    nvdisasm = os.path.join(os.path.dirname(tool), "nvdisasm")
+    source = os.path.realpath(source)
+    text = Path(source).read_text().splitlines()
+    for path in sorted(glob.glob(os.path.join(cache, "**", f"wp_{module.name}_*.cubin"), recursive=True)):
+        names = [k for k in kernel_resources(Path(path)) if k.startswith(kernel.get_mangled_name())]
+        if not names:
+            continue
+        out = subprocess.run([nvdisasm, "--print-line-info-inline", path], capture_output=True, text=True).stdout
+        section, lines, group, done = False, collections.Counter(), [], False
+        for line in out.splitlines():
+            if line.startswith("//----") and ".text." in line:
+                section = line.split(".text.", 1)[1].split()[0] == names[0]
+            elif section and "//## File" in line:
+                if done:
+                    group, done = [], False
+                group.append(line)
+            elif section and _LINE.match(line) and "NOP" not in line:
+                done = True
+                mine = [int(m.group(2)) for m in (_FRAME.search(g) for g in group) if m and m.group(1) == source]
+                lines[mine[0] if mine else 0] += 1
+        funcs = collections.Counter()
+        for n, k in lines.items():
+            d = next((text[j] for j in range(n - 1, -1, -1) if text[j].startswith("def ")), "?") if n else "(elsewhere)"
+            funcs[d.split("(")[0].removeprefix("def ")] += k
+        print(f"{sum(lines.values())} instructions with line info; by function of {os.path.basename(source)}:")
+        for f, k in funcs.most_common():
+            print(f"  {k:5d}  {f}")
+        print(f"the {top} lines with most:")
+        for n, k in lines.most_common(top):
+            print(f"  {k:5d}  {n:4d}: {text[n - 1].strip() if n else '(no line of this file)'}")
+        return
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("module")
@@ -79,6 +121,7 @@ def main() -> None:
     ap.add_argument("--cap", type=int, nargs="*", default=None, help="register caps (0: none)")
     ap.add_argument("--block", type=int, nargs="*", default=[256], help="threads a block (Warp's default 256)")
     ap.add_argument("--dump", help="write the (first) kernel's SASS here")
+    ap.add_argument("--lines", type=int, default=0, help="also the N source lines with most instructions")
     a = ap.parse_args()
     cache = tempfile.mkdtemp(prefix="kernel_sass_")
     os.environ["WARP_CACHE_PATH"] = cache  # before Warp starts: nothing lands in the user's cache
@@ -111,6 +154,8 @@ def main() -> None:
                 print(f"| {a.kernel} | {cap} | {block} | {r['registers']} | {r['stack']} | {r['warps']} "
                       f"({100 * r['warps'] // 64} %) | {r['sass']} | {r['ldg']} / {r['stg']} | {r['ldl']} / {r['stl']} | "
                       f"{r['mufu']} | {r['bra']} | {top} |", flush=True)
+        if a.lines:
+            by_line(kernel, a.block[0], tool, wp, cache, importlib.import_module(a.module).__file__, a.lines)
     finally:
         shutil.rmtree(cache, ignore_errors=True)
 
