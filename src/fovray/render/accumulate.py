@@ -426,30 +426,30 @@ def accumulate_buffer(a: AccumArgs):
     cur = demodulated(a, i)
     if a.resample != 0:
         cur = at_centre(a, eye, col, row, jit)
-    if mat == MAT_SKIPPED or col < e.inset_c0:  # no ray, or a texel the inset fills: no history
-        write_restart(a, i, cur, wp.vec4(0.0, 0.0, 0.0, -1.0), wp.vec3(0.0))
-        return
     n = wp.vec3(0.0)
-    p = wp.vec4(0.0)
-    if mat >= 0:
-        q = a.position[i]
-        n = a.normal[i]
-        p = wp.vec4(q[0], q[1], q[2], 1.0)
-    else:  # a miss: the far point along this frame's ray (the jittered sample's)
-        s = wp.vec2(0.0)
-        if a.mode == MODE_LOGPOLAR:
-            s = raygen_logpolar(col, row, e, a.map, tp)
-        else:
-            s = raygen_cartesian(col, row, e, a.map, tp)
-        q = e.origin + FAR * eye_ray(e, s)
-        p = wp.vec4(q[0], q[1], q[2], 0.0)
-    if tp.reproject == 0:
-        write_restart(a, i, cur, p, n)
-        return
+    p = wp.vec4(0.0, 0.0, 0.0, -1.0)
+    uvok = wp.vec3(0.0)
     pe = a.prev[eye]
-    world = wp.vec3(p[0], p[1], p[2])
-    uvok = wp_reproject(world, pe, a.map, a.mode)
-    if uvok[2] < 0.5 or uvok[0] >= a.map.bw:
+    restart = mat == MAT_SKIPPED or col < e.inset_c0  # no ray, or a texel the inset fills: no history
+    if not restart:
+        if mat >= 0:
+            q = a.position[i]
+            n = a.normal[i]
+            p = wp.vec4(q[0], q[1], q[2], 1.0)
+        else:  # a miss: the far point along this frame's ray (the jittered sample's)
+            s = wp.vec2(0.0)
+            if a.mode == MODE_LOGPOLAR:
+                s = raygen_logpolar(col, row, e, a.map, tp)
+            else:
+                s = raygen_cartesian(col, row, e, a.map, tp)
+            q = e.origin + FAR * eye_ray(e, s)
+            p = wp.vec4(q[0], q[1], q[2], 0.0)
+        if tp.reproject == 0:
+            restart = True
+        else:
+            uvok = wp_reproject(wp.vec3(p[0], p[1], p[2]), pe, a.map, a.mode)
+            restart = uvok[2] < 0.5 or uvok[0] >= a.map.bw
+    if restart:
         write_restart(a, i, cur, p, n)
         return
     # the point is this frame's jittered sample, at the texel centre + jitter: the history of the
