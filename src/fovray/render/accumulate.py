@@ -222,13 +222,15 @@ def cell_clips(mode: int, span: wp.vec2, depth_tol: float):
 class Neighbourhood:
     """What this frame's 3 x 3 texels about a texel say about its history, from one walk over
     them: the distances they see from last frame's eye (a texel across an edge sees either side
-    as its jitter moves: history from either is its anti-aliased mean, not a disocclusion), how
-    well each of the history footprint's 4 taps' normals matches one of theirs, and the YCoCg box
+    as its jitter moves: history from either is its anti-aliased mean, not a disocclusion), which
+    of the history footprint's 4 taps' normals match one of theirs, and the YCoCg box
     the history is clipped to (with AccumulationSettings.cell_clip, within the 2 x 2 cell's range
     where it applies)."""
 
     span: wp.vec2  # min, max distance (a miss counts as FAR)
-    normal: wp.vec4  # per tap: the largest cosine between its normal and a 3 x 3 texel's
+    # bit k: tap k's normal is within normal_cos of a 3 x 3 texel's (bits, not the largest cosine:
+    # 4 registers fewer, since the cosine is only compared)
+    normal: int
     lo: wp.vec3  # the clip box in YCoCg: mean +- gamma sigma, always holding the texel's own value
     hi: wp.vec3
 
@@ -240,7 +242,7 @@ def neighbourhood(a: AccumArgs, eye: int, col: int, row: int, origin: wp.vec3, c
     count), given last frame's eye `origin`, this frame's value `cur` and the 4 taps' normals."""
     lo = float(1.0e30)
     hi = float(-1.0e30)
-    best = wp.vec4(-1.0)
+    best = wp.where(a.normal_cos <= -1.0, 15, 0)  # as the largest cosine, from -1, was compared
     m1 = wp.vec3(0.0)
     m2 = wp.vec3(0.0)
     n = float(0.0)
@@ -265,8 +267,8 @@ def neighbourhood(a: AccumArgs, eye: int, col: int, row: int, origin: wp.vec3, c
                 lo = wp.min(lo, d)
                 hi = wp.max(hi, d)
                 q = a.normal[i]
-                best = wp.vec4(wp.max(best[0], wp.dot(q, n0)), wp.max(best[1], wp.dot(q, n1)),
-                               wp.max(best[2], wp.dot(q, n2)), wp.max(best[3], wp.dot(q, n3)))
+                best = (best | wp.where(wp.dot(q, n0) >= a.normal_cos, 1, 0) | wp.where(wp.dot(q, n1) >= a.normal_cos, 2, 0)
+                        | wp.where(wp.dot(q, n2) >= a.normal_cos, 4, 0) | wp.where(wp.dot(q, n3) >= a.normal_cos, 8, 0))
             else:
                 lo = wp.min(lo, FAR)
                 hi = wp.max(hi, FAR)
@@ -292,10 +294,10 @@ def neighbourhood(a: AccumArgs, eye: int, col: int, row: int, origin: wp.vec3, c
 
 
 @wp.func
-def same_surface(a: AccumArgs, i: int, origin: wp.vec3, span: wp.vec2, normal_cos: float):
+def same_surface(a: AccumArgs, i: int, origin: wp.vec3, span: wp.vec2, normal_ok: bool):
     """Did history tap i show a surface this texel's neighbourhood still sees (its distance
-    within the neighbourhood's span, its normal one of theirs: `normal_cos`, the best cosine)? If
-    not it was disoccluded."""
+    within the neighbourhood's span, its normal one of theirs: `normal_ok`)? If not it was
+    disoccluded."""
     s = a.history.surface[i]
     if s[3] < -0.5:  # no surface: untraced
         return False
@@ -305,7 +307,7 @@ def same_surface(a: AccumArgs, i: int, origin: wp.vec3, span: wp.vec2, normal_co
     if d < span[0] * (1.0 - a.depth_tol) or d > span[1] * (1.0 + a.depth_tol):
         return False
     if s[3] > 0.5:
-        return normal_cos >= a.normal_cos
+        return normal_ok
     return True
 
 
@@ -358,7 +360,7 @@ def history_fetch(a: AccumArgs, eye: int, x0: int, y0: int, fx: float, fy: float
     for k in range(4):
         y, x, w = bilinear_tap(a, o, x0, y0, fx, fy, k)
         i = texel(a, y, x)
-        if w > 0.0 and same_surface(a, i, origin, nb.span, nb.normal[k]):
+        if w > 0.0 and same_surface(a, i, origin, nb.span, (nb.normal & (1 << k)) != 0):
             h = a.history.color[i]
             rgb += w * h
             mom += w * a.history.moments[i]
@@ -379,15 +381,14 @@ def history_fetch(a: AccumArgs, eye: int, x0: int, y0: int, fx: float, fy: float
 
 
 @wp.func
-def other_surface(a: AccumArgs, s: wp.vec4, p: wp.vec4, origin: wp.vec3):
-    """Is history record s another surface than this frame's point p (hit or miss, or distance
-    from last frame's eye beyond depth_tol)?"""
-    if (s[3] > 0.5) != (p[3] > 0.5):
+def other_surface(a: AccumArgs, s: wp.vec4, hit: bool, dp: float, origin: wp.vec3):
+    """Is history record s another surface than this frame's point (`hit` or a miss; at distance
+    dp from last frame's eye `origin`): hit or miss, or a distance beyond depth_tol?"""
+    if (s[3] > 0.5) != hit:
         return True
-    if p[3] < 0.5:
+    if not hit:
         return False
     ds = wp.length(wp.vec3(s[0], s[1], s[2]) - origin)
-    dp = wp.length(wp.vec3(p[0], p[1], p[2]) - origin)
     return wp.abs(ds - dp) > a.depth_tol * dp
 
 
@@ -400,10 +401,16 @@ def clipped(h: wp.vec3, nb: Neighbourhood):
 
 
 @wp.func
-def write_restart(a: AccumArgs, i: int, cur: wp.vec3, p: wp.vec4, n: wp.vec3):
+def write_fresh(a: AccumArgs, i: int, cur: wp.vec3):
+    """A history that starts at this frame's value."""
     lum = wp_luminance(cur)
     a.next.color[i] = cur
     a.next.moments[i] = wp.vec3(lum, lum * lum, 1.0)
+
+
+@wp.func
+def write_restart(a: AccumArgs, i: int, cur: wp.vec3, p: wp.vec4, n: wp.vec3):
+    write_fresh(a, i, cur)
     a.next.surface[i] = p
     a.next.normal[i] = n
 
@@ -452,6 +459,27 @@ def accumulate_buffer(a: AccumArgs):
     if restart:
         write_restart(a, i, cur, p, n)
         return
+    # This frame's surface is the record (what the disocclusion test checks next frame) unless
+    # the history kept shows another (below); written now, so that p and n do not stay live
+    a.next.surface[i] = p
+    a.next.normal[i] = n
+    hit = p[3] > 0.5
+    dp = float(0.0)
+    if hit:
+        dp = wp.length(wp.vec3(p[0], p[1], p[2]) - pe.origin)
+    # this frame's weight: it falls with the texel's size and rises with how far the surface
+    # moved in texels (this frame's sample sits at the texel centre + jitter); all that uses the
+    # reprojection comes before the walk, which then keeps none of it live
+    du = uvok[0] - (float(col) + 0.5 + jit[0])
+    dv = uvok[1] - (float(row) + 0.5 + jit[1])
+    if a.mode == MODE_LOGPOLAR:
+        dv = wrap_dv(dv, a.map.bh)
+    moved = wp.sqrt(du * du + dv * dv)
+    size = float(1.0)
+    if a.mode == MODE_LOGPOLAR:
+        size = wp_texel_size(col, e, a.map)
+    w = wp.clamp(a.w_current / size, a.w_floor, a.w_current)
+    w = w + (a.w_motion - w) * wp.min(moved * a.inv_motion_texels, 1.0)
     # the point is this frame's jittered sample, at the texel centre + jitter: the history of the
     # texel centre lies as far from where the point was (fetching at the point itself would
     # resample the history by the jitter every frame, a blur even when nothing moves)
@@ -470,21 +498,10 @@ def accumulate_buffer(a: AccumArgs):
                        tap_normal(a, o, x0, y0, fx, fy, 3))
     rgb, mom, wsum, bi = history_fetch(a, eye, x0, y0, fx, fy, pe.origin, nb)
     if wsum < 0.5:  # most of the footprint shows another surface: disoccluded
-        write_restart(a, i, cur, p, n)
+        write_fresh(a, i, cur)
         return
     h = rgb / wsum
     m = mom / wsum
-    # how far the surface moved, in texels (this frame's sample sits at the texel centre + jitter)
-    du = uvok[0] - (float(col) + 0.5 + jit[0])
-    dv = uvok[1] - (float(row) + 0.5 + jit[1])
-    if a.mode == MODE_LOGPOLAR:
-        dv = wrap_dv(dv, a.map.bh)
-    moved = wp.sqrt(du * du + dv * dv)
-    size = float(1.0)
-    if a.mode == MODE_LOGPOLAR:
-        size = wp_texel_size(col, e, a.map)
-    w = wp.clamp(a.w_current / size, a.w_floor, a.w_current)
-    w = w + (a.w_motion - w) * wp.min(moved * a.inv_motion_texels, 1.0)
     frames = m[2]
     w = wp.max(w, a.warmup / (frames + 1.0))
     h = clipped(h, nb)
@@ -494,20 +511,16 @@ def accumulate_buffer(a: AccumArgs):
     wm = wp.max(a.w_moments, 1.0 / (frames + 1.0))
     a.next.color[i] = acc
     a.next.moments[i] = wp.vec3(m[0] + wm * (lum - m[0]), m[1] + wm * (lum * lum - m[1]),
-                                     wp.min(frames + 1.0, MAX_FRAMES))
-    # The record is what the disocclusion test checks next frame, so it must be the surface the
-    # colour shows. A history kept across an edge (the 3 x 3 span still sees its surface) shows
-    # the tap's surface, not this texel's new one: recording the new one let a moving object's
-    # history pass as the wall's ever after, left to the variance clip alone, which a textured
-    # wall keeps wide (tests/render/test_ghosting.py). A static edge keeps a surface its
-    # neighbourhood always sees: nothing changes there.
+                                wp.min(frames + 1.0, MAX_FRAMES))
+    # The record must be the surface the colour shows. A history kept across an edge (the 3 x 3
+    # span still sees its surface) shows the tap's surface, not this texel's new one: recording
+    # the new one let a moving object's history pass as the wall's ever after, left to the
+    # variance clip alone, which a textured wall keeps wide (tests/render/test_ghosting.py). A
+    # static edge keeps a surface its neighbourhood always sees: nothing changes there.
     hs = a.history.surface[bi]
-    if other_surface(a, hs, p, pe.origin):
+    if other_surface(a, hs, hit, dp, pe.origin):
         a.next.surface[i] = hs
         a.next.normal[i] = a.history.normal[bi]
-    else:
-        a.next.surface[i] = p
-        a.next.normal[i] = n
 
 
 @wp.kernel
