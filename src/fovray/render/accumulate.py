@@ -329,15 +329,19 @@ def history_sharp(a: AccumArgs, o: int, x0: int, y0: int, fx: float, fy: float, 
     wx = catmull_rom(fx)
     wy = catmull_rom(fy)
     acc = wp.vec3(0.0)
+    # every tap read, the surfaces' test once after: no branch a tap (a footprint beside an
+    # untraced texel, the only one that ends early, is rare)
+    untraced = float(0.0)
     for k in range(16):
         i = k % 4
         j = k / 4
         x = o + clamp_index(x0 + i - 1, a.cols)
         y = wrap_row(y0 + j - 1, a.rows, a.mode)
         t = texel(a, y, x)
-        if a.history.surface[t][3] < -0.5:
-            return wp.vec4(0.0, 0.0, 0.0, -1.0)
+        untraced = wp.min(untraced, a.history.surface[t][3])
         acc += (wx[i] * wy[j]) * a.history.color[t]
+    if untraced < -0.5:
+        return wp.vec4(0.0, 0.0, 0.0, -1.0)
     c = wp.vec3(wp.clamp(acc[0], lo[0], hi[0]), wp.clamp(acc[1], lo[1], hi[1]), wp.clamp(acc[2], lo[2], hi[2]))
     return wp.vec4(c[0], c[1], c[2], 1.0)
 
