@@ -332,12 +332,15 @@ def history_sharp(a: AccumArgs, o: int, x0: int, y0: int, fx: float, fy: float, 
     # every tap read, the surfaces' test once after: no branch a tap (a footprint beside an
     # untraced texel, the only one that ends early, is rare)
     untraced = float(0.0)
+    # the 4 rows' and 4 columns' flat offsets once, not per tap
+    ry = wp.vec4i(wrap_row(y0 - 1, a.rows, a.mode) * a.pitch, wrap_row(y0, a.rows, a.mode) * a.pitch,
+                  wrap_row(y0 + 1, a.rows, a.mode) * a.pitch, wrap_row(y0 + 2, a.rows, a.mode) * a.pitch)
+    cx = wp.vec4i(o + clamp_index(x0 - 1, a.cols), o + clamp_index(x0, a.cols), o + clamp_index(x0 + 1, a.cols),
+                  o + clamp_index(x0 + 2, a.cols))
     for k in range(16):
         i = k % 4
         j = k / 4
-        x = o + clamp_index(x0 + i - 1, a.cols)
-        y = wrap_row(y0 + j - 1, a.rows, a.mode)
-        t = texel(a, y, x)
+        t = wp.max(ry[j] + cx[i], 0)  # texel()
         untraced = wp.min(untraced, a.history.surface[t][3])
         acc += (wx[i] * wy[j]) * a.history.color[t]
     if untraced < -0.5:
