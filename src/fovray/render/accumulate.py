@@ -249,10 +249,11 @@ def neighbourhood(a: AccumArgs, eye: int, col: int, row: int, origin: wp.vec3, c
     o = eye * a.cols
     clo = wp.vec3(1.0e30)
     chi = wp.vec3(-1.0e30)
+    # the 3 rows' and 3 columns' flat offsets once, not per texel
+    ry = wp.vec3i(wrap_row(row - 1, a.rows, a.mode) * a.pitch, row * a.pitch, wrap_row(row + 1, a.rows, a.mode) * a.pitch)
+    cx = wp.vec3i(o + clamp_index(col - 1, a.cols), o + col, o + clamp_index(col + 1, a.cols))
     for k in range(9):
-        x = o + clamp_index(col + k % 3 - 1, a.cols)
-        y = wrap_row(row + k / 3 - 1, a.rows, a.mode)
-        i = texel(a, y, x)
+        i = wp.max(ry[k / 3] + cx[k % 3], 0)  # texel()
         m = a.material[i]
         if m != MAT_SKIPPED:
             t = ycocg4(demodulated_as(a, i, m))
