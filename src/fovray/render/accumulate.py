@@ -425,7 +425,11 @@ def write_restart(a: AccumArgs, i: int, cur: wp.vec3, p: wp.vec4, n: wp.vec3):
 
 @wp.kernel
 def accumulate_buffer(a: AccumArgs):
-    row, c = wp.tid()
+    # a launch of one dimension: a 2D launch's thread index costs a 64-bit division (Warp's
+    # size_t), this row's a 32-bit one
+    i = wp.tid()
+    row = i / a.pitch
+    c = i - row * a.pitch
     ex = eye_of(c, a.cols)
     eye = ex[0]
     col = c - ex[1]
@@ -436,7 +440,6 @@ def accumulate_buffer(a: AccumArgs):
         jit = buffer_jitter(e, a.map, tp, col)
     else:
         jit = eye_jitter(e, tp)
-    i = texel(a, row, c)
     mat = a.material[i]
     cur = demodulated(a, i)
     if a.resample != 0:
@@ -531,18 +534,6 @@ def accumulate_buffer(a: AccumArgs):
         a.next.normal[i] = a.history.normal[bi]
 
 
-@wp.kernel
-def remodulate(src: wp.array2d(dtype=wp.vec3), albedo: wp.array2d(dtype=wp.vec3),
-               material: wp.array2d(dtype=wp.int32), demodulate: int, dst: wp.array2d(dtype=wp.vec3)):
-    """The accumulated buffer into `color` for the blur and the inverse pass (times the albedo
-    again where the history is illumination)."""
-    row, c = wp.tid()
-    v = src[row, c]
-    if demodulate != 0 and material[row, c] >= 0:
-        v = wp.cw_mul(v, albedo[row, c])
-    dst[row, c] = v
-
-
 HISTORY_NAMES = ("accum_color", "accum_moments", "accum_surface", "accum_normal")
 
 
@@ -613,9 +604,7 @@ class BufferAccumulation(Pass):
 
     def execute(self, ctx: Context) -> None:
         parity, p, b = ctx.frame.parity, ctx.plan, ctx.buffers
-        dim = (p.rows, 2 * p.cols)
-        wp.launch(accumulate_buffer, dim=dim, device=ctx.device, inputs=[self.args[parity]])
-        if not p.denoise:  # else the denoiser writes `color` from the history
-            wp.launch(remodulate, dim=dim, device=ctx.device,
-                      inputs=[b[f"accum_color_{1 - parity}"], b["albedo"], b["material"], 0, b["color"]])
+        wp.launch(accumulate_buffer, dim=p.rows * 2 * p.cols, device=ctx.device, inputs=[self.args[parity]])
+        if not p.denoise:  # else the denoiser writes `color` from the history (remodulated: denoise.py)
+            wp.copy(b["color"], b[f"accum_color_{1 - parity}"])  # a device copy, not a kernel
 
