@@ -26,13 +26,14 @@ from dataclasses import dataclass
 import warp as wp
 
 from ..display.transform import wp_luminance
+from ..foveation import wp_annulus_spacing
 from ..errors import FovrayError
 from .graph import BUFFER, Context, Pass, Reflection, Resource
-from .reproject import FAR, wp_reproject, wp_texel_size, wrap_dv
+from .reproject import FAR, wp_reproject, wrap_dv
 from .settings import number
 from .structs import MAT_SKIPPED, MODE_LOGPOLAR, EyeCamera, MapParams, TemporalParams, map_params
 from .taa import from_ycocg4, ycocg4
-from .texels import (buffer_jitter, clamp_index, eye_jitter, eye_of, eye_ray, raygen_cartesian, raygen_logpolar,
+from .texels import (buffer_jitter_spaced, clamp_index, eye_jitter, eye_of, eye_ray, raygen_cartesian, raygen_logpolar,
                      wrap_row)
 
 MAX_FRAMES = 64.0  # the history length counted: 1 / (n + 1) stops mattering long before
@@ -436,8 +437,12 @@ def accumulate_buffer(a: AccumArgs):
     e = a.eyes[eye]
     tp = a.temporal[0]
     jit = wp.vec2(0.0)
+    size = float(1.0)  # the texel's size, display pixels (1 in a Cartesian buffer)
     if a.mode == MODE_LOGPOLAR:
-        jit = buffer_jitter(e, a.map, tp, col)
+        # the column's spacing once: the jitter's bound and the texel's size (wp_texel_size) both take it
+        sp = wp_annulus_spacing(float(col) + 0.5, a.map.bw, a.map.bh, e.L, e.log_r0, a.map.inv_alpha)
+        jit = buffer_jitter_spaced(e, tp, sp)
+        size = wp.max(sp[0], sp[1])
     else:
         jit = eye_jitter(e, tp)
     mat = a.material[i]
@@ -486,9 +491,6 @@ def accumulate_buffer(a: AccumArgs):
     if a.mode == MODE_LOGPOLAR:
         dv = wrap_dv(dv, a.map.bh)
     moved = wp.sqrt(du * du + dv * dv)
-    size = float(1.0)
-    if a.mode == MODE_LOGPOLAR:
-        size = wp_texel_size(col, e, a.map)
     w = wp.clamp(a.w_current / size, a.w_floor, a.w_current)
     w = w + (a.w_motion - w) * wp.min(moved * a.inv_motion_texels, 1.0)
     # the point is this frame's jittered sample, at the texel centre + jitter: the history of the

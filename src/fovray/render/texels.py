@@ -75,7 +75,21 @@ def buffer_jitter(e: EyeCamera, m: MapParams, t: TemporalParams, col: int):
     j = eye_jitter(e, t) * t.buffer_jitter
     if t.buffer_jitter_px == 0.0 or (j[0] == 0.0 and j[1] == 0.0):
         return j
-    s = wp_annulus_spacing(float(col) + 0.5, m.bw, m.bh, e.L, e.log_r0, m.inv_alpha)
+    return spaced_jitter(j, t, wp_annulus_spacing(float(col) + 0.5, m.bw, m.bh, e.L, e.log_r0, m.inv_alpha))
+
+
+@wp.func
+def buffer_jitter_spaced(e: EyeCamera, t: TemporalParams, s: wp.vec2):
+    """buffer_jitter, given its column's spacing s (wp_annulus_spacing at the column's centre),
+    for a caller that needs the spacing too (the accumulation's texel size)."""
+    j = eye_jitter(e, t) * t.buffer_jitter
+    if t.buffer_jitter_px == 0.0 or (j[0] == 0.0 and j[1] == 0.0):
+        return j
+    return spaced_jitter(j, t, s)
+
+
+@wp.func
+def spaced_jitter(j: wp.vec2, t: TemporalParams, s: wp.vec2):
     return wp.vec2(j[0] * wp.min(1.0, t.buffer_jitter_px / s[0]), j[1] * wp.min(1.0, t.buffer_jitter_px / s[1]))
 
 
