@@ -21,6 +21,7 @@ denoiser on) the colour history is illumination (colour / albedo) and the denois
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import warp as wp
@@ -424,116 +425,124 @@ def write_restart(a: AccumArgs, i: int, cur: wp.vec3, p: wp.vec4, n: wp.vec3):
     a.next.normal[i] = n
 
 
-@wp.kernel
-def accumulate_buffer(a: AccumArgs):
-    # a launch of one dimension: a 2D launch's thread index costs a 64-bit division (Warp's
-    # size_t), this row's a 32-bit one
-    i = wp.tid()
-    row = i / a.pitch
-    c = i - row * a.pitch
-    ex = eye_of(c, a.cols)
-    eye = ex[0]
-    col = c - ex[1]
-    e = a.eyes[eye]
-    tp = a.temporal[0]
-    jit = wp.vec2(0.0)
-    size = float(1.0)  # the texel's size, display pixels (1 in a Cartesian buffer)
-    if a.mode == MODE_LOGPOLAR:
-        # the column's spacing once: the jitter's bound and the texel's size (wp_texel_size) both take it
-        sp = wp_annulus_spacing(float(col) + 0.5, a.map.bw, a.map.bh, e.L, e.log_r0, a.map.inv_alpha)
-        jit = buffer_jitter_spaced(e, tp, sp)
-        size = wp.max(sp[0], sp[1])
-    else:
-        jit = eye_jitter(e, tp)
-    mat = a.material[i]
-    cur = demodulated(a, i)
-    if a.resample != 0:
-        cur = at_centre(a, eye, col, row, jit)
-    n = wp.vec3(0.0)
-    p = wp.vec4(0.0, 0.0, 0.0, -1.0)
-    uvok = wp.vec3(0.0)
-    pe = a.prev[eye]
-    restart = mat == MAT_SKIPPED or col < e.inset_c0  # no ray, or a texel the inset fills: no history
-    if not restart:
-        if mat >= 0:
-            q = a.position[i]
-            n = a.normal[i]
-            p = wp.vec4(q[0], q[1], q[2], 1.0)
-        else:  # a miss: the far point along this frame's ray (the jittered sample's)
-            s = wp.vec2(0.0)
-            if a.mode == MODE_LOGPOLAR:
-                s = raygen_logpolar(col, row, e, a.map, tp)
-            else:
-                s = raygen_cartesian(col, row, e, a.map, tp)
-            q = e.origin + FAR * eye_ray(e, s)
-            p = wp.vec4(q[0], q[1], q[2], 0.0)
-        if tp.reproject == 0:
-            restart = True
+@functools.cache
+def accumulate_kernel(max_registers: int | None = None):
+    """The accumulation's kernel (a thread a texel, both eyes' rows flat) at a CUDA register cap
+    (LaunchSettings.accumulate_max_registers; None: the compiler's choice), in a module of its own.
+    Its body is here, not a wp.func the kernel calls: that cost 76 instructions more (sm_90)."""
+    def accumulate_buffer(a: AccumArgs):
+        # a launch of one dimension: a 2D launch's thread index costs a 64-bit division (Warp's
+        # size_t), this row's a 32-bit one
+        i = wp.tid()
+        row = i / a.pitch
+        c = i - row * a.pitch
+        ex = eye_of(c, a.cols)
+        eye = ex[0]
+        col = c - ex[1]
+        e = a.eyes[eye]
+        tp = a.temporal[0]
+        jit = wp.vec2(0.0)
+        size = float(1.0)  # the texel's size, display pixels (1 in a Cartesian buffer)
+        if a.mode == MODE_LOGPOLAR:
+            # the column's spacing once: the jitter's bound and the texel's size (wp_texel_size) both take it
+            sp = wp_annulus_spacing(float(col) + 0.5, a.map.bw, a.map.bh, e.L, e.log_r0, a.map.inv_alpha)
+            jit = buffer_jitter_spaced(e, tp, sp)
+            size = wp.max(sp[0], sp[1])
         else:
-            uvok = wp_reproject(wp.vec3(p[0], p[1], p[2]), pe, a.map, a.mode)
-            restart = uvok[2] < 0.5 or uvok[0] >= a.map.bw
-    if restart:
-        write_restart(a, i, cur, p, n)
-        return
-    # This frame's surface is the record (what the disocclusion test checks next frame) unless
-    # the history kept shows another (below); written now, so that p and n do not stay live
-    a.next.surface[i] = p
-    a.next.normal[i] = n
-    hit = p[3] > 0.5
-    dp = float(0.0)
-    if hit:
-        dp = wp.length(wp.vec3(p[0], p[1], p[2]) - pe.origin)
-    # this frame's weight: it falls with the texel's size and rises with how far the surface
-    # moved in texels (this frame's sample sits at the texel centre + jitter); all that uses the
-    # reprojection comes before the walk, which then keeps none of it live
-    du = uvok[0] - (float(col) + 0.5 + jit[0])
-    dv = uvok[1] - (float(row) + 0.5 + jit[1])
-    if a.mode == MODE_LOGPOLAR:
-        dv = wrap_dv(dv, a.map.bh)
-    moved = wp.sqrt(du * du + dv * dv)
-    w = wp.clamp(a.w_current / size, a.w_floor, a.w_current)
-    w = w + (a.w_motion - w) * wp.min(moved * a.inv_motion_texels, 1.0)
-    # the point is this frame's jittered sample, at the texel centre + jitter: the history of the
-    # texel centre lies as far from where the point was (fetching at the point itself would
-    # resample the history by the jitter every frame, a blur even when nothing moves)
-    hu = uvok[0] - jit[0]
-    hv = uvok[1] - jit[1]
-    if a.mode == MODE_LOGPOLAR:
-        if hv < 0.0:
-            hv = hv + a.map.bh
-        elif hv >= a.map.bh:
-            hv = hv - a.map.bh
-    x0, y0, fx, fy = bilinear_footprint(wp.clamp(hu - 0.5, 0.0, float(a.cols - 1)), hv - 0.5)
-    # one walk over the 3 x 3 texels serves the disocclusion test of all 4 taps and the clip
-    o = eye * a.cols
-    nb = neighbourhood(a, eye, col, row, pe.origin, cur, tap_normal(a, o, x0, y0, fx, fy, 0),
-                       tap_normal(a, o, x0, y0, fx, fy, 1), tap_normal(a, o, x0, y0, fx, fy, 2),
-                       tap_normal(a, o, x0, y0, fx, fy, 3))
-    rgb, mom, wsum, bi = history_fetch(a, eye, x0, y0, fx, fy, pe.origin, nb)
-    if wsum < 0.5:  # most of the footprint shows another surface: disoccluded
-        write_fresh(a, i, cur)
-        return
-    h = rgb / wsum
-    m = mom / wsum
-    frames = m[2]
-    w = wp.max(w, a.warmup / (frames + 1.0))
-    h = clipped(h, nb)
-    acc = h + w * (cur - h)
-    acc = wp.vec3(wp.max(acc[0], 0.0), wp.max(acc[1], 0.0), wp.max(acc[2], 0.0))
-    lum = wp_luminance(cur)
-    wm = wp.max(a.w_moments, 1.0 / (frames + 1.0))
-    a.next.color[i] = acc
-    a.next.moments[i] = wp.vec3(m[0] + wm * (lum - m[0]), m[1] + wm * (lum * lum - m[1]),
-                                wp.min(frames + 1.0, MAX_FRAMES))
-    # The record must be the surface the colour shows. A history kept across an edge (the 3 x 3
-    # span still sees its surface) shows the tap's surface, not this texel's new one: recording
-    # the new one let a moving object's history pass as the wall's ever after, left to the
-    # variance clip alone, which a textured wall keeps wide (tests/render/test_ghosting.py). A
-    # static edge keeps a surface its neighbourhood always sees: nothing changes there.
-    hs = a.history.surface[bi]
-    if other_surface(a, hs, hit, dp, pe.origin):
-        a.next.surface[i] = hs
-        a.next.normal[i] = a.history.normal[bi]
+            jit = eye_jitter(e, tp)
+        mat = a.material[i]
+        cur = demodulated(a, i)
+        if a.resample != 0:
+            cur = at_centre(a, eye, col, row, jit)
+        n = wp.vec3(0.0)
+        p = wp.vec4(0.0, 0.0, 0.0, -1.0)
+        uvok = wp.vec3(0.0)
+        pe = a.prev[eye]
+        restart = mat == MAT_SKIPPED or col < e.inset_c0  # no ray, or a texel the inset fills: no history
+        if not restart:
+            if mat >= 0:
+                q = a.position[i]
+                n = a.normal[i]
+                p = wp.vec4(q[0], q[1], q[2], 1.0)
+            else:  # a miss: the far point along this frame's ray (the jittered sample's)
+                s = wp.vec2(0.0)
+                if a.mode == MODE_LOGPOLAR:
+                    s = raygen_logpolar(col, row, e, a.map, tp)
+                else:
+                    s = raygen_cartesian(col, row, e, a.map, tp)
+                q = e.origin + FAR * eye_ray(e, s)
+                p = wp.vec4(q[0], q[1], q[2], 0.0)
+            if tp.reproject == 0:
+                restart = True
+            else:
+                uvok = wp_reproject(wp.vec3(p[0], p[1], p[2]), pe, a.map, a.mode)
+                restart = uvok[2] < 0.5 or uvok[0] >= a.map.bw
+        if restart:
+            write_restart(a, i, cur, p, n)
+            return
+        # This frame's surface is the record (what the disocclusion test checks next frame) unless
+        # the history kept shows another (below); written now, so that p and n do not stay live
+        a.next.surface[i] = p
+        a.next.normal[i] = n
+        hit = p[3] > 0.5
+        dp = float(0.0)
+        if hit:
+            dp = wp.length(wp.vec3(p[0], p[1], p[2]) - pe.origin)
+        # this frame's weight: it falls with the texel's size and rises with how far the surface
+        # moved in texels (this frame's sample sits at the texel centre + jitter); all that uses the
+        # reprojection comes before the walk, which then keeps none of it live
+        du = uvok[0] - (float(col) + 0.5 + jit[0])
+        dv = uvok[1] - (float(row) + 0.5 + jit[1])
+        if a.mode == MODE_LOGPOLAR:
+            dv = wrap_dv(dv, a.map.bh)
+        moved = wp.sqrt(du * du + dv * dv)
+        w = wp.clamp(a.w_current / size, a.w_floor, a.w_current)
+        w = w + (a.w_motion - w) * wp.min(moved * a.inv_motion_texels, 1.0)
+        # the point is this frame's jittered sample, at the texel centre + jitter: the history of the
+        # texel centre lies as far from where the point was (fetching at the point itself would
+        # resample the history by the jitter every frame, a blur even when nothing moves)
+        hu = uvok[0] - jit[0]
+        hv = uvok[1] - jit[1]
+        if a.mode == MODE_LOGPOLAR:
+            if hv < 0.0:
+                hv = hv + a.map.bh
+            elif hv >= a.map.bh:
+                hv = hv - a.map.bh
+        x0, y0, fx, fy = bilinear_footprint(wp.clamp(hu - 0.5, 0.0, float(a.cols - 1)), hv - 0.5)
+        # one walk over the 3 x 3 texels serves the disocclusion test of all 4 taps and the clip
+        o = eye * a.cols
+        nb = neighbourhood(a, eye, col, row, pe.origin, cur, tap_normal(a, o, x0, y0, fx, fy, 0),
+                           tap_normal(a, o, x0, y0, fx, fy, 1), tap_normal(a, o, x0, y0, fx, fy, 2),
+                           tap_normal(a, o, x0, y0, fx, fy, 3))
+        rgb, mom, wsum, bi = history_fetch(a, eye, x0, y0, fx, fy, pe.origin, nb)
+        if wsum < 0.5:  # most of the footprint shows another surface: disoccluded
+            write_fresh(a, i, cur)
+            return
+        h = rgb / wsum
+        m = mom / wsum
+        frames = m[2]
+        w = wp.max(w, a.warmup / (frames + 1.0))
+        h = clipped(h, nb)
+        acc = h + w * (cur - h)
+        acc = wp.vec3(wp.max(acc[0], 0.0), wp.max(acc[1], 0.0), wp.max(acc[2], 0.0))
+        lum = wp_luminance(cur)
+        wm = wp.max(a.w_moments, 1.0 / (frames + 1.0))
+        a.next.color[i] = acc
+        a.next.moments[i] = wp.vec3(m[0] + wm * (lum - m[0]), m[1] + wm * (lum * lum - m[1]),
+                                    wp.min(frames + 1.0, MAX_FRAMES))
+        # The record must be the surface the colour shows. A history kept across an edge (the 3 x 3
+        # span still sees its surface) shows the tap's surface, not this texel's new one: recording
+        # the new one let a moving object's history pass as the wall's ever after, left to the
+        # variance clip alone, which a textured wall keeps wide (tests/render/test_ghosting.py). A
+        # static edge keeps a surface its neighbourhood always sees: nothing changes there.
+        hs = a.history.surface[bi]
+        if other_surface(a, hs, hit, dp, pe.origin):
+            a.next.surface[i] = hs
+            a.next.normal[i] = a.history.normal[bi]
+
+    from .device import capped_kernel
+
+    return capped_kernel(accumulate_buffer, "accumulate_buffer", max_registers)
 
 
 HISTORY_NAMES = ("accum_color", "accum_moments", "accum_surface", "accum_normal")
@@ -606,7 +615,9 @@ class BufferAccumulation(Pass):
 
     def execute(self, ctx: Context) -> None:
         parity, p, b = ctx.frame.parity, ctx.plan, ctx.buffers
-        wp.launch(accumulate_buffer, dim=p.rows * 2 * p.cols, device=ctx.device, inputs=[self.args[parity]])
+        launch = ctx.launch
+        wp.launch(accumulate_kernel(launch.accumulate_max_registers), dim=p.rows * 2 * p.cols, device=ctx.device,
+                  block_dim=launch.accumulate_block_dim, inputs=[self.args[parity]])
         if not p.denoise:  # else the denoiser writes `color` from the history (remodulated: denoise.py)
             wp.copy(b["color"], b[f"accum_color_{1 - parity}"])  # a device copy, not a kernel
 

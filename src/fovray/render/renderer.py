@@ -62,7 +62,9 @@ class Renderer:
                  display: DisplaySettings | None = None, notice=sys.stderr, shading: str = "direct", bounces: int = 2,
                  denoise: bool | None = None, path_max_registers: int | None = LaunchSettings.path_max_registers,
                  path_fused: bool = LaunchSettings.path_fused, accumulation: AccumulationSettings | None = None,
-                 path_wavefront: bool = LaunchSettings.path_wavefront, edge_samples: int | tuple = 0, edge_read="samples"):
+                 path_wavefront: bool = LaunchSettings.path_wavefront, edge_samples: int | tuple = 0, edge_read="samples",
+                 accumulate_max_registers: int | None = LaunchSettings.accumulate_max_registers,
+                 accumulate_block_dim: int = LaunchSettings.accumulate_block_dim):
         instance(scene, Scene, "scene", "a Scene (fovray.load_scene)", optional=False)
         instance(foveation, Foveation, "foveation", "a Foveation")
         self.scene, self.notice = scene, notice_of(notice)
@@ -72,7 +74,8 @@ class Renderer:
                            pair_eyes=pair_eyes, persistent=persistent, passes=passes, taa_settings=taa_settings,
                            texture_lod=texture_lod, shading=shading, bounces=bounces,
                            path_max_registers=path_max_registers, path_fused=path_fused,
-                           path_wavefront=path_wavefront, edge_samples=edge_samples_of(edge_samples), edge_read=edge_read_of(edge_read))
+                           path_wavefront=path_wavefront, accumulate_max_registers=accumulate_max_registers,
+                           accumulate_block_dim=accumulate_block_dim, edge_samples=edge_samples_of(edge_samples), edge_read=edge_read_of(edge_read))
         # the buffer's accumulation (TAA's periphery and the denoiser's history): its weights and clip
         self.accumulation = instance(accumulation, AccumulationSettings, "accumulation",
                                      "an AccumulationSettings (fovray.render.accumulate)") or AccumulationSettings()
@@ -81,7 +84,7 @@ class Renderer:
         flag(use_graph, "use_graph")
         ambient, background = shading_of(ambient, background)
         self.launch = launch_of(tile, block_dim, max_registers, fused, pair_eyes, persistent, path_max_registers,
-                                path_fused, path_wavefront)
+                                path_fused, path_wavefront, accumulate_max_registers, accumulate_block_dim)
         self._foveation = foveation or Foveation()
         self._foveation.validate()
         self._pass_classes = classes_of(passes, Pass)

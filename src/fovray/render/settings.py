@@ -32,6 +32,11 @@ class LaunchSettings:
     # step over queues of live paths) instead of one thread a path; the same frame, off: its path
     # pass is 2x slower on the H200 (docs/path_wavefront.md)
     path_wavefront: bool = False
+    # The buffer's accumulation (accumulate.accumulate_kernel): its register cap (None: the
+    # compiler's 80 at sm_90, 24 warps an SM in 256-thread blocks) and threads a block (Warp's
+    # default 256). Both are for the GPU A/B (gpu_batch.py accum-caps); docs/periphery.md, "Cost"
+    accumulate_max_registers: int | None = None
+    accumulate_block_dim: int = 256
 
     def validate(self) -> None:
         t = self.tile
@@ -39,9 +44,11 @@ class LaunchSettings:
                 and all(isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= 64 for v in t)
                 and (t[0] == 0) == (t[1] == 0)):
             raise FovrayError(f"tile {t!r} is not usable: allowed (w, h) with 1..64 each, or (0, 0) for row order")
-        if self.block_dim not in (32, 64, 128, 256, 512, 1024) or isinstance(self.block_dim, bool):
-            raise FovrayError(f"block_dim {self.block_dim!r} is not usable: allowed 32, 64, 128, 256, 512 or 1024")
-        for name in ("max_registers", "path_max_registers"):
+        for name in ("block_dim", "accumulate_block_dim"):
+            b = getattr(self, name)
+            if b not in (32, 64, 128, 256, 512, 1024) or isinstance(b, bool):
+                raise FovrayError(f"{name} {b!r} is not usable: allowed 32, 64, 128, 256, 512 or 1024")
+        for name in ("max_registers", "path_max_registers", "accumulate_max_registers"):
             m = getattr(self, name)
             if m is not None and not (isinstance(m, int) and not isinstance(m, bool) and 32 <= m <= 255):
                 raise FovrayError(f"{name} {m!r} is not usable: allowed 32..255 per thread, or None")
@@ -210,9 +217,12 @@ def shading_of(ambient, background) -> tuple[float, tuple[float, float, float]]:
 def launch_of(tile, block_dim, max_registers, fused, pair_eyes, persistent,
               path_max_registers=LaunchSettings.path_max_registers,
               path_fused=LaunchSettings.path_fused,
-              path_wavefront=LaunchSettings.path_wavefront) -> LaunchSettings:
+              path_wavefront=LaunchSettings.path_wavefront,
+              accumulate_max_registers=LaunchSettings.accumulate_max_registers,
+              accumulate_block_dim=LaunchSettings.accumulate_block_dim) -> LaunchSettings:
     launch = LaunchSettings(tuple(tile) if isinstance(tile, list) else tile, block_dim, max_registers, fused,
-                            pair_eyes, persistent, path_max_registers, path_fused, path_wavefront)
+                            pair_eyes, persistent, path_max_registers, path_fused, path_wavefront,
+                            accumulate_max_registers, accumulate_block_dim)
     launch.validate()
     return launch
 
