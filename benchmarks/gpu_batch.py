@@ -24,6 +24,10 @@ defaults (alpha from MAR, blur 1, the inset) at ratios 0.25 (the default) and 0.
   0.1 (the inverse pass), direct + TAA (the buffer's accumulation), the path frame (path tracer,
   accumulation, denoiser); run on each tree of an A/B;
 - path-caps: the path tracer's register caps (LaunchSettings.path_max_registers) at Quest 3;
+- accum-caps: the buffer accumulation's register caps and block sizes
+  (LaunchSettings.accumulate_max_registers / accumulate_block_dim: kernel_cache.py's ACCUM_CAPS x
+  ACCUM_BLOCKS) at Quest 3 on the living room, direct + TAA and the path frame, full / 0.25 /
+  0.1, then the accumulate pass's ms of every row (issue 31's 0.1 ms);
 - path-fused: the path frame's primary trace and path tracer in one launch or two
   (LaunchSettings.path_fused) at Quest 3, full / 0.25 / 0.1, two launches again last (drift),
   then the fused frame's identity with the two launches', on the device;
@@ -220,6 +224,21 @@ elif part == "path-caps":
     for cap in (80, None, 128, 96, 64):
         run(f"quest3_room_path_r{cap or 'none'}", room, preset="quest3", shading="path", path_max_registers=cap)
 
+elif part == "accum-caps":  # issue 31: the accumulation's occupancy against its spills
+    from kernel_cache import ACCUM_BLOCKS, ACCUM_CAPS
+
+    table = []
+    for block in ACCUM_BLOCKS:
+        for cap in ACCUM_CAPS:
+            for shading, kw in (("taa", dict(taa=True)), ("path", dict(shading="path"))):
+                rows = run(f"quest3_room_{shading}_accum_r{cap or 'none'}_b{block}", room, preset="quest3",
+                           accumulate_max_registers=cap, accumulate_block_dim=block, **kw)
+                table += [(shading, cap, block, x["label"], x["passes_ms"].get("accumulate")) for x in rows]
+    print("accumulate pass, ms (frame | cap | block | row):", flush=True)
+    for shading, cap, block, label, ms in table:
+        print(f"  {shading:4s} | {cap or 'none':>4} | {block:3d} | {label:24s} | "
+              f"{'-' if ms is None else f'{ms:.3f}'}", flush=True)
+
 elif part == "path-fused":  # issue 30: the primary trace and the path tracer in one launch
     sums = {}
     for tag, fused in (("two_launches", False), ("fused", True), ("two_launches_again", False)):
@@ -319,6 +338,6 @@ elif part == "edge":  # issue 31: what edge samples (K = 4, and the range 4-9) a
         run(f"quest3_{scene.name}_taa_edge4_9", scene, preset="quest3", taa=True, edge_samples=(4, 9), full=False)
 
 else:
-    sys.exit(f"part {part!r} is unknown: allowed defaults, quick, tiny, variants, sparse, taa, bvh, path, path-caps, "
+    sys.exit(f"part {part!r} is unknown: allowed defaults, quick, tiny, variants, sparse, taa, bvh, path, path-caps, accum-caps, "
              "path-fused, path-wavefront, moving, edge")
 print(f"done in {time.perf_counter() - t_start:.0f} s", flush=True)

@@ -387,6 +387,10 @@ GROUPS: dict[str, tuple[str, list]] = {
                           [periphery_flicker]),
     "path-caps": ("the path tracer's register caps at Quest 3, path frames full / 0.25 / 0.1 (gpu_batch.py path-caps)",
                   [lambda: gpu_batch("path-caps", "gpu_batch_path_caps", 150)]),
+    "accum-caps": ("issue 31: the accumulation's register caps x block sizes at Quest 3, TAA and path frames full / "
+                   "0.25 / 0.1, the accumulate pass's ms a row (gpu_batch.py accum-caps; prebuild: kernel_cache.py "
+                   "--defaults --accum-caps)",
+                   [lambda: gpu_batch("accum-caps", "gpu_batch_accum_caps", 300)]),
     "path-fused": ("issue 30: the path frame's trace and path tracer in one launch or two, Quest 3 living room, "
                    "full / 0.25 / 0.1, and the frames' identity on the device (gpu_batch.py path-fused)",
                    [lambda: gpu_batch("path-fused", "gpu_batch_path_fused", 240)]),

@@ -23,12 +23,16 @@ import time
 
 TRACE_CAPS = (80, None, 72, 64)  # gpu_batch.py's variants; 80 is the default
 PATH_CAPS = (80, None, 128, 96)  # gpu_batch.py path-caps: the path tracer's register caps; 80 is the default
+# gpu_batch.py accum-caps: the buffer accumulation's register caps and block sizes; the first of
+# each is the default (LaunchSettings.accumulate_max_registers, accumulate_block_dim)
+ACCUM_CAPS = (None, 64, 72, 80, 96)
+ACCUM_BLOCKS = (256, 128)
 # gpu_batch.py sparse: (fused, persistent, block_dim) of the trace launch at cap 80 (tiles are not
 # compiled in)
 LAUNCH_SHAPES = ((True, True, 128), (True, False, 32), (True, False, 64), (True, True, 64), (False, True, 128))
-# trace and shade kernels are made per variant, each in a module of its own (built below); the
+# trace, shade and accumulation kernels are made per variant, each in a module of its own (built below); the
 # other kernel modules a session loads: the renderer's, and the Warp peer's
-FACTORY_MODULES = ("fovray.render.trace", "fovray.render.shade")
+FACTORY_MODULES = ("fovray.render.trace", "fovray.render.shade", "fovray.render.accumulate")
 EXTRA_MODULES = ("fovray.peers.backends",)
 
 
@@ -42,6 +46,9 @@ def main() -> None:
                          "what fovray render / bench / sweep use, in a fraction of the time")
     ap.add_argument("--path-caps", action="store_true",
                     help="with --defaults, also the path tracer's register caps gpu_batch.py path times")
+    ap.add_argument("--accum-caps", action="store_true",
+                    help="with --defaults, also the accumulation's register caps and block sizes gpu_batch.py "
+                         "accum-caps times")
     ap.add_argument("--path-fused", action="store_true",
                     help="with --defaults, also the fused trace + path launch (LaunchSettings.path_fused) that "
                          "gpu_batch.py path-fused times")
@@ -56,6 +63,7 @@ def main() -> None:
 
     import warp as wp
 
+    from fovray.render.accumulate import accumulate_kernel
     from fovray.render.device import KERNEL_MODULES, init_warp
     from fovray.render.path import path_kernel, trace_path_kernel
     from fovray.render.path_wavefront import wavefront_kernel, wavefront_start_kernel
@@ -77,6 +85,9 @@ def main() -> None:
                  for f, p, b in LAUNCH_SHAPES]
     for cap in PATH_CAPS if (a.path_caps or not a.defaults) else PATH_CAPS[:1]:
         jobs.append((f"path cap={cap}", path_kernel(cap).module, block))
+    accum = [(c, b) for b in ACCUM_BLOCKS for c in ACCUM_CAPS] if (a.accum_caps or not a.defaults) else [
+        (ACCUM_CAPS[0], ACCUM_BLOCKS[0])]
+    jobs += [(f"accumulate cap={c} block={b}", accumulate_kernel(c, b).module, b) for c, b in accum]
     if a.path_fused or not a.defaults:  # off by default: only the A/B loads it (at the default cap)
         cap = LaunchSettings().path_max_registers
         jobs.append((f"trace + path cap={cap}", trace_path_kernel(cap).module, block))

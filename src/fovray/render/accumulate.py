@@ -238,10 +238,31 @@ class Neighbourhood:
 
 
 @wp.func
-def neighbourhood(a: AccumArgs, eye: int, col: int, row: int, origin: wp.vec3, cur: wp.vec3,
+def tents(x0: int, c: int, f: float):
+    """The bilinear weights along one axis of the texels c - 1, c, c + 1, for a footprint from
+    x0 (c - 1 or c) a fraction f on: bilinear_tap's, and 0 off the footprint."""
+    return wp.vec3(wp.where(x0 < c, 1.0 - f, 0.0), wp.where(x0 < c, f, 1.0 - f), wp.where(x0 < c, 0.0, f))
+
+
+@wp.func
+def neighbourhood(a: AccumArgs, eye: int, col: int, row: int, jitter: wp.vec2, origin: wp.vec3,
                   n0: wp.vec3, n1: wp.vec3, n2: wp.vec3, n3: wp.vec3):
-    """The Neighbourhood of texel (row, col) of one eye (rows wrap in theta; untraced texels do not
-    count), given last frame's eye `origin`, this frame's value `cur` and the 4 taps' normals."""
+    """This frame's value at texel (row, col) of one eye and its Neighbourhood (rows wrap in theta;
+    untraced texels do not count), given this frame's jitter, last frame's eye `origin` and the 4
+    taps' normals. The value is at_centre's (with `resample`; else the texel's own): its footprint,
+    about the texel's centre less a jitter within half a texel, lies within the 3 x 3 and holds
+    the texel, and the walk meets its taps in at_centre's order, so the sums are at_centre's."""
+    x0 = col
+    y0 = row
+    fx = float(0.0)
+    fy = float(0.0)
+    if a.resample != 0:  # else the texel's own weighs 1 (exactly), the others 0
+        tx = wp.clamp(float(col) - jitter[0], 0.0, float(a.cols - 1))
+        x0, y0, fx, fy = bilinear_footprint(tx, float(row) - jitter[1])
+    wx = tents(x0, col, fx)
+    wy = tents(y0, row, fy)
+    acc = wp.vec3(0.0)
+    wsum = float(0.0)
     lo = float(1.0e30)
     hi = float(-1.0e30)
     best = wp.where(a.normal_cos <= -1.0, 15, 0)  # as the largest cosine, from -1, was compared
@@ -258,7 +279,11 @@ def neighbourhood(a: AccumArgs, eye: int, col: int, row: int, origin: wp.vec3, c
         i = wp.max(ry[k / 3] + cx[k % 3], 0)  # texel()
         m = a.material[i]
         if m != MAT_SKIPPED:
-            t = ycocg4(demodulated_as(a, i, m))
+            v = demodulated_as(a, i, m)
+            w = wx[k % 3] * wy[k / 3]  # 0 off the footprint: adds nothing, and no branch (colours are finite)
+            acc += w * v
+            wsum += w
+            t = ycocg4(v)
             m1 += t
             m2 += wp.cw_mul(t, t)
             n += 1.0
@@ -275,6 +300,9 @@ def neighbourhood(a: AccumArgs, eye: int, col: int, row: int, origin: wp.vec3, c
             else:
                 lo = wp.min(lo, FAR)
                 hi = wp.max(hi, FAR)
+    cur = acc
+    if a.resample != 0:
+        cur = acc / wsum  # the texel itself weighs at least 1/4
     nb = Neighbourhood()
     nb.span = wp.vec2(lo, hi)
     nb.normal = best
@@ -293,7 +321,7 @@ def neighbourhood(a: AccumArgs, eye: int, col: int, row: int, origin: wp.vec3, c
         if cell_clips(a.cell_clip, nb.span, a.depth_tol):  # both boxes hold cy: never empty
             nb.lo = wp.max(nb.lo, wp.min(clo, cy))
             nb.hi = wp.min(nb.hi, wp.max(chi, cy))
-    return nb
+    return cur, nb
 
 
 @wp.func
@@ -426,10 +454,12 @@ def write_restart(a: AccumArgs, i: int, cur: wp.vec3, p: wp.vec4, n: wp.vec3):
 
 
 @functools.cache
-def accumulate_kernel(max_registers: int | None = None):
+def accumulate_kernel(max_registers: int | None = None, block_dim: int = 256):
     """The accumulation's kernel (a thread a texel, both eyes' rows flat) at a CUDA register cap
-    (LaunchSettings.accumulate_max_registers; None: the compiler's choice), in a module of its own.
-    Its body is here, not a wp.func the kernel calls: that cost 76 instructions more (sm_90)."""
+    (LaunchSettings.accumulate_max_registers; None: the compiler's choice) for launches of
+    `block_dim` threads a block, in a module of its own (a block size apart, so that the kernel
+    cache builds each variant under its own hash; the code is the same). Its body is here, not a
+    wp.func the kernel calls: that cost 76 instructions more (sm_90)."""
     def accumulate_buffer(a: AccumArgs):
         # a launch of one dimension: a 2D launch's thread index costs a 64-bit division (Warp's
         # size_t), this row's a 32-bit one
@@ -451,9 +481,6 @@ def accumulate_kernel(max_registers: int | None = None):
         else:
             jit = eye_jitter(e, tp)
         mat = a.material[i]
-        cur = demodulated(a, i)
-        if a.resample != 0:
-            cur = at_centre(a, eye, col, row, jit)
         n = wp.vec3(0.0)
         p = wp.vec4(0.0, 0.0, 0.0, -1.0)
         uvok = wp.vec3(0.0)
@@ -477,7 +504,10 @@ def accumulate_kernel(max_registers: int | None = None):
             else:
                 uvok = wp_reproject(wp.vec3(p[0], p[1], p[2]), pe, a.map, a.mode)
                 restart = uvok[2] < 0.5 or uvok[0] >= a.map.bw
-        if restart:
+        if restart:  # this frame's value alone: at_centre's 4 taps, not the 3 x 3 walk
+            cur = demodulated(a, i)
+            if a.resample != 0:
+                cur = at_centre(a, eye, col, row, jit)
             write_restart(a, i, cur, p, n)
             return
         # This frame's surface is the record (what the disocclusion test checks next frame) unless
@@ -511,9 +541,9 @@ def accumulate_kernel(max_registers: int | None = None):
         x0, y0, fx, fy = bilinear_footprint(wp.clamp(hu - 0.5, 0.0, float(a.cols - 1)), hv - 0.5)
         # one walk over the 3 x 3 texels serves the disocclusion test of all 4 taps and the clip
         o = eye * a.cols
-        nb = neighbourhood(a, eye, col, row, pe.origin, cur, tap_normal(a, o, x0, y0, fx, fy, 0),
-                           tap_normal(a, o, x0, y0, fx, fy, 1), tap_normal(a, o, x0, y0, fx, fy, 2),
-                           tap_normal(a, o, x0, y0, fx, fy, 3))
+        cur, nb = neighbourhood(a, eye, col, row, jit, pe.origin, tap_normal(a, o, x0, y0, fx, fy, 0),
+                                tap_normal(a, o, x0, y0, fx, fy, 1), tap_normal(a, o, x0, y0, fx, fy, 2),
+                                tap_normal(a, o, x0, y0, fx, fy, 3))
         rgb, mom, wsum, bi = history_fetch(a, eye, x0, y0, fx, fy, pe.origin, nb)
         if wsum < 0.5:  # most of the footprint shows another surface: disoccluded
             write_fresh(a, i, cur)
@@ -542,7 +572,8 @@ def accumulate_kernel(max_registers: int | None = None):
 
     from .device import capped_kernel
 
-    return capped_kernel(accumulate_buffer, "accumulate_buffer", max_registers)
+    return capped_kernel(accumulate_buffer, "accumulate_buffer", max_registers,
+                         "" if block_dim == 256 else f"_b{block_dim}")
 
 
 HISTORY_NAMES = ("accum_color", "accum_moments", "accum_surface", "accum_normal")
@@ -616,7 +647,7 @@ class BufferAccumulation(Pass):
     def execute(self, ctx: Context) -> None:
         parity, p, b = ctx.frame.parity, ctx.plan, ctx.buffers
         launch = ctx.launch
-        wp.launch(accumulate_kernel(launch.accumulate_max_registers), dim=p.rows * 2 * p.cols, device=ctx.device,
+        wp.launch(accumulate_kernel(launch.accumulate_max_registers, launch.accumulate_block_dim), dim=p.rows * 2 * p.cols, device=ctx.device,
                   block_dim=launch.accumulate_block_dim, inputs=[self.args[parity]])
         if not p.denoise:  # else the denoiser writes `color` from the history (remodulated: denoise.py)
             wp.copy(b["color"], b[f"accum_color_{1 - parity}"])  # a device copy, not a kernel
