@@ -179,10 +179,20 @@ def bilinear_tap(a: AccumArgs, o: int, x0: int, y0: int, fx: float, fy: float, k
 
 
 @wp.func
-def tap_normal(a: AccumArgs, o: int, x0: int, y0: int, fx: float, fy: float, k: int):
-    """The normal history tap k (bilinear_tap) recorded."""
-    y, x, w = bilinear_tap(a, o, x0, y0, fx, fy, k)
-    return a.history.normal[texel(a, y, x)]
+def footprint_texels(a: AccumArgs, o: int, x0: int, y0: int):
+    """The texel() of each of a footprint's 4 taps (bilinear_tap's, in its order), its 2 rows and
+    2 columns found once."""
+    r0 = wrap_row(y0, a.rows, a.mode) * a.pitch
+    r1 = wrap_row(y0 + 1, a.rows, a.mode) * a.pitch
+    c0 = o + wp.min(x0, a.cols - 1)
+    c1 = o + wp.min(x0 + 1, a.cols - 1)
+    return wp.vec4i(wp.max(r0 + c0, 0), wp.max(r0 + c1, 0), wp.max(r1 + c0, 0), wp.max(r1 + c1, 0))
+
+
+@wp.func
+def tap_weight(fx: float, fy: float, k: int):
+    """Tap k's bilinear weight (bilinear_tap's)."""
+    return wp.where(k % 2 == 1, fx, 1.0 - fx) * wp.where(k / 2 == 1, fy, 1.0 - fy)
 
 
 @wp.func
@@ -395,9 +405,10 @@ def history_fetch(a: AccumArgs, eye: int, x0: int, y0: int, fx: float, fy: float
     lo = wp.vec3(1.0e30)
     hi = wp.vec3(-1.0e30)
     kept = int(0)
+    taps = footprint_texels(a, o, x0, y0)
     for k in range(4):
-        y, x, w = bilinear_tap(a, o, x0, y0, fx, fy, k)
-        i = texel(a, y, x)
+        w = tap_weight(fx, fy, k)
+        i = taps[k]
         if w > 0.0 and same_surface(a, i, origin, nb.span, (nb.normal & (1 << k)) != 0):
             h = a.history.color[i]
             rgb += w * h
@@ -541,9 +552,9 @@ def accumulate_kernel(max_registers: int | None = None, block_dim: int = 256):
         x0, y0, fx, fy = bilinear_footprint(wp.clamp(hu - 0.5, 0.0, float(a.cols - 1)), hv - 0.5)
         # one walk over the 3 x 3 texels serves the disocclusion test of all 4 taps and the clip
         o = eye * a.cols
-        cur, nb = neighbourhood(a, eye, col, row, jit, pe.origin, tap_normal(a, o, x0, y0, fx, fy, 0),
-                                tap_normal(a, o, x0, y0, fx, fy, 1), tap_normal(a, o, x0, y0, fx, fy, 2),
-                                tap_normal(a, o, x0, y0, fx, fy, 3))
+        taps = footprint_texels(a, o, x0, y0)
+        cur, nb = neighbourhood(a, eye, col, row, jit, pe.origin, a.history.normal[taps[0]],
+                                a.history.normal[taps[1]], a.history.normal[taps[2]], a.history.normal[taps[3]])
         rgb, mom, wsum, bi = history_fetch(a, eye, x0, y0, fx, fy, pe.origin, nb)
         if wsum < 0.5:  # most of the footprint shows another surface: disoccluded
             write_fresh(a, i, cur)
