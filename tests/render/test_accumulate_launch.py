@@ -1,0 +1,55 @@
+"""The accumulation's launch settings (LaunchSettings.accumulate_max_registers, accumulate_block_dim):
+checked like the others, a kernel module per variant, and the same frame whatever they are (a cap
+or a block size changes how the GPU runs the kernel, never what it computes)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from analytic_scenes import checker_texture, make_scene, quad, renderer
+from fovray.errors import FovrayError
+from fovray.render import Foveation
+from fovray.render.accumulate import HISTORY_NAMES, accumulate_kernel
+from fovray.scene import Light, Material
+
+
+def _scene():
+    v, i, uv = quad((0.0, 0.0, -4.0), (3.0, 0, 0), (0, 3.0, 0))
+    return make_scene([(v, i, uv * 6.0, 0)], [Material("checker", (1, 1, 1, 1), texture=0)],
+                      [Light("directional", (1.0, 1.0, 1.0), direction=(0.0, 0.0, -1.0))], textures=[checker_texture(16)])
+
+
+@pytest.mark.parametrize("kw,token", [({"accumulate_max_registers": 16}, "accumulate_max_registers 16"),
+                                      ({"accumulate_max_registers": 64.0}, "accumulate_max_registers 64.0"),
+                                      ({"accumulate_block_dim": 100}, "accumulate_block_dim 100"),
+                                      ({"accumulate_block_dim": True}, "accumulate_block_dim True")])
+def test_bad_accumulation_launch_settings_are_one_line_errors(kw, token):
+    with pytest.raises(FovrayError) as e:
+        renderer(_scene(), 16, 16, foveation=Foveation(), taa=True, **kw)
+    assert token in str(e.value) and "\n" not in str(e.value)
+
+
+def test_each_cap_and_block_size_is_a_kernel_of_its_own():
+    assert accumulate_kernel(None, 256) is accumulate_kernel()
+    kernels = {accumulate_kernel(c, b) for c in (None, 64) for b in (256, 128)}
+    assert len({k.module for k in kernels}) == 4
+    assert accumulate_kernel(64, 128).key.startswith("accumulate_buffer_r64_b128")
+
+
+def test_the_frames_and_histories_do_not_depend_on_the_launch_settings():
+    def frames(**kw):
+        r = renderer(_scene(), 40, 32, foveation=Foveation(ratio=0.35), taa=True, **kw)
+        out = []
+        for g in ((0.45, 0.5), (0.5, 0.48), (0.55, 0.5)):
+            img = r.render(gaze=g).image
+            k = 1 - r.ctx.frame.parity
+            out.append([np.asarray(img)] + [r.read_buffer(f"{n}_{k}").numpy().copy() for n in HISTORY_NAMES])
+        assert r.launch.accumulate_max_registers == kw.get("accumulate_max_registers")
+        return out
+
+    plain = frames()
+    other = frames(accumulate_max_registers=64, accumulate_block_dim=128)
+    for a, b in zip(plain, other):
+        for x, y in zip(a, b):
+            assert np.array_equal(x, y)
