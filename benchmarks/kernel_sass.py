@@ -56,8 +56,9 @@ def kinds(lines: list[str]) -> collections.Counter:
 def probe(kernel, block: int, tool: str, wp, cache: str, dump: str | None = None) -> dict:
     module = kernel.module
     wp.set_module_options({"block_dim": block}, module=module)
-    wp.compile_aot_module(module, arch=90, use_ptx=False)
-    paths = sorted(glob.glob(os.path.join(cache, "**", f"wp_{module.name}_*.cubin"), recursive=True))
+    out = os.path.join(cache, f"{module.name}_b{block}")
+    wp.compile_aot_module(module, arch=90, module_dir=out, use_ptx=False)
+    paths = sorted(glob.glob(os.path.join(out, "**", "*.cubin"), recursive=True))
     env = dict(os.environ, PATH=os.pathsep.join((os.path.dirname(tool), os.environ.get("PATH", ""))))
     for path in paths:
         res = kernel_resources(Path(path))
@@ -80,11 +81,12 @@ def by_line(kernel, block: int, tool: str, wp, cache: str, source: str, top: int
     """Static SASS instructions by line of `source` (line info: nvdisasm --print-line-info-inline)."""
     module = kernel.module
     wp.set_module_options({"block_dim": block, "lineinfo": True}, module=module)
-    wp.compile_aot_module(module, arch=90, use_ptx=False)
+    out = os.path.join(cache, f"{module.name}_b{block}_lines")
+    wp.compile_aot_module(module, arch=90, module_dir=out, use_ptx=False)
     nvdisasm = os.path.join(os.path.dirname(tool), "nvdisasm")
     source = os.path.realpath(source)
     text = Path(source).read_text().splitlines()
-    for path in sorted(glob.glob(os.path.join(cache, "**", f"wp_{module.name}_*.cubin"), recursive=True)):
+    for path in sorted(glob.glob(os.path.join(out, "**", "*.cubin"), recursive=True)):
         names = [k for k in kernel_resources(Path(path)) if k.startswith(kernel.get_mangled_name())]
         if not names:
             continue
