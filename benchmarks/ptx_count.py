@@ -10,7 +10,8 @@ kernel, which only the GPU can time (BENCHMARKS.md, "TAA's pass"). Default modul
 frame's passes after the trace (the AOV resample, inverse, TAA). A SET names kernels made per
 variant, each in a module of its own (KERNEL_SETS: `path` is the path tracer's launch and the
 fused trace + path launch, uncapped and at the default cap; `wavefront` the wavefront path
-tracer's start, shade and extend launches, likewise, and its persistent steps at the cap).
+tracer's start, shade and extend launches, likewise, and its persistent steps at the cap;
+`accumulate` the buffer accumulation's kernel, uncapped: its module holds no kernel of its own).
 
 The same modules are also built as sm_90 CUBIN, and each kernel's registers and stack (what bounds
 its occupancy) are read from the cubin's own records (benchmarks/kernel_resources.py, which
@@ -56,8 +57,14 @@ def _wavefront_set():
             + [wavefront_kernel(e, caps[1], True) for e in (False, True)])
 
 
+def _accumulate_set():
+    from fovray.render.accumulate import accumulate_kernel
+
+    return [accumulate_kernel()]  # the default: no cap (benchmarks/kernel_sass.py for the caps)
+
+
 # a set's kernels, each in its own Warp module (device.capped_kernel): labelled by kernel name
-KERNEL_SETS = {"path": _path_set, "wavefront": _wavefront_set}
+KERNEL_SETS = {"path": _path_set, "wavefront": _wavefront_set, "accumulate": _accumulate_set}
 _ENTRY = re.compile(r"\.entry (\w+_cuda_kernel_forward)\((.*?)\n\}\n", re.S)
 
 
