@@ -45,8 +45,8 @@ from .graph import Context, Pass, Reflection
 from .reproject import FAR, wp_reproject, wrap_dv
 from .structs import MAT_SKIPPED, MODE_LOGPOLAR
 from .taa import from_ycocg4, ycocg4
-from .texels import (buffer_jitter_spaced, clamp_index, eye_jitter, eye_of, eye_ray, raygen_cartesian, raygen_logpolar,
-                     wrap_row)
+from .texels import (buffer_jitter_spaced, clamp_index, eye_jitter, eye_of, eye_ray, raygen_cartesian,
+                     raygen_logpolar_jittered, wrap_row)
 
 @wp.func
 def texel(a: AccumArgs, row: int, c: int):
@@ -419,7 +419,7 @@ def accumulate_kernel(max_registers: int | None = None, block_dim: int = 256):
             else:  # a miss: the far point along this frame's ray (the jittered sample's)
                 s = wp.vec2(0.0)
                 if a.mode == MODE_LOGPOLAR:
-                    s = raygen_logpolar(col, row, e, a.map, tp)
+                    s = raygen_logpolar_jittered(col, row, e, a.map, tp, jit)  # the jitter is buffer_jitter's
                 else:
                     s = raygen_cartesian(col, row, e, a.map, tp)
                 q = e.origin + FAR * eye_ray(e, s)

@@ -130,7 +130,13 @@ def bilinear_cell(tx: float, ty: float, cols: int):
 def logpolar_jitter(col: int, row: int, e: EyeCamera, m: MapParams, t: TemporalParams):
     """The offset of log-polar texel (col, row)'s own sample from its centre, in texels (what
     raygen_logpolar traces; the inverse pass's edge read places the sample there)."""
-    j = buffer_jitter(e, m, t, col)  # jitter_fade is 0 with the accumulation, buffer_jitter 1 without
+    return faded_jitter(col, row, e, m, t, buffer_jitter(e, m, t, col))
+
+
+@wp.func
+def faded_jitter(col: int, row: int, e: EyeCamera, m: MapParams, t: TemporalParams, j: wp.vec2):
+    """logpolar_jitter, given the column's buffer_jitter j (a caller that has it)."""
+    # jitter_fade is 0 with the accumulation, buffer_jitter 1 without
     if t.jitter_fade != 0.0 and (j[0] != 0.0 or j[1] != 0.0):
         # the fade depends on where the texel's centre lands: one more mapping, only in motion
         j = jitter_at(e, m, t, wp_annulus_to_display(float(col) + 0.5, float(row) + 0.5, m.bw, m.bh, e.L, e.log_r0,
@@ -140,7 +146,13 @@ def logpolar_jitter(col: int, row: int, e: EyeCamera, m: MapParams, t: TemporalP
 
 @wp.func
 def raygen_logpolar(col: int, row: int, e: EyeCamera, m: MapParams, t: TemporalParams):
-    j = logpolar_jitter(col, row, e, m, t)
+    return raygen_logpolar_jittered(col, row, e, m, t, buffer_jitter(e, m, t, col))
+
+
+@wp.func
+def raygen_logpolar_jittered(col: int, row: int, e: EyeCamera, m: MapParams, t: TemporalParams, buffer_j: wp.vec2):
+    """raygen_logpolar, given the column's buffer_jitter (a caller that has it)."""
+    j = faded_jitter(col, row, e, m, t, buffer_j)
     return wp_annulus_to_display(float(col) + 0.5 + j[0], float(row) + 0.5 + j[1], m.bw, m.bh, e.L, e.log_r0,
                                  m.inv_alpha, e.gaze)
 
