@@ -251,19 +251,20 @@ def neighbourhood(a: AccumArgs, eye: int, col: int, row: int, jitter: wp.vec2, o
 @wp.func
 def same_surface(a: AccumArgs, i: int, origin: wp.vec3, span: wp.vec2, normal_ok: bool):
     """Did history tap i show a surface this texel's neighbourhood still sees (its distance
-    within the neighbourhood's span, its normal one of theirs: `normal_ok`)? If not it was
-    disoccluded."""
+    within the neighbourhood's span, its normal one of theirs: `normal_ok`)? If not (-2) it was
+    disoccluded; if so, its distance from `origin` (-1: a miss's record), which other_surface
+    takes."""
     s = a.history.surface[i]
     if s[3] < -0.5:  # no surface: untraced
-        return False
+        return -2.0
     d = FAR
     if s[3] > 0.5:
         d = wp.length(wp.vec3(s[0], s[1], s[2]) - origin)
     if d < span[0] * (1.0 - a.depth_tol) or d > span[1] * (1.0 + a.depth_tol):
-        return False
+        return -2.0
     if s[3] > 0.5:
-        return normal_ok
-    return True
+        return wp.where(normal_ok, d, -2.0)
+    return -1.0
 
 
 @wp.func
@@ -309,13 +310,14 @@ def history_fetch(a: AccumArgs, eye: int, x0: int, y0: int, fx: float, fy: float
     """Bilinear history (colour, luminance moments, weight) over the footprint (x0, y0, fx, fy) of
     one eye, from the taps whose surface the texel still sees (nb): a tap of a surface now gone
     would ghost. Also the heaviest of those taps (its texel()): whose surface the history mostly
-    shows."""
+    shows, and its distance (same_surface's)."""
     o = eye * a.cols
     rgb = wp.vec3(0.0)
     mom = wp.vec3(0.0)
     wsum = float(0.0)
     best = float(0.0)
     bi = int(0)
+    bd = float(-1.0)
     lo = wp.vec3(1.0e30)
     hi = wp.vec3(-1.0e30)
     kept = int(0)
@@ -323,7 +325,10 @@ def history_fetch(a: AccumArgs, eye: int, x0: int, y0: int, fx: float, fy: float
     for k in range(4):
         w = tap_weight(fx, fy, k)
         i = taps[k]
-        if w > 0.0 and same_surface(a, i, origin, nb.span, (nb.normal & (1 << k)) != 0):
+        d = float(-2.0)
+        if w > 0.0:
+            d = same_surface(a, i, origin, nb.span, (nb.normal & (1 << k)) != 0)
+        if d > -1.5:
             h = a.history.color[i]
             rgb += w * h
             mom += w * a.history.moments[i]
@@ -334,24 +339,25 @@ def history_fetch(a: AccumArgs, eye: int, x0: int, y0: int, fx: float, fy: float
             if w > best:
                 best = w
                 bi = i
+                bd = d
         elif w <= 0.0:
             kept += 1  # a tap the sample does not reach cannot be another surface
     if a.sharp != 0 and kept == 4:  # one surface under the whole footprint: the sharp fetch
         sh = history_sharp(a, o, x0, y0, fx, fy, lo, hi)
         if sh[3] > 0.0:
             rgb = wsum * wp.vec3(sh[0], sh[1], sh[2])
-    return rgb, mom, wsum, bi
+    return rgb, mom, wsum, bi, bd
 
 
 @wp.func
-def other_surface(a: AccumArgs, s: wp.vec4, hit: bool, dp: float, origin: wp.vec3):
-    """Is history record s another surface than this frame's point (`hit` or a miss; at distance
-    dp from last frame's eye `origin`): hit or miss, or a distance beyond depth_tol?"""
-    if (s[3] > 0.5) != hit:
+def other_surface(a: AccumArgs, ds: float, hit: bool, dp: float):
+    """Is the history record at distance ds from last frame's eye (-1: a miss's; same_surface's)
+    another surface than this frame's point (`hit` or a miss, at distance dp): hit or miss, or a
+    distance beyond depth_tol?"""
+    if (ds >= 0.0) != hit:
         return True
     if not hit:
         return False
-    ds = wp.length(wp.vec3(s[0], s[1], s[2]) - origin)
     return wp.abs(ds - dp) > a.depth_tol * dp
 
 
@@ -469,7 +475,7 @@ def accumulate_kernel(max_registers: int | None = None, block_dim: int = 256):
         taps = footprint_texels(a, o, x0, y0)
         cur, nb = neighbourhood(a, eye, col, row, jit, pe.origin, a.history.normal[taps[0]],
                                 a.history.normal[taps[1]], a.history.normal[taps[2]], a.history.normal[taps[3]])
-        rgb, mom, wsum, bi = history_fetch(a, eye, x0, y0, fx, fy, pe.origin, nb)
+        rgb, mom, wsum, bi, bd = history_fetch(a, eye, x0, y0, fx, fy, pe.origin, nb)
         if wsum < 0.5:  # most of the footprint shows another surface: disoccluded
             write_fresh(a, i, cur)
             return
@@ -490,9 +496,8 @@ def accumulate_kernel(max_registers: int | None = None, block_dim: int = 256):
         # the new one let a moving object's history pass as the wall's ever after, left to the
         # variance clip alone, which a textured wall keeps wide (tests/render/test_ghosting.py). A
         # static edge keeps a surface its neighbourhood always sees: nothing changes there.
-        hs = a.history.surface[bi]
-        if other_surface(a, hs, hit, dp, pe.origin):
-            a.next.surface[i] = hs
+        if other_surface(a, bd, hit, dp):
+            a.next.surface[i] = a.history.surface[bi]
             a.next.normal[i] = a.history.normal[bi]
 
     from .device import capped_kernel
