@@ -198,32 +198,32 @@ def neighbourhood(a: AccumArgs, eye: int, col: int, row: int, jitter: wp.vec2, o
     ry = wp.vec3i(wrap_row(row - 1, a.rows, a.mode) * a.pitch, row * a.pitch,
                   wrap_row(row + 1, a.rows, a.mode) * a.pitch)
     cx = wp.vec3i(o + clamp_index(col - 1, a.cols), o + col, o + clamp_index(col + 1, a.cols))
+    # No branch a texel: what an untraced one (or a miss's surface) would add is selected away, so
+    # that each sum is not re-selected after an if (Warp's codegen: a select per value an if
+    # assigns, some 20 a texel); its colour and surface are read but never used
+    c = a.normal_cos
     for k in range(9):
         i = wp.max(ry[k / 3] + cx[k % 3], 0)  # texel()
         m = a.material[i]
-        if m != MAT_SKIPPED:
-            v = demodulated_as(a, i, m)
-            w = wx[k % 3] * wy[k / 3]  # 0 off the footprint: adds nothing, and no branch (colours are finite)
-            acc += w * v
-            wsum += w
-            t = ycocg4(v)
-            m1 += t
-            m2 += wp.cw_mul(t, t)
-            n += 1.0
-            if k == 4 or k == 5 or k == 7 or k == 8:  # the texel and the next in u, v and both
-                clo = wp.min(clo, t)
-                chi = wp.max(chi, t)
-            if m >= 0:
-                d = wp.length(a.position[i] - origin)
-                lo = wp.min(lo, d)
-                hi = wp.max(hi, d)
-                q = a.normal[i]
-                c = a.normal_cos
-                best = (best | wp.where(wp.dot(q, n0) >= c, 1, 0) | wp.where(wp.dot(q, n1) >= c, 2, 0)
-                        | wp.where(wp.dot(q, n2) >= c, 4, 0) | wp.where(wp.dot(q, n3) >= c, 8, 0))
-            else:
-                lo = wp.min(lo, FAR)
-                hi = wp.max(hi, FAR)
+        traced = m != MAT_SKIPPED
+        v = wp.where(traced, demodulated_as(a, i, m), wp.vec3(0.0))
+        w = wx[k % 3] * wy[k / 3]  # 0 off the footprint
+        acc += w * v  # 0 where untraced: adds exactly nothing
+        wsum += wp.where(traced, w, 0.0)
+        t = ycocg4(v)
+        m1 += t
+        m2 += wp.cw_mul(t, t)
+        n += wp.where(traced, 1.0, 0.0)
+        if k == 4 or k == 5 or k == 7 or k == 8:  # the texel and the next in u, v and both
+            clo = wp.min(clo, wp.where(traced, t, wp.vec3(1.0e30)))
+            chi = wp.max(chi, wp.where(traced, t, wp.vec3(-1.0e30)))
+        d = wp.where(m >= 0, wp.length(a.position[i] - origin), FAR)  # a miss counts as FAR
+        lo = wp.min(lo, wp.where(traced, d, 1.0e30))
+        hi = wp.max(hi, wp.where(traced, d, -1.0e30))
+        q = a.normal[i]
+        bits = (wp.where(wp.dot(q, n0) >= c, 1, 0) | wp.where(wp.dot(q, n1) >= c, 2, 0)
+                | wp.where(wp.dot(q, n2) >= c, 4, 0) | wp.where(wp.dot(q, n3) >= c, 8, 0))
+        best = best | wp.where(m >= 0, bits, 0)
     cur = acc
     if a.resample != 0:
         cur = acc / wsum  # the texel itself weighs at least 1/4
