@@ -81,19 +81,10 @@ def bilinear_footprint(tx: float, ty: float):
 
 
 @wp.func
-def bilinear_tap(a: AccumArgs, o: int, x0: int, y0: int, fx: float, fy: float, k: int):
-    """Tap k (0..3) of a footprint in the eye whose columns start at o: its row and column in the
-    buffer (columns clamped, rows wrapped in theta), and its weight."""
-    dx = k % 2
-    dy = k / 2
-    w = wp.where(dx == 1, fx, 1.0 - fx) * wp.where(dy == 1, fy, 1.0 - fy)
-    return wrap_row(y0 + dy, a.rows, a.mode), o + wp.min(x0 + dx, a.cols - 1), w
-
-
-@wp.func
 def footprint_texels(a: AccumArgs, o: int, x0: int, y0: int):
-    """The texel() of each of a footprint's 4 taps (bilinear_tap's, in its order), its 2 rows and
-    2 columns found once."""
+    """The texel() of each of a footprint's 4 taps (in the eye whose columns start at o: columns
+    clamped, rows wrapped in theta; the first row's two, then the next's), its 2 rows and 2
+    columns found once."""
     r0 = wrap_row(y0, a.rows, a.mode) * a.pitch
     r1 = wrap_row(y0 + 1, a.rows, a.mode) * a.pitch
     c0 = o + wp.min(x0, a.cols - 1)
@@ -103,7 +94,7 @@ def footprint_texels(a: AccumArgs, o: int, x0: int, y0: int):
 
 @wp.func
 def tap_weight(fx: float, fy: float, k: int):
-    """Tap k's bilinear weight (bilinear_tap's)."""
+    """Tap k's bilinear weight (footprint_texels' order)."""
     return wp.where(k % 2 == 1, fx, 1.0 - fx) * wp.where(k / 2 == 1, fy, 1.0 - fy)
 
 
@@ -118,14 +109,13 @@ def at_centre(a: AccumArgs, eye: int, col: int, row: int, jitter: wp.vec2):
     o = eye * a.cols
     acc = wp.vec3(0.0)
     wsum = float(0.0)
-    for k in range(4):
-        y, x, w = bilinear_tap(a, o, x0, y0, fx, fy, k)
-        if w > 0.0:
-            i = texel(a, y, x)
-            m = a.material[i]
-            if m != MAT_SKIPPED:
-                acc += w * demodulated_as(a, i, m)
-                wsum += w
+    taps = footprint_texels(a, o, x0, y0)
+    for k in range(4):  # no branch (neighbourhood's way): an untraced tap's colour is selected to 0
+        w = tap_weight(fx, fy, k)
+        m = a.material[taps[k]]
+        traced = m != MAT_SKIPPED
+        acc += w * wp.where(traced, demodulated_as(a, taps[k], m), wp.vec3(0.0))
+        wsum += wp.where(traced, w, 0.0)
     if wsum <= 0.0:
         return demodulated(a, texel(a, row, o + col))
     return acc / wsum
@@ -162,7 +152,7 @@ class Neighbourhood:
 @wp.func
 def tents(x0: int, c: int, f: float):
     """The bilinear weights along one axis of the texels c - 1, c, c + 1, for a footprint from
-    x0 (c - 1 or c) a fraction f on: bilinear_tap's, and 0 off the footprint."""
+    x0 (c - 1 or c) a fraction f on: tap_weight's, and 0 off the footprint."""
     return wp.vec3(wp.where(x0 < c, 1.0 - f, 0.0), wp.where(x0 < c, f, 1.0 - f), wp.where(x0 < c, 0.0, f))
 
 
