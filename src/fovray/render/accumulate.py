@@ -312,26 +312,23 @@ def history_fetch(a: AccumArgs, eye: int, x0: int, y0: int, fx: float, fy: float
     hi = wp.vec3(-1.0e30)
     kept = int(0)
     taps = footprint_texels(a, o, x0, y0)
-    for k in range(4):
+    for k in range(4):  # no branch a tap (neighbourhood's way): what a tap not kept adds is selected away
         w = tap_weight(fx, fy, k)
         i = taps[k]
-        d = float(-2.0)
-        if w > 0.0:
-            d = same_surface(a, i, origin, nb.span, (nb.normal & (1 << k)) != 0)
-        if d > -1.5:
-            h = a.history.color[i]
-            rgb += w * h
-            mom += w * a.history.moments[i]
-            wsum += w
-            lo = wp.min(lo, h)
-            hi = wp.max(hi, h)
-            kept += 1
-            if w > best:
-                best = w
-                bi = i
-                bd = d
-        elif w <= 0.0:
-            kept += 1  # a tap the sample does not reach cannot be another surface
+        d = wp.where(w > 0.0, same_surface(a, i, origin, nb.span, (nb.normal & (1 << k)) != 0), -2.0)
+        ok = d > -1.5
+        h = wp.where(ok, a.history.color[i], wp.vec3(0.0))
+        wk = wp.where(ok, w, 0.0)
+        rgb += wk * h
+        mom += wk * wp.where(ok, a.history.moments[i], wp.vec3(0.0))
+        wsum += wk
+        lo = wp.min(lo, wp.where(ok, h, wp.vec3(1.0e30)))
+        hi = wp.max(hi, wp.where(ok, h, wp.vec3(-1.0e30)))
+        kept += wp.where(ok or w <= 0.0, 1, 0)  # a tap the sample does not reach cannot be another surface
+        better = ok and w > best
+        best = wp.where(better, w, best)
+        bi = wp.where(better, i, bi)
+        bd = wp.where(better, d, bd)
     if a.sharp != 0 and kept == 4:  # one surface under the whole footprint: the sharp fetch
         sh = history_sharp(a, o, x0, y0, fx, fy, lo, hi)
         if sh[3] > 0.0:
