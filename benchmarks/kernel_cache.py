@@ -26,7 +26,7 @@ PATH_CAPS = (80, None, 128, 96)  # gpu_batch.py path-caps: the path tracer's reg
 # gpu_batch.py accum-caps: the buffer accumulation's register caps and block sizes; the first of
 # each is the default (LaunchSettings.accumulate_max_registers, accumulate_block_dim)
 ACCUM_CAPS = (None, 64, 72, 80, 96)
-ACCUM_BLOCKS = (256, 128)
+ACCUM_BLOCKS = (128, 256)
 # gpu_batch.py sparse: (fused, persistent, block_dim) of the trace launch at cap 80 (tiles are not
 # compiled in)
 LAUNCH_SHAPES = ((True, True, 128), (True, False, 32), (True, False, 64), (True, True, 64), (False, True, 128))

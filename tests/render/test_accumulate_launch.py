@@ -31,10 +31,10 @@ def test_bad_accumulation_launch_settings_are_one_line_errors(kw, token):
 
 
 def test_each_cap_and_block_size_is_a_kernel_of_its_own():
-    assert accumulate_kernel(None, 256) is accumulate_kernel()
+    assert accumulate_kernel(None, 128) is accumulate_kernel()
     kernels = {accumulate_kernel(c, b) for c in (None, 64) for b in (256, 128)}
     assert len({k.module for k in kernels}) == 4
-    assert accumulate_kernel(64, 128).key.startswith("accumulate_buffer_r64_b128")
+    assert accumulate_kernel(64, 256).key.startswith("accumulate_buffer_r64_b256")
 
 
 def test_the_frames_and_histories_do_not_depend_on_the_launch_settings():
@@ -49,7 +49,7 @@ def test_the_frames_and_histories_do_not_depend_on_the_launch_settings():
         return out
 
     plain = frames()
-    other = frames(accumulate_max_registers=64, accumulate_block_dim=128)
+    other = frames(accumulate_max_registers=64, accumulate_block_dim=256)
     for a, b in zip(plain, other):
         for x, y in zip(a, b):
             assert np.array_equal(x, y)

@@ -43,6 +43,7 @@ from .accumulate_args import (CELL_CLIPS, HISTORY_NAMES, MAX_FRAMES, AccumArgs, 
                               accumulation_outputs)
 from .graph import Context, Pass, Reflection
 from .reproject import FAR, wp_reproject, wrap_dv
+from .settings import LaunchSettings
 from .structs import MAT_SKIPPED, MODE_LOGPOLAR
 from .taa import from_ycocg4, ycocg4
 from .texels import (buffer_jitter_spaced, clamp_index, eye_jitter, eye_of, eye_ray, raygen_cartesian,
@@ -372,7 +373,7 @@ def write_restart(a: AccumArgs, i: int, cur: wp.vec3, p: wp.vec4, n: wp.vec3):
 
 
 @functools.cache
-def accumulate_kernel(max_registers: int | None = None, block_dim: int = 256):
+def accumulate_kernel(max_registers: int | None = None, block_dim: int = LaunchSettings.accumulate_block_dim):
     """The accumulation's kernel (a thread a texel, both eyes' rows flat) at a CUDA register cap
     (LaunchSettings.accumulate_max_registers; None: the compiler's choice) for launches of
     `block_dim` threads a block, in a module of its own (a block size apart, so that the kernel
@@ -490,7 +491,7 @@ def accumulate_kernel(max_registers: int | None = None, block_dim: int = 256):
     from .device import capped_kernel
 
     return capped_kernel(accumulate_buffer, "accumulate_buffer", max_registers,
-                         "" if block_dim == 256 else f"_b{block_dim}")
+                         "" if block_dim == LaunchSettings.accumulate_block_dim else f"_b{block_dim}")
 
 
 class BufferAccumulation(Pass):

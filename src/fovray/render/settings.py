@@ -33,10 +33,11 @@ class LaunchSettings:
     # pass is 2x slower on the H200 (docs/path_wavefront.md)
     path_wavefront: bool = False
     # The buffer's accumulation (accumulate.accumulate_kernel): its register cap (None: the
-    # compiler's 80 at sm_90, 24 warps an SM in 256-thread blocks) and threads a block (Warp's
-    # default 256). Both are for the GPU A/B (gpu_batch.py accum-caps); docs/periphery.md, "Cost"
+    # compiler's 72 at sm_90) and threads a block (128: 28 warps an SM at 72 registers, 24 in
+    # Warp's default 256). Both for the GPU A/B (gpu_batch.py accum-caps; docs/periphery.md, "The
+    # accumulation's diet")
     accumulate_max_registers: int | None = None
-    accumulate_block_dim: int = 256
+    accumulate_block_dim: int = 128
 
     def validate(self) -> None:
         t = self.tile
