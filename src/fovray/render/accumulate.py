@@ -20,14 +20,16 @@ denoiser on) the colour history is illumination (colour / albedo) and the denois
 
 Cost (issue 31: 0.1 ms at Quest 3 / 0.25; 0.479 ms on the H100 in run 20, 108 registers, 2,940
 warp instructions a warp). `benchmarks/kernel_sass.py fovray.render.accumulate accumulate_kernel`
-(sm_90, built with no GPU): 108 -> 80 registers (16 -> 24 warps an SM), 4815 -> 3322 static
-SASS, 72 -> 39 stores, 124 -> 110 MUFU, every frame bit-identical (benchmarks/accum_digests.py).
+(sm_90, built with no GPU): 108 -> 72 registers (16 -> 28 warps an SM at 128-thread blocks),
+4815 -> 3177 static SASS, 72 -> 39 stores, 124 -> 110 MUFU, every frame bit-identical
+(benchmarks/accum_digests.py).
 From: flat buffer views and one index a texel (each 2D access paid its own negative-index wrap
 and two multiplies), a 1D launch (no 64-bit division a thread), the record written before the
 3 x 3 walk and the weight computed before it (less live across it), the taps' normal match as 4
 bits, row and column offsets found once per walk and fetch, the Catmull-Rom surface test after
 its 16 taps, this frame's value from the walk's colours, not 4 more taps, the column's spacing
-once, no branch a texel in the walk (Warp re-selects every value an if assigns). docs/periphery.md, "The accumulation's diet", has each step's figures; the GPU's word is
+once, no branch a texel in the walk, at_centre or the bilinear history (Warp re-selects every
+value an if assigns). docs/periphery.md, "The accumulation's diet", has each step's figures; the GPU's word is
 gpu_batch.py accum-caps (LaunchSettings.accumulate_max_registers and accumulate_block_dim).
 """
 
