@@ -11,6 +11,8 @@ denoiser (demodulated history, warm-up) under the moving head. Each frame's line
 buffers the frame wrote (sha256 of their bytes, first 12 hex digits).
 With `--max-diff OTHER.npz` / `--save OUT.npz` the last frame's buffers are kept, and the largest
 difference to another run's is printed (for a change that alters the arithmetic on purpose).
+`--device cuda` renders them on the GPU (run it on both trees of an A/B there: the CPU's digests
+say nothing of the GPU's bits).
 """
 
 from __future__ import annotations
@@ -58,26 +60,30 @@ def _frames(r, frames, move=None):
     return out
 
 
-def cases():
+def cases(device="cpu"):
     s = _wall()
     fov = Foveation(ratio=0.35)
-    yield "direct taa", _frames(renderer(s, 72, 56, foveation=fov, taa=True), 6)
-    yield "direct taa cell_clip everywhere", _frames(renderer(
-        s, 64, 48, foveation=fov, taa=True, accumulation=AccumulationSettings(cell_clip="everywhere")), 4)
-    yield "direct taa bilinear, no resample", _frames(renderer(
-        s, 64, 48, foveation=fov, taa=True, accumulation=AccumulationSettings(sharp_history=False, resample=False)), 4)
-    yield "path denoised", _frames(renderer(s, 64, 48, foveation=fov, shading="path", bounces=1), 4)
-    yield "direct denoised", _frames(renderer(s, 64, 48, foveation=Foveation(ratio=0.5), taa=True,
-                                                              denoise=True), 3)
+
+    def r(w, h, **kw):
+        return renderer(s, w, h, device=device, **kw)
+
+    yield "direct taa", _frames(r(72, 56, foveation=fov, taa=True), 6)
+    yield "direct taa cell_clip everywhere", _frames(r(
+        64, 48, foveation=fov, taa=True, accumulation=AccumulationSettings(cell_clip="everywhere")), 4)
+    yield "direct taa bilinear, no resample", _frames(r(
+        64, 48, foveation=fov, taa=True, accumulation=AccumulationSettings(sharp_history=False, resample=False)), 4)
+    yield "path denoised", _frames(r(64, 48, foveation=fov, shading="path", bounces=1), 4)
+    yield "direct denoised", _frames(r(64, 48, foveation=Foveation(ratio=0.5), taa=True, denoise=True), 3)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--save")
     ap.add_argument("--max-diff")
+    ap.add_argument("--device", default="cpu")
     a = ap.parse_args()
     kept = {}
-    for name, frames in cases():
+    for name, frames in cases(a.device):
         for i, (img, bufs, image, arrays) in enumerate(frames):
             print(f"{name} frame {i}: image {img} " + " ".join(f"{n[6:]} {d}" for n, d in bufs.items()), flush=True)
         kept[f"{name}/image"] = frames[-1][2]
