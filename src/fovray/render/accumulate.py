@@ -21,7 +21,7 @@ denoiser on) the colour history is illumination (colour / albedo) and the denois
 Cost (issue 31: 0.1 ms at Quest 3 / 0.25; 0.479 ms on the H100 in run 20, 108 registers, 2,940
 warp instructions a warp). `benchmarks/kernel_sass.py fovray.render.accumulate accumulate_kernel`
 (sm_90, built with no GPU): 108 -> 72 registers (16 -> 28 warps an SM at 128-thread blocks),
-4815 -> 3177 static SASS, 72 -> 39 stores, 124 -> 110 MUFU, every frame bit-identical
+4815 -> 3172 static SASS, 72 -> 39 stores, 124 -> 110 MUFU, every frame bit-identical
 (benchmarks/accum_digests.py).
 From: flat buffer views and one index a texel (each 2D access paid its own negative-index wrap
 and two multiplies), a 1D launch (no 64-bit division a thread), the record written before the
@@ -224,20 +224,17 @@ def neighbourhood(a: AccumArgs, eye: int, col: int, row: int, jitter: wp.vec2, o
     nb.span = wp.vec2(lo, hi)
     nb.normal = best
     cy = ycocg4(cur)
-    nb.lo = cy
-    nb.hi = cy
-    if n >= 1.0:
-        mean = m1 / n
-        var = m2 / n - wp.cw_mul(mean, mean)
-        r = a.gamma * wp.vec3(wp.sqrt(wp.max(var[0], 0.0)), wp.sqrt(wp.max(var[1], 0.0)), wp.sqrt(wp.max(var[2], 0.0)))
-        # the box always holds this texel's own value: a texel unlike its neighbours (a lamp, a
-        # thin line: common where texels are large) would otherwise be pulled to their mean every
-        # frame
-        nb.lo = wp.vec3(wp.min(mean[0] - r[0], cy[0]), wp.min(mean[1] - r[1], cy[1]), wp.min(mean[2] - r[2], cy[2]))
-        nb.hi = wp.vec3(wp.max(mean[0] + r[0], cy[0]), wp.max(mean[1] + r[1], cy[1]), wp.max(mean[2] + r[2], cy[2]))
-        if cell_clips(a.cell_clip, nb.span, a.depth_tol):  # both boxes hold cy: never empty
-            nb.lo = wp.max(nb.lo, wp.min(clo, cy))
-            nb.hi = wp.min(nb.hi, wp.max(chi, cy))
+    # n >= 1: the texel itself is traced (the caller restarts an untraced one)
+    mean = m1 / n
+    var = m2 / n - wp.cw_mul(mean, mean)
+    r = a.gamma * wp.vec3(wp.sqrt(wp.max(var[0], 0.0)), wp.sqrt(wp.max(var[1], 0.0)), wp.sqrt(wp.max(var[2], 0.0)))
+    # the box always holds this texel's own value: a texel unlike its neighbours (a lamp, a thin
+    # line: common where texels are large) would otherwise be pulled to their mean every frame
+    nb.lo = wp.vec3(wp.min(mean[0] - r[0], cy[0]), wp.min(mean[1] - r[1], cy[1]), wp.min(mean[2] - r[2], cy[2]))
+    nb.hi = wp.vec3(wp.max(mean[0] + r[0], cy[0]), wp.max(mean[1] + r[1], cy[1]), wp.max(mean[2] + r[2], cy[2]))
+    if cell_clips(a.cell_clip, nb.span, a.depth_tol):  # both boxes hold cy: never empty
+        nb.lo = wp.max(nb.lo, wp.min(clo, cy))
+        nb.hi = wp.min(nb.hi, wp.max(chi, cy))
     return cur, nb
 
 
