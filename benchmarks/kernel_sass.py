@@ -154,7 +154,8 @@ def main() -> None:
                 a.dump = None
                 top = ", ".join(f"{k} {n}" for k, n in r["top"])
                 print(f"| {a.kernel} | {cap} | {block} | {r['registers']} | {r['stack']} | {r['warps']} "
-                      f"({100 * r['warps'] // 64} %) | {r['sass']} | {r['ldg']} / {r['stg']} | {r['ldl']} / {r['stl']} | "
+                      f"({100 * r['warps'] // 64} %) | {r['sass']} | {r['ldg']} / {r['stg']} | "
+                      f"{r['ldl']} / {r['stl']} | "
                       f"{r['mufu']} | {r['bra']} | {top} |", flush=True)
         if a.lines:
             by_line(kernel, a.block[0], tool, wp, cache, importlib.import_module(a.module).__file__, a.lines)

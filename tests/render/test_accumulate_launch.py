@@ -17,7 +17,8 @@ from fovray.scene import Light, Material
 def _scene():
     v, i, uv = quad((0.0, 0.0, -4.0), (3.0, 0, 0), (0, 3.0, 0))
     return make_scene([(v, i, uv * 6.0, 0)], [Material("checker", (1, 1, 1, 1), texture=0)],
-                      [Light("directional", (1.0, 1.0, 1.0), direction=(0.0, 0.0, -1.0))], textures=[checker_texture(16)])
+                      [Light("directional", (1.0, 1.0, 1.0), direction=(0.0, 0.0, -1.0))],
+                      textures=[checker_texture(16)])
 
 
 @pytest.mark.parametrize("kw,token", [({"accumulate_max_registers": 16}, "accumulate_max_registers 16"),
