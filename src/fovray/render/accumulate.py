@@ -17,133 +17,60 @@ dropped there. With `warmup` 1 / (frames of history + 1) bounds it from below (S
 The pass owns ping-pong histories: colour, luminance moments (mean, mean square, frames; the
 denoiser's variance, denoise.py), and the surface each texel showed. With `demodulate` (the
 denoiser on) the colour history is illumination (colour / albedo) and the denoiser remodulates.
+
+Cost (issue 31: 0.1 ms at Quest 3 / 0.25; 0.479 ms on the H100 in run 20, 108 registers, 2,940
+warp instructions a warp). `benchmarks/kernel_sass.py fovray.render.accumulate accumulate_kernel`
+(sm_90, built with no GPU): 108 -> 72 registers (16 -> 28 warps an SM at 128-thread blocks),
+4815 -> 3172 static SASS, 72 -> 39 stores, 124 -> 110 MUFU, every frame bit-identical
+(benchmarks/accum_digests.py).
+From: flat buffer views and one index a texel (each 2D access paid its own negative-index wrap
+and two multiplies), a 1D launch (no 64-bit division a thread), the record written before the
+3 x 3 walk and the weight computed before it (less live across it), the taps' normal match as 4
+bits, row and column offsets found once per walk and fetch, the Catmull-Rom surface test after
+its 16 taps, this frame's value from the walk's colours, not 4 more taps, the column's spacing
+once, no branch a texel in the walk, at_centre or the bilinear history (Warp re-selects every
+value an if assigns). docs/periphery.md, "The accumulation's diet", has each step's figures; the GPU's word is
+gpu_batch.py accum-caps (LaunchSettings.accumulate_max_registers and accumulate_block_dim).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
+import functools
 import warp as wp
 
 from ..display.transform import wp_luminance
-from ..errors import FovrayError
-from .graph import BUFFER, Context, Pass, Reflection, Resource
-from .reproject import FAR, wp_reproject, wp_texel_size, wrap_dv
-from .settings import number
-from .structs import MAT_SKIPPED, MODE_LOGPOLAR, EyeCamera, MapParams, TemporalParams, map_params
+from ..foveation import wp_annulus_spacing
+# CELL_CLIPS, HISTORY_NAMES and AccumulationSettings are this module's names too (what importers use)
+from .accumulate_args import (CELL_CLIPS, HISTORY_NAMES, MAX_FRAMES, AccumArgs, AccumulationSettings, accumulation_args,
+                              accumulation_outputs)
+from .graph import Context, Pass, Reflection
+from .reproject import FAR, wp_reproject, wrap_dv
+from .settings import LaunchSettings
+from .structs import MAT_SKIPPED, MODE_LOGPOLAR
 from .taa import from_ycocg4, ycocg4
-from .texels import (buffer_jitter, clamp_index, eye_jitter, eye_of, eye_ray, raygen_cartesian, raygen_logpolar,
-                     wrap_row)
+from .texels import (buffer_jitter_spaced, clamp_index, eye_jitter, eye_of, eye_ray, raygen_cartesian,
+                     raygen_logpolar_jittered, wrap_row)
 
-MAX_FRAMES = 64.0  # the history length counted: 1 / (n + 1) stops mattering long before
-CELL_CLIPS = ("off", "silhouettes", "depth_edges", "everywhere")  # AccumulationSettings.cell_clip
-
-
-@dataclass(frozen=True)
-class AccumulationSettings:
-    current: float = 0.25  # this frame's weight at a texel one pixel wide (less for larger ones)
-    current_floor: float = 0.04  # and never below this, however large the texel
-    current_motion: float = 0.5  # in motion, the weight rises to this (< 1: the history stays)
-    motion_texels: float = 1.0  # ...where the surface moved this many texels since last frame
-    gamma: float = 1.25  # variance clip: history within mean +- gamma sigma of the 3 x 3 texels
-    depth_tolerance: float = 0.05  # relative: a tap nearer or farther than the 3 x 3 texels' surfaces by more is gone
-    normal_cos: float = 0.8  # a tap whose normal is further than this from the hit's is another surface
-    moments_current: float = 0.2  # the moments' own weight floor (SVGF's alpha)
-    # this frame's value at the texel centre (the bilinear mean of the jittered samples about it)
-    # rather than its own jittered sample: smooth shading then reads the same whatever the jitter
-    # (pan, CPU 128 px: added flicker 20-40 deg 0.43 against 0.54)
-    resample: bool = True
-    # the history fetched by Catmull-Rom where its 2 x 2 footprint is one surface, clamped to that
-    # footprint's range, not bilinearly: a bilinear fetch repeated every frame the surface moves
-    # blurs the history (Cornell box, pan, 128 px: mean error 1.62 against no TAA's 0.87)
-    sharp_history: bool = True
-    # 1: the weight is at least 1 / (frames + 1), a running mean while the history is young (SVGF's
-    # warm-up, for path-traced noise); 0: the weights above alone (a young history then flickers
-    # less: the still clip's added flicker 20-40 deg 0.11 against 0.17). None: 1 with the
-    # denoiser, else 0
-    warmup: float | None = None
-    # where the history is also clamped to the YCoCg range of this frame's 2 x 2 texels whose first
-    # corner is the texel (its own, the next outward in u, in v and in both: the cell at_centre
-    # takes without jitter, fixed so that the jitter's sign does not flip it), not only to the 3 x 3
-    # variance box, which spans both sides of an edge: "off"; "silhouettes", where the 3 x 3 texels
-    # see a hit and a miss (the Cornell box against the sky: its colour trails a texel outward onto
-    # the background); "depth_edges", where their distances span more than depth_tolerance;
-    # "everywhere". Off: the history it drops at window frames against the sky is what anti-aliases
-    # them, and the grey room crawls 12 % more with "silhouettes" (docs/periphery.md, "The Cornell
-    # box in motion")
-    cell_clip: str = "off"
-
-    def __post_init__(self):
-        for name, lo, hi in (("current", 1e-3, 1.0), ("current_floor", 1e-3, 1.0), ("current_motion", 1e-3, 0.999),
-                             ("motion_texels", 1e-3, 1e4), ("gamma", 1e-3, 1e9), ("depth_tolerance", 1e-6, 10.0),
-                             ("normal_cos", -1.0, 1.0), ("moments_current", 1e-3, 1.0),
-                             *((("warmup", 0.0, 1.0),) if self.warmup is not None else ())):
-            number(getattr(self, name), f"AccumulationSettings.{name}", lo, hi)
-        for name in ("resample", "sharp_history"):
-            if not isinstance(getattr(self, name), bool):
-                raise FovrayError(f"AccumulationSettings.{name} {getattr(self, name)!r} is not usable: allowed True or False")
-        if self.cell_clip not in CELL_CLIPS:
-            raise FovrayError(f"AccumulationSettings.cell_clip {self.cell_clip!r} is not usable: allowed "
-                              f"{', '.join(CELL_CLIPS)}")
-        if self.current_floor > self.current:
-            raise FovrayError(f"AccumulationSettings.current_floor {self.current_floor!r} is not usable: allowed "
-                              f"at most current ({self.current!r})")
-
-
-@wp.struct
-class AccumHistory:
-    """One parity's history (the accum_* buffers, HISTORY_NAMES): a frame reads one, writes the other."""
-
-    color: wp.array2d(dtype=wp.vec3)
-    moments: wp.array2d(dtype=wp.vec3)  # luminance mean, mean square, frames of history
-    surface: wp.array2d(dtype=wp.vec4)  # the point each texel showed; w: 1 hit, 0 miss, -1 none
-    normal: wp.array2d(dtype=wp.vec3)  # the normal it showed
-
-
-@wp.struct
-class AccumArgs:
-    eyes: wp.array(dtype=EyeCamera)
-    prev: wp.array(dtype=EyeCamera)  # last frame's (taa.TemporalState.prev)
-    map: MapParams
-    temporal: wp.array(dtype=TemporalParams)
-    mode: int
-    cols: int
-    rows: int
-    demodulate: int
-    color: wp.array2d(dtype=wp.vec3)  # this frame's shaded buffer (read)
-    position: wp.array2d(dtype=wp.vec3)
-    normal: wp.array2d(dtype=wp.vec3)
-    albedo: wp.array2d(dtype=wp.vec3)
-    material: wp.array2d(dtype=wp.int32)
-    history: AccumHistory  # read
-    next: AccumHistory  # written
-    w_current: float
-    w_floor: float
-    w_motion: float
-    inv_motion_texels: float
-    gamma: float
-    depth_tol: float
-    normal_cos: float
-    w_moments: float
-    resample: int
-    sharp: int  # AccumulationSettings.sharp_history
-    warmup: float
-    cell_clip: int  # AccumulationSettings.cell_clip's index in CELL_CLIPS
+@wp.func
+def texel(a: AccumArgs, row: int, c: int):
+    """The flat index of texel (row, c) in every buffer, not negative as the compiler sees it (so
+    that no access adds Warp's wrap of negative indices)."""
+    return wp.max(row * a.pitch + c, 0)
 
 
 @wp.func
-def demodulated(a: AccumArgs, row: int, c: int):
-    """The texel's colour, divided by its albedo with `demodulate` (a miss or black keeps it)."""
-    return demodulated_as(a, row, c, a.material[row, c])
+def demodulated(a: AccumArgs, i: int):
+    """Texel i's colour, divided by its albedo with `demodulate` (a miss or black keeps it)."""
+    return demodulated_as(a, i, a.material[i])
 
 
 @wp.func
-def demodulated_as(a: AccumArgs, row: int, c: int, mat: int):
+def demodulated_as(a: AccumArgs, i: int, mat: int):
     """demodulated, given the texel's material (already loaded)."""
-    col = a.color[row, c]
+    col = a.color[i]
     if a.demodulate == 0 or mat < 0:
         return col
-    al = a.albedo[row, c]
+    al = a.albedo[i]
     return wp.vec3(col[0] / wp.max(al[0], 1.0e-3), col[1] / wp.max(al[1], 1.0e-3), col[2] / wp.max(al[2], 1.0e-3))
 
 
@@ -157,20 +84,21 @@ def bilinear_footprint(tx: float, ty: float):
 
 
 @wp.func
-def bilinear_tap(a: AccumArgs, o: int, x0: int, y0: int, fx: float, fy: float, k: int):
-    """Tap k (0..3) of a footprint in the eye whose columns start at o: its row and column in the
-    buffer (columns clamped, rows wrapped in theta), and its weight."""
-    dx = k % 2
-    dy = k / 2
-    w = wp.where(dx == 1, fx, 1.0 - fx) * wp.where(dy == 1, fy, 1.0 - fy)
-    return wrap_row(y0 + dy, a.rows, a.mode), o + wp.min(x0 + dx, a.cols - 1), w
+def footprint_texels(a: AccumArgs, o: int, x0: int, y0: int):
+    """The texel() of each of a footprint's 4 taps (in the eye whose columns start at o: columns
+    clamped, rows wrapped in theta; the first row's two, then the next's), its 2 rows and 2
+    columns found once."""
+    r0 = wrap_row(y0, a.rows, a.mode) * a.pitch
+    r1 = wrap_row(y0 + 1, a.rows, a.mode) * a.pitch
+    c0 = o + wp.min(x0, a.cols - 1)
+    c1 = o + wp.min(x0 + 1, a.cols - 1)
+    return wp.vec4i(wp.max(r0 + c0, 0), wp.max(r0 + c1, 0), wp.max(r1 + c0, 0), wp.max(r1 + c1, 0))
 
 
 @wp.func
-def tap_normal(a: AccumArgs, o: int, x0: int, y0: int, fx: float, fy: float, k: int):
-    """The normal history tap k (bilinear_tap) recorded."""
-    y, x, w = bilinear_tap(a, o, x0, y0, fx, fy, k)
-    return a.history.normal[y, x]
+def tap_weight(fx: float, fy: float, k: int):
+    """Tap k's bilinear weight (footprint_texels' order)."""
+    return wp.where(k % 2 == 1, fx, 1.0 - fx) * wp.where(k / 2 == 1, fy, 1.0 - fy)
 
 
 @wp.func
@@ -184,15 +112,15 @@ def at_centre(a: AccumArgs, eye: int, col: int, row: int, jitter: wp.vec2):
     o = eye * a.cols
     acc = wp.vec3(0.0)
     wsum = float(0.0)
-    for k in range(4):
-        y, x, w = bilinear_tap(a, o, x0, y0, fx, fy, k)
-        if w > 0.0:
-            m = a.material[y, x]
-            if m != MAT_SKIPPED:
-                acc += w * demodulated_as(a, y, x, m)
-                wsum += w
+    taps = footprint_texels(a, o, x0, y0)
+    for k in range(4):  # no branch (neighbourhood's way): an untraced tap's colour is selected to 0
+        w = tap_weight(fx, fy, k)
+        m = a.material[taps[k]]
+        traced = m != MAT_SKIPPED
+        acc += w * wp.where(traced, demodulated_as(a, taps[k], m), wp.vec3(0.0))
+        wsum += wp.where(traced, w, 0.0)
     if wsum <= 0.0:
-        return demodulated(a, row, o + col)
+        return demodulated(a, texel(a, row, o + col))
     return acc / wsum
 
 
@@ -211,90 +139,122 @@ def cell_clips(mode: int, span: wp.vec2, depth_tol: float):
 class Neighbourhood:
     """What this frame's 3 x 3 texels about a texel say about its history, from one walk over
     them: the distances they see from last frame's eye (a texel across an edge sees either side
-    as its jitter moves: history from either is its anti-aliased mean, not a disocclusion), how
-    well each of the history footprint's 4 taps' normals matches one of theirs, and the YCoCg box
+    as its jitter moves: history from either is its anti-aliased mean, not a disocclusion), which
+    of the history footprint's 4 taps' normals match one of theirs, and the YCoCg box
     the history is clipped to (with AccumulationSettings.cell_clip, within the 2 x 2 cell's range
     where it applies)."""
 
     span: wp.vec2  # min, max distance (a miss counts as FAR)
-    normal: wp.vec4  # per tap: the largest cosine between its normal and a 3 x 3 texel's
+    # bit k: tap k's normal is within normal_cos of a 3 x 3 texel's (bits, not the largest cosine:
+    # 4 registers fewer, since the cosine is only compared)
+    normal: int
     lo: wp.vec3  # the clip box in YCoCg: mean +- gamma sigma, always holding the texel's own value
     hi: wp.vec3
 
 
 @wp.func
-def neighbourhood(a: AccumArgs, eye: int, col: int, row: int, origin: wp.vec3, cur: wp.vec3,
+def tents(x0: int, c: int, f: float):
+    """The bilinear weights along one axis of the texels c - 1, c, c + 1, for a footprint from
+    x0 (c - 1 or c) a fraction f on: tap_weight's, and 0 off the footprint."""
+    return wp.vec3(wp.where(x0 < c, 1.0 - f, 0.0), wp.where(x0 < c, f, 1.0 - f), wp.where(x0 < c, 0.0, f))
+
+
+@wp.func
+def neighbourhood(a: AccumArgs, eye: int, col: int, row: int, jitter: wp.vec2, origin: wp.vec3,
                   n0: wp.vec3, n1: wp.vec3, n2: wp.vec3, n3: wp.vec3):
-    """The Neighbourhood of texel (row, col) of one eye (rows wrap in theta; untraced texels do not
-    count), given last frame's eye `origin`, this frame's value `cur` and the 4 taps' normals."""
+    """This frame's value at texel (row, col) of one eye and its Neighbourhood (rows wrap in theta;
+    untraced texels do not count), given this frame's jitter, last frame's eye `origin` and the 4
+    taps' normals. The value is at_centre's (with `resample`; else the texel's own): its footprint,
+    about the texel's centre less a jitter within half a texel, lies within the 3 x 3 and holds
+    the texel, and the walk meets its taps in at_centre's order, so the sums are at_centre's."""
+    x0 = col
+    y0 = row
+    fx = float(0.0)
+    fy = float(0.0)
+    if a.resample != 0:  # else the texel's own weighs 1 (exactly), the others 0
+        tx = wp.clamp(float(col) - jitter[0], 0.0, float(a.cols - 1))
+        x0, y0, fx, fy = bilinear_footprint(tx, float(row) - jitter[1])
+    wx = tents(x0, col, fx)
+    wy = tents(y0, row, fy)
+    acc = wp.vec3(0.0)
+    wsum = float(0.0)
     lo = float(1.0e30)
     hi = float(-1.0e30)
-    best = wp.vec4(-1.0)
+    best = wp.where(a.normal_cos <= -1.0, 15, 0)  # as the largest cosine, from -1, was compared
     m1 = wp.vec3(0.0)
     m2 = wp.vec3(0.0)
     n = float(0.0)
     o = eye * a.cols
     clo = wp.vec3(1.0e30)
     chi = wp.vec3(-1.0e30)
+    # the 3 rows' and 3 columns' flat offsets once, not per texel
+    ry = wp.vec3i(wrap_row(row - 1, a.rows, a.mode) * a.pitch, row * a.pitch,
+                  wrap_row(row + 1, a.rows, a.mode) * a.pitch)
+    cx = wp.vec3i(o + clamp_index(col - 1, a.cols), o + col, o + clamp_index(col + 1, a.cols))
+    # No branch a texel: what an untraced one (or a miss's surface) would add is selected away, so
+    # that each sum is not re-selected after an if (Warp's codegen: a select per value an if
+    # assigns, some 20 a texel); its colour and surface are read but never used
+    c = a.normal_cos
     for k in range(9):
-        x = o + clamp_index(col + k % 3 - 1, a.cols)
-        y = wrap_row(row + k / 3 - 1, a.rows, a.mode)
-        m = a.material[y, x]
-        if m != MAT_SKIPPED:
-            t = ycocg4(demodulated_as(a, y, x, m))
-            m1 += t
-            m2 += wp.cw_mul(t, t)
-            n += 1.0
-            if k == 4 or k == 5 or k == 7 or k == 8:  # the texel and the next in u, v and both
-                clo = wp.min(clo, t)
-                chi = wp.max(chi, t)
-            if m >= 0:
-                d = wp.length(a.position[y, x] - origin)
-                lo = wp.min(lo, d)
-                hi = wp.max(hi, d)
-                q = a.normal[y, x]
-                best = wp.vec4(wp.max(best[0], wp.dot(q, n0)), wp.max(best[1], wp.dot(q, n1)),
-                               wp.max(best[2], wp.dot(q, n2)), wp.max(best[3], wp.dot(q, n3)))
-            else:
-                lo = wp.min(lo, FAR)
-                hi = wp.max(hi, FAR)
+        i = wp.max(ry[k / 3] + cx[k % 3], 0)  # texel()
+        m = a.material[i]
+        traced = m != MAT_SKIPPED
+        v = wp.where(traced, demodulated_as(a, i, m), wp.vec3(0.0))
+        w = wx[k % 3] * wy[k / 3]  # 0 off the footprint
+        acc += w * v  # 0 where untraced: adds exactly nothing
+        wsum += wp.where(traced, w, 0.0)
+        t = ycocg4(v)
+        m1 += t
+        m2 += wp.cw_mul(t, t)
+        n += wp.where(traced, 1.0, 0.0)
+        if k == 4 or k == 5 or k == 7 or k == 8:  # the texel and the next in u, v and both
+            clo = wp.min(clo, wp.where(traced, t, wp.vec3(1.0e30)))
+            chi = wp.max(chi, wp.where(traced, t, wp.vec3(-1.0e30)))
+        d = wp.where(m >= 0, wp.length(a.position[i] - origin), FAR)  # a miss counts as FAR
+        lo = wp.min(lo, wp.where(traced, d, 1.0e30))
+        hi = wp.max(hi, wp.where(traced, d, -1.0e30))
+        q = a.normal[i]
+        bits = (wp.where(wp.dot(q, n0) >= c, 1, 0) | wp.where(wp.dot(q, n1) >= c, 2, 0)
+                | wp.where(wp.dot(q, n2) >= c, 4, 0) | wp.where(wp.dot(q, n3) >= c, 8, 0))
+        best = best | wp.where(m >= 0, bits, 0)
+    cur = acc
+    if a.resample != 0:
+        cur = acc / wsum  # the texel itself weighs at least 1/4
     nb = Neighbourhood()
     nb.span = wp.vec2(lo, hi)
     nb.normal = best
     cy = ycocg4(cur)
-    nb.lo = cy
-    nb.hi = cy
-    if n >= 1.0:
-        mean = m1 / n
-        var = m2 / n - wp.cw_mul(mean, mean)
-        r = a.gamma * wp.vec3(wp.sqrt(wp.max(var[0], 0.0)), wp.sqrt(wp.max(var[1], 0.0)), wp.sqrt(wp.max(var[2], 0.0)))
-        # the box always holds this texel's own value: a texel unlike its neighbours (a lamp, a
-        # thin line: common where texels are large) would otherwise be pulled to their mean every
-        # frame
-        nb.lo = wp.vec3(wp.min(mean[0] - r[0], cy[0]), wp.min(mean[1] - r[1], cy[1]), wp.min(mean[2] - r[2], cy[2]))
-        nb.hi = wp.vec3(wp.max(mean[0] + r[0], cy[0]), wp.max(mean[1] + r[1], cy[1]), wp.max(mean[2] + r[2], cy[2]))
-        if cell_clips(a.cell_clip, nb.span, a.depth_tol):  # both boxes hold cy: never empty
-            nb.lo = wp.max(nb.lo, wp.min(clo, cy))
-            nb.hi = wp.min(nb.hi, wp.max(chi, cy))
-    return nb
+    # n >= 1: the texel itself is traced (the caller restarts an untraced one)
+    mean = m1 / n
+    var = m2 / n - wp.cw_mul(mean, mean)
+    r = a.gamma * wp.vec3(wp.sqrt(wp.max(var[0], 0.0)), wp.sqrt(wp.max(var[1], 0.0)), wp.sqrt(wp.max(var[2], 0.0)))
+    # the box always holds this texel's own value: a texel unlike its neighbours (a lamp, a thin
+    # line: common where texels are large) would otherwise be pulled to their mean every frame
+    nb.lo = wp.vec3(wp.min(mean[0] - r[0], cy[0]), wp.min(mean[1] - r[1], cy[1]), wp.min(mean[2] - r[2], cy[2]))
+    nb.hi = wp.vec3(wp.max(mean[0] + r[0], cy[0]), wp.max(mean[1] + r[1], cy[1]), wp.max(mean[2] + r[2], cy[2]))
+    if cell_clips(a.cell_clip, nb.span, a.depth_tol):  # both boxes hold cy: never empty
+        nb.lo = wp.max(nb.lo, wp.min(clo, cy))
+        nb.hi = wp.min(nb.hi, wp.max(chi, cy))
+    return cur, nb
 
 
 @wp.func
-def same_surface(a: AccumArgs, y: int, x: int, origin: wp.vec3, span: wp.vec2, normal_cos: float):
-    """Did history tap (y, x) show a surface this texel's neighbourhood still sees (its distance
-    within the neighbourhood's span, its normal one of theirs: `normal_cos`, the best cosine)? If
-    not it was disoccluded."""
-    s = a.history.surface[y, x]
+def same_surface(a: AccumArgs, i: int, origin: wp.vec3, span: wp.vec2, normal_ok: bool):
+    """Did history tap i show a surface this texel's neighbourhood still sees (its distance
+    within the neighbourhood's span, its normal one of theirs: `normal_ok`)? If not (-2) it was
+    disoccluded; if so, its distance from `origin` (-1: a miss's record), which other_surface
+    takes."""
+    s = a.history.surface[i]
     if s[3] < -0.5:  # no surface: untraced
-        return False
+        return -2.0
     d = FAR
     if s[3] > 0.5:
         d = wp.length(wp.vec3(s[0], s[1], s[2]) - origin)
     if d < span[0] * (1.0 - a.depth_tol) or d > span[1] * (1.0 + a.depth_tol):
-        return False
+        return -2.0
     if s[3] > 0.5:
-        return normal_cos >= a.normal_cos
-    return True
+        return wp.where(normal_ok, d, -2.0)
+    return -1.0
 
 
 @wp.func
@@ -315,14 +275,22 @@ def history_sharp(a: AccumArgs, o: int, x0: int, y0: int, fx: float, fy: float, 
     wx = catmull_rom(fx)
     wy = catmull_rom(fy)
     acc = wp.vec3(0.0)
+    # every tap read, the surfaces' test once after: no branch a tap (a footprint beside an
+    # untraced texel, the only one that ends early, is rare)
+    untraced = float(0.0)
+    # the 4 rows' and 4 columns' flat offsets once, not per tap
+    ry = wp.vec4i(wrap_row(y0 - 1, a.rows, a.mode) * a.pitch, wrap_row(y0, a.rows, a.mode) * a.pitch,
+                  wrap_row(y0 + 1, a.rows, a.mode) * a.pitch, wrap_row(y0 + 2, a.rows, a.mode) * a.pitch)
+    cx = wp.vec4i(o + clamp_index(x0 - 1, a.cols), o + clamp_index(x0, a.cols), o + clamp_index(x0 + 1, a.cols),
+                  o + clamp_index(x0 + 2, a.cols))
     for k in range(16):
         i = k % 4
         j = k / 4
-        x = o + clamp_index(x0 + i - 1, a.cols)
-        y = wrap_row(y0 + j - 1, a.rows, a.mode)
-        if a.history.surface[y, x][3] < -0.5:
-            return wp.vec4(0.0, 0.0, 0.0, -1.0)
-        acc += (wx[i] * wy[j]) * a.history.color[y, x]
+        t = wp.max(ry[j] + cx[i], 0)  # texel()
+        untraced = wp.min(untraced, a.history.surface[t][3])
+        acc += (wx[i] * wy[j]) * a.history.color[t]
+    if untraced < -0.5:
+        return wp.vec4(0.0, 0.0, 0.0, -1.0)
     c = wp.vec3(wp.clamp(acc[0], lo[0], hi[0]), wp.clamp(acc[1], lo[1], hi[1]), wp.clamp(acc[2], lo[2], hi[2]))
     return wp.vec4(c[0], c[1], c[2], 1.0)
 
@@ -331,51 +299,52 @@ def history_sharp(a: AccumArgs, o: int, x0: int, y0: int, fx: float, fy: float, 
 def history_fetch(a: AccumArgs, eye: int, x0: int, y0: int, fx: float, fy: float, origin: wp.vec3, nb: Neighbourhood):
     """Bilinear history (colour, luminance moments, weight) over the footprint (x0, y0, fx, fy) of
     one eye, from the taps whose surface the texel still sees (nb): a tap of a surface now gone
-    would ghost. Also the heaviest of those taps (row, column): whose surface the history mostly
-    shows."""
+    would ghost. Also the heaviest of those taps (its texel()): whose surface the history mostly
+    shows, and its distance (same_surface's)."""
     o = eye * a.cols
     rgb = wp.vec3(0.0)
     mom = wp.vec3(0.0)
     wsum = float(0.0)
     best = float(0.0)
-    by = int(0)
-    bx = int(0)
+    bi = int(0)
+    bd = float(-1.0)
     lo = wp.vec3(1.0e30)
     hi = wp.vec3(-1.0e30)
     kept = int(0)
-    for k in range(4):
-        y, x, w = bilinear_tap(a, o, x0, y0, fx, fy, k)
-        if w > 0.0 and same_surface(a, y, x, origin, nb.span, nb.normal[k]):
-            h = a.history.color[y, x]
-            rgb += w * h
-            mom += w * a.history.moments[y, x]
-            wsum += w
-            lo = wp.min(lo, h)
-            hi = wp.max(hi, h)
-            kept += 1
-            if w > best:
-                best = w
-                by = y
-                bx = x
-        elif w <= 0.0:
-            kept += 1  # a tap the sample does not reach cannot be another surface
+    taps = footprint_texels(a, o, x0, y0)
+    for k in range(4):  # no branch a tap (neighbourhood's way): what a tap not kept adds is selected away
+        w = tap_weight(fx, fy, k)
+        i = taps[k]
+        d = wp.where(w > 0.0, same_surface(a, i, origin, nb.span, (nb.normal & (1 << k)) != 0), -2.0)
+        ok = d > -1.5
+        h = wp.where(ok, a.history.color[i], wp.vec3(0.0))
+        wk = wp.where(ok, w, 0.0)
+        rgb += wk * h
+        mom += wk * wp.where(ok, a.history.moments[i], wp.vec3(0.0))
+        wsum += wk
+        lo = wp.min(lo, wp.where(ok, h, wp.vec3(1.0e30)))
+        hi = wp.max(hi, wp.where(ok, h, wp.vec3(-1.0e30)))
+        kept += wp.where(ok or w <= 0.0, 1, 0)  # a tap the sample does not reach cannot be another surface
+        better = ok and w > best
+        best = wp.where(better, w, best)
+        bi = wp.where(better, i, bi)
+        bd = wp.where(better, d, bd)
     if a.sharp != 0 and kept == 4:  # one surface under the whole footprint: the sharp fetch
         sh = history_sharp(a, o, x0, y0, fx, fy, lo, hi)
         if sh[3] > 0.0:
             rgb = wsum * wp.vec3(sh[0], sh[1], sh[2])
-    return rgb, mom, wsum, by, bx
+    return rgb, mom, wsum, bi, bd
 
 
 @wp.func
-def other_surface(a: AccumArgs, s: wp.vec4, p: wp.vec4, origin: wp.vec3):
-    """Is history record s another surface than this frame's point p (hit or miss, or distance
-    from last frame's eye beyond depth_tol)?"""
-    if (s[3] > 0.5) != (p[3] > 0.5):
+def other_surface(a: AccumArgs, ds: float, hit: bool, dp: float):
+    """Is the history record at distance ds from last frame's eye (-1: a miss's; same_surface's)
+    another surface than this frame's point (`hit` or a miss, at distance dp): hit or miss, or a
+    distance beyond depth_tol?"""
+    if (ds >= 0.0) != hit:
         return True
-    if p[3] < 0.5:
+    if not hit:
         return False
-    ds = wp.length(wp.vec3(s[0], s[1], s[2]) - origin)
-    dp = wp.length(wp.vec3(p[0], p[1], p[2]) - origin)
     return wp.abs(ds - dp) > a.depth_tol * dp
 
 
@@ -388,171 +357,140 @@ def clipped(h: wp.vec3, nb: Neighbourhood):
 
 
 @wp.func
-def write_restart(a: AccumArgs, row: int, c: int, cur: wp.vec3, p: wp.vec4, n: wp.vec3):
+def write_fresh(a: AccumArgs, i: int, cur: wp.vec3):
+    """A history that starts at this frame's value."""
     lum = wp_luminance(cur)
-    a.next.color[row, c] = cur
-    a.next.moments[row, c] = wp.vec3(lum, lum * lum, 1.0)
-    a.next.surface[row, c] = p
-    a.next.normal[row, c] = n
+    a.next.color[i] = cur
+    a.next.moments[i] = wp.vec3(lum, lum * lum, 1.0)
 
 
-@wp.kernel
-def accumulate_buffer(a: AccumArgs):
-    row, c = wp.tid()
-    ex = eye_of(c, a.cols)
-    eye = ex[0]
-    col = c - ex[1]
-    e = a.eyes[eye]
-    tp = a.temporal[0]
-    jit = wp.vec2(0.0)
-    if a.mode == MODE_LOGPOLAR:
-        jit = buffer_jitter(e, a.map, tp, col)
-    else:
-        jit = eye_jitter(e, tp)
-    mat = a.material[row, c]
-    cur = demodulated(a, row, c)
-    if a.resample != 0:
-        cur = at_centre(a, eye, col, row, jit)
-    if mat == MAT_SKIPPED or col < e.inset_c0:  # no ray, or a texel the inset fills: no history
-        write_restart(a, row, c, cur, wp.vec4(0.0, 0.0, 0.0, -1.0), wp.vec3(0.0))
-        return
-    n = wp.vec3(0.0)
-    p = wp.vec4(0.0)
-    if mat >= 0:
-        q = a.position[row, c]
-        n = a.normal[row, c]
-        p = wp.vec4(q[0], q[1], q[2], 1.0)
-    else:  # a miss: the far point along this frame's ray (the jittered sample's)
-        s = wp.vec2(0.0)
+@wp.func
+def write_restart(a: AccumArgs, i: int, cur: wp.vec3, p: wp.vec4, n: wp.vec3):
+    write_fresh(a, i, cur)
+    a.next.surface[i] = p
+    a.next.normal[i] = n
+
+
+@functools.cache
+def accumulate_kernel(max_registers: int | None = None, block_dim: int = LaunchSettings.accumulate_block_dim):
+    """The accumulation's kernel (a thread a texel, both eyes' rows flat) at a CUDA register cap
+    (LaunchSettings.accumulate_max_registers; None: the compiler's choice) for launches of
+    `block_dim` threads a block, in a module of its own (a block size apart, so that the kernel
+    cache builds each variant under its own hash; the code is the same). Its body is here, not a
+    wp.func the kernel calls: that cost 76 instructions more (sm_90)."""
+    def accumulate_buffer(a: AccumArgs):
+        # a launch of one dimension: a 2D launch's thread index costs a 64-bit division (Warp's
+        # size_t), this row's a 32-bit one
+        i = wp.tid()
+        row = i / a.pitch
+        c = i - row * a.pitch
+        ex = eye_of(c, a.cols)
+        eye = ex[0]
+        col = c - ex[1]
+        e = a.eyes[eye]
+        tp = a.temporal[0]
+        jit = wp.vec2(0.0)
+        size = float(1.0)  # the texel's size, display pixels (1 in a Cartesian buffer)
         if a.mode == MODE_LOGPOLAR:
-            s = raygen_logpolar(col, row, e, a.map, tp)
+            # the column's spacing once: the jitter's bound and the texel's size (wp_texel_size) both take it
+            sp = wp_annulus_spacing(float(col) + 0.5, a.map.bw, a.map.bh, e.L, e.log_r0, a.map.inv_alpha)
+            jit = buffer_jitter_spaced(e, tp, sp)
+            size = wp.max(sp[0], sp[1])
         else:
-            s = raygen_cartesian(col, row, e, a.map, tp)
-        q = e.origin + FAR * eye_ray(e, s)
-        p = wp.vec4(q[0], q[1], q[2], 0.0)
-    if tp.reproject == 0:
-        write_restart(a, row, c, cur, p, n)
-        return
-    pe = a.prev[eye]
-    world = wp.vec3(p[0], p[1], p[2])
-    uvok = wp_reproject(world, pe, a.map, a.mode)
-    if uvok[2] < 0.5 or uvok[0] >= a.map.bw:
-        write_restart(a, row, c, cur, p, n)
-        return
-    # the point is this frame's jittered sample, at the texel centre + jitter: the history of the
-    # texel centre lies as far from where the point was (fetching at the point itself would
-    # resample the history by the jitter every frame, a blur even when nothing moves)
-    hu = uvok[0] - jit[0]
-    hv = uvok[1] - jit[1]
-    if a.mode == MODE_LOGPOLAR:
-        if hv < 0.0:
-            hv = hv + a.map.bh
-        elif hv >= a.map.bh:
-            hv = hv - a.map.bh
-    x0, y0, fx, fy = bilinear_footprint(wp.clamp(hu - 0.5, 0.0, float(a.cols - 1)), hv - 0.5)
-    # one walk over the 3 x 3 texels serves the disocclusion test of all 4 taps and the clip
-    o = eye * a.cols
-    nb = neighbourhood(a, eye, col, row, pe.origin, cur, tap_normal(a, o, x0, y0, fx, fy, 0),
-                       tap_normal(a, o, x0, y0, fx, fy, 1), tap_normal(a, o, x0, y0, fx, fy, 2),
-                       tap_normal(a, o, x0, y0, fx, fy, 3))
-    rgb, mom, wsum, by, bx = history_fetch(a, eye, x0, y0, fx, fy, pe.origin, nb)
-    if wsum < 0.5:  # most of the footprint shows another surface: disoccluded
-        write_restart(a, row, c, cur, p, n)
-        return
-    h = rgb / wsum
-    m = mom / wsum
-    # how far the surface moved, in texels (this frame's sample sits at the texel centre + jitter)
-    du = uvok[0] - (float(col) + 0.5 + jit[0])
-    dv = uvok[1] - (float(row) + 0.5 + jit[1])
-    if a.mode == MODE_LOGPOLAR:
-        dv = wrap_dv(dv, a.map.bh)
-    moved = wp.sqrt(du * du + dv * dv)
-    size = float(1.0)
-    if a.mode == MODE_LOGPOLAR:
-        size = wp_texel_size(col, e, a.map)
-    w = wp.clamp(a.w_current / size, a.w_floor, a.w_current)
-    w = w + (a.w_motion - w) * wp.min(moved * a.inv_motion_texels, 1.0)
-    frames = m[2]
-    w = wp.max(w, a.warmup / (frames + 1.0))
-    h = clipped(h, nb)
-    acc = h + w * (cur - h)
-    acc = wp.vec3(wp.max(acc[0], 0.0), wp.max(acc[1], 0.0), wp.max(acc[2], 0.0))
-    lum = wp_luminance(cur)
-    wm = wp.max(a.w_moments, 1.0 / (frames + 1.0))
-    a.next.color[row, c] = acc
-    a.next.moments[row, c] = wp.vec3(m[0] + wm * (lum - m[0]), m[1] + wm * (lum * lum - m[1]),
-                                     wp.min(frames + 1.0, MAX_FRAMES))
-    # The record is what the disocclusion test checks next frame, so it must be the surface the
-    # colour shows. A history kept across an edge (the 3 x 3 span still sees its surface) shows
-    # the tap's surface, not this texel's new one: recording the new one let a moving object's
-    # history pass as the wall's ever after, left to the variance clip alone, which a textured
-    # wall keeps wide (tests/render/test_ghosting.py). A static edge keeps a surface its
-    # neighbourhood always sees: nothing changes there.
-    hs = a.history.surface[by, bx]
-    if other_surface(a, hs, p, pe.origin):
-        a.next.surface[row, c] = hs
-        a.next.normal[row, c] = a.history.normal[by, bx]
-    else:
-        a.next.surface[row, c] = p
-        a.next.normal[row, c] = n
+            jit = eye_jitter(e, tp)
+        mat = a.material[i]
+        n = wp.vec3(0.0)
+        p = wp.vec4(0.0, 0.0, 0.0, -1.0)
+        uvok = wp.vec3(0.0)
+        pe = a.prev[eye]
+        restart = mat == MAT_SKIPPED or col < e.inset_c0  # no ray, or a texel the inset fills: no history
+        if not restart:
+            if mat >= 0:
+                q = a.position[i]
+                n = a.normal[i]
+                p = wp.vec4(q[0], q[1], q[2], 1.0)
+            else:  # a miss: the far point along this frame's ray (the jittered sample's)
+                s = wp.vec2(0.0)
+                if a.mode == MODE_LOGPOLAR:
+                    s = raygen_logpolar_jittered(col, row, e, a.map, tp, jit)  # the jitter is buffer_jitter's
+                else:
+                    s = raygen_cartesian(col, row, e, a.map, tp)
+                q = e.origin + FAR * eye_ray(e, s)
+                p = wp.vec4(q[0], q[1], q[2], 0.0)
+            if tp.reproject == 0:
+                restart = True
+            else:
+                uvok = wp_reproject(wp.vec3(p[0], p[1], p[2]), pe, a.map, a.mode)
+                restart = uvok[2] < 0.5 or uvok[0] >= a.map.bw
+        if restart:  # this frame's value alone: at_centre's 4 taps, not the 3 x 3 walk
+            cur = demodulated(a, i)
+            if a.resample != 0:
+                cur = at_centre(a, eye, col, row, jit)
+            write_restart(a, i, cur, p, n)
+            return
+        # This frame's surface is the record (what the disocclusion test checks next frame) unless
+        # the history kept shows another (below); written now, so that p and n do not stay live
+        a.next.surface[i] = p
+        a.next.normal[i] = n
+        hit = p[3] > 0.5
+        dp = float(0.0)
+        if hit:
+            dp = wp.length(wp.vec3(p[0], p[1], p[2]) - pe.origin)
+        # this frame's weight: it falls with the texel's size and rises with how far the surface
+        # moved in texels (this frame's sample sits at the texel centre + jitter); all that uses the
+        # reprojection comes before the walk, which then keeps none of it live
+        du = uvok[0] - (float(col) + 0.5 + jit[0])
+        dv = uvok[1] - (float(row) + 0.5 + jit[1])
+        if a.mode == MODE_LOGPOLAR:
+            dv = wrap_dv(dv, a.map.bh)
+        moved = wp.sqrt(du * du + dv * dv)
+        w = wp.clamp(a.w_current / size, a.w_floor, a.w_current)
+        w = w + (a.w_motion - w) * wp.min(moved * a.inv_motion_texels, 1.0)
+        # the point is this frame's jittered sample, at the texel centre + jitter: the history of the
+        # texel centre lies as far from where the point was (fetching at the point itself would
+        # resample the history by the jitter every frame, a blur even when nothing moves)
+        hu = uvok[0] - jit[0]
+        hv = uvok[1] - jit[1]
+        if a.mode == MODE_LOGPOLAR:
+            if hv < 0.0:
+                hv = hv + a.map.bh
+            elif hv >= a.map.bh:
+                hv = hv - a.map.bh
+        x0, y0, fx, fy = bilinear_footprint(wp.clamp(hu - 0.5, 0.0, float(a.cols - 1)), hv - 0.5)
+        # one walk over the 3 x 3 texels serves the disocclusion test of all 4 taps and the clip
+        o = eye * a.cols
+        taps = footprint_texels(a, o, x0, y0)
+        cur, nb = neighbourhood(a, eye, col, row, jit, pe.origin, a.history.normal[taps[0]],
+                                a.history.normal[taps[1]], a.history.normal[taps[2]], a.history.normal[taps[3]])
+        rgb, mom, wsum, bi, bd = history_fetch(a, eye, x0, y0, fx, fy, pe.origin, nb)
+        if wsum < 0.5:  # most of the footprint shows another surface: disoccluded
+            write_fresh(a, i, cur)
+            return
+        h = rgb / wsum
+        m = mom / wsum
+        frames = m[2]
+        w = wp.max(w, a.warmup / (frames + 1.0))
+        h = clipped(h, nb)
+        acc = h + w * (cur - h)
+        acc = wp.vec3(wp.max(acc[0], 0.0), wp.max(acc[1], 0.0), wp.max(acc[2], 0.0))
+        lum = wp_luminance(cur)
+        wm = wp.max(a.w_moments, 1.0 / (frames + 1.0))
+        a.next.color[i] = acc
+        a.next.moments[i] = wp.vec3(m[0] + wm * (lum - m[0]), m[1] + wm * (lum * lum - m[1]),
+                                    wp.min(frames + 1.0, MAX_FRAMES))
+        # The record must be the surface the colour shows. A history kept across an edge (the 3 x 3
+        # span still sees its surface) shows the tap's surface, not this texel's new one: recording
+        # the new one let a moving object's history pass as the wall's ever after, left to the
+        # variance clip alone, which a textured wall keeps wide (tests/render/test_ghosting.py). A
+        # static edge keeps a surface its neighbourhood always sees: nothing changes there.
+        if other_surface(a, bd, hit, dp):
+            a.next.surface[i] = a.history.surface[bi]
+            a.next.normal[i] = a.history.normal[bi]
 
+    from .device import capped_kernel
 
-@wp.kernel
-def remodulate(src: wp.array2d(dtype=wp.vec3), albedo: wp.array2d(dtype=wp.vec3),
-               material: wp.array2d(dtype=wp.int32), demodulate: int, dst: wp.array2d(dtype=wp.vec3)):
-    """The accumulated buffer into `color` for the blur and the inverse pass (times the albedo
-    again where the history is illumination)."""
-    row, c = wp.tid()
-    v = src[row, c]
-    if demodulate != 0 and material[row, c] >= 0:
-        v = wp.cw_mul(v, albedo[row, c])
-    dst[row, c] = v
-
-
-HISTORY_NAMES = ("accum_color", "accum_moments", "accum_surface", "accum_normal")
-
-
-def accumulation_outputs() -> tuple[Resource, ...]:
-    docs = {"accum_color": (wp.vec3, "accumulated linear colour (illumination with the denoiser)"),
-            "accum_moments": (wp.vec3, "luminance mean, mean square, frames of history"),
-            "accum_surface": (wp.vec4, "the point each texel showed (w: 1 hit, 0 miss, -1 none)"),
-            "accum_normal": (wp.vec3, "the normal each texel showed")}
-    out = [Resource("color", BUFFER, wp.vec3)]
-    for name in HISTORY_NAMES:
-        dtype, doc = docs[name]
-        out += [Resource(f"{name}_0", BUFFER, dtype, doc), Resource(f"{name}_1", BUFFER, dtype)]
-    return tuple(out)
-
-
-def accum_history(buffers: dict, parity: int) -> AccumHistory:
-    h = AccumHistory()
-    h.color, h.moments, h.surface, h.normal = (buffers[f"{n}_{parity}"] for n in HISTORY_NAMES)
-    return h
-
-
-def accumulation_args(ctx: Context, settings: AccumulationSettings) -> list[AccumArgs]:
-    """The launch structs of the two parities (read one history, write the other, in turn)."""
-    p, b, s = ctx.plan, ctx.buffers, settings
-    out = []
-    for parity in (0, 1):
-        a = AccumArgs()
-        a.eyes, a.prev = ctx.eyes, ctx.temporal.prev
-        a.map, a.temporal = map_params(p), ctx.temporal_params
-        a.mode, a.cols, a.rows, a.demodulate = p.mode, p.cols, p.rows, int(p.denoise)
-        a.color, a.position, a.normal, a.albedo, a.material = (b[n] for n in ("color", "position", "normal", "albedo",
-                                                                              "material"))
-        a.history, a.next = accum_history(b, parity), accum_history(b, 1 - parity)
-        a.w_current, a.w_floor, a.w_motion = s.current, s.current_floor, s.current_motion
-        a.inv_motion_texels, a.gamma = 1.0 / s.motion_texels, s.gamma
-        a.depth_tol, a.normal_cos, a.w_moments = s.depth_tolerance, s.normal_cos, s.moments_current
-        a.resample = int(s.resample)
-        a.sharp = int(s.sharp_history)
-        a.warmup = float(s.warmup) if s.warmup is not None else float(p.denoise)
-        a.cell_clip = CELL_CLIPS.index(s.cell_clip)
-        out.append(a)
-    for k in (0, 1):
-        b[f"accum_surface_{k}"].fill_(wp.vec4(0.0, 0.0, 0.0, -1.0))  # no texel has a history yet
-    return out
+    return capped_kernel(accumulate_buffer, "accumulate_buffer", max_registers,
+                         "" if block_dim == LaunchSettings.accumulate_block_dim else f"_b{block_dim}")
 
 
 class BufferAccumulation(Pass):
@@ -571,9 +509,10 @@ class BufferAccumulation(Pass):
 
     def execute(self, ctx: Context) -> None:
         parity, p, b = ctx.frame.parity, ctx.plan, ctx.buffers
-        dim = (p.rows, 2 * p.cols)
-        wp.launch(accumulate_buffer, dim=dim, device=ctx.device, inputs=[self.args[parity]])
-        if not p.denoise:  # else the denoiser writes `color` from the history
-            wp.launch(remodulate, dim=dim, device=ctx.device,
-                      inputs=[b[f"accum_color_{1 - parity}"], b["albedo"], b["material"], 0, b["color"]])
+        launch = ctx.launch
+        wp.launch(accumulate_kernel(launch.accumulate_max_registers, launch.accumulate_block_dim),
+                  dim=p.rows * 2 * p.cols, device=ctx.device,
+                  block_dim=launch.accumulate_block_dim, inputs=[self.args[parity]])
+        if not p.denoise:  # else the denoiser writes `color` from the history (remodulated: denoise.py)
+            wp.copy(b["color"], b[f"accum_color_{1 - parity}"])  # a device copy, not a kernel
 
