@@ -63,19 +63,18 @@ class Renderer:
                  denoise: bool | None = None, path_max_registers: int | None = LaunchSettings.path_max_registers,
                  path_fused: bool = LaunchSettings.path_fused, accumulation: AccumulationSettings | None = None,
                  path_wavefront: bool = LaunchSettings.path_wavefront, edge_samples: int | tuple = 0, edge_read="samples",
-                 accumulate_max_registers: int | None = LaunchSettings.accumulate_max_registers,
-                 accumulate_block_dim: int = LaunchSettings.accumulate_block_dim):
+                 accumulate_max_registers: int | None = None, accumulate_block_dim: int = LaunchSettings.accumulate_block_dim):
         instance(scene, Scene, "scene", "a Scene (fovray.load_scene)", optional=False)
         instance(foveation, Foveation, "foveation", "a Foveation")
         self.scene, self.notice = scene, notice_of(notice)
         # what resized() copies that no setter changes (the rest is read back from the state)
-        self._build = dict(hidden_area=hidden_area, ambient=ambient, background=background, use_graph=use_graph,
-                           tile=tile, block_dim=block_dim, fused=fused, max_registers=max_registers,
-                           pair_eyes=pair_eyes, persistent=persistent, passes=passes, taa_settings=taa_settings,
-                           texture_lod=texture_lod, shading=shading, bounces=bounces,
-                           path_max_registers=path_max_registers, path_fused=path_fused,
+        self._build = dict(hidden_area=hidden_area, ambient=ambient, background=background, use_graph=use_graph, tile=tile,
+                           block_dim=block_dim, fused=fused, max_registers=max_registers, pair_eyes=pair_eyes,
+                           persistent=persistent, passes=passes, taa_settings=taa_settings, texture_lod=texture_lod,
+                           shading=shading, bounces=bounces, path_max_registers=path_max_registers, path_fused=path_fused,
                            path_wavefront=path_wavefront, accumulate_max_registers=accumulate_max_registers,
-                           accumulate_block_dim=accumulate_block_dim, edge_samples=edge_samples_of(edge_samples), edge_read=edge_read_of(edge_read))
+                           accumulate_block_dim=accumulate_block_dim, edge_samples=edge_samples_of(edge_samples),
+                           edge_read=edge_read_of(edge_read))
         # the buffer's accumulation (TAA's periphery and the denoiser's history): its weights and clip
         self.accumulation = instance(accumulation, AccumulationSettings, "accumulation",
                                      "an AccumulationSettings (fovray.render.accumulate)") or AccumulationSettings()
@@ -83,15 +82,14 @@ class Renderer:
         flag(texture_lod, "texture_lod")
         flag(use_graph, "use_graph")
         ambient, background = shading_of(ambient, background)
-        self.launch = launch_of(tile, block_dim, max_registers, fused, pair_eyes, persistent, path_max_registers,
-                                path_fused, path_wavefront, accumulate_max_registers, accumulate_block_dim)
+        self.launch = launch_of(tile, block_dim, max_registers, fused, pair_eyes, persistent, path_max_registers, path_fused,
+                                path_wavefront, accumulate_max_registers, accumulate_block_dim)
         self._foveation = foveation or Foveation()
         self._foveation.validate()
         self._pass_classes = classes_of(passes, Pass)
         self._taa, self._spp = sampling(taa, spp)
         self._shading, self._bounces = path_settings_of(shading, bounces)  # path tracing: render/path.py
-        self._display = instance(display, DisplaySettings, "display", "a DisplaySettings (fovray.display.transform)") \
-            or DisplaySettings()
+        self._display = instance(display, DisplaySettings, "display", "a DisplaySettings (fovray.display.transform)") or DisplaySettings()
         self.taa_settings = instance(taa_settings, TaaSettings, "taa_settings", "a TaaSettings") or TaaSettings()
         # the a-trous denoiser and its accumulation (render/denoise.py): on by default for path tracing
         self._denoise = self._shading == "path" if denoise is None else flag(denoise, "denoise")
@@ -112,7 +110,6 @@ class Renderer:
             hidden = self.rig.hidden_np
             self._hidden = wp.array(hidden if hidden is not None else np.zeros((1, 2), np.uint8), dtype=wp.uint8)
         self._configure()
-
     # -- read-only state -----------------------------------------------------------------------
 
     width = property(lambda self: self.rig.width)
