@@ -1,0 +1,149 @@
+"""The path tracer's registers, spills and static SASS for an H100 (sm_90), without a GPU.
+
+    PYTHONPATH=src:benchmarks python benchmarks/path_sass.py [--caps 0 64 80 96 128] [--fused]
+        [--json OUT] [--dump DIR]
+
+The path pass runs under a register cap (LaunchSettings.path_max_registers) far below the 240-odd
+registers it would take, so what it costs at the cap is what it spills: its live state moved to
+local memory (STL) and read back (LDL) around every call that needs the registers. Warp's NVRTC
+compiles each cap's module here ahead of time (as benchmarks/kernel_cache.py does) as sm_90 PTX
+and CUBIN. The CUBIN is what an H100 loads: its own records give registers and stack
+(kernel_resources.py) and `cuobjdump -sass` its instructions: in all, local stores and loads
+(STL / LDL: spills), global loads, MUFU and branches. ptxas -v on the PTX gives the spill bytes
+(the CUDA toolkit's ptxas, which may be older than Warp's NVRTC: the PTX's ISA header is lowered
+to what it reads; its register count is printed beside the cubin's as a check). These are static
+counts (every branch once, a loop once): a change that removes spill instructions here removes
+them from every warp that passes there, but the time is the GPU's to say (gpu_batch.py path-caps).
+`--fused` probes the trace + path launch (LaunchSettings.path_fused) instead; `--dump DIR` keeps
+each cap's .cu, .ptx and SASS for reading. 0 in --caps is no cap (the compiler's choice).
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import glob
+import json
+import os
+import re
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+from kernel_resources import kernel_resources, warps_per_sm
+from ptx_count import cuobjdump
+
+BLOCK = 128  # the renderer's launches (LaunchSettings.block_dim), part of a module's hash
+_OP = re.compile(r"^\s*/\*[0-9a-f]{4,}\*/\s+(?:@!?U?P\w+\s+)?([A-Z][A-Z0-9_.]*)")
+_PAD = re.compile(r"\b(NOP|BRA `?\(\.L_x_\d+\)`?\s*;\s*$)")
+
+
+def ptxas() -> str | None:
+    found = shutil.which("ptxas")
+    if found:
+        return found
+    hits = sorted(glob.glob("/usr/local/cuda*/bin/ptxas"))
+    return hits[-1] if hits else None
+
+
+def sass_lines(sass: str, entry: str) -> list[str]:
+    """One function's instructions in `cuobjdump -sass` output (the padding NOPs and the
+    trailing BRA-to-self left out)."""
+    out, inside = [], False
+    for line in sass.splitlines():
+        if "Function : " in line:
+            inside = line.split("Function : ", 1)[1].strip() == entry
+        elif inside and _OP.match(line) and not _PAD.search(line):
+            out.append(line)
+    return out
+
+
+def ptxas_info(tool: str, ptx: bytes, work: Path) -> dict:
+    """ptxas -v's registers, stack frame and spill bytes of the forward entry in `ptx`."""
+    version = subprocess.run([tool, "--version"], capture_output=True, text=True).stdout
+    m = re.search(r"release (\d+)\.(\d+)", version)
+    if m:  # this ptxas reads PTX ISA 9.x for CUDA 13.x; Warp's NVRTC may write a newer header
+        ptx = re.sub(rb"^\.version \d+\.\d+", f".version {int(m.group(1)) - 4}.{m.group(2)}".encode(), ptx,
+                     count=1, flags=re.M)
+    (work / "k.ptx").write_bytes(ptx)
+    info = subprocess.run([tool, "-arch=sm_90", "-v", str(work / "k.ptx"), "-o", str(work / "k.cubin")],
+                          capture_output=True, text=True).stderr
+    out = {}
+    for block in info.split("Compiling entry function")[1:]:
+        if "_cuda_kernel_forward" not in block.split("\n", 1)[0]:
+            continue
+        st, ld = (int(x) for x in re.search(r"(\d+) bytes spill stores, (\d+) bytes spill loads", block).groups())
+        out = dict(ptxas_registers=int(re.search(r"Used (\d+) registers", block).group(1)),
+                   ptxas_stack=int(re.search(r"(\d+) bytes stack frame", block).group(1)),
+                   spill_store_bytes=st, spill_load_bytes=ld)
+    if not out:
+        raise SystemExit(f"ptxas gave no forward entry:\n{info[-2000:]}")
+    return out
+
+
+def probe(kernel, wp, tmp: Path, dump: Path | None, label: str) -> dict:
+    module = kernel.module
+    wp.set_module_options({"block_dim": BLOCK}, module=module)
+    work = tmp / label
+    work.mkdir()
+    wp.compile_aot_module(module, arch=90, module_dir=work, use_ptx=True)
+    wp.compile_aot_module(module, arch=90, module_dir=work, use_ptx=False)
+    cubin = next(work.rglob("*.cubin"))
+    ptx = next(work.rglob("*.ptx")).read_bytes().replace(b"\0", b"")
+    res = kernel_resources(cubin)
+    entry = next(k for k in res if k.startswith(kernel.get_mangled_name()) and k.endswith("_cuda_kernel_forward"))
+    sass = subprocess.run([cuobjdump(), "-sass", str(cubin)], capture_output=True, text=True).stdout
+    lines = sass_lines(sass, entry)
+    ops = collections.Counter(_OP.match(s).group(1).split(".")[0] for s in lines)
+    row = dict(registers=res[entry]["registers"], stack=res[entry]["stack_bytes"], sass=len(lines),
+               stl=ops["STL"], ldl=ops["LDL"], ldg=ops["LDG"], mufu=ops["MUFU"], bra=ops["BRA"],
+               warps=warps_per_sm(res[entry]["registers"], BLOCK))
+    tool = ptxas()
+    if tool:
+        row.update(ptxas_info(tool, ptx, work))
+    if dump:
+        dump.mkdir(parents=True, exist_ok=True)
+        for src in work.rglob("*.cu"):
+            shutil.copy(src, dump / f"{label}.cu")
+        (dump / f"{label}.ptx").write_bytes(ptx)
+        (dump / f"{label}.sass").write_text("\n".join(lines) + "\n")
+    return row
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--caps", type=int, nargs="+", default=[0, 64, 80, 96, 128])
+    ap.add_argument("--fused", action="store_true", help="the trace + path launch (path_fused) instead")
+    ap.add_argument("--json")
+    ap.add_argument("--dump")
+    a = ap.parse_args()
+    tmp = Path(tempfile.mkdtemp(prefix="path_sass_"))
+    os.environ["WARP_CACHE_PATH"] = str(tmp / "cache")  # a scratch cache: nothing shared is touched
+    import warp as wp
+
+    from fovray.render.device import init_warp
+    from fovray.render.path import path_kernel, trace_path_kernel
+
+    init_warp()
+    factory = trace_path_kernel if a.fused else path_kernel
+    rows = {}
+    try:
+        for cap in a.caps:
+            label = f"cap{cap or 'none'}"
+            rows[label] = probe(factory(cap or None), wp, tmp, Path(a.dump) if a.dump else None, label)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    print(f"| {'trace + path' if a.fused else 'path_trace'} cap | registers | stack B | spill st / ld B (ptxas) "
+          f"| STL | LDL | LDG | SASS | warps/SM |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    for label, r in rows.items():
+        spill = f"{r['spill_store_bytes']} / {r['spill_load_bytes']}" if "spill_store_bytes" in r else "-"
+        print(f"| {label[3:]} | {r['registers']} | {r['stack']} | {spill} | {r['stl']} | {r['ldl']} | {r['ldg']} "
+              f"| {r['sass']} | {r['warps']} |")
+    if a.json:
+        Path(a.json).write_text(json.dumps(rows, indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    main()
