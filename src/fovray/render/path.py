@@ -46,52 +46,79 @@ def offset_origin(lit: Lighting, p: wp.vec3, ng: wp.vec3, t: float):
 
 
 @wp.func
+def light_sample(g: Geometry, ps: PathScene, lit: Lighting, s: Surface, origin: wp.vec3, eps: float,
+                 seed: wp.uint32, index: wp.uint32, k: int, i: int):
+    """NEE's light sample i at s: punctual light i, then (i = num_lights) an emissive triangle
+    picked by power, then the environment. -> (direction, shadow ray length, the light's radiance
+    (intensity), its solid-angle pdf (-1: a delta light: weight nl x falloff, no MIS), the
+    falloff or n.l, the shadow ray's hash salt, whether it lights s at all)."""
+    l = wp.vec3(0.0)
+    tmax = float(0.0)
+    le = wp.vec3(0.0)
+    pl = float(-1.0)
+    fall = float(0.0)
+    salt = int(0)
+    ok = False
+    if i < lit.num_lights:
+        lt = lit.lights[i]
+        l, tmax, fall = light_toward(lt, origin, lit.max_t, eps)
+        ok = wp.dot(s.n, l) > 0.0 and wp.dot(s.ng, l) > 0.0 and fall > 0.0
+        tmax = tmax - eps
+        le = lt.intensity
+        salt = k + i
+    elif i == lit.num_lights:
+        if ps.num_emit > 0:
+            u = sample_3d(seed, index, k, ps.alphas)
+            tri = emitter_pick(ps, u[0])
+            b = triangle_point(g, tri, u[1], u[2])
+            v = triangle_position(g, tri, b) - origin
+            dist = wp.length(v)
+            if dist > eps:
+                l = v / dist
+                cos_l = wp.dot(triangle_normal(g, tri), l)
+                if wp.dot(s.n, l) > 0.0 and wp.dot(s.ng, l) > 0.0 and wp.abs(cos_l) > 1.0e-7:
+                    le = emission_at(g, ps, tri, b[0], b[1])
+                    ok = le[0] + le[1] + le[2] > 0.0
+                    tmax = dist * (1.0 - 1.0e-4) - eps
+                    pl = emitter_pdf(ps, tri, dist, cos_l)
+                    salt = k + 1000
+    elif ps.env != ENV_NONE:
+        l = env_sample(ps, sample_1d(seed, index, k + 3, ps.alphas), sample_1d(seed, index, k + 4, ps.alphas))
+        pl = env_pdf(ps, l)
+        ok = wp.dot(s.n, l) > 0.0 and wp.dot(s.ng, l) > 0.0 and pl > 0.0
+        tmax = lit.max_t
+        le = env_radiance(ps, l)
+        salt = k + 2000
+    return l, tmax, le, pl, fall, salt, ok
+
+
+@wp.func
 def direct_light(g: Geometry, ps: PathScene, lit: Lighting, s: Surface, wo: wp.vec3, origin: wp.vec3,
                  seed: wp.uint32, index: wp.uint32, k: int, row: int, c: int):
     """NEE at surface s seen from wo: (radiance reflected towards wo, rays traced) -> vec4. Shadow
-    rays look through cut-out surfaces (surface.shadow_blocked; row, c: their hash's texel)."""
+    rays look through cut-out surfaces (surface.shadow_blocked; row, c: their hash's texel).
+
+    Every light sample (light_sample) shares one shadow ray and one BSDF evaluation below: each
+    call site of a traversal is a copy of the BVH walk inlined into the kernel, and under the
+    path tracer's register cap everything live across each copy is spilled around it (three call
+    sites cost 2 x 3 walks; docs/path_tracing.md, "Registers and spills")."""
     out = wp.vec3(0.0)
     rays = float(0.0)
     eps = wp.length(origin - s.p)
-    for li in range(lit.num_lights):
-        lt = lit.lights[li]
-        to, dist, fall = light_toward(lt, origin, lit.max_t, eps)
-        nl = wp.dot(s.n, to)
-        if nl <= 0.0 or wp.dot(s.ng, to) <= 0.0 or fall <= 0.0:
+    for i in range(lit.num_lights + 2):
+        l, tmax, le, pl, fall, salt, ok = light_sample(g, ps, lit, s, origin, eps, seed, index, k, i)
+        if not ok:
             continue
         rays += 1.0
-        if not shadow_blocked(g, origin, to, dist - eps, row, c, k + li):
-            fl = bsdf_eval(s.n, wo, to, s.base, s.metallic, s.roughness, s.specular)
-            out += (nl * fall) * wp.cw_mul(fl, lt.intensity)
-    if ps.num_emit > 0:
-        u = sample_3d(seed, index, k, ps.alphas)
-        tri = emitter_pick(ps, u[0])
-        b = triangle_point(g, tri, u[1], u[2])
-        v = triangle_position(g, tri, b) - origin
-        dist = wp.length(v)
-        if dist > eps:
-            l = v / dist
-            nl = wp.dot(s.n, l)
-            cos_l = wp.dot(triangle_normal(g, tri), l)
-            if nl > 0.0 and wp.dot(s.ng, l) > 0.0 and wp.abs(cos_l) > 1.0e-7:
-                le = emission_at(g, ps, tri, b[0], b[1])
-                if le[0] + le[1] + le[2] > 0.0:
-                    rays += 1.0
-                    if not shadow_blocked(g, origin, l, dist * (1.0 - 1.0e-4) - eps, row, c, k + 1000):
-                        pl = emitter_pdf(ps, tri, dist, cos_l)
-                        pb = bsdf_pdf(s.n, wo, l, s.base, s.metallic, s.roughness, s.specular)
-                        fb = bsdf_eval(s.n, wo, l, s.base, s.metallic, s.roughness, s.specular)
-                        out += (nl * mis_weight(ps.strategy, pl, pb, True) / pl) * wp.cw_mul(fb, le)
-    if ps.env != ENV_NONE:
-        l = env_sample(ps, sample_1d(seed, index, k + 3, ps.alphas), sample_1d(seed, index, k + 4, ps.alphas))
+        if shadow_blocked(g, origin, l, tmax, row, c, salt):
+            continue
         nl = wp.dot(s.n, l)
-        pl = env_pdf(ps, l)
-        if nl > 0.0 and wp.dot(s.ng, l) > 0.0 and pl > 0.0:
-            rays += 1.0
-            if not shadow_blocked(g, origin, l, lit.max_t, row, c, k + 2000):
-                pb = bsdf_pdf(s.n, wo, l, s.base, s.metallic, s.roughness, s.specular)
-                fb = bsdf_eval(s.n, wo, l, s.base, s.metallic, s.roughness, s.specular)
-                out += (nl * mis_weight(ps.strategy, pl, pb, True) / pl) * wp.cw_mul(fb, env_radiance(ps, l))
+        fb = bsdf_eval(s.n, wo, l, s.base, s.metallic, s.roughness, s.specular)
+        w = nl * fall
+        if pl >= 0.0:
+            pb = bsdf_pdf(s.n, wo, l, s.base, s.metallic, s.roughness, s.specular)
+            w = nl * mis_weight(ps.strategy, pl, pb, True) / pl
+        out += w * wp.cw_mul(fb, le)
     return wp.vec4(out[0], out[1], out[2], rays)
 
 
@@ -189,27 +216,40 @@ def path_extend(g: Geometry, ps: PathScene, lit: Lighting, v: PathVertex, depth:
     where the path ends."""
     k = depth * DIMS_PER_VERTEX
     l = v.l
-    hit = wp.mesh_query_ray(g.mesh, v.origin, l, lit.max_t)
     o = v.origin
     skipped = float(0.0)  # how far o has moved past cut-out hits (as the trace pass does)
     layer = int(0)
-    while hit.result and g.has_cutouts != 0 and layer < MAX_LAYERS:
-        a = hit_rgba(g, hit.face, hit.u, hit.v, 0.0, 0.0, 1.0)
-        if not cut_out(g, hit.face, a[3], False, False, layer_random(key.row, key.hash_c, k + 3000 + layer)):
-            break
-        o, skipped = past_cutout(g, o, l, hit.t, skipped)
-        layer += 1
+    # One traversal call site for the first hit and those past cut-outs (max_t - 0 is max_t):
+    # each site is a BVH walk inlined, with the path's live state spilled around it.
+    found = bool(False)
+    face = int(0)
+    hu = float(0.0)
+    hv = float(0.0)
+    ht = float(0.0)
+    while layer <= MAX_LAYERS:  # always: the loop ends at its breaks
         hit = wp.mesh_query_ray(g.mesh, o, l, lit.max_t - skipped)
+        found = hit.result
+        face = hit.face
+        hu = hit.u
+        hv = hit.v
+        ht = hit.t
+        if not found or g.has_cutouts == 0 or layer >= MAX_LAYERS:
+            break
+        a = hit_rgba(g, face, hu, hv, 0.0, 0.0, 1.0)
+        if not cut_out(g, face, a[3], False, False, layer_random(key.row, key.hash_c, k + 3000 + layer)):
+            break
+        o, skipped = past_cutout(g, o, l, ht, skipped)
+        layer += 1
     v.alive = 0
-    if not hit.result:
+    if not found:
         if ps.env != ENV_NONE:
             v.radiance += wp.cw_mul(v.beta, env_radiance(ps, l)) * mis_weight(ps.strategy, v.pb, env_pdf(ps, l), False)
         return v
-    p = o + hit.t * l
-    s = surface_at(g, ps, hit.face, hit.u, hit.v, p, l)
+    p = o + ht * l
+    s = surface_at(g, ps, face, hu, hv, p, l)
     e = s.emission
     if e[0] + e[1] + e[2] > 0.0:
-        pl = emitter_pdf(ps, hit.face, skipped + hit.t, wp.dot(s.ng, l))
+        pl = emitter_pdf(ps, face, skipped + ht, wp.dot(s.ng, l))
         v.radiance += wp.cw_mul(v.beta, e) * mis_weight(ps.strategy, v.pb, pl, False)
     if depth == ps.bounces:
         return v
@@ -220,7 +260,7 @@ def path_extend(g: Geometry, ps: PathScene, lit: Lighting, v: PathVertex, depth:
         v.beta = v.beta / q
     v.s = s
     v.wo = -l
-    v.t = skipped + hit.t
+    v.t = skipped + ht
     v.alive = 1
     return v
 
