@@ -16,6 +16,9 @@ counts (every branch once, a loop once): a change that removes spill instruction
 them from every warp that passes there, but the time is the GPU's to say (gpu_batch.py path-caps).
 `--fused` probes the trace + path launch (LaunchSettings.path_fused) instead; `--dump DIR` keeps
 each cap's .cu, .ptx and SASS for reading. 0 in --caps is no cap (the compiler's choice).
+`--lines N` also builds the first cap with line info and prints, per fovray function, the
+instructions inlined from it (inclusive: a function's callees count in it too) and its STL / LDL,
+then the N source lines holding the most instructions (each at its innermost fovray line).
 """
 
 from __future__ import annotations
@@ -111,12 +114,63 @@ def probe(kernel, wp, tmp: Path, dump: Path | None, label: str) -> dict:
     return row
 
 
+_FRAME = re.compile(r'//## File "([^"]*)", line (\d+)')
+
+
+def by_function(kernel, wp, tmp: Path, top: int) -> None:
+    """Instructions, STL and LDL by the fovray functions and lines they were inlined from
+    (nvdisasm --print-line-info-inline: each instruction's chain of inlined frames)."""
+    module = kernel.module
+    wp.set_module_options({"block_dim": BLOCK, "lineinfo": True}, module=module)
+    work = tmp / "lines"
+    wp.compile_aot_module(module, arch=90, module_dir=work, use_ptx=False)
+    cubin = next(work.rglob("*.cubin"))
+    entry = next(k for k in kernel_resources(cubin) if k.startswith(kernel.get_mangled_name()))
+    nvdisasm = os.path.join(os.path.dirname(cuobjdump()), "nvdisasm")
+    text = subprocess.run([nvdisasm, "--print-line-info-inline", str(cubin)], capture_output=True, text=True).stdout
+    root = str(Path(__file__).resolve().parents[1] / "src" / "fovray")
+    sources: dict[str, list[str]] = {}
+
+    def func_of(path: str, n: int) -> str:
+        lines = sources.setdefault(path, Path(path).read_text().splitlines())
+        d = next((lines[j] for j in range(n - 1, -1, -1) if lines[j].startswith("def ")), "def ?(")
+        return d.split("(")[0].removeprefix("def ")
+
+    funcs = collections.defaultdict(collections.Counter)
+    lines = collections.defaultdict(collections.Counter)
+    section, group, done = False, [], False
+    for line in text.splitlines():
+        if line.startswith("//----") and ".text." in line:
+            section = line.split(".text.", 1)[1].split()[0] == entry
+        elif section and "//## File" in line:
+            if done:
+                group, done = [], False
+            group.append(line)
+        elif section and _OP.match(line) and not _PAD.search(line):
+            done = True
+            op = _OP.match(line).group(1).split(".")[0]
+            frames = [(m.group(1), int(m.group(2))) for m in (_FRAME.search(g) for g in group) if m]
+            mine = [(f, n) for f, n in frames if os.path.realpath(f).startswith(root)]
+            for name in {func_of(f, n) for f, n in mine} or {"(outside fovray)"}:
+                funcs[name].update(("all", op))
+            at = mine[0] if mine else ("(outside fovray)", 0)
+            lines[at].update(("all", op))
+    print("| function (inclusive) | SASS | STL | LDL |\n| --- | --- | --- | --- |")
+    for name, c in sorted(funcs.items(), key=lambda kv: -kv[1]["all"]):
+        print(f"| {name} | {c['all']} | {c['STL']} | {c['LDL']} |")
+    print(f"\nthe {top} lines with the most instructions (innermost fovray frame):")
+    for (f, n), c in sorted(lines.items(), key=lambda kv: -kv[1]["all"])[:top]:
+        src = sources.get(f, [""] * n)[n - 1].strip() if n else ""
+        print(f"  {c['all']:5d} (STL {c['STL']}, LDL {c['LDL']})  {os.path.basename(f)}:{n}: {src}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--caps", type=int, nargs="+", default=[0, 64, 80, 96, 128])
     ap.add_argument("--fused", action="store_true", help="the trace + path launch (path_fused) instead")
     ap.add_argument("--json")
     ap.add_argument("--dump")
+    ap.add_argument("--lines", type=int, default=0)
     a = ap.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="path_sass_"))
     os.environ["WARP_CACHE_PATH"] = str(tmp / "cache")  # a scratch cache: nothing shared is touched
@@ -132,6 +186,8 @@ def main() -> None:
         for cap in a.caps:
             label = f"cap{cap or 'none'}"
             rows[label] = probe(factory(cap or None), wp, tmp, Path(a.dump) if a.dump else None, label)
+        if a.lines:
+            by_function(factory(a.caps[0] or None), wp, tmp, a.lines)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     print(f"| {'trace + path' if a.fused else 'path_trace'} cap | registers | stack B | spill st / ld B (ptxas) "

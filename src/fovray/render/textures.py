@@ -107,14 +107,39 @@ def wrap_index(i, n: int, mode: int):
 
 @wp.func
 def wp_wrap_index(i: int, n: int, mode: int):
+    # One integer remainder per index (C's %, the sign of i, then moved up by the period): the
+    # same value as ((i % p) + p) % p, at half the cost. A remainder by a variable is some twenty
+    # instructions, and every texture lookup the path tracer inlines holds several.
     if mode == WRAP_CLAMP:
         return wp.clamp(i, 0, n - 1)
+    period = wp.where(mode == WRAP_MIRROR, 2 * n, n)
+    m = i % period
+    if m < 0:
+        m += period
+    if mode == WRAP_MIRROR and m >= n:
+        m = 2 * n - 1 - m
+    return m
+
+
+@wp.func
+def wp_wrap_pair(i: int, n: int, mode: int):
+    """(wp_wrap_index(i), wp_wrap_index(i + 1)) from one remainder: i + 1's is i's plus one,
+    back to 0 at the period (a bilinear tap's two texels on one axis)."""
+    if mode == WRAP_CLAMP:
+        return wp.clamp(i, 0, n - 1), wp.clamp(i + 1, 0, n - 1)
+    period = wp.where(mode == WRAP_MIRROR, 2 * n, n)
+    m0 = i % period
+    if m0 < 0:
+        m0 += period
+    m1 = m0 + 1
+    if m1 == period:
+        m1 = 0
     if mode == WRAP_MIRROR:
-        m = (i % (2 * n) + 2 * n) % (2 * n)
-        if m >= n:
-            m = 2 * n - 1 - m
-        return m
-    return (i % n + n) % n
+        if m0 >= n:
+            m0 = 2 * n - 1 - m0
+        if m1 >= n:
+            m1 = 2 * n - 1 - m1
+    return m0, m1
 
 
 @wp.func
@@ -140,10 +165,8 @@ def sample_level_wrapped(g: Geometry, level: int, uv: wp.vec2, wrap_s: int, wrap
     y0 = int(wp.floor(y))
     fx = x - float(x0)
     fy = y - float(y0)
-    x1 = wp_wrap_index(x0 + 1, tw, wrap_s)
-    y1 = wp_wrap_index(y0 + 1, th, wrap_t)
-    x0 = wp_wrap_index(x0, tw, wrap_s)
-    y0 = wp_wrap_index(y0, th, wrap_t)
+    x0, x1 = wp_wrap_pair(x0, tw, wrap_s)
+    y0, y1 = wp_wrap_pair(y0, th, wrap_t)
     c00 = g.texels[o + y0 * tw + x0]
     c10 = g.texels[o + y0 * tw + x1]
     c01 = g.texels[o + y1 * tw + x0]
