@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import warp as wp
 
-from fovray.render.textures import uv_matrix, wp_wrap_index, wp_wrap_pair, wrap_index
+from fovray.render.textures import uv_matrix, wp_wrap_index, wrap_index
 from fovray.scene import TextureTransform
 
 
@@ -17,13 +17,6 @@ from fovray.scene import TextureTransform
 def _wrap_kernel(i: wp.array(dtype=int), n: int, mode: int, out: wp.array(dtype=int)):
     k = wp.tid()
     out[k] = wp_wrap_index(i[k], n, mode)
-
-
-@wp.kernel
-def _wrap_pair_kernel(i: wp.array(dtype=int), n: int, mode: int, out: wp.array(dtype=wp.vec2i)):
-    k = wp.tid()
-    a, b = wp_wrap_pair(i[k], n, mode)
-    out[k] = wp.vec2i(a, b)
 
 
 @pytest.mark.parametrize("mode", [0, 1, 2])
@@ -38,16 +31,6 @@ def test_wrap_index_kernel_matches_numpy(mode, n):
         period = np.concatenate([np.arange(n), np.arange(n)[::-1]])
         expect = period[np.mod(i, 2 * n)]
     np.testing.assert_array_equal(wrap_index(i, n, mode), expect)
-
-
-@pytest.mark.parametrize("mode", [0, 1, 2])
-@pytest.mark.parametrize("n", [1, 2, 5])
-def test_wrap_pair_is_the_wrap_of_i_and_i_plus_one(mode, n):
-    """The bilinear tap's pair (one remainder for both) is each index wrapped on its own."""
-    i = np.arange(-23, 24, dtype=np.int32)
-    out = wp.zeros(i.size, dtype=wp.vec2i, device="cpu")
-    wp.launch(_wrap_pair_kernel, dim=i.size, inputs=[wp.array(i, dtype=int, device="cpu"), n, mode, out], device="cpu")
-    np.testing.assert_array_equal(out.numpy(), np.stack([wrap_index(i, n, mode), wrap_index(i + 1, n, mode)], 1))
 
 
 def test_uv_matrix_is_the_extensions_translation_rotation_scale():

@@ -22,7 +22,7 @@ import warp as wp
 from ..octahedral import wp_oct_decode
 from .bsdf import bsdf_eval, bsdf_pdf, bsdf_sample
 from .graph import BUFFER, INSET, Context, Pass, Reflection, Resource
-from .path_lights import (emission_at, emitter_pdf, emitter_pick, env_pdf, env_radiance, env_sample, mis_weight,
+from .path_lights import (emission_at, emitter_pdf, emitter_pick, env_lookup, env_radiance, env_sample, mis_weight,
                           triangle_normal, triangle_point, triangle_position)
 from .path_scene import ENV_NONE, PathScene
 from .path_surface import Surface, surface_at
@@ -84,10 +84,9 @@ def light_sample(g: Geometry, ps: PathScene, lit: Lighting, s: Surface, origin: 
                     salt = k + 1000
     elif ps.env != ENV_NONE:
         l = env_sample(ps, sample_1d(seed, index, k + 3, ps.alphas), sample_1d(seed, index, k + 4, ps.alphas))
-        pl = env_pdf(ps, l)
+        le, pl = env_lookup(ps, l)
         ok = wp.dot(s.n, l) > 0.0 and wp.dot(s.ng, l) > 0.0 and pl > 0.0
         tmax = lit.max_t
-        le = env_radiance(ps, l)
         salt = k + 2000
     return l, tmax, le, pl, fall, salt, ok
 
@@ -243,7 +242,8 @@ def path_extend(g: Geometry, ps: PathScene, lit: Lighting, v: PathVertex, depth:
     v.alive = 0
     if not found:
         if ps.env != ENV_NONE:
-            v.radiance += wp.cw_mul(v.beta, env_radiance(ps, l)) * mis_weight(ps.strategy, v.pb, env_pdf(ps, l), False)
+            le, pl = env_lookup(ps, l)
+            v.radiance += wp.cw_mul(v.beta, le) * mis_weight(ps.strategy, v.pb, pl, False)
         return v
     p = o + ht * l
     s = surface_at(g, ps, face, hu, hv, p, l)

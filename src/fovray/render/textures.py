@@ -122,27 +122,6 @@ def wp_wrap_index(i: int, n: int, mode: int):
 
 
 @wp.func
-def wp_wrap_pair(i: int, n: int, mode: int):
-    """(wp_wrap_index(i), wp_wrap_index(i + 1)) from one remainder: i + 1's is i's plus one,
-    back to 0 at the period (a bilinear tap's two texels on one axis)."""
-    if mode == WRAP_CLAMP:
-        return wp.clamp(i, 0, n - 1), wp.clamp(i + 1, 0, n - 1)
-    period = wp.where(mode == WRAP_MIRROR, 2 * n, n)
-    m0 = i % period
-    if m0 < 0:
-        m0 += period
-    m1 = m0 + 1
-    if m1 == period:
-        m1 = 0
-    if mode == WRAP_MIRROR:
-        if m0 >= n:
-            m0 = 2 * n - 1 - m0
-        if m1 >= n:
-            m1 = 2 * n - 1 - m1
-    return m0, m1
-
-
-@wp.func
 def sample_level_wrapped(g: Geometry, level: int, uv: wp.vec2, wrap_s: int, wrap_t: int, nearest: int):
     """One level, bilinear (or nearest) under the sampler's wrap modes; uv in glTF convention."""
     info = g.tex_info[level]
@@ -165,8 +144,12 @@ def sample_level_wrapped(g: Geometry, level: int, uv: wp.vec2, wrap_s: int, wrap
     y0 = int(wp.floor(y))
     fx = x - float(x0)
     fy = y - float(y0)
-    x0, x1 = wp_wrap_pair(x0, tw, wrap_s)
-    y0, y1 = wp_wrap_pair(y0, th, wrap_t)
+    # each index its own remainder: deriving i + 1's from i's (one remainder an axis) saved 0.8 k
+    # of the path kernel's 21 k instructions but spilled more at its register cap
+    x1 = wp_wrap_index(x0 + 1, tw, wrap_s)
+    y1 = wp_wrap_index(y0 + 1, th, wrap_t)
+    x0 = wp_wrap_index(x0, tw, wrap_s)
+    y0 = wp_wrap_index(y0, th, wrap_t)
     c00 = g.texels[o + y0 * tw + x0]
     c10 = g.texels[o + y0 * tw + x1]
     c01 = g.texels[o + y1 * tw + x0]
