@@ -123,9 +123,10 @@ def direct_light(g: Geometry, ps: PathScene, lit: Lighting, s: Surface, wo: wp.v
 
 @wp.struct
 class PathVertex:
-    """A path between two of its steps (path_shade, path_extend): what the megakernel's loop
-    carries in registers, and what the wavefront (path_wavefront.py) keeps in an array between
-    its launches, so both draw the same samples and add the same terms in the same order."""
+    """A path between two of its steps (path_arrive, path_shade, path_bounce): what the
+    megakernel's loop carries in registers, and what the wavefront (path_wavefront.py) keeps in
+    an array between its launches, so both draw the same samples and add the same terms in the
+    same order."""
 
     s: Surface  # the surface the path has reached
     wo: wp.vec3  # towards where it came from
@@ -137,6 +138,9 @@ class PathVertex:
     l: wp.vec3
     pb: float  # its BSDF pdf (the MIS weight of what it finds)
     alive: int  # 0: the path has ended; its radiance and rays are final
+    face: int  # the hit path_arrive makes s of (path_primary's or path_bounce's): triangle,
+    bu: float  # its barycentrics, and s.p, l and t its point, the ray's direction and length
+    bv: float
 
 
 @wp.struct
@@ -160,20 +164,6 @@ def path_key(tg: Target, row: int, c: int, salt: int):
     k.hash_c = c + salt * width
     k.seed = texel_seed(row * width + c, salt)
     return k
-
-
-@wp.func
-def path_start(s0: Surface, d: wp.vec3, t0: float):
-    """The path at primary surface s0, hit at distance t0 along d."""
-    v = PathVertex()
-    v.s = s0
-    v.wo = -d
-    v.t = t0
-    v.radiance = s0.emission  # seen directly: no light sampler competes for the camera ray
-    v.beta = wp.vec3(1.0)
-    v.rays = 0.0
-    v.alive = 1
-    return v
 
 
 @wp.func
@@ -208,11 +198,10 @@ def path_shade(g: Geometry, ps: PathScene, lit: Lighting, v: PathVertex, depth: 
 
 
 @wp.func
-def path_extend(g: Geometry, ps: PathScene, lit: Lighting, v: PathVertex, depth: int, key: PathKey,
+def path_bounce(g: Geometry, ps: PathScene, lit: Lighting, v: PathVertex, depth: int, key: PathKey,
                 index: wp.uint32):
-    """Vertex `depth`'s bounce ray traced (looking past cut-outs as the trace pass does): the sky
-    or the emission it finds, MIS-weighted, and the surface there; then Russian roulette. alive 0
-    where the path ends."""
+    """Vertex `depth`'s bounce ray traced (looking past cut-outs as the trace pass does): on a
+    miss the sky, MIS-weighted, and alive 0; else the hit, for path_arrive."""
     k = depth * DIMS_PER_VERTEX
     l = v.l
     o = v.origin
@@ -245,11 +234,35 @@ def path_extend(g: Geometry, ps: PathScene, lit: Lighting, v: PathVertex, depth:
             le, pl = env_lookup(ps, l)
             v.radiance += wp.cw_mul(v.beta, le) * mis_weight(ps.strategy, v.pb, pl, False)
         return v
-    p = o + ht * l
-    s = surface_at(g, ps, face, hu, hv, p, l)
+    v.s.p = o + ht * l
+    v.face = face
+    v.bu = hu
+    v.bv = hv
+    v.t = skipped + ht
+    v.alive = 1
+    return v
+
+
+@wp.func
+def path_arrive(g: Geometry, ps: PathScene, v: PathVertex, depth: int, key: PathKey, index: wp.uint32):
+    """The surface at v's hit: the primary's (depth -1: path_primary's G-buffer hit, seen
+    directly), or vertex `depth`'s bounce's, with the emission it finds, MIS-weighted, then
+    Russian roulette. alive 0 where the path ends. One call site of surface_at serves both in
+    the megakernel (trace_path): each site is a copy of its four texture lookups inlined."""
+    l = v.l
+    s = surface_at(g, ps, v.face, v.bu, v.bv, v.s.p, l)
+    if depth < 0:
+        # the trace pass's albedo: base colour x texture at the ray cone's level of detail x COLOR_0
+        s.base = v.s.base
+        v.s = s
+        v.wo = -l
+        v.radiance = s.emission  # seen directly: no light sampler competes for the camera ray
+        return v
+    k = depth * DIMS_PER_VERTEX
+    v.alive = 0
     e = s.emission
     if e[0] + e[1] + e[2] > 0.0:
-        pl = emitter_pdf(ps, face, skipped + ht, wp.dot(s.ng, l))
+        pl = emitter_pdf(ps, v.face, v.t, wp.dot(s.ng, l))
         v.radiance += wp.cw_mul(v.beta, e) * mis_weight(ps.strategy, v.pb, pl, False)
     if depth == ps.bounces:
         return v
@@ -260,28 +273,43 @@ def path_extend(g: Geometry, ps: PathScene, lit: Lighting, v: PathVertex, depth:
         v.beta = v.beta / q
     v.s = s
     v.wo = -l
-    v.t = skipped + ht
     v.alive = 1
     return v
 
 
 @wp.func
+def path_extend(g: Geometry, ps: PathScene, lit: Lighting, v: PathVertex, depth: int, key: PathKey,
+                index: wp.uint32):
+    """Vertex `depth`'s bounce ray and the surface it finds (the wavefront's extend step)."""
+    v = path_bounce(g, ps, lit, v, depth, key, index)
+    if v.alive == 0:
+        return v
+    return path_arrive(g, ps, v, depth, key, index)
+
+
+@wp.func
 def trace_path(g: Geometry, ps: PathScene, lit: Lighting, v: PathVertex, key: PathKey, index: wp.uint32):
-    """The whole path from its start (path_start) in one thread: the megakernel's loop."""
-    for depth in range(ps.bounces + 1):
+    """The whole path from its primary hit (path_primary) in one thread: the megakernel's loop.
+    Each pass arrives at a hit (the primary's first), shades it and traces its bounce, so that
+    surface_at is inlined once (the wavefront's steps, path_begin and path_extend, call the same
+    functions in the same order). path_arrive ends every path at depth `bounces` or before."""
+    for depth in range(ps.bounces + 2):
+        v = path_arrive(g, ps, v, depth - 1, key, index)
+        if v.alive == 0:
+            break
         v = path_shade(g, ps, lit, v, depth, key, index)
         if v.alive == 0:
             break
-        v = path_extend(g, ps, lit, v, depth, key, index)
+        v = path_bounce(g, ps, lit, v, depth, key, index)
         if v.alive == 0:
             break
     return v
 
 
 @wp.func
-def path_begin(g: Geometry, ps: PathScene, e: EyeCamera, tg: Target, row: int, c: int):
-    """Texel (row, c)'s path at its G-buffer hit; a miss (alive 0) is written here: the
-    background, or the environment along its ray."""
+def path_primary(ps: PathScene, e: EyeCamera, tg: Target, row: int, c: int):
+    """Texel (row, c)'s path at its G-buffer hit, before path_arrive makes its surface; a miss
+    (alive 0) is written here: the background, or the environment along its ray."""
     gb = tg.gb
     m = gb.material[row, c]
     if m < 0:
@@ -291,13 +319,30 @@ def path_begin(g: Geometry, ps: PathScene, e: EyeCamera, tg: Target, row: int, c
         tg.color[row, c] = col
         tg.shadow_rays[row, c] = wp.uint8(0)
         return PathVertex()  # alive 0
+    v = PathVertex()
     p = gb.position[row, c]
-    d = wp.normalize(p - e.origin)
     bary = gb.bary[row, c]
-    s = surface_at(g, ps, gb.face[row, c], bary[0], bary[1], p, d)
-    # the trace pass's albedo: base colour x texture at the ray cone's level of detail x COLOR_0
-    s.base = gb.albedo[row, c]
-    return path_start(s, d, gb.depth[row, c])
+    v.face = gb.face[row, c]
+    v.bu = bary[0]
+    v.bv = bary[1]
+    v.s.p = p
+    v.s.base = gb.albedo[row, c]  # path_arrive's primary surface takes it
+    v.l = wp.normalize(p - e.origin)
+    v.t = gb.depth[row, c]
+    v.beta = wp.vec3(1.0)
+    v.rays = 0.0
+    v.alive = 1
+    return v
+
+
+@wp.func
+def path_begin(g: Geometry, ps: PathScene, e: EyeCamera, tg: Target, row: int, c: int):
+    """Texel (row, c)'s path at its primary surface (the wavefront's start); alive 0: a miss,
+    written."""
+    v = path_primary(ps, e, tg, row, c)
+    if v.alive == 0:
+        return v
+    return path_arrive(g, ps, v, -1, PathKey(), wp.uint32(0))
 
 
 @wp.func
@@ -309,7 +354,7 @@ def path_end(tg: Target, key: PathKey, v: PathVertex):
 @wp.func
 def path_texel(g: Geometry, ps: PathScene, lit: Lighting, e: EyeCamera, index: wp.uint32, tg: Target, row: int, c: int,
                salt: int):
-    v = path_begin(g, ps, e, tg, row, c)
+    v = path_primary(ps, e, tg, row, c)
     if v.alive == 0:
         return
     key = path_key(tg, row, c, salt)
