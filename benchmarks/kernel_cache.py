@@ -22,7 +22,7 @@ import os
 import time
 
 TRACE_CAPS = (80, None, 72, 64)  # gpu_batch.py's variants; 80 is the default
-PATH_CAPS = (80, None, 128, 96)  # gpu_batch.py path-caps: the path tracer's register caps; 80 is the default
+PATH_CAPS = (80, None, 128, 96, 64)  # gpu_batch.py path-caps: the path tracer's register caps; 80 is the default
 # gpu_batch.py accum-caps: the buffer accumulation's register caps and block sizes; the first of
 # each is the default (LaunchSettings.accumulate_max_registers, accumulate_block_dim)
 ACCUM_CAPS = (None, 64, 72, 80, 96)
