@@ -50,8 +50,8 @@ def light_sample(g: Geometry, ps: PathScene, lit: Lighting, s: Surface, origin: 
                  seed: wp.uint32, index: wp.uint32, k: int, i: int):
     """NEE's light sample i at s: punctual light i, then (i = num_lights) an emissive triangle
     picked by power, then the environment. -> (direction, shadow ray length, the light's radiance
-    (intensity), its solid-angle pdf (-1: a delta light: weight nl x falloff, no MIS), the
-    falloff or n.l, the shadow ray's hash salt, whether it lights s at all)."""
+    (a punctual light's intensity), its solid-angle pdf (-1: a punctual light, weighted n.l x
+    falloff without MIS), that falloff, the shadow ray's hash salt, whether it lights s at all)."""
     l = wp.vec3(0.0)
     tmax = float(0.0)
     le = wp.vec3(0.0)
