@@ -108,17 +108,14 @@ def wrap_index(i, n: int, mode: int):
 @wp.func
 def wp_wrap_index(i: int, n: int, mode: int):
     # One integer remainder per index (C's %, the sign of i, then moved up by the period): the
-    # same value as ((i % p) + p) % p, at half the cost, and none for an index already in the
-    # period (a repeated texture's uv is wrapped to [0, 1] first: all but its edge taps). A
-    # remainder by a variable is some forty instructions, and every texture lookup holds several.
+    # same value as ((i % p) + p) % p, at half the cost. A remainder by a variable is some twenty
+    # instructions, and every texture lookup the path tracer inlines holds several.
     if mode == WRAP_CLAMP:
         return wp.clamp(i, 0, n - 1)
     period = wp.where(mode == WRAP_MIRROR, 2 * n, n)
-    m = i
-    if i < 0 or i >= period:
-        m = i % period
-        if m < 0:
-            m += period
+    m = i % period
+    if m < 0:
+        m += period
     if mode == WRAP_MIRROR and m >= n:
         m = 2 * n - 1 - m
     return m
