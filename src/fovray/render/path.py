@@ -250,10 +250,10 @@ def path_arrive(g: Geometry, ps: PathScene, v: PathVertex, depth: int, key: Path
     Russian roulette. alive 0 where the path ends. One call site of surface_at serves both in
     the megakernel (trace_path): each site is a copy of its four texture lookups inlined."""
     l = v.l
-    s = surface_at(g, ps, v.face, v.bu, v.bv, v.s.p, l)
+    # the primary's base: the trace pass's albedo (base colour x texture at the ray cone's level
+    # of detail x COLOR_0), which path_primary put in v.s.base
+    s = surface_at(g, ps, v.face, v.bu, v.bv, v.s.p, l, v.s.base, depth < 0)
     if depth < 0:
-        # the trace pass's albedo: base colour x texture at the ray cone's level of detail x COLOR_0
-        s.base = v.s.base
         v.s = s
         v.wo = -l
         v.radiance = s.emission  # seen directly: no light sampler competes for the camera ray
