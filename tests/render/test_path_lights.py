@@ -7,11 +7,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pytest
-import warp as wp
 
-from fovray.render.path_lights import env_lookup, env_pdf, env_radiance
-from fovray.render.path_scene import STRATEGIES, PathScene, env_direction, env_frame
+from fovray.render.path_scene import STRATEGIES, env_direction, env_frame
 from fovray.scene import Environment, Light, Material
 from path_scenes import HEAD, make_scene, path_renderer, quad, sphere_scene
 
@@ -133,31 +130,3 @@ def test_metallic_roughness_texture_scales_the_factors():
     f = _frame(s)
     expected = _lit_plane_expected(f, light, inten, 0.8, np.array([0.0, 0.0, 1.0]))
     np.testing.assert_allclose(f.aov("color").reshape(-1, 3)[:, 0], expected, rtol=1e-3)
-
-
-@wp.kernel
-def _env_pair_kernel(ps: PathScene, d: wp.array(dtype=wp.vec3), apart: wp.array(dtype=wp.vec4),
-                     joint: wp.array(dtype=wp.vec4)):
-    k = wp.tid()
-    a = env_radiance(ps, d[k])
-    apart[k] = wp.vec4(a[0], a[1], a[2], env_pdf(ps, d[k]))
-    b, p = env_lookup(ps, d[k])
-    joint[k] = wp.vec4(b[0], b[1], b[2], p)
-
-
-@pytest.mark.parametrize("kind", ["map", "uniform", "none"])
-def test_env_lookup_is_env_radiance_and_env_pdf_bit_for_bit(kind):
-    """The path tracer's one-lookup pair against the two functions it stands for, the poles and
-    the map's seam included."""
-    env = {"map": Environment((1.0, 1.0, 1.0), _sky()[0].astype(np.float32)),
-           "uniform": Environment((0.5, 0.7, 0.9)), "none": None}[kind]
-    r = path_renderer(sphere_scene(Material("m", (0.6, 0.6, 0.6, 1.0)), env), 8, ipd=0.0, bounces=0)
-    rng = np.random.default_rng(3)
-    d = rng.normal(size=(512, 3))
-    d = np.concatenate([d / np.linalg.norm(d, axis=1, keepdims=True), [[0, 1, 0], [0, -1, 0], [0, 0, -1], [0, 0, 1]]])
-    dirs = wp.array(d.astype(np.float32), dtype=wp.vec3, device="cpu")
-    apart, joint = (wp.zeros(len(d), dtype=wp.vec4, device="cpu") for _ in range(2))
-    wp.launch(_env_pair_kernel, dim=len(d), inputs=[r.dscene.path_scene(), dirs, apart, joint], device="cpu")
-    assert joint.numpy().tobytes() == apart.numpy().tobytes()
-    if kind == "map":
-        assert np.ptp(joint.numpy()[:, 3]) > 0  # a map: the pdf varies

@@ -22,7 +22,7 @@ import warp as wp
 from ..octahedral import wp_oct_decode
 from .bsdf import bsdf_eval, bsdf_pdf, bsdf_sample
 from .graph import BUFFER, INSET, Context, Pass, Reflection, Resource
-from .path_lights import (emission_at, emitter_pdf, emitter_pick, env_lookup, env_radiance, env_sample, mis_weight,
+from .path_lights import (emission_at, emitter_pdf, emitter_pick, env_pdf, env_radiance, env_sample, mis_weight,
                           triangle_normal, triangle_point, triangle_position)
 from .path_scene import ENV_NONE, PathScene
 from .path_surface import Surface, surface_at
@@ -46,87 +46,60 @@ def offset_origin(lit: Lighting, p: wp.vec3, ng: wp.vec3, t: float):
 
 
 @wp.func
-def light_sample(g: Geometry, ps: PathScene, lit: Lighting, s: Surface, origin: wp.vec3, eps: float,
-                 seed: wp.uint32, index: wp.uint32, k: int, i: int):
-    """NEE's light sample i at s: punctual light i, then (i = num_lights) an emissive triangle
-    picked by power, then the environment. -> (direction, shadow ray length, the light's radiance
-    (a punctual light's intensity), its solid-angle pdf (-1: a punctual light, weighted n.l x
-    falloff without MIS), that falloff, the shadow ray's hash salt, whether it lights s at all)."""
-    l = wp.vec3(0.0)
-    tmax = float(0.0)
-    le = wp.vec3(0.0)
-    pl = float(-1.0)
-    fall = float(0.0)
-    salt = int(0)
-    ok = False
-    if i < lit.num_lights:
-        lt = lit.lights[i]
-        l, tmax, fall = light_toward(lt, origin, lit.max_t, eps)
-        ok = wp.dot(s.n, l) > 0.0 and wp.dot(s.ng, l) > 0.0 and fall > 0.0
-        tmax = tmax - eps
-        le = lt.intensity
-        salt = k + i
-    elif i == lit.num_lights:
-        if ps.num_emit > 0:
-            u = sample_3d(seed, index, k, ps.alphas)
-            tri = emitter_pick(ps, u[0])
-            b = triangle_point(g, tri, u[1], u[2])
-            v = triangle_position(g, tri, b) - origin
-            dist = wp.length(v)
-            if dist > eps:
-                l = v / dist
-                cos_l = wp.dot(triangle_normal(g, tri), l)
-                if wp.dot(s.n, l) > 0.0 and wp.dot(s.ng, l) > 0.0 and wp.abs(cos_l) > 1.0e-7:
-                    le = emission_at(g, ps, tri, b[0], b[1])
-                    ok = le[0] + le[1] + le[2] > 0.0
-                    tmax = dist * (1.0 - 1.0e-4) - eps
-                    pl = emitter_pdf(ps, tri, dist, cos_l)
-                    salt = k + 1000
-    elif ps.env != ENV_NONE:
-        l = env_sample(ps, sample_1d(seed, index, k + 3, ps.alphas), sample_1d(seed, index, k + 4, ps.alphas))
-        le, pl = env_lookup(ps, l)
-        ok = wp.dot(s.n, l) > 0.0 and wp.dot(s.ng, l) > 0.0 and pl > 0.0
-        tmax = lit.max_t
-        salt = k + 2000
-    return l, tmax, le, pl, fall, salt, ok
-
-
-@wp.func
 def direct_light(g: Geometry, ps: PathScene, lit: Lighting, s: Surface, wo: wp.vec3, origin: wp.vec3,
                  seed: wp.uint32, index: wp.uint32, k: int, row: int, c: int):
     """NEE at surface s seen from wo: (radiance reflected towards wo, rays traced) -> vec4. Shadow
-    rays look through cut-out surfaces (surface.shadow_blocked; row, c: their hash's texel).
-
-    Every light sample (light_sample) shares one shadow ray and one BSDF evaluation below: each
-    call site of a traversal is a copy of the BVH walk inlined into the kernel, and under the
-    path tracer's register cap everything live across each copy is spilled around it (three call
-    sites cost 2 x 3 walks; docs/path_tracing.md, "Registers and spills")."""
+    rays look through cut-out surfaces (surface.shadow_blocked; row, c: their hash's texel)."""
     out = wp.vec3(0.0)
     rays = float(0.0)
     eps = wp.length(origin - s.p)
-    for i in range(lit.num_lights + 2):
-        l, tmax, le, pl, fall, salt, ok = light_sample(g, ps, lit, s, origin, eps, seed, index, k, i)
-        if not ok:
+    for li in range(lit.num_lights):
+        lt = lit.lights[li]
+        to, dist, fall = light_toward(lt, origin, lit.max_t, eps)
+        nl = wp.dot(s.n, to)
+        if nl <= 0.0 or wp.dot(s.ng, to) <= 0.0 or fall <= 0.0:
             continue
         rays += 1.0
-        if shadow_blocked(g, origin, l, tmax, row, c, salt):
-            continue
+        if not shadow_blocked(g, origin, to, dist - eps, row, c, k + li):
+            fl = bsdf_eval(s.n, wo, to, s.base, s.metallic, s.roughness, s.specular)
+            out += (nl * fall) * wp.cw_mul(fl, lt.intensity)
+    if ps.num_emit > 0:
+        u = sample_3d(seed, index, k, ps.alphas)
+        tri = emitter_pick(ps, u[0])
+        b = triangle_point(g, tri, u[1], u[2])
+        v = triangle_position(g, tri, b) - origin
+        dist = wp.length(v)
+        if dist > eps:
+            l = v / dist
+            nl = wp.dot(s.n, l)
+            cos_l = wp.dot(triangle_normal(g, tri), l)
+            if nl > 0.0 and wp.dot(s.ng, l) > 0.0 and wp.abs(cos_l) > 1.0e-7:
+                le = emission_at(g, ps, tri, b[0], b[1])
+                if le[0] + le[1] + le[2] > 0.0:
+                    rays += 1.0
+                    if not shadow_blocked(g, origin, l, dist * (1.0 - 1.0e-4) - eps, row, c, k + 1000):
+                        pl = emitter_pdf(ps, tri, dist, cos_l)
+                        pb = bsdf_pdf(s.n, wo, l, s.base, s.metallic, s.roughness, s.specular)
+                        fb = bsdf_eval(s.n, wo, l, s.base, s.metallic, s.roughness, s.specular)
+                        out += (nl * mis_weight(ps.strategy, pl, pb, True) / pl) * wp.cw_mul(fb, le)
+    if ps.env != ENV_NONE:
+        l = env_sample(ps, sample_1d(seed, index, k + 3, ps.alphas), sample_1d(seed, index, k + 4, ps.alphas))
         nl = wp.dot(s.n, l)
-        fb = bsdf_eval(s.n, wo, l, s.base, s.metallic, s.roughness, s.specular)
-        w = nl * fall
-        if pl >= 0.0:
-            pb = bsdf_pdf(s.n, wo, l, s.base, s.metallic, s.roughness, s.specular)
-            w = nl * mis_weight(ps.strategy, pl, pb, True) / pl
-        out += w * wp.cw_mul(fb, le)
+        pl = env_pdf(ps, l)
+        if nl > 0.0 and wp.dot(s.ng, l) > 0.0 and pl > 0.0:
+            rays += 1.0
+            if not shadow_blocked(g, origin, l, lit.max_t, row, c, k + 2000):
+                pb = bsdf_pdf(s.n, wo, l, s.base, s.metallic, s.roughness, s.specular)
+                fb = bsdf_eval(s.n, wo, l, s.base, s.metallic, s.roughness, s.specular)
+                out += (nl * mis_weight(ps.strategy, pl, pb, True) / pl) * wp.cw_mul(fb, env_radiance(ps, l))
     return wp.vec4(out[0], out[1], out[2], rays)
 
 
 @wp.struct
 class PathVertex:
-    """A path between two of its steps (path_arrive, path_shade, path_bounce): what the
-    megakernel's loop carries in registers, and what the wavefront (path_wavefront.py) keeps in
-    an array between its launches, so both draw the same samples and add the same terms in the
-    same order."""
+    """A path between two of its steps (path_shade, path_extend): what the megakernel's loop
+    carries in registers, and what the wavefront (path_wavefront.py) keeps in an array between
+    its launches, so both draw the same samples and add the same terms in the same order."""
 
     s: Surface  # the surface the path has reached
     wo: wp.vec3  # towards where it came from
@@ -138,9 +111,6 @@ class PathVertex:
     l: wp.vec3
     pb: float  # its BSDF pdf (the MIS weight of what it finds)
     alive: int  # 0: the path has ended; its radiance and rays are final
-    face: int  # the hit path_arrive makes s of (path_primary's or path_bounce's): triangle,
-    bu: float  # its barycentrics, and s.p, l and t its point, the ray's direction and length
-    bv: float
 
 
 @wp.struct
@@ -164,6 +134,20 @@ def path_key(tg: Target, row: int, c: int, salt: int):
     k.hash_c = c + salt * width
     k.seed = texel_seed(row * width + c, salt)
     return k
+
+
+@wp.func
+def path_start(s0: Surface, d: wp.vec3, t0: float):
+    """The path at primary surface s0, hit at distance t0 along d."""
+    v = PathVertex()
+    v.s = s0
+    v.wo = -d
+    v.t = t0
+    v.radiance = s0.emission  # seen directly: no light sampler competes for the camera ray
+    v.beta = wp.vec3(1.0)
+    v.rays = 0.0
+    v.alive = 1
+    return v
 
 
 @wp.func
@@ -198,71 +182,34 @@ def path_shade(g: Geometry, ps: PathScene, lit: Lighting, v: PathVertex, depth: 
 
 
 @wp.func
-def path_bounce(g: Geometry, ps: PathScene, lit: Lighting, v: PathVertex, depth: int, key: PathKey,
+def path_extend(g: Geometry, ps: PathScene, lit: Lighting, v: PathVertex, depth: int, key: PathKey,
                 index: wp.uint32):
-    """Vertex `depth`'s bounce ray traced (looking past cut-outs as the trace pass does): on a
-    miss the sky, MIS-weighted, and alive 0; else the hit, for path_arrive."""
+    """Vertex `depth`'s bounce ray traced (looking past cut-outs as the trace pass does): the sky
+    or the emission it finds, MIS-weighted, and the surface there; then Russian roulette. alive 0
+    where the path ends."""
     k = depth * DIMS_PER_VERTEX
     l = v.l
+    hit = wp.mesh_query_ray(g.mesh, v.origin, l, lit.max_t)
     o = v.origin
     skipped = float(0.0)  # how far o has moved past cut-out hits (as the trace pass does)
     layer = int(0)
-    # One traversal call site for the first hit and those past cut-outs (max_t - 0 is max_t):
-    # each site is a BVH walk inlined, with the path's live state spilled around it.
-    found = bool(False)
-    face = int(0)
-    hu = float(0.0)
-    hv = float(0.0)
-    ht = float(0.0)
-    while layer <= MAX_LAYERS:  # always: the loop ends at its breaks
-        hit = wp.mesh_query_ray(g.mesh, o, l, lit.max_t - skipped)
-        found = hit.result
-        face = hit.face
-        hu = hit.u
-        hv = hit.v
-        ht = hit.t
-        if not found or g.has_cutouts == 0 or layer >= MAX_LAYERS:
+    while hit.result and g.has_cutouts != 0 and layer < MAX_LAYERS:
+        a = hit_rgba(g, hit.face, hit.u, hit.v, 0.0, 0.0, 1.0)
+        if not cut_out(g, hit.face, a[3], False, False, layer_random(key.row, key.hash_c, k + 3000 + layer)):
             break
-        a = hit_rgba(g, face, hu, hv, 0.0, 0.0, 1.0)
-        if not cut_out(g, face, a[3], False, False, layer_random(key.row, key.hash_c, k + 3000 + layer)):
-            break
-        o, skipped = past_cutout(g, o, l, ht, skipped)
+        o, skipped = past_cutout(g, o, l, hit.t, skipped)
         layer += 1
+        hit = wp.mesh_query_ray(g.mesh, o, l, lit.max_t - skipped)
     v.alive = 0
-    if not found:
+    if not hit.result:
         if ps.env != ENV_NONE:
-            le, pl = env_lookup(ps, l)
-            v.radiance += wp.cw_mul(v.beta, le) * mis_weight(ps.strategy, v.pb, pl, False)
+            v.radiance += wp.cw_mul(v.beta, env_radiance(ps, l)) * mis_weight(ps.strategy, v.pb, env_pdf(ps, l), False)
         return v
-    v.s.p = o + ht * l
-    v.face = face
-    v.bu = hu
-    v.bv = hv
-    v.t = skipped + ht
-    v.alive = 1
-    return v
-
-
-@wp.func
-def path_arrive(g: Geometry, ps: PathScene, v: PathVertex, depth: int, key: PathKey, index: wp.uint32):
-    """The surface at v's hit: the primary's (depth -1: path_primary's G-buffer hit, seen
-    directly), or vertex `depth`'s bounce's, with the emission it finds, MIS-weighted, then
-    Russian roulette. alive 0 where the path ends. One call site of surface_at serves both in
-    the megakernel (trace_path): each site is a copy of its four texture lookups inlined."""
-    l = v.l
-    # the primary's base: the trace pass's albedo (base colour x texture at the ray cone's level
-    # of detail x COLOR_0), which path_primary put in v.s.base
-    s = surface_at(g, ps, v.face, v.bu, v.bv, v.s.p, l, v.s.base, depth < 0)
-    if depth < 0:
-        v.s = s
-        v.wo = -l
-        v.radiance = s.emission  # seen directly: no light sampler competes for the camera ray
-        return v
-    k = depth * DIMS_PER_VERTEX
-    v.alive = 0
+    p = o + hit.t * l
+    s = surface_at(g, ps, hit.face, hit.u, hit.v, p, l)
     e = s.emission
     if e[0] + e[1] + e[2] > 0.0:
-        pl = emitter_pdf(ps, v.face, v.t, wp.dot(s.ng, l))
+        pl = emitter_pdf(ps, hit.face, skipped + hit.t, wp.dot(s.ng, l))
         v.radiance += wp.cw_mul(v.beta, e) * mis_weight(ps.strategy, v.pb, pl, False)
     if depth == ps.bounces:
         return v
@@ -273,43 +220,28 @@ def path_arrive(g: Geometry, ps: PathScene, v: PathVertex, depth: int, key: Path
         v.beta = v.beta / q
     v.s = s
     v.wo = -l
+    v.t = skipped + hit.t
     v.alive = 1
     return v
 
 
 @wp.func
-def path_extend(g: Geometry, ps: PathScene, lit: Lighting, v: PathVertex, depth: int, key: PathKey,
-                index: wp.uint32):
-    """Vertex `depth`'s bounce ray and the surface it finds (the wavefront's extend step)."""
-    v = path_bounce(g, ps, lit, v, depth, key, index)
-    if v.alive == 0:
-        return v
-    return path_arrive(g, ps, v, depth, key, index)
-
-
-@wp.func
 def trace_path(g: Geometry, ps: PathScene, lit: Lighting, v: PathVertex, key: PathKey, index: wp.uint32):
-    """The whole path from its primary hit (path_primary) in one thread: the megakernel's loop.
-    Each pass arrives at a hit (the primary's first), shades it and traces its bounce, so that
-    surface_at is inlined once (the wavefront's steps, path_begin and path_extend, call the same
-    functions in the same order). path_arrive ends every path at depth `bounces` or before."""
-    for depth in range(ps.bounces + 2):
-        v = path_arrive(g, ps, v, depth - 1, key, index)
-        if v.alive == 0:
-            break
+    """The whole path from its start (path_start) in one thread: the megakernel's loop."""
+    for depth in range(ps.bounces + 1):
         v = path_shade(g, ps, lit, v, depth, key, index)
         if v.alive == 0:
             break
-        v = path_bounce(g, ps, lit, v, depth, key, index)
+        v = path_extend(g, ps, lit, v, depth, key, index)
         if v.alive == 0:
             break
     return v
 
 
 @wp.func
-def path_primary(ps: PathScene, e: EyeCamera, tg: Target, row: int, c: int):
-    """Texel (row, c)'s path at its G-buffer hit, before path_arrive makes its surface; a miss
-    (alive 0) is written here: the background, or the environment along its ray."""
+def path_begin(g: Geometry, ps: PathScene, e: EyeCamera, tg: Target, row: int, c: int):
+    """Texel (row, c)'s path at its G-buffer hit; a miss (alive 0) is written here: the
+    background, or the environment along its ray."""
     gb = tg.gb
     m = gb.material[row, c]
     if m < 0:
@@ -319,30 +251,13 @@ def path_primary(ps: PathScene, e: EyeCamera, tg: Target, row: int, c: int):
         tg.color[row, c] = col
         tg.shadow_rays[row, c] = wp.uint8(0)
         return PathVertex()  # alive 0
-    v = PathVertex()
     p = gb.position[row, c]
+    d = wp.normalize(p - e.origin)
     bary = gb.bary[row, c]
-    v.face = gb.face[row, c]
-    v.bu = bary[0]
-    v.bv = bary[1]
-    v.s.p = p
-    v.s.base = gb.albedo[row, c]  # path_arrive's primary surface takes it
-    v.l = wp.normalize(p - e.origin)
-    v.t = gb.depth[row, c]
-    v.beta = wp.vec3(1.0)
-    v.rays = 0.0
-    v.alive = 1
-    return v
-
-
-@wp.func
-def path_begin(g: Geometry, ps: PathScene, e: EyeCamera, tg: Target, row: int, c: int):
-    """Texel (row, c)'s path at its primary surface (the wavefront's start); alive 0: a miss,
-    written."""
-    v = path_primary(ps, e, tg, row, c)
-    if v.alive == 0:
-        return v
-    return path_arrive(g, ps, v, -1, PathKey(), wp.uint32(0))
+    s = surface_at(g, ps, gb.face[row, c], bary[0], bary[1], p, d)
+    # the trace pass's albedo: base colour x texture at the ray cone's level of detail x COLOR_0
+    s.base = gb.albedo[row, c]
+    return path_start(s, d, gb.depth[row, c])
 
 
 @wp.func
@@ -354,7 +269,7 @@ def path_end(tg: Target, key: PathKey, v: PathVertex):
 @wp.func
 def path_texel(g: Geometry, ps: PathScene, lit: Lighting, e: EyeCamera, index: wp.uint32, tg: Target, row: int, c: int,
                salt: int):
-    v = path_primary(ps, e, tg, row, c)
+    v = path_begin(g, ps, e, tg, row, c)
     if v.alive == 0:
         return
     key = path_key(tg, row, c, salt)

@@ -92,26 +92,6 @@ def env_pdf(ps: PathScene, d: wp.vec3):
 
 
 @wp.func
-def env_lookup(ps: PathScene, d: wp.vec3):
-    """(env_radiance, env_pdf) of direction d from one map pixel lookup: where both are asked
-    for at one direction (a light sample, a bounce that escapes), the atan2 and acos of
-    env_pixel are not inlined twice."""
-    if ps.env == ENV_UNIFORM:
-        return ps.env_radiance, 1.0 / (4.0 * wp.pi)
-    if ps.env != ENV_MAP:
-        return wp.vec3(0.0), 0.0
-    i = env_pixel(ps, d)
-    y = wp.clamp(wp.dot(d, ps.env_up), -1.0, 1.0)
-    s = wp.sqrt(wp.max(1.0 - y * y, 0.0))
-    pdf = float(0.0)
-    if s <= 1.0e-7:
-        pdf = 0.0
-    else:
-        pdf = ps.env_pdf[i] / (2.0 * wp.pi * wp.pi * s)
-    return wp.cw_mul(ps.env_radiance, ps.env_map[i]), pdf
-
-
-@wp.func
 def env_sample(ps: PathScene, u1: float, u2: float):
     """A direction towards the environment: uniform on the sphere, or a map pixel by its weight."""
     if ps.env == ENV_UNIFORM:

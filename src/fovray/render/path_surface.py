@@ -41,12 +41,8 @@ def tangent_at(g: Geometry, ps: PathScene, f: int, i0: int, i1: int, i2: int, bu
 
 
 @wp.func
-def surface_at(g: Geometry, ps: PathScene, f: int, bu: float, bv: float, p: wp.vec3, d: wp.vec3, base: wp.vec3,
-               base_given: bool):
-    """The surface of triangle f at (bu, bv), hit at p by a ray along d; its base colour `base`
-    where base_given (the primary's, which the trace pass read at the ray cone's level of
-    detail), else read here. One call site serves both (path.path_arrive), so the primary skips
-    the lookup by this branch rather than by the compiler seeing its result unused."""
+def surface_at(g: Geometry, ps: PathScene, f: int, bu: float, bv: float, p: wp.vec3, d: wp.vec3):
+    """The surface of triangle f at (bu, bv), hit at p by a ray along d."""
     s = Surface()
     i0 = g.indices[3 * f]
     i1 = g.indices[3 * f + 1]
@@ -64,9 +60,7 @@ def surface_at(g: Geometry, ps: PathScene, f: int, bu: float, bv: float, p: wp.v
             if wp.dot(n, ng) < 0.0:
                 n = -n
     m = g.tri_material[f]
-    c4 = wp.vec4(base[0], base[1], base[2], 1.0)
-    if not base_given:
-        c4 = hit_rgba(g, f, bu, bv, 0.0, 0.0, 1.0)  # base colour x texture (level 0) x COLOR_0
+    c4 = hit_rgba(g, f, bu, bv, 0.0, 0.0, 1.0)  # base colour x texture (level 0) x COLOR_0
     uv = wp.vec2(0.0)
     if g.has_uvs != 0:
         uv = bu * g.uvs[i0] + bv * g.uvs[i1] + b0 * g.uvs[i2]
