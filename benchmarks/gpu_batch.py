@@ -360,13 +360,14 @@ elif part == "edge":  # issue 31: what edge samples (K = 4, and the range 4-9) a
 elif part == "edge-threads":  # issue 31: the edge list's trace launch, in resident fills (0: a thread an item)
     from fovray.render import edge_list
 
+    default_waves = edge_list.EDGE_LIST_WAVES
     for waves in (1, 4, 0):
         edge_list.EDGE_LIST_WAVES = waves
         for scene in (room, grey):
             for k, tag in ((4, "edge4"), ((4, 9), "edge4_9")):
                 run(f"quest3_{scene.name}_taa_{tag}_waves{waves}", scene, ratios=(0.25,), preset="quest3", taa=True,
                     edge_samples=k, full=False)
-    edge_list.EDGE_LIST_WAVES = 1
+    edge_list.EDGE_LIST_WAVES = default_waves
     save()
 
 else:

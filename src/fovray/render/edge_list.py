@@ -5,8 +5,9 @@ EdgeSamplesPass traced with a thread for every texel's every possible extra samp
 periphery only 2.5-10 % of them had one to trace: a few threads a warp, the rest idle. Here the
 classify launch writes each texel's count of extra samples (`counts`), Warp's scan (CUB on the
 GPU) turns them into where each texel's items end, and a launch a texel writes its items there,
-(texel, sample) packed in one int32; the trace then strides over the list with a launch of fixed
-size (edge_threads), so its warps are full and nothing is read back to the host to size it. The
+(texel, sample) packed in one int32; the trace then takes the list with a launch of fixed size
+(edge_threads: a thread an item it can hold, those past the frame's total returning at once), so
+its working warps are full and nothing is read back to the host to size it. The
 scan keeps the texels in buffer order (row-major, both eyes side by side), not an atomic
 append's order: a warp holds neighbouring texels' samples, whose rays are coherent, and the list
 is the same every run. Which thread takes an item changes no output: each item writes its own
@@ -28,11 +29,12 @@ EDGE_SAMPLE_BITS = 4
 EDGE_SAMPLE_MASK = (1 << EDGE_SAMPLE_BITS) - 1
 MAX_LIST_TEXELS = 1 << (31 - EDGE_SAMPLE_BITS)
 assert MAX_EDGE_SAMPLES - 2 <= EDGE_SAMPLE_MASK
-# The GPU trace launch's size in resident fills (edge_threads): 1, each thread strides over about
-# 2 (living room) to 6 (grey room) items at Quest 3 / 0.25, K = 4; 0: a thread for every item the
-# list can hold, those past the frame's total returning at once (benchmarks/gpu_batch.py
-# edge-threads times both)
-EDGE_LIST_WAVES = 1
+# The GPU trace launch's size in resident fills (edge_threads); 0: a thread for every item the list
+# can hold, those past the frame's total returning at once. On an H200 at Quest 3 / 0.25 with TAA
+# (run 21, gpu_batch.py edge-threads) the grey room's pass took 1.48 ms at 0, 1.52 at 4 fills and
+# 1.64 at 1 (K = 4; 1.73 / 1.91 / 1.94 at 4-9), the living room's 0.42 at each: a thread striding
+# over several items waits for each ray in turn, and idle warps past the total cost less
+EDGE_LIST_WAVES = 0
 
 
 @wp.struct
@@ -71,9 +73,9 @@ def list_edge_samples(el: EdgeList):
 
 
 def edge_threads(launch, n_items: int, device: str) -> int:
-    """The trace launch's threads: on the GPU as many as it keeps resident at the trace's register
-    cap (settings.resident_threads), so a frame with many edges fills every SM once and one with
-    few starts no idle warps beyond the list; never more than the list can hold. On the CPU one:
+    """The trace launch's threads: on the GPU one for every item the list can hold (EDGE_LIST_WAVES
+    0), or that many fills of what it keeps resident at the trace's register cap
+    (settings.resident_threads); never more than the list can hold. On the CPU one:
     it runs a launch's threads one after another, each to its end, so strided threads would take
     the items out of order, hopping over the image (12-15 % slower on the grey room's many edges
     at 192 px); one thread walks them in buffer order, as the launch of a thread a sample did."""
