@@ -33,8 +33,11 @@ from pathlib import Path
 from kernel_resources import kernel_resources, warps_per_sm
 from ptx_count import cuobjdump
 
-_FRAME = re.compile(r'//## File "([^"]*)", line (\d+)')
-_LINE = re.compile(r"^\s*/\*[0-9a-f]{4,}\*/\s+(?:@!?U?P\w+\s+)?([A-Z][A-Z0-9_.]*)")
+# shared with path_sass.py: nvdisasm's source-line comments, an instruction's opcode, and the
+# padding (NOPs, the trailing branch to itself) that no thread executes
+SOURCE_LINE = re.compile(r'//## File "([^"]*)", line (\d+)')
+SASS_OP = re.compile(r"^\s*/\*[0-9a-f]{4,}\*/\s+(?:@!?U?P\w+\s+)?([A-Z][A-Z0-9_.]*)")
+PADDING = re.compile(r"\b(NOP|BRA `?\(\.L_x_\d+\)`?\s*;\s*$)")
 
 
 def sass_of(sass: str, kernel: str) -> list[str]:
@@ -44,13 +47,13 @@ def sass_of(sass: str, kernel: str) -> list[str]:
     for line in sass.splitlines():
         if "Function : " in line:
             inside = line.split("Function : ", 1)[1].strip() == kernel
-        elif inside and _LINE.match(line) and not re.search(r"\b(NOP|BRA `?\(\.L_x_\d+\)`?\s*;\s*$)", line):
+        elif inside and SASS_OP.match(line) and not PADDING.search(line):
             out.append(line)
     return out
 
 
 def kinds(lines: list[str]) -> collections.Counter:
-    return collections.Counter(_LINE.match(s).group(1).split(".")[0] for s in lines)
+    return collections.Counter(SASS_OP.match(s).group(1).split(".")[0] for s in lines)
 
 
 def probe(kernel, block: int, tool: str, wp, cache: str, dump: str | None = None) -> dict:
@@ -99,9 +102,9 @@ def by_line(kernel, block: int, tool: str, wp, cache: str, source: str, top: int
                 if done:
                     group, done = [], False
                 group.append(line)
-            elif section and _LINE.match(line) and "NOP" not in line:
+            elif section and SASS_OP.match(line) and "NOP" not in line:
                 done = True
-                mine = [int(m.group(2)) for m in (_FRAME.search(g) for g in group) if m and m.group(1) == source]
+                mine = [int(m.group(2)) for m in (SOURCE_LINE.search(g) for g in group) if m and m.group(1) == source]
                 lines[mine[0] if mine else 0] += 1
         funcs = collections.Counter()
         for n, k in lines.items():

@@ -35,11 +35,10 @@ import tempfile
 from pathlib import Path
 
 from kernel_resources import kernel_resources, warps_per_sm
+from kernel_sass import PADDING, SASS_OP, SOURCE_LINE, kinds, sass_of
 from ptx_count import cuobjdump
 
 BLOCK = 128  # the renderer's launches (LaunchSettings.block_dim), part of a module's hash
-_OP = re.compile(r"^\s*/\*[0-9a-f]{4,}\*/\s+(?:@!?U?P\w+\s+)?([A-Z][A-Z0-9_.]*)")
-_PAD = re.compile(r"\b(NOP|BRA `?\(\.L_x_\d+\)`?\s*;\s*$)")
 
 
 def ptxas() -> str | None:
@@ -48,18 +47,6 @@ def ptxas() -> str | None:
         return found
     hits = sorted(glob.glob("/usr/local/cuda*/bin/ptxas"))
     return hits[-1] if hits else None
-
-
-def sass_lines(sass: str, entry: str) -> list[str]:
-    """One function's instructions in `cuobjdump -sass` output (the padding NOPs and the
-    trailing BRA-to-self left out)."""
-    out, inside = [], False
-    for line in sass.splitlines():
-        if "Function : " in line:
-            inside = line.split("Function : ", 1)[1].strip() == entry
-        elif inside and _OP.match(line) and not _PAD.search(line):
-            out.append(line)
-    return out
 
 
 def ptxas_info(tool: str, ptx: bytes, work: Path) -> dict:
@@ -97,8 +84,8 @@ def probe(kernel, wp, tmp: Path, dump: Path | None, label: str) -> dict:
     res = kernel_resources(cubin)
     entry = next(k for k in res if k.startswith(kernel.get_mangled_name()) and k.endswith("_cuda_kernel_forward"))
     sass = subprocess.run([cuobjdump(), "-sass", str(cubin)], capture_output=True, text=True).stdout
-    lines = sass_lines(sass, entry)
-    ops = collections.Counter(_OP.match(s).group(1).split(".")[0] for s in lines)
+    lines = sass_of(sass, entry)
+    ops = kinds(lines)
     row = dict(registers=res[entry]["registers"], stack=res[entry]["stack_bytes"], sass=len(lines),
                stl=ops["STL"], ldl=ops["LDL"], ldg=ops["LDG"], mufu=ops["MUFU"], bra=ops["BRA"],
                warps=warps_per_sm(res[entry]["registers"], BLOCK))
@@ -114,7 +101,6 @@ def probe(kernel, wp, tmp: Path, dump: Path | None, label: str) -> dict:
     return row
 
 
-_FRAME = re.compile(r'//## File "([^"]*)", line (\d+)')
 
 
 def by_function(kernel, wp, tmp: Path, top: int) -> None:
@@ -146,10 +132,10 @@ def by_function(kernel, wp, tmp: Path, top: int) -> None:
             if done:
                 group, done = [], False
             group.append(line)
-        elif section and _OP.match(line) and not _PAD.search(line):
+        elif section and SASS_OP.match(line) and not PADDING.search(line):
             done = True
-            op = _OP.match(line).group(1).split(".")[0]
-            frames = [(m.group(1), int(m.group(2))) for m in (_FRAME.search(g) for g in group) if m]
+            op = SASS_OP.match(line).group(1).split(".")[0]
+            frames = [(m.group(1), int(m.group(2))) for m in (SOURCE_LINE.search(g) for g in group) if m]
             mine = [(f, n) for f, n in frames if os.path.realpath(f).startswith(root)]
             for name in {func_of(f, n) for f, n in mine} or {"(outside fovray)"}:
                 funcs[name].update(("all", op))

@@ -10,21 +10,7 @@ import json
 import pytest
 import warp as wp
 from benchmark_scripts import load
-
-
-@wp.kernel
-def kr_plain(a: wp.array(dtype=float)):
-    i = wp.tid()
-    a[i] = a[i] * 2.0
-
-
-@wp.kernel
-def kr_local_vector(a: wp.array(dtype=float), k: int):
-    i = wp.tid()
-    v = wp.vector(length=32, dtype=float)
-    for j in range(32):
-        v[j] = a[(i + j) % 64]
-    a[i] = v[k % 32]
+from kernel_oracles import oracle_module
 
 
 def _script():
@@ -32,14 +18,14 @@ def _script():
 
 
 def test_registers_and_stack_of_kernels_built_here(tmp_path, capsys):
-    wp.compile_aot_module(wp.get_module(__name__), arch=90, module_dir=tmp_path / "m", use_ptx=False)
+    wp.compile_aot_module(oracle_module(), arch=90, module_dir=tmp_path / "m", use_ptx=False)
     out = tmp_path / "resources.json"
     assert _script().main([str(tmp_path), "--json", str(out)]) == 0
     table = json.loads(out.read_text())
-    assert table["kr_local_vector"]["stack_bytes"] == 128
-    assert table["kr_plain"]["stack_bytes"] == 0
-    assert all(1 <= table[k]["registers"] <= 255 for k in ("kr_plain", "kr_local_vector"))
-    assert "kr_local_vector" in capsys.readouterr().out
+    assert table["oracle_local_vector"]["stack_bytes"] == 128
+    assert table["oracle_plain"]["stack_bytes"] == 0
+    assert all(1 <= table[k]["registers"] <= 255 for k in ("oracle_plain", "oracle_local_vector"))
+    assert "oracle_local_vector" in capsys.readouterr().out
 
 
 def test_a_folder_without_cubins_is_one_line(tmp_path, capsys):
@@ -69,7 +55,7 @@ def test_the_records_agree_with_cuobjdump(tmp_path):
     tool = load("ptx_count").cuobjdump()
     if tool is None:
         pytest.skip("no cuobjdump here: pip install -e '.[kernels]'")
-    wp.compile_aot_module(wp.get_module(__name__), arch=90, module_dir=tmp_path, use_ptx=False)
+    wp.compile_aot_module(oracle_module(), arch=90, module_dir=tmp_path, use_ptx=False)
     (cubin,) = tmp_path.rglob("*.cubin")
     usage = subprocess.run([tool, "-res-usage", str(cubin)], capture_output=True, text=True).stdout
     rows = re.findall(r"Function (\w+_cuda_kernel_forward):\s*\n\s*REG:(\d+) STACK:(\d+)", usage)

@@ -8,21 +8,7 @@ from __future__ import annotations
 import pytest
 import warp as wp
 from benchmark_scripts import load
-
-
-@wp.kernel
-def ks_plain(a: wp.array(dtype=float)):
-    i = wp.tid()
-    a[i] = a[i] * 2.0
-
-
-@wp.kernel
-def ks_local_vector(a: wp.array(dtype=float), k: int):
-    i = wp.tid()
-    v = wp.vector(length=32, dtype=float)
-    for j in range(32):
-        v[j] = a[(i + j) % 64]
-    a[i] = v[k % 32]
+from kernel_oracles import oracle_local_vector, oracle_module, oracle_plain
 
 
 def _probe(kernel, where):
@@ -30,20 +16,18 @@ def _probe(kernel, where):
     tool = load("ptx_count").cuobjdump()
     if tool is None:
         pytest.skip("no cuobjdump here: pip install -e '.[kernels]'")
-    # fovray's module options (device.MODULE_OPTIONS): no grid-stride loop, whose copy of the body
-    # doubles each access
-    wp.set_module_options({"enable_backward": False, "default_grid_stride": False}, module=__name__)
+    oracle_module()
     return script.probe(kernel, 256, tool, wp, str(where))
 
 
 def test_a_plain_kernel_loads_and_stores_once_and_spills_nothing(tmp_path):
-    r = _probe(ks_plain, tmp_path)
+    r = _probe(oracle_plain, tmp_path)
     assert (r["ldg"], r["stg"], r["ldl"], r["stl"], r["stack"]) == (1, 1, 0, 0, 0)
     assert 1 <= r["registers"] <= 32 and r["sass"] > 2
 
 
 def test_a_vector_indexed_at_run_time_lives_in_local_memory(tmp_path):
-    r = _probe(ks_local_vector, tmp_path)
+    r = _probe(oracle_local_vector, tmp_path)
     assert r["stack"] == 128 and r["ldl"] >= 1 and r["stl"] >= 1
 
 
