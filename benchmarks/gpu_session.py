@@ -160,6 +160,19 @@ def trees(part: str = "tiny", limit: float = 100) -> None:
     tree_step("this_again", str(HERE.parent / "src"), part, limit)
 
 
+def accum_identity() -> None:
+    """The accumulation's frames bit for bit on the card: benchmarks/accum_digests.py on this tree
+    and on each staged .ab/NAME/src (the CPU's digests say nothing of the GPU's bits), each into
+    OUT_DIR/accum_digests_NAME.txt; identical files: the same frames."""
+    device = "cpu" if os.environ.get("SIZE") else "cuda"
+    tests = str(HERE.parent / "tests")
+    for name, src in [("this", str(HERE.parent / "src"))] + [(t.parent.name, str(t)) for t in sorted(Path(".ab").glob("*/src"))]:
+        env = tree_env(src)
+        env[-1] += os.pathsep + tests
+        step(f"accumulation digests {name}", env + [py, str(HERE / "accum_digests.py"), "--device", device], 120,
+             stdout_file=out / f"accum_digests_{name}.txt")
+
+
 def motion(tag: str, limit: float, *args: str) -> None:
     """`fovray sweep --motion pan` on the living room at Quest 3 size (issue 11's clip: 24 frames, a
     16-spp ground truth, FovVideoVDP on the left eye, on the GPU); SIZE and FRAMES shrink it for a
@@ -402,6 +415,8 @@ GROUPS: dict[str, tuple[str, list]] = {
                        "full / 0.25 / 0.1 and the XR-4 class grey room at 0.1, and the frames' identity on the device "
                        "(gpu_batch.py path-wavefront)",
                        [lambda: gpu_batch("path-wavefront", "gpu_batch_path_wavefront", 300)]),
+    "accum-identity": ("issue 31: the accumulation's frames on the card, this tree against each staged .ab/NAME/src "
+                       "(accum_digests.py --device cuda)", [accum_identity]),
     "edge-threads": ("issue 31: the edge list's trace launch at 1 and 4 resident fills and a thread an item, "
                      "Quest 3 on both rooms at 0.25 with TAA (gpu_batch.py edge-threads)",
                      [lambda: gpu_batch("edge-threads", "gpu_batch_edge_threads", 150)]),
