@@ -110,6 +110,7 @@ class Renderer:
             hidden = self.rig.hidden_np
             self._hidden = wp.array(hidden if hidden is not None else np.zeros((1, 2), np.uint8), dtype=wp.uint8)
         self._configure()
+
     # -- read-only state -----------------------------------------------------------------------
 
     width = property(lambda self: self.rig.width)
@@ -190,9 +191,8 @@ class Renderer:
                 self.set_ipd(saved[2])  # the headset's eyes too
 
     def resized(self, width: int, height: int, foveation: Foveation | None = None) -> "Renderer":
-        """A renderer of the same scene with every setting of this one but the size per eye (and
-        `foveation`, default this one's): a headset keeps its field of view and its hidden area,
-        rasterised at the new size; the BVH is the builder this one resolved. Bench's uniform twin."""
+        """A renderer of the same scene with every setting of this one but the size per eye (and `foveation`): a
+        headset keeps its field of view and hidden area, rasterised anew; the BVH is this one's builder. Bench's twin."""
         r = Renderer(self.scene, width=width, height=height, preset=self.headset,
                      vfov_deg=None if self.headset is not None else self.vfov_deg, ipd=self.ipd,
                      device=self._device, bvh=self.bvh["builder"], bvh_leaf=self.bvh["leaf_size"],
