@@ -29,8 +29,10 @@ and two multiplies), a 1D launch (no 64-bit division a thread), the record writt
 bits, row and column offsets found once per walk and fetch, the Catmull-Rom surface test after
 its 16 taps, this frame's value from the walk's colours, not 4 more taps, the column's spacing
 once, no branch a texel in the walk, at_centre or the bilinear history (Warp re-selects every
-value an if assigns). docs/periphery.md, "The accumulation's diet", has each step's figures; the GPU's word is
-gpu_batch.py accum-caps (LaunchSettings.accumulate_max_registers and accumulate_block_dim).
+value an if assigns). On an H200 the pass took 0.240 ms at Quest 3 / 0.25 and 0.109 at 0.1 after
+these, 0.475 and 0.204 before (run 21). docs/periphery.md, "The accumulation's diet", has each
+step's figures; gpu_batch.py accum-caps times LaunchSettings.accumulate_max_registers and
+accumulate_block_dim.
 """
 
 from __future__ import annotations
