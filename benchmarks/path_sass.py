@@ -34,8 +34,9 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-from kernel_resources import kernel_resources, warps_per_sm
-from kernel_sass import PADDING, SASS_OP, SOURCE_LINE, kinds, sass_of
+import kernel_sass
+from kernel_resources import kernel_resources
+from kernel_sass import PADDING, SASS_OP, SOURCE_LINE
 from ptx_count import cuobjdump
 
 BLOCK = 128  # the renderer's launches (LaunchSettings.block_dim), part of a module's hash
@@ -73,34 +74,24 @@ def ptxas_info(tool: str, ptx: bytes, work: Path) -> dict:
 
 
 def probe(kernel, wp, tmp: Path, dump: Path | None, label: str) -> dict:
-    module = kernel.module
-    wp.set_module_options({"block_dim": BLOCK}, module=module)
+    """kernel_sass.probe's registers, stack and SASS counts at BLOCK, and ptxas -v's spill bytes
+    from the same module's PTX (with `dump`: its CUDA source, PTX and SASS there)."""
     work = tmp / label
     work.mkdir()
-    wp.compile_aot_module(module, arch=90, module_dir=work, use_ptx=True)
-    wp.compile_aot_module(module, arch=90, module_dir=work, use_ptx=False)
-    cubin = next(work.rglob("*.cubin"))
+    if dump:
+        dump.mkdir(parents=True, exist_ok=True)
+    row = kernel_sass.probe(kernel, BLOCK, cuobjdump(), wp, str(work / "cubin"),
+                            str(dump / f"{label}.sass") if dump else None)
+    wp.compile_aot_module(kernel.module, arch=90, module_dir=work / "ptx", use_ptx=True)
     ptx = next(work.rglob("*.ptx")).read_bytes().replace(b"\0", b"")
-    res = kernel_resources(cubin)
-    entry = next(k for k in res if k.startswith(kernel.get_mangled_name()) and k.endswith("_cuda_kernel_forward"))
-    sass = subprocess.run([cuobjdump(), "-sass", str(cubin)], capture_output=True, text=True).stdout
-    lines = sass_of(sass, entry)
-    ops = kinds(lines)
-    row = dict(registers=res[entry]["registers"], stack=res[entry]["stack_bytes"], sass=len(lines),
-               stl=ops["STL"], ldl=ops["LDL"], ldg=ops["LDG"], mufu=ops["MUFU"], bra=ops["BRA"],
-               warps=warps_per_sm(res[entry]["registers"], BLOCK))
     tool = ptxas()
     if tool:
         row.update(ptxas_info(tool, ptx, work))
     if dump:
-        dump.mkdir(parents=True, exist_ok=True)
         for src in work.rglob("*.cu"):
             shutil.copy(src, dump / f"{label}.cu")
         (dump / f"{label}.ptx").write_bytes(ptx)
-        (dump / f"{label}.sass").write_text("\n".join(lines) + "\n")
     return row
-
-
 
 
 def by_function(kernel, wp, tmp: Path, top: int) -> None:
