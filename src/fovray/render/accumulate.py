@@ -53,6 +53,7 @@ from .taa import from_ycocg4, ycocg4
 from .texels import (buffer_jitter_spaced, clamp_index, eye_jitter, eye_of, eye_ray, raygen_cartesian,
                      raygen_logpolar_jittered, wrap_row)
 
+
 @wp.func
 def texel(a: AccumArgs, row: int, c: int):
     """The flat index of texel (row, c) in every buffer, not negative as the compiler sees it (so

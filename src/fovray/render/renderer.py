@@ -63,7 +63,8 @@ class Renderer:
                  denoise: bool | None = None, path_max_registers: int | None = LaunchSettings.path_max_registers,
                  path_fused: bool = LaunchSettings.path_fused, accumulation: AccumulationSettings | None = None,
                  path_wavefront: bool = LaunchSettings.path_wavefront, edge_samples: int | tuple = 0, edge_read="samples",
-                 accumulate_max_registers: int | None = None, accumulate_block_dim: int = LaunchSettings.accumulate_block_dim):
+                 accumulate_max_registers: int | None = LaunchSettings.accumulate_max_registers,
+                 accumulate_block_dim: int = LaunchSettings.accumulate_block_dim):
         instance(scene, Scene, "scene", "a Scene (fovray.load_scene)", optional=False)
         instance(foveation, Foveation, "foveation", "a Foveation")
         self.scene, self.notice = scene, notice_of(notice)
@@ -254,8 +255,7 @@ class Renderer:
             pack_eyes(host["eyes"], eyes, gaze_px, layouts, self.plan)
             pack_temporal(host["temporal"], tf, sample)
 
-    def render(self, head: HeadPose | None = None, gaze=None, fixate=None, profile: bool = False,
-               on_sample=None) -> Frame:
+    def render(self, head: HeadPose | None = None, gaze=None, fixate=None, profile: bool = False, on_sample=None) -> Frame:
         """Render one stereo frame. `profile=True` times each pass (synchronising between passes).
         on_sample: with spp > 1, called after each sample is launched (a progress bar)."""
         eyes = self.eyes_for(head)
