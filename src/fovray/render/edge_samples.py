@@ -19,9 +19,10 @@ extra ray takes about W times more flicker off a W-pixel texel's edge than off a
 
 The extra samples are traced from a compacted list (render/edge_list.py): classify_edges writes
 each texel's count, the list holds one item per (edge texel, extra sample) in buffer order, and a
-launch of fixed size strides over it, so the trace's warps are full where a thread per possible
-sample left 90-97 % of them idle on the card (docs/edge_samples.md, "A compacted list"). Every
-sample still lands in the slot it had, so the frame is the same to the bit.
+launch of fixed size takes it (edge_list.edge_threads: on the GPU a thread for every item the list
+can hold), so the working warps are full and the rest return whole, where a thread per possible
+sample left 90-97 % of each warp idle on the card (docs/edge_samples.md, "A compacted list").
+Every sample still lands in the slot it had, so the frame is the same to the bit.
 """
 
 from __future__ import annotations
@@ -74,7 +75,7 @@ class EdgeArgs:
     edge_rays: wp.array2d(dtype=wp.uint8)  # extra primary rays per texel (0: not an edge)
     keep: int  # 1: the K colours are kept in `samples` for the inverse pass (edge_read="samples")
     samples: wp.array2d(dtype=wp.vec3)  # (rows, 2 cols (extra + 1)): texel (row, c)'s sample s at [row, c K + s]
-    list: EdgeList  # this frame's (edge texel, extra sample) items, which the trace strides over
+    list: EdgeList  # this frame's (edge texel, extra sample) items, which the trace takes in order
 
 
 @wp.func
