@@ -12,7 +12,8 @@ A step that overruns its limit (or what is left of SECONDS, default 570) is stop
 one starts. On the GPU machine, after staging (.device/, see docs/runs/03-h200-defaults.md):
     source .device/part1/setup.sh && WARP_CACHE_PATH=$PWD/.kcache python3 benchmarks/gpu_session.py .scenes $OUT lease
 (.kcache: the kernels prebuilt by kernel_cache.py, carried; without it every module compiles.)
-SIZE=64x64 FRAMES=2 rehearses it on the CPU (ncu is skipped where it is absent). Runs 2 to 6
+SIZE=64x64 FRAMES=2 rehearses it on the CPU (ncu is skipped where it is absent). AB_TREES=NAME,NAME
+limits the A/B groups to those staged .ab/ trees. Runs 2 to 6
 named their groups by letters (A ... X); docs/runs/ gives each run's group by its name today.
 """
 
@@ -150,13 +151,19 @@ def tree_step(name: str, src: str, part: str = "tiny", limit: float = 100) -> No
     step(f"A/B {tag}", tree_env(src) + [py, batch, scenes, str(out / f"ab_{tag}.json"), part], limit)
 
 
+def staged_trees() -> list[Path]:
+    """The staged .ab/NAME/src trees, or only those AB_TREES names (NAME,NAME): one staging can
+    then serve groups that need different trees."""
+    only = [n for n in os.environ.get("AB_TREES", "").split(",") if n]
+    return [t for t in sorted(Path(".ab").glob("*/src")) if t.is_dir() and (not only or t.parent.name in only)]
+
+
 def trees(part: str = "tiny", limit: float = 100) -> None:
     """This tree, then every staged .ab/NAME/src (`git archive COMMIT src | tar -C .ab/NAME -x`),
     then this tree again: an A/B on one warm machine, each gpu_batch.py PART."""
     tree_step("this", str(HERE.parent / "src"), part, limit)
-    for t in sorted(Path(".ab").glob("*/src")):
-        if t.is_dir():
-            tree_step(t.parent.name, str(t), part, limit)
+    for t in staged_trees():
+        tree_step(t.parent.name, str(t), part, limit)
     tree_step("this_again", str(HERE.parent / "src"), part, limit)
 
 
@@ -166,7 +173,7 @@ def accum_identity() -> None:
     OUT_DIR/accum_digests_NAME.txt; identical files: the same frames."""
     device = "cpu" if os.environ.get("SIZE") else "cuda"
     tests = str(HERE.parent / "tests")
-    for name, src in [("this", str(HERE.parent / "src"))] + [(t.parent.name, str(t)) for t in sorted(Path(".ab").glob("*/src"))]:
+    for name, src in [("this", str(HERE.parent / "src"))] + [(t.parent.name, str(t)) for t in staged_trees()]:
         env = tree_env(src)
         env[-1] += os.pathsep + tests
         step(f"accumulation digests {name}", env + [py, str(HERE / "accum_digests.py"), "--device", device], 120,
@@ -237,7 +244,7 @@ def periphery_flicker() -> None:
     TAA / the buffer's accumulation / full + TAA (benchmarks/periphery_flicker.py). A step a scene:
     at Quest 3 size one scene's six clips take about 200 s on an H200 (run 18; the error maps are
     numpy on the host), so a call holds two or three; FLICKER_SCENES=a,b picks the next ones, and
-    FLICKER_VARIANTS=v1;v2 the variant clips beside the base ones."""
+    FLICKER_VARIANTS=v1;v2 the variant clips beside the base ones, and FLICKER_NO_BASE=1 them alone."""
     size = os.environ.get("SIZE")
     picked = [s for s in os.environ.get("FLICKER_SCENES", "").split(",") if s] or list(ALL_SCENES)
     # and the accumulation with edge samples read in place (docs/edge_samples.md: 0.61-0.70x of no
@@ -248,6 +255,8 @@ def periphery_flicker() -> None:
                                             str(out / f"periphery_flicker_{scene}.json"), str(Path(scenes) / scene),
                                             "--device", "cuda" if not size else "cpu"]
              + [a for v in variants for a in ("--variant", v)]
+             # FLICKER_NO_BASE=1: the variants alone (a room's base clips fill the step at Quest 3 size)
+             + (["--no-base"] if os.environ.get("FLICKER_NO_BASE") and variants else [])
              + (["--width", size.split("x")[0], "--frames", os.environ.get("FRAMES", "3")] if size else []), 280)
 
 
