@@ -100,9 +100,10 @@ def sample_filtered(src: wp.array2d(dtype=wp.vec3), eye: int, cols: int, rows: i
 
 
 @wp.func
-def buffer_color(a: ResolveArgs, e: EyeCamera, tp: TemporalParams, eye: int, q: wp.vec2):
+def buffer_color(a: ResolveArgs, e: EyeCamera, tp: TemporalParams, eye: int, q: wp.vec2, edges: int):
     """The log-polar buffer's colour at undistorted display point q, and (column, row) of the
-    texel whose jittered sample is nearest to q."""
+    texel whose jittered sample is nearest to q. edges: a constant of each kernel, 1 where edge
+    samples may be read in place (a.edge.on), so that the others carry no trace of that read."""
     m = a.map
     t = wp_display_to_annulus(q[0], q[1], m.bw, m.bh, e.L, e.log_r0, m.alpha, e.gaze)
     j = jitter_at(e, m, tp, q)
@@ -112,14 +113,14 @@ def buffer_color(a: ResolveArgs, e: EyeCamera, tp: TemporalParams, eye: int, q: 
     ty = t[1] - 0.5 - j[1]
     n = jittered_texel_at(a.mode, t, j, a.cols, a.rows)
     if a.filter == 0:
-        if a.edge.on != 0:
+        if edges != 0 and a.edge.on != 0:
             return sample_edges(a.color, a.edge, e, m, tp, eye, a.cols, a.rows, tx, ty, j), n
         return sample_bilinear(a.color, eye, a.cols, a.rows, tx, ty, 1), n
     return sample_filtered(a.color, eye, a.cols, a.rows, tx, ty, a.filter), n
 
 
 @wp.func
-def display_color(a: ResolveArgs, row: int, c: int, with_depth: int):
+def display_color(a: ResolveArgs, row: int, c: int, with_depth: int, edges: int):
     """Linear colour the panel pixel (row, c) shows; w < 0: outside the rendered field (black),
     else with_depth != 0 (a constant in each kernel, so the others carry no trace of it): the
     distance to the surface it shows, that of the texel whose jittered sample is nearest to it
@@ -172,10 +173,10 @@ def display_color(a: ResolveArgs, row: int, c: int, with_depth: int):
             s = (wp.sqrt(wp.dot(g, g)) - (e.inset_r - e.overlap)) / e.overlap
             if s > 0.0:
                 s = s * s * (3.0 - 2.0 * s)
-                band, unused = buffer_color(a, e, tp, eye, q)
+                band, unused = buffer_color(a, e, tp, eye, q, edges)
                 rgb = rgb * (1.0 - s) + band * s
     else:
-        rgb, n = buffer_color(a, e, tp, eye, q)
+        rgb, n = buffer_color(a, e, tp, eye, q, edges)
     d = float(1.0)
     if with_depth != 0:
         if inset:
@@ -185,10 +186,15 @@ def display_color(a: ResolveArgs, row: int, c: int, with_depth: int):
     return wp.vec4(rgb[0], rgb[1], rgb[2], d)
 
 
-@wp.kernel
-def resolve_display(a: ResolveArgs, out: wp.array2d(dtype=wp.uint32)):
-    row, c = wp.tid()
-    rgbw = display_color(a, row, c, 0)
+# Each output in two kernels: without the read of edge samples in place (edge_read.py; off by
+# default), whose inlined code held the kernel at 64 registers where the rest takes 40 (sm_90,
+# benchmarks/kernel_sass.py), and with it. display_color's `edges` is a literal in each, so the
+# compiler drops the read where it is 0.
+
+
+@wp.func
+def resolve_display_at(a: ResolveArgs, out: wp.array2d(dtype=wp.uint32), row: int, c: int, edges: int):
+    rgbw = display_color(a, row, c, 0, edges)
     if rgbw[3] < 0.0:
         out[row, c] = OPAQUE  # outside the rendered field: black
         return
@@ -196,22 +202,62 @@ def resolve_display(a: ResolveArgs, out: wp.array2d(dtype=wp.uint32)):
 
 
 @wp.kernel
-def resolve_linear(a: ResolveArgs, out: wp.array2d(dtype=wp.vec3)):
-    """The colour AOV: what resolve_display shows, before the sRGB encoding and its [0, 1] clip."""
+def resolve_display(a: ResolveArgs, out: wp.array2d(dtype=wp.uint32)):
     row, c = wp.tid()
-    rgbw = display_color(a, row, c, 0)
+    resolve_display_at(a, out, row, c, 0)
+
+
+@wp.kernel
+def resolve_display_edges(a: ResolveArgs, out: wp.array2d(dtype=wp.uint32)):
+    row, c = wp.tid()
+    resolve_display_at(a, out, row, c, 1)
+
+
+@wp.func
+def resolve_linear_at(a: ResolveArgs, out: wp.array2d(dtype=wp.vec3), row: int, c: int, edges: int):
+    """The colour AOV: what resolve_display shows, before the sRGB encoding and its [0, 1] clip."""
+    rgbw = display_color(a, row, c, 0, edges)
     out[row, c] = wp.vec3(rgbw[0], rgbw[1], rgbw[2])
+
+
+@wp.kernel
+def resolve_linear(a: ResolveArgs, out: wp.array2d(dtype=wp.vec3)):
+    row, c = wp.tid()
+    resolve_linear_at(a, out, row, c, 0)
+
+
+@wp.kernel
+def resolve_linear_edges(a: ResolveArgs, out: wp.array2d(dtype=wp.vec3)):
+    row, c = wp.tid()
+    resolve_linear_at(a, out, row, c, 1)
+
+
+@wp.func
+def resolve_half_at(a: ResolveArgs, out: wp.array2d(dtype=wp.vec3h), depth: wp.array2d(dtype=float), row: int,
+                    c: int, edges: int):
+    """The same in half floats, for TAA (half keeps 11 bits, finer than the 8-bit output), and the
+    distance to the surface each pixel shows (display_color's), NaN outside the rendered field:
+    TAA reprojects it without repeating this pass's display-to-texel map."""
+    rgbw = display_color(a, row, c, 1, edges)
+    out[row, c] = wp.vec3h(wp.vec3(rgbw[0], rgbw[1], rgbw[2]))
+    depth[row, c] = wp.where(rgbw[3] < 0.0, wp.nan, rgbw[3])
 
 
 @wp.kernel(cuda_max_registers=48)
 def resolve_half(a: ResolveArgs, out: wp.array2d(dtype=wp.vec3h), depth: wp.array2d(dtype=float)):
-    """The same in half floats, for TAA (half keeps 11 bits, finer than the 8-bit output), and the
-    distance to the surface each pixel shows (display_color's), NaN outside the rendered field:
-    TAA reprojects it without repeating this pass's display-to-texel map."""
     row, c = wp.tid()
-    rgbw = display_color(a, row, c, 1)
-    out[row, c] = wp.vec3h(wp.vec3(rgbw[0], rgbw[1], rgbw[2]))
-    depth[row, c] = wp.where(rgbw[3] < 0.0, wp.nan, rgbw[3])
+    resolve_half_at(a, out, depth, row, c, 0)
+
+
+@wp.kernel(cuda_max_registers=48)
+def resolve_half_edges(a: ResolveArgs, out: wp.array2d(dtype=wp.vec3h), depth: wp.array2d(dtype=float)):
+    row, c = wp.tid()
+    resolve_half_at(a, out, depth, row, c, 1)
+
+
+# (kernel without the edge read, with it) per output
+RESOLVE_KERNELS = {"display": (resolve_display, resolve_display_edges), "linear": (resolve_linear, resolve_linear_edges),
+                   "half": (resolve_half, resolve_half_edges)}
 
 
 def resolve_args(ctx: Context) -> ResolveArgs:
@@ -253,12 +299,13 @@ class InversePolarPass(Pass):
     def bind(self, ctx: Context) -> None:
         self.args = resolve_args(ctx)
         b = ctx.buffers
+        edges = int(self.args.edge.on != 0)
         if ctx.plan.taa:
-            self.kernel, self.outs = resolve_half, [b["display_linear"], b["display_depth"]]
+            self.kernel, self.outs = RESOLVE_KERNELS["half"][edges], [b["display_linear"], b["display_depth"]]
         elif ctx.plan.linear_out:
-            self.kernel, self.outs = resolve_linear, [b["display_linear"]]
+            self.kernel, self.outs = RESOLVE_KERNELS["linear"][edges], [b["display_linear"]]
         else:
-            self.kernel, self.outs = resolve_display, [b["display"]]
+            self.kernel, self.outs = RESOLVE_KERNELS["display"][edges], [b["display"]]
 
     def execute(self, ctx: Context) -> None:
         wp.launch(self.kernel, dim=(ctx.plan.height, 2 * ctx.plan.width), device=ctx.device,
