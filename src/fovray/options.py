@@ -57,6 +57,9 @@ def add_frame_arguments(p, foveation=FOVEATION_OPTIONS) -> None:
     p.add_argument("--denoise", choices=("on", "off"),
                    help="path: temporal accumulation + a-trous denoiser in log-polar space (default on with "
                         "--shading path; off gives the raw samples)")
+    p.add_argument("--denoise-buffer-iterations", type=int, metavar="N",
+                   help="path, denoised, foveated: a-trous passes over the log-polar buffer, 1..8 (default: the "
+                        "full frame's and the inset's 5; docs/path_tracing.md, \"Denoiser cost\")")
     p.add_argument("--edge-samples", default=0, metavar="K|KMIN-KMAX",
                    help="direct shading, foveated: the periphery's texels whose 3 x 3 neighbourhood spans an edge "
                         "average K fixed samples, their own included, 2..16, or KMIN-KMAX growing with the texel's "
@@ -346,6 +349,14 @@ def denoise_from_options(args) -> bool | None:
     return None if d is None else d == "on"
 
 
+def denoise_settings_from_options(args):
+    """--denoise-buffer-iterations N -> the Renderer's denoise_settings (None: its defaults)."""
+    from .render.denoise import DenoiseSettings
+
+    n = getattr(args, "denoise_buffer_iterations", None)
+    return None if n is None else DenoiseSettings(buffer_iterations=n)
+
+
 def edge_samples_from_options(args) -> int | tuple[int, int]:
     """--edge-samples K or KMIN-KMAX -> the Renderer's edge_samples (settings.edge_samples_of checks the numbers)."""
     from .render.settings import MAX_EDGE_SAMPLES, edge_samples_of
@@ -396,7 +407,7 @@ def renderer_from_options(args, scene=None, notice=sys.stderr):
                  taa=taa, spp=spp, display=display_from_options(args), notice=notice,
                  shading=getattr(args, "shading", "direct"), bounces=bounces_from_options(args),
                  denoise=denoise_from_options(args), edge_samples=edge_samples_from_options(args),
-                 edge_read=getattr(args, "edge_read", "samples"))
+                 edge_read=getattr(args, "edge_read", "samples"), denoise_settings=denoise_settings_from_options(args))
     preset_size_notice(args, notice)
     head = head_from_options(args, r.head)
     if head is not r.head:

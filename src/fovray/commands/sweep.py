@@ -92,7 +92,8 @@ def run_still(args) -> int:
     from .. import sweep
     from ..interrupts import handled
     from ..options import (bounces_from_options, camera_from_options, check_not_input, denoise_from_options,
-                           display_from_options, display_size, edge_samples_from_options, foveation_from_options)
+                           denoise_settings_from_options, display_from_options, display_size, edge_samples_from_options,
+                           foveation_from_options)
     from ..options import gaze_from_options, parse_tile, preset_size_notice, probe_folder, protected_inputs
     from ..render.device_scene import check_scene_settings
     from ..scene import load_scene
@@ -122,7 +123,8 @@ def run_still(args) -> int:
         specs.append(sweep.RendererSpec(scene=name, width=width, height=height, preset=args.preset,
                                         vfov_deg=vfov, ipd=args.ipd, device=args.device, bvh=args.bvh,
                                         tile=tile, foveation=fov, head=head, display=display,
-                                        shading=args.shading, bounces=bounces, denoise=denoise))
+                                        shading=args.shading, bounces=bounces, denoise=denoise,
+                                        denoise_settings=denoise_settings_from_options(args)))
         gazes.append(gaze)
         fixates.append(fixate)
         protect += list(protected_inputs(scene, args))

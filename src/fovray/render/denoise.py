@@ -38,19 +38,34 @@ YOUNG = 4.0  # frames of history below which the variance is also estimated spat
 MEAN_FRAMES = 8.0  # samples an accumulated texel averages at most, about (2 - w) / w at the weights of accumulate.py
 
 
+def _count(v, label: str) -> None:
+    if not (isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= 8):
+        raise FovrayError(f"{label} {v!r} is not usable: allowed an integer 1..8")
+
+
 @dataclass(frozen=True)
 class DenoiseSettings:
-    iterations: int = 5
+    iterations: int = 5  # the full-resolution frame's and the inset's a-trous passes
+    # the foveated log-polar buffer's passes (None: `iterations`). Its texels outgrow display pixels
+    # away from the inset, so a stride of 2^i texels reaches further on the display than the full
+    # frame's: fewer passes may reach as far (docs/path_tracing.md, "Fewer a-trous passes in the buffer")
+    buffer_iterations: int | None = None
     sigma_l: float = 4.0  # luminance: standard deviations of the centre's noise a tap may differ by
     sigma_n: float = 128.0  # normals: the weight is cos^sigma_n
     sigma_z: float = 1.0  # depth: texel footprints a tap may lie off the centre's plane, per texel of reach
 
     def __post_init__(self):
-        n = self.iterations
-        if not (isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= 8):
-            raise FovrayError(f"DenoiseSettings.iterations {self.iterations!r} is not usable: allowed an integer 1..8")
+        _count(self.iterations, "DenoiseSettings.iterations")
+        if self.buffer_iterations is not None:
+            _count(self.buffer_iterations, "DenoiseSettings.buffer_iterations")
         for name, lo, hi in (("sigma_l", 1e-3, 1e6), ("sigma_n", 0.0, 1e4), ("sigma_z", 1e-3, 1e6)):
             number(getattr(self, name), f"DenoiseSettings.{name}", lo, hi)
+
+    def passes(self, logpolar: bool) -> int:
+        """A layer's a-trous passes: the log-polar buffer's (logpolar), else the full frame's or the inset's."""
+        if logpolar and self.buffer_iterations is not None:
+            return self.buffer_iterations
+        return self.iterations
 
 
 # The filter's guide, written once a frame: a texel's hit position and unit normal in 6 float
@@ -356,15 +371,16 @@ class Denoise(Pass):
         return Reflection(inputs=tuple(inputs), outputs=tuple(outs))
 
     def bind(self, ctx: Context) -> None:
-        s = DenoiseSettings()
+        s = ctx.denoise or DenoiseSettings()
         b, p = ctx.buffers, ctx.plan
         self.steps, self.inputs = {}, {}
         for layer, prefix, inset in (("buffer", "", False), ("inset", "inset_", True)):
             if inset and not p.inset_side:
                 continue
             pp = (planes(b[prefix + "denoise_a"]), planes(b[prefix + "denoise_b"]))
-            self.steps[layer] = [atrous_args(ctx, s, prefix, pp[i % 2], pp[(i + 1) % 2], 2 ** i, inset,
-                                             i == s.iterations - 1) for i in range(s.iterations)]
+            n = s.passes(not inset and p.logpolar)  # each layer's last pass remodulates
+            self.steps[layer] = [atrous_args(ctx, s, prefix, pp[i % 2], pp[(i + 1) % 2], 2 ** i, inset, i == n - 1)
+                                 for i in range(n)]
             self.inputs[layer] = [input_args(ctx, prefix, inset, parity) for parity in (0, 1)]
 
     def execute(self, ctx: Context) -> None:

@@ -70,6 +70,7 @@ class Context:
     temporal: Any = None  # taa.TemporalState: the TAA settings and last frame's eyes on the device
     display: Any = None  # display.transform.DisplayTransform: what the passes that encode RGBA8 apply
     accumulation: Any = None  # accumulate.AccumulationSettings (None: its defaults)
+    denoise: Any = None  # denoise.DenoiseSettings (None: its defaults)
     frame: FrameState = field(default_factory=FrameState)
 
 

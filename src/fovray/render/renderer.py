@@ -39,6 +39,7 @@ from .settings import (MAX_SPP, LaunchSettings, classes_of, edge_range, edge_rea
                        launch_of, notice_of, path_settings_of, sampling, shading_of)
 from .structs import GBUFFER_FIELDS, EyeCamera, TemporalParams, pack_eyes, pack_temporal
 from .accumulate import AccumulationSettings
+from .denoise import DenoiseSettings
 from .taa import TaaSettings, TemporalFrame, TemporalState, stratified_jitter
 from .upload import FrameUploader
 
@@ -64,7 +65,8 @@ class Renderer:
                  path_fused: bool = LaunchSettings.path_fused, accumulation: AccumulationSettings | None = None,
                  path_wavefront: bool = LaunchSettings.path_wavefront, edge_samples: int | tuple = 0, edge_read="samples",
                  accumulate_max_registers: int | None = LaunchSettings.accumulate_max_registers,
-                 accumulate_block_dim: int = LaunchSettings.accumulate_block_dim):
+                 accumulate_block_dim: int = LaunchSettings.accumulate_block_dim,
+                 denoise_settings: DenoiseSettings | None = None):
         instance(scene, Scene, "scene", "a Scene (fovray.load_scene)", optional=False)
         instance(foveation, Foveation, "foveation", "a Foveation")
         self.scene, self.notice = scene, notice_of(notice)
@@ -94,6 +96,8 @@ class Renderer:
         self.taa_settings = instance(taa_settings, TaaSettings, "taa_settings", "a TaaSettings") or TaaSettings()
         # the a-trous denoiser and its accumulation (render/denoise.py): on by default for path tracing
         self._denoise = self._shading == "path" if denoise is None else flag(denoise, "denoise")
+        self.denoise_settings = instance(denoise_settings, DenoiseSettings, "denoise_settings",
+                                         "a DenoiseSettings (fovray.render.denoise)") or DenoiseSettings()
         check_scene_settings(scene, bvh, bvh_leaf)  # every setting is checked before the device is chosen
         self._device = select_device(device, notice)
         self.is_cuda = self._device.startswith("cuda")
@@ -198,7 +202,7 @@ class Renderer:
                      vfov_deg=None if self.headset is not None else self.vfov_deg, ipd=self.ipd,
                      device=self._device, bvh=self.bvh["builder"], bvh_leaf=self.bvh["leaf_size"],
                      foveation=foveation or self._foveation, taa=self._taa, spp=self._spp, display=self._display,
-                     notice=None, accumulation=self.accumulation, **self._build)
+                     notice=None, accumulation=self.accumulation, denoise_settings=self.denoise_settings, **self._build)
         if self.head is not None:
             r.set_head(self.head)
         return r
@@ -236,7 +240,8 @@ class Renderer:
         xf = display_transform_of(self._display, self._buffers, self._device)
         self.ctx = Context(self.plan, self._buffers, self.eye_params, self.dscene, self.launch, self._device,
                            self.temporal_params, hidden=self._hidden, has_hidden=self.rig.hidden_np is not None,
-                           temporal=self.temporal, display=xf, accumulation=self.accumulation)
+                           temporal=self.temporal, display=xf, accumulation=self.accumulation,
+                           denoise=self.denoise_settings)
         self.graph.bind(self.ctx)
         self.runner = GraphRunner(self.graph, self.ctx, self.use_graph)
         self.reset_history()  # the TAA history starts empty

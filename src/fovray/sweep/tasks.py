@@ -50,6 +50,7 @@ class RendererSpec:
     shading: str = "direct"  # Renderer(shading=...): "direct" or "path"
     bounces: int = 2
     denoise: bool | None = None  # Renderer(denoise=...): None, on with path shading only
+    denoise_settings: object = None  # a render.denoise.DenoiseSettings; None: the default
 
     @property
     def key(self) -> str:
@@ -71,7 +72,7 @@ class RendererSpec:
         r = Renderer(scene, width=self.width, height=self.height, preset=self.preset, vfov_deg=self.vfov_deg,
                      ipd=self.ipd, device=self.device, bvh=self.bvh, tile=tuple(self.tile),
                      foveation=self.foveation, display=self.display, notice=None, shading=self.shading,
-                     bounces=self.bounces, denoise=self.denoise)
+                     bounces=self.bounces, denoise=self.denoise, denoise_settings=self.denoise_settings)
         if self.head is not None:
             pos, tgt, up = self.head
             if up is None:
