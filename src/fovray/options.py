@@ -354,7 +354,14 @@ def denoise_settings_from_options(args):
     from .render.denoise import DenoiseSettings
 
     n = getattr(args, "denoise_buffer_iterations", None)
-    return None if n is None else DenoiseSettings(buffer_iterations=n)
+    if n is None:
+        return None
+    if getattr(args, "shading", "direct") != "path" or getattr(args, "denoise", None) == "off":
+        raise FovrayError(f"--denoise-buffer-iterations {n} is not usable without the denoiser: allowed with "
+                          "--shading path (and --denoise on, its default there)")
+    if not 1 <= n <= 8:
+        raise FovrayError(f"--denoise-buffer-iterations {n} is not usable: allowed an integer 1..8")
+    return DenoiseSettings(buffer_iterations=n)
 
 
 def edge_samples_from_options(args) -> int | tuple[int, int]:

@@ -98,7 +98,20 @@ def test_the_renderer_and_the_cli_take_the_setting():
 
     p = argparse.ArgumentParser()
     add_frame_arguments(p)
+    path = ["--shading", "path", "--denoise-buffer-iterations"]
     assert denoise_settings_from_options(p.parse_args([])) is None
-    assert denoise_settings_from_options(p.parse_args(["--denoise-buffer-iterations", "4"])).buffer_iterations == 4
-    with pytest.raises(FovrayError, match="buffer_iterations 0 is not usable"):
-        denoise_settings_from_options(p.parse_args(["--denoise-buffer-iterations", "0"]))
+    assert denoise_settings_from_options(p.parse_args([*path, "4"])).buffer_iterations == 4
+    with pytest.raises(FovrayError, match="--denoise-buffer-iterations 0 is not usable: allowed an integer 1..8"):
+        denoise_settings_from_options(p.parse_args([*path, "0"]))
+    for off in (["--denoise-buffer-iterations", "4"], ["--denoise", "off", *path, "4"]):  # no denoiser to set
+        with pytest.raises(FovrayError, match="--denoise-buffer-iterations 4 is not usable without the denoiser"):
+            denoise_settings_from_options(p.parse_args(off))
+
+
+def test_a_sweep_spec_carries_the_setting():
+    from fovray import sweep
+
+    s = DenoiseSettings(buffer_iterations=4)
+    spec = sweep.RendererSpec(width=24, height=16, device="cpu", shading="path", denoise_settings=s)
+    assert spec.build().denoise_settings == s
+    assert spec.key != sweep.RendererSpec(width=24, height=16, device="cpu", shading="path").key  # never mixed up
