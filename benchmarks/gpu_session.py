@@ -236,7 +236,10 @@ def path_quality() -> None:
                           "--alphas", "mar", "--metrics", "psnr,flip,jod", "--frames", "4", "--warmup", "1",
                           "--history", "8" if not size else "1", "--device", "cuda" if not size else "cpu",
                           "--out", str(out / "path_quality"), "--no-progress"]
-         + (["--width", size.split("x")[0]] if size else []), 300)
+         + (["--width", size.split("x")[0]] if size else [])
+         # BUFFER_ITERATIONS=N: the log-polar buffer's a-trous passes (docs/path_tracing.md, "Fewer a-trous passes")
+         + (["--denoise-buffer-iterations", os.environ["BUFFER_ITERATIONS"]] if os.environ.get("BUFFER_ITERATIONS")
+            else []), 300)
 
 
 def periphery_flicker() -> None:
