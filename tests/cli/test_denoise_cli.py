@@ -29,5 +29,6 @@ def test_a_bad_buffer_iteration_count_is_one_line(tmp_path, capsys):
     rc = main(["render", "--width", "16", "--device", "cpu", "--shading", "path", "--denoise-buffer-iterations", "9",
                "--out", str(tmp_path / "x.png")])
     err = capsys.readouterr().err.strip().splitlines()
-    assert rc == 2 and len(err) == 1 and "--denoise-buffer-iterations 9 is not usable: allowed an integer 1..8" in err[0]
+    assert rc == 2 and len(err) == 1
+    assert "--denoise-buffer-iterations 9 is not usable: allowed an integer 1..8" in err[0]
     assert not any(tmp_path.iterdir())

@@ -4,8 +4,8 @@ temporal accumulation (accumulate.py), for noisy colour (the path tracer's 1-spp
 
 The periphery is filtered in log-polar texel space, where its samples live: column u is the
 radius, so a stride is in texels there, and rows wrap in theta. The inset is filtered in display
-space (its pixels). Each of `iterations` passes is a 5 x 5 B3-spline kernel with taps 2^i texels
-apart, whose weights stop at edges: depth (the distance of a tap from the centre's tangent
+space (its pixels). Each of `iterations` passes (the foveated buffer's: `buffer_iterations`,
+where set) is a 5 x 5 B3-spline kernel with taps 2^i texels apart, whose weights stop at edges: depth (the distance of a tap from the centre's tangent
 plane, against the centre's texel footprint times the tap's reach), normals (cos^sigma_n) and
 luminance (against sigma_l standard deviations of the larger of the two texels' variances, from the accumulated
 moments; spatial over 3 x 3 where the history is young, and in the inset, whose history is the
