@@ -4,8 +4,8 @@ temporal accumulation (accumulate.py), for noisy colour (the path tracer's 1-spp
 
 The periphery is filtered in log-polar texel space, where its samples live: column u is the
 radius, so a stride is in texels there, and rows wrap in theta. The inset is filtered in display
-space (its pixels). Each of `iterations` passes is a 5 x 5 B3-spline kernel with taps 2^i texels
-apart, whose weights stop at edges: depth (the distance of a tap from the centre's tangent
+space (its pixels). Each of `iterations` passes (the foveated buffer's: `buffer_iterations`,
+where set) is a 5 x 5 B3-spline kernel with taps 2^i texels apart, whose weights stop at edges: depth (the distance of a tap from the centre's tangent
 plane, against the centre's texel footprint times the tap's reach), normals (cos^sigma_n) and
 luminance (against sigma_l standard deviations of the larger of the two texels' variances, from the accumulated
 moments; spatial over 3 x 3 where the history is young, and in the inset, whose history is the
@@ -38,19 +38,34 @@ YOUNG = 4.0  # frames of history below which the variance is also estimated spat
 MEAN_FRAMES = 8.0  # samples an accumulated texel averages at most, about (2 - w) / w at the weights of accumulate.py
 
 
+def _count(v, label: str) -> None:
+    if not (isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= 8):
+        raise FovrayError(f"{label} {v!r} is not usable: allowed an integer 1..8")
+
+
 @dataclass(frozen=True)
 class DenoiseSettings:
-    iterations: int = 5
+    iterations: int = 5  # the full-resolution frame's and the inset's a-trous passes
+    # the foveated log-polar buffer's passes (None: `iterations`). Its texels outgrow display pixels
+    # away from the inset, so a stride of 2^i texels reaches further on the display than the full
+    # frame's: fewer passes may reach as far (docs/path_tracing.md, "Fewer a-trous passes in the buffer")
+    buffer_iterations: int | None = None
     sigma_l: float = 4.0  # luminance: standard deviations of the centre's noise a tap may differ by
     sigma_n: float = 128.0  # normals: the weight is cos^sigma_n
     sigma_z: float = 1.0  # depth: texel footprints a tap may lie off the centre's plane, per texel of reach
 
     def __post_init__(self):
-        n = self.iterations
-        if not (isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= 8):
-            raise FovrayError(f"DenoiseSettings.iterations {self.iterations!r} is not usable: allowed an integer 1..8")
+        _count(self.iterations, "DenoiseSettings.iterations")
+        if self.buffer_iterations is not None:
+            _count(self.buffer_iterations, "DenoiseSettings.buffer_iterations")
         for name, lo, hi in (("sigma_l", 1e-3, 1e6), ("sigma_n", 0.0, 1e4), ("sigma_z", 1e-3, 1e6)):
             number(getattr(self, name), f"DenoiseSettings.{name}", lo, hi)
+
+    def passes(self, logpolar: bool) -> int:
+        """A layer's a-trous passes: the log-polar buffer's (logpolar), else the full frame's or the inset's."""
+        if logpolar and self.buffer_iterations is not None:
+            return self.buffer_iterations
+        return self.iterations
 
 
 # The filter's guide, written once a frame: a texel's hit position and unit normal in 6 float
@@ -356,15 +371,16 @@ class Denoise(Pass):
         return Reflection(inputs=tuple(inputs), outputs=tuple(outs))
 
     def bind(self, ctx: Context) -> None:
-        s = DenoiseSettings()
+        s = ctx.denoise or DenoiseSettings()
         b, p = ctx.buffers, ctx.plan
         self.steps, self.inputs = {}, {}
         for layer, prefix, inset in (("buffer", "", False), ("inset", "inset_", True)):
             if inset and not p.inset_side:
                 continue
             pp = (planes(b[prefix + "denoise_a"]), planes(b[prefix + "denoise_b"]))
-            self.steps[layer] = [atrous_args(ctx, s, prefix, pp[i % 2], pp[(i + 1) % 2], 2 ** i, inset,
-                                             i == s.iterations - 1) for i in range(s.iterations)]
+            n = s.passes(not inset and p.logpolar)  # each layer's last pass remodulates
+            self.steps[layer] = [atrous_args(ctx, s, prefix, pp[i % 2], pp[(i + 1) % 2], 2 ** i, inset, i == n - 1)
+                                 for i in range(n)]
             self.inputs[layer] = [input_args(ctx, prefix, inset, parity) for parity in (0, 1)]
 
     def execute(self, ctx: Context) -> None:
