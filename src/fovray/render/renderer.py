@@ -36,7 +36,7 @@ from .plan import Foveation, FoveationPlan
 from .runner import GraphRunner
 from .rig import EyeRig
 from .settings import (MAX_SPP, LaunchSettings, classes_of, edge_range, edge_read_of, edge_samples_of, flag, instance,
-                       launch_of, notice_of, path_settings_of, sampling, shading_of)
+                       launch_of, notice_of, path_settings_of, sampling, settings_of, shading_of)
 from .structs import GBUFFER_FIELDS, EyeCamera, TemporalParams, pack_eyes, pack_temporal
 from .accumulate import AccumulationSettings
 from .denoise import DenoiseSettings
@@ -79,8 +79,7 @@ class Renderer:
                            accumulate_block_dim=accumulate_block_dim, edge_samples=edge_samples_of(edge_samples),
                            edge_read=edge_read_of(edge_read))
         # the buffer's accumulation (TAA's periphery and the denoiser's history): its weights and clip
-        self.accumulation = instance(accumulation, AccumulationSettings, "accumulation",
-                                     "an AccumulationSettings (fovray.render.accumulate)") or AccumulationSettings()
+        self.accumulation = settings_of(accumulation, AccumulationSettings, "accumulation", "fovray.render.accumulate")
         self.rig = EyeRig(scene, width, height, preset, vfov_deg, ipd, hidden_area)
         flag(texture_lod, "texture_lod")
         flag(use_graph, "use_graph")
@@ -92,12 +91,11 @@ class Renderer:
         self._pass_classes = classes_of(passes, Pass)
         self._taa, self._spp = sampling(taa, spp)
         self._shading, self._bounces = path_settings_of(shading, bounces)  # path tracing: render/path.py
-        self._display = instance(display, DisplaySettings, "display", "a DisplaySettings (fovray.display.transform)") or DisplaySettings()
-        self.taa_settings = instance(taa_settings, TaaSettings, "taa_settings", "a TaaSettings") or TaaSettings()
+        self._display = settings_of(display, DisplaySettings, "display", "fovray.display.transform")
+        self.taa_settings = settings_of(taa_settings, TaaSettings, "taa_settings", "fovray.render.taa")
         # the a-trous denoiser and its accumulation (render/denoise.py): on by default for path tracing
         self._denoise = self._shading == "path" if denoise is None else flag(denoise, "denoise")
-        self.denoise_settings = instance(denoise_settings, DenoiseSettings, "denoise_settings",
-                                         "a DenoiseSettings (fovray.render.denoise)") or DenoiseSettings()
+        self.denoise_settings = settings_of(denoise_settings, DenoiseSettings, "denoise_settings", "fovray.render.denoise")
         check_scene_settings(scene, bvh, bvh_leaf)  # every setting is checked before the device is chosen
         self._device = select_device(device, notice)
         self.is_cuda = self._device.startswith("cuda")
@@ -225,8 +223,7 @@ class Renderer:
         k, gazes = self.rig.plan_inputs()  # with a hidden area the budget is the visible pixels'
         self.plan = FoveationPlan.make(self._foveation, self.width, self.height, self.vfov_deg, self.launch.fused,
                                        self._taa, self._spp, intrinsics=k, hidden=self.rig.hidden_area, gazes=gazes,
-                                       display=self._display, accumulate=self.taa_settings.accumulate,
-                                       denoise=self._denoise)
+                                       display=self._display, accumulate=self.taa_settings.accumulate, denoise=self._denoise)
         # path tracing shades in its own pass after the unfused trace, or in its launch (TraceAndPathPass)
         k, k_max = edge_range(self._build["edge_samples"])
         self.plan = dataclasses.replace(self.plan, shading=self._shading, bounces=self._bounces,
@@ -240,8 +237,7 @@ class Renderer:
         xf = display_transform_of(self._display, self._buffers, self._device)
         self.ctx = Context(self.plan, self._buffers, self.eye_params, self.dscene, self.launch, self._device,
                            self.temporal_params, hidden=self._hidden, has_hidden=self.rig.hidden_np is not None,
-                           temporal=self.temporal, display=xf, accumulation=self.accumulation,
-                           denoise=self.denoise_settings)
+                           temporal=self.temporal, display=xf, accumulation=self.accumulation, denoise=self.denoise_settings)
         self.graph.bind(self.ctx)
         self.runner = GraphRunner(self.graph, self.ctx, self.use_graph)
         self.reset_history()  # the TAA history starts empty

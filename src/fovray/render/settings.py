@@ -207,6 +207,12 @@ def instance(v, cls, label: str, allowed: str, optional: bool = True):
     raise FovrayError(f"{label} {v!r:.60} is not usable: allowed {allowed}")
 
 
+def settings_of(v, cls, label: str, where: str):
+    """v if it is a `cls`, cls() for None, else the one-line error naming it (`where`: its module)."""
+    article = "an" if cls.__name__[0] in "AEIOU" else "a"
+    return instance(v, cls, label, f"{article} {cls.__name__} ({where})") or cls()
+
+
 def shading_of(ambient, background) -> tuple[float, tuple[float, float, float]]:
     """(ambient, background), checked: the scene's light where no light reaches, and a miss's colour."""
     ambient = number(ambient, "ambient", 0.0, 1e6)
