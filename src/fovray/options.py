@@ -351,7 +351,7 @@ def denoise_from_options(args) -> bool | None:
 
 def denoise_settings_from_options(args):
     """--denoise-buffer-iterations N -> the Renderer's denoise_settings (None: its defaults)."""
-    from .render.denoise import DenoiseSettings
+    from .render.denoise import DenoiseSettings, check_passes
 
     n = getattr(args, "denoise_buffer_iterations", None)
     if n is None:
@@ -359,8 +359,7 @@ def denoise_settings_from_options(args):
     if getattr(args, "shading", "direct") != "path" or getattr(args, "denoise", None) == "off":
         raise FovrayError(f"--denoise-buffer-iterations {n} is not usable without the denoiser: allowed with "
                           "--shading path (and --denoise on, its default there)")
-    if not 1 <= n <= 8:
-        raise FovrayError(f"--denoise-buffer-iterations {n} is not usable: allowed an integer 1..8")
+    check_passes(n, "--denoise-buffer-iterations")  # the flag's name in the line, not the field's
     return DenoiseSettings(buffer_iterations=n)
 
 

@@ -8,7 +8,7 @@ import warp as wp
 
 from ..foveation import wp_display_to_annulus
 from .graph import Context
-from .inverse import RESOLVE_KERNELS, ResolveArgs, display_source, resolve_args
+from .inverse import ResolveArgs, display_source, resolve_args, resolve_kernel
 from .structs import (GBUFFER_FIELDS, MAT_MISS, MAT_SKIPPED, MODE_LOGPOLAR, EyeCamera, GBuffer, MapParams, Target,
                       TemporalParams, gbuffer_of, target_of)
 from .texels import (buffer_jitter, clamp_index, copy_texel, eye_of, in_inset, inset_pixel_of, jitter_at,
@@ -110,7 +110,7 @@ def resample(ctx: Context) -> dict[str, np.ndarray]:
     res["position"][miss] = np.nan
     res["depth"][miss] = np.inf
     color = wp.zeros(shape, dtype=wp.vec3, device=ctx.device)
-    wp.launch(RESOLVE_KERNELS["linear"][int(a.edge.on != 0)], dim=shape, device=ctx.device, inputs=[a, color])
+    wp.launch(resolve_kernel("linear", a), dim=shape, device=ctx.device, inputs=[a, color])
     res["color"] = color.numpy()
     return res
 

@@ -5,11 +5,11 @@ temporal accumulation (accumulate.py), for noisy colour (the path tracer's 1-spp
 The periphery is filtered in log-polar texel space, where its samples live: column u is the
 radius, so a stride is in texels there, and rows wrap in theta. The inset is filtered in display
 space (its pixels). Each of `iterations` passes (the foveated buffer's: `buffer_iterations`,
-where set) is a 5 x 5 B3-spline kernel with taps 2^i texels apart, whose weights stop at edges: depth (the distance of a tap from the centre's tangent
-plane, against the centre's texel footprint times the tap's reach), normals (cos^sigma_n) and
-luminance (against sigma_l standard deviations of the larger of the two texels' variances, from the accumulated
-moments; spatial over 3 x 3 where the history is young, and in the inset, whose history is the
-display TAA's). Albedo is demodulated: the filter sees illumination (colour / albedo, which the
+where set) is a 5 x 5 B3-spline kernel with taps 2^i texels apart, whose weights stop at edges:
+depth (the distance of a tap from the centre's tangent plane, against the centre's texel
+footprint times the tap's reach), normals (cos^sigma_n) and luminance (against sigma_l standard
+deviations of the larger of the two texels' variances, from the accumulated moments; spatial
+over 3 x 3 where the history is young, and in the inset, whose history is the display TAA's). Albedo is demodulated: the filter sees illumination (colour / albedo, which the
 accumulation already holds with the denoiser on), and the albedo multiplies it back after, so
 texture is never blurred.
 
@@ -38,7 +38,8 @@ YOUNG = 4.0  # frames of history below which the variance is also estimated spat
 MEAN_FRAMES = 8.0  # samples an accumulated texel averages at most, about (2 - w) / w at the weights of accumulate.py
 
 
-def _count(v, label: str) -> None:
+def check_passes(v, label: str) -> None:
+    """An a-trous pass count, 1..8, or the one line naming `label`'s value."""
     if not (isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= 8):
         raise FovrayError(f"{label} {v!r} is not usable: allowed an integer 1..8")
 
@@ -55,9 +56,9 @@ class DenoiseSettings:
     sigma_z: float = 1.0  # depth: texel footprints a tap may lie off the centre's plane, per texel of reach
 
     def __post_init__(self):
-        _count(self.iterations, "DenoiseSettings.iterations")
+        check_passes(self.iterations, "DenoiseSettings.iterations")
         if self.buffer_iterations is not None:
-            _count(self.buffer_iterations, "DenoiseSettings.buffer_iterations")
+            check_passes(self.buffer_iterations, "DenoiseSettings.buffer_iterations")
         for name, lo, hi in (("sigma_l", 1e-3, 1e6), ("sigma_n", 0.0, 1e4), ("sigma_z", 1e-3, 1e6)):
             number(getattr(self, name), f"DenoiseSettings.{name}", lo, hi)
 

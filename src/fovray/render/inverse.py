@@ -260,6 +260,12 @@ RESOLVE_KERNELS = {"display": (resolve_display, resolve_display_edges), "linear"
                    "half": (resolve_half, resolve_half_edges)}
 
 
+def resolve_kernel(output: str, a: ResolveArgs):
+    """The kernel writing `output` ("display", "linear" or "half") for a's frame: with the read of
+    edge samples in place only where a reads them."""
+    return RESOLVE_KERNELS[output][int(a.edge.on != 0)]
+
+
 def resolve_args(ctx: Context) -> ResolveArgs:
     a, p, b = ResolveArgs(), ctx.plan, ctx.buffers
     a.eyes, a.mode, a.cols, a.rows, a.width = ctx.eyes, p.mode, p.cols, p.rows, p.width
@@ -299,13 +305,12 @@ class InversePolarPass(Pass):
     def bind(self, ctx: Context) -> None:
         self.args = resolve_args(ctx)
         b = ctx.buffers
-        edges = int(self.args.edge.on != 0)
         if ctx.plan.taa:
-            self.kernel, self.outs = RESOLVE_KERNELS["half"][edges], [b["display_linear"], b["display_depth"]]
+            self.kernel, self.outs = resolve_kernel("half", self.args), [b["display_linear"], b["display_depth"]]
         elif ctx.plan.linear_out:
-            self.kernel, self.outs = RESOLVE_KERNELS["linear"][edges], [b["display_linear"]]
+            self.kernel, self.outs = resolve_kernel("linear", self.args), [b["display_linear"]]
         else:
-            self.kernel, self.outs = RESOLVE_KERNELS["display"][edges], [b["display"]]
+            self.kernel, self.outs = resolve_kernel("display", self.args), [b["display"]]
 
     def execute(self, ctx: Context) -> None:
         wp.launch(self.kernel, dim=(ctx.plan.height, 2 * ctx.plan.width), device=ctx.device,
