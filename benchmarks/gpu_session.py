@@ -242,6 +242,16 @@ def path_quality() -> None:
             else []), 300)
 
 
+def buffer_passes() -> None:
+    """Issue 30: the log-polar buffer's a-trous passes (5 / 4 / 3) scored against one 256-spp
+    reference per scene, every shared scene at Quest 3 (benchmarks/buffer_passes_quality.py). Its
+    JSON is rewritten after each scene, so a step cut off keeps the scenes done."""
+    size = os.environ.get("SIZE")
+    step("buffer passes", [py, str(HERE / "buffer_passes_quality.py"), str(out / "buffer_passes_quality.json"),
+                           ",".join(str(Path(scenes) / s) for s in ALL_SCENES), "--device", "cuda" if not size else "cpu"]
+         + (["--width", size.split("x")[0], "--ref-spp", "4", "--history", "1"] if size else []), 420)
+
+
 def periphery_flicker() -> None:
     """Issue 31's table on every shared scene at Quest 3 size: added flicker per band, no TAA / old
     TAA / the buffer's accumulation / full + TAA (benchmarks/periphery_flicker.py). A step a scene:
@@ -412,6 +422,8 @@ GROUPS: dict[str, tuple[str, list]] = {
                       lambda: ncu("atrous_r0.25", "0.25", "atrous_step", 10, ("path",))]),
     "path-quality": ("issue 30: every shared scene at Quest 3, foveated + denoised against 256 spp (JOD)",
                      [path_quality]),
+    "buffer-passes": ("issue 30: the buffer's a-trous passes 5 / 4 / 3 against one 256-spp reference a scene, every "
+                      "shared scene at Quest 3, ratio 0.25 (JOD, PSNR)", [buffer_passes]),
     "flicker": ("issue 31: flicker per band on every shared scene at Quest 3 (periphery_flicker.py)",
                           [periphery_flicker]),
     "path-caps": ("the path tracer's register caps at Quest 3, path frames full / 0.25 / 0.1 (gpu_batch.py path-caps)",
