@@ -62,16 +62,17 @@ def texel(a: AccumArgs, row: int, c: int):
 
 
 @wp.func
-def demodulated(a: AccumArgs, i: int):
-    """Texel i's colour, divided by its albedo with `demodulate` (a miss or black keeps it)."""
-    return demodulated_as(a, i, a.material[i])
+def demodulated(a: AccumArgs, dm: int, i: int):
+    """Texel i's colour, divided by its albedo where dm (the kernel's `demodulate`, a constant
+    there) is 1 (a miss or black keeps it)."""
+    return demodulated_as(a, dm, i, a.material[i])
 
 
 @wp.func
-def demodulated_as(a: AccumArgs, i: int, mat: int):
+def demodulated_as(a: AccumArgs, dm: int, i: int, mat: int):
     """demodulated, given the texel's material (already loaded)."""
     col = a.color[i]
-    if a.demodulate == 0 or mat < 0:
+    if dm == 0 or mat < 0:
         return col
     al = a.albedo[i]
     return wp.vec3(col[0] / wp.max(al[0], 1.0e-3), col[1] / wp.max(al[1], 1.0e-3), col[2] / wp.max(al[2], 1.0e-3))
@@ -105,7 +106,7 @@ def tap_weight(fx: float, fy: float, k: int):
 
 
 @wp.func
-def at_centre(a: AccumArgs, eye: int, col: int, row: int, jitter: wp.vec2):
+def at_centre(a: AccumArgs, dm: int, eye: int, col: int, row: int, jitter: wp.vec2):
     """This frame's colour at the texel's centre: the bilinear mean of the jittered samples about
     it (texel i holds the sample at i + 0.5 + jitter). Smooth shading then reads the same every
     frame whatever the jitter, and only what a texel cannot resolve (edges, texture) varies, which
@@ -120,10 +121,10 @@ def at_centre(a: AccumArgs, eye: int, col: int, row: int, jitter: wp.vec2):
         w = tap_weight(fx, fy, k)
         m = a.material[taps[k]]
         traced = m != MAT_SKIPPED
-        acc += w * wp.where(traced, demodulated_as(a, taps[k], m), wp.vec3(0.0))
+        acc += w * wp.where(traced, demodulated_as(a, dm, taps[k], m), wp.vec3(0.0))
         wsum += wp.where(traced, w, 0.0)
     if wsum <= 0.0:
-        return demodulated(a, texel(a, row, o + col))
+        return demodulated(a, dm, texel(a, row, o + col))
     return acc / wsum
 
 
@@ -163,13 +164,14 @@ def tents(x0: int, c: int, f: float):
 
 
 @wp.func
-def neighbourhood(a: AccumArgs, eye: int, col: int, row: int, jitter: wp.vec2, origin: wp.vec3,
+def neighbourhood(a: AccumArgs, dm: int, cc: int, eye: int, col: int, row: int, jitter: wp.vec2, origin: wp.vec3,
                   n0: wp.vec3, n1: wp.vec3, n2: wp.vec3, n3: wp.vec3):
     """This frame's value at texel (row, col) of one eye and its Neighbourhood (rows wrap in theta;
     untraced texels do not count), given this frame's jitter, last frame's eye `origin` and the 4
-    taps' normals. The value is at_centre's (with `resample`; else the texel's own): its footprint,
-    about the texel's centre less a jitter within half a texel, lies within the 3 x 3 and holds
-    the texel, and the walk meets its taps in at_centre's order, so the sums are at_centre's."""
+    taps' normals; dm and cc are the kernel's constants (demodulated's, the cell clip's index).
+    The value is at_centre's (with `resample`; else the texel's own): its footprint, about the
+    texel's centre less a jitter within half a texel, lies within the 3 x 3 and holds the texel,
+    and the walk meets its taps in at_centre's order, so the sums are at_centre's."""
     x0 = col
     y0 = row
     fx = float(0.0)
@@ -202,7 +204,7 @@ def neighbourhood(a: AccumArgs, eye: int, col: int, row: int, jitter: wp.vec2, o
         i = wp.max(ry[k / 3] + cx[k % 3], 0)  # texel()
         m = a.material[i]
         traced = m != MAT_SKIPPED
-        v = wp.where(traced, demodulated_as(a, i, m), wp.vec3(0.0))
+        v = wp.where(traced, demodulated_as(a, dm, i, m), wp.vec3(0.0))
         w = wx[k % 3] * wy[k / 3]  # 0 off the footprint
         acc += w * v  # 0 where untraced: adds exactly nothing
         wsum += wp.where(traced, w, 0.0)
@@ -210,7 +212,8 @@ def neighbourhood(a: AccumArgs, eye: int, col: int, row: int, jitter: wp.vec2, o
         m1 += t
         m2 += wp.cw_mul(t, t)
         n += wp.where(traced, 1.0, 0.0)
-        if k == 4 or k == 5 or k == 7 or k == 8:  # the texel and the next in u, v and both
+        # the texel and the next in u, v and both (none of it is built without a cell clip)
+        if cc != 0 and (k == 4 or k == 5 or k == 7 or k == 8):
             clo = wp.min(clo, wp.where(traced, t, wp.vec3(1.0e30)))
             chi = wp.max(chi, wp.where(traced, t, wp.vec3(-1.0e30)))
         d = wp.where(m >= 0, wp.length(a.position[i] - origin), FAR)  # a miss counts as FAR
@@ -235,7 +238,7 @@ def neighbourhood(a: AccumArgs, eye: int, col: int, row: int, jitter: wp.vec2, o
     # line: common where texels are large) would otherwise be pulled to their mean every frame
     nb.lo = wp.vec3(wp.min(mean[0] - r[0], cy[0]), wp.min(mean[1] - r[1], cy[1]), wp.min(mean[2] - r[2], cy[2]))
     nb.hi = wp.vec3(wp.max(mean[0] + r[0], cy[0]), wp.max(mean[1] + r[1], cy[1]), wp.max(mean[2] + r[2], cy[2]))
-    if cell_clips(a.cell_clip, nb.span, a.depth_tol):  # both boxes hold cy: never empty
+    if cell_clips(cc, nb.span, a.depth_tol):  # both boxes hold cy: never empty
         nb.lo = wp.max(nb.lo, wp.min(clo, cy))
         nb.hi = wp.min(nb.hi, wp.max(chi, cy))
     return cur, nb
@@ -375,13 +378,20 @@ def write_restart(a: AccumArgs, i: int, cur: wp.vec3, p: wp.vec4, n: wp.vec3):
 
 
 @functools.cache
-def accumulate_kernel(max_registers: int | None = None, block_dim: int = LaunchSettings.accumulate_block_dim):
+def accumulate_kernel(max_registers: int | None = None, block_dim: int = LaunchSettings.accumulate_block_dim,
+                      demodulate: bool = False, cell_clip: int = 0):
     """The accumulation's kernel (a thread a texel, both eyes' rows flat) at a CUDA register cap
     (LaunchSettings.accumulate_max_registers; None: the compiler's choice) for launches of
     `block_dim` threads a block, in a module of its own (a block size apart, so that the kernel
-    cache builds each variant under its own hash; the code is the same). Its body is here, not a
-    wp.func the kernel calls: that cost 76 instructions more (sm_90)."""
+    cache builds each variant under its own hash; the code is the same). `demodulate` (the
+    denoiser's illumination history) and `cell_clip` (AccumulationSettings.cell_clip's index in
+    CELL_CLIPS) are compile-time constants: as runtime flags the albedo's loads and divisions
+    were if-converted into every texel of the walk whether used or not (sm_90: 395 instructions,
+    some 180 executed a warp), and the cell clip's box kept 6 registers across it. Its body is
+    here, not a wp.func the kernel calls: that cost 76 instructions more (sm_90)."""
     def accumulate_buffer(a: AccumArgs):
+        dm = wp.static(int(demodulate))
+        cc = wp.static(cell_clip)
         # a launch of one dimension: a 2D launch's thread index costs a 64-bit division (Warp's
         # size_t), this row's a 32-bit one
         i = wp.tid()
@@ -426,9 +436,9 @@ def accumulate_kernel(max_registers: int | None = None, block_dim: int = LaunchS
                 uvok = wp_reproject(wp.vec3(p[0], p[1], p[2]), pe, a.map, a.mode)
                 restart = uvok[2] < 0.5 or uvok[0] >= a.map.bw
         if restart:  # this frame's value alone: at_centre's 4 taps, not the 3 x 3 walk
-            cur = demodulated(a, i)
+            cur = demodulated(a, dm, i)
             if a.resample != 0:
-                cur = at_centre(a, eye, col, row, jit)
+                cur = at_centre(a, dm, eye, col, row, jit)
             write_restart(a, i, cur, p, n)
             return
         # This frame's surface is the record (what the disocclusion test checks next frame) unless
@@ -463,7 +473,7 @@ def accumulate_kernel(max_registers: int | None = None, block_dim: int = LaunchS
         # one walk over the 3 x 3 texels serves the disocclusion test of all 4 taps and the clip
         o = eye * a.cols
         taps = footprint_texels(a, o, x0, y0)
-        cur, nb = neighbourhood(a, eye, col, row, jit, pe.origin, a.history.normal[taps[0]],
+        cur, nb = neighbourhood(a, dm, cc, eye, col, row, jit, pe.origin, a.history.normal[taps[0]],
                                 a.history.normal[taps[1]], a.history.normal[taps[2]], a.history.normal[taps[3]])
         rgb, mom, wsum, bi, bd = history_fetch(a, eye, x0, y0, fx, fy, pe.origin, nb)
         if wsum < 0.5:  # most of the footprint shows another surface: disoccluded
@@ -492,8 +502,9 @@ def accumulate_kernel(max_registers: int | None = None, block_dim: int = LaunchS
 
     from .device import capped_kernel
 
+    suffix = ("_dm" if demodulate else "") + (f"_clip{cell_clip}" if cell_clip else "")
     return capped_kernel(accumulate_buffer, "accumulate_buffer", max_registers,
-                         "" if block_dim == LaunchSettings.accumulate_block_dim else f"_b{block_dim}")
+                         suffix + ("" if block_dim == LaunchSettings.accumulate_block_dim else f"_b{block_dim}"))
 
 
 class BufferAccumulation(Pass):
@@ -509,11 +520,12 @@ class BufferAccumulation(Pass):
     def bind(self, ctx: Context) -> None:
         self.settings = ctx.accumulation or AccumulationSettings()
         self.args = accumulation_args(ctx, self.settings)
+        self.variant = (bool(ctx.plan.denoise), CELL_CLIPS.index(self.settings.cell_clip))  # accumulate_kernel's
 
     def execute(self, ctx: Context) -> None:
         parity, p, b = ctx.frame.parity, ctx.plan, ctx.buffers
         launch = ctx.launch
-        wp.launch(accumulate_kernel(launch.accumulate_max_registers, launch.accumulate_block_dim),
+        wp.launch(accumulate_kernel(launch.accumulate_max_registers, launch.accumulate_block_dim, *self.variant),
                   dim=p.rows * 2 * p.cols, device=ctx.device,
                   block_dim=launch.accumulate_block_dim, inputs=[self.args[parity]])
         if not p.denoise:  # else the denoiser writes `color` from the history (remodulated: denoise.py)

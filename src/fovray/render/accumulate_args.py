@@ -86,7 +86,6 @@ class AccumArgs:
     mode: int
     cols: int
     rows: int
-    demodulate: int
     # the buffers flattened, read at texel(): one index a texel serves every buffer (a 2D index
     # costs each buffer its own wrap of negative indices and two multiplies)
     pitch: int  # texels a row (both eyes)
@@ -108,7 +107,6 @@ class AccumArgs:
     resample: int
     sharp: int  # AccumulationSettings.sharp_history
     warmup: float
-    cell_clip: int  # AccumulationSettings.cell_clip's index in CELL_CLIPS
 
 
 HISTORY_NAMES = ("accum_color", "accum_moments", "accum_surface", "accum_normal")
@@ -147,7 +145,7 @@ def accumulation_args(ctx: Context, settings: AccumulationSettings) -> list[Accu
         a = AccumArgs()
         a.eyes, a.prev = ctx.eyes, ctx.temporal.prev
         a.map, a.temporal = map_params(p), ctx.temporal_params
-        a.mode, a.cols, a.rows, a.demodulate = p.mode, p.cols, p.rows, int(p.denoise)
+        a.mode, a.cols, a.rows = p.mode, p.cols, p.rows
         a.pitch = 2 * p.cols
         a.color, a.position, a.normal, a.albedo, a.material = (flat(b[n]) for n in ("color", "position", "normal",
                                                                                     "albedo", "material"))
@@ -158,7 +156,6 @@ def accumulation_args(ctx: Context, settings: AccumulationSettings) -> list[Accu
         a.resample = int(s.resample)
         a.sharp = int(s.sharp_history)
         a.warmup = float(s.warmup) if s.warmup is not None else float(p.denoise)
-        a.cell_clip = CELL_CLIPS.index(s.cell_clip)
         out.append(a)
     for k in (0, 1):
         b[f"accum_surface_{k}"].fill_(wp.vec4(0.0, 0.0, 0.0, -1.0))  # no texel has a history yet
