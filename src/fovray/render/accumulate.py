@@ -165,7 +165,7 @@ def tents(x0: int, c: int, f: float):
 
 @wp.func
 def neighbourhood(a: AccumArgs, dm: int, cc: int, eye: int, col: int, row: int, jitter: wp.vec2, origin: wp.vec3,
-                  n0: wp.vec3, n1: wp.vec3, n2: wp.vec3, n3: wp.vec3):
+                  taps: wp.vec4i):
     """This frame's value at texel (row, col) of one eye and its Neighbourhood (rows wrap in theta;
     untraced texels do not count), given this frame's jitter, last frame's eye `origin` and the 4
     taps' normals; dm and cc are the kernel's constants (demodulated's, the cell clip's index).
@@ -185,10 +185,8 @@ def neighbourhood(a: AccumArgs, dm: int, cc: int, eye: int, col: int, row: int, 
     wsum = float(0.0)
     lo = float(1.0e30)
     hi = float(-1.0e30)
-    best = wp.where(a.normal_cos <= -1.0, 15, 0)  # as the largest cosine, from -1, was compared
     m1 = wp.vec3(0.0)
     m2 = wp.vec3(0.0)
-    n = float(0.0)
     o = eye * a.cols
     clo = wp.vec3(1.0e30)
     chi = wp.vec3(-1.0e30)
@@ -196,33 +194,45 @@ def neighbourhood(a: AccumArgs, dm: int, cc: int, eye: int, col: int, row: int, 
     ry = wp.vec3i(wrap_row(row - 1, a.rows, a.mode) * a.pitch, row * a.pitch,
                   wrap_row(row + 1, a.rows, a.mode) * a.pitch)
     cx = wp.vec3i(o + clamp_index(col - 1, a.cols), o + col, o + clamp_index(col + 1, a.cols))
-    # No branch a texel: what an untraced one (or a miss's surface) would add is selected away, so
-    # that each sum is not re-selected after an if (Warp's codegen: a select per value an if
-    # assigns, some 20 a texel); its colour and surface are read but never used
+    # The taps' normals first, in a walk of their own: the 4 normals (12 registers) are then not
+    # live across the colours' walk, which takes the materials as 2 bits a texel (bit k: traced,
+    # bit 9 + k: a hit) and the count of the traced above them (bits 20 on: a sum, not an or)
+    best = wp.where(a.normal_cos <= -1.0, 15, 0)  # as the largest cosine, from -1, was compared
+    n0 = a.history.normal[taps[0]]
+    n1 = a.history.normal[taps[1]]
+    n2 = a.history.normal[taps[2]]
+    n3 = a.history.normal[taps[3]]
     c = a.normal_cos
+    mats = int(0)
     for k in range(9):
         i = wp.max(ry[k / 3] + cx[k % 3], 0)  # texel()
         m = a.material[i]
-        traced = m != MAT_SKIPPED
-        v = wp.where(traced, demodulated_as(a, dm, i, m), wp.vec3(0.0))
+        mats = mats + wp.where(m != MAT_SKIPPED, (1 << k) + (1 << 20), 0) + wp.where(m >= 0, 1 << (9 + k), 0)
+        q = a.normal[i]
+        bits = (wp.where(wp.dot(q, n0) >= c, 1, 0) | wp.where(wp.dot(q, n1) >= c, 2, 0)
+                | wp.where(wp.dot(q, n2) >= c, 4, 0) | wp.where(wp.dot(q, n3) >= c, 8, 0))
+        best = best | wp.where(m >= 0, bits, 0)
+    # No branch a texel: what an untraced one (or a miss's surface) would add is selected away, so
+    # that each sum is not re-selected after an if (Warp's codegen: a select per value an if
+    # assigns, some 20 a texel); its colour and surface are read but never used
+    for k in range(9):
+        i = wp.max(ry[k / 3] + cx[k % 3], 0)  # texel()
+        traced = (mats & (1 << k)) != 0
+        hit = (mats & (1 << (9 + k))) != 0
+        v = wp.where(traced, demodulated_as(a, dm, i, wp.where(hit, 0, -1)), wp.vec3(0.0))
         w = wx[k % 3] * wy[k / 3]  # 0 off the footprint
         acc += w * v  # 0 where untraced: adds exactly nothing
         wsum += wp.where(traced, w, 0.0)
         t = ycocg4(v)
         m1 += t
         m2 += wp.cw_mul(t, t)
-        n += wp.where(traced, 1.0, 0.0)
         # the texel and the next in u, v and both (none of it is built without a cell clip)
         if cc != 0 and (k == 4 or k == 5 or k == 7 or k == 8):
             clo = wp.min(clo, wp.where(traced, t, wp.vec3(1.0e30)))
             chi = wp.max(chi, wp.where(traced, t, wp.vec3(-1.0e30)))
-        d = wp.where(m >= 0, wp.length(a.position[i] - origin), FAR)  # a miss counts as FAR
+        d = wp.where(hit, wp.length(a.position[i] - origin), FAR)  # a miss counts as FAR
         lo = wp.min(lo, wp.where(traced, d, 1.0e30))
         hi = wp.max(hi, wp.where(traced, d, -1.0e30))
-        q = a.normal[i]
-        bits = (wp.where(wp.dot(q, n0) >= c, 1, 0) | wp.where(wp.dot(q, n1) >= c, 2, 0)
-                | wp.where(wp.dot(q, n2) >= c, 4, 0) | wp.where(wp.dot(q, n3) >= c, 8, 0))
-        best = best | wp.where(m >= 0, bits, 0)
     cur = acc
     if a.resample != 0:
         cur = acc / wsum  # the texel itself weighs at least 1/4
@@ -230,7 +240,9 @@ def neighbourhood(a: AccumArgs, dm: int, cc: int, eye: int, col: int, row: int, 
     nb.span = wp.vec2(lo, hi)
     nb.normal = best
     cy = ycocg4(cur)
-    # n >= 1: the texel itself is traced (the caller restarts an untraced one)
+    # n >= 1: the texel itself is traced (the caller restarts an untraced one); a count, as the
+    # sum of 1.0 a traced texel it was
+    n = float(mats >> 20)
     mean = m1 / n
     var = m2 / n - wp.cw_mul(mean, mean)
     r = a.gamma * wp.vec3(wp.sqrt(wp.max(var[0], 0.0)), wp.sqrt(wp.max(var[1], 0.0)), wp.sqrt(wp.max(var[2], 0.0)))
@@ -472,9 +484,7 @@ def accumulate_kernel(max_registers: int | None = None, block_dim: int = LaunchS
         x0, y0, fx, fy = bilinear_footprint(wp.clamp(hu - 0.5, 0.0, float(a.cols - 1)), hv - 0.5)
         # one walk over the 3 x 3 texels serves the disocclusion test of all 4 taps and the clip
         o = eye * a.cols
-        taps = footprint_texels(a, o, x0, y0)
-        cur, nb = neighbourhood(a, dm, cc, eye, col, row, jit, pe.origin, a.history.normal[taps[0]],
-                                a.history.normal[taps[1]], a.history.normal[taps[2]], a.history.normal[taps[3]])
+        cur, nb = neighbourhood(a, dm, cc, eye, col, row, jit, pe.origin, footprint_texels(a, o, x0, y0))
         rgb, mom, wsum, bi, bd = history_fetch(a, eye, x0, y0, fx, fy, pe.origin, nb)
         if wsum < 0.5:  # most of the footprint shows another surface: disoccluded
             write_fresh(a, i, cur)
