@@ -6,11 +6,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import warp as wp
 
 from analytic_scenes import checker_texture, make_scene, quad, renderer
 from fovray.errors import FovrayError
 from fovray.render import Foveation
-from fovray.render.accumulate import HISTORY_NAMES, accumulate_kernel
+from fovray.render.accumulate import HISTORY_NAMES, MAX_ROWS, accumulate_kernel, row_of
 from fovray.scene import Light, Material
 
 
@@ -54,3 +55,25 @@ def test_the_frames_and_histories_do_not_depend_on_the_launch_settings():
     for a, b in zip(plain, other):
         for x, y in zip(a, b):
             assert np.array_equal(x, y)
+
+
+@wp.kernel
+def _rows(idx: wp.array(dtype=int), pitch: int, inv_pitch: float, out: wp.array(dtype=int)):
+    t = wp.tid()
+    out[t] = row_of(idx[t], pitch, inv_pitch)
+
+
+@pytest.mark.parametrize("pitch", [2, 3, 7, 96, 1000, 2064, 4128, 7680, 8191])
+def test_the_kernels_row_is_the_integer_quotient(pitch):
+    # every row's first and last texels and their neighbours (where a float quotient rounds
+    # across) for the first rows and a spread of others up to MAX_ROWS (past 2^24 texels float(i)
+    # is inexact), and a spread of texels
+    n = min(MAX_ROWS, (2 ** 31 - 1) // pitch)
+    rng = np.random.default_rng(pitch)
+    k = np.unique(np.concatenate([np.arange(0, 3000), rng.integers(0, n, 20000), [n - 1]])).astype(np.int64)
+    idx = np.concatenate([k * pitch - 1, k * pitch, k * pitch + 1, (k + 1) * pitch - 1, rng.integers(0, n * pitch, 20000)])
+    idx = idx[(idx >= 0) & (idx < n * pitch)].astype(np.int32)
+    out = wp.zeros(len(idx), dtype=int, device="cpu")
+    wp.launch(_rows, dim=len(idx), inputs=[wp.array(idx, dtype=int, device="cpu"), pitch, 1.0 / pitch, out],
+              device="cpu")
+    assert np.array_equal(out.numpy(), idx // pitch)

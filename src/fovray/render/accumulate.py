@@ -43,8 +43,8 @@ import warp as wp
 from ..display.transform import wp_luminance
 from ..foveation import wp_annulus_spacing
 # CELL_CLIPS, HISTORY_NAMES and AccumulationSettings are this module's names too (what importers use)
-from .accumulate_args import (CELL_CLIPS, HISTORY_NAMES, MAX_FRAMES, AccumArgs, AccumulationSettings, accumulation_args,
-                              accumulation_outputs)
+from .accumulate_args import (CELL_CLIPS, HISTORY_NAMES, MAX_FRAMES, MAX_ROWS, AccumArgs, AccumulationSettings,
+                              accumulation_args, accumulation_outputs)
 from .graph import Context, Pass, Reflection
 from .reproject import FAR, wp_reproject, wrap_dv
 from .settings import LaunchSettings
@@ -59,6 +59,17 @@ def texel(a: AccumArgs, row: int, c: int):
     """The flat index of texel (row, c) in every buffer, not negative as the compiler sees it (so
     that no access adds Warp's wrap of negative indices)."""
     return wp.max(row * a.pitch + c, 0)
+
+
+@wp.func
+def row_of(i: int, pitch: int, inv_pitch: float):
+    """i / pitch (0 <= i < 2^31, a quotient under MAX_ROWS; inv_pitch = 1 / pitch as a float)
+    without an integer division, which cost 27 instructions (sm_90) ahead of every address: the
+    float quotient (3 roundings of a part in 2^24 each) is within one of it there, and one step
+    either way makes it exact (tests/render/test_accumulate_launch.py: against numpy)."""
+    row = int(float(i) * inv_pitch)
+    c = i - row * pitch
+    return wp.where(c < 0, row - 1, wp.where(c >= pitch, row + 1, row))
 
 
 @wp.func
@@ -405,9 +416,9 @@ def accumulate_kernel(max_registers: int | None = None, block_dim: int = LaunchS
         dm = wp.static(int(demodulate))
         cc = wp.static(cell_clip)
         # a launch of one dimension: a 2D launch's thread index costs a 64-bit division (Warp's
-        # size_t), this row's a 32-bit one
+        # size_t), row_of none
         i = wp.tid()
-        row = i / a.pitch
+        row = row_of(i, a.pitch, a.inv_pitch)
         c = i - row * a.pitch
         ex = eye_of(c, a.cols)
         eye = ex[0]

@@ -12,6 +12,7 @@ from .graph import BUFFER, Context, Resource
 from .settings import number
 from .structs import EyeCamera, MapParams, TemporalParams, map_params
 
+MAX_ROWS = 1 << 20  # the buffer's rows at most: accumulate.row_of is exact below
 MAX_FRAMES = 64.0  # the history length counted: 1 / (n + 1) stops mattering long before
 CELL_CLIPS = ("off", "silhouettes", "depth_edges", "everywhere")  # AccumulationSettings.cell_clip
 
@@ -89,6 +90,7 @@ class AccumArgs:
     # the buffers flattened, read at texel(): one index a texel serves every buffer (a 2D index
     # costs each buffer its own wrap of negative indices and two multiplies)
     pitch: int  # texels a row (both eyes)
+    inv_pitch: float  # 1 / pitch: the kernel's row from its index (exact after one step)
     color: wp.array(dtype=wp.vec3)  # this frame's shaded buffer (read)
     position: wp.array(dtype=wp.vec3)
     normal: wp.array(dtype=wp.vec3)
@@ -140,6 +142,9 @@ def accum_history(buffers: dict, parity: int) -> AccumHistory:
 def accumulation_args(ctx: Context, settings: AccumulationSettings) -> list[AccumArgs]:
     """The launch structs of the two parities (read one history, write the other, in turn)."""
     p, b, s = ctx.plan, ctx.buffers, settings
+    if p.rows >= MAX_ROWS or p.rows * 2 * p.cols >= 2 ** 31:
+        raise FovrayError(f"buffer of {p.rows} x {2 * p.cols} texels is not usable: allowed fewer than {MAX_ROWS} "
+                          "rows and 2^31 texels")
     out = []
     for parity in (0, 1):
         a = AccumArgs()
@@ -147,6 +152,7 @@ def accumulation_args(ctx: Context, settings: AccumulationSettings) -> list[Accu
         a.map, a.temporal = map_params(p), ctx.temporal_params
         a.mode, a.cols, a.rows = p.mode, p.cols, p.rows
         a.pitch = 2 * p.cols
+        a.inv_pitch = 1.0 / a.pitch
         a.color, a.position, a.normal, a.albedo, a.material = (flat(b[n]) for n in ("color", "position", "normal",
                                                                                     "albedo", "material"))
         a.history, a.next = accum_history(b, parity), accum_history(b, 1 - parity)
