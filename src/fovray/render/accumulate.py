@@ -423,29 +423,32 @@ def accumulate_kernel(max_registers: int | None = None, block_dim: int = LaunchS
         ex = eye_of(c, a.cols)
         eye = ex[0]
         col = c - ex[1]
-        e = a.eyes[eye]
+        # the eyes' cameras read where each part is used (a struct a call takes, its fields that
+        # call's), not copied up front: the copy loaded every field the miss's ray and the
+        # reprojection use before the first branch (50 loads, the prelude's peak of registers)
         tp = a.temporal[0]
         jit = wp.vec2(0.0)
         size = float(1.0)  # the texel's size, display pixels (1 in a Cartesian buffer)
         if a.mode == MODE_LOGPOLAR:
             # the column's spacing once: the jitter's bound and the texel's size (wp_texel_size) both take it
-            sp = wp_annulus_spacing(float(col) + 0.5, a.map.bw, a.map.bh, e.L, e.log_r0, a.map.inv_alpha)
-            jit = buffer_jitter_spaced(e, tp, sp)
+            sp = wp_annulus_spacing(float(col) + 0.5, a.map.bw, a.map.bh, a.eyes[eye].L, a.eyes[eye].log_r0,
+                                    a.map.inv_alpha)
+            jit = buffer_jitter_spaced(a.eyes[eye], tp, sp)
             size = wp.max(sp[0], sp[1])
         else:
-            jit = eye_jitter(e, tp)
+            jit = eye_jitter(a.eyes[eye], tp)
         mat = a.material[i]
         n = wp.vec3(0.0)
         p = wp.vec4(0.0, 0.0, 0.0, -1.0)
         uvok = wp.vec3(0.0)
-        pe = a.prev[eye]
-        restart = mat == MAT_SKIPPED or col < e.inset_c0  # no ray, or a texel the inset fills: no history
+        restart = mat == MAT_SKIPPED or col < a.eyes[eye].inset_c0  # no ray, or a texel the inset fills: no history
         if not restart:
             if mat >= 0:
                 q = a.position[i]
                 n = a.normal[i]
                 p = wp.vec4(q[0], q[1], q[2], 1.0)
             else:  # a miss: the far point along this frame's ray (the jittered sample's)
+                e = a.eyes[eye]
                 s = wp.vec2(0.0)
                 if a.mode == MODE_LOGPOLAR:
                     s = raygen_logpolar_jittered(col, row, e, a.map, tp, jit)  # the jitter is buffer_jitter's
@@ -456,7 +459,7 @@ def accumulate_kernel(max_registers: int | None = None, block_dim: int = LaunchS
             if tp.reproject == 0:
                 restart = True
             else:
-                uvok = wp_reproject(wp.vec3(p[0], p[1], p[2]), pe, a.map, a.mode)
+                uvok = wp_reproject(wp.vec3(p[0], p[1], p[2]), a.prev[eye], a.map, a.mode)
                 restart = uvok[2] < 0.5 or uvok[0] >= a.map.bw
         if restart:  # this frame's value alone: at_centre's 4 taps, not the 3 x 3 walk
             cur = demodulated(a, dm, i)
@@ -464,6 +467,7 @@ def accumulate_kernel(max_registers: int | None = None, block_dim: int = LaunchS
                 cur = at_centre(a, dm, eye, col, row, jit)
             write_restart(a, i, cur, p, n)
             return
+        po = a.prev[eye].origin  # last frame's eye
         # This frame's surface is the record (what the disocclusion test checks next frame) unless
         # the history kept shows another (below); written now, so that p and n do not stay live
         a.next.surface[i] = p
@@ -471,7 +475,7 @@ def accumulate_kernel(max_registers: int | None = None, block_dim: int = LaunchS
         hit = p[3] > 0.5
         dp = float(0.0)
         if hit:
-            dp = wp.length(wp.vec3(p[0], p[1], p[2]) - pe.origin)
+            dp = wp.length(wp.vec3(p[0], p[1], p[2]) - po)
         # this frame's weight: it falls with the texel's size and rises with how far the surface
         # moved in texels (this frame's sample sits at the texel centre + jitter); all that uses the
         # reprojection comes before the walk, which then keeps none of it live
@@ -495,8 +499,8 @@ def accumulate_kernel(max_registers: int | None = None, block_dim: int = LaunchS
         x0, y0, fx, fy = bilinear_footprint(wp.clamp(hu - 0.5, 0.0, float(a.cols - 1)), hv - 0.5)
         # one walk over the 3 x 3 texels serves the disocclusion test of all 4 taps and the clip
         o = eye * a.cols
-        cur, nb = neighbourhood(a, dm, cc, eye, col, row, jit, pe.origin, footprint_texels(a, o, x0, y0))
-        rgb, mom, wsum, bi, bd = history_fetch(a, eye, x0, y0, fx, fy, pe.origin, nb)
+        cur, nb = neighbourhood(a, dm, cc, eye, col, row, jit, po, footprint_texels(a, o, x0, y0))
+        rgb, mom, wsum, bi, bd = history_fetch(a, eye, x0, y0, fx, fy, po, nb)
         if wsum < 0.5:  # most of the footprint shows another surface: disoccluded
             write_fresh(a, i, cur)
             return
