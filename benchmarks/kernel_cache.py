@@ -25,7 +25,7 @@ TRACE_CAPS = (80, None, 72, 64)  # gpu_batch.py's variants; 80 is the default
 PATH_CAPS = (80, None, 128, 96, 64)  # gpu_batch.py path-caps: the path tracer's register caps; 80 is the default
 # gpu_batch.py accum-caps: the buffer accumulation's register caps and block sizes; the first of
 # each is the default (LaunchSettings.accumulate_max_registers, accumulate_block_dim)
-ACCUM_CAPS = (None, 64, 72, 80, 96)
+ACCUM_CAPS = (64, None, 72, 80, 96)
 ACCUM_BLOCKS = (128, 256)
 # gpu_batch.py sparse: (fused, persistent, block_dim) of the trace launch at cap 80 (tiles are not
 # compiled in)
@@ -87,7 +87,9 @@ def main() -> None:
         jobs.append((f"path cap={cap}", path_kernel(cap).module, block))
     accum = [(c, b) for b in ACCUM_BLOCKS for c in ACCUM_CAPS] if (a.accum_caps or not a.defaults) else [
         (ACCUM_CAPS[0], ACCUM_BLOCKS[0])]
-    jobs += [(f"accumulate cap={c} block={b}", accumulate_kernel(c, b).module, b) for c, b in accum]
+    # both variants the frames take: TAA's and the denoiser's (demodulated)
+    jobs += [(f"accumulate cap={c} block={b} demodulate={d}", accumulate_kernel(c, b, d).module, b)
+             for c, b in accum for d in (False, True)]
     if a.path_fused or not a.defaults:  # off by default: only the A/B loads it (at the default cap)
         cap = LaunchSettings().path_max_registers
         jobs.append((f"trace + path cap={cap}", trace_path_kernel(cap).module, block))

@@ -47,11 +47,11 @@ def test_the_frames_and_histories_do_not_depend_on_the_launch_settings():
             img = r.render(gaze=g).image
             k = 1 - r.ctx.frame.parity
             out.append([np.asarray(img)] + [r.read_buffer(f"{n}_{k}").numpy().copy() for n in HISTORY_NAMES])
-        assert r.launch.accumulate_max_registers == kw.get("accumulate_max_registers")
+        assert r.launch.accumulate_max_registers == kw.get("accumulate_max_registers", 64)
         return out
 
     plain = frames()
-    other = frames(accumulate_max_registers=64, accumulate_block_dim=256)
+    other = frames(accumulate_max_registers=None, accumulate_block_dim=256)
     for a, b in zip(plain, other):
         for x, y in zip(a, b):
             assert np.array_equal(x, y)

@@ -545,12 +545,13 @@ class BufferAccumulation(Pass):
     def bind(self, ctx: Context) -> None:
         self.settings = ctx.accumulation or AccumulationSettings()
         self.args = accumulation_args(ctx, self.settings)
-        self.variant = (bool(ctx.plan.denoise), CELL_CLIPS.index(self.settings.cell_clip))  # accumulate_kernel's
 
     def execute(self, ctx: Context) -> None:
         parity, p, b = ctx.frame.parity, ctx.plan, ctx.buffers
         launch = ctx.launch
-        wp.launch(accumulate_kernel(launch.accumulate_max_registers, launch.accumulate_block_dim, *self.variant),
+        kernel = accumulate_kernel(launch.accumulate_max_registers, launch.accumulate_block_dim, bool(p.denoise),
+                                   CELL_CLIPS.index(self.settings.cell_clip))
+        wp.launch(kernel,
                   dim=p.rows * 2 * p.cols, device=ctx.device,
                   block_dim=launch.accumulate_block_dim, inputs=[self.args[parity]])
         if not p.denoise:  # else the denoiser writes `color` from the history (remodulated: denoise.py)
