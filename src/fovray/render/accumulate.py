@@ -206,8 +206,9 @@ def neighbourhood(a: AccumArgs, dm: int, cc: int, eye: int, col: int, row: int, 
                   wrap_row(row + 1, a.rows, a.mode) * a.pitch)
     cx = wp.vec3i(o + clamp_index(col - 1, a.cols), o + col, o + clamp_index(col + 1, a.cols))
     # The taps' normals first, in a walk of their own: the 4 normals (12 registers) are then not
-    # live across the colours' walk, which takes the materials as 2 bits a texel (bit k: traced,
-    # bit 9 + k: a hit) and the count of the traced above them (bits 20 on: a sum, not an or)
+    # live across the colours' walk, which takes the materials as 2 bits a texel (mats' bit k:
+    # traced, with their count from bit 20 on, a sum, not an or; best's bit 4 + k: a hit, above
+    # the taps' 4)
     best = wp.where(a.normal_cos <= -1.0, 15, 0)  # as the largest cosine, from -1, was compared
     n0 = a.history.normal[taps[0]]
     n1 = a.history.normal[taps[1]]
@@ -218,18 +219,18 @@ def neighbourhood(a: AccumArgs, dm: int, cc: int, eye: int, col: int, row: int, 
     for k in range(9):
         i = wp.max(ry[k / 3] + cx[k % 3], 0)  # texel()
         m = a.material[i]
-        mats = mats + wp.where(m != MAT_SKIPPED, (1 << k) + (1 << 20), 0) + wp.where(m >= 0, 1 << (9 + k), 0)
+        mats = mats + wp.where(m != MAT_SKIPPED, (1 << k) + (1 << 20), 0)
         q = a.normal[i]
         bits = (wp.where(wp.dot(q, n0) >= c, 1, 0) | wp.where(wp.dot(q, n1) >= c, 2, 0)
                 | wp.where(wp.dot(q, n2) >= c, 4, 0) | wp.where(wp.dot(q, n3) >= c, 8, 0))
-        best = best | wp.where(m >= 0, bits, 0)
+        best = best | wp.where(m >= 0, bits | (1 << (4 + k)), 0)
     # No branch a texel: what an untraced one (or a miss's surface) would add is selected away, so
     # that each sum is not re-selected after an if (Warp's codegen: a select per value an if
     # assigns, some 20 a texel); its colour and surface are read but never used
     for k in range(9):
         i = wp.max(ry[k / 3] + cx[k % 3], 0)  # texel()
         traced = (mats & (1 << k)) != 0
-        hit = (mats & (1 << (9 + k))) != 0
+        hit = (best & (1 << (4 + k))) != 0
         v = wp.where(traced, demodulated_as(a, dm, i, wp.where(hit, 0, -1)), wp.vec3(0.0))
         w = wx[k % 3] * wy[k / 3]  # 0 off the footprint
         acc += w * v  # 0 where untraced: adds exactly nothing
@@ -249,7 +250,7 @@ def neighbourhood(a: AccumArgs, dm: int, cc: int, eye: int, col: int, row: int, 
         cur = acc / wsum  # the texel itself weighs at least 1/4
     nb = Neighbourhood()
     nb.span = wp.vec2(lo, hi)
-    nb.normal = best
+    nb.normal = best & 15
     cy = ycocg4(cur)
     # n >= 1: the texel itself is traced (the caller restarts an untraced one); a count, as the
     # sum of 1.0 a traced texel it was
