@@ -71,7 +71,8 @@ def test_the_kernels_row_is_the_integer_quotient(pitch):
     n = min(MAX_ROWS, (2 ** 31 - 1) // pitch)
     rng = np.random.default_rng(pitch)
     k = np.unique(np.concatenate([np.arange(0, 3000), rng.integers(0, n, 20000), [n - 1]])).astype(np.int64)
-    idx = np.concatenate([k * pitch - 1, k * pitch, k * pitch + 1, (k + 1) * pitch - 1, rng.integers(0, n * pitch, 20000)])
+    idx = np.concatenate([k * pitch - 1, k * pitch, k * pitch + 1, (k + 1) * pitch - 1,
+                          rng.integers(0, n * pitch, 20000)])
     idx = idx[(idx >= 0) & (idx < n * pitch)].astype(np.int32)
     out = wp.zeros(len(idx), dtype=int, device="cpu")
     wp.launch(_rows, dim=len(idx), inputs=[wp.array(idx, dtype=int, device="cpu"), pitch, 1.0 / pitch, out],

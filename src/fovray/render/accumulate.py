@@ -32,7 +32,11 @@ once, no branch a texel in the walk, at_centre or the bilinear history (Warp re-
 value an if assigns). On an H200 the pass took 0.240 ms at Quest 3 / 0.25 and 0.109 at 0.1 after
 these, 0.475 and 0.204 before (run 21). docs/periphery.md, "The accumulation's diet", has each
 step's figures; gpu_batch.py accum-caps times LaunchSettings.accumulate_max_registers and
-accumulate_block_dim.
+accumulate_block_dim. The second diet (run 23's Nsight: 1,980 warp instructions a texel, 221 us):
+demodulate and the cell clip as kernel constants (variants), the taps' normals tested in a walk of
+their own before the colours', the row without an integer division, the cameras read where used;
+3172 -> 2752 static SASS and 64 registers with no spill (the default cap now), every CPU frame
+bit-identical ("The accumulation's second diet: awaiting a card").
 """
 
 from __future__ import annotations
