@@ -273,22 +273,17 @@ def neighbourhood(a: AccumArgs, dm: int, cc: int, eye: int, col: int, row: int, 
 
 
 @wp.func
-def same_surface(a: AccumArgs, i: int, origin: wp.vec3, span: wp.vec2, normal_ok: bool):
+def same_surface(a: AccumArgs, i: int, origin: wp.vec3, near: float, far: float, normal_ok: bool):
     """Did history tap i show a surface this texel's neighbourhood still sees (its distance
-    within the neighbourhood's span, its normal one of theirs: `normal_ok`)? If not (-2) it was
-    disoccluded; if so, its distance from `origin` (-1: a miss's record), which other_surface
-    takes."""
+    within [near, far], the neighbourhood's span widened by depth_tol; its normal one of theirs:
+    `normal_ok`)? If not (-2) it was disoccluded; if so, its distance from `origin` (-1: a miss's
+    record), which other_surface takes. No branch: as three early returns it was a branch a tap,
+    each recomputing the span's bounds."""
     s = a.history.surface[i]
-    if s[3] < -0.5:  # no surface: untraced
-        return -2.0
-    d = FAR
-    if s[3] > 0.5:
-        d = wp.length(wp.vec3(s[0], s[1], s[2]) - origin)
-    if d < span[0] * (1.0 - a.depth_tol) or d > span[1] * (1.0 + a.depth_tol):
-        return -2.0
-    if s[3] > 0.5:
-        return wp.where(normal_ok, d, -2.0)
-    return -1.0
+    hit = s[3] > 0.5
+    d = wp.where(hit, wp.length(wp.vec3(s[0], s[1], s[2]) - origin), FAR)
+    gone = s[3] < -0.5 or d < near or d > far  # -0.5: no surface (untraced)
+    return wp.where(gone, -2.0, wp.where(hit, wp.where(normal_ok, d, -2.0), -1.0))
 
 
 @wp.func
@@ -346,10 +341,12 @@ def history_fetch(a: AccumArgs, eye: int, x0: int, y0: int, fx: float, fy: float
     hi = wp.vec3(-1.0e30)
     kept = int(0)
     taps = footprint_texels(a, o, x0, y0)
+    near = nb.span[0] * (1.0 - a.depth_tol)
+    far = nb.span[1] * (1.0 + a.depth_tol)
     for k in range(4):  # no branch a tap (neighbourhood's way): what a tap not kept adds is selected away
         w = tap_weight(fx, fy, k)
         i = taps[k]
-        d = wp.where(w > 0.0, same_surface(a, i, origin, nb.span, (nb.normal & (1 << k)) != 0), -2.0)
+        d = wp.where(w > 0.0, same_surface(a, i, origin, near, far, (nb.normal & (1 << k)) != 0), -2.0)
         ok = d > -1.5
         h = wp.where(ok, a.history.color[i], wp.vec3(0.0))
         wk = wp.where(ok, w, 0.0)
