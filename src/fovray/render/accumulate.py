@@ -233,7 +233,7 @@ def neighbourhood(a: AccumArgs, dm: int, cc: int, eye: int, col: int, row: int, 
     # assigns, some 20 a texel); its colour and surface are read but never used
     for k in range(9):
         i = wp.max(ry[k / 3] + cx[k % 3], 0)  # texel()
-        traced = (mats & (1 << k)) != 0
+        traced = k == 4 or (mats & (1 << k)) != 0  # the texel itself is (else it restarted): no select
         hit = (best & (1 << (4 + k))) != 0
         v = wp.where(traced, demodulated_as(a, dm, i, wp.where(hit, 0, -1)), wp.vec3(0.0))
         w = wx[k % 3] * wy[k / 3]  # 0 off the footprint
