@@ -34,9 +34,10 @@ these, 0.475 and 0.204 before (run 21). docs/periphery.md, "The accumulation's d
 step's figures; gpu_batch.py accum-caps times LaunchSettings.accumulate_max_registers and
 accumulate_block_dim. The second diet (run 23's Nsight: 1,980 warp instructions a texel, 221 us):
 demodulate and the cell clip as kernel constants (variants), the taps' normals tested in a walk of
-their own before the colours', the row without an integer division, the cameras read where used;
-3172 -> 2752 static SASS and 64 registers with no spill (the default cap now), every CPU frame
-bit-identical ("The accumulation's second diet: awaiting a card").
+their own before the colours', the row without an integer division, the cameras read where used,
+same_surface without branches; 3172 -> 2707 static SASS at 64 registers with no spill (the
+default cap now; the compiler alone takes 84), every CPU frame bit-identical (docs/periphery.md,
+"The accumulation's second diet: awaiting a card").
 """
 
 from __future__ import annotations
