@@ -32,7 +32,7 @@ once, no branch a texel in the walk, at_centre or the bilinear history (Warp re-
 value an if assigns). On an H200 the pass took 0.240 ms at Quest 3 / 0.25 and 0.109 at 0.1 after
 these, 0.475 and 0.204 before (run 21). docs/periphery.md, "The accumulation's diet", has each
 step's figures; gpu_batch.py accum-caps times LaunchSettings.accumulate_max_registers and
-accumulate_block_dim. The second diet (run 23's Nsight: 1,980 warp instructions a texel, 221 us):
+accumulate_block_dim. The second diet (run 22's Nsight: 1,980 warp instructions a texel, 221 us):
 demodulate and the cell clip as kernel constants (variants), the taps' normals tested in a walk of
 their own before the colours', the row without an integer division, the cameras read where used,
 same_surface without branches; 3172 -> 2707 static SASS at 64 registers with no spill (the
@@ -47,7 +47,7 @@ import warp as wp
 
 from ..display.transform import wp_luminance
 from ..foveation import wp_annulus_spacing
-# CELL_CLIPS, HISTORY_NAMES and AccumulationSettings are this module's names too (what importers use)
+# CELL_CLIPS, HISTORY_NAMES, MAX_ROWS and AccumulationSettings are this module's names too (what importers use)
 from .accumulate_args import (CELL_CLIPS, HISTORY_NAMES, MAX_FRAMES, MAX_ROWS, AccumArgs, AccumulationSettings,
                               accumulation_args, accumulation_outputs)
 from .graph import Context, Pass, Reflection
@@ -183,8 +183,8 @@ def tents(x0: int, c: int, f: float):
 def neighbourhood(a: AccumArgs, dm: int, cc: int, eye: int, col: int, row: int, jitter: wp.vec2, origin: wp.vec3,
                   taps: wp.vec4i):
     """This frame's value at texel (row, col) of one eye and its Neighbourhood (rows wrap in theta;
-    untraced texels do not count), given this frame's jitter, last frame's eye `origin` and the 4
-    taps' normals; dm and cc are the kernel's constants (demodulated's, the cell clip's index).
+    untraced texels do not count), given this frame's jitter, last frame's eye `origin` and the
+    history footprint's 4 taps (their texel(): their normals are read here); dm and cc are the kernel's constants (demodulated's, the cell clip's index).
     The value is at_centre's (with `resample`; else the texel's own): its footprint, about the
     texel's centre less a jitter within half a texel, lies within the 3 x 3 and holds the texel,
     and the walk meets its taps in at_centre's order, so the sums are at_centre's."""
