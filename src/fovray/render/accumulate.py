@@ -184,10 +184,11 @@ def neighbourhood(a: AccumArgs, dm: int, cc: int, eye: int, col: int, row: int, 
                   taps: wp.vec4i):
     """This frame's value at texel (row, col) of one eye and its Neighbourhood (rows wrap in theta;
     untraced texels do not count), given this frame's jitter, last frame's eye `origin` and the
-    history footprint's 4 taps (their texel(): their normals are read here); dm and cc are the kernel's constants (demodulated's, the cell clip's index).
-    The value is at_centre's (with `resample`; else the texel's own): its footprint, about the
-    texel's centre less a jitter within half a texel, lies within the 3 x 3 and holds the texel,
-    and the walk meets its taps in at_centre's order, so the sums are at_centre's."""
+    history footprint's 4 taps (their texel(): their normals are read here); dm and cc are the
+    kernel's constants (demodulated's, the cell clip's index). The value is at_centre's (with
+    `resample`; else the texel's own): its footprint, about the texel's centre less a jitter
+    within half a texel, lies within the 3 x 3 and holds the texel, and the walk meets its taps in
+    at_centre's order, so the sums are at_centre's."""
     x0 = col
     y0 = row
     fx = float(0.0)
