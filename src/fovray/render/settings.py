@@ -33,7 +33,7 @@ class LaunchSettings:
     # pass is 2x slower on the H200 (docs/path_wavefront.md)
     path_wavefront: bool = False
     # The buffer's accumulation (accumulate.accumulate_kernel): its register cap (64: 32 warps an
-    # SM, with no spill at sm_90 since its second diet; None: the compiler's 84, 24 warps) and
+    # SM, with no spill at sm_90 since its second diet; None: the compiler's 84, 20 warps) and
     # threads a block (128; at 64 registers either 128 or 256 gives 32 warps an SM, at 72 28
     # against 24). Both for the GPU A/B (gpu_batch.py accum-caps; docs/periphery.md, "The
     # accumulation's diet" and "second diet")
