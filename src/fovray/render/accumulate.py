@@ -32,7 +32,12 @@ once, no branch a texel in the walk, at_centre or the bilinear history (Warp re-
 value an if assigns). On an H200 the pass took 0.240 ms at Quest 3 / 0.25 and 0.109 at 0.1 after
 these, 0.475 and 0.204 before (run 21). docs/periphery.md, "The accumulation's diet", has each
 step's figures; gpu_batch.py accum-caps times LaunchSettings.accumulate_max_registers and
-accumulate_block_dim.
+accumulate_block_dim. The second diet (run 22's Nsight: 1,980 warp instructions a texel, 221 us):
+demodulate and the cell clip as kernel constants (variants), the taps' normals tested in a walk of
+their own before the colours', the row without an integer division, the cameras read where used,
+same_surface without branches; 3172 -> 2707 static SASS at 64 registers with no spill (the
+default cap now; the compiler alone takes 84), every CPU frame bit-identical (docs/periphery.md,
+"The accumulation's second diet: awaiting a card").
 """
 
 from __future__ import annotations
@@ -42,9 +47,9 @@ import warp as wp
 
 from ..display.transform import wp_luminance
 from ..foveation import wp_annulus_spacing
-# CELL_CLIPS, HISTORY_NAMES and AccumulationSettings are this module's names too (what importers use)
-from .accumulate_args import (CELL_CLIPS, HISTORY_NAMES, MAX_FRAMES, AccumArgs, AccumulationSettings, accumulation_args,
-                              accumulation_outputs)
+# CELL_CLIPS, HISTORY_NAMES, MAX_ROWS and AccumulationSettings are this module's names too (what importers use)
+from .accumulate_args import (CELL_CLIPS, HISTORY_NAMES, MAX_FRAMES, MAX_ROWS, AccumArgs, AccumulationSettings,
+                              accumulation_args, accumulation_outputs)
 from .graph import Context, Pass, Reflection
 from .reproject import FAR, wp_reproject, wrap_dv
 from .settings import LaunchSettings
@@ -62,16 +67,28 @@ def texel(a: AccumArgs, row: int, c: int):
 
 
 @wp.func
-def demodulated(a: AccumArgs, i: int):
-    """Texel i's colour, divided by its albedo with `demodulate` (a miss or black keeps it)."""
-    return demodulated_as(a, i, a.material[i])
+def row_of(i: int, pitch: int, inv_pitch: float):
+    """i / pitch (0 <= i < 2^31, a quotient under MAX_ROWS; inv_pitch = 1 / pitch as a float)
+    without an integer division, which cost 27 instructions (sm_90) ahead of every address: the
+    float quotient (3 roundings of a part in 2^24 each) is within one of it there, and one step
+    either way makes it exact (tests/render/test_accumulate_launch.py: against numpy)."""
+    row = int(float(i) * inv_pitch)
+    c = i - row * pitch
+    return wp.where(c < 0, row - 1, wp.where(c >= pitch, row + 1, row))
 
 
 @wp.func
-def demodulated_as(a: AccumArgs, i: int, mat: int):
+def demodulated(a: AccumArgs, dm: int, i: int):
+    """Texel i's colour, divided by its albedo where dm (the kernel's `demodulate`, a constant
+    there) is 1 (a miss or black keeps it)."""
+    return demodulated_as(a, dm, i, a.material[i])
+
+
+@wp.func
+def demodulated_as(a: AccumArgs, dm: int, i: int, mat: int):
     """demodulated, given the texel's material (already loaded)."""
     col = a.color[i]
-    if a.demodulate == 0 or mat < 0:
+    if dm == 0 or mat < 0:
         return col
     al = a.albedo[i]
     return wp.vec3(col[0] / wp.max(al[0], 1.0e-3), col[1] / wp.max(al[1], 1.0e-3), col[2] / wp.max(al[2], 1.0e-3))
@@ -105,7 +122,7 @@ def tap_weight(fx: float, fy: float, k: int):
 
 
 @wp.func
-def at_centre(a: AccumArgs, eye: int, col: int, row: int, jitter: wp.vec2):
+def at_centre(a: AccumArgs, dm: int, eye: int, col: int, row: int, jitter: wp.vec2):
     """This frame's colour at the texel's centre: the bilinear mean of the jittered samples about
     it (texel i holds the sample at i + 0.5 + jitter). Smooth shading then reads the same every
     frame whatever the jitter, and only what a texel cannot resolve (edges, texture) varies, which
@@ -120,10 +137,10 @@ def at_centre(a: AccumArgs, eye: int, col: int, row: int, jitter: wp.vec2):
         w = tap_weight(fx, fy, k)
         m = a.material[taps[k]]
         traced = m != MAT_SKIPPED
-        acc += w * wp.where(traced, demodulated_as(a, taps[k], m), wp.vec3(0.0))
+        acc += w * wp.where(traced, demodulated_as(a, dm, taps[k], m), wp.vec3(0.0))
         wsum += wp.where(traced, w, 0.0)
     if wsum <= 0.0:
-        return demodulated(a, texel(a, row, o + col))
+        return demodulated(a, dm, texel(a, row, o + col))
     return acc / wsum
 
 
@@ -163,13 +180,15 @@ def tents(x0: int, c: int, f: float):
 
 
 @wp.func
-def neighbourhood(a: AccumArgs, eye: int, col: int, row: int, jitter: wp.vec2, origin: wp.vec3,
-                  n0: wp.vec3, n1: wp.vec3, n2: wp.vec3, n3: wp.vec3):
+def neighbourhood(a: AccumArgs, dm: int, cc: int, eye: int, col: int, row: int, jitter: wp.vec2, origin: wp.vec3,
+                  taps: wp.vec4i):
     """This frame's value at texel (row, col) of one eye and its Neighbourhood (rows wrap in theta;
-    untraced texels do not count), given this frame's jitter, last frame's eye `origin` and the 4
-    taps' normals. The value is at_centre's (with `resample`; else the texel's own): its footprint,
-    about the texel's centre less a jitter within half a texel, lies within the 3 x 3 and holds
-    the texel, and the walk meets its taps in at_centre's order, so the sums are at_centre's."""
+    untraced texels do not count), given this frame's jitter, last frame's eye `origin` and the
+    history footprint's 4 taps (their texel(): their normals are read here); dm and cc are the
+    kernel's constants (demodulated's, the cell clip's index). The value is at_centre's (with
+    `resample`; else the texel's own): its footprint, about the texel's centre less a jitter
+    within half a texel, lies within the 3 x 3 and holds the texel, and the walk meets its taps in
+    at_centre's order, so the sums are at_centre's."""
     x0 = col
     y0 = row
     fx = float(0.0)
@@ -183,10 +202,8 @@ def neighbourhood(a: AccumArgs, eye: int, col: int, row: int, jitter: wp.vec2, o
     wsum = float(0.0)
     lo = float(1.0e30)
     hi = float(-1.0e30)
-    best = wp.where(a.normal_cos <= -1.0, 15, 0)  # as the largest cosine, from -1, was compared
     m1 = wp.vec3(0.0)
     m2 = wp.vec3(0.0)
-    n = float(0.0)
     o = eye * a.cols
     clo = wp.vec3(1.0e30)
     chi = wp.vec3(-1.0e30)
@@ -194,40 +211,56 @@ def neighbourhood(a: AccumArgs, eye: int, col: int, row: int, jitter: wp.vec2, o
     ry = wp.vec3i(wrap_row(row - 1, a.rows, a.mode) * a.pitch, row * a.pitch,
                   wrap_row(row + 1, a.rows, a.mode) * a.pitch)
     cx = wp.vec3i(o + clamp_index(col - 1, a.cols), o + col, o + clamp_index(col + 1, a.cols))
-    # No branch a texel: what an untraced one (or a miss's surface) would add is selected away, so
-    # that each sum is not re-selected after an if (Warp's codegen: a select per value an if
-    # assigns, some 20 a texel); its colour and surface are read but never used
+    # The taps' normals first, in a walk of their own: the 4 normals (12 registers) are then not
+    # live across the colours' walk, which takes the materials as 2 bits a texel (mats' bit k:
+    # traced, with their count from bit 20 on, a sum, not an or; best's bit 4 + k: a hit, above
+    # the taps' 4)
+    best = wp.where(a.normal_cos <= -1.0, 15, 0)  # as the largest cosine, from -1, was compared
+    n0 = a.history.normal[taps[0]]
+    n1 = a.history.normal[taps[1]]
+    n2 = a.history.normal[taps[2]]
+    n3 = a.history.normal[taps[3]]
     c = a.normal_cos
+    mats = int(0)
     for k in range(9):
         i = wp.max(ry[k / 3] + cx[k % 3], 0)  # texel()
         m = a.material[i]
-        traced = m != MAT_SKIPPED
-        v = wp.where(traced, demodulated_as(a, i, m), wp.vec3(0.0))
+        mats = mats + wp.where(m != MAT_SKIPPED, (1 << k) + (1 << 20), 0)
+        q = a.normal[i]
+        bits = (wp.where(wp.dot(q, n0) >= c, 1, 0) | wp.where(wp.dot(q, n1) >= c, 2, 0)
+                | wp.where(wp.dot(q, n2) >= c, 4, 0) | wp.where(wp.dot(q, n3) >= c, 8, 0))
+        best = best | wp.where(m >= 0, bits | (1 << (4 + k)), 0)
+    # No branch a texel: what an untraced one (or a miss's surface) would add is selected away, so
+    # that each sum is not re-selected after an if (Warp's codegen: a select per value an if
+    # assigns, some 20 a texel); its colour and surface are read but never used
+    for k in range(9):
+        i = wp.max(ry[k / 3] + cx[k % 3], 0)  # texel()
+        traced = k == 4 or (mats & (1 << k)) != 0  # the texel itself is (else it restarted): no select
+        hit = (best & (1 << (4 + k))) != 0
+        v = wp.where(traced, demodulated_as(a, dm, i, wp.where(hit, 0, -1)), wp.vec3(0.0))
         w = wx[k % 3] * wy[k / 3]  # 0 off the footprint
         acc += w * v  # 0 where untraced: adds exactly nothing
         wsum += wp.where(traced, w, 0.0)
         t = ycocg4(v)
         m1 += t
         m2 += wp.cw_mul(t, t)
-        n += wp.where(traced, 1.0, 0.0)
-        if k == 4 or k == 5 or k == 7 or k == 8:  # the texel and the next in u, v and both
+        # the texel and the next in u, v and both (none of it is built without a cell clip)
+        if cc != 0 and (k == 4 or k == 5 or k == 7 or k == 8):
             clo = wp.min(clo, wp.where(traced, t, wp.vec3(1.0e30)))
             chi = wp.max(chi, wp.where(traced, t, wp.vec3(-1.0e30)))
-        d = wp.where(m >= 0, wp.length(a.position[i] - origin), FAR)  # a miss counts as FAR
+        d = wp.where(hit, wp.length(a.position[i] - origin), FAR)  # a miss counts as FAR
         lo = wp.min(lo, wp.where(traced, d, 1.0e30))
         hi = wp.max(hi, wp.where(traced, d, -1.0e30))
-        q = a.normal[i]
-        bits = (wp.where(wp.dot(q, n0) >= c, 1, 0) | wp.where(wp.dot(q, n1) >= c, 2, 0)
-                | wp.where(wp.dot(q, n2) >= c, 4, 0) | wp.where(wp.dot(q, n3) >= c, 8, 0))
-        best = best | wp.where(m >= 0, bits, 0)
     cur = acc
     if a.resample != 0:
         cur = acc / wsum  # the texel itself weighs at least 1/4
     nb = Neighbourhood()
     nb.span = wp.vec2(lo, hi)
-    nb.normal = best
+    nb.normal = best & 15
     cy = ycocg4(cur)
-    # n >= 1: the texel itself is traced (the caller restarts an untraced one)
+    # n >= 1: the texel itself is traced (the caller restarts an untraced one); a count, as the
+    # sum of 1.0 a traced texel it was
+    n = float(mats >> 20)
     mean = m1 / n
     var = m2 / n - wp.cw_mul(mean, mean)
     r = a.gamma * wp.vec3(wp.sqrt(wp.max(var[0], 0.0)), wp.sqrt(wp.max(var[1], 0.0)), wp.sqrt(wp.max(var[2], 0.0)))
@@ -235,29 +268,24 @@ def neighbourhood(a: AccumArgs, eye: int, col: int, row: int, jitter: wp.vec2, o
     # line: common where texels are large) would otherwise be pulled to their mean every frame
     nb.lo = wp.vec3(wp.min(mean[0] - r[0], cy[0]), wp.min(mean[1] - r[1], cy[1]), wp.min(mean[2] - r[2], cy[2]))
     nb.hi = wp.vec3(wp.max(mean[0] + r[0], cy[0]), wp.max(mean[1] + r[1], cy[1]), wp.max(mean[2] + r[2], cy[2]))
-    if cell_clips(a.cell_clip, nb.span, a.depth_tol):  # both boxes hold cy: never empty
+    if cell_clips(cc, nb.span, a.depth_tol):  # both boxes hold cy: never empty
         nb.lo = wp.max(nb.lo, wp.min(clo, cy))
         nb.hi = wp.min(nb.hi, wp.max(chi, cy))
     return cur, nb
 
 
 @wp.func
-def same_surface(a: AccumArgs, i: int, origin: wp.vec3, span: wp.vec2, normal_ok: bool):
+def same_surface(a: AccumArgs, i: int, origin: wp.vec3, near: float, far: float, normal_ok: bool):
     """Did history tap i show a surface this texel's neighbourhood still sees (its distance
-    within the neighbourhood's span, its normal one of theirs: `normal_ok`)? If not (-2) it was
-    disoccluded; if so, its distance from `origin` (-1: a miss's record), which other_surface
-    takes."""
+    within [near, far], the neighbourhood's span widened by depth_tol; its normal one of theirs:
+    `normal_ok`)? If not (-2) it was disoccluded; if so, its distance from `origin` (-1: a miss's
+    record), which other_surface takes. No branch: as three early returns it was a branch a tap,
+    each recomputing the span's bounds."""
     s = a.history.surface[i]
-    if s[3] < -0.5:  # no surface: untraced
-        return -2.0
-    d = FAR
-    if s[3] > 0.5:
-        d = wp.length(wp.vec3(s[0], s[1], s[2]) - origin)
-    if d < span[0] * (1.0 - a.depth_tol) or d > span[1] * (1.0 + a.depth_tol):
-        return -2.0
-    if s[3] > 0.5:
-        return wp.where(normal_ok, d, -2.0)
-    return -1.0
+    hit = s[3] > 0.5
+    d = wp.where(hit, wp.length(wp.vec3(s[0], s[1], s[2]) - origin), FAR)
+    gone = s[3] < -0.5 or d < near or d > far  # -0.5: no surface (untraced)
+    return wp.where(gone, -2.0, wp.where(hit, wp.where(normal_ok, d, -2.0), -1.0))
 
 
 @wp.func
@@ -315,10 +343,12 @@ def history_fetch(a: AccumArgs, eye: int, x0: int, y0: int, fx: float, fy: float
     hi = wp.vec3(-1.0e30)
     kept = int(0)
     taps = footprint_texels(a, o, x0, y0)
+    near = nb.span[0] * (1.0 - a.depth_tol)
+    far = nb.span[1] * (1.0 + a.depth_tol)
     for k in range(4):  # no branch a tap (neighbourhood's way): what a tap not kept adds is selected away
         w = tap_weight(fx, fy, k)
         i = taps[k]
-        d = wp.where(w > 0.0, same_surface(a, i, origin, nb.span, (nb.normal & (1 << k)) != 0), -2.0)
+        d = wp.where(w > 0.0, same_surface(a, i, origin, near, far, (nb.normal & (1 << k)) != 0), -2.0)
         ok = d > -1.5
         h = wp.where(ok, a.history.color[i], wp.vec3(0.0))
         wk = wp.where(ok, w, 0.0)
@@ -375,44 +405,54 @@ def write_restart(a: AccumArgs, i: int, cur: wp.vec3, p: wp.vec4, n: wp.vec3):
 
 
 @functools.cache
-def accumulate_kernel(max_registers: int | None = None, block_dim: int = LaunchSettings.accumulate_block_dim):
+def accumulate_kernel(max_registers: int | None = None, block_dim: int = LaunchSettings.accumulate_block_dim,
+                      demodulate: bool = False, cell_clip: int = 0):
     """The accumulation's kernel (a thread a texel, both eyes' rows flat) at a CUDA register cap
     (LaunchSettings.accumulate_max_registers; None: the compiler's choice) for launches of
     `block_dim` threads a block, in a module of its own (a block size apart, so that the kernel
-    cache builds each variant under its own hash; the code is the same). Its body is here, not a
-    wp.func the kernel calls: that cost 76 instructions more (sm_90)."""
+    cache builds each variant under its own hash; the code is the same). `demodulate` (the
+    denoiser's illumination history) and `cell_clip` (AccumulationSettings.cell_clip's index in
+    CELL_CLIPS) are compile-time constants: as runtime flags the albedo's loads and divisions
+    were if-converted into every texel of the walk whether used or not (sm_90: 395 instructions,
+    some 180 executed a warp), and the cell clip's box kept 6 registers across it. Its body is
+    here, not a wp.func the kernel calls: that cost 76 instructions more (sm_90)."""
     def accumulate_buffer(a: AccumArgs):
+        dm = wp.static(int(demodulate))
+        cc = wp.static(cell_clip)
         # a launch of one dimension: a 2D launch's thread index costs a 64-bit division (Warp's
-        # size_t), this row's a 32-bit one
+        # size_t), row_of none
         i = wp.tid()
-        row = i / a.pitch
+        row = row_of(i, a.pitch, a.inv_pitch)
         c = i - row * a.pitch
         ex = eye_of(c, a.cols)
         eye = ex[0]
         col = c - ex[1]
-        e = a.eyes[eye]
+        # the eyes' cameras read where each part is used (a struct a call takes, its fields that
+        # call's), not copied up front: the copy loaded every field the miss's ray and the
+        # reprojection use before the first branch (50 loads, the prelude's peak of registers)
         tp = a.temporal[0]
         jit = wp.vec2(0.0)
         size = float(1.0)  # the texel's size, display pixels (1 in a Cartesian buffer)
         if a.mode == MODE_LOGPOLAR:
             # the column's spacing once: the jitter's bound and the texel's size (wp_texel_size) both take it
-            sp = wp_annulus_spacing(float(col) + 0.5, a.map.bw, a.map.bh, e.L, e.log_r0, a.map.inv_alpha)
-            jit = buffer_jitter_spaced(e, tp, sp)
+            sp = wp_annulus_spacing(float(col) + 0.5, a.map.bw, a.map.bh, a.eyes[eye].L, a.eyes[eye].log_r0,
+                                    a.map.inv_alpha)
+            jit = buffer_jitter_spaced(a.eyes[eye], tp, sp)
             size = wp.max(sp[0], sp[1])
         else:
-            jit = eye_jitter(e, tp)
+            jit = eye_jitter(a.eyes[eye], tp)
         mat = a.material[i]
         n = wp.vec3(0.0)
         p = wp.vec4(0.0, 0.0, 0.0, -1.0)
         uvok = wp.vec3(0.0)
-        pe = a.prev[eye]
-        restart = mat == MAT_SKIPPED or col < e.inset_c0  # no ray, or a texel the inset fills: no history
+        restart = mat == MAT_SKIPPED or col < a.eyes[eye].inset_c0  # no ray, or a texel the inset fills: no history
         if not restart:
             if mat >= 0:
                 q = a.position[i]
                 n = a.normal[i]
                 p = wp.vec4(q[0], q[1], q[2], 1.0)
             else:  # a miss: the far point along this frame's ray (the jittered sample's)
+                e = a.eyes[eye]
                 s = wp.vec2(0.0)
                 if a.mode == MODE_LOGPOLAR:
                     s = raygen_logpolar_jittered(col, row, e, a.map, tp, jit)  # the jitter is buffer_jitter's
@@ -423,14 +463,15 @@ def accumulate_kernel(max_registers: int | None = None, block_dim: int = LaunchS
             if tp.reproject == 0:
                 restart = True
             else:
-                uvok = wp_reproject(wp.vec3(p[0], p[1], p[2]), pe, a.map, a.mode)
+                uvok = wp_reproject(wp.vec3(p[0], p[1], p[2]), a.prev[eye], a.map, a.mode)
                 restart = uvok[2] < 0.5 or uvok[0] >= a.map.bw
         if restart:  # this frame's value alone: at_centre's 4 taps, not the 3 x 3 walk
-            cur = demodulated(a, i)
+            cur = demodulated(a, dm, i)
             if a.resample != 0:
-                cur = at_centre(a, eye, col, row, jit)
+                cur = at_centre(a, dm, eye, col, row, jit)
             write_restart(a, i, cur, p, n)
             return
+        po = a.prev[eye].origin  # last frame's eye
         # This frame's surface is the record (what the disocclusion test checks next frame) unless
         # the history kept shows another (below); written now, so that p and n do not stay live
         a.next.surface[i] = p
@@ -438,7 +479,7 @@ def accumulate_kernel(max_registers: int | None = None, block_dim: int = LaunchS
         hit = p[3] > 0.5
         dp = float(0.0)
         if hit:
-            dp = wp.length(wp.vec3(p[0], p[1], p[2]) - pe.origin)
+            dp = wp.length(wp.vec3(p[0], p[1], p[2]) - po)
         # this frame's weight: it falls with the texel's size and rises with how far the surface
         # moved in texels (this frame's sample sits at the texel centre + jitter); all that uses the
         # reprojection comes before the walk, which then keeps none of it live
@@ -462,10 +503,8 @@ def accumulate_kernel(max_registers: int | None = None, block_dim: int = LaunchS
         x0, y0, fx, fy = bilinear_footprint(wp.clamp(hu - 0.5, 0.0, float(a.cols - 1)), hv - 0.5)
         # one walk over the 3 x 3 texels serves the disocclusion test of all 4 taps and the clip
         o = eye * a.cols
-        taps = footprint_texels(a, o, x0, y0)
-        cur, nb = neighbourhood(a, eye, col, row, jit, pe.origin, a.history.normal[taps[0]],
-                                a.history.normal[taps[1]], a.history.normal[taps[2]], a.history.normal[taps[3]])
-        rgb, mom, wsum, bi, bd = history_fetch(a, eye, x0, y0, fx, fy, pe.origin, nb)
+        cur, nb = neighbourhood(a, dm, cc, eye, col, row, jit, po, footprint_texels(a, o, x0, y0))
+        rgb, mom, wsum, bi, bd = history_fetch(a, eye, x0, y0, fx, fy, po, nb)
         if wsum < 0.5:  # most of the footprint shows another surface: disoccluded
             write_fresh(a, i, cur)
             return
@@ -492,8 +531,9 @@ def accumulate_kernel(max_registers: int | None = None, block_dim: int = LaunchS
 
     from .device import capped_kernel
 
+    suffix = ("_dm" if demodulate else "") + (f"_clip{cell_clip}" if cell_clip else "")
     return capped_kernel(accumulate_buffer, "accumulate_buffer", max_registers,
-                         "" if block_dim == LaunchSettings.accumulate_block_dim else f"_b{block_dim}")
+                         suffix + ("" if block_dim == LaunchSettings.accumulate_block_dim else f"_b{block_dim}"))
 
 
 class BufferAccumulation(Pass):
@@ -513,7 +553,9 @@ class BufferAccumulation(Pass):
     def execute(self, ctx: Context) -> None:
         parity, p, b = ctx.frame.parity, ctx.plan, ctx.buffers
         launch = ctx.launch
-        wp.launch(accumulate_kernel(launch.accumulate_max_registers, launch.accumulate_block_dim),
+        kernel = accumulate_kernel(launch.accumulate_max_registers, launch.accumulate_block_dim, bool(p.denoise),
+                                   CELL_CLIPS.index(self.settings.cell_clip))
+        wp.launch(kernel,
                   dim=p.rows * 2 * p.cols, device=ctx.device,
                   block_dim=launch.accumulate_block_dim, inputs=[self.args[parity]])
         if not p.denoise:  # else the denoiser writes `color` from the history (remodulated: denoise.py)
