@@ -248,7 +248,11 @@ def buffer_passes() -> None:
     JSON is rewritten after each scene, so a step cut off keeps the scenes done."""
     size = os.environ.get("SIZE")
     step("buffer passes", [py, str(HERE / "buffer_passes_quality.py"), str(out / "buffer_passes_quality.json"),
-                           ",".join(str(Path(scenes) / s) for s in ALL_SCENES), "--device", "cuda" if not size else "cpu"]
+                           # the rooms first: the largest gap to full (run 16), and a cut-off step keeps them
+                           ",".join(str(Path(scenes) / s) for s in sorted(ALL_SCENES, key=lambda s: "wig42" not in s)),
+                           "--device", "cuda" if not size else "cpu",
+                           # BUFFER_PASSES=default,3: fewer counts, less time a scene
+                           "--iterations", os.environ.get("BUFFER_PASSES", "default,4,3")]
          + (["--width", size.split("x")[0], "--ref-spp", "4", "--history", "1"] if size else []), 420)
 
 
