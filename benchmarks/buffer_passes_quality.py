@@ -51,7 +51,7 @@ def one_scene(path: str, a, metrics: tuple[str, ...]) -> dict:
     t0 = time.perf_counter()
     scene = load_scene(path)
     r = renderer(scene, a, None)
-    gaze_px = r.gaze_pixels(r.eyes_for())
+    gaze_px = r.gaze_pixels(r.eyes_for(), a.gaze)
     gaze = [(float(x) / r.width, float(y) / r.height) for x, y in gaze_px]
     fov = r.foveation
     with r.settings(foveation=replace(fov, enabled=False)):
@@ -84,11 +84,17 @@ def main(argv=None) -> int:
     p.add_argument("--ref-spp", type=int, default=256)
     p.add_argument("--history", type=int, default=8)
     p.add_argument("--metrics", default="psnr,jod")
+    p.add_argument("--gaze", default=None, metavar="X,Y",
+                   help="normalised gaze, both eyes (default: the scene's). The object scenes' objects lie "
+                        "inside the inset at theirs, so the buffer holds no surface there: 0.2,0.5 puts them "
+                        "in the periphery")
     p.add_argument("--device", default="cpu")
     a = p.parse_args(argv)
+    a.gaze = None if a.gaze is None else tuple(float(v) for v in a.gaze.split(","))
     a.iterations = [None if v == "default" else int(v) for v in a.iterations.split(",")]
     metrics = tuple(a.metrics.split(","))
     result = {"what": __doc__.splitlines()[0], "preset": a.preset, "ratio": a.ratio, "ref_spp": a.ref_spp,
+              "gaze": a.gaze,
               "history": a.history, "bounces": a.bounces, "metrics": list(metrics), "scenes": []}
     for path in a.scenes.split(","):
         s = one_scene(path, a, metrics)

@@ -253,6 +253,8 @@ def buffer_passes() -> None:
                            "--device", "cuda" if not size else "cpu",
                            # BUFFER_PASSES=default,3: fewer counts, less time a scene
                            "--iterations", os.environ.get("BUFFER_PASSES", "default,4,3")]
+         # GAZE=0.2,0.5: the object scenes' objects in the periphery (at their own gaze the buffer holds none)
+         + (["--gaze", os.environ["GAZE"]] if os.environ.get("GAZE") else [])
          + (["--width", size.split("x")[0], "--ref-spp", "4", "--history", "1"] if size else []), 420)
 
 
