@@ -239,7 +239,9 @@ def path_quality() -> None:
          + (["--width", size.split("x")[0]] if size else [])
          # BUFFER_ITERATIONS=N: the log-polar buffer's a-trous passes (docs/path_tracing.md, "Fewer a-trous passes")
          + (["--denoise-buffer-iterations", os.environ["BUFFER_ITERATIONS"]] if os.environ.get("BUFFER_ITERATIONS")
-            else []), 300)
+            else [])
+         # GAZE=0.2,0.5: the object scenes' objects in the periphery (at their own gaze the buffer holds none)
+         + (["--gaze", os.environ["GAZE"]] if os.environ.get("GAZE") else []), 300)
 
 
 def buffer_passes() -> None:
