@@ -33,20 +33,13 @@ def renderer(scene, a, n: int | None):
                     denoise_settings=DenoiseSettings(buffer_iterations=n))
 
 
-def compared(r, history: int, gaze):
-    """The frame after `history` frames from an empty history (sweep.tasks.compared_frame)."""
-    r.reset_history()
-    for _ in range(history):
-        r.render(gaze=gaze)
-    return r.render(gaze=gaze)
-
-
 def one_scene(path: str, a, metrics: tuple[str, ...]) -> dict:
     import numpy as np
 
     from fovray.scene import load_scene
     from fovray.sweep import DEFAULT_BINS, DEFAULT_FOVEA_DEG
     from fovray.sweep.measure import Reference
+    from fovray.sweep.tasks import compared_frame, converged_image
 
     t0 = time.perf_counter()
     scene = load_scene(path)
@@ -55,17 +48,15 @@ def one_scene(path: str, a, metrics: tuple[str, ...]) -> dict:
     gaze = [(float(x) / r.width, float(y) / r.height) for x, y in gaze_px]
     fov = r.foveation
     with r.settings(foveation=replace(fov, enabled=False)):
-        full = compared(r, a.history, gaze)
+        full = compared_frame(r, a.history, gaze)
         full_image = np.array(full.image)  # before the next frame overwrites it
         full_gaze, full_fov = [tuple(map(float, g)) for g in full.gaze_px], [(e.hfov_deg, e.vfov_deg) for e in full.eyes]
-        with r.settings(spp=a.ref_spp):
-            r.temporal.sequence = a.history + 1  # no sample shared with the compared frames
-            ref_image = np.array(r.render(gaze=gaze).image)
+        ref_image, _ = converged_image(r, a.ref_spp, a.history, gaze, full_image)
     ref = Reference(ref_image, full_gaze, full_fov, DEFAULT_FOVEA_DEG, DEFAULT_BINS)
     rows = [{"label": "full", **ref.compare(full_image, metrics)[0]}]
     for n in a.iterations:
         rn = r if n is None else renderer(scene, a, n)
-        frame = compared(rn, a.history, gaze)
+        frame = compared_frame(rn, a.history, gaze)
         rows.append({"label": f"{a.ratio:g} buffer_iterations={n or 'default'}",
                      **ref.compare(np.array(frame.image), metrics)[0]})
     return {"scene": path, "display": [r.width, r.height], "seconds": time.perf_counter() - t0, "rows": rows}

@@ -38,6 +38,7 @@ def main(argv=None) -> dict:
     from fovray.render import Foveation, Renderer
     from fovray.scene import load_scene
     from fovray.sweep.measure import Reference
+    from fovray.sweep.tasks import compared_frame
 
     scene = load_scene(args.scene)
     make = dict(width=args.width, preset="quest3", device=args.device, notice=None, shading="path", bounces=2)
@@ -48,12 +49,9 @@ def main(argv=None) -> dict:
     gaze_px = r.gaze_pixels(r.eyes_for(), None, None)
     gaze = [(float(x) / r.width, float(y) / r.height) for x, y in gaze_px]
 
-    def denoised(f, history):  # the sweep's compared_frame
+    def denoised(f, history):
         r.set_foveation(f)
-        r.reset_history()
-        for _ in range(history):
-            r.render(gaze=gaze)
-        frame = r.render(gaze=gaze)
+        frame = compared_frame(r, history, gaze)
         return np.array(frame.image), frame
 
     def converged(renderer, f, spp, sequence):

@@ -9,9 +9,10 @@ where set) is a 5 x 5 B3-spline kernel with taps 2^i texels apart, whose weights
 depth (the distance of a tap from the centre's tangent plane, against the centre's texel
 footprint times the tap's reach), normals (cos^sigma_n) and luminance (against sigma_l standard
 deviations of the larger of the two texels' variances, from the accumulated moments; spatial
-over 3 x 3 where the history is young, and in the inset, whose history is the display TAA's). Albedo is demodulated: the filter sees illumination (colour / albedo, which the
-accumulation already holds with the denoiser on), and the albedo multiplies it back after, so
-texture is never blurred.
+over 3 x 3 where the history is young, and in the inset, whose history is the display TAA's).
+Albedo is demodulated: the filter sees illumination (colour / albedo, which the accumulation
+already holds with the denoiser on), and the albedo multiplies it back after, so texture is
+never blurred.
 
 Cost (docs/path_tracing.md, "Denoiser cost"): a tap reads float planes, each one coalesced line
 a warp (illumination and variance; a guide of position and normal that denoise_input writes once

@@ -291,11 +291,11 @@ def _run_reference(task: Task, r, base) -> dict:
     gaze_n = [(float(x) / r.width, float(y) / r.height) for x, y in gaze_px]
     full = replace(base, enabled=False)
     t = timing(r, "full", full, task.frames, task.warmup, gaze_n)  # leaves `full` set
-    frame = compared_frame(r, task, gaze_n)
+    frame = compared_frame(r, task.history, gaze_n)
     image = np.array(frame.image)
     fov = [(e.hfov_deg, e.vfov_deg) for e in frame.eyes]
     gaze_px = [tuple(map(float, g)) for g in frame.gaze_px]
-    converged, ref_ms = converged_image(r, task, gaze_n, image)
+    converged, ref_ms = converged_image(r, task.ref_spp, task.history, gaze_n, image)
     ref = Reference(converged, gaze_px, fov, task.fovea_deg, task.bins)
     q, curve = ref.compare(image, task.metrics)
     row = {**_keys(task, r, gaze_n), **make_row("full", None, t, q, curve, full_ms=t["frame_ms"], fov=full,
@@ -345,25 +345,25 @@ def _run_setting(task: Task, r, base, ref: dict, cache: RendererCache) -> dict:
     gaze_n = [tuple(g) for g in ref["gaze_n"]]
     fov = s.foveation(base)
     t = timing(r, s.label, fov, task.frames, task.warmup, gaze_n)  # leaves `fov` set
-    frame = compared_frame(r, task, gaze_n)
+    frame = compared_frame(r, task.history, gaze_n)
     q, curve = reference.compare(frame.image, task.metrics)
     row = {**_keys(task, r, gaze_n), **make_row(s.label, s, t, q, curve, full_ms=ref["full_ms"], fov=fov,
                                                 display_px=2 * r.width * r.height)}
     return {"key": task.key, "row": row}
 
 
-def compared_frame(r, task: Task, gaze_n):
+def compared_frame(r, history: int, gaze_n):
     """The frame a setting (or the full resolution) is scored by: from an empty history, after
-    `task.history` frames at the same head and gaze, so that what accumulates over frames (TAA,
+    `history` frames (a task's) at the same head and gaze, so that what accumulates over frames (TAA,
     a temporal denoiser) has had the same frames in every setting, whatever the timing drew. In
     path mode it is the sampler's frame `history` (its samples are independent of the reference's)."""
     r.reset_history()
-    for _ in range(task.history):
+    for _ in range(history):
         r.render(gaze=gaze_n)
     return r.render(gaze=gaze_n)
 
 
-def converged_image(r, task: Task, gaze_n, image: np.ndarray) -> tuple[np.ndarray, float | None]:
+def converged_image(r, ref_spp: int, history: int, gaze_n, image: np.ndarray) -> tuple[np.ndarray, float | None]:
     """-> (the reference image, ms it took or None): `image` itself with ref_spp 1, else the
     full-resolution frame of ref_spp samples, rendered right after the compared frames (the
     foveation is still the full one). Changing spp starts the sampler's sequence afresh; the
@@ -371,10 +371,10 @@ def converged_image(r, task: Task, gaze_n, image: np.ndarray) -> tuple[np.ndarra
     are past every index a compared frame used (0 .. history): it shares no sample with them."""
     import time
 
-    if task.ref_spp == 1:
+    if ref_spp == 1:
         return image, None
     t0 = time.perf_counter()
-    with r.settings(spp=task.ref_spp):
-        r.temporal.sequence = task.history + 1
+    with r.settings(spp=ref_spp):
+        r.temporal.sequence = history + 1
         out = np.array(r.render(gaze=gaze_n).image)
     return out, (time.perf_counter() - t0) * 1e3
