@@ -4,6 +4,8 @@ and a still, jittered periphery converges with less flicker than display-space T
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -12,7 +14,7 @@ from fovray.display.camera import HeadPose
 from fovray.errors import FovrayError
 from fovray.render import Foveation
 from fovray.render import FRAME_PASSES
-from fovray.render.accumulate import AccumulationSettings, BufferAccumulation, accumulation_args
+from fovray.render.accumulate import AccumulationSettings, BufferAccumulation
 from fovray.render.reproject import map_record, reproject
 from fovray.render.taa import TaaSettings
 from fovray.scene import Light, Material
@@ -162,8 +164,7 @@ class _BilinearHistory(BufferAccumulation):
     """The accumulation as it was before run 15: its history fetched bilinearly."""
 
     def bind(self, ctx) -> None:
-        self.settings = AccumulationSettings(sharp_history=False)
-        self.args = accumulation_args(ctx, self.settings)
+        super().bind(dataclasses.replace(ctx, accumulation=AccumulationSettings(sharp_history=False)))
 
 
 def test_a_panning_head_keeps_the_history_as_sharp_as_its_samples():

@@ -36,9 +36,9 @@ accumulate_block_dim. The second diet (run 22's Nsight: 1,980 warp instructions 
 demodulate and the cell clip as kernel constants (variants), the taps' normals tested in a walk of
 their own before the colours', the row without an integer division, the cameras read where used,
 same_surface without branches; 3172 -> 2707 static SASS at 64 registers with no spill (the
-default cap now; the compiler alone takes 84), every CPU frame bit-identical (docs/periphery.md,
-"The accumulation's second diet: awaiting a card").
-"""
+default cap now; the compiler alone takes 84), every frame bit-identical on the CPU and on an
+H200, and the pass 7-11 % faster there (run 23; docs/periphery.md, "The accumulation's second
+diet")."""
 
 from __future__ import annotations
 
@@ -549,15 +549,14 @@ class BufferAccumulation(Pass):
     def bind(self, ctx: Context) -> None:
         self.settings = ctx.accumulation or AccumulationSettings()
         self.args = accumulation_args(ctx, self.settings)
+        launch = ctx.launch  # the kernel's constants are the frame's settings: chosen once, not a frame
+        self.kernel = accumulate_kernel(launch.accumulate_max_registers, launch.accumulate_block_dim,
+                                        bool(ctx.plan.denoise), CELL_CLIPS.index(self.settings.cell_clip))
 
     def execute(self, ctx: Context) -> None:
         parity, p, b = ctx.frame.parity, ctx.plan, ctx.buffers
-        launch = ctx.launch
-        kernel = accumulate_kernel(launch.accumulate_max_registers, launch.accumulate_block_dim, bool(p.denoise),
-                                   CELL_CLIPS.index(self.settings.cell_clip))
-        wp.launch(kernel,
-                  dim=p.rows * 2 * p.cols, device=ctx.device,
-                  block_dim=launch.accumulate_block_dim, inputs=[self.args[parity]])
+        wp.launch(self.kernel, dim=p.rows * 2 * p.cols, device=ctx.device,
+                  block_dim=ctx.launch.accumulate_block_dim, inputs=[self.args[parity]])
         if not p.denoise:  # else the denoiser writes `color` from the history (remodulated: denoise.py)
             wp.copy(b["color"], b[f"accum_color_{1 - parity}"])  # a device copy, not a kernel
 
